@@ -1,0 +1,11 @@
+# Dependencies, found the idiomatic way for Debian 12 packages (see README: the install line).
+find_package(glm CONFIG REQUIRED)
+find_package(Ceres CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+if(GLINT_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+endif()
+if(GLINT_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+endif()

@@ -1,0 +1,104 @@
+// Blending lighting configurations (paper section 2, "Overview"; DESIGN.md section 1).
+//
+// Each configuration has a key-direction K_k in the local frame (T, B, N). For a light direction
+// l in that frame, weights w_k(l) >= 0 with sum w_k = 1, continuous in l and w_k(K_k) = 1.
+//
+//   One key:             w = 1.
+//   The canonical keys   T, B, N (in any order): w = (l.T^2, l.B^2, l.N^2) for unit l: smooth,
+//                        symmetric (-T counts as T), exact at each key.
+//   Any other set:       barycentric coordinates on a Delaunay triangulation of the keys in the
+//                        stereographic projection from -N, p = (l.x, l.y) / (1 + l.z). The map is
+//                        conformal and sends circles to circles, so the planar Delaunay
+//                        triangulation is the spherical Delaunay triangulation of the keys; unlike
+//                        the gnomonic map it keeps keys on the horizon (such as T and B) finite.
+//                        Lights outside the keys' hull fall to its nearest point (Euclidean
+//                        projection onto a convex polygon is continuous), keys on one arc
+//                        interpolate along it. Lights below the horizon (l.z < 0) use their
+//                        projection onto the horizon; straight down (-N) uses N.
+//
+// Why not the "spherical barycentric" of DESIGN.md literally: normalised cone coefficients on
+// geodesic triangles cannot tell inside from outside consistently once keys sit on the horizon
+// (the canonical T and B do), and mixing straight-edge point location with curved edges breaks
+// continuity. The stereographic form keeps every promise above; docs/model.md says so too.
+#pragma once
+
+#include <array>
+#include <span>
+#include <vector>
+
+#include "glint/core/types.h"
+
+namespace glint {
+
+/// Blend weights, one per configuration, in document order.
+struct BlendWeights {
+  std::array<double, kMaxConfigurations> values{};
+  int count = 0;
+
+  double operator[](int k) const { return values[k]; }
+  std::span<const double> span() const { return {values.data(), static_cast<std::size_t>(count)}; }
+  /// Index of the largest weight (the first one on ties); -1 when empty.
+  int dominant() const;
+};
+
+enum class BlendMode {
+  Single,       ///< one configuration
+  Canonical,    ///< keys T, B, N: squared direction cosines
+  Arc,          ///< keys on one great circle: interpolation along it
+  Triangulated  ///< stereographic Delaunay barycentric
+};
+
+/// Precomputes the blend for a set of keys (the triangulation), then answers weights quickly.
+class KeyBlender {
+ public:
+  KeyBlender() = default;
+  /// Keys are normalised; they must be finite and non-zero, at most kMaxConfigurations of them
+  /// (validated by the document, see validate.h). Keys below the horizon are lifted onto it.
+  explicit KeyBlender(std::span<const Vec3> keys);
+
+  BlendMode mode() const { return mode_; }
+  /// Weights for a light direction in the local frame (need not be normalised).
+  BlendWeights weights(Vec3 localLight) const;
+  /// The triangles of the triangulation (indices into the keys); empty unless Triangulated.
+  const std::vector<std::array<int, 3>>& triangles() const { return triangles_; }
+
+ private:
+  BlendWeights generalWeights(Vec3 localLight) const;
+  BlendWeights arcWeights(Vec2 p) const;
+  BlendWeights triangulatedWeights(Vec2 p) const;
+
+  BlendMode mode_ = BlendMode::Single;
+  int count_ = 0;
+  std::array<int, 3> canonicalAxisOfKey_{};  // Canonical: which axis (0 T, 1 B, 2 N) key k is
+  std::vector<Vec2> projected_;              // stereographic images of the keys
+  std::vector<std::array<int, 3>> triangles_;
+  std::vector<std::array<int, 2>> hullEdges_;  // boundary of the triangulation (or the arc)
+  std::vector<int> arcOrder_;                  // Arc: keys sorted along the line
+};
+
+// The single and canonical cases are inline: they are the evaluator's hot path.
+inline BlendWeights KeyBlender::weights(Vec3 localLight) const {
+  if (mode_ == BlendMode::Canonical) {
+    const Vec3 l = safeNormalize(localLight, Vec3(0, 0, 1));
+    const Vec3 sq = l * l;  // squared direction cosines, summing to 1
+    const double inv = 1.0 / (sq.x + sq.y + sq.z);
+    BlendWeights w;
+    w.count = 3;
+    for (int k = 0; k < 3; ++k) w.values[k] = sq[canonicalAxisOfKey_[k]] * inv;
+    return w;
+  }
+  if (mode_ == BlendMode::Single && count_ == 1) {
+    BlendWeights w;
+    w.count = 1;
+    w.values[0] = 1;
+    return w;
+  }
+  return generalWeights(localLight);
+}
+
+/// Stereographic projection from -N of a unit direction in the local frame, after lifting
+/// directions below the horizon onto it. Exposed for tests and the light widget.
+Vec2 stereographicFromDirection(Vec3 localDirection);
+Vec3 directionFromStereographic(Vec2 p);
+
+}  // namespace glint

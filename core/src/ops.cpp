@@ -1,0 +1,439 @@
+#include "glint/core/ops.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "checks.h"
+#include "paint.h"
+
+namespace glint {
+
+namespace {
+
+using checks::Checker;
+
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+void checkPoints(const Checker& c, const std::vector<Vec2>& points, std::size_t limit) {
+  if (points.empty() || points.size() > limit) {
+    c.fail("must hold between 1 and " + std::to_string(limit) + " points");
+    return;
+  }
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!isFinite(points[i])) {
+      c.at(i).fail("must be finite numbers");
+      return;
+    }
+}
+
+SetCurvesOp snapshotCurves(const Highlight& h) {
+  SetCurvesOp s;
+  s.angles = h.angles;
+  for (const Configuration& c : h.configs) s.points.push_back(c.points);
+  return s;
+}
+
+Configuration& configOf(Document& doc, int index) {
+  return doc.highlight.configs[index];
+}
+
+// Keys are stored unit length. A key that already is (to 1e-12) is kept bit for bit, so that
+// re-applying a saved key (an inverse) restores it exactly instead of re-normalising it by an ulp.
+Vec3 unitKey(Vec3 key) {
+  const double len = glm::length(key);
+  return std::abs(len - 1.0) <= 1e-12 ? key : key / len;
+}
+
+// ---- validation, one function per op kind --------------------------------------------------
+
+struct Validator {
+  const Document& doc;
+  Checker c;
+
+  void operator()(const SketchFitOp& op) const {
+    if (!c.at("config").configIndex(doc, op.config)) return;
+    if (op.points.size() < 3 || op.points.size() > kMaxStrokePoints) {
+      c.at("points").fail("must hold between 3 and " + std::to_string(kMaxStrokePoints) +
+                          " points");
+      return;
+    }
+    checkPoints(c.at("points"), op.points, kMaxStrokePoints);
+    if (op.arc) {
+      c.at("arc").at("begin").number(op.arc->begin, -1e3, 1e3);
+      c.at("arc").at("end").number(op.arc->end, -1e3, 1e3);
+    }
+  }
+  void operator()(const EditControlPointOp& op) const {
+    if (!c.at("config").configIndex(doc, op.config)) return;
+    c.at("index").integer(op.index, 0, static_cast<long long>(doc.highlight.angles.size()) - 1);
+    if (op.radius) c.at("radius").number(*op.radius, kMinCurveRadius, kMaxCurveRadius);
+    if (op.tangentLeft)
+      c.at("tangentLeft").number(*op.tangentLeft, -kMaxCurveTangent, kMaxCurveTangent);
+    if (op.tangentRight)
+      c.at("tangentRight").number(*op.tangentRight, -kMaxCurveTangent, kMaxCurveTangent);
+    if (!op.radius && !op.tangentLeft && !op.tangentRight)
+      c.fail("must set at least one of radius, tangentLeft, tangentRight");
+  }
+  void operator()(const ScaleCurveOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+    c.at("factor").numberAbove(op.factor, 0, 100);
+  }
+  void operator()(const ResampleCurveOp& op) const {
+    c.at("count").integer(op.count, kMinControlPoints, kMaxControlPoints);
+  }
+  void operator()(const SetCurvesOp& op) const {
+    checks::checkAngles(c.at("angles"), op.angles);
+    if (op.points.size() != doc.highlight.configs.size()) {
+      c.at("points").fail("must hold one list per configuration (" +
+                          std::to_string(doc.highlight.configs.size()) + ")");
+      return;
+    }
+    for (std::size_t k = 0; k < op.points.size(); ++k) {
+      if (op.points[k].size() != op.angles.size()) {
+        c.at("points").at(k).fail("must hold one control point per angle (" +
+                                  std::to_string(op.angles.size()) + ")");
+        continue;
+      }
+      for (std::size_t i = 0; i < op.points[k].size(); ++i)
+        checks::checkControlPoint(c.at("points").at(k).at(i), op.points[k][i]);
+    }
+  }
+  void operator()(const BrushStrokeOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+    checkPoints(c.at("points"), op.points, kMaxBrushPoints);
+    c.at("radius").numberAbove(op.radius, 0, 1);
+    c.at("hardness").number(op.hardness, 0, 1);
+    c.at("opacity").number(op.opacity, 0, 1);
+    c.at("color").color(op.color);
+    c.at("value").number(op.value, 0, checks::kMaxTexelValue);
+  }
+  void operator()(const GradientOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+    if (!isFinite(op.start)) c.at("start").fail("must be finite numbers");
+    if (!isFinite(op.end)) c.at("end").fail("must be finite numbers");
+    if (isFinite(op.start) && isFinite(op.end) && !(glm::distance(op.start, op.end) > 1e-9))
+      c.at("end").fail("must differ from start (the gradient needs a direction and a length)");
+    if (op.stops.empty() || op.stops.size() > kMaxGradientStops) {
+      c.at("stops").fail("must hold between 1 and " + std::to_string(kMaxGradientStops) + " stops");
+    } else {
+      for (std::size_t i = 0; i < op.stops.size(); ++i) {
+        const Checker s = c.at("stops").at(i);
+        if (s.at("position").number(op.stops[i].position, 0, 1) && i > 0 &&
+            op.stops[i].position < op.stops[i - 1].position)
+          s.at("position").fail("must not be less than the previous stop's position");
+        s.at("color").color(op.stops[i].color);
+      }
+    }
+    c.at("opacity").number(op.opacity, 0, 1);
+  }
+  void operator()(const FilterOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+    switch (op.kind) {
+      case FilterKind::Gain:
+        c.at("amount").number(op.amount, 0, 100);
+        break;
+      case FilterKind::Gamma:
+        c.at("amount").numberAbove(op.amount, 0, 10);
+        break;
+      case FilterKind::Blur:
+        c.at("amount").number(op.amount, 0, 64);
+        break;
+    }
+  }
+  void operator()(const SetLayerOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+    if (!c.at("width").integer(op.width, 1, kMaxImportSide) ||
+        !c.at("height").integer(op.height, 1, kMaxImportSide))
+      return;
+    const std::size_t expected =
+        static_cast<std::size_t>(op.width) * op.height * paint::channels(op.layer);
+    if (op.pixels.size() != expected) {
+      c.at("data").fail("must hold " + std::to_string(expected) + " values (width x height x " +
+                        std::to_string(paint::channels(op.layer)) + ")");
+      return;
+    }
+    for (std::size_t i = 0; i < op.pixels.size(); ++i)
+      if (!std::isfinite(op.pixels[i]) || op.pixels[i] < 0 || op.pixels[i] > 1e4) {
+        c.at("data").fail("value " + std::to_string(i) + " must be finite, >= 0 and <= 10000");
+        return;
+      }
+  }
+  void operator()(const RestoreTilesOp& op) const {
+    if (!c.at("config").configIndex(doc, op.config)) return;
+    c.at("tiles").absorb(paint::validateTiles(doc.highlight.layerSize, op.layer, op.tiles));
+  }
+  void operator()(const AddConfigurationOp& op) const {
+    const Highlight& h = doc.highlight;
+    if (h.configs.size() >= static_cast<std::size_t>(kMaxConfigurations)) {
+      c.fail("a highlight holds at most " + std::to_string(kMaxConfigurations) + " configurations");
+      return;
+    }
+    if (op.index != -1)
+      c.at("index").integer(op.index, 0, static_cast<long long>(h.configs.size()));
+    if (op.select) c.at("select").integer(*op.select, 0, static_cast<long long>(h.configs.size()));
+    const Vec3 key = op.source ? op.source->key : op.key;
+    const Checker keyAt = op.source ? c.at("source").at("key") : c.at("key");
+    checks::checkKey(keyAt, key);
+    checks::checkKeyDistinct(keyAt, h, key, -1);
+    if (op.source) {
+      const Configuration& s = *op.source;
+      const Checker sc = c.at("source");
+      sc.at("name").name(s.name);
+      if (s.points.size() != h.angles.size()) {
+        sc.at("points").fail("must hold one control point per angle (" +
+                             std::to_string(h.angles.size()) + ")");
+      } else {
+        for (std::size_t i = 0; i < s.points.size(); ++i)
+          checks::checkControlPoint(sc.at("points").at(i), s.points[i]);
+      }
+      const int size = h.layerSize;
+      if (s.color.width() != size || s.color.height() != size)
+        sc.at("color").fail("must be " + std::to_string(size) + " x " + std::to_string(size));
+      if (s.intensity.width() != size || s.intensity.height() != size)
+        sc.at("intensity").fail("must be " + std::to_string(size) + " x " + std::to_string(size));
+    } else {
+      c.at("name").name(op.name);
+    }
+  }
+  void operator()(const RemoveConfigurationOp& op) const {
+    if (!c.at("index").configIndex(doc, op.index)) return;
+    if (doc.highlight.configs.size() == 1) c.fail("cannot remove the only configuration");
+  }
+  void operator()(const SelectConfigurationOp& op) const {
+    c.at("index").configIndex(doc, op.index);
+  }
+  void operator()(const SetKeyDirectionOp& op) const {
+    if (!c.at("config").configIndex(doc, op.config)) return;
+    checks::checkKey(c.at("key"), op.key);
+    checks::checkKeyDistinct(c.at("key"), doc.highlight, op.key, op.config);
+  }
+  void operator()(const SetParameterisationOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+  }
+  void operator()(const RenameConfigurationOp& op) const {
+    c.at("config").configIndex(doc, op.config);
+    c.at("name").name(op.name);
+  }
+  void operator()(const SetDiffuseOp& op) const { c.at("color").color(op.color); }
+  void operator()(const SetLightsOp& op) const { checks::checkLights(c.at("lights"), op.lights); }
+  void operator()(const SetMeshOp& op) const { checks::checkMesh(c.at("mesh"), op.mesh); }
+  void operator()(const SetCameraOp& op) const { checks::checkCamera(c.at("camera"), op.camera); }
+  void operator()(const SetBackgroundOp& op) const { c.at("color").color(op.color); }
+};
+
+// ---- application: each returns the exact inverse ---------------------------------------------
+
+struct Applier {
+  Document& doc;
+  const FitOptions& fitOptions;
+
+  Result<AppliedOp> operator()(const SketchFitOp& op) const {
+    Highlight& h = doc.highlight;
+    SetCurvesOp before = snapshotCurves(h);
+    FitOptions options = fitOptions;
+    options.closed = op.closed;
+    Configuration& c = configOf(doc, op.config);
+    auto fitted = fitCurve(op.points, h.angles, c.points, op.arc, options);
+    if (!fitted) return fitted.problems();
+    c.points = std::move(fitted->curve.points);
+    return AppliedOp{std::move(before), fitted->report};
+  }
+  Result<AppliedOp> operator()(const EditControlPointOp& op) const {
+    ControlPoint& p = configOf(doc, op.config).points[op.index];
+    EditControlPointOp inverse{op.config, op.index, p.radius, p.tangentLeft, p.tangentRight};
+    if (op.radius) p.radius = *op.radius;
+    if (op.tangentLeft) p.tangentLeft = *op.tangentLeft;
+    if (op.tangentRight) p.tangentRight = *op.tangentRight;
+    return AppliedOp{inverse, {}};
+  }
+  Result<AppliedOp> operator()(const ScaleCurveOp& op) const {
+    SetCurvesOp before = snapshotCurves(doc.highlight);
+    for (ControlPoint& p : configOf(doc, op.config).points) {
+      p.radius = std::clamp(p.radius * op.factor, kMinCurveRadius, kMaxCurveRadius);
+      p.tangentLeft = std::clamp(p.tangentLeft * op.factor, -kMaxCurveTangent, kMaxCurveTangent);
+      p.tangentRight = std::clamp(p.tangentRight * op.factor, -kMaxCurveTangent, kMaxCurveTangent);
+    }
+    return AppliedOp{std::move(before), {}};
+  }
+  Result<AppliedOp> operator()(const ResampleCurveOp& op) const {
+    Highlight& h = doc.highlight;
+    SetCurvesOp before = snapshotCurves(h);
+    const std::vector<double> angles = uniformAngles(op.count);
+    for (Configuration& c : h.configs) c.points = resampleCurve(h.angles, c.points, angles);
+    h.angles = angles;
+    return AppliedOp{std::move(before), {}};
+  }
+  Result<AppliedOp> operator()(const SetCurvesOp& op) const {
+    Highlight& h = doc.highlight;
+    SetCurvesOp before = snapshotCurves(h);
+    h.angles = op.angles;
+    for (std::size_t k = 0; k < h.configs.size(); ++k) h.configs[k].points = op.points[k];
+    return AppliedOp{std::move(before), {}};
+  }
+  Result<AppliedOp> operator()(const BrushStrokeOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    const paint::Coverage coverage = paint::brushCoverage(doc.highlight, c, op);
+    RestoreTilesOp inverse{op.config, op.layer, paint::saveTiles(c, op.layer, coverage.tiles)};
+    paint::applyBrush(c, op, coverage);
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const GradientOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    RestoreTilesOp inverse{op.config, op.layer, paint::saveAllTiles(c, op.layer)};
+    paint::applyGradient(doc.highlight, c, op);
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const FilterOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    RestoreTilesOp inverse{op.config, LayerKind::Intensity,
+                           paint::saveAllTiles(c, LayerKind::Intensity)};
+    paint::applyFilter(c, op);
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const SetLayerOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    RestoreTilesOp inverse{op.config, op.layer, paint::saveAllTiles(c, op.layer)};
+    paint::applySetLayer(c, doc.highlight.layerSize, op);
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const RestoreTilesOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    std::vector<std::pair<int, int>> which;
+    for (const LayerTile& t : op.tiles) which.emplace_back(t.x, t.y);
+    RestoreTilesOp inverse{op.config, op.layer, paint::saveTiles(c, op.layer, which)};
+    paint::restoreTiles(c, op.layer, op.tiles);
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const AddConfigurationOp& op) const {
+    Highlight& h = doc.highlight;
+    const int index = op.index == -1 ? static_cast<int>(h.configs.size()) : op.index;
+    Configuration added;
+    if (op.source) {
+      added = *op.source;
+    } else {
+      // Replicate the selected configuration (paper section 2: undefined configurations
+      // replicate the default one), under the new key.
+      added = h.configs[h.selected];
+      added.key = op.key;
+      added.name = op.name;
+    }
+    added.key = unitKey(added.key);
+    h.configs.insert(h.configs.begin() + index, std::move(added));
+    if (op.select)
+      h.selected = *op.select;
+    else if (index <= h.selected)
+      ++h.selected;
+    return AppliedOp{RemoveConfigurationOp{index}, {}};
+  }
+  Result<AppliedOp> operator()(const RemoveConfigurationOp& op) const {
+    Highlight& h = doc.highlight;
+    AddConfigurationOp inverse;
+    inverse.index = op.index;
+    inverse.source = h.configs[op.index];
+    inverse.select = h.selected;
+    h.configs.erase(h.configs.begin() + op.index);
+    if (h.selected > op.index || h.selected >= static_cast<int>(h.configs.size()))
+      h.selected = std::max(h.selected - 1, 0);
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const SelectConfigurationOp& op) const {
+    SelectConfigurationOp inverse{doc.highlight.selected};
+    doc.highlight.selected = op.index;
+    return AppliedOp{inverse, {}};
+  }
+  Result<AppliedOp> operator()(const SetKeyDirectionOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    SetKeyDirectionOp inverse{op.config, c.key};
+    c.key = unitKey(op.key);
+    return AppliedOp{inverse, {}};
+  }
+  Result<AppliedOp> operator()(const SetParameterisationOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    SetParameterisationOp inverse{op.config, c.parameterisation};
+    c.parameterisation = op.parameterisation;
+    return AppliedOp{inverse, {}};
+  }
+  Result<AppliedOp> operator()(const RenameConfigurationOp& op) const {
+    Configuration& c = configOf(doc, op.config);
+    RenameConfigurationOp inverse{op.config, c.name};
+    c.name = op.name;
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const SetDiffuseOp& op) const {
+    SetDiffuseOp inverse{doc.scene.diffuse};
+    doc.scene.diffuse = op.color;
+    return AppliedOp{inverse, {}};
+  }
+  Result<AppliedOp> operator()(const SetLightsOp& op) const {
+    SetLightsOp inverse{doc.scene.lights};
+    doc.scene.lights = op.lights;
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const SetMeshOp& op) const {
+    SetMeshOp inverse{doc.scene.mesh};
+    doc.scene.mesh = op.mesh;
+    return AppliedOp{std::move(inverse), {}};
+  }
+  Result<AppliedOp> operator()(const SetCameraOp& op) const {
+    SetCameraOp inverse{doc.scene.camera};
+    doc.scene.camera = op.camera;
+    return AppliedOp{inverse, {}};
+  }
+  Result<AppliedOp> operator()(const SetBackgroundOp& op) const {
+    SetBackgroundOp inverse{doc.scene.background};
+    doc.scene.background = op.color;
+    return AppliedOp{inverse, {}};
+  }
+};
+
+}  // namespace
+
+const char* opKindName(const Op& op) {
+  return std::visit(Overloaded{
+                        [](const SketchFitOp&) { return "sketch-fit"; },
+                        [](const EditControlPointOp&) { return "edit-control-point"; },
+                        [](const ScaleCurveOp&) { return "scale-curve"; },
+                        [](const ResampleCurveOp&) { return "resample-curve"; },
+                        [](const SetCurvesOp&) { return "set-curves"; },
+                        [](const BrushStrokeOp&) { return "brush-stroke"; },
+                        [](const GradientOp&) { return "gradient"; },
+                        [](const FilterOp&) { return "filter"; },
+                        [](const SetLayerOp&) { return "set-layer"; },
+                        [](const RestoreTilesOp&) { return "restore-tiles"; },
+                        [](const AddConfigurationOp&) { return "add-configuration"; },
+                        [](const RemoveConfigurationOp&) { return "remove-configuration"; },
+                        [](const SelectConfigurationOp&) { return "select-configuration"; },
+                        [](const SetKeyDirectionOp&) { return "set-key-direction"; },
+                        [](const SetParameterisationOp&) { return "set-parameterisation"; },
+                        [](const RenameConfigurationOp&) { return "rename-configuration"; },
+                        [](const SetDiffuseOp&) { return "set-diffuse"; },
+                        [](const SetLightsOp&) { return "set-lights"; },
+                        [](const SetMeshOp&) { return "set-mesh"; },
+                        [](const SetCameraOp&) { return "set-camera"; },
+                        [](const SetBackgroundOp&) { return "set-background"; },
+                    },
+                    op);
+}
+
+std::vector<Problem> validateOp(const Document& doc, const Op& op) {
+  std::vector<Problem> problems;
+  std::visit(Validator{doc, Checker(problems)}, op);
+  return problems;
+}
+
+Result<AppliedOp> applyOp(Document& doc, const Op& op, const FitOptions& fitOptions) {
+  std::vector<Problem> problems = validateOp(doc, op);
+  if (!problems.empty()) return problems;
+  Result<AppliedOp> applied = std::visit(Applier{doc, fitOptions}, op);
+  if (applied) ++doc.version;
+  return applied;
+}
+
+}  // namespace glint

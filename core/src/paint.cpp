@@ -1,0 +1,324 @@
+#include "paint.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "glint/core/evaluator.h"
+
+namespace glint::paint {
+
+namespace {
+
+int tileCount(int size) {
+  return (size + kTileSize - 1) / kTileSize;
+}
+
+// Texel range of tile (tx, ty) in a layer of `size`.
+struct TileRect {
+  int x0, y0, x1, y1;  // half-open
+};
+TileRect tileRect(int size, int tx, int ty) {
+  return {tx * kTileSize, ty * kTileSize, std::min(size, (tx + 1) * kTileSize),
+          std::min(size, (ty + 1) * kTileSize)};
+}
+
+// Visits every texel of a layer kind as `channels` floats.
+template <typename F>
+void withTexels(Configuration& c, LayerKind kind, int x, int y, F f) {
+  if (kind == LayerKind::Color) {
+    glm::vec3& t = c.color.at(x, y);
+    f(&t.x);
+  } else {
+    f(&c.intensity.at(x, y));
+  }
+}
+
+double distanceToSegment(Vec2 p, Vec2 a, Vec2 b) {
+  const Vec2 ab = b - a;
+  const double len2 = glm::dot(ab, ab);
+  const double t = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+  return glm::distance(p, a + t * ab);
+}
+
+Rgb gradientColor(const std::vector<GradientStop>& stops, double t) {
+  if (t <= stops.front().position) return stops.front().color;
+  if (t >= stops.back().position) return stops.back().color;
+  for (std::size_t i = 0; i + 1 < stops.size(); ++i) {
+    const GradientStop& a = stops[i];
+    const GradientStop& b = stops[i + 1];
+    if (t <= b.position) {
+      const double span = b.position - a.position;
+      const double f = span > 0 ? (t - a.position) / span : 1.0;
+      return a.color + (b.color - a.color) * f;
+    }
+  }
+  return stops.back().color;
+}
+
+// The plane point where a texel of a configuration's layer lands, through its own curve.
+Vec2 planeFromLayer(const Highlight& h, const Configuration& c, Vec2 layerPoint) {
+  const Vec2 uv = layerFromTexture(c.parameterisation, layerPoint);  // the swap is its own inverse
+  const Vec2 sTheta = normalisedPolarFromTexture(c.parameterisation, uv);
+  const double d = evaluateCurve(h.angles, c.points, sTheta.y).radius;
+  const double r = sTheta.x * d;
+  return {r * std::cos(sTheta.y), r * std::sin(sTheta.y)};
+}
+
+template <typename Texel>
+void blurLayer(Layer<Texel>& layer, double sigma, bool wrapHorizontal) {
+  if (sigma <= 0) return;
+  const int radius = static_cast<int>(std::ceil(3.0 * sigma));
+  std::vector<double> kernel(2 * radius + 1);
+  double sum = 0;
+  for (int i = -radius; i <= radius; ++i)
+    sum += kernel[i + radius] = std::exp(-0.5 * i * i / (sigma * sigma));
+  for (double& k : kernel) k /= sum;
+  const int w = layer.width(), hgt = layer.height();
+  Layer<Texel> tmp = layer;
+  for (int y = 0; y < hgt; ++y)
+    for (int x = 0; x < w; ++x) {
+      double acc = 0;
+      for (int i = -radius; i <= radius; ++i) {
+        int xi = x + i;
+        xi = wrapHorizontal ? ((xi % w) + w) % w : std::clamp(xi, 0, w - 1);
+        acc += kernel[i + radius] * layer.at(xi, y);
+      }
+      tmp.at(x, y) = static_cast<Texel>(acc);
+    }
+  for (int y = 0; y < hgt; ++y)
+    for (int x = 0; x < w; ++x) {
+      double acc = 0;
+      for (int i = -radius; i <= radius; ++i)
+        acc += kernel[i + radius] * tmp.at(x, std::clamp(y + i, 0, hgt - 1));
+      layer.at(x, y) = static_cast<Texel>(acc);
+    }
+}
+
+}  // namespace
+
+int channels(LayerKind kind) {
+  return kind == LayerKind::Color ? 3 : 1;
+}
+
+std::vector<LayerTile> saveTiles(const Configuration& c, LayerKind kind,
+                                 const std::vector<std::pair<int, int>>& tiles) {
+  const int size = c.intensity.width();
+  const int ch = channels(kind);
+  std::vector<LayerTile> out;
+  out.reserve(tiles.size());
+  for (auto [tx, ty] : tiles) {
+    const TileRect r = tileRect(size, tx, ty);
+    LayerTile t{tx, ty, {}};
+    t.texels.reserve(static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * ch);
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        if (kind == LayerKind::Color) {
+          const glm::vec3& v = c.color.at(x, y);
+          t.texels.insert(t.texels.end(), {v.x, v.y, v.z});
+        } else {
+          t.texels.push_back(c.intensity.at(x, y));
+        }
+      }
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::vector<LayerTile> saveAllTiles(const Configuration& c, LayerKind kind) {
+  const int n = tileCount(c.intensity.width());
+  std::vector<std::pair<int, int>> all;
+  for (int ty = 0; ty < n; ++ty)
+    for (int tx = 0; tx < n; ++tx) all.emplace_back(tx, ty);
+  return saveTiles(c, kind, all);
+}
+
+void restoreTiles(Configuration& c, LayerKind kind, const std::vector<LayerTile>& tiles) {
+  const int size = c.intensity.width();
+  const int ch = channels(kind);
+  for (const LayerTile& t : tiles) {
+    const TileRect r = tileRect(size, t.x, t.y);
+    std::size_t i = 0;
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        withTexels(c, kind, x, y, [&](float* texel) {
+          for (int k = 0; k < ch; ++k) texel[k] = t.texels[i + k];
+        });
+        i += ch;
+      }
+  }
+}
+
+std::vector<Problem> validateTiles(int layerSize, LayerKind kind,
+                                   const std::vector<LayerTile>& tiles) {
+  std::vector<Problem> problems;
+  const int n = tileCount(layerSize);
+  const int ch = channels(kind);
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const LayerTile& t = tiles[i];
+    const std::string at = "/" + std::to_string(i);
+    if (t.x < 0 || t.x >= n || t.y < 0 || t.y >= n) {
+      problems.push_back({at, "tile lies outside the " + std::to_string(n) + " x " +
+                                  std::to_string(n) + " tile grid"});
+      continue;
+    }
+    const TileRect r = tileRect(layerSize, t.x, t.y);
+    const std::size_t expected = static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * ch;
+    if (t.texels.size() != expected) {
+      problems.push_back({at + "/data", "must hold " + std::to_string(expected) + " values"});
+      continue;
+    }
+    for (float v : t.texels)
+      if (!std::isfinite(v) || v < 0 || v > 1e4) {
+        problems.push_back({at + "/data", "values must be finite, >= 0 and <= 10000"});
+        break;
+      }
+  }
+  return problems;
+}
+
+std::vector<Vec2> toLayerSpace(const Highlight& h, const Configuration& c, PaintSpace space,
+                               const std::vector<Vec2>& points) {
+  if (space == PaintSpace::Layer) return points;
+  std::vector<Vec2> out;
+  out.reserve(points.size());
+  for (const Vec2& p : points) {
+    const double r = glm::length(p);
+    const double theta = r > 0 ? wrapAngle(std::atan2(p.y, p.x)) : 0.0;
+    const double d = evaluateCurve(h.angles, c.points, theta).radius;
+    out.push_back(
+        layerFromTexture(c.parameterisation, textureCoordinates(c.parameterisation, r / d, theta)));
+  }
+  return out;
+}
+
+Coverage brushCoverage(const Highlight& h, const Configuration& c, const BrushStrokeOp& op) {
+  Coverage cov;
+  cov.size = h.layerSize;
+  const int size = h.layerSize;
+  cov.values.assign(static_cast<std::size_t>(size) * size, 0.f);
+  const std::vector<Vec2> pts = toLayerSpace(h, c, op.space, op.points);
+  const bool wrap = c.parameterisation == Parameterisation::Polar;
+  // Horizontal copies to visit so a stroke near the seam of a polar layer paints both sides.
+  const std::vector<double> shifts =
+      wrap ? std::vector<double>{-1.0, 0.0, 1.0} : std::vector<double>{0.0};
+  const std::size_t segments = pts.size() == 1 ? 1 : pts.size() - 1;
+  for (std::size_t i = 0; i < segments; ++i) {
+    const Vec2 a0 = pts[i];
+    const Vec2 b0 = pts[std::min(i + 1, pts.size() - 1)];
+    for (double shift : shifts) {
+      const Vec2 a = a0 + Vec2(shift, 0), b = b0 + Vec2(shift, 0);
+      const double lo_x = std::min(a.x, b.x) - op.radius, hi_x = std::max(a.x, b.x) + op.radius;
+      const double lo_y = std::min(a.y, b.y) - op.radius, hi_y = std::max(a.y, b.y) + op.radius;
+      const int x0 = std::max(0, static_cast<int>(std::floor(lo_x * size - 0.5)));
+      const int x1 = std::min(size - 1, static_cast<int>(std::ceil(hi_x * size - 0.5)));
+      const int y0 = std::max(0, static_cast<int>(std::floor(lo_y * size - 0.5)));
+      const int y1 = std::min(size - 1, static_cast<int>(std::ceil(hi_y * size - 0.5)));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const Vec2 p((x + 0.5) / size, (y + 0.5) / size);
+          const double q = distanceToSegment(p, a, b) / op.radius;
+          if (q >= 1) continue;
+          const double f = q <= op.hardness ? 1.0 : 1.0 - smoothstep(op.hardness, 1.0, q);
+          float& v = cov.values[static_cast<std::size_t>(y) * size + x];
+          v = std::max(v, static_cast<float>(f));
+        }
+    }
+  }
+  const int n = tileCount(size);
+  for (int ty = 0; ty < n; ++ty)
+    for (int tx = 0; tx < n; ++tx) {
+      const TileRect r = tileRect(size, tx, ty);
+      bool touched = false;
+      for (int y = r.y0; y < r.y1 && !touched; ++y)
+        for (int x = r.x0; x < r.x1 && !touched; ++x)
+          touched = cov.values[static_cast<std::size_t>(y) * size + x] > 0;
+      if (touched) cov.tiles.emplace_back(tx, ty);
+    }
+  return cov;
+}
+
+void applyBrush(Configuration& c, const BrushStrokeOp& op, const Coverage& coverage) {
+  const int size = coverage.size;
+  const Rgb target = op.eraser ? Rgb(0) : op.color;
+  const double targetValue = op.eraser ? 0.0 : op.value;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const double a = op.opacity * coverage.values[static_cast<std::size_t>(y) * size + x];
+      if (a <= 0) continue;
+      if (op.layer == LayerKind::Color) {
+        glm::vec3& t = c.color.at(x, y);
+        t = glm::vec3(Rgb(t) + (target - Rgb(t)) * a);
+      } else {
+        float& t = c.intensity.at(x, y);
+        t = static_cast<float>(t + (targetValue - t) * a);
+      }
+    }
+}
+
+void applyGradient(const Highlight& h, Configuration& c, const GradientOp& op) {
+  const int size = h.layerSize;
+  const Vec2 axis = op.end - op.start;
+  const double len2 = glm::dot(axis, axis);
+  const double len = std::sqrt(len2);
+  const double axisAngle = std::atan2(axis.y, axis.x);
+  // The layer as it was, so plane-space gradients read the curve, not half-painted texels.
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      Vec2 p((x + 0.5) / size, (y + 0.5) / size);
+      if (op.space == PaintSpace::Plane) p = planeFromLayer(h, c, p);
+      double t = 0;
+      switch (op.kind) {
+        case GradientKind::Linear:
+          t = glm::dot(p - op.start, axis) / len2;
+          break;
+        case GradientKind::Radial:
+          t = glm::distance(p, op.start) / len;
+          break;
+        case GradientKind::Angular: {
+          const Vec2 d = p - op.start;
+          t = glm::dot(d, d) > 0 ? wrapAngle(std::atan2(d.y, d.x) - axisAngle) / kTwoPi : 0.0;
+          break;
+        }
+      }
+      const Rgb g = gradientColor(op.stops, t);
+      if (op.layer == LayerKind::Color) {
+        glm::vec3& texel = c.color.at(x, y);
+        texel = glm::vec3(Rgb(texel) + (g - Rgb(texel)) * op.opacity);
+      } else {
+        float& texel = c.intensity.at(x, y);
+        texel = static_cast<float>(texel + (g.r - texel) * op.opacity);
+      }
+    }
+}
+
+void applyFilter(Configuration& c, const FilterOp& op) {
+  auto texels = c.intensity.texels();
+  switch (op.kind) {
+    case FilterKind::Gain:
+      for (float& v : texels) v = static_cast<float>(std::min(v * op.amount, 1e4));
+      break;
+    case FilterKind::Gamma:
+      for (float& v : texels) v = static_cast<float>(std::pow(static_cast<double>(v), op.amount));
+      break;
+    case FilterKind::Blur:
+      blurLayer(c.intensity, op.amount, c.parameterisation == Parameterisation::Polar);
+      break;
+  }
+}
+
+void applySetLayer(Configuration& c, int layerSize, const SetLayerOp& op) {
+  if (op.layer == LayerKind::Color) {
+    ColorLayer src(op.width, op.height, glm::vec3(0));
+    for (std::size_t i = 0; i < src.size(); ++i)
+      src.texels()[i] = {op.pixels[3 * i], op.pixels[3 * i + 1], op.pixels[3 * i + 2]};
+    c.color = resampled(src, layerSize, layerSize);
+  } else {
+    IntensityLayer src(op.width, op.height, 0.f);
+    std::copy(op.pixels.begin(), op.pixels.end(), src.texels().begin());
+    c.intensity = resampled(src, layerSize, layerSize);
+  }
+}
+
+}  // namespace glint::paint

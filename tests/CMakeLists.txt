@@ -1,0 +1,12 @@
+include(GoogleTest)
+
+# Adds a GoogleTest executable with a ctest label (core, render, server, web).
+function(glint_add_gtest name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main glint_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(protocol)
+add_subdirectory(cli)

@@ -1,0 +1,12 @@
+glint_add_gtest(core_tests core
+  frame_test.cpp
+  curve_test.cpp
+  layer_test.cpp
+  blend_test.cpp
+  evaluator_test.cpp
+  fit_test.cpp
+  ops_test.cpp
+  validate_test.cpp
+  examples_test.cpp
+)
+target_link_libraries(core_tests PRIVATE glint_core)

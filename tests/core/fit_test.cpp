@@ -1,0 +1,307 @@
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "glint/core/fit.h"
+
+namespace glint {
+namespace {
+
+template <typename RadiusOf>
+std::vector<Vec2> polarStroke(int count, RadiusOf radiusOf, double noise = 0, unsigned seed = 1) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, noise > 0 ? noise : 1);
+  std::vector<Vec2> pts;
+  for (int i = 0; i < count; ++i) {
+    const double t = kTwoPi * i / count;
+    const double r = radiusOf(t) + (noise > 0 ? n(rng) : 0.0);
+    pts.push_back({r * std::cos(t), r * std::sin(t)});
+  }
+  return pts;
+}
+
+double trefoil(double t) {
+  return 0.3 * (0.62 + 0.38 * std::cos(3 * t));
+}
+
+void expectFiniteCurve(const PolarCurve& c) {
+  for (const ControlPoint& p : c.points) {
+    EXPECT_TRUE(std::isfinite(p.radius) && std::isfinite(p.tangentLeft) &&
+                std::isfinite(p.tangentRight));
+    EXPECT_GE(p.radius, kMinCurveRadius);
+    EXPECT_LE(p.radius, kMaxCurveRadius);
+  }
+}
+
+double maxErrorAgainst(const PolarCurve& c, double (*truth)(double)) {
+  double e = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const double t = kTwoPi * i / 1000;
+    e = std::max(e, std::abs(evaluateCurve(c.angles, c.points, t).radius - truth(t)));
+  }
+  return e;
+}
+
+TEST(Fit, CircleIsExact) {
+  auto fit =
+      fitCurve(polarStroke(500, [](double) { return 0.25; }), FitOptions{.controlPoints = 12});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  for (const ControlPoint& p : fit->curve.points) EXPECT_NEAR(p.radius, 0.25, 2e-4);
+  EXPECT_LT(fit->report.rms, 2e-4);
+  EXPECT_NEAR(fit->report.starShaped, 1.0, 1e-9);
+  EXPECT_TRUE(fit->report.notes.empty());
+}
+
+TEST(Fit, TrefoilAtTheDefaultSize) {
+  FitOptions options;  // 60 control points, 2000 samples
+  auto fit = fitCurve(polarStroke(2000, trefoil), options);
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  EXPECT_EQ(fit->curve.points.size(), 60u);
+  EXPECT_LT(maxErrorAgainst(fit->curve, trefoil), 2e-3);
+  EXPECT_EQ(fit->report.samples, 2000);
+  EXPECT_GT(fit->report.iterations, 0);
+  EXPECT_GT(fit->report.solveMs, 0.0);
+}
+
+TEST(Fit, RobustLossIgnoresStrayPoints) {
+  auto pts = polarStroke(400, [](double) { return 0.25; });
+  // A slip of the pen: one point jumps out to radius 0.9 at angle pi/2 (control point 4 of 16).
+  pts[100] = {0.0, 0.9};
+  auto fit = fitCurve(pts, FitOptions{.controlPoints = 16});
+  ASSERT_TRUE(fit.ok());
+  // Arc-length resampling turns the stray point into a spike holding a third of the samples;
+  // it still drags only the control points around it, and the rest of the curve stays put.
+  int moved = 0;
+  for (const ControlPoint& p : fit->curve.points) moved += std::abs(p.radius - 0.25) > 0.02;
+  EXPECT_LE(moved, 3);
+  for (int i : {0, 1, 2, 7, 8, 10, 12, 14})
+    EXPECT_NEAR(fit->curve.points[i].radius, 0.25, 0.005) << i;
+}
+
+TEST(Fit, TangentContinuityTermTamesNoiseAtSixtyPoints) {
+  const auto noisy = polarStroke(2000, trefoil, 0.004, 9);
+  FitOptions without;
+  without.continuityWeight = 0;
+  without.smoothnessWeight = 0;
+  FitOptions with;
+  auto a = fitCurve(noisy, without);
+  auto b = fitCurve(noisy, with);
+  ASSERT_TRUE(a.ok() && b.ok());
+  auto corners = [](const PolarCurve& c) {
+    double s = 0;
+    for (const ControlPoint& p : c.points) s += std::abs(p.tangentLeft - p.tangentRight);
+    return s;
+  };
+  EXPECT_LT(corners(b->curve), 0.5 * corners(a->curve));
+  EXPECT_LE(maxErrorAgainst(b->curve, trefoil), maxErrorAgainst(a->curve, trefoil));
+}
+
+TEST(Fit, EverySolverFindsTheSameCurve) {
+  const auto pts = polarStroke(1000, trefoil);
+  std::vector<PolarCurve> curves;
+  for (auto s : {FitLinearSolver::DenseQr, FitLinearSolver::DenseSchur,
+                 FitLinearSolver::SparseNormalCholesky}) {
+    FitOptions o{.controlPoints = 20};
+    o.solver = s;
+    auto fit = fitCurve(pts, o);
+    ASSERT_TRUE(fit.ok()) << toString(s) << ": " << fit.error();
+    curves.push_back(fit->curve);
+  }
+  for (std::size_t k = 1; k < curves.size(); ++k)
+    for (std::size_t i = 0; i < curves[0].points.size(); ++i)
+      EXPECT_NEAR(curves[k].points[i].radius, curves[0].points[i].radius, 1e-5);
+}
+
+TEST(Fit, PartialRefitChangesOnlyTheArc) {
+  const auto angles = uniformAngles(24);
+  const auto current = circlePoints(24, 0.2);
+  // Target: a bump to radius 0.35 between 0.5 and 1.5 rad.
+  std::vector<Vec2> target;
+  for (int i = 0; i <= 100; ++i) {
+    const double t = 0.5 + i / 100.0;
+    target.push_back({0.35 * std::cos(t), 0.35 * std::sin(t)});
+  }
+  const AngleArc arc{0.5, 1.5};
+  auto fit = fitCurve(target, angles, current, arc, FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  for (int i = 0; i < 24; ++i) {
+    if (arc.contains(angles[i])) {
+      EXPECT_GT(fit->curve.points[i].radius, 0.3) << i;
+    } else {
+      EXPECT_EQ(fit->curve.points[i], current[i]) << i;
+    }
+  }
+}
+
+TEST(Fit, PartialRefitAcrossTheSeam) {
+  const auto angles = uniformAngles(24);
+  const auto current = circlePoints(24, 0.2);
+  std::vector<Vec2> target;
+  for (int i = 0; i <= 60; ++i) {
+    const double t = -0.6 + 1.2 * i / 60.0;
+    target.push_back({0.1 * std::cos(t), 0.1 * std::sin(t)});
+  }
+  const AngleArc arc{kTwoPi - 0.6, 0.6};
+  auto fit = fitCurve(target, angles, current, arc, FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  EXPECT_LT(fit->curve.points[0].radius, 0.13);
+  EXPECT_EQ(fit->curve.points[12], current[12]);
+}
+
+// ---- hard strokes: each gives a clear error or a finite curve, never NaN or a hang ----------
+
+TEST(FitHardStrokes, FewerThanThreePoints) {
+  for (std::size_t n : {0u, 1u, 2u}) {
+    std::vector<Vec2> pts(n, Vec2(0.1, 0.2));
+    auto fit = fitCurve(pts, FitOptions{});
+    ASSERT_FALSE(fit.ok());
+    EXPECT_EQ(fit.problems()[0].pointer, "/points");
+  }
+}
+
+TEST(FitHardStrokes, AllPointsEqual) {
+  auto fit = fitCurve(std::vector<Vec2>(50, Vec2(0.2, 0.1)), FitOptions{});
+  ASSERT_FALSE(fit.ok());
+  EXPECT_NE(fit.error().find("equal"), std::string::npos);
+}
+
+TEST(FitHardStrokes, PointsOnTheCentre) {
+  auto fit = fitCurve(std::vector<Vec2>(50, Vec2(0, 0)), FitOptions{});
+  ASSERT_FALSE(fit.ok());
+  // Tiny scribbles around the centre: still a (tiny) finite curve.
+  auto tiny = fitCurve(polarStroke(100, [](double) { return 1e-5; }), FitOptions{});
+  ASSERT_TRUE(tiny.ok()) << tiny.error();
+  expectFiniteCurve(tiny->curve);
+}
+
+TEST(FitHardStrokes, StraightLineThroughTheCentre) {
+  std::vector<Vec2> line;
+  for (int i = 0; i <= 100; ++i)
+    line.push_back({-0.3 + 0.6 * i / 100.0, 0.1 * (-0.3 + 0.6 * i / 100.0)});
+  FitOptions o;
+  o.closed = false;
+  auto fit = fitCurve(line, o);
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  expectFiniteCurve(fit->curve);
+  // The segment that crosses the centre sweeps half a turn; nothing else adds coverage.
+  EXPECT_LE(fit->report.coverage, 0.55);
+  EXPECT_FALSE(fit->report.notes.empty());
+}
+
+TEST(FitHardStrokes, OpenStrokeCoveringHalfTheAngles) {
+  std::vector<Vec2> half;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = kPi * i / 200;
+    half.push_back({0.25 * std::cos(t), 0.25 * std::sin(t)});
+  }
+  FitOptions o;
+  o.closed = false;
+  auto fit = fitCurve(half, o);
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  expectFiniteCurve(fit->curve);
+  EXPECT_NEAR(fit->report.coverage, 0.5, 0.02);
+  EXPECT_NEAR(fit->report.starShaped, 0.5, 0.02);
+  // The uncovered half is filled smoothly: near the drawn radius, not collapsed.
+  const double filled = evaluateCurve(fit->curve.angles, fit->curve.points, 1.5 * kPi).radius;
+  EXPECT_GT(filled, 0.1);
+  EXPECT_LT(filled, 0.4);
+}
+
+TEST(FitHardStrokes, Spiral) {
+  std::vector<Vec2> spiral;
+  for (int i = 0; i < 1000; ++i) {
+    const double t = 3 * kTwoPi * i / 1000;  // three turns
+    const double r = 0.05 + 0.3 * i / 1000;
+    spiral.push_back({r * std::cos(t), r * std::sin(t)});
+  }
+  auto fit = fitCurve(spiral, FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  expectFiniteCurve(fit->curve);
+  EXPECT_GT(fit->report.overlap, 0.9);
+  EXPECT_LT(fit->report.starShaped, 0.1);
+}
+
+TEST(FitHardStrokes, FigureEight) {
+  std::vector<Vec2> eight;
+  for (int i = 0; i < 800; ++i) {
+    const double t = kTwoPi * i / 800;
+    eight.push_back({0.3 * std::sin(t), 0.15 * std::sin(2 * t) + 0.01});
+  }
+  auto fit = fitCurve(eight, FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  expectFiniteCurve(fit->curve);
+  EXPECT_LT(fit->report.starShaped, 0.9);
+}
+
+TEST(FitHardStrokes, NonStarShapedC) {
+  // A "C": an outer arc, then back along an inner arc, open on the right.
+  std::vector<Vec2> c;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = 0.6 + (kTwoPi - 1.2) * i / 200;
+    c.push_back({0.3 * std::cos(t), 0.3 * std::sin(t)});
+  }
+  for (int i = 200; i >= 0; --i) {
+    const double t = 0.6 + (kTwoPi - 1.2) * i / 200;
+    c.push_back({0.2 * std::cos(t), 0.2 * std::sin(t)});
+  }
+  auto fit = fitCurve(c, FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  expectFiniteCurve(fit->curve);
+  EXPECT_GT(fit->report.overlap, 0.7);
+  ASSERT_FALSE(fit->report.notes.empty());
+  EXPECT_NE(fit->report.notes[0].find("not star-shaped"), std::string::npos);
+}
+
+TEST(FitHardStrokes, AMillionPointsAreDownsampled) {
+  const auto pts = polarStroke(1'000'000, trefoil, 0.001, 3);
+  const auto start = std::chrono::steady_clock::now();
+  auto fit = fitCurve(pts, FitOptions{});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  EXPECT_EQ(fit->report.samples, 2000);
+  EXPECT_EQ(fit->report.inputPoints, 1'000'000);
+  EXPECT_LT(maxErrorAgainst(fit->curve, trefoil), 3e-3);
+  // Not a timing target (see bench/), only a guard against quadratic behaviour: the linear
+  // pass over a million points takes milliseconds; quadratic would take hours.
+  EXPECT_LT(seconds, 30.0);
+}
+
+TEST(FitHardStrokes, PointsFarOutsideTheUnitDisk) {
+  auto fit = fitCurve(polarStroke(200, [](double) { return 1e6; }), FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  expectFiniteCurve(fit->curve);
+  for (const ControlPoint& p : fit->curve.points) EXPECT_NEAR(p.radius, kMaxCurveRadius, 1e-6);
+  EXPECT_FALSE(fit->report.notes.empty());
+  auto huge = fitCurve(std::vector<Vec2>{{1e300, 0}, {0, 1e300}, {-1e300, 0}}, FitOptions{});
+  EXPECT_FALSE(huge.ok());  // the length overflows: a clear error, not inf
+}
+
+TEST(FitHardStrokes, NaNOrInfIsAClearError) {
+  auto pts = polarStroke(50, [](double) { return 0.2; });
+  pts[17].y = NAN;
+  auto fit = fitCurve(pts, FitOptions{});
+  ASSERT_FALSE(fit.ok());
+  EXPECT_EQ(fit.problems()[0].pointer, "/points/17");
+  pts[17].y = INFINITY;
+  EXPECT_FALSE(fitCurve(pts, FitOptions{}).ok());
+}
+
+TEST(FitHardStrokes, BadOptions) {
+  const auto pts = polarStroke(50, [](double) { return 0.2; });
+  EXPECT_EQ(fitCurve(pts, FitOptions{.controlPoints = 2}).problems()[0].pointer, "/controls");
+  EXPECT_EQ(fitCurve(pts, FitOptions{.controlPoints = 100000}).problems()[0].pointer, "/controls");
+}
+
+TEST(AngularCoverage, CountsEachAngleOnceForACircle) {
+  const auto c = angularCoverage(polarStroke(100, [](double) { return 0.2; }), true);
+  EXPECT_NEAR(c.once, 1.0, 1e-9);
+  EXPECT_NEAR(c.moreThanOnce, 0.0, 1e-9);
+  const auto twice = angularCoverage(polarStroke(100, [](double) { return 0.2; }), false);
+  EXPECT_GT(twice.once, 0.95);  // open: the last small gap is not covered
+}
+
+}  // namespace
+}  // namespace glint
