@@ -1,0 +1,7 @@
+# glint: the command-line program (fit, eval, check, example; later render and serve).
+add_executable(glint
+  main.cpp
+  args.cpp
+  commands.cpp
+)
+target_link_libraries(glint PRIVATE glint_protocol glint_core nlohmann_json::nlohmann_json glint_warnings)

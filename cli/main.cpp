@@ -1,0 +1,49 @@
+// glint: the command-line entry point. Subcommands live in commands.cpp.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: glint <command> [options]
+
+commands:
+  fit --points STROKE.json [--controls N] [--samples M] [--solver S] [--open]
+      [--arc A0,A1 --doc DOC.json --config K]
+        fit a polar curve to a stroke (JSON array of [x, y] in sketching-plane coordinates);
+        with --arc, re-fit only that arc (radians, counter-clockwise) of configuration K
+  eval DOC.json --normal x,y,z --tangent x,y,z --light x,y,z --view x,y,z
+        the reference evaluator's highlight, shaded colour, blend weights and plane coordinates
+  check DOC.json...
+        validate documents; every problem is printed with its JSON pointer
+  example NAME | --list
+        print the recipe of a built-in example (the files in examples/)
+
+exit status: 0 ok, 1 invalid input (document or stroke), 2 bad command line or unreadable file
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
+    (args.empty() ? std::cerr : std::cout) << kUsage;
+    return args.empty() ? 2 : 0;
+  }
+  const std::string command = args[0];
+  args.erase(args.begin());
+  try {
+    if (command == "fit") return glint::cli::runFit(args);
+    if (command == "eval") return glint::cli::runEval(args);
+    if (command == "check") return glint::cli::runCheck(args);
+    if (command == "example") return glint::cli::runExample(args);
+  } catch (const std::exception& e) {
+    // No path is meant to throw; if one does (out of memory), say so in one line.
+    std::cerr << "glint: " << command << ": internal error: " << e.what() << "\n";
+    return 3;
+  }
+  std::cerr << "glint: unknown command '" << command << "'\n" << kUsage;
+  return 2;
+}
