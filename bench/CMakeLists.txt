@@ -1,0 +1,40 @@
+# Benchmarks: they produce the measured numbers in docs/performance.md. They are not tests (times
+# on a shared machine are noisy); the smoke test below only checks that the harness still runs.
+#
+# fit_bench is a small harness of its own rather than a Google Benchmark binary: what it reports
+# (error against the true shape, medians of Ceres' own solve time, targets met or not, the SVG)
+# does not fit Google Benchmark's one-time-per-row model.
+add_executable(fit_bench fit_bench.cpp)
+# Ceres only to say which sparse backend SPARSE_NORMAL_CHOLESKY really runs on (fit.cpp falls
+# back to DENSE_QR without one).
+target_link_libraries(fit_bench PRIVATE glint_core Ceres::ceres glint_warnings)
+file(RELATIVE_PATH glint_bench_build_dir "${PROJECT_SOURCE_DIR}" "${PROJECT_BINARY_DIR}")
+if(glint_bench_build_dir STREQUAL "" OR glint_bench_build_dir MATCHES "^\\.\\.")
+  set(glint_bench_build_dir "${PROJECT_BINARY_DIR}")
+endif()
+set(glint_bench_command "cmake --build ${glint_bench_build_dir} --target bench-core")
+target_compile_definitions(fit_bench PRIVATE
+  GLINT_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  GLINT_CERES_VERSION="${Ceres_VERSION}")
+
+# Runs the full core benchmark (about 30 s on 2 cores) and rewrites its section of
+# docs/performance.md and docs/fit-accuracy-time.svg.
+add_custom_target(bench-core
+  COMMAND fit_bench
+          --markdown "${PROJECT_SOURCE_DIR}/docs/performance.md"
+          --svg "${PROJECT_SOURCE_DIR}/docs/fit-accuracy-time.svg"
+          --command "${glint_bench_command}"
+  DEPENDS fit_bench
+  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+  USES_TERMINAL
+  COMMENT "Core benchmark: fitting and the reference evaluator -> docs/performance.md")
+
+if(GLINT_BUILD_TESTS)
+  # One repetition of a few cells, written into the build tree: the harness and its document
+  # writer keep working. No timing assertion.
+  add_test(NAME fit_bench_smoke
+           COMMAND fit_bench --quick
+                   --markdown "${CMAKE_CURRENT_BINARY_DIR}/smoke/performance.md"
+                   --svg "${CMAKE_CURRENT_BINARY_DIR}/smoke/fit-accuracy-time.svg")
+  set_tests_properties(fit_bench_smoke PROPERTIES LABELS core)
+endif()
