@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Configures and builds Glint. Usage: scripts/build.sh [BUILD_DIR] [extra cmake args...]
+# Two jobs: the project's machines have 2 cores and Ceres-heavy units need the memory.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+dir="${1:-$root/build}"
+shift || true
+cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+cmake --build "$dir" -j "${GLINT_JOBS:-2}"

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs what Glint needs on Debian 12, and nothing when it is all there (idempotent).
+# Runs as root (or through sudo). Used by run.sh, test.sh and docker/Dockerfile alike.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  cmake ninja-build g++ pkg-config python3 clang-format
+  # core: model and fitting
+  libglm-dev libceres-dev nlohmann-json3-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # renderer and server (headless EGL, images, frames, REST, WebSocket, storage)
+  libegl-dev libgles-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+  libopenimageio-dev libwebp-dev libcpp-httplib-dev libboost-dev libsqlite3-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+  -o DPkg::Lock::Timeout=600 "${missing[@]}"

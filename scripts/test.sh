@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs every test: the full suite in a RelWithDebInfo build,
+# then the core tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+"$root/scripts/install-deps.sh"
+
+echo "== build (RelWithDebInfo)"
+"$root/scripts/build.sh" "$root/build"
+echo "== ctest (all labels)"
+ctest --test-dir "$root/build" --output-on-failure -j 2
+
+echo "== build (ASan + UBSan, core tests)"
+"$root/scripts/build.sh" "$root/build-asan" -DGLINT_SANITIZE=ON -DGLINT_BUILD_BENCH=OFF
+echo "== ctest -L core under sanitizers"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 -L core
