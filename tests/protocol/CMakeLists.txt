@@ -4,6 +4,7 @@ glint_add_gtest(protocol_tests core
   codec_test.cpp
   roundtrip_test.cpp
   docs_examples_test.cpp
+  document_file_test.cpp
 )
 target_link_libraries(protocol_tests PRIVATE glint_protocol)
 # docs_examples_test reads docs/protocol.md from the source tree.

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "glint/protocol/codec.h"
+#include "glint/protocol/document_file.h"
 #include "protocol_test_util.h"
 
 namespace glint::protocol {
@@ -53,7 +54,7 @@ std::vector<Example> examples(const std::string& markdown) {
       if (line == "```") inOtherFence = false;
     } else if (line.rfind("```", 0) == 0) {
       const std::string info = line.substr(3);
-      if (info == "json op" || info == "json document") {
+      if (info == "json op" || info == "json document" || info == "json recipe") {
         out.push_back({info.substr(5), number, ""});
         open = &out.back();
       } else {
@@ -69,6 +70,7 @@ TEST(DocsExamples, EveryExampleDecodes) {
   const std::vector<Example> found = examples(readDoc());
   ASSERT_FALSE(found.empty());
   std::size_t documents = 0;
+  std::size_t recipes = 0;
   std::set<std::string> kinds;
   for (const Example& e : found) {
     SCOPED_TRACE("docs/protocol.md:" + std::to_string(e.line) + " (```json " + e.tag + ")");
@@ -78,6 +80,10 @@ TEST(DocsExamples, EveryExampleDecodes) {
       ++documents;
       Result<Document> doc = decodeDocument(parsed.value());
       EXPECT_TRUE(doc.ok()) << test::show(test::problemsOf(doc));
+    } else if (e.tag == "recipe") {
+      ++recipes;
+      Result<Document> doc = decodeDocumentFile(parsed.value());  // decodes and applies the ops
+      EXPECT_TRUE(doc.ok()) << test::show(test::problemsOf(doc));
     } else {
       Result<Op> op = decodeOp(parsed.value());
       EXPECT_TRUE(op.ok()) << test::show(test::problemsOf(op));
@@ -85,6 +91,7 @@ TEST(DocsExamples, EveryExampleDecodes) {
     }
   }
   EXPECT_GE(documents, 1u) << "no ```json document example";
+  EXPECT_GE(recipes, 1u) << "no ```json recipe example";
 
   std::vector<std::string> missing;
   const auto check = [&]<std::size_t... I>(std::index_sequence<I...>) {
