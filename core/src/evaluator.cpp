@@ -39,7 +39,7 @@ HorizontalWrap layerWrap(Parameterisation p) {
   return p == Parameterisation::Polar ? HorizontalWrap::Repeat : HorizontalWrap::Clamp;
 }
 
-HighlightEvaluator::HighlightEvaluator(const Highlight& highlight)
+HighlightEvaluator::HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options)
     : highlight_(&highlight),
       blender_(keysOf(highlight)),
       uniformAngles_(anglesAreUniform(highlight.angles)) {
@@ -58,6 +58,19 @@ HighlightEvaluator::HighlightEvaluator(const Highlight& highlight)
     if (p.intensityUniform) p.intensity = c.intensity.texels()[0];
     plans_.push_back(p);
   }
+  if (consistent_ && options.curveLutSize > 0) {
+    lutSize_ = options.curveLutSize;
+    const bool uniform = anglesAreUniform(highlight.angles);
+    const int n = static_cast<int>(highlight.angles.size());
+    for (const Configuration& c : highlight.configs)
+      for (int j = 0; j < lutSize_; ++j) {
+        const CurveSegment seg = locateSegment(highlight.angles, kTwoPi * j / lutSize_, uniform);
+        const ControlPoint& p0 = c.points[seg.index];
+        const ControlPoint& p1 = c.points[(seg.index + 1) % n];
+        lut_.push_back(hermiteSegment(p0.radius, p0.tangentRight, p1.radius, p1.tangentLeft, seg.t,
+                                      seg.length));
+      }
+  }
 }
 
 void HighlightEvaluator::shadeOnPlane(HighlightSample& out, bool withPickInfo) const {
@@ -66,22 +79,39 @@ void HighlightEvaluator::shadeOnPlane(HighlightSample& out, bool withPickInfo) c
   const int configs = out.weights.count;
   if (!consistent_ || n == 0 || configs == 0) return;
 
-  // Blend the two control points of this segment per configuration (the curve is linear in them).
-  const CurveSegment seg = locateSegment(h.angles, out.plane.theta, uniformAngles_);
-  const int i1 = (seg.index + 1) % n;
-  double rho0 = 0, tr0 = 0, rho1 = 0, tl1 = 0;
-  for (int k = 0; k < configs; ++k) {
-    const double w = out.weights[k];
-    if (w == 0) continue;
-    const ControlPoint& p0 = h.configs[k].points[seg.index];
-    const ControlPoint& p1 = h.configs[k].points[i1];
-    rho0 += w * p0.radius;
-    tr0 += w * p0.tangentRight;
-    rho1 += w * p1.radius;
-    tl1 += w * p1.tangentLeft;
+  double d;
+  if (lutSize_ > 0) {
+    // Linear interpolation between the LUT's samples, blended per configuration.
+    const double x = out.plane.theta / kTwoPi * lutSize_;
+    const int j0 = std::min(static_cast<int>(x), lutSize_ - 1);
+    const double f = x - j0;
+    const int j1 = j0 + 1 == lutSize_ ? 0 : j0 + 1;
+    double blended = 0;
+    for (int k = 0; k < configs; ++k) {
+      const double w = out.weights[k];
+      if (w == 0) continue;
+      const double* row = lut_.data() + static_cast<std::size_t>(k) * lutSize_;
+      blended += w * (row[j0] + (row[j1] - row[j0]) * f);
+    }
+    d = std::max(blended, kMinCurveRadius);
+  } else {
+    // Blend the two control points of this segment per configuration (the curve is linear in
+    // them).
+    const CurveSegment seg = locateSegment(h.angles, out.plane.theta, uniformAngles_);
+    const int i1 = (seg.index + 1) % n;
+    double rho0 = 0, tr0 = 0, rho1 = 0, tl1 = 0;
+    for (int k = 0; k < configs; ++k) {
+      const double w = out.weights[k];
+      if (w == 0) continue;
+      const ControlPoint& p0 = h.configs[k].points[seg.index];
+      const ControlPoint& p1 = h.configs[k].points[i1];
+      rho0 += w * p0.radius;
+      tr0 += w * p0.tangentRight;
+      rho1 += w * p1.radius;
+      tl1 += w * p1.tangentLeft;
+    }
+    d = std::max(hermiteSegment(rho0, tr0, rho1, tl1, seg.t, seg.length), kMinCurveRadius);
   }
-  const double d =
-      std::max(hermiteSegment(rho0, tr0, rho1, tl1, seg.t, seg.length), kMinCurveRadius);
   out.curveRadius = d;
   out.s = out.plane.radius / d;
   if (!(out.s < 1.0) || out.fade <= 0) return;

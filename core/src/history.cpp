@@ -11,26 +11,23 @@ Result<AppliedOp> History::apply(Document& doc, const Op& op, const FitOptions& 
   return applied;
 }
 
-bool History::undo(Document& doc) {
-  if (done_.empty()) return false;
-  LoggedOp last = std::move(done_.back());
-  done_.pop_back();
-  // The inverse was valid for exactly this state, so applying it cannot fail.
+bool History::replayLast(Document& doc, std::vector<LoggedOp>& from, std::vector<LoggedOp>& to) {
+  if (from.empty()) return false;
+  LoggedOp last = std::move(from.back());
+  from.pop_back();
+  // The recorded inverse was made for exactly this state, so applying it cannot fail; a redo
+  // applies the inverse of the undo, so a sketch-fit is restored, not re-run.
   Result<AppliedOp> applied = applyOp(doc, last.inverse);
   if (!applied) return false;
-  undone_.push_back({last.op, applied->inverse, doc.version});
+  to.push_back({std::move(last.op), std::move(applied->inverse), doc.version});
   return true;
 }
 
+bool History::undo(Document& doc) {
+  return replayLast(doc, done_, undone_);
+}
 bool History::redo(Document& doc) {
-  if (undone_.empty()) return false;
-  LoggedOp next = std::move(undone_.back());
-  undone_.pop_back();
-  // Re-apply by the recorded redo (the inverse of the inverse): a sketch-fit is not re-run.
-  Result<AppliedOp> applied = applyOp(doc, next.inverse);
-  if (!applied) return false;
-  done_.push_back({next.op, applied->inverse, doc.version});
-  return true;
+  return replayLast(doc, undone_, done_);
 }
 
 }  // namespace glint

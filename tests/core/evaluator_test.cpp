@@ -267,3 +267,34 @@ TEST(Memory, ReportsWhatTheGpuHolds) {
 
 }  // namespace
 }  // namespace glint
+
+namespace glint {
+namespace {
+
+TEST(EvaluatorLut, ConvergesToTheExactCurveAsKGrows) {
+  auto doc = buildRecipe(*exampleRecipe("fig7-trefoil")).value();
+  const HighlightEvaluator exact(doc.highlight);
+  double previous = 1e9;
+  for (int k : {16, 64, 256, 1024}) {
+    const HighlightEvaluator lut(doc.highlight, EvaluatorOptions{k});
+    ASSERT_EQ(lut.curveLutSize(), k);
+    ASSERT_EQ(lut.curveLut().size(), static_cast<std::size_t>(3 * k));
+    double worst = 0;
+    for (int i = 0; i < 720; ++i) {
+      const double theta = kTwoPi * (i + 0.5) / 720;
+      const Vec2 p(0.05 * std::cos(theta), 0.05 * std::sin(theta));
+      const Vec3 light = glm::normalize(Vec3(0.3, 0.5, 1.0));
+      worst = std::max(worst, std::abs(exact.sampleOnPlane(light, p).curveRadius -
+                                       lut.sampleOnPlane(light, p).curveRadius));
+    }
+    EXPECT_LT(worst, previous) << "K = " << k;
+    previous = worst;
+  }
+  EXPECT_LT(previous, 1e-4);
+  // At a sample angle the LUT holds the Hermite's value exactly.
+  const HighlightEvaluator lut(doc.highlight, EvaluatorOptions{60});
+  EXPECT_NEAR(lut.curveLut()[5], doc.highlight.configs[0].points[5].radius, 1e-12);
+}
+
+}  // namespace
+}  // namespace glint

@@ -61,6 +61,11 @@ class KeyBlender {
   BlendWeights weights(Vec3 localLight) const;
   /// The triangles of the triangulation (indices into the keys); empty unless Triangulated.
   const std::vector<std::array<int, 3>>& triangles() const { return triangles_; }
+  /// What the shaders need to reproduce the blend (renderer/src/gpu_data.cpp).
+  const std::vector<std::array<int, 2>>& hullEdges() const { return hullEdges_; }
+  const std::vector<Vec2>& projectedKeys() const { return projected_; }
+  /// Canonical mode: the local axis (0 T, 1 B, 2 N) of key k.
+  int canonicalAxis(int k) const { return canonicalAxisOfKey_[k]; }
 
  private:
   BlendWeights generalWeights(Vec3 localLight) const;

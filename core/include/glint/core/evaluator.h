@@ -59,9 +59,20 @@ struct HighlightSample {
 /// A highlight prepared for many evaluations: the blender (triangulation), the uniform-angle test
 /// and which layers are uniform are computed once. Holds a reference: the highlight must outlive
 /// the evaluator and stay unchanged while it is used.
+struct EvaluatorOptions {
+  /// 0: evaluate the Hermite exactly. K > 0: d_k(theta) from K uniform samples per configuration
+  /// with linear interpolation (the twin of the shaders' LUT variant, the accuracy knob).
+  int curveLutSize = 0;
+};
+
 class HighlightEvaluator {
  public:
-  explicit HighlightEvaluator(const Highlight& highlight);
+  explicit HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options = {});
+
+  /// The LUT: lutSize samples of each configuration's unclamped d, at theta_j = 2pi j / K,
+  /// configuration after configuration (empty without a LUT).
+  const std::vector<double>& curveLut() const { return lut_; }
+  int curveLutSize() const { return lutSize_; }
 
   /// Highlight colour only (the hot path: no pick info).
   Rgb highlight(const ShadingInputs& in) const;
@@ -91,6 +102,8 @@ class HighlightEvaluator {
   KeyBlender blender_;
   bool uniformAngles_ = true;
   std::vector<LayerPlan> plans_;
+  int lutSize_ = 0;
+  std::vector<double> lut_;
   /// The highlight's arrays agree in size (validated documents always do); when they do not,
   /// every evaluation returns no highlight instead of reading out of bounds.
   bool consistent_ = false;

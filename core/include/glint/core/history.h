@@ -29,6 +29,9 @@ class History {
   const std::vector<LoggedOp>& log() const { return done_; }
 
  private:
+  /// Pops the last entry of `from`, applies its inverse, pushes the result onto `to`.
+  static bool replayLast(Document& doc, std::vector<LoggedOp>& from, std::vector<LoggedOp>& to);
+
   std::vector<LoggedOp> done_;
   std::vector<LoggedOp> undone_;
 };
