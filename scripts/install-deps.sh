@@ -10,9 +10,10 @@ packages=(
   libglm-dev libceres-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
-  # renderer and server (headless EGL, images, frames, REST, WebSocket, storage)
+  # renderer and server (headless EGL, images, frames, REST, WebSocket, storage);
+  # openimageio-tools: idiff for golden images, and OpenImageIO's CMake config names its tools
   libegl-dev libgles-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
-  libopenimageio-dev libwebp-dev libcpp-httplib-dev libboost-dev libsqlite3-dev
+  libopenimageio-dev openimageio-tools libwebp-dev libtinyobjloader-dev libcpp-httplib-dev libboost-dev libsqlite3-dev
 )
 
 missing=()

@@ -9,4 +9,5 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(protocol)
+add_subdirectory(render)
 add_subdirectory(cli)

@@ -1,0 +1,46 @@
+// A headless OpenGL 4.5 core context through EGL, without an X server.
+//
+// Display selection: EGL_EXT_platform_device first (on a machine with an NVIDIA GPU that is the
+// GPU; here it lists Mesa's software device), then EGL_PLATFORM_SURFACELESS_MESA (Mesa's
+// llvmpipe). Plain eglGetDisplay(EGL_DEFAULT_DISPLAY) fails here without EGL_PLATFORM set.
+// Rendering goes into framebuffer objects; the context has no surface.
+//
+// A context is current on the thread that created it and must only be used there (the renderer
+// runs one render thread and queues work to it).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "glint/core/result.h"
+
+namespace glint::renderer {
+
+struct GlInfo {
+  std::string vendor;     ///< GL_VENDOR
+  std::string renderer;   ///< GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
+  std::string version;    ///< GL_VERSION
+  std::string platform;   ///< "device" or "surfaceless"
+  bool software = false;  ///< llvmpipe / softpipe
+};
+
+class GlContext {
+ public:
+  /// Creates and makes current a 4.5 core context (3.3 core as a fallback).
+  static Result<std::unique_ptr<GlContext>> create();
+  ~GlContext();
+  GlContext(const GlContext&) = delete;
+  GlContext& operator=(const GlContext&) = delete;
+
+  const GlInfo& info() const { return info_; }
+  /// Makes the context current on the calling thread (after a move to the render thread).
+  bool makeCurrent();
+
+ private:
+  GlContext() = default;
+  void* display_ = nullptr;
+  void* context_ = nullptr;
+  GlInfo info_;
+};
+
+}  // namespace glint::renderer

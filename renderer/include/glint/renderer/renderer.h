@@ -1,0 +1,93 @@
+// The renderer: draws a document with the shader variant for its features (feature_set.h), into
+// framebuffer objects of a headless EGL context, and reads the pixels back.
+//
+// A Renderer owns its GL context and must be used from the thread that created it (the server
+// runs it on one render thread behind a queue). GL handles stay in the implementation; this
+// header holds no GL type.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "glint/core/document.h"
+#include "glint/core/result.h"
+#include "glint/renderer/feature_set.h"
+#include "glint/renderer/gl_context.h"
+
+namespace glint::renderer {
+
+struct RenderRequest {
+  ViewCode view = ViewCode::Model;
+  CurveCode curve = CurveCode::Exact;
+  int lutSize = 256;  ///< K, for CurveCode::Lut
+  int width = 512;
+  int height = 512;
+  std::optional<Camera> camera;  ///< default: the document's camera
+  /// Replaces the document's lights by one light from this world direction (with the colour of
+  /// the document's first light), as a client dragging the light does.
+  std::optional<Vec3> light;
+  /// Plane view: the light in the local frame (T, B, N) that chooses the blend.
+  Vec3 localLight{0, 0, 1};
+  /// Plane view: the half-width of the square shown, in plane units (1 = the unit disk fills it).
+  double planeExtent = 1.0;
+  /// true: 8-bit sRGB-encoded RGBA (frames); false: linear float RGBA (tests, EXR).
+  bool srgb8 = true;
+};
+
+struct Frame {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgba8;  ///< srgb8: row 0 = top
+  std::vector<float> rgbaF;         ///< !srgb8: linear, row 0 = top
+};
+
+/// Per-pixel surface data (ViewCode::GBuffer): world normal (as interpolated), tangent, unit view
+/// direction, position; alpha 1 where the mesh covers the pixel, 0 elsewhere. Row 0 = top.
+struct GBuffer {
+  int width = 0;
+  int height = 0;
+  std::vector<float> normal, tangent, view, position;  // RGBA float each
+};
+
+/// What has been sent to the GPU since creation (a test checks only changes are uploaded).
+struct UploadCounters {
+  int curve = 0;        ///< control-point texture uploads
+  int lut = 0;          ///< LUT uploads
+  int layerSlices = 0;  ///< layer texture-array slices uploaded
+  int meshes = 0;       ///< vertex buffers built
+};
+
+class Renderer {
+ public:
+  static Result<std::unique_ptr<Renderer>> create();
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  const GlInfo& info() const;
+
+  /// Makes `doc` the document drawn from now on, uploading only what differs from the last one.
+  Result<bool> setDocument(const Document& doc);
+  Result<Frame> render(const RenderRequest& request);
+  Result<GBuffer> renderGBuffer(const RenderRequest& request);
+
+  /// Compiles (or finds in the cache) the program of a feature set; the error names the shader
+  /// file and line. Exposed so tests can build every variant.
+  Result<bool> prepareProgram(const FeatureSet& features);
+  std::size_t programCount() const;
+  const UploadCounters& uploads() const;
+
+  struct Impl;
+
+ private:
+  explicit Renderer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The world-from-clip transform's inverse pieces, shared with the CPU (picking, tests): the
+/// camera's eye position for an orbit camera (yaw about +Y, pitch up, looking at the origin).
+Vec3 orbitEye(const Camera& camera);
+
+}  // namespace glint::renderer

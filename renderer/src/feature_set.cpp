@@ -1,0 +1,134 @@
+#include "glint/renderer/feature_set.h"
+
+#include <sstream>
+
+#include "glint/core/blend.h"
+#include "glint/core/polar_curve.h"
+
+namespace glint::renderer {
+
+namespace {
+
+const char* viewName(ViewCode v) {
+  switch (v) {
+    case ViewCode::Model:
+      return "model";
+    case ViewCode::Plane:
+      return "plane";
+    case ViewCode::GBuffer:
+      return "gbuffer";
+    case ViewCode::Baseline:
+      return "baseline";
+  }
+  return "?";
+}
+
+const char* blendName(BlendCode b) {
+  switch (b) {
+    case BlendCode::Single:
+      return "single";
+    case BlendCode::Canonical:
+      return "canonical";
+    case BlendCode::General:
+      return "general";
+  }
+  return "?";
+}
+
+}  // namespace
+
+FeatureSet featuresOf(const Document& doc, const RenderKnobs& knobs) {
+  const Highlight& h = doc.highlight;
+  FeatureSet f;
+  f.view = knobs.view;
+  f.curve = knobs.curve;
+  f.configCount = static_cast<int>(h.configs.size());
+  std::vector<Vec3> keys;
+  for (std::size_t k = 0; k < h.configs.size(); ++k) {
+    const Configuration& c = h.configs[k];
+    keys.push_back(c.key);
+    if (c.parameterisation == Parameterisation::Cartesian) f.cartesianMask |= 1u << k;
+    f.colorTextured = f.colorTextured || !c.color.isUniform();
+    f.intensityTextured = f.intensityTextured || !c.intensity.isUniform();
+  }
+  switch (KeyBlender(keys).mode()) {
+    case BlendMode::Single:
+      f.blend = BlendCode::Single;
+      break;
+    case BlendMode::Canonical:
+      f.blend = BlendCode::Canonical;
+      break;
+    case BlendMode::Arc:
+    case BlendMode::Triangulated:
+      f.blend = BlendCode::General;
+      break;
+  }
+  f.diffuse = doc.scene.diffuse != Rgb(0);
+  f.lightCount = static_cast<int>(doc.scene.lights.size());
+  f.uniformAngles = anglesAreUniform(h.angles);
+  return canonical(f);
+}
+
+FeatureSet canonical(FeatureSet f) {
+  if (f.view == ViewCode::GBuffer || f.view == ViewCode::Baseline) {
+    // No highlight at all: every highlight feature is irrelevant.
+    const ViewCode view = f.view;
+    const int lights = f.lightCount;
+    f = FeatureSet{};
+    f.view = view;
+    f.lightCount = view == ViewCode::Baseline ? lights : 1;
+    return f;
+  }
+  if (f.view == ViewCode::Plane) {
+    f.diffuse = false;
+    f.lightCount = 1;
+  }
+  if (f.blend == BlendCode::Single) f.configCount = 1;
+  const std::uint32_t all = f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1;
+  f.cartesianMask &= all;
+  return f;
+}
+
+bool isValid(const FeatureSet& f) {
+  if (f.configCount < 1 || f.configCount > kMaxConfigurations) return false;
+  if (f.blend == BlendCode::Single && f.configCount != 1) return false;
+  if (f.blend == BlendCode::Canonical && f.configCount != 3) return false;
+  if (f.blend == BlendCode::General && f.configCount < 2) return false;
+  if (f.lightCount < 1 || f.lightCount > kMaxLights) return false;
+  if ((f.cartesianMask >> f.configCount) != 0) return false;
+  return canonical(f) == f;
+}
+
+std::string cacheKey(const FeatureSet& f) {
+  std::ostringstream s;
+  s << viewName(f.view) << '/' << blendName(f.blend) << '/'
+    << (f.curve == CurveCode::Exact ? "exact" : "lut") << "/c" << f.configCount << "/cart"
+    << f.cartesianMask << "/ct" << f.colorTextured << "/it" << f.intensityTextured << "/d"
+    << f.diffuse << "/l" << f.lightCount << "/u" << f.uniformAngles;
+  return s.str();
+}
+
+std::string shaderDefines(const FeatureSet& f) {
+  std::ostringstream s;
+  s << "#define GLINT_VIEW_MODEL " << (f.view == ViewCode::Model) << "\n"
+    << "#define GLINT_VIEW_PLANE " << (f.view == ViewCode::Plane) << "\n"
+    << "#define GLINT_VIEW_GBUFFER " << (f.view == ViewCode::GBuffer) << "\n"
+    << "#define GLINT_VIEW_BASELINE " << (f.view == ViewCode::Baseline) << "\n"
+    << "#define GLINT_BLEND_SINGLE " << (f.blend == BlendCode::Single) << "\n"
+    << "#define GLINT_BLEND_CANONICAL " << (f.blend == BlendCode::Canonical) << "\n"
+    << "#define GLINT_BLEND_GENERAL " << (f.blend == BlendCode::General) << "\n"
+    << "#define GLINT_CURVE_LUT " << (f.curve == CurveCode::Lut) << "\n"
+    << "#define GLINT_CONFIGS " << f.configCount << "\n"
+    << "#define GLINT_CARTESIAN_MASK " << f.cartesianMask << "u\n"
+    << "#define GLINT_ANY_CARTESIAN " << (f.cartesianMask != 0) << "\n"
+    << "#define GLINT_ANY_POLAR "
+    << (f.cartesianMask != ((f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1))) << "\n"
+    << "#define GLINT_COLOR_TEXTURED " << f.colorTextured << "\n"
+    << "#define GLINT_INTENSITY_TEXTURED " << f.intensityTextured << "\n"
+    << "#define GLINT_DIFFUSE " << f.diffuse << "\n"
+    << "#define GLINT_LIGHTS " << f.lightCount << "\n"
+    << "#define GLINT_UNIFORM_ANGLES " << f.uniformAngles << "\n";
+  return s.str();
+}
+
+}  // namespace glint::renderer

@@ -1,0 +1,72 @@
+#include "glint/renderer/gpu_data.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "glint/core/blend.h"
+#include "glint/core/evaluator.h"
+
+namespace glint::renderer {
+
+GpuHighlight packHighlight(const Highlight& h, int lutSize) {
+  GpuHighlight g;
+  g.pointCount = static_cast<int>(h.angles.size());
+  g.configCount = static_cast<int>(h.configs.size());
+  g.layerSize = h.layerSize;
+  g.curveTexels.reserve(static_cast<std::size_t>(g.pointCount) * (g.configCount + 1) * 3);
+  for (const Configuration& c : h.configs)
+    for (const ControlPoint& p : c.points)
+      g.curveTexels.insert(g.curveTexels.end(),
+                           {static_cast<float>(p.radius), static_cast<float>(p.tangentLeft),
+                            static_cast<float>(p.tangentRight)});
+  for (double a : h.angles)
+    g.curveTexels.insert(g.curveTexels.end(), {static_cast<float>(a), 0.f, 0.f});
+
+  g.maxCurveRadius = static_cast<float>(kMinCurveRadius);
+  for (const Configuration& c : h.configs)
+    for (int i = 0; i < g.pointCount; ++i) {
+      const int next = (i + 1) % g.pointCount;
+      const double h0 =
+          next > i ? h.angles[next] - h.angles[i] : h.angles[0] + kTwoPi - h.angles[i];
+      const ControlPoint& p0 = c.points[i];
+      const ControlPoint& p1 = c.points[next];
+      const double bound = std::max({p0.radius, p0.radius + h0 * p0.tangentRight / 3,
+                                     p1.radius - h0 * p1.tangentLeft / 3, p1.radius});
+      // Rounded up to the next float so the float comparison in the shader stays conservative.
+      g.maxCurveRadius =
+          std::max(g.maxCurveRadius, std::nextafter(static_cast<float>(bound), 1e30f));
+    }
+  if (lutSize > 0) {
+    // The same samples as the CPU twin (HighlightEvaluator with a LUT), rounded to float.
+    const HighlightEvaluator twin(h, EvaluatorOptions{lutSize});
+    g.lutSize = lutSize;
+    g.lutTexels.assign(twin.curveLut().begin(), twin.curveLut().end());
+  }
+
+  const std::size_t slice = static_cast<std::size_t>(h.layerSize) * h.layerSize;
+  g.layerTexels.reserve(slice * 4 * h.configs.size());
+  for (const Configuration& c : h.configs) {
+    const auto color = c.color.texels();
+    const auto intensity = c.intensity.texels();
+    for (std::size_t i = 0; i < slice; ++i)
+      g.layerTexels.insert(g.layerTexels.end(), {color[i].x, color[i].y, color[i].z, intensity[i]});
+    g.constantLayers.push_back(
+        {color.empty() ? glm::vec3(0) : color[0], intensity.empty() ? 0.f : intensity[0]});
+  }
+
+  std::vector<Vec3> keys;
+  for (const Configuration& c : h.configs) keys.push_back(c.key);
+  const KeyBlender blender(keys);
+  if (blender.mode() == BlendMode::Canonical)
+    for (int k = 0; k < 3; ++k) g.canonicalAxis[k] = blender.canonicalAxis(k);
+  for (Vec2 p : blender.projectedKeys()) g.keyProjected.push_back(glm::vec2(p));
+  g.triangles = blender.triangles();
+  g.hullEdges = blender.hullEdges();
+  return g;
+}
+
+std::size_t layerSliceFloats(const GpuHighlight& g) {
+  return static_cast<std::size_t>(g.layerSize) * g.layerSize * 4;
+}
+
+}  // namespace glint::renderer

@@ -1,0 +1,489 @@
+#include "glint/renderer/renderer.h"
+
+#include <cmath>
+#include <map>
+#include <string>
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <glm/mat4x4.hpp>
+
+#include "glint/core/blend.h"
+#include "glint/renderer/gpu_data.h"
+#include "glint/renderer/mesh.h"
+#include "shader_sources.h"
+
+namespace glint::renderer {
+
+namespace {
+
+constexpr int kMaxFrameSide = 8192;
+
+struct GpuMesh {
+  GLuint vao = 0, vbo = 0, ibo = 0;
+  GLsizei indexCount = 0;
+};
+
+struct Target {
+  int width = 0, height = 0;
+  bool srgb8 = true;
+  int colorAttachments = 1;
+  GLuint fbo = 0, depth = 0;
+  GLuint color[4] = {0, 0, 0, 0};
+};
+
+std::string shaderLog(GLuint shader) {
+  GLint length = 0;
+  glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+  std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
+  glGetShaderInfoLog(shader, length, nullptr, log.data());
+  return log;
+}
+
+// Compiles one stage: version, the variant's defines, then the file with #line so that compiler
+// messages name the file's own line numbers (source-string 1).
+Result<GLuint> compile(GLenum stage, const char* path, const std::string& defines) {
+  const std::string_view text = shaderText(path);
+  if (text.empty()) return Problem{"", std::string("shader not embedded: ") + path};
+  const std::string source = "#version 330 core\n" + defines + "#line 1 1\n" + std::string(text);
+  GLuint shader = glCreateShader(stage);
+  const char* src = source.c_str();
+  glShaderSource(shader, 1, &src, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    std::string log = shaderLog(shader);
+    glDeleteShader(shader);
+    return Problem{"", std::string(path) + " (source 1 = this file): " + log};
+  }
+  return shader;
+}
+
+void uniform1i(GLuint p, const char* name, int v) {
+  glUniform1i(glGetUniformLocation(p, name), v);
+}
+void uniform1f(GLuint p, const char* name, double v) {
+  glUniform1f(glGetUniformLocation(p, name), static_cast<float>(v));
+}
+void uniform3f(GLuint p, const char* name, Vec3 v) {
+  glUniform3f(glGetUniformLocation(p, name), static_cast<float>(v.x), static_cast<float>(v.y),
+              static_cast<float>(v.z));
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  std::unique_ptr<GlContext> context;
+  std::map<std::string, GLuint> programs;
+  std::map<std::string, GpuMesh> meshes;
+  UploadCounters uploads;
+  Document doc;
+  bool haveDocument = false;
+  GpuHighlight packed;  // what the GPU holds now
+  int packedLut = 0;
+  GLuint curveTexture = 0, lutTexture = 0, layerTexture = 0;
+  GLuint polarSampler = 0, cartesianSampler = 0;
+  GLuint emptyVao = 0;
+  Target target;
+
+  ~Impl() {
+    if (!context) return;
+    context->makeCurrent();
+    for (auto& [key, p] : programs) glDeleteProgram(p);
+    for (auto& [name, m] : meshes) {
+      glDeleteVertexArrays(1, &m.vao);
+      glDeleteBuffers(1, &m.vbo);
+      glDeleteBuffers(1, &m.ibo);
+    }
+    GLuint textures[] = {curveTexture, lutTexture, layerTexture};
+    glDeleteTextures(3, textures);
+    GLuint samplers[] = {polarSampler, cartesianSampler};
+    glDeleteSamplers(2, samplers);
+    glDeleteVertexArrays(1, &emptyVao);
+    releaseTarget();
+  }
+
+  void releaseTarget() {
+    if (target.fbo) glDeleteFramebuffers(1, &target.fbo);
+    if (target.depth) glDeleteRenderbuffers(1, &target.depth);
+    glDeleteTextures(4, target.color);
+    target = Target{};
+  }
+
+  // One framebuffer, re-created when the size or format changes.
+  Result<bool> ensureTarget(int width, int height, bool srgb8, int attachments) {
+    if (target.fbo && target.width == width && target.height == height && target.srgb8 == srgb8 &&
+        target.colorAttachments == attachments)
+      return true;
+    releaseTarget();
+    target.width = width;
+    target.height = height;
+    target.srgb8 = srgb8;
+    target.colorAttachments = attachments;
+    glGenFramebuffers(1, &target.fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, target.fbo);
+    glGenTextures(attachments, target.color);
+    GLenum buffers[4];
+    for (int i = 0; i < attachments; ++i) {
+      glBindTexture(GL_TEXTURE_2D, target.color[i]);
+      glTexImage2D(GL_TEXTURE_2D, 0, srgb8 ? GL_RGBA8 : GL_RGBA32F, width, height, 0, GL_RGBA,
+                   srgb8 ? GL_UNSIGNED_BYTE : GL_FLOAT, nullptr);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D,
+                             target.color[i], 0);
+      buffers[i] = GL_COLOR_ATTACHMENT0 + i;
+    }
+    glDrawBuffers(attachments, buffers);
+    glGenRenderbuffers(1, &target.depth);
+    glBindRenderbuffer(GL_RENDERBUFFER, target.depth);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, target.depth);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      return Problem{"", "framebuffer incomplete"};
+    return true;
+  }
+
+  Result<GLuint> program(const FeatureSet& features) {
+    if (!isValid(features)) return Problem{"", "invalid feature set " + cacheKey(features)};
+    const std::string key = cacheKey(features);
+    if (auto it = programs.find(key); it != programs.end()) return it->second;
+    const std::string defines = shaderDefines(features);
+    const bool plane = features.view == ViewCode::Plane;
+    auto vs =
+        compile(GL_VERTEX_SHADER, plane ? "shaders/plane.vert" : "shaders/mesh.vert", defines);
+    if (!vs) return vs.problems();
+    auto fs = compile(GL_FRAGMENT_SHADER, "shaders/highlight.frag", defines);
+    if (!fs) {
+      glDeleteShader(vs.value());
+      return fs.problems();
+    }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, vs.value());
+    glAttachShader(p, fs.value());
+    glLinkProgram(p);
+    glDeleteShader(vs.value());
+    glDeleteShader(fs.value());
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+      GLint length = 0;
+      glGetProgramiv(p, GL_INFO_LOG_LENGTH, &length);
+      std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
+      glGetProgramInfoLog(p, length, nullptr, log.data());
+      glDeleteProgram(p);
+      return Problem{"", "linking " + key + ": " + log};
+    }
+    programs[key] = p;
+    return p;
+  }
+
+  Result<const GpuMesh*> mesh(const std::string& name) {
+    if (auto it = meshes.find(name); it != meshes.end()) return &it->second;
+    std::optional<Mesh> m = makeProceduralMesh(name);
+    if (!m) return Problem{"/scene/mesh", "unknown mesh '" + name + "'"};
+    // Interleaved position, normal, tangent.
+    std::vector<float> vertices;
+    vertices.reserve(m->positions.size() * 9);
+    for (std::size_t i = 0; i < m->positions.size(); ++i) {
+      for (const glm::vec3& v : {m->positions[i], m->normals[i], m->tangents[i]})
+        vertices.insert(vertices.end(), {v.x, v.y, v.z});
+    }
+    GpuMesh g;
+    glGenVertexArrays(1, &g.vao);
+    glBindVertexArray(g.vao);
+    glGenBuffers(1, &g.vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(float)),
+                 vertices.data(), GL_STATIC_DRAW);
+    glGenBuffers(1, &g.ibo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(m->indices.size() * sizeof(std::uint32_t)),
+                 m->indices.data(), GL_STATIC_DRAW);
+    for (GLuint a = 0; a < 3; ++a) {
+      glEnableVertexAttribArray(a);
+      glVertexAttribPointer(
+          a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float),
+          reinterpret_cast<const void*>(static_cast<std::uintptr_t>(a * 3 * sizeof(float))));
+    }
+    g.indexCount = static_cast<GLsizei>(m->indices.size());
+    glBindVertexArray(0);
+    ++uploads.meshes;
+    return &(meshes[name] = g);
+  }
+
+  // Uploads what differs from what the GPU holds: the curve texture, the LUT, layer slices.
+  void upload(const GpuHighlight& next, int lutSize) {
+    const bool curveChanged = next.curveTexels != packed.curveTexels ||
+                              next.pointCount != packed.pointCount ||
+                              next.configCount != packed.configCount;
+    if (curveChanged) {
+      glBindTexture(GL_TEXTURE_2D, curveTexture);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, next.pointCount, next.configCount + 1, 0, GL_RGB,
+                   GL_FLOAT, next.curveTexels.data());
+      ++uploads.curve;
+    }
+    if (lutSize > 0 &&
+        (curveChanged || lutSize != packedLut || next.lutTexels != packed.lutTexels)) {
+      glBindTexture(GL_TEXTURE_2D, lutTexture);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, next.lutSize, next.configCount, 0, GL_RED, GL_FLOAT,
+                   next.lutTexels.data());
+      ++uploads.lut;
+      packedLut = lutSize;
+    }
+    const std::size_t slice = layerSliceFloats(next);
+    const bool reshaped =
+        next.layerSize != packed.layerSize || next.configCount != packed.configCount;
+    glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
+    if (reshaped) {
+      glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA16F, next.layerSize, next.layerSize,
+                   next.configCount, 0, GL_RGBA, GL_FLOAT, nullptr);
+    }
+    for (int k = 0; k < next.configCount; ++k) {
+      const float* now = next.layerTexels.data() + slice * k;
+      const bool same =
+          !reshaped && std::equal(now, now + slice, packed.layerTexels.data() + slice * k);
+      if (same) continue;
+      glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, k, next.layerSize, next.layerSize, 1, GL_RGBA,
+                      GL_FLOAT, now);
+      ++uploads.layerSlices;
+    }
+    const std::vector<float> keepLut = packed.lutTexels;
+    packed = next;
+    if (lutSize == 0) packed.lutTexels = keepLut;
+  }
+
+  void setUniforms(GLuint p, const FeatureSet& f, const RenderRequest& r, const Camera& camera,
+                   const std::vector<DirectionalLight>& lights, const glm::mat4& clipFromWorld) {
+    glUseProgram(p);
+    glUniformMatrix4fv(glGetUniformLocation(p, "uClipFromWorld"), 1, GL_FALSE,
+                       glm::value_ptr(clipFromWorld));
+    uniform3f(p, "uEye", orbitEye(camera));
+    for (int i = 0; i < f.lightCount; ++i) {
+      const std::string idx = "[" + std::to_string(i) + "]";
+      uniform3f(p, ("uLightDirection" + idx).c_str(),
+                safeNormalize(lights[static_cast<std::size_t>(i)].direction, Vec3(0, 0, 1)));
+      uniform3f(p, ("uLightColor" + idx).c_str(), lights[static_cast<std::size_t>(i)].color);
+    }
+    uniform3f(p, "uDiffuse", doc.scene.diffuse);
+    uniform3f(p, "uBackground", doc.scene.background);
+    uniform1i(p, "uEncodeSrgb", r.srgb8 ? 1 : 0);
+    uniform1f(p, "uPlaneExtent", r.planeExtent);
+    uniform3f(p, "uLocalLight", r.localLight);
+    uniform1i(p, "uPointCount", packed.pointCount);
+    uniform1f(p, "uMaxCurveRadius", packed.maxCurveRadius);
+    uniform1i(p, "uLutSize", packed.lutSize);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, curveTexture);
+    uniform1i(p, "uCurve", 0);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, lutTexture);
+    uniform1i(p, "uCurveLut", 1);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
+    glBindSampler(2, polarSampler);
+    uniform1i(p, "uLayersPolar", 2);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
+    glBindSampler(3, cartesianSampler);
+    uniform1i(p, "uLayersCartesian", 3);
+    for (int k = 0; k < packed.configCount && k < f.configCount; ++k) {
+      const glm::vec4 c = packed.constantLayers[static_cast<std::size_t>(k)];
+      glUniform4f(glGetUniformLocation(p, ("uConstantLayer[" + std::to_string(k) + "]").c_str()),
+                  c.x, c.y, c.z, c.w);
+    }
+    for (int k = 0; k < 3; ++k)
+      uniform1i(p, ("uCanonicalAxis[" + std::to_string(k) + "]").c_str(), packed.canonicalAxis[k]);
+    if (f.blend == BlendCode::General) {
+      for (std::size_t k = 0; k < packed.keyProjected.size(); ++k)
+        glUniform2f(glGetUniformLocation(p, ("uKeyProjected[" + std::to_string(k) + "]").c_str()),
+                    packed.keyProjected[k].x, packed.keyProjected[k].y);
+      const int tris = std::min<int>(static_cast<int>(packed.triangles.size()), kMaxBlendTriangles);
+      const int edges =
+          std::min<int>(static_cast<int>(packed.hullEdges.size()), kMaxBlendTriangles);
+      uniform1i(p, "uTriangleCount", tris);
+      uniform1i(p, "uHullEdgeCount", edges);
+      for (int t = 0; t < tris; ++t) {
+        const auto& tri = packed.triangles[static_cast<std::size_t>(t)];
+        glUniform3i(glGetUniformLocation(p, ("uTriangles[" + std::to_string(t) + "]").c_str()),
+                    tri[0], tri[1], tri[2]);
+      }
+      for (int e = 0; e < edges; ++e) {
+        const auto& edge = packed.hullEdges[static_cast<std::size_t>(e)];
+        glUniform2i(glGetUniformLocation(p, ("uHullEdges[" + std::to_string(e) + "]").c_str()),
+                    edge[0], edge[1]);
+      }
+    }
+  }
+
+  // Draws one view into the current target.
+  Result<bool> draw(const RenderRequest& r, int attachments) {
+    if (!haveDocument) return Problem{"", "no document set"};
+    if (r.width < 1 || r.height < 1 || r.width > kMaxFrameSide || r.height > kMaxFrameSide)
+      return Problem{"/size", "must be between 1x1 and 8192x8192"};
+    if (r.curve == CurveCode::Lut && (r.lutSize < 4 || r.lutSize > 65536))
+      return Problem{"/lut", "must be between 4 and 65536 samples"};
+    const int lutSize = r.curve == CurveCode::Lut ? r.lutSize : 0;
+    if (lutSize > 0 && lutSize != packed.lutSize)
+      upload(packHighlight(doc.highlight, lutSize), lutSize);
+
+    std::vector<DirectionalLight> lights = doc.scene.lights;
+    if (r.light) lights = {DirectionalLight{*r.light, lights.empty() ? Rgb(1) : lights[0].color}};
+    Document shaded = doc;  // features follow the lights actually drawn
+    shaded.scene.lights = lights;
+    const FeatureSet f = featuresOf(shaded, RenderKnobs{r.view, r.curve});
+    auto p = program(f);
+    if (!p) return p.problems();
+
+    auto ok = ensureTarget(r.width, r.height, r.srgb8 && attachments == 1, attachments);
+    if (!ok) return ok.problems();
+    glBindFramebuffer(GL_FRAMEBUFFER, target.fbo);
+    glViewport(0, 0, r.width, r.height);
+    const Rgb bg = r.view == ViewCode::GBuffer ? Rgb(0) : doc.scene.background;
+    auto encode = [&](double c) {
+      c = std::clamp(c, 0.0, 1.0);
+      return r.srgb8 ? (c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055) : c;
+    };
+    glClearColor(static_cast<float>(encode(bg.r)), static_cast<float>(encode(bg.g)),
+                 static_cast<float>(encode(bg.b)), r.view == ViewCode::GBuffer ? 0.f : 1.f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+    const Camera camera = r.camera.value_or(doc.scene.camera);
+    const double aspect = static_cast<double>(r.width) / r.height;
+    glm::mat4 projection = glm::perspective(static_cast<float>(glm::radians(camera.fovY)),
+                                            static_cast<float>(aspect), 0.05f, 100.f);
+    // Y flipped so that glReadPixels' first row is the image's top row; that mirrors the
+    // winding, so the front faces are clockwise in window space.
+    projection = glm::scale(glm::mat4(1), glm::vec3(1, -1, 1)) * projection;
+    const glm::mat4 view =
+        glm::lookAt(glm::vec3(orbitEye(camera)), glm::vec3(0), glm::vec3(0, 1, 0));
+    setUniforms(p.value(), f, r, camera, lights, projection * view);
+
+    if (r.view == ViewCode::Plane) {
+      glDisable(GL_DEPTH_TEST);
+      glDisable(GL_CULL_FACE);
+      glBindVertexArray(emptyVao);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    } else {
+      auto m = mesh(doc.scene.mesh);
+      if (!m) return m.problems();
+      glEnable(GL_DEPTH_TEST);
+      glEnable(GL_CULL_FACE);
+      glCullFace(GL_BACK);
+      glFrontFace(GL_CW);
+      glBindVertexArray(m.value()->vao);
+      glDrawElements(GL_TRIANGLES, m.value()->indexCount, GL_UNSIGNED_INT, nullptr);
+    }
+    glBindVertexArray(0);
+    if (GLenum e = glGetError(); e != GL_NO_ERROR)
+      return Problem{"", "OpenGL error " + std::to_string(e) + " while drawing"};
+    return true;
+  }
+};
+
+Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Renderer::~Renderer() = default;
+
+Result<std::unique_ptr<Renderer>> Renderer::create() {
+  auto context = GlContext::create();
+  if (!context) return context.problems();
+  auto impl = std::make_unique<Impl>();
+  impl->context = std::move(context.value());
+  glGenTextures(1, &impl->curveTexture);
+  glGenTextures(1, &impl->lutTexture);
+  glGenTextures(1, &impl->layerTexture);
+  for (GLuint t : {impl->curveTexture, impl->lutTexture}) {
+    glBindTexture(GL_TEXTURE_2D, t);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  }
+  glBindTexture(GL_TEXTURE_2D_ARRAY, impl->layerTexture);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  // One texture, two addressing modes (layer.h): polar slices wrap their angle, Cartesian clamp.
+  glGenSamplers(1, &impl->polarSampler);
+  glGenSamplers(1, &impl->cartesianSampler);
+  for (GLuint s : {impl->polarSampler, impl->cartesianSampler}) {
+    glSamplerParameteri(s, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glSamplerParameteri(s, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glSamplerParameteri(s, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  }
+  glSamplerParameteri(impl->polarSampler, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glSamplerParameteri(impl->cartesianSampler, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glGenVertexArrays(1, &impl->emptyVao);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  return std::unique_ptr<Renderer>(new Renderer(std::move(impl)));
+}
+
+const GlInfo& Renderer::info() const {
+  return impl_->context->info();
+}
+std::size_t Renderer::programCount() const {
+  return impl_->programs.size();
+}
+const UploadCounters& Renderer::uploads() const {
+  return impl_->uploads;
+}
+
+Result<bool> Renderer::setDocument(const Document& doc) {
+  impl_->doc = doc;
+  impl_->haveDocument = true;
+  impl_->upload(packHighlight(doc.highlight, impl_->packedLut), impl_->packedLut);
+  return true;
+}
+
+Result<bool> Renderer::prepareProgram(const FeatureSet& features) {
+  auto p = impl_->program(features);
+  if (!p) return p.problems();
+  return true;
+}
+
+Result<Frame> Renderer::render(const RenderRequest& request) {
+  if (request.view == ViewCode::GBuffer) return Problem{"/view", "use renderGBuffer"};
+  auto drawn = impl_->draw(request, 1);
+  if (!drawn) return drawn.problems();
+  Frame f;
+  f.width = request.width;
+  f.height = request.height;
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  if (request.srgb8) {
+    f.rgba8.resize(static_cast<std::size_t>(f.width) * f.height * 4);
+    glReadPixels(0, 0, f.width, f.height, GL_RGBA, GL_UNSIGNED_BYTE, f.rgba8.data());
+  } else {
+    f.rgbaF.resize(static_cast<std::size_t>(f.width) * f.height * 4);
+    glReadPixels(0, 0, f.width, f.height, GL_RGBA, GL_FLOAT, f.rgbaF.data());
+  }
+  return f;
+}
+
+Result<GBuffer> Renderer::renderGBuffer(const RenderRequest& request) {
+  RenderRequest r = request;
+  r.view = ViewCode::GBuffer;
+  r.srgb8 = false;
+  auto drawn = impl_->draw(r, 4);
+  if (!drawn) return drawn.problems();
+  GBuffer g;
+  g.width = r.width;
+  g.height = r.height;
+  std::vector<float>* outs[] = {&g.normal, &g.tangent, &g.view, &g.position};
+  for (int i = 0; i < 4; ++i) {
+    outs[i]->resize(static_cast<std::size_t>(g.width) * g.height * 4);
+    glReadBuffer(GL_COLOR_ATTACHMENT0 + i);
+    glReadPixels(0, 0, g.width, g.height, GL_RGBA, GL_FLOAT, outs[i]->data());
+  }
+  return g;
+}
+
+Vec3 orbitEye(const Camera& camera) {
+  const double yaw = glm::radians(camera.yaw), pitch = glm::radians(camera.pitch);
+  return camera.distance *
+         Vec3(std::sin(yaw) * std::cos(pitch), std::sin(pitch), std::cos(yaw) * std::cos(pitch));
+}
+
+}  // namespace glint::renderer

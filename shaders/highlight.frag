@@ -1,0 +1,329 @@
+// The highlight, shaded: the GLSL twin of core's HighlightEvaluator (core/src/evaluator.cpp).
+// Every step names the core function it mirrors; docs/model.md has the math. Which code is
+// compiled is chosen by the GLINT_* defines of renderer/src/feature_set.cpp (shaderDefines):
+// one program per feature set, nothing a document does not use.
+
+const float kPi = 3.14159265358979323846;
+const float kTwoPi = 6.28318530717958647692;
+const float kMinCurveRadius = 1e-3;     // polar_curve.h
+const float kPlaneFrameEpsilon = 1e-5;  // frame.h
+const float kHorizonFadeWidth = 0.02;   // evaluator.h
+
+#if GLINT_VIEW_PLANE
+in vec2 vPlane;
+uniform vec3 uLocalLight;  // the light in the local frame (T, B, N): chooses the blend
+#else
+in vec3 vPosition;
+in vec3 vNormal;
+in vec3 vTangent;
+uniform vec3 uEye;
+#endif
+
+#if GLINT_VIEW_GBUFFER
+layout(location = 0) out vec4 outNormal;
+layout(location = 1) out vec4 outTangent;
+layout(location = 2) out vec4 outView;
+layout(location = 3) out vec4 outPosition;
+#else
+layout(location = 0) out vec4 outColor;
+#endif
+
+uniform vec3 uLightDirection[GLINT_LIGHTS];  // unit, towards the light
+uniform vec3 uLightColor[GLINT_LIGHTS];
+uniform vec3 uDiffuse;
+uniform vec3 uBackground;
+uniform bool uEncodeSrgb;  // write sRGB-encoded values (8-bit frames) or linear (float targets)
+
+// ---- curve data --------------------------------------------------------------------------------
+// uCurve: RGB32F, texel (i, k) = (rho_i, tangentLeft_i, tangentRight_i) of configuration k; row
+// GLINT_CONFIGS holds the angles (x) when they are not uniform.
+uniform sampler2D uCurve;
+uniform int uPointCount;
+uniform float uMaxCurveRadius;  // >= every d(theta): farther views are outside (gpu_data.h)
+#if GLINT_CURVE_LUT
+// uCurveLut: R32F, texel (j, k) = d_k(2 pi j / K), unclamped; linear interpolation between.
+uniform sampler2D uCurveLut;
+uniform int uLutSize;
+#endif
+
+// ---- layers ------------------------------------------------------------------------------------
+// uLayers: RGBA16F array, slice k = configuration k: rgb colour, a intensity; GL_LINEAR with
+// GL_REPEAT horizontally for polar slices is chosen per lookup (two samplers share the texture).
+#if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED
+uniform sampler2DArray uLayersPolar;      // wrap S: repeat, T: clamp
+uniform sampler2DArray uLayersCartesian;  // wrap S and T: clamp
+#endif
+uniform vec4 uConstantLayer[GLINT_CONFIGS];  // per configuration: rgb colour, a intensity
+
+// ---- blend -------------------------------------------------------------------------------------
+#if GLINT_BLEND_CANONICAL
+uniform int uCanonicalAxis[3];  // key k is local axis uCanonicalAxis[k] (0 T, 1 B, 2 N)
+#elif GLINT_BLEND_GENERAL
+uniform vec2 uKeyProjected[GLINT_CONFIGS];  // stereographic images of the keys (blend.h)
+uniform int uTriangleCount;
+uniform ivec3 uTriangles[32];
+uniform int uHullEdgeCount;
+uniform ivec2 uHullEdges[32];
+#endif
+
+float weights[GLINT_CONFIGS];
+
+// blend.h: liftAboveHorizon + stereographicFromDirection
+vec2 stereographic(vec3 d) {
+  d = normalize(d);
+  if (d.z < 0.0) {
+    vec2 h = d.xy;
+    float len = length(h);
+    d = len > 1e-30 ? vec3(h / len, 0.0) : vec3(0.0, 0.0, 1.0);
+  }
+  return d.xy / (1.0 + d.z);
+}
+
+float orient(vec2 a, vec2 b, vec2 c) {
+  vec2 u = b - a, v = c - a;
+  return u.x * v.y - u.y * v.x;
+}
+
+// KeyBlender::weights
+void computeWeights(vec3 localLight) {
+#if GLINT_BLEND_SINGLE
+  weights[0] = 1.0;
+#elif GLINT_BLEND_CANONICAL
+  vec3 l = normalize(localLight);
+  vec3 sq = l * l;
+  float inv = 1.0 / (sq.x + sq.y + sq.z);
+  for (int k = 0; k < 3; ++k) weights[k] = sq[uCanonicalAxis[k]] * inv;
+#else
+  for (int k = 0; k < GLINT_CONFIGS; ++k) weights[k] = 0.0;
+  vec2 p = stereographic(localLight);
+  for (int t = 0; t < uTriangleCount; ++t) {
+    ivec3 tri = uTriangles[t];
+    vec2 a = uKeyProjected[tri.x], b = uKeyProjected[tri.y], c = uKeyProjected[tri.z];
+    float area = orient(a, b, c);
+    float wa = orient(p, b, c) / area;
+    float wb = orient(a, p, c) / area;
+    float wc = 1.0 - wa - wb;
+    const float kInside = -1e-6;  // float: a looser edge test than core's -1e-12
+    if (wa >= kInside && wb >= kInside && wc >= kInside) {
+      vec3 w = max(vec3(wa, wb, wc), 0.0);
+      w /= (w.x + w.y + w.z);
+      weights[tri.x] = w.x;
+      weights[tri.y] = w.y;
+      weights[tri.z] = w.z;
+      return;
+    }
+  }
+  // Outside the hull: its nearest point.
+  float best = 1e30;
+  ivec2 bestEdge = uHullEdges[0];
+  float bestT = 0.0;
+  for (int e = 0; e < uHullEdgeCount; ++e) {
+    vec2 a = uKeyProjected[uHullEdges[e].x], b = uKeyProjected[uHullEdges[e].y];
+    vec2 ab = b - a;
+    float t = clamp(dot(p - a, ab) / dot(ab, ab), 0.0, 1.0);
+    float d = distance(p, a + t * ab);
+    if (d < best) {
+      best = d;
+      bestEdge = uHullEdges[e];
+      bestT = t;
+    }
+  }
+  weights[bestEdge.x] = 1.0 - bestT;
+  weights[bestEdge.y] += bestT;
+#endif
+}
+
+// ---- the curve ---------------------------------------------------------------------------------
+
+float angleOf(vec2 p) {  // types.h angleOf: atan2 in [0, 2pi)
+  float a = atan(p.y, p.x);
+  return a < 0.0 ? a + kTwoPi : a;
+}
+
+// locateSegment: segment index, local parameter t, and length h.
+void locate(float theta, out int index, out float t, out float h) {
+#if GLINT_UNIFORM_ANGLES
+  h = kTwoPi / float(uPointCount);
+  float scaled = theta / h;
+  index = min(int(scaled), uPointCount - 1);
+  t = clamp(scaled - float(index), 0.0, 1.0);
+#else
+  int lo = 0, hi = uPointCount;  // the last angle <= theta
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    if (texelFetch(uCurve, ivec2(mid, GLINT_CONFIGS), 0).x <= theta) lo = mid; else hi = mid;
+  }
+  float a0 = texelFetch(uCurve, ivec2(0, GLINT_CONFIGS), 0).x;
+  index = theta < a0 ? uPointCount - 1 : lo;
+  float start = texelFetch(uCurve, ivec2(index, GLINT_CONFIGS), 0).x;
+  float end = index + 1 < uPointCount ? texelFetch(uCurve, ivec2(index + 1, GLINT_CONFIGS), 0).x
+                                      : a0 + kTwoPi;
+  float local = theta >= start ? theta - start : theta + kTwoPi - start;
+  h = end - start;
+  t = clamp(local / h, 0.0, 1.0);
+#endif
+}
+
+// The blended curve radius d(theta), clamped (HighlightEvaluator::shadeOnPlane).
+float curveRadius(float theta) {
+#if GLINT_CURVE_LUT
+  float x = theta / kTwoPi * float(uLutSize);
+  int j0 = int(floor(x));
+  float f = x - float(j0);
+  j0 = j0 % uLutSize;
+  int j1 = (j0 + 1) % uLutSize;
+  float d = 0.0;
+  for (int k = 0; k < GLINT_CONFIGS; ++k) {
+    if (weights[k] == 0.0) continue;
+    float d0 = texelFetch(uCurveLut, ivec2(j0, k), 0).x;
+    float d1 = texelFetch(uCurveLut, ivec2(j1, k), 0).x;
+    d += weights[k] * mix(d0, d1, f);
+  }
+  return max(d, kMinCurveRadius);
+#else
+  int i0;
+  float t, h;
+  locate(theta, i0, t, h);
+  int i1 = i0 + 1 == uPointCount ? 0 : i0 + 1;
+  float rho0 = 0.0, tr0 = 0.0, rho1 = 0.0, tl1 = 0.0;
+  for (int k = 0; k < GLINT_CONFIGS; ++k) {
+    float w = weights[k];
+    if (w == 0.0) continue;
+    vec3 p0 = texelFetch(uCurve, ivec2(i0, k), 0).xyz;
+    vec3 p1 = texelFetch(uCurve, ivec2(i1, k), 0).xyz;
+    rho0 += w * p0.x;
+    tr0 += w * p0.z;
+    rho1 += w * p1.x;
+    tl1 += w * p1.y;
+  }
+  // hermiteSegment
+  float t2 = t * t, t3 = t2 * t;
+  float d = (2.0 * t3 - 3.0 * t2 + 1.0) * rho0 + (t3 - 2.0 * t2 + t) * h * tr0 +
+            (-2.0 * t3 + 3.0 * t2) * rho1 + (t3 - t2) * h * tl1;
+  return max(d, kMinCurveRadius);
+#endif
+}
+
+// ---- the highlight on the plane ----------------------------------------------------------------
+
+// Colour * intensity at plane point (r, theta) for the current weights; 0 outside the curve.
+vec3 highlightOnPlane(float r, float theta) {
+  float s = r / curveRadius(theta);
+  if (!(s < 1.0)) return vec3(0.0);
+  vec3 color = vec3(0.0);
+  float intensity = 0.0;
+#if GLINT_ANY_POLAR
+  vec2 polar = vec2(theta / kTwoPi, s);  // layerFromTexture(polar): angle along, radius across
+#endif
+#if GLINT_ANY_CARTESIAN
+  vec2 cartesian = vec2(0.5 + 0.5 * s * cos(theta), 0.5 + 0.5 * s * sin(theta));
+#endif
+  for (int k = 0; k < GLINT_CONFIGS; ++k) {
+    float w = weights[k];
+    if (w == 0.0) continue;
+    vec4 layer = uConstantLayer[k];
+#if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED
+    bool isCartesian = ((GLINT_CARTESIAN_MASK >> uint(k)) & 1u) != 0u;
+    vec4 fetched;
+#if GLINT_ANY_POLAR && GLINT_ANY_CARTESIAN
+    fetched = isCartesian ? texture(uLayersCartesian, vec3(cartesian, float(k)))
+                          : texture(uLayersPolar, vec3(polar, float(k)));
+#elif GLINT_ANY_CARTESIAN
+    fetched = texture(uLayersCartesian, vec3(cartesian, float(k)));
+#else
+    fetched = texture(uLayersPolar, vec3(polar, float(k)));
+#endif
+#if GLINT_COLOR_TEXTURED
+    layer.rgb = fetched.rgb;
+#endif
+#if GLINT_INTENSITY_TEXTURED
+    layer.a = fetched.a;
+#endif
+#endif
+    color += w * layer.rgb;
+    intensity += w * layer.a;
+  }
+  return color * intensity;
+}
+
+#if !GLINT_VIEW_PLANE
+// HighlightEvaluator::highlight for world-space N, T, L, V.
+vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
+  // makeLocalFrame: Gram-Schmidt, with Duff et al.'s basis for a degenerate tangent.
+  vec3 n = normalize(normal);
+  vec3 projected = tangent - dot(tangent, n) * n;
+  vec3 t;
+  if (dot(projected, projected) > 1e-12 * dot(tangent, tangent) && dot(projected, projected) > 0.0) {
+    t = normalize(projected);
+  } else {
+    float sign = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (sign + n.z);
+    float b = n.x * n.y * a;
+    t = vec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+  }
+  vec3 bt = cross(n, t);
+  float nDotL = dot(n, light);
+  if (nDotL <= 0.0) return vec3(0.0);
+  // makeSketchPlaneFrame
+  vec3 r = normalize(2.0 * nDotL * n - light);
+  vec3 txr = cross(t, r);
+  float len2 = dot(txr, txr);
+  vec3 x = len2 >= kPlaneFrameEpsilon * kPlaneFrameEpsilon ? txr * inversesqrt(len2)
+                                                           : normalize(cross(bt, r));
+  vec3 y = cross(r, x);
+  // planeCoordinates
+  float px = dot(view, x), py = dot(view, y), pz = dot(view, r);
+  if (pz <= 0.0) return vec3(0.0);
+  // Outside every configuration's curve: no blend, no angle, no curve lookup.
+  if (px * px + py * py >= uMaxCurveRadius * uMaxCurveRadius) return vec3(0.0);
+  float fade = smoothstep(0.0, kHorizonFadeWidth, nDotL) * smoothstep(0.0, kHorizonFadeWidth, pz);
+  computeWeights(vec3(dot(light, t), dot(light, bt), nDotL));
+  float radius = sqrt(px * px + py * py);
+  float theta = radius > 0.0 ? angleOf(vec2(px, py)) : 0.0;
+  return highlightOnPlane(radius, theta) * fade;
+}
+#endif
+
+vec3 encode(vec3 linear) {
+  if (!uEncodeSrgb) return linear;
+  vec3 c = clamp(linear, 0.0, 1.0);
+  return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), c));
+}
+
+void main() {
+#if GLINT_VIEW_GBUFFER
+  outNormal = vec4(vNormal, 1.0);
+  outTangent = vec4(vTangent, 1.0);
+  outView = vec4(normalize(uEye - vPosition), 1.0);
+  outPosition = vec4(vPosition, 1.0);
+#elif GLINT_VIEW_PLANE
+  float radius = length(vPlane);
+  if (radius > 1.0) {
+    outColor = vec4(encode(uBackground), 1.0);
+    return;
+  }
+  computeWeights(uLocalLight);
+  float theta = radius > 0.0 ? angleOf(vPlane) : 0.0;
+  outColor = vec4(encode(highlightOnPlane(radius, theta)), 1.0);
+#else
+  vec3 n = normalize(vNormal);
+  vec3 v = normalize(uEye - vPosition);
+  vec3 color = vec3(0.0);
+  for (int i = 0; i < GLINT_LIGHTS; ++i) {
+    vec3 l = uLightDirection[i];
+#if GLINT_VIEW_BASELINE
+    // Blinn-Phong, the benchmark's yardstick: same mesh, same lights, no highlight model.
+    vec3 hv = normalize(l + v);
+    float spec = pow(max(dot(n, hv), 0.0), 64.0) * step(0.0, dot(n, l));
+    color += uLightColor[i] * (uDiffuse * max(dot(n, l), 0.0) + vec3(spec));
+#else
+    vec3 lit = highlight(vNormal, vTangent, l, v);
+#if GLINT_DIFFUSE
+    lit += uDiffuse * max(dot(n, l), 0.0);
+#endif
+    color += uLightColor[i] * lit;
+#endif
+  }
+  outColor = vec4(encode(color), 1.0);
+#endif
+}

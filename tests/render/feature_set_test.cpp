@@ -1,0 +1,118 @@
+// The feature set is a pure value: computed from documents, canonical, one key per program.
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "glint/core/examples.h"
+#include "glint/renderer/feature_set.h"
+
+namespace glint::renderer {
+namespace {
+
+Document example(const std::string& id) {
+  return buildRecipe(*exampleRecipe(id)).value();
+}
+
+TEST(FeatureSet, ExamplesGetOnlyWhatTheyUse) {
+  const FeatureSet def = featuresOf(example("default"), {});
+  EXPECT_EQ(def.blend, BlendCode::Single);
+  EXPECT_EQ(def.configCount, 1);
+  EXPECT_FALSE(def.colorTextured);  // white everywhere: no colour fetch
+  EXPECT_TRUE(def.intensityTextured);
+  const FeatureSet fig7 = featuresOf(example("fig7-trefoil"), {});
+  EXPECT_EQ(fig7.blend, BlendCode::Canonical);
+  EXPECT_EQ(fig7.cartesianMask, 0u);
+  const FeatureSet fig8 = featuresOf(example("fig8-dispersion"), {});
+  EXPECT_EQ(fig8.cartesianMask, 7u);
+  Document general = example("fig7-trefoil");
+  general.highlight.configs[1].key = {0.7, 0, 0.7};
+  EXPECT_EQ(featuresOf(general, {}).blend, BlendCode::General);
+}
+
+TEST(FeatureSet, ViewsDropWhatTheyDoNotDraw) {
+  const Document doc = example("fig7-trefoil");
+  const FeatureSet g = featuresOf(doc, {ViewCode::GBuffer, CurveCode::Lut});
+  EXPECT_EQ(g, canonical(FeatureSet{ViewCode::GBuffer}));
+  const FeatureSet p = featuresOf(doc, {ViewCode::Plane, CurveCode::Exact});
+  EXPECT_FALSE(p.diffuse);
+  EXPECT_EQ(p.lightCount, 1);
+  // Different sliders, same structure: the same key.
+  Document moved = doc;
+  moved.scene.lights[0].direction = {1, 2, 3};
+  moved.scene.diffuse = {0.5, 0.1, 0.1};
+  moved.highlight.configs[0].points[3].radius = 0.4;
+  EXPECT_EQ(cacheKey(featuresOf(moved, {})), cacheKey(featuresOf(doc, {})));
+}
+
+TEST(FeatureSet, KeysAreUniquePerCanonicalSetAndDefinesDiffer) {
+  std::set<std::string> keys, defines;
+  int valid = 0;
+  for (ViewCode view : {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline})
+    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
+      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
+        for (int configs : {1, 2, 3, 5})
+          for (std::uint32_t mask : {0u, 1u, 7u})
+            for (bool textured : {false, true}) {
+              FeatureSet f;
+              f.view = view;
+              f.blend = blend;
+              f.curve = curve;
+              f.configCount = configs;
+              f.cartesianMask = mask;
+              f.colorTextured = f.intensityTextured = textured;
+              f = canonical(f);
+              if (!isValid(f)) continue;
+              ++valid;
+              keys.insert(cacheKey(f));
+              defines.insert(shaderDefines(f));
+            }
+  EXPECT_GT(valid, 50);
+  EXPECT_EQ(keys.size(), defines.size());  // one key per distinct program text
+}
+
+TEST(FeatureSet, InvalidSetsAreRejected) {
+  FeatureSet f;
+  f.blend = BlendCode::Canonical;
+  f.configCount = 2;
+  EXPECT_FALSE(isValid(f));
+  f.configCount = 3;
+  f.cartesianMask = 8;  // bit beyond the configurations
+  EXPECT_FALSE(isValid(f));
+  f.cartesianMask = 0;
+  f.lightCount = 0;
+  EXPECT_FALSE(isValid(f));
+}
+
+}  // namespace
+}  // namespace glint::renderer
+
+#include "glint/core/evaluator.h"
+#include "glint/renderer/gpu_data.h"
+
+namespace glint::renderer {
+namespace {
+
+TEST(GpuData, PacksTheCurveAndBoundsItFromAbove) {
+  for (const std::string& id : exampleIds()) {
+    const Document doc = example(id);
+    const GpuHighlight g = packHighlight(doc.highlight, 0);
+    const int n = static_cast<int>(doc.highlight.angles.size());
+    const int k = static_cast<int>(doc.highlight.configs.size());
+    ASSERT_EQ(g.curveTexels.size(), static_cast<std::size_t>(n * (k + 1) * 3));
+    EXPECT_FLOAT_EQ(g.curveTexels[3],
+                    static_cast<float>(doc.highlight.configs[0].points[1].radius));
+    EXPECT_FLOAT_EQ(g.curveTexels[static_cast<std::size_t>(n * k * 3 + 3)],
+                    static_cast<float>(doc.highlight.angles[1]));
+    EXPECT_EQ(g.layerTexels.size(), static_cast<std::size_t>(128 * 128 * 4 * k));
+    // The bound is above every configuration's curve at every angle.
+    for (const Configuration& c : doc.highlight.configs)
+      for (int i = 0; i < 5000; ++i) {
+        const double theta = kTwoPi * i / 5000;
+        EXPECT_LE(evaluateCurve(doc.highlight.angles, c.points, theta).radius, g.maxCurveRadius)
+            << id;
+      }
+  }
+}
+
+}  // namespace
+}  // namespace glint::renderer

@@ -1,0 +1,265 @@
+// The renderer on llvmpipe (or a GPU): every variant compiles, the GPU matches the reference
+// evaluator pixel by pixel, hard cases stay finite, and only changes are uploaded.
+#include <cmath>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "glint/core/evaluator.h"
+#include "glint/core/examples.h"
+#include "glint/renderer/renderer.h"
+
+namespace glint::renderer {
+namespace {
+
+Document example(const std::string& id) {
+  return buildRecipe(*exampleRecipe(id)).value();
+}
+
+class RenderTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto r = Renderer::create();
+    ASSERT_TRUE(r.ok()) << r.error();
+    renderer_ = std::move(r.value());
+    std::printf("GL: %s | %s | %s | %s\n", renderer_->info().vendor.c_str(),
+                renderer_->info().renderer.c_str(), renderer_->info().version.c_str(),
+                renderer_->info().platform.c_str());
+  }
+  static void TearDownTestSuite() { renderer_.reset(); }
+  static std::unique_ptr<Renderer> renderer_;
+};
+std::unique_ptr<Renderer> RenderTest::renderer_;
+
+TEST_F(RenderTest, ReportsTheGlRenderer) {
+  EXPECT_FALSE(renderer_->info().renderer.empty());
+  EXPECT_FALSE(renderer_->info().version.empty());
+}
+
+TEST_F(RenderTest, EveryValidVariantCompilesOncePerKey) {
+  int compiled = 0;
+  for (ViewCode view : {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline})
+    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
+      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
+        for (int configs : {1, 3, 16})
+          for (std::uint32_t mask : {0u, 1u, 7u})
+            for (int textured = 0; textured < 4; ++textured)
+              for (bool uniform : {true, false}) {
+                FeatureSet f;
+                f.view = view;
+                f.blend = blend;
+                f.curve = curve;
+                f.configCount = configs;
+                f.cartesianMask = mask;
+                f.colorTextured = textured & 1;
+                f.intensityTextured = textured & 2;
+                f.uniformAngles = uniform;
+                f.lightCount = configs == 16 ? 8 : 1;
+                f = canonical(f);
+                if (!isValid(f)) continue;
+                const std::size_t before = renderer_->programCount();
+                auto ok = renderer_->prepareProgram(f);
+                ASSERT_TRUE(ok.ok()) << cacheKey(f) << ": " << ok.error();
+                auto again = renderer_->prepareProgram(f);
+                ASSERT_TRUE(again.ok());
+                EXPECT_LE(renderer_->programCount(), before + 1) << cacheKey(f);
+                ++compiled;
+              }
+  EXPECT_GT(compiled, 100);
+}
+
+// Renders `doc` with the G-buffer and in linear float, evaluates the reference at every covered
+// pixel, and returns the share of covered pixels that differ by more than the tolerance.
+struct Comparison {
+  int covered = 0;
+  int outliers = 0;
+  int lit = 0;          ///< covered pixels where the reference highlight is visible (> 0.01)
+  double maxError = 0;  // over pixels that are not on the curve's outline
+};
+
+Comparison compareWithReference(Renderer& renderer, const Document& doc, const RenderRequest& r,
+                                EvaluatorOptions options) {
+  Comparison c;
+  EXPECT_TRUE(renderer.setDocument(doc).ok());
+  auto g = renderer.renderGBuffer(r);
+  EXPECT_TRUE(g.ok()) << g.error();
+  RenderRequest linear = r;
+  linear.srgb8 = false;
+  auto frame = renderer.render(linear);
+  EXPECT_TRUE(frame.ok()) << frame.error();
+  if (!g.ok() || !frame.ok()) return c;
+  Scene scene = doc.scene;
+  if (r.light) scene.lights = {DirectionalLight{*r.light, doc.scene.lights[0].color}};
+  const HighlightEvaluator evaluator(doc.highlight, options);
+  for (std::size_t i = 0; i < g->normal.size(); i += 4) {
+    if (g->normal[i + 3] == 0) continue;  // background
+    ++c.covered;
+    ShadingInputs in;
+    in.normal = {g->normal[i], g->normal[i + 1], g->normal[i + 2]};
+    in.tangent = {g->tangent[i], g->tangent[i + 1], g->tangent[i + 2]};
+    in.view = {g->view[i], g->view[i + 1], g->view[i + 2]};
+    const Rgb cpu = shade(scene, evaluator, in);
+    for (const DirectionalLight& l : scene.lights) {
+      in.light = l.direction;
+      const Rgb h = evaluator.highlight(in);
+      if (std::max({h.r, h.g, h.b}) > 0.01) {
+        ++c.lit;
+        break;
+      }
+    }
+    const Rgb gpu(frame->rgbaF[i], frame->rgbaF[i + 1], frame->rgbaF[i + 2]);
+    const double error =
+        std::max({std::abs(cpu.r - gpu.r), std::abs(cpu.g - gpu.g), std::abs(cpu.b - gpu.b)});
+    // Tolerance, per channel of a linear value (highlights are <= 1 here):
+    //  * layers travel as RGBA16F: each texel rounded to 11 significant bits, <= 4.9e-4
+    //    relative, so <= 5e-4 for values <= 1;
+    //  * the GPU's bilinear filter quantises its weights (8 bits of sub-texel precision on
+    //    common hardware): <= 1/512 of a neighbour difference, < 2e-4 for these layers;
+    //  * float32 frame and curve math against double: ~1e-6.
+    // Sum, with margin for two lights: 2e-3. Pixels where float and double disagree about
+    // being inside the curve (s within 1e-3 of 1) or straddle a layer edge differ by the whole
+    // highlight; they are few and counted separately.
+    if (error > 2e-3) {
+      ++c.outliers;
+    }
+    c.maxError = std::max(c.maxError, error > 2e-3 ? 0.0 : error);
+  }
+  return c;
+}
+
+TEST_F(RenderTest, GpuMatchesTheReferenceEvaluatorForEveryExample) {
+  for (const std::string& id : exampleIds()) {
+    SCOPED_TRACE(id);
+    const Document doc = example(id);
+    for (Vec3 light : {Vec3(0.35, 0.55, 1.0), Vec3(-0.6, 0.2, 0.5)}) {
+      RenderRequest r;
+      r.width = r.height = 128;
+      r.light = glm::normalize(light);
+      const Comparison c = compareWithReference(*renderer_, doc, r, {});
+      std::printf(
+          "%s light (%.2f %.2f %.2f): %d covered, %d with a highlight, %d outliers, "
+          "max error %.2e\n",
+          id.c_str(), r.light->x, r.light->y, r.light->z, c.covered, c.lit, c.outliers, c.maxError);
+      EXPECT_GT(c.covered, 3000);  // the mesh fills a good part of the 128x128 frame
+      EXPECT_GT(c.lit, 30);        // and the comparison covers real highlight pixels
+      // At most 1% of the covered pixels may sit on an outline or edge (see the tolerance).
+      EXPECT_LE(c.outliers, c.covered / 100) << c.outliers << " of " << c.covered;
+    }
+  }
+}
+
+TEST_F(RenderTest, LutVariantMatchesItsCpuTwin) {
+  const Document doc = example("fig7-trefoil");
+  for (int k : {64, 256, 1024}) {
+    RenderRequest r;
+    r.width = r.height = 128;
+    r.curve = CurveCode::Lut;
+    r.lutSize = k;
+    r.light = glm::normalize(Vec3(0.1, 0.5, 1.0));
+    const Comparison c = compareWithReference(*renderer_, doc, r, EvaluatorOptions{k});
+    EXPECT_LE(c.outliers, c.covered / 100) << "K = " << k;
+  }
+}
+
+TEST_F(RenderTest, GeneralBlendMatchesTheReference) {
+  Document doc = example("fig7-trefoil");
+  doc.highlight.configs[1].key = glm::normalize(Vec3(0.8, 0.1, 0.6));
+  doc.highlight.configs[2].key = glm::normalize(Vec3(-0.3, 0.8, 0.5));
+  RenderRequest r;
+  r.width = r.height = 128;
+  r.light = glm::normalize(Vec3(0.4, 0.3, 1.0));
+  const Comparison c = compareWithReference(*renderer_, doc, r, {});
+  EXPECT_LE(c.outliers, c.covered / 100);
+}
+
+TEST_F(RenderTest, HardCasesRenderFinitePixels) {
+  Document doc = example("fig10-colours");
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  const Vec3 lights[] = {{1, 0, 0}, {0, 0, -1}, {0.3, -1, 0.01}, {0, 1, 0}, {0, 0, 1}};
+  for (Vec3 light : lights) {
+    RenderRequest r;
+    r.width = r.height = 64;
+    r.srgb8 = false;
+    r.light = light;
+    auto f = renderer_->render(r);
+    ASSERT_TRUE(f.ok()) << f.error();
+    for (float v : f->rgbaF) ASSERT_TRUE(std::isfinite(v));
+  }
+  // A degenerate tangent everywhere (the plane mesh's tangent set along its normal).
+  doc.scene.mesh = "plane";
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  RenderRequest r;
+  r.width = r.height = 64;
+  r.srgb8 = false;
+  auto f = renderer_->render(r);
+  ASSERT_TRUE(f.ok()) << f.error();
+  for (float v : f->rgbaF) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST_F(RenderTest, PlaneViewShowsTheHighlightOnThePlane) {
+  const Document doc = example("fig7-trefoil");
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  RenderRequest r;
+  r.view = ViewCode::Plane;
+  r.width = r.height = 96;
+  r.srgb8 = false;
+  r.localLight = {0, 0, 1};
+  auto f = renderer_->render(r);
+  ASSERT_TRUE(f.ok()) << f.error();
+  const HighlightEvaluator evaluator(doc.highlight);
+  int checked = 0;
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) {
+      // Pixel centre in plane units; row 0 is the top, so y grows downwards on screen.
+      const Vec2 p((x + 0.5) / r.width * 2 - 1, 1 - (y + 0.5) / r.height * 2);
+      if (glm::length(p) > 0.98) continue;
+      const HighlightSample s = evaluator.sampleOnPlane(r.localLight, p);
+      if (std::abs(s.s - 1) < 0.02) continue;  // the outline
+      const std::size_t i = (static_cast<std::size_t>(y) * r.width + x) * 4;
+      EXPECT_NEAR(f->rgbaF[i + 1], s.highlight.g, 2e-3) << x << "," << y;
+      ++checked;
+    }
+  EXPECT_GT(checked, 5000);
+}
+
+TEST_F(RenderTest, OnlyChangesAreUploaded) {
+  Document doc = example("fig7-trefoil");
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  const UploadCounters before = renderer_->uploads();
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  EXPECT_EQ(renderer_->uploads().curve, before.curve);
+  EXPECT_EQ(renderer_->uploads().layerSlices, before.layerSlices);
+  // Paint one configuration: one slice goes up, the curves stay.
+  BrushStrokeOp brush;
+  brush.config = 2;
+  brush.points = {{0.3, 0.3}};
+  ASSERT_TRUE(applyOp(doc, brush).ok());
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  EXPECT_EQ(renderer_->uploads().layerSlices, before.layerSlices + 1);
+  EXPECT_EQ(renderer_->uploads().curve, before.curve);
+  // Move a control point: the curve texture goes up, no layer.
+  ASSERT_TRUE(applyOp(doc, EditControlPointOp{0, 3, 0.2, {}, {}}).ok());
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  EXPECT_EQ(renderer_->uploads().curve, before.curve + 1);
+  EXPECT_EQ(renderer_->uploads().layerSlices, before.layerSlices + 1);
+  // A light or camera change uploads nothing.
+  doc.scene.lights[0].direction = {1, 1, 1};
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  EXPECT_EQ(renderer_->uploads().curve, before.curve + 1);
+}
+
+TEST_F(RenderTest, BadRequestsAreErrors) {
+  ASSERT_TRUE(renderer_->setDocument(example("default")).ok());
+  RenderRequest r;
+  r.width = 0;
+  EXPECT_FALSE(renderer_->render(r).ok());
+  Document doc = example("default");
+  doc.scene.mesh = "teapot-that-does-not-exist";
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  auto f = renderer_->render(RenderRequest{});
+  ASSERT_FALSE(f.ok());
+  EXPECT_EQ(f.problems()[0].pointer, "/scene/mesh");
+}
+
+}  // namespace
+}  // namespace glint::renderer
