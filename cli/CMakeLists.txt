@@ -3,5 +3,6 @@ add_executable(glint
   main.cpp
   args.cpp
   commands.cpp
+  render_command.cpp
 )
-target_link_libraries(glint PRIVATE glint_protocol glint_core nlohmann_json::nlohmann_json glint_warnings)
+target_link_libraries(glint PRIVATE glint_renderer glint_protocol glint_core nlohmann_json::nlohmann_json glint_warnings)

@@ -16,7 +16,10 @@ Result<Args> Args::parse(const std::vector<std::string>& argv,
   };
   for (std::size_t i = 0; i < argv.size(); ++i) {
     const std::string& arg = argv[i];
-    if (arg.rfind("--", 0) != 0 || arg == "--") {
+    // Options are the names given ("--size", "-o"); anything else that starts with "--" is an
+    // unknown option, and the rest are positionals (negative numbers included).
+    const bool named = known(valueOptions, arg.substr(0, arg.find('='))) || known(flags, arg);
+    if (!named && (arg.rfind("--", 0) != 0 || arg == "--")) {
       a.positionals_.push_back(arg);
       continue;
     }

@@ -53,8 +53,14 @@ Result<std::string> readFile(const std::string& path) {
   return text;
 }
 
+json vec(Vec3 v) {
+  return json::array({v.x, v.y, v.z});
+}
+
+}  // namespace
+
 // Reads a document file; problems are printed, returning the exit code in `code`.
-std::optional<Document> loadDocument(const std::string& path, int& code) {
+std::optional<Document> loadDocumentFile(const std::string& path, int& code) {
   auto text = readFile(path);
   if (!text) {
     code = fail("check", text.problems()[0]);
@@ -72,12 +78,6 @@ std::optional<Document> loadDocument(const std::string& path, int& code) {
   }
   return std::move(doc.value());
 }
-
-json vec(Vec3 v) {
-  return json::array({v.x, v.y, v.z});
-}
-
-}  // namespace
 
 int runFit(const std::vector<std::string>& argv) {
   auto args = Args::parse(
@@ -125,7 +125,7 @@ int runFit(const std::vector<std::string>& argv) {
     if (!docPath) return fail("fit", {"--doc", "is required with --arc (the curve to re-fit)"});
     if (!args->has("--config")) return fail("fit", {"--config", "is required with --arc"});
     int code = 0;
-    auto doc = loadDocument(*docPath, code);
+    auto doc = loadDocumentFile(*docPath, code);
     if (!doc) return code;
     auto k =
         args->integer("--config", 0, static_cast<long long>(doc->highlight.configs.size()) - 1);
@@ -160,7 +160,7 @@ int runEval(const std::vector<std::string>& argv) {
     *target = v.value();
   }
   int code = 0;
-  auto doc = loadDocument(args->positionals()[0], code);
+  auto doc = loadDocumentFile(args->positionals()[0], code);
   if (!doc) return code;
 
   HighlightEvaluator evaluator(doc->highlight);
@@ -207,7 +207,7 @@ int runCheck(const std::vector<std::string>& argv) {
   int worst = 0;
   for (const std::string& path : args->positionals()) {
     int code = 0;
-    auto doc = loadDocument(path, code);
+    auto doc = loadDocumentFile(path, code);
     if (!doc) {
       worst = std::max(worst, code);
       continue;

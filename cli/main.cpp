@@ -20,6 +20,11 @@ commands:
         validate documents; every problem is printed with its JSON pointer
   example NAME | --list
         print the recipe of a built-in example (the files in examples/)
+  render DOC.json -o OUT.png|.webp|.jpg|.exr [--light x,y,z] [--camera yaw,pitch,dist]
+      [--size WxH] [--view model|plane] [--local-light x,y,z] [--lut K]
+        a still through the headless OpenGL renderer (EXR: linear float)
+  render --info
+        print the OpenGL vendor, renderer and version the renderer gets
 
 exit status: 0 ok, 1 invalid input (document or stroke), 2 bad command line or unreadable file
 )";
@@ -39,6 +44,7 @@ int main(int argc, char** argv) {
     if (command == "eval") return glint::cli::runEval(args);
     if (command == "check") return glint::cli::runCheck(args);
     if (command == "example") return glint::cli::runExample(args);
+    if (command == "render") return glint::cli::runRender(args);
   } catch (const std::exception& e) {
     // No path is meant to throw; if one does (out of memory), say so in one line.
     std::cerr << "glint: " << command << ": internal error: " << e.what() << "\n";

@@ -1,0 +1,127 @@
+// glint render: a still of a document through the renderer, written by OpenImageIO.
+#include <iostream>
+
+#include <glm/geometric.hpp>
+
+#include "args.h"
+#include "commands.h"
+#include "glint/renderer/image.h"
+#include "glint/renderer/renderer.h"
+
+namespace glint::cli {
+
+namespace {
+
+int fail(const Problem& p) {
+  std::cerr << "glint: render" << (p.pointer.empty() ? "" : " " + p.pointer) << ": " << p.message
+            << "\n";
+  return 2;
+}
+
+Result<std::pair<int, int>> parseSize(const std::string& text) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) return Problem{"--size", "must look like 512x512"};
+  auto w = parseNumbers(text.substr(0, x), 1);
+  auto h = parseNumbers(text.substr(x + 1), 1);
+  if (!w || !h) return Problem{"--size", "must look like 512x512"};
+  const double wv = w.value()[0], hv = h.value()[0];
+  if (wv != std::floor(wv) || hv != std::floor(hv) || wv < 1 || hv < 1 || wv > 8192 || hv > 8192)
+    return Problem{"--size", "width and height must be whole numbers from 1 to 8192"};
+  return std::pair{static_cast<int>(wv), static_cast<int>(hv)};
+}
+
+}  // namespace
+
+int runRender(const std::vector<std::string>& argv) {
+  auto args =
+      Args::parse(argv, {"--light", "--camera", "--size", "--view", "-o", "--lut", "--local-light"},
+                  {"--info"});
+  if (!args) return fail(args.problems()[0]);
+  if (args->flag("--info") && args->positionals().empty()) {
+    auto r = renderer::Renderer::create();
+    if (!r) return fail(r.problems()[0]);
+    const renderer::GlInfo& info = r.value()->info();
+    std::cout << "GL_VENDOR: " << info.vendor << "\nGL_RENDERER: " << info.renderer
+              << "\nGL_VERSION: " << info.version << "\nEGL platform: " << info.platform
+              << (info.software ? " (software)" : "") << "\n";
+    return 0;
+  }
+  if (args->positionals().size() != 1) return fail({"DOC.json", "one document is required"});
+  const auto out = args->value("-o");
+  if (!out) return fail({"-o", "is required (out.png, out.webp, out.jpg or out.exr)"});
+  const auto type = renderer::imageFileTypeFromPath(*out);
+  if (!type) return fail({"-o", "must end in .png, .webp, .jpg or .exr"});
+
+  renderer::RenderRequest request;
+  if (args->has("--size")) {
+    auto size = parseSize(*args->value("--size"));
+    if (!size) return fail(size.problems()[0]);
+    request.width = size->first;
+    request.height = size->second;
+  }
+  if (args->has("--light")) {
+    auto l = args->vec3("--light");
+    if (!l) return fail(l.problems()[0]);
+    if (!(glm::length(l.value()) > 0)) return fail({"--light", "must not be the zero vector"});
+    request.light = l.value();
+  }
+  if (args->has("--local-light")) {
+    auto l = args->vec3("--local-light");
+    if (!l) return fail(l.problems()[0]);
+    request.localLight = l.value();
+  }
+  if (const auto view = args->value("--view")) {
+    if (*view == "model")
+      request.view = renderer::ViewCode::Model;
+    else if (*view == "plane")
+      request.view = renderer::ViewCode::Plane;
+    else
+      return fail({"--view", "must be model or plane"});
+  }
+  if (args->has("--lut")) {
+    auto k = args->integer("--lut", 4, 65536);
+    if (!k) return fail(k.problems()[0]);
+    request.curve = renderer::CurveCode::Lut;
+    request.lutSize = static_cast<int>(k.value());
+  }
+
+  int code = 0;
+  auto doc = loadDocumentFile(args->positionals()[0], code);
+  if (!doc) return code;
+  if (args->has("--camera")) {
+    auto c = args->vec3("--camera");
+    if (!c) return fail(c.problems()[0]);
+    Camera camera = doc->scene.camera;
+    camera.yaw = c->x;
+    camera.pitch = c->y;
+    camera.distance = c->z;
+    if (!(camera.distance >= 0.1 && camera.distance <= 1000) || std::abs(camera.pitch) > 90)
+      return fail({"--camera", "pitch must be within +-90 degrees and distance 0.1 to 1000"});
+    request.camera = camera;
+  }
+
+  auto renderer = renderer::Renderer::create();
+  if (!renderer) return fail(renderer.problems()[0]);
+  auto& r = *renderer.value();
+  std::cerr << "glint: rendering on " << r.info().renderer << " (" << r.info().platform << ")\n";
+  if (auto ok = r.setDocument(*doc); !ok) return fail(ok.problems()[0]);
+
+  // EXR keeps linear float values; the others get 8-bit sRGB.
+  request.srgb8 = *type != renderer::ImageFileType::Exr;
+  auto frame = r.render(request);
+  if (!frame) return fail(frame.problems()[0]);
+  Result<std::size_t> written = Problem{"", "not written"};
+  if (request.srgb8) {
+    renderer::ImageRgba8 image{frame->width, frame->height, std::move(frame->rgba8)};
+    written = renderer::writeImage(*out, image);
+  } else {
+    renderer::ImageRgbaF image{frame->width, frame->height, std::move(frame->rgbaF)};
+    written = renderer::writeImage(*out, image);
+  }
+  if (!written) return fail({"-o", written.error()});
+  std::cout << *out << ": " << request.width << "x" << request.height << ", " << written.value()
+            << " bytes\n";
+  return 0;
+}
+
+}  // namespace glint::cli
