@@ -23,6 +23,7 @@ add_library(glint_renderer
   src/gpu_data.cpp
   src/gl_context.cpp
   src/renderer.cpp
+  src/render_thread.cpp
   ${embedded}
   ${GLINT_RENDERER_MESH_SOURCES}
   ${GLINT_RENDERER_ENCODE_SOURCES}

@@ -172,6 +172,28 @@ TEST_F(RenderTest, GeneralBlendMatchesTheReference) {
   EXPECT_LE(c.outliers, c.covered / 100);
 }
 
+TEST_F(RenderTest, MixedParameterisationsAndNonUniformAnglesMatchTheReference) {
+  Document doc = example("fig7-trefoil");
+  doc.highlight.configs[1].parameterisation = Parameterisation::Cartesian;
+  // Move the control points off the uniform grid (binary-search segment lookup in the shader).
+  const int n = static_cast<int>(doc.highlight.angles.size());
+  std::vector<double> angles(n);
+  for (int i = 0; i < n; ++i) angles[i] = kTwoPi * (i + 0.3 * std::sin(1.7 * i)) / n;
+  angles[0] = 0;
+  for (Configuration& c : doc.highlight.configs)
+    c.points = resampleCurve(doc.highlight.angles, c.points, angles);
+  doc.highlight.angles = angles;
+  ASSERT_FALSE(anglesAreUniform(doc.highlight.angles));
+  for (Vec3 light : {Vec3(0.2, 0.9, 0.6), Vec3(0.9, 0.1, 0.5)}) {
+    RenderRequest r;
+    r.width = r.height = 128;
+    r.light = glm::normalize(light);
+    const Comparison c = compareWithReference(*renderer_, doc, r, {});
+    EXPECT_GT(c.lit, 30);
+    EXPECT_LE(c.outliers, c.covered / 100);
+  }
+}
+
 TEST_F(RenderTest, HardCasesRenderFinitePixels) {
   Document doc = example("fig10-colours");
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
