@@ -249,8 +249,17 @@ vec3 highlightOnPlane(float r, float theta) {
 #if !GLINT_VIEW_PLANE
 // HighlightEvaluator::highlight for world-space N, T, L, V.
 vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
-  // makeLocalFrame: Gram-Schmidt, with Duff et al.'s basis for a degenerate tangent.
   vec3 n = normalize(normal);
+  float nDotL = dot(n, light);
+  if (nDotL <= 0.0) return vec3(0.0);
+  vec3 r = normalize(2.0 * nDotL * n - light);
+  float pz = dot(view, r);
+  if (pz <= 0.0) return vec3(0.0);
+  // The plane radius is sin(V, R), known before the plane frame: a view outside every
+  // configuration's curve (gpu_data.h's bound, with 0.1% margin for float rounding) is done.
+  float bound = uMaxCurveRadius * 1.001;
+  if (1.0 - pz * pz >= bound * bound) return vec3(0.0);
+  // makeLocalFrame: Gram-Schmidt, with Duff et al.'s basis for a degenerate tangent.
   vec3 projected = tangent - dot(tangent, n) * n;
   vec3 t;
   if (dot(projected, projected) > 1e-12 * dot(tangent, tangent) && dot(projected, projected) > 0.0) {
@@ -262,20 +271,14 @@ vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
     t = vec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
   }
   vec3 bt = cross(n, t);
-  float nDotL = dot(n, light);
-  if (nDotL <= 0.0) return vec3(0.0);
   // makeSketchPlaneFrame
-  vec3 r = normalize(2.0 * nDotL * n - light);
   vec3 txr = cross(t, r);
   float len2 = dot(txr, txr);
   vec3 x = len2 >= kPlaneFrameEpsilon * kPlaneFrameEpsilon ? txr * inversesqrt(len2)
                                                            : normalize(cross(bt, r));
   vec3 y = cross(r, x);
   // planeCoordinates
-  float px = dot(view, x), py = dot(view, y), pz = dot(view, r);
-  if (pz <= 0.0) return vec3(0.0);
-  // Outside every configuration's curve: no blend, no angle, no curve lookup.
-  if (px * px + py * py >= uMaxCurveRadius * uMaxCurveRadius) return vec3(0.0);
+  float px = dot(view, x), py = dot(view, y);
   float fade = smoothstep(0.0, kHorizonFadeWidth, nDotL) * smoothstep(0.0, kHorizonFadeWidth, pz);
   computeWeights(vec3(dot(light, t), dot(light, bt), nDotL));
   float radius = sqrt(px * px + py * py);

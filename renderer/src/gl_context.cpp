@@ -70,6 +70,10 @@ Result<std::unique_ptr<GlContext>> GlContext::create() {
   // llvmpipe allocates and frees large buffers every frame; without this glibc trims and regrows
   // the heap each time (measured: 13.4 -> 8.3 ms for a 512x512 frame, STACK.md).
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  // Frames (5 MB at 1280x1024) are above glibc's mmap threshold, so each one was a fresh mmap
+  // that the kernel zero-filled page by page (perf: a third of a frame's time in page faults).
+  // From the heap, a freed frame's memory is reused by the next.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
 
   std::unique_ptr<GlContext> ctx(new GlContext());
   EGLDisplay display = openDisplay(ctx->info_.platform);

@@ -84,6 +84,7 @@ struct Renderer::Impl {
   Document doc;
   bool haveDocument = false;
   GpuHighlight packed;  // what the GPU holds now
+  FeatureSet modelFeatures;  // of the current document, for the model view
   int packedLut = 0;
   GLuint curveTexture = 0, lutTexture = 0, layerTexture = 0;
   GLuint polarSampler = 0, cartesianSampler = 0;
@@ -334,9 +335,13 @@ struct Renderer::Impl {
 
     std::vector<DirectionalLight> lights = doc.scene.lights;
     if (r.light) lights = {DirectionalLight{*r.light, lights.empty() ? Rgb(1) : lights[0].color}};
-    Document shaded = doc;  // features follow the lights actually drawn
-    shaded.scene.lights = lights;
-    const FeatureSet f = featuresOf(shaded, RenderKnobs{r.view, r.curve});
+    // The document's features were computed once by setDocument; a per-request light changes
+    // only the light count. canonical() then drops what the view does not use.
+    FeatureSet f = modelFeatures;
+    f.view = r.view;
+    f.curve = r.curve;
+    f.lightCount = static_cast<int>(lights.size());
+    f = canonical(f);
     auto p = program(f);
     if (!p) return p.problems();
 
@@ -434,6 +439,7 @@ const UploadCounters& Renderer::uploads() const {
 Result<bool> Renderer::setDocument(const Document& doc) {
   impl_->doc = doc;
   impl_->haveDocument = true;
+  impl_->modelFeatures = featuresOf(doc, RenderKnobs{});
   impl_->upload(packHighlight(doc.highlight, impl_->packedLut), impl_->packedLut);
   return true;
 }
