@@ -38,3 +38,17 @@ if(GLINT_BUILD_TESTS)
                    --svg "${CMAKE_CURRENT_BINARY_DIR}/smoke/fit-accuracy-time.svg")
   set_tests_properties(fit_bench_smoke PROPERTIES LABELS core)
 endif()
+
+# Renderer: frame time per feature and LUT size, ratios to a Blinn-Phong baseline, end to end
+# with WebP encoding. Runs on llvmpipe here, on the GPU where EGL finds one.
+add_executable(render_bench render_bench.cpp)
+target_link_libraries(render_bench PRIVATE glint_renderer glint_core glint_warnings)
+add_custom_target(bench-render
+  COMMAND render_bench --markdown "${PROJECT_SOURCE_DIR}/docs/performance.md"
+  DEPENDS render_bench
+  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+  USES_TERMINAL
+  COMMENT "Renderer benchmark -> docs/performance.md")
+
+# Frame encoding: WebP, JPEG and PNG speed, size and PSNR (renderer/encode-bench.cmake).
+include(${PROJECT_SOURCE_DIR}/renderer/encode-bench.cmake)

@@ -34,15 +34,20 @@ uniform vec3 uDiffuse;
 uniform vec3 uBackground;
 uniform bool uEncodeSrgb;  // write sRGB-encoded values (8-bit frames) or linear (float targets)
 
+// The G-buffer and the baseline draw no highlight: none of its data or code is compiled in.
+#if GLINT_HAS_HIGHLIGHT
+// The shader only reads its storage buffers, so depth can be tested before it runs (Mesa
+// otherwise assumes a shader with buffers has side effects and tests depth afterwards).
+layout(early_fragment_tests) in;
 // ---- curve data --------------------------------------------------------------------------------
-// uCurve: RGB32F, texel (i, k) = (rho_i, tangentLeft_i, tangentRight_i) of configuration k; row
-// GLINT_CONFIGS holds the angles (x) when they are not uniform.
-uniform sampler2D uCurve;
+// Curve segments (gpu_data.h): uSegments[k * uPointCount + i] = power-basis coefficients of
+// configuration k's segment i in its local parameter t; then uPointCount entries (angle_i, ...).
+layout(std430, binding = 0) readonly buffer CurveBuffer { vec4 uSegments[]; };
 uniform int uPointCount;
 uniform float uMaxCurveRadius;  // >= every d(theta): farther views are outside (gpu_data.h)
 #if GLINT_CURVE_LUT
-// uCurveLut: R32F, texel (j, k) = d_k(2 pi j / K), unclamped; linear interpolation between.
-uniform sampler2D uCurveLut;
+// uLut[k * uLutSize + j] = (d_k(2 pi j / K), the step to the next sample), unclamped.
+layout(std430, binding = 1) readonly buffer LutBuffer { vec2 uLut[]; };
 uniform int uLutSize;
 #endif
 
@@ -140,6 +145,8 @@ float angleOf(vec2 p) {  // types.h angleOf: atan2 in [0, 2pi)
   return a < 0.0 ? a + kTwoPi : a;
 }
 
+float angleAt(int i) { return uSegments[GLINT_CONFIGS * uPointCount + i].x; }
+
 // locateSegment: segment index, local parameter t, and length h.
 void locate(float theta, out int index, out float t, out float h) {
 #if GLINT_UNIFORM_ANGLES
@@ -151,13 +158,12 @@ void locate(float theta, out int index, out float t, out float h) {
   int lo = 0, hi = uPointCount;  // the last angle <= theta
   while (hi - lo > 1) {
     int mid = (lo + hi) / 2;
-    if (texelFetch(uCurve, ivec2(mid, GLINT_CONFIGS), 0).x <= theta) lo = mid; else hi = mid;
+    if (angleAt(mid) <= theta) lo = mid; else hi = mid;
   }
-  float a0 = texelFetch(uCurve, ivec2(0, GLINT_CONFIGS), 0).x;
+  float a0 = angleAt(0);
   index = theta < a0 ? uPointCount - 1 : lo;
-  float start = texelFetch(uCurve, ivec2(index, GLINT_CONFIGS), 0).x;
-  float end = index + 1 < uPointCount ? texelFetch(uCurve, ivec2(index + 1, GLINT_CONFIGS), 0).x
-                                      : a0 + kTwoPi;
+  float start = angleAt(index);
+  float end = index + 1 < uPointCount ? angleAt(index + 1) : a0 + kTwoPi;
   float local = theta >= start ? theta - start : theta + kTwoPi - start;
   h = end - start;
   t = clamp(local / h, 0.0, 1.0);
@@ -170,36 +176,21 @@ float curveRadius(float theta) {
   float x = theta / kTwoPi * float(uLutSize);
   int j0 = int(floor(x));
   float f = x - float(j0);
-  j0 = j0 % uLutSize;
-  int j1 = (j0 + 1) % uLutSize;
+  j0 = min(j0, uLutSize - 1);
   float d = 0.0;
   for (int k = 0; k < GLINT_CONFIGS; ++k) {
-    if (weights[k] == 0.0) continue;
-    float d0 = texelFetch(uCurveLut, ivec2(j0, k), 0).x;
-    float d1 = texelFetch(uCurveLut, ivec2(j1, k), 0).x;
-    d += weights[k] * mix(d0, d1, f);
+    vec2 lut = uLut[k * uLutSize + j0];  // ("sample" is reserved in GLSL 4)
+    d += weights[k] * (lut.x + lut.y * f);
   }
   return max(d, kMinCurveRadius);
 #else
   int i0;
   float t, h;
-  locate(theta, i0, t, h);
-  int i1 = i0 + 1 == uPointCount ? 0 : i0 + 1;
-  float rho0 = 0.0, tr0 = 0.0, rho1 = 0.0, tl1 = 0.0;
-  for (int k = 0; k < GLINT_CONFIGS; ++k) {
-    float w = weights[k];
-    if (w == 0.0) continue;
-    vec3 p0 = texelFetch(uCurve, ivec2(i0, k), 0).xyz;
-    vec3 p1 = texelFetch(uCurve, ivec2(i1, k), 0).xyz;
-    rho0 += w * p0.x;
-    tr0 += w * p0.z;
-    rho1 += w * p1.x;
-    tl1 += w * p1.y;
-  }
-  // hermiteSegment
-  float t2 = t * t, t3 = t2 * t;
-  float d = (2.0 * t3 - 3.0 * t2 + 1.0) * rho0 + (t3 - 2.0 * t2 + t) * h * tr0 +
-            (-2.0 * t3 + 3.0 * t2) * rho1 + (t3 - t2) * h * tl1;
+  locate(theta, i0, t, h);  // h is folded into the coefficients
+  // hermiteSegment, blended per configuration, in the power basis (one read per configuration).
+  vec4 c = vec4(0.0);
+  for (int k = 0; k < GLINT_CONFIGS; ++k) c += weights[k] * uSegments[k * uPointCount + i0];
+  float d = c.x + t * (c.y + t * (c.z + t * c.w));
   return max(d, kMinCurveRadius);
 #endif
 }
@@ -286,6 +277,8 @@ vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
   return highlightOnPlane(radius, theta) * fade;
 }
 #endif
+
+#endif  // GLINT_HAS_HIGHLIGHT
 
 vec3 encode(vec3 linear) {
   if (!uEncodeSrgb) return linear;

@@ -114,6 +114,8 @@ std::string shaderDefines(const FeatureSet& f) {
     << "#define GLINT_VIEW_PLANE " << (f.view == ViewCode::Plane) << "\n"
     << "#define GLINT_VIEW_GBUFFER " << (f.view == ViewCode::GBuffer) << "\n"
     << "#define GLINT_VIEW_BASELINE " << (f.view == ViewCode::Baseline) << "\n"
+    << "#define GLINT_HAS_HIGHLIGHT " << (f.view == ViewCode::Model || f.view == ViewCode::Plane)
+    << "\n"
     << "#define GLINT_BLEND_SINGLE " << (f.blend == BlendCode::Single) << "\n"
     << "#define GLINT_BLEND_CANONICAL " << (f.blend == BlendCode::Canonical) << "\n"
     << "#define GLINT_BLEND_GENERAL " << (f.blend == BlendCode::General) << "\n"

@@ -100,7 +100,7 @@ Result<std::unique_ptr<GlContext>> GlContext::create() {
   if (!eglChooseConfig(display, configAttribs, &config, 1, &configs) || configs == 0)
     return Problem{"", "no EGL config supports desktop OpenGL"};
 
-  for (auto [major, minor] : {std::pair{4, 5}, std::pair{3, 3}}) {
+  for (auto [major, minor] : {std::pair{4, 5}, std::pair{4, 3}}) {
     const EGLint contextAttribs[] = {EGL_CONTEXT_MAJOR_VERSION,
                                      major,
                                      EGL_CONTEXT_MINOR_VERSION,
@@ -114,7 +114,8 @@ Result<std::unique_ptr<GlContext>> GlContext::create() {
       break;
     }
   }
-  if (!ctx->context_) return Problem{"", "EGL could not create an OpenGL 3.3 core context"};
+  if (!ctx->context_)
+    return Problem{"", "EGL could not create an OpenGL 4.3 core context (shader storage buffers)"};
   if (!ctx->makeCurrent()) return Problem{"", "eglMakeCurrent failed"};
 
   ctx->info_.vendor = glString(GL_VENDOR);

@@ -13,14 +13,20 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize) {
   g.pointCount = static_cast<int>(h.angles.size());
   g.configCount = static_cast<int>(h.configs.size());
   g.layerSize = h.layerSize;
-  g.curveTexels.reserve(static_cast<std::size_t>(g.pointCount) * (g.configCount + 1) * 3);
+  g.curveValues.reserve(static_cast<std::size_t>(g.pointCount) * (g.configCount + 1) * 4);
   for (const Configuration& c : h.configs)
-    for (const ControlPoint& p : c.points)
-      g.curveTexels.insert(g.curveTexels.end(),
-                           {static_cast<float>(p.radius), static_cast<float>(p.tangentLeft),
-                            static_cast<float>(p.tangentRight)});
+    for (int i = 0; i < g.pointCount; ++i) {
+      const int next = (i + 1) % g.pointCount;
+      const double len =
+          next > i ? h.angles[next] - h.angles[i] : h.angles[0] + kTwoPi - h.angles[i];
+      const double p0 = c.points[i].radius, p1 = c.points[next].radius;
+      const double m0 = len * c.points[i].tangentRight, m1 = len * c.points[next].tangentLeft;
+      g.curveValues.insert(g.curveValues.end(), {static_cast<float>(p0), static_cast<float>(m0),
+                                                 static_cast<float>(3 * (p1 - p0) - 2 * m0 - m1),
+                                                 static_cast<float>(2 * (p0 - p1) + m0 + m1)});
+    }
   for (double a : h.angles)
-    g.curveTexels.insert(g.curveTexels.end(), {static_cast<float>(a), 0.f, 0.f});
+    g.curveValues.insert(g.curveValues.end(), {static_cast<float>(a), 0.f, 0.f, 0.f});
 
   g.maxCurveRadius = static_cast<float>(kMinCurveRadius);
   for (const Configuration& c : h.configs)
@@ -40,7 +46,14 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize) {
     // The same samples as the CPU twin (HighlightEvaluator with a LUT), rounded to float.
     const HighlightEvaluator twin(h, EvaluatorOptions{lutSize});
     g.lutSize = lutSize;
-    g.lutTexels.assign(twin.curveLut().begin(), twin.curveLut().end());
+    const std::vector<double>& lut = twin.curveLut();
+    for (int k = 0; k < g.configCount; ++k)
+      for (int j = 0; j < lutSize; ++j) {
+        const double d0 = lut[static_cast<std::size_t>(k) * lutSize + j];
+        const double d1 = lut[static_cast<std::size_t>(k) * lutSize + (j + 1) % lutSize];
+        g.lutValues.insert(g.lutValues.end(),
+                           {static_cast<float>(d0), static_cast<float>(d1 - d0)});
+      }
   }
 
   const std::size_t slice = static_cast<std::size_t>(h.layerSize) * h.layerSize;

@@ -225,7 +225,16 @@ std::string limitText(const ReadLimits& limits) {
          std::to_string(limits.maxPixels) + " pixels";
 }
 
-// Maps the first channels (up to 4) of a decoded buffer to RGBA.
+std::optional<Problem> sizeProblem(const std::string& subject, std::int64_t w, std::int64_t h,
+                                   const ReadLimits& limits) {
+  if (w <= limits.maxWidth && h <= limits.maxHeight && w * h <= limits.maxPixels)
+    return std::nullopt;
+  return Problem{"", subject + ": image is " + std::to_string(w) + " x " + std::to_string(h) +
+                         ", larger than the limit of " + limitText(limits)};
+}
+
+// Maps the first channels (up to 4) of a decoded buffer to RGBA. In place (src == dst) only when
+// the channels are already R, G, B (and A): each pixel then reads only itself.
 template <typename T, typename ToLinear, typename ToAlpha>
 void toRgba(const T* src, int srcChannels, int alpha, std::size_t count, float* dst,
             ToLinear linear, ToAlpha unit) {
@@ -282,10 +291,7 @@ Result<ImageRgbaF> readOiio(ImageFileType type, const std::string& openName,
     if (w <= 0 || h <= 0 || spec.depth != 1)
       return Problem{"", subject + ": " + kind + " header has no 2D pixels (" + std::to_string(w) +
                              " x " + std::to_string(h) + " x " + std::to_string(spec.depth) + ")"};
-    if (w > limits.maxWidth || h > limits.maxHeight ||
-        static_cast<std::int64_t>(w) * h > limits.maxPixels)
-      return Problem{"", subject + ": image is " + std::to_string(w) + " x " + std::to_string(h) +
-                             ", larger than the limit of " + limitText(limits)};
+    if (std::optional<Problem> big = sizeProblem(subject, w, h, limits)) return *big;
     if (spec.nchannels <= 0 || spec.nchannels > limits.maxChannels)
       return Problem{"", subject + ": image has " + std::to_string(spec.nchannels) +
                              " channels (at most " + std::to_string(limits.maxChannels) +
@@ -308,7 +314,8 @@ Result<ImageRgbaF> readOiio(ImageFileType type, const std::string& openName,
       std::vector<std::uint8_t> buffer(count * channels);
       // A truncated JPEG decodes with a warning ("Premature end of JPEG file") and grey rows;
       // OpenImageIO records the warning as an error but reports success: take it as failure.
-      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, buffer.data()) || in->has_error())
+      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, buffer.data()) ||
+          in->has_error())
         return Problem{
             "", withDetail(subject + ": corrupt or truncated " + kind + " data", takeError(*in))};
       image.pixels.resize(count * 4);
@@ -317,11 +324,23 @@ Result<ImageRgbaF> readOiio(ImageFileType type, const std::string& openName,
         toRgba(buffer.data(), channels, alpha, count, image.pixels.data(), srgb8ToLinear, unit);
       else
         toRgba(buffer.data(), channels, alpha, count, image.pixels.data(), unit, unit);
+    } else if (channels == 4 && (alpha == 3 || alpha < 0)) {
+      // RGBA or RGB + something: straight into the result, without a second full-size buffer.
+      image.pixels.assign(count * 4, 0.0f);
+      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, image.pixels.data()) ||
+          in->has_error())
+        return Problem{
+            "", withDetail(subject + ": corrupt or truncated " + kind + " data", takeError(*in))};
+      auto same = [](float v) { return v; };
+      if (srgb || alpha < 0)
+        toRgba(image.pixels.data(), 4, alpha, count, image.pixels.data(),
+               srgb ? srgbToLinear : static_cast<float (*)(float)>(same), same);
     } else {
       std::vector<float> buffer(count * channels);
       // A truncated JPEG decodes with a warning ("Premature end of JPEG file") and grey rows;
       // OpenImageIO records the warning as an error but reports success: take it as failure.
-      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, buffer.data()) || in->has_error())
+      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, buffer.data()) ||
+          in->has_error())
         return Problem{
             "", withDetail(subject + ": corrupt or truncated " + kind + " data", takeError(*in))};
       image.pixels.resize(count * 4);
@@ -366,7 +385,8 @@ std::optional<std::string> pngStructureError(std::span<const std::uint8_t> b) {
     for (int i = 0; i < 4; ++i)
       if (!std::isalpha(type[i])) return "corrupt PNG: invalid chunk type";
     const std::string name(reinterpret_cast<const char*>(type), 4);
-    if (first && name != "IHDR") return "corrupt PNG: the first chunk is not IHDR";
+    if (first && (name != "IHDR" || length != 13))
+      return "corrupt PNG: the first chunk is not a 13-byte IHDR";
     if (b.size() - at - 12 < length) return "truncated PNG (it ends inside a " + name + " chunk)";
     const auto crc = static_cast<std::uint32_t>(crc32_z(0, type, std::size_t{length} + 4));
     if (crc != bigEndian32(type + 4 + length))
@@ -399,9 +419,15 @@ Result<std::vector<std::uint8_t>> readFileBytes(const std::string& path, std::si
 Result<ImageRgbaF> readBytes(ImageFileType type, std::span<const std::uint8_t> bytes,
                              const std::string& subject, const ReadLimits& limits) {
   if (type == ImageFileType::Webp) return readWebp(bytes, subject, limits);
-  if (type == ImageFileType::Png)
+  if (type == ImageFileType::Png) {
     if (const std::optional<std::string> error = pngStructureError(bytes))
       return Problem{"", subject + ": " + *error};
+    // IHDR (checked above): width and height at bytes 16 and 20. libpng would refuse some
+    // forged sizes itself, printing to stderr; these limits are tighter anyway.
+    if (std::optional<Problem> big =
+            sizeProblem(subject, bigEndian32(&bytes[16]), bigEndian32(&bytes[20]), limits))
+      return *big;
+  }
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
   return readOiio(type, oiioName(type), &proxy, subject, limits);
 }

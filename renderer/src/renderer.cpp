@@ -48,7 +48,7 @@ std::string shaderLog(GLuint shader) {
 Result<GLuint> compile(GLenum stage, const char* path, const std::string& defines) {
   const std::string_view text = shaderText(path);
   if (text.empty()) return Problem{"", std::string("shader not embedded: ") + path};
-  const std::string source = "#version 330 core\n" + defines + "#line 1 1\n" + std::string(text);
+  const std::string source = "#version 430 core\n" + defines + "#line 1 1\n" + std::string(text);
   GLuint shader = glCreateShader(stage);
   const char* src = source.c_str();
   glShaderSource(shader, 1, &src, nullptr);
@@ -83,10 +83,10 @@ struct Renderer::Impl {
   UploadCounters uploads;
   Document doc;
   bool haveDocument = false;
-  GpuHighlight packed;  // what the GPU holds now
+  GpuHighlight packed;       // what the GPU holds now
   FeatureSet modelFeatures;  // of the current document, for the model view
   int packedLut = 0;
-  GLuint curveTexture = 0, lutTexture = 0, layerTexture = 0;
+  GLuint curveBuffer = 0, lutBuffer = 0, layerTexture = 0;
   GLuint polarSampler = 0, cartesianSampler = 0;
   GLuint emptyVao = 0;
   Target target;
@@ -100,8 +100,9 @@ struct Renderer::Impl {
       glDeleteBuffers(1, &m.vbo);
       glDeleteBuffers(1, &m.ibo);
     }
-    GLuint textures[] = {curveTexture, lutTexture, layerTexture};
-    glDeleteTextures(3, textures);
+    GLuint buffers[] = {curveBuffer, lutBuffer};
+    glDeleteBuffers(2, buffers);
+    glDeleteTextures(1, &layerTexture);
     GLuint samplers[] = {polarSampler, cartesianSampler};
     glDeleteSamplers(2, samplers);
     glDeleteVertexArrays(1, &emptyVao);
@@ -220,20 +221,22 @@ struct Renderer::Impl {
 
   // Uploads what differs from what the GPU holds: the curve texture, the LUT, layer slices.
   void upload(const GpuHighlight& next, int lutSize) {
-    const bool curveChanged = next.curveTexels != packed.curveTexels ||
+    const bool curveChanged = next.curveValues != packed.curveValues ||
                               next.pointCount != packed.pointCount ||
                               next.configCount != packed.configCount;
     if (curveChanged) {
-      glBindTexture(GL_TEXTURE_2D, curveTexture);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, next.pointCount, next.configCount + 1, 0, GL_RGB,
-                   GL_FLOAT, next.curveTexels.data());
+      glBindBuffer(GL_SHADER_STORAGE_BUFFER, curveBuffer);
+      glBufferData(GL_SHADER_STORAGE_BUFFER,
+                   static_cast<GLsizeiptr>(next.curveValues.size() * sizeof(float)),
+                   next.curveValues.data(), GL_DYNAMIC_DRAW);
       ++uploads.curve;
     }
     if (lutSize > 0 &&
-        (curveChanged || lutSize != packedLut || next.lutTexels != packed.lutTexels)) {
-      glBindTexture(GL_TEXTURE_2D, lutTexture);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, next.lutSize, next.configCount, 0, GL_RED, GL_FLOAT,
-                   next.lutTexels.data());
+        (curveChanged || lutSize != packedLut || next.lutValues != packed.lutValues)) {
+      glBindBuffer(GL_SHADER_STORAGE_BUFFER, lutBuffer);
+      glBufferData(GL_SHADER_STORAGE_BUFFER,
+                   static_cast<GLsizeiptr>(next.lutValues.size() * sizeof(float)),
+                   next.lutValues.data(), GL_DYNAMIC_DRAW);
       ++uploads.lut;
       packedLut = lutSize;
     }
@@ -254,9 +257,9 @@ struct Renderer::Impl {
                       GL_FLOAT, now);
       ++uploads.layerSlices;
     }
-    const std::vector<float> keepLut = packed.lutTexels;
+    const std::vector<float> keepLut = packed.lutValues;
     packed = next;
-    if (lutSize == 0) packed.lutTexels = keepLut;
+    if (lutSize == 0) packed.lutValues = keepLut;
   }
 
   void setUniforms(GLuint p, const FeatureSet& f, const RenderRequest& r, const Camera& camera,
@@ -279,12 +282,8 @@ struct Renderer::Impl {
     uniform1i(p, "uPointCount", packed.pointCount);
     uniform1f(p, "uMaxCurveRadius", packed.maxCurveRadius);
     uniform1i(p, "uLutSize", packed.lutSize);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, curveTexture);
-    uniform1i(p, "uCurve", 0);
-    glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D, lutTexture);
-    uniform1i(p, "uCurveLut", 1);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, curveBuffer);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, lutBuffer);
     glActiveTexture(GL_TEXTURE2);
     glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
     glBindSampler(2, polarSampler);
@@ -399,14 +398,15 @@ Result<std::unique_ptr<Renderer>> Renderer::create() {
   if (!context) return context.problems();
   auto impl = std::make_unique<Impl>();
   impl->context = std::move(context.value());
-  glGenTextures(1, &impl->curveTexture);
-  glGenTextures(1, &impl->lutTexture);
-  glGenTextures(1, &impl->layerTexture);
-  for (GLuint t : {impl->curveTexture, impl->lutTexture}) {
-    glBindTexture(GL_TEXTURE_2D, t);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glGenBuffers(1, &impl->curveBuffer);
+  glGenBuffers(1, &impl->lutBuffer);
+  // Storage buffers must exist with some size before a draw binds them.
+  const float zero[4] = {0, 0, 0, 0};
+  for (GLuint b : {impl->curveBuffer, impl->lutBuffer}) {
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, b);
+    glBufferData(GL_SHADER_STORAGE_BUFFER, sizeof zero, zero, GL_DYNAMIC_DRAW);
   }
+  glGenTextures(1, &impl->layerTexture);
   glBindTexture(GL_TEXTURE_2D_ARRAY, impl->layerTexture);
   glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);

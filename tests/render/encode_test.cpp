@@ -71,7 +71,7 @@ ImageRgbaF linearImage(int w, int h) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       float* p = &img.pixels[(static_cast<std::size_t>(y) * w + x) * 4];
-      p[0] = static_cast<float>(x) / static_cast<float>(w - 1);  // 0..1
+      p[0] = static_cast<float>(x) / static_cast<float>(w - 1);     // 0..1
       p[1] = 4.0f * static_cast<float>(y) / static_cast<float>(h);  // HDR: above 1
       p[2] = 1e-3f * static_cast<float>(x + y);
       p[3] = 1.0f;
@@ -119,7 +119,8 @@ class TempDir {
 
 void writeBytes(const std::string& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
 }
 
 // CRC-32 (PNG chunks), to forge valid headers.
@@ -153,6 +154,61 @@ std::vector<std::uint8_t> pngClaiming(std::uint32_t w, std::uint32_t h) {
   return b;
 }
 
+// A PNG written by hand (stored, uncompressed deflate blocks), for the layouts Glint's writers
+// never produce: grey, grey + alpha, 16-bit. `samples` holds the rows without filter bytes.
+std::vector<std::uint8_t> handMadePng(std::uint32_t w, std::uint32_t h, std::uint8_t colorType,
+                                      std::uint8_t bitDepth,
+                                      const std::vector<std::uint8_t>& samples) {
+  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
+    std::uint8_t len[4];
+    putBe32(len, static_cast<std::uint32_t>(data.size()));
+    png.insert(png.end(), len, len + 4);
+    const std::size_t start = png.size();
+    png.insert(png.end(), type, type + 4);
+    png.insert(png.end(), data.begin(), data.end());
+    std::uint8_t crc[4];
+    putBe32(crc, crc32(&png[start], png.size() - start));
+    png.insert(png.end(), crc, crc + 4);
+  };
+  std::vector<std::uint8_t> ihdr(13, 0);
+  putBe32(&ihdr[0], w);
+  putBe32(&ihdr[4], h);
+  ihdr[8] = bitDepth;
+  ihdr[9] = colorType;
+  chunk("IHDR", ihdr);
+  std::vector<std::uint8_t> raw;
+  const std::size_t rowBytes = samples.size() / h;
+  for (std::uint32_t y = 0; y < h; ++y) {
+    raw.push_back(0);  // filter: none
+    raw.insert(raw.end(), samples.begin() + static_cast<std::ptrdiff_t>(y * rowBytes),
+               samples.begin() + static_cast<std::ptrdiff_t>((y + 1) * rowBytes));
+  }
+  std::vector<std::uint8_t> z = {0x78, 0x01};
+  for (std::size_t at = 0; at < raw.size() || at == 0; at += 65535) {
+    const std::size_t n = std::min<std::size_t>(65535, raw.size() - at);
+    z.push_back(at + n >= raw.size() ? 1 : 0);
+    z.push_back(static_cast<std::uint8_t>(n));
+    z.push_back(static_cast<std::uint8_t>(n >> 8));
+    z.push_back(static_cast<std::uint8_t>(~n));
+    z.push_back(static_cast<std::uint8_t>(~n >> 8));
+    z.insert(z.end(), raw.begin() + static_cast<std::ptrdiff_t>(at),
+             raw.begin() + static_cast<std::ptrdiff_t>(at + n));
+    if (at + n >= raw.size()) break;
+  }
+  std::uint32_t a = 1, b = 0;  // Adler-32
+  for (std::uint8_t v : raw) {
+    a = (a + v) % 65521;
+    b = (b + a) % 65521;
+  }
+  std::uint8_t adler[4];
+  putBe32(adler, (b << 16) | a);
+  z.insert(z.end(), adler, adler + 4);
+  chunk("IDAT", z);
+  chunk("IEND", {});
+  return png;
+}
+
 // ---------------------------------------------------------------------------------------------
 // sRGB.
 
@@ -166,10 +222,10 @@ double decodeReference(double v) {
 TEST(Srgb, KnownPoints) {
   EXPECT_EQ(linearToSrgb8(0.0f), 0);
   EXPECT_EQ(linearToSrgb8(1.0f), 255);
-  EXPECT_EQ(linearToSrgb8(0.5f), 188);        // 255 * 0.735357 = 187.52
-  EXPECT_EQ(linearToSrgb8(0.18f), 118);       // mid grey: 255 * 0.461356 = 117.65
-  EXPECT_EQ(linearToSrgb8(0.0031308f), 10);   // the knee: 255 * 0.04045 = 10.31
-  EXPECT_EQ(linearToSrgb8(0.001f), 3);        // linear segment: 255 * 0.01292 = 3.29
+  EXPECT_EQ(linearToSrgb8(0.5f), 188);       // 255 * 0.735357 = 187.52
+  EXPECT_EQ(linearToSrgb8(0.18f), 118);      // mid grey: 255 * 0.461356 = 117.65
+  EXPECT_EQ(linearToSrgb8(0.0031308f), 10);  // the knee: 255 * 0.04045 = 10.31
+  EXPECT_EQ(linearToSrgb8(0.001f), 3);       // linear segment: 255 * 0.01292 = 3.29
   EXPECT_EQ(linearToSrgb8(-0.5f), 0);
   EXPECT_EQ(linearToSrgb8(7.0f), 255);
   EXPECT_EQ(linearToSrgb8(std::numeric_limits<float>::infinity()), 255);
@@ -298,7 +354,8 @@ TEST(Webp, LosslessIsExactIncludingUnderTransparentPixels) {
   for (const ImageRgba8& img : {noisyImage(67, 33, 1), opaque(noisyImage(40, 40, 2)),
                                 smoothImage(1, 1), smoothImage(300, 7)}) {
     for (int level : {0, 6, 9}) {
-      Result<std::vector<std::uint8_t>> bytes = encode(img, FrameFormat::WebpLossless, 75, 4, level);
+      Result<std::vector<std::uint8_t>> bytes =
+          encode(img, FrameFormat::WebpLossless, 75, 4, level);
       ASSERT_TRUE(bytes.ok()) << bytes.error();
       EXPECT_TRUE(startsWith(bytes.value(), {'R', 'I', 'F', 'F'}));
       EXPECT_EQ(std::memcmp(bytes->data() + 8, "WEBP", 4), 0);
@@ -306,8 +363,8 @@ TEST(Webp, LosslessIsExactIncludingUnderTransparentPixels) {
       ASSERT_TRUE(back.ok()) << back.error();
       EXPECT_EQ(back->width, img.width);
       EXPECT_EQ(back->height, img.height);
-      EXPECT_EQ(back->pixels, img.pixels) << "level " << level << ", " << img.width << "x"
-                                          << img.height;
+      EXPECT_EQ(back->pixels, img.pixels)
+          << "level " << level << ", " << img.width << "x" << img.height;
     }
   }
 }
@@ -417,6 +474,42 @@ TEST(OiioFormats, PngKeepsStraightAlphaExactly) {
     // RGB under alpha 0 survives too: nothing premultiplies on the way.
     EXPECT_EQ(b8.pixels, img.pixels) << "level " << level;
   }
+}
+
+TEST(OiioFormats, GreyGreyAlphaAnd16BitPngsBecomeLinearRgba) {
+  // Grey: replicated to RGB, alpha 1.
+  Result<ImageRgbaF> grey = readImageFromMemory(handMadePng(3, 1, 0, 8, {0, 128, 255}));
+  ASSERT_TRUE(grey.ok()) << grey.error();
+  ASSERT_EQ(grey->pixels.size(), 12u);
+  EXPECT_EQ(grey->pixels[4], srgb8ToLinear(128));
+  EXPECT_EQ(grey->pixels[5], srgb8ToLinear(128));
+  EXPECT_EQ(grey->pixels[6], srgb8ToLinear(128));
+  EXPECT_EQ(grey->pixels[7], 1.0f);
+  EXPECT_EQ(grey->pixels[8], 1.0f);
+
+  // Grey + alpha: alpha stays straight and is not linearised.
+  Result<ImageRgbaF> ga = readImageFromMemory(handMadePng(2, 1, 4, 8, {200, 51, 10, 0}));
+  ASSERT_TRUE(ga.ok()) << ga.error();
+  EXPECT_EQ(ga->pixels[0], srgb8ToLinear(200));
+  EXPECT_EQ(ga->pixels[3], 51 / 255.0f);
+  EXPECT_EQ(ga->pixels[4], srgb8ToLinear(10));  // colour kept under alpha 0
+  EXPECT_EQ(ga->pixels[7], 0.0f);
+
+  // 16-bit RGBA: the exact formula on v / 65535.
+  const std::vector<std::uint8_t> rgba16 = {0x80, 0x00, 0xff, 0xff, 0x00, 0x00, 0x40, 0x00};
+  Result<ImageRgbaF> deep = readImageFromMemory(handMadePng(1, 1, 6, 16, rgba16));
+  ASSERT_TRUE(deep.ok()) << deep.error();
+  EXPECT_NEAR(deep->pixels[0], decodeReference(0x8000 / 65535.0), 1e-6);
+  EXPECT_EQ(deep->pixels[1], 1.0f);
+  EXPECT_EQ(deep->pixels[2], 0.0f);
+  EXPECT_NEAR(deep->pixels[3], 0x4000 / 65535.0, 1e-6);  // alpha: linear already
+
+  // 16-bit RGB (3 channels, the other float path).
+  const std::vector<std::uint8_t> rgb16 = {0x12, 0x34, 0xff, 0xff, 0x00, 0x00};
+  Result<ImageRgbaF> deep3 = readImageFromMemory(handMadePng(1, 1, 2, 16, rgb16));
+  ASSERT_TRUE(deep3.ok()) << deep3.error();
+  EXPECT_NEAR(deep3->pixels[0], decodeReference(0x1234 / 65535.0), 1e-6);
+  EXPECT_EQ(deep3->pixels[3], 1.0f);
 }
 
 TEST(OiioFormats, JpegQualityChangesSizeAndPsnr) {
@@ -558,9 +651,9 @@ TEST(HostileData, TruncatedImagesGiveErrors) {
   for (const std::vector<std::uint8_t>& bytes : oneOfEach()) {
     ASSERT_TRUE(readImageFromMemory(bytes).ok()) << readImageFromMemory(bytes).error();
     const std::string kind(imageFileTypeName(*sniffImageFileType(bytes)));
-    for (std::size_t n : {std::size_t{0}, std::size_t{2}, std::size_t{4}, std::size_t{8},
-                          std::size_t{16}, std::size_t{40}, bytes.size() / 4, bytes.size() / 2,
-                          bytes.size() * 9 / 10}) {
+    for (std::size_t n :
+         {std::size_t{0}, std::size_t{2}, std::size_t{4}, std::size_t{8}, std::size_t{16},
+          std::size_t{40}, bytes.size() / 4, bytes.size() / 2, bytes.size() * 9 / 10}) {
       Result<ImageRgbaF> r = readImageFromMemory(std::span(bytes.data(), n));
       EXPECT_FALSE(r.ok()) << kind << " cut at " << n << " of " << bytes.size();
       if (!r.ok()) {
@@ -639,8 +732,10 @@ TEST(HostileData, RandomBytesGiveErrors) {
 TEST(HostileData, OversizedHeadersAreRejectedBeforeAllocating) {
   // 9000 x 10: over the 8192 width limit. 100000 x 100000: 10^10 pixels, 160 GB as float RGBA:
   // if this test passes at all, nothing was allocated from the header.
-  for (auto [w, h] : {std::pair<std::uint32_t, std::uint32_t>{9000, 10}, {10, 9000},
-                      {100000, 100000}, {0x7fffffff, 1}}) {
+  for (auto [w, h] : {std::pair<std::uint32_t, std::uint32_t>{9000, 10},
+                      {10, 9000},
+                      {100000, 100000},
+                      {0x7fffffff, 1}}) {
     const std::vector<std::uint8_t> png = pngClaiming(w, h);
     Result<ImageRgbaF> r = readImageFromMemory(png);
     ASSERT_FALSE(r.ok()) << w << " x " << h;
@@ -664,7 +759,8 @@ TEST(HostileData, OversizedHeadersAreRejectedBeforeAllocating) {
   few.maxPixels = 1000;
   EXPECT_TRUE(readImageFromMemory(png, few).ok());
 
-  const std::vector<std::uint8_t> exr = encodeImage(ImageFileType::Exr, smoothImage(100, 10)).value();
+  const std::vector<std::uint8_t> exr =
+      encodeImage(ImageFileType::Exr, smoothImage(100, 10)).value();
   EXPECT_FALSE(readImageFromMemory(exr, narrow).ok());
   const std::vector<std::uint8_t> jpeg = encode(smoothImage(100, 10), FrameFormat::Jpeg).value();
   EXPECT_FALSE(readImageFromMemory(jpeg, narrow).ok());

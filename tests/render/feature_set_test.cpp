@@ -98,10 +98,10 @@ TEST(GpuData, PacksTheCurveAndBoundsItFromAbove) {
     const GpuHighlight g = packHighlight(doc.highlight, 0);
     const int n = static_cast<int>(doc.highlight.angles.size());
     const int k = static_cast<int>(doc.highlight.configs.size());
-    ASSERT_EQ(g.curveTexels.size(), static_cast<std::size_t>(n * (k + 1) * 3));
-    EXPECT_FLOAT_EQ(g.curveTexels[3],
+    ASSERT_EQ(g.curveValues.size(), static_cast<std::size_t>(n * (k + 1) * 4));
+    EXPECT_FLOAT_EQ(g.curveValues[4],
                     static_cast<float>(doc.highlight.configs[0].points[1].radius));
-    EXPECT_FLOAT_EQ(g.curveTexels[static_cast<std::size_t>(n * k * 3 + 3)],
+    EXPECT_FLOAT_EQ(g.curveValues[static_cast<std::size_t>(n * k * 4 + 4)],
                     static_cast<float>(doc.highlight.angles[1]));
     EXPECT_EQ(g.layerTexels.size(), static_cast<std::size_t>(128 * 128 * 4 * k));
     // The bound is above every configuration's curve at every angle.

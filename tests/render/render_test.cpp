@@ -177,9 +177,10 @@ TEST_F(RenderTest, MixedParameterisationsAndNonUniformAnglesMatchTheReference) {
   doc.highlight.configs[1].parameterisation = Parameterisation::Cartesian;
   // Move the control points off the uniform grid (binary-search segment lookup in the shader).
   const int n = static_cast<int>(doc.highlight.angles.size());
-  std::vector<double> angles(n);
-  for (int i = 0; i < n; ++i) angles[i] = kTwoPi * (i + 0.3 * std::sin(1.7 * i)) / n;
-  angles[0] = 0;
+  std::vector<double> angles;
+  angles.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i)
+    angles.push_back(i == 0 ? 0.0 : kTwoPi * (i + 0.3 * std::sin(1.7 * i)) / n);
   for (Configuration& c : doc.highlight.configs)
     c.points = resampleCurve(doc.highlight.angles, c.points, angles);
   doc.highlight.angles = angles;

@@ -1,10 +1,11 @@
 // What the GPU holds per highlight (the paper, section 4: "less than 40 KB" for 20 to 60
 // control points and 3 configurations).
 //
-// Glint's layout: control points as RGB32F texels (radius, left and right tangent), one row per
-// configuration; layers in one RGBA8 2D texture array, colour in sRGB8 (decoded to linear by the
-// GPU) and intensity in alpha, one slice per configuration, layerSize^2 texels each. A layer that
-// is uniform in every configuration costs no texture at all (its value becomes a uniform).
+// Glint's layout (renderer/include/glint/renderer/gpu_data.h): each curve segment as one vec4 of
+// float coefficients in a storage buffer, per configuration, plus one vec4 per angle; layers in
+// one RGBA16F 2D texture array (linear colour in RGB, intensity in A: half floats keep HDR
+// values), one slice per configuration, layerSize^2 texels each. A layer that is uniform in every
+// configuration costs no texture at all (its value becomes a uniform).
 #pragma once
 
 #include <cstddef>

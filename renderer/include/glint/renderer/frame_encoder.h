@@ -33,7 +33,8 @@ struct EncodeOptions {
 /// "/losslessLevel". WebP is limited to 16383 x 16383 pixels, JPEG and PNG to 65535.
 /// An image that is opaque everywhere is encoded without alpha (RGB); otherwise alpha is kept
 /// (WebP, PNG) or dropped (JPEG). WebP lossless keeps the RGB of transparent pixels (exact).
-Result<std::vector<std::uint8_t>> encodeFrame(const ImageRgba8& image, const EncodeOptions& options);
+Result<std::vector<std::uint8_t>> encodeFrame(const ImageRgba8& image,
+                                              const EncodeOptions& options);
 
 /// Decodes a WebP (lossy or lossless) into RGBA. Dimensions are checked against limits before
 /// the pixels are allocated; anything that is not a complete WebP gives a Problem.

@@ -26,7 +26,8 @@ struct GlInfo {
 
 class GlContext {
  public:
-  /// Creates and makes current a 4.5 core context (3.3 core as a fallback).
+  /// Creates and makes current a 4.5 core context (4.3, the first with storage buffers, as a
+  /// fallback).
   static Result<std::unique_ptr<GlContext>> create();
   ~GlContext();
   GlContext(const GlContext&) = delete;

@@ -18,12 +18,19 @@ namespace glint::renderer {
 struct GpuHighlight {
   int pointCount = 0;
   int configCount = 0;
-  /// RGB32F, pointCount x (configCount + 1): (radius, tangentLeft, tangentRight) per control
-  /// point and configuration; the last row holds the angles in x.
-  std::vector<float> curveTexels;
-  /// R32F, lutSize x configCount: unclamped d_k(2 pi j / K) (empty without a LUT).
+  /// A shader storage buffer of vec4: segment i of configuration k (from control point i to
+  /// i + 1) at k * pointCount + i, as the cubic's power-basis coefficients in the local
+  /// parameter t, d(t) = c0 + c1 t + c2 t^2 + c3 t^3, converted from the Hermite form of
+  /// polar_curve.h (c0 = rho_i, c1 = h tr_i, c2 = 3 (rho_{i+1} - rho_i) - h (2 tr_i + tl_{i+1}),
+  /// c3 = 2 (rho_i - rho_{i+1}) + h (tr_i + tl_{i+1})). Blending stays linear in them, and a
+  /// pixel reads one vec4 per configuration. Then pointCount entries (angle_i, 0, 0, 0).
+  /// (Measured on llvmpipe: six texelFetch calls of an RGB32F texture per pixel cost more than
+  /// the rest of the shader.)
+  std::vector<float> curveValues;
+  /// A storage buffer of vec2 (d_j, d_{j+1} - d_j), d_j the unclamped d_k(2 pi j / K), at
+  /// k * lutSize + j (empty without a LUT): one read per configuration.
   int lutSize = 0;
-  std::vector<float> lutTexels;
+  std::vector<float> lutValues;
   /// RGBA (colour, intensity) float texels, layerSize^2 per configuration, slice after slice,
   /// row 0 first (layer.h).
   int layerSize = 0;
