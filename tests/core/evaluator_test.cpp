@@ -247,9 +247,9 @@ TEST(Evaluator, TextureCoordinatesRoundTrip) {
 TEST(Memory, ReportsWhatTheGpuHolds) {
   const Document fig7 = exampleDocument("fig7-trefoil");
   const GpuMemoryReport r = gpuMemory(fig7.highlight);
-  EXPECT_EQ(r.curveBytes, 60u * 3 * 3 * 4);
+  EXPECT_EQ(r.curveBytes, 60u * (3 + 1) * 4 * 4);
   EXPECT_TRUE(r.colorTextured);
-  EXPECT_EQ(r.layerBytes, 3u * 128 * 128 * 4);
+  EXPECT_EQ(r.layerBytes, 3u * 128 * 128 * 8);
   // The paper's layout at 20 to 60 control points and 3 configurations, 32x32 layers: < 40 KB.
   Highlight small = fig7.highlight;
   small.layerSize = 32;

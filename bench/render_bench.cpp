@@ -1,0 +1,253 @@
+// Renderer benchmark: what features and accuracy cost in frame time (docs/performance.md,
+// section render-bench).
+//
+//   render_bench --markdown docs/performance.md [--reps N]
+//
+// Frame time is draw + readback (RGBA8) of the 35k-triangle sphere, median over repetitions taken
+// round-robin over all variants so that bursts of load on this shared machine spread evenly.
+// Every variant is also reported as a ratio to a plain Blinn-Phong shader on the same mesh,
+// measured in the same run (ratios survive a noisy machine better than milliseconds).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "bench_report.h"
+#include "glint/core/evaluator.h"
+#include "glint/core/examples.h"
+#include "glint/renderer/frame_encoder.h"
+#include "glint/renderer/renderer.h"
+
+using namespace glint;
+using namespace glint::renderer;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+struct Variant {
+  std::string name;
+  std::string example;
+  ViewCode view = ViewCode::Model;
+  CurveCode curve = CurveCode::Exact;
+  int lut = 0;
+};
+
+struct Size {
+  int w, h;
+  std::string label() const { return std::to_string(w) + "x" + std::to_string(h); }
+};
+
+Document sphereExample(const std::string& id) {
+  Document doc = buildRecipe(*exampleRecipe(id)).value();
+  doc.scene.mesh = "sphere";
+  return doc;
+}
+
+RenderRequest requestFor(const Variant& v, Size s) {
+  RenderRequest r;
+  r.view = v.view;
+  r.curve = v.curve;
+  r.lutSize = v.lut > 0 ? v.lut : 256;
+  r.width = s.w;
+  r.height = s.h;
+  r.light = glm::normalize(Vec3(0.35, 0.55, 1.0));
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string markdown;
+  int reps = 21;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--markdown" && i + 1 < argc)
+      markdown = argv[++i];
+    else if (a == "--reps" && i + 1 < argc)
+      reps = std::max(3, std::atoi(argv[++i]));
+    else {
+      std::fprintf(stderr, "usage: render_bench [--markdown FILE] [--reps N]\n");
+      return 2;
+    }
+  }
+  auto created = Renderer::create();
+  if (!created) {
+    std::fprintf(stderr, "render_bench: %s\n", created.error().c_str());
+    return 1;
+  }
+  Renderer& renderer = *created.value();
+  const GlInfo info = renderer.info();
+
+  const std::vector<Variant> variants = {
+      {"Blinn-Phong baseline", "default", ViewCode::Baseline},
+      {"1 configuration, polar, exact", "default"},
+      {"3 configurations, polar, exact", "fig7-trefoil"},
+      {"3 configurations, Cartesian, exact", "fig10-colours"},
+      {"3 configurations, polar, LUT K = 64", "fig7-trefoil", ViewCode::Model, CurveCode::Lut, 64},
+      {"3 configurations, polar, LUT K = 256", "fig7-trefoil", ViewCode::Model, CurveCode::Lut,
+       256},
+      {"3 configurations, polar, LUT K = 1024", "fig7-trefoil", ViewCode::Model, CurveCode::Lut,
+       1024},
+  };
+  const std::vector<Size> sizes = {{256, 256}, {512, 512}, {1280, 1024}};
+  std::map<std::string, Document> docs;
+  for (const Variant& v : variants)
+    if (!docs.count(v.example)) docs[v.example] = sphereExample(v.example);
+
+  // times[size][variant]
+  std::map<std::string, std::map<std::string, std::vector<double>>> times;
+  std::map<std::string, std::vector<double>> endToEnd, encodeOnly;
+  const EncodeOptions streaming{FrameFormat::WebpLossy, 75, 0};
+  for (int rep = -1; rep < reps; ++rep) {  // rep -1 warms up (shader compilation, JIT)
+    for (const Size& s : sizes)
+      for (const Variant& v : variants) {
+        renderer.setDocument(docs[v.example]);
+        const auto t = Clock::now();
+        auto f = renderer.render(requestFor(v, s));
+        const double ms = msSince(t);
+        if (!f) {
+          std::fprintf(stderr, "render_bench: %s: %s\n", v.name.c_str(), f.error().c_str());
+          return 1;
+        }
+        if (rep >= 0) times[s.label()][v.name].push_back(ms);
+        if (v.name == "3 configurations, polar, exact" && s.w >= 512) {
+          ImageRgba8 image{f->width, f->height, std::move(f->rgba8)};
+          const auto e = Clock::now();
+          auto bytes = encodeFrame(image, streaming);
+          const double encodeMs = msSince(e);
+          if (rep >= 0 && bytes) {
+            endToEnd[s.label()].push_back(ms + encodeMs);
+            encodeOnly[s.label()].push_back(encodeMs);
+          }
+        }
+      }
+  }
+
+  // LUT accuracy: d(theta) against the exact curve, and shaded pixels (linear float) against the
+  // exact variant's pixels, for the fig7 document at 512x512.
+  struct LutRow {
+    int k;
+    double curveMax, curveRms, pixelMax, pixelRms;
+  };
+  std::vector<LutRow> lutRows;
+  {
+    const Document& doc = docs["fig7-trefoil"];
+    renderer.setDocument(doc);
+    RenderRequest exactReq = requestFor(variants[2], {512, 512});
+    exactReq.srgb8 = false;
+    auto exactFrame = renderer.render(exactReq);
+    const HighlightEvaluator exact(doc.highlight);
+    for (int k : {64, 256, 1024}) {
+      const HighlightEvaluator lut(doc.highlight, EvaluatorOptions{k});
+      LutRow row{k, 0, 0, 0, 0};
+      double sum = 0;
+      int n = 0;
+      for (Vec3 light : {Vec3(0, 0, 1), Vec3(1, 0, 0.2), Vec3(0, 1, 1), Vec3(0.5, 0.5, 0.7)})
+        for (int i = 0; i < 4096; ++i) {
+          const double theta = kTwoPi * (i + 0.37) / 4096;
+          const Vec2 p(1e-3 * std::cos(theta), 1e-3 * std::sin(theta));
+          const double e = std::abs(exact.sampleOnPlane(light, p).curveRadius -
+                                    lut.sampleOnPlane(light, p).curveRadius);
+          row.curveMax = std::max(row.curveMax, e);
+          sum += e * e;
+          ++n;
+        }
+      row.curveRms = std::sqrt(sum / n);
+      RenderRequest lutReq = exactReq;
+      lutReq.curve = CurveCode::Lut;
+      lutReq.lutSize = k;
+      auto lutFrame = renderer.render(lutReq);
+      if (exactFrame && lutFrame) {
+        double psum = 0;
+        std::size_t count = 0;
+        for (std::size_t i = 0; i < exactFrame->rgbaF.size(); ++i) {
+          if (i % 4 == 3) continue;
+          const double e = std::abs(exactFrame->rgbaF[i] - lutFrame->rgbaF[i]);
+          row.pixelMax = std::max(row.pixelMax, e);
+          psum += e * e;
+          ++count;
+        }
+        row.pixelRms = std::sqrt(psum / static_cast<double>(count));
+      }
+      lutRows.push_back(row);
+    }
+  }
+
+  std::ostringstream o;
+  char buf[256];
+  o << "## Renderer: frame time per feature, LUT accuracy, end to end\n\n";
+  o << "Written by `bench/render_bench.cpp`, run as `cmake --build build-bench --target "
+       "bench-render` from the repository root, on "
+    << bench::machineSummary() << "; GL: " << info.renderer << ", " << info.version << " ("
+    << info.platform << "). Medians of " << reps
+    << " frames per cell, taken round-robin over all cells. Frame = draw + readback (RGBA8) of "
+       "the 35k-triangle UV sphere filling the frame, one light.\n\n";
+  o << "| variant |";
+  for (const Size& s : sizes) o << " " << s.label() << " ms | ratio |";
+  o << "\n|---|";
+  for (std::size_t i = 0; i < sizes.size(); ++i) o << "---:|---:|";
+  o << "\n";
+  for (const Variant& v : variants) {
+    o << "| " << v.name << " |";
+    for (const Size& s : sizes) {
+      const double t = bench::median(times[s.label()][v.name]);
+      const double base = bench::median(times[s.label()]["Blinn-Phong baseline"]);
+      std::snprintf(buf, sizeof buf, " %.2f | %.2fx |", t, t / base);
+      o << buf;
+    }
+    o << "\n";
+  }
+  const double ratio1280 = bench::median(times["1280x1024"]["3 configurations, polar, exact"]) /
+                           bench::median(times["1280x1024"]["Blinn-Phong baseline"]);
+  const double e2e512 = bench::median(endToEnd["512x512"]);
+  const double e2e1280 = bench::median(endToEnd["1280x1024"]);
+  o << "\n### Targets\n\n| target | measured | verdict |\n|---|---:|---|\n";
+  std::snprintf(buf, sizeof buf,
+                "| three-configuration polar highlight <= 1.5x the baseline at 1280x1024 | %.2fx | "
+                "%s |\n",
+                ratio1280, ratio1280 <= 1.5 ? "met" : "NOT met");
+  o << buf;
+  std::snprintf(buf, sizeof buf,
+                "| 512x512 frame, three configurations, rendered, read back and encoded (WebP q75 "
+                "method 0) <= 20 ms | %.1f ms (encode %.1f ms) | %s |\n",
+                e2e512, bench::median(encodeOnly["512x512"]), e2e512 <= 20 ? "met" : "NOT met");
+  o << buf;
+  std::snprintf(buf, sizeof buf,
+                "| 1280x1024 frame, the same <= 45 ms | %.1f ms (encode %.1f ms) | %s |\n", e2e1280,
+                bench::median(encodeOnly["1280x1024"]), e2e1280 <= 45 ? "met" : "NOT met");
+  o << buf;
+  o << "\n### LUT accuracy against time\n\n"
+       "The LUT variant reads d(theta) from K samples per configuration (linear interpolation) "
+       "instead of evaluating the Hermite. Error of the blended d(theta) against the exact curve "
+       "(4 lights x 4096 angles, plane units), and of the shaded 512x512 linear pixels against the "
+       "exact variant's:\n\n"
+       "| K | d(theta) max | d(theta) RMS | pixel max | pixel RMS | 512x512 ms | 1280x1024 ms |\n"
+       "|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const LutRow& r : lutRows) {
+    const std::string name = "3 configurations, polar, LUT K = " + std::to_string(r.k);
+    std::snprintf(buf, sizeof buf, "| %d | %.2e | %.2e | %.2e | %.2e | %.2f | %.2f |\n", r.k,
+                  r.curveMax, r.curveRms, r.pixelMax, r.pixelRms,
+                  bench::median(times["512x512"][name]), bench::median(times["1280x1024"][name]));
+    o << buf;
+  }
+  std::snprintf(buf, sizeof buf, "| exact | 0 | 0 | 0 | 0 | %.2f | %.2f |\n",
+                bench::median(times["512x512"]["3 configurations, polar, exact"]),
+                bench::median(times["1280x1024"]["3 configurations, polar, exact"]));
+  o << buf;
+  std::printf("%s", o.str().c_str());
+  if (!markdown.empty() && !bench::writeSection(markdown, "render-bench", o.str())) {
+    std::fprintf(stderr, "render_bench: cannot write %s\n", markdown.c_str());
+    return 1;
+  }
+  return 0;
+}
