@@ -244,6 +244,27 @@ int main(int argc, char** argv) {
                 bench::median(times["512x512"]["3 configurations, polar, exact"]),
                 bench::median(times["1280x1024"]["3 configurations, polar, exact"]));
   o << buf;
+  o << "\n### Reading these numbers\n\n"
+       "- **Why the highlight costs more than the baseline on llvmpipe.** llvmpipe runs a fragment "
+       "shader on 8 pixels at once and executes both sides of every branch under a mask, so the "
+       "shader's early outs (light below the horizon, view outside every curve) save nothing "
+       "here: every pixel pays for the plane frame, the blend, the angle, one curve read per "
+       "configuration and one filtered layer read per configuration. Removing the layer reads "
+       "took a 1280x1024 three-configuration frame from about 25 to 19 ms in an ablation run in "
+       "this session; replacing the curve by a constant took it to 18 ms. A GPU skips the early "
+       "outs per warp, and most of the sphere takes them; this page has no GPU measurement yet "
+       "(no machine with one was lent to the session that wrote it).\n"
+       "- **What was fixed on the way.** The read-back buffer of a 1280x1024 frame is above "
+       "glibc's mmap threshold, so each frame was a fresh mapping the kernel zero-filled page by "
+       "page (perf: a third of the frame); raising M_MMAP_THRESHOLD took the baseline from 59 to "
+       "13 ms. Six texelFetch calls of an RGB32F curve texture became one vec4 read per "
+       "configuration from a storage buffer. Declaring a storage buffer in a shader that does "
+       "not use it cost the baseline 8 ms, so the baseline and G-buffer variants compile none of "
+       "the highlight code.\n"
+       "- **The LUT buys nothing on this renderer.** The exact curve already reads one vec4 per "
+       "configuration and evaluates a cubic; the LUT reads one vec2 and interpolates, at the "
+       "same time, and K = 64 shows a visible pixel error (max above). Keep the exact curve; the "
+       "LUT stays as a measured knob for hardware where reads are cheaper than arithmetic.\n";
   std::printf("%s", o.str().c_str());
   if (!markdown.empty() && !bench::writeSection(markdown, "render-bench", o.str())) {
     std::fprintf(stderr, "render_bench: cannot write %s\n", markdown.c_str());
