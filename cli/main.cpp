@@ -21,7 +21,7 @@ commands:
   example NAME | --list
         print the recipe of a built-in example (the files in examples/)
   render DOC.json -o OUT.png|.webp|.jpg|.exr [--light x,y,z] [--camera yaw,pitch,dist]
-      [--size WxH] [--view model|plane] [--local-light x,y,z] [--lut K]
+      [--size WxH] [--view model|plane] [--local-light x,y,z] [--lut K] [--obj MESH.obj]
         a still through the headless OpenGL renderer (EXR: linear float)
   render --info
         print the OpenGL vendor, renderer and version the renderer gets

@@ -6,6 +6,7 @@
 #include "args.h"
 #include "commands.h"
 #include "glint/renderer/image.h"
+#include "glint/renderer/mesh.h"
 #include "glint/renderer/renderer.h"
 
 namespace glint::cli {
@@ -33,9 +34,9 @@ Result<std::pair<int, int>> parseSize(const std::string& text) {
 }  // namespace
 
 int runRender(const std::vector<std::string>& argv) {
-  auto args =
-      Args::parse(argv, {"--light", "--camera", "--size", "--view", "-o", "--lut", "--local-light"},
-                  {"--info"});
+  auto args = Args::parse(
+      argv, {"--light", "--camera", "--size", "--view", "-o", "--lut", "--local-light", "--obj"},
+      {"--info"});
   if (!args) return fail(args.problems()[0]);
   if (args->flag("--info") && args->positionals().empty()) {
     auto r = renderer::Renderer::create();
@@ -100,10 +101,24 @@ int runRender(const std::vector<std::string>& argv) {
     request.camera = camera;
   }
 
+  // Read the mesh before starting the GL context, so a bad file fails fast.
+  std::optional<renderer::Mesh> obj;
+  if (const auto path = args->value("--obj")) {
+    auto mesh = renderer::loadObj(*path);
+    if (!mesh) return fail({"--obj", mesh.error()});
+    for (const std::string& w : mesh->warnings)
+      std::cerr << "glint: " << *path << ": " << w << "\n";
+    obj = std::move(mesh.value());
+  }
+
   auto renderer = renderer::Renderer::create();
   if (!renderer) return fail(renderer.problems()[0]);
   auto& r = *renderer.value();
   std::cerr << "glint: rendering on " << r.info().renderer << " (" << r.info().platform << ")\n";
+  if (obj) {
+    // The imported mesh replaces the document's (the document keeps naming it as before).
+    if (auto ok = r.addMesh(doc->scene.mesh, obj.value()); !ok) return fail(ok.problems()[0]);
+  }
   if (auto ok = r.setDocument(*doc); !ok) return fail(ok.problems()[0]);
 
   // EXR keeps linear float values; the others get 8-bit sRGB.

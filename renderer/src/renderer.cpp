@@ -188,11 +188,25 @@ struct Renderer::Impl {
     if (auto it = meshes.find(name); it != meshes.end()) return &it->second;
     std::optional<Mesh> m = makeProceduralMesh(name);
     if (!m) return Problem{"/scene/mesh", "unknown mesh '" + name + "'"};
+    return uploadMesh(name, *m);
+  }
+
+  Result<const GpuMesh*> uploadMesh(const std::string& name, const Mesh& m) {
+    if (m.normals.size() != m.positions.size() || m.tangents.size() != m.positions.size())
+      return Problem{"/mesh", "positions, normals and tangents must have the same count"};
+    for (std::uint32_t i : m.indices)
+      if (i >= m.positions.size()) return Problem{"/mesh/indices", "index out of range"};
+    if (auto it = meshes.find(name); it != meshes.end()) {
+      glDeleteVertexArrays(1, &it->second.vao);
+      glDeleteBuffers(1, &it->second.vbo);
+      glDeleteBuffers(1, &it->second.ibo);
+      meshes.erase(it);
+    }
     // Interleaved position, normal, tangent.
     std::vector<float> vertices;
-    vertices.reserve(m->positions.size() * 9);
-    for (std::size_t i = 0; i < m->positions.size(); ++i) {
-      for (const glm::vec3& v : {m->positions[i], m->normals[i], m->tangents[i]})
+    vertices.reserve(m.positions.size() * 9);
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+      for (const glm::vec3& v : {m.positions[i], m.normals[i], m.tangents[i]})
         vertices.insert(vertices.end(), {v.x, v.y, v.z});
     }
     GpuMesh g;
@@ -205,15 +219,15 @@ struct Renderer::Impl {
     glGenBuffers(1, &g.ibo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(m->indices.size() * sizeof(std::uint32_t)),
-                 m->indices.data(), GL_STATIC_DRAW);
+                 static_cast<GLsizeiptr>(m.indices.size() * sizeof(std::uint32_t)),
+                 m.indices.data(), GL_STATIC_DRAW);
     for (GLuint a = 0; a < 3; ++a) {
       glEnableVertexAttribArray(a);
       glVertexAttribPointer(
           a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float),
           reinterpret_cast<const void*>(static_cast<std::uintptr_t>(a * 3 * sizeof(float))));
     }
-    g.indexCount = static_cast<GLsizei>(m->indices.size());
+    g.indexCount = static_cast<GLsizei>(m.indices.size());
     glBindVertexArray(0);
     ++uploads.meshes;
     return &(meshes[name] = g);
@@ -441,6 +455,12 @@ Result<bool> Renderer::setDocument(const Document& doc) {
   impl_->haveDocument = true;
   impl_->modelFeatures = featuresOf(doc, RenderKnobs{});
   impl_->upload(packHighlight(doc.highlight, impl_->packedLut), impl_->packedLut);
+  return true;
+}
+
+Result<bool> Renderer::addMesh(const std::string& name, const Mesh& mesh) {
+  auto uploaded = impl_->uploadMesh(name, mesh);
+  if (!uploaded) return uploaded.problems();
   return true;
 }
 

@@ -203,6 +203,36 @@ class Cli(unittest.TestCase):
                              f"examples/{name}.json is stale: regenerate with "
                              f"`glint example {name} > examples/{name}.json`")
 
+    # ---- render ------------------------------------------------------------------------------
+
+    def test_render_writes_stills(self):
+        for ext, magic in ((".png", b"\x89PNG"), (".webp", b"RIFF"), (".exr", b"\x76\x2f\x31\x01"),
+                           (".jpg", b"\xff\xd8")):
+            out = os.path.join(self.tmp.name, "still" + ext)
+            run("render", self.example("fig9-smiley"), "--size", "64x48", "--light", "0.3,0.4,1",
+                "-o", out, check=0)
+            with open(out, "rb") as f:
+                self.assertEqual(f.read(len(magic)), magic, ext)
+        out = os.path.join(self.tmp.name, "plane.png")
+        run("render", self.example("fig7-trefoil"), "--view", "plane", "--local-light", "0,1,1",
+            "--size", "32x32", "-o", out, check=0)
+        self.assertIn("GL_RENDERER", run("render", "--info", check=0).stdout)
+
+    def test_render_bad_arguments(self):
+        doc = self.example("default")
+        for args, needle in ((["-o", os.path.join(self.tmp.name, "x.gif")], "-o"),
+                             (["-o", os.path.join(self.tmp.name, "x.png"), "--size", "0x5"],
+                              "--size"),
+                             (["-o", os.path.join(self.tmp.name, "x.png"), "--view", "top"],
+                              "--view"),
+                             (["-o", os.path.join(self.tmp.name, "x.png"), "--light", "0,0,0"],
+                              "--light"),
+                             (["-o", os.path.join(self.tmp.name, "x.png"), "--obj",
+                               os.path.join(self.tmp.name, "none.obj")], "--obj")):
+            proc = run("render", doc, *args)
+            self.assertEqual(proc.returncode, 2, args)
+            self.assertIn(needle, proc.stderr)
+
     def test_unknown_command_and_help(self):
         self.assertEqual(run("frobnicate").returncode, 2)
         self.assertEqual(run("--help").returncode, 0)

@@ -195,6 +195,19 @@ TEST_F(RenderTest, MixedParameterisationsAndNonUniformAnglesMatchTheReference) {
   }
 }
 
+TEST_F(RenderTest, SeveralLightsAndNoDiffuseMatchTheReference) {
+  Document doc = example("fig10-colours");
+  doc.scene.diffuse = {0, 0, 0};  // the variant without the diffuse term
+  doc.scene.lights = {{glm::normalize(Vec3(0.3, 0.4, 1)), {1, 0.9, 0.8}},
+                      {glm::normalize(Vec3(-0.7, 0.1, 0.7)), {0.3, 0.4, 1.0}},
+                      {glm::normalize(Vec3(0.1, -0.8, 0.6)), {0.5, 0.5, 0.5}}};
+  RenderRequest r;  // no override: the document's three lights
+  r.width = r.height = 128;
+  const Comparison c = compareWithReference(*renderer_, doc, r, {});
+  EXPECT_GT(c.lit, 30);
+  EXPECT_LE(c.outliers, c.covered / 100);
+}
+
 TEST_F(RenderTest, HardCasesRenderFinitePixels) {
   Document doc = example("fig10-colours");
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
@@ -208,7 +221,23 @@ TEST_F(RenderTest, HardCasesRenderFinitePixels) {
     ASSERT_TRUE(f.ok()) << f.error();
     for (float v : f->rgbaF) ASSERT_TRUE(std::isfinite(v));
   }
-  // A degenerate tangent everywhere (the plane mesh's tangent set along its normal).
+  // A degenerate tangent everywhere: a sphere whose tangents lie along its normals (the
+  // shader's Gram-Schmidt falls back to Duff et al.'s basis) and one with zero tangents.
+  for (bool zero : {false, true}) {
+    Mesh degenerate = makeSphere(48, 48);
+    for (std::size_t i = 0; i < degenerate.tangents.size(); ++i)
+      degenerate.tangents[i] = zero ? glm::vec3(0) : degenerate.normals[i];
+    ASSERT_TRUE(renderer_->addMesh("degenerate", degenerate).ok());
+    doc.scene.mesh = "degenerate";
+    ASSERT_TRUE(renderer_->setDocument(doc).ok());
+    RenderRequest q;
+    q.width = q.height = 64;
+    q.srgb8 = false;
+    auto g = renderer_->render(q);
+    ASSERT_TRUE(g.ok()) << g.error();
+    for (float v : g->rgbaF) ASSERT_TRUE(std::isfinite(v));
+  }
+  // And the plane, seen face on: the view along R for a light straight above.
   doc.scene.mesh = "plane";
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
   RenderRequest r;

@@ -15,6 +15,7 @@
 #include "glint/core/result.h"
 #include "glint/renderer/feature_set.h"
 #include "glint/renderer/gl_context.h"
+#include "glint/renderer/mesh.h"
 
 namespace glint::renderer {
 
@@ -72,6 +73,10 @@ class Renderer {
   Result<bool> setDocument(const Document& doc);
   Result<Frame> render(const RenderRequest& request);
   Result<GBuffer> renderGBuffer(const RenderRequest& request);
+
+  /// Registers a mesh under a name (an imported OBJ, or a test's own); a document whose
+  /// scene.mesh names it draws it. Replaces a mesh of that name, procedural ones included.
+  Result<bool> addMesh(const std::string& name, const Mesh& mesh);
 
   /// Compiles (or finds in the cache) the program of a feature set; the error names the shader
   /// file and line. Exposed so tests can build every variant.
