@@ -13,6 +13,7 @@
 
 #include "glint/core/blend.h"
 #include "glint/renderer/gpu_data.h"
+#include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
 #include "shader_sources.h"
 
@@ -363,12 +364,12 @@ struct Renderer::Impl {
     glBindFramebuffer(GL_FRAMEBUFFER, target.fbo);
     glViewport(0, 0, r.width, r.height);
     const Rgb bg = r.view == ViewCode::GBuffer ? Rgb(0) : doc.scene.background;
+    // The clear colour is written as the shader writes pixels: sRGB-encoded for 8-bit frames.
     auto encode = [&](double c) {
-      c = std::clamp(c, 0.0, 1.0);
-      return r.srgb8 ? (c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055) : c;
+      const float linear = static_cast<float>(std::clamp(c, 0.0, 1.0));
+      return r.srgb8 ? linearToSrgb(linear) : linear;
     };
-    glClearColor(static_cast<float>(encode(bg.r)), static_cast<float>(encode(bg.g)),
-                 static_cast<float>(encode(bg.b)), r.view == ViewCode::GBuffer ? 0.f : 1.f);
+    glClearColor(encode(bg.r), encode(bg.g), encode(bg.b), r.view == ViewCode::GBuffer ? 0.f : 1.f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
     const Camera camera = r.camera.value_or(doc.scene.camera);
