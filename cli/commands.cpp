@@ -164,7 +164,7 @@ int runEval(const std::vector<std::string>& argv) {
   if (!doc) return code;
 
   HighlightEvaluator evaluator(doc->highlight);
-  const HighlightSample s = evaluator.sample(in);
+  const HighlightSample s = evaluator.sample(withTangentRotation(doc->scene, in));
   // Shaded with one light along --light, of the document's first light's colour.
   Scene scene = doc->scene;
   const Rgb lightColor = scene.lights.empty() ? Rgb(1) : scene.lights[0].color;

@@ -44,7 +44,8 @@ layout(early_fragment_tests) in;
 // configuration k's segment i in its local parameter t; then uPointCount entries (angle_i, ...).
 layout(std430, binding = 0) readonly buffer CurveBuffer { vec4 uSegments[]; };
 uniform int uPointCount;
-uniform float uMaxCurveRadius;  // >= every d(theta): farther views are outside (gpu_data.h)
+uniform float uMaxCurveRadius;
+uniform vec2 uTangentRotation;  // (cos, sin) of Scene::tangentRotation  // >= every d(theta): farther views are outside (gpu_data.h)
 #if GLINT_CURVE_LUT
 // uLut[k * uLutSize + j] = (d_k(2 pi j / K), the step to the next sample), unclamped.
 layout(std430, binding = 1) readonly buffer LutBuffer { vec2 uLut[]; };
@@ -250,7 +251,10 @@ vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
   // configuration's curve (gpu_data.h's bound, with 0.1% margin for float rounding) is done.
   float bound = uMaxCurveRadius * 1.001;
   if (1.0 - pz * pz >= bound * bound) return vec3(0.0);
-  // makeLocalFrame: Gram-Schmidt, with Duff et al.'s basis for a degenerate tangent.
+  // withTangentRotation (Rodrigues about the normal), then makeLocalFrame: Gram-Schmidt, with
+  // Duff et al.'s basis for a degenerate tangent.
+  tangent = tangent * uTangentRotation.x + cross(n, tangent) * uTangentRotation.y +
+            n * (dot(n, tangent) * (1.0 - uTangentRotation.x));
   vec3 projected = tangent - dot(tangent, n) * n;
   vec3 t;
   if (dot(projected, projected) > 1e-12 * dot(tangent, tangent) && dot(projected, projected) > 0.0) {

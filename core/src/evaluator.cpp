@@ -194,7 +194,16 @@ HighlightSample HighlightEvaluator::sampleOnPlane(Vec3 localLight, Vec2 planePoi
   return out;
 }
 
-Rgb shade(const Scene& scene, const HighlightEvaluator& evaluator, const ShadingInputs& in) {
+ShadingInputs withTangentRotation(const Scene& scene, ShadingInputs in) {
+  if (scene.tangentRotation != 0) {
+    const Vec3 n = safeNormalize(in.normal, Vec3(0, 0, 1));
+    in.tangent = rotateAbout(in.tangent, n, scene.tangentRotation * kPi / 180.0);
+  }
+  return in;
+}
+
+Rgb shade(const Scene& scene, const HighlightEvaluator& evaluator, const ShadingInputs& original) {
+  const ShadingInputs in = withTangentRotation(scene, original);
   Rgb total(0);
   const Vec3 normal = safeNormalize(in.normal, Vec3(0, 0, 1));
   for (const DirectionalLight& light : scene.lights) {

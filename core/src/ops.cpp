@@ -226,6 +226,9 @@ struct Validator {
   void operator()(const SetMeshOp& op) const { checks::checkMesh(c.at("mesh"), op.mesh); }
   void operator()(const SetCameraOp& op) const { checks::checkCamera(c.at("camera"), op.camera); }
   void operator()(const SetBackgroundOp& op) const { c.at("color").color(op.color); }
+  void operator()(const SetTangentRotationOp& op) const {
+    c.at("degrees").number(op.degrees, -360, 360);
+  }
 };
 
 // ---- application: each returns the exact inverse ---------------------------------------------
@@ -391,6 +394,11 @@ struct Applier {
     doc.scene.background = op.color;
     return AppliedOp{inverse, {}};
   }
+  Result<AppliedOp> operator()(const SetTangentRotationOp& op) const {
+    SetTangentRotationOp inverse{doc.scene.tangentRotation};
+    doc.scene.tangentRotation = op.degrees;
+    return AppliedOp{inverse, {}};
+  }
 };
 
 }  // namespace
@@ -418,6 +426,7 @@ const char* opKindName(const Op& op) {
                         [](const SetMeshOp&) { return "set-mesh"; },
                         [](const SetCameraOp&) { return "set-camera"; },
                         [](const SetBackgroundOp&) { return "set-background"; },
+                        [](const SetTangentRotationOp&) { return "set-tangent-rotation"; },
                     },
                     op);
 }

@@ -247,6 +247,7 @@ std::vector<Problem> validateDocument(const Document& doc) {
   checks::checkLights(scene.at("lights"), doc.scene.lights);
   checks::checkMesh(scene.at("mesh"), doc.scene.mesh);
   checks::checkCamera(scene.at("camera"), doc.scene.camera);
+  scene.at("tangentRotation").number(doc.scene.tangentRotation, -360, 360);
 
   const Highlight& h = doc.highlight;
   const checks::Checker hc = root.at("highlight");

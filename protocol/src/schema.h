@@ -202,6 +202,7 @@ void describe(Io& io, Like<Scene> auto& s) {
   io.optional("mesh", s.mesh);
   io.optional("camera", s.camera);
   io.optional("background", s.background);
+  io.optional("tangentRotation", s.tangentRotation);
 }
 
 /// The document's fields except "v", which decodeDocument checks before anything else.
@@ -409,6 +410,11 @@ void describe(Io& io, Like<SetCameraOp> auto& op) {
 template <typename Io>
 void describe(Io& io, Like<SetBackgroundOp> auto& op) {
   io.required("color", op.color);
+}
+
+template <typename Io>
+void describe(Io& io, Like<SetTangentRotationOp> auto& op) {
+  io.required("degrees", op.degrees);
 }
 
 }  // namespace glint::protocol::detail

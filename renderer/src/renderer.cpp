@@ -296,6 +296,9 @@ struct Renderer::Impl {
     uniform3f(p, "uLocalLight", r.localLight);
     uniform1i(p, "uPointCount", packed.pointCount);
     uniform1f(p, "uMaxCurveRadius", packed.maxCurveRadius);
+    const double rotation = doc.scene.tangentRotation * kPi / 180.0;
+    glUniform2f(glGetUniformLocation(p, "uTangentRotation"), static_cast<float>(std::cos(rotation)),
+                static_cast<float>(std::sin(rotation)));
     uniform1i(p, "uLutSize", packed.lutSize);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, curveBuffer);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, lutBuffer);

@@ -101,6 +101,7 @@ std::vector<Op> oneOfEachKind() {
       SetMeshOp{"torus"},
       SetCameraOp{{30, 20, 4, 35}},
       SetBackgroundOp{{0.2, 0.2, 0.2}},
+      SetTangentRotationOp{30},
   };
 }
 
@@ -202,6 +203,7 @@ TEST(Ops, InvalidOpsNamePointersAndLeaveTheDocumentAlone) {
       {SetMeshOp{"../etc/passwd"}, "/mesh"},
       {SetCameraOp{{0, 95, 3, 40}}, "/camera/pitch"},
       {SetDiffuseOp{{-1, 0, 0}}, "/color/0"},
+      {SetTangentRotationOp{400}, "/degrees"},
   };
   for (const Case& c : cases) {
     Document doc = original;

@@ -284,7 +284,8 @@ TEST(DecodeOp, NeedsAKnownKind) {
       "must be one of: sketch-fit, edit-control-point, scale-curve, resample-curve, set-curves, "
       "brush-stroke, gradient, filter, set-layer, restore-tiles, add-configuration, "
       "remove-configuration, select-configuration, set-key-direction, set-parameterisation, "
-      "rename-configuration, set-diffuse, set-lights, set-mesh, set-camera, set-background";
+      "rename-configuration, set-diffuse, set-lights, set-mesh, set-camera, set-background, "
+      "set-tangent-rotation";
   // The fields of an unknown kind are not judged.
   EXPECT_TRUE(sameProblems(opProblems(R"({"kind": "scale", "config": "x", "what": 1})"),
                            {{"/kind", kinds}}));

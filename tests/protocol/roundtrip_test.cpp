@@ -364,6 +364,10 @@ void randomize(Random& r, SetBackgroundOp& op) {
   op.color = r.anyVec3();
 }
 
+void randomize(Random& r, SetTangentRotationOp& op) {
+  op.degrees = r.anyDouble();
+}
+
 template <std::size_t... I>
 Op defaultOp(std::size_t kind, std::index_sequence<I...>) {
   static const Op kDefaults[] = {Op(std::in_place_index<I>)...};
@@ -485,6 +489,7 @@ Document validDocument(Random& r) {
   d.description = r.coin() ? "" : r.text(200);
   d.scene.diffuse = validColor(r);
   d.scene.background = validColor(r);
+  d.scene.tangentRotation = r.coin() ? 0.0 : r.uniform(-360, 360);
   d.scene.lights.resize(1 + r.count(kMaxLights - 1));
   std::normal_distribution<double> normal(0, 1);
   for (DirectionalLight& l : d.scene.lights)

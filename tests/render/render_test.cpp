@@ -208,6 +208,26 @@ TEST_F(RenderTest, SeveralLightsAndNoDiffuseMatchTheReference) {
   EXPECT_LE(c.outliers, c.covered / 100);
 }
 
+TEST_F(RenderTest, TangentRotationMatchesTheReferenceAndMovesTheHighlight) {
+  Document doc = example("fig7-trefoil");
+  RenderRequest r;
+  r.width = r.height = 128;
+  r.light = glm::normalize(Vec3(0.2, 0.6, 0.8));
+  r.srgb8 = false;
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  auto unturned = renderer_->render(r);
+  doc.scene.tangentRotation = 50;
+  const Comparison c = compareWithReference(*renderer_, doc, r, {});
+  EXPECT_GT(c.lit, 30);
+  EXPECT_LE(c.outliers, c.covered / 100);
+  auto turned = renderer_->render(r);
+  ASSERT_TRUE(unturned.ok() && turned.ok());
+  double change = 0;
+  for (std::size_t i = 0; i < turned->rgbaF.size(); ++i)
+    change = std::max(change, static_cast<double>(std::abs(turned->rgbaF[i] - unturned->rgbaF[i])));
+  EXPECT_GT(change, 0.05);  // the trefoil turned on the surface
+}
+
 TEST_F(RenderTest, HardCasesRenderFinitePixels) {
   Document doc = example("fig10-colours");
   ASSERT_TRUE(renderer_->setDocument(doc).ok());

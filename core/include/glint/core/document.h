@@ -73,6 +73,9 @@ struct Scene {
   std::string mesh = "sphere";
   Camera camera;
   Rgb background{0.05, 0.05, 0.06};
+  /// Degrees by which every mesh tangent is turned about its normal before shading: turns the
+  /// highlight's orientation on the surface without editing the mesh.
+  double tangentRotation = 0;
   bool operator==(const Scene&) const = default;
 };
 

@@ -109,6 +109,10 @@ class HighlightEvaluator {
   bool consistent_ = false;
 };
 
+/// The inputs with the tangent turned by the scene's tangentRotation about the normal (what
+/// shade() and the shaders do before building the frame).
+ShadingInputs withTangentRotation(const Scene& scene, ShadingInputs in);
+
 /// Shaded colour of a point: sum over the scene's lights of
 /// light.color * (diffuse * max(N.L, 0) + highlight(N, T, L, V)). `in.light` is ignored.
 Rgb shade(const Scene& scene, const HighlightEvaluator& evaluator, const ShadingInputs& in);

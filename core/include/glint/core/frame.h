@@ -68,6 +68,12 @@ inline Vec3 worldFromLocal(const LocalFrame& frame, Vec3 local) {
   return local.x * frame.tangent + local.y * frame.bitangent + local.z * frame.normal;
 }
 
+/// Rodrigues' rotation of `v` by `radians` about the unit axis `axis` (right-handed).
+inline Vec3 rotateAbout(Vec3 v, Vec3 axis, double radians) {
+  const double c = std::cos(radians), s = std::sin(radians);
+  return v * c + glm::cross(axis, v) * s + axis * (glm::dot(axis, v) * (1.0 - c));
+}
+
 /// R = 2 (N.L) N - L, for unit N and L.
 inline Vec3 mirrorDirection(Vec3 normal, Vec3 light) {
   return 2.0 * glm::dot(normal, light) * normal - light;

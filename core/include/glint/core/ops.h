@@ -229,11 +229,17 @@ struct SetBackgroundOp {
   bool operator==(const SetBackgroundOp&) const = default;
 };
 
-using Op = std::variant<SketchFitOp, EditControlPointOp, ScaleCurveOp, ResampleCurveOp, SetCurvesOp,
-                        BrushStrokeOp, GradientOp, FilterOp, SetLayerOp, RestoreTilesOp,
-                        AddConfigurationOp, RemoveConfigurationOp, SelectConfigurationOp,
-                        SetKeyDirectionOp, SetParameterisationOp, RenameConfigurationOp,
-                        SetDiffuseOp, SetLightsOp, SetMeshOp, SetCameraOp, SetBackgroundOp>;
+struct SetTangentRotationOp {
+  double degrees = 0;  ///< Scene::tangentRotation, in [-360, 360]
+  bool operator==(const SetTangentRotationOp&) const = default;
+};
+
+using Op =
+    std::variant<SketchFitOp, EditControlPointOp, ScaleCurveOp, ResampleCurveOp, SetCurvesOp,
+                 BrushStrokeOp, GradientOp, FilterOp, SetLayerOp, RestoreTilesOp,
+                 AddConfigurationOp, RemoveConfigurationOp, SelectConfigurationOp,
+                 SetKeyDirectionOp, SetParameterisationOp, RenameConfigurationOp, SetDiffuseOp,
+                 SetLightsOp, SetMeshOp, SetCameraOp, SetBackgroundOp, SetTangentRotationOp>;
 
 /// The op's wire name ("sketch-fit", "brush-stroke", ...), stable forever (protocol.md).
 const char* opKindName(const Op& op);
