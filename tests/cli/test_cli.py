@@ -33,7 +33,9 @@ def finite_everywhere(value):
     return True
 
 
-class Cli(unittest.TestCase):
+class CliCase(unittest.TestCase):
+    """A temporary folder and paths to the examples."""
+
     def setUp(self):
         self.tmp = tempfile.TemporaryDirectory()
 
@@ -48,6 +50,10 @@ class Cli(unittest.TestCase):
 
     def example(self, name):
         return os.path.join(SOURCE, "examples", name + ".json")
+
+
+class Cli(CliCase):
+    """fit, eval, check, example: ctest label core (also run under the sanitizers)."""
 
     # ---- fit ---------------------------------------------------------------------------------
 
@@ -203,7 +209,14 @@ class Cli(unittest.TestCase):
                              f"examples/{name}.json is stale: regenerate with "
                              f"`glint example {name} > examples/{name}.json`")
 
-    # ---- render ------------------------------------------------------------------------------
+    def test_unknown_command_and_help(self):
+        self.assertEqual(run("frobnicate").returncode, 2)
+        self.assertEqual(run("--help").returncode, 0)
+
+
+class CliRender(CliCase):
+    """glint render: ctest label render. It needs EGL and Mesa, whose driver leaks a few bytes
+    when it is unloaded, so it stays out of the core label that CI repeats under LeakSanitizer."""
 
     def test_render_writes_stills(self):
         for ext, magic in ((".png", b"\x89PNG"), (".webp", b"RIFF"), (".exr", b"\x76\x2f\x31\x01"),
@@ -233,15 +246,10 @@ class Cli(unittest.TestCase):
             self.assertEqual(proc.returncode, 2, args)
             self.assertIn(needle, proc.stderr)
 
-    def test_unknown_command_and_help(self):
-        self.assertEqual(run("frobnicate").returncode, 2)
-        self.assertEqual(run("--help").returncode, 0)
-
-
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("--glint", required=True)
     parser.add_argument("--source", required=True)
     args, rest = parser.parse_known_args()
     GLINT, SOURCE = os.path.abspath(args.glint), os.path.abspath(args.source)
-    unittest.main(argv=[sys.argv[0], "-v", *rest])
+    unittest.main(argv=[sys.argv[0], "-v", *rest])  # rest: "Cli" or "CliRender" picks a class
