@@ -1,5 +1,6 @@
 #include "glint/renderer/feature_set.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include "glint/core/blend.h"
@@ -97,6 +98,33 @@ bool isValid(const FeatureSet& f) {
   if (f.lightCount < 1 || f.lightCount > kMaxLights) return false;
   if ((f.cartesianMask >> f.configCount) != 0) return false;
   return canonical(f) == f;
+}
+
+std::vector<FeatureSet> enumerateFeatureSets() {
+  std::vector<FeatureSet> out;
+  for (ViewCode view : {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline})
+    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
+      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
+        for (int configs : {1, 2, 3, 16})
+          for (std::uint32_t mask : {0u, 1u, 7u})
+            for (int textured = 0; textured < 4; ++textured)
+              for (bool uniform : {true, false})
+                for (int lights : {1, kMaxLights}) {
+                  FeatureSet f;
+                  f.view = view;
+                  f.blend = blend;
+                  f.curve = curve;
+                  f.configCount = configs;
+                  f.cartesianMask = mask;
+                  f.colorTextured = textured & 1;
+                  f.intensityTextured = textured & 2;
+                  f.uniformAngles = uniform;
+                  f.lightCount = lights;
+                  f = canonical(f);
+                  if (!isValid(f)) continue;
+                  if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
+                }
+  return out;
 }
 
 std::string cacheKey(const FeatureSet& f) {

@@ -46,28 +46,16 @@ TEST(FeatureSet, ViewsDropWhatTheyDoNotDraw) {
 
 TEST(FeatureSet, KeysAreUniquePerCanonicalSetAndDefinesDiffer) {
   std::set<std::string> keys, defines;
-  int valid = 0;
-  for (ViewCode view : {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline})
-    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
-      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
-        for (int configs : {1, 2, 3, 5})
-          for (std::uint32_t mask : {0u, 1u, 7u})
-            for (bool textured : {false, true}) {
-              FeatureSet f;
-              f.view = view;
-              f.blend = blend;
-              f.curve = curve;
-              f.configCount = configs;
-              f.cartesianMask = mask;
-              f.colorTextured = f.intensityTextured = textured;
-              f = canonical(f);
-              if (!isValid(f)) continue;
-              ++valid;
-              keys.insert(cacheKey(f));
-              defines.insert(shaderDefines(f));
-            }
-  EXPECT_GT(valid, 50);
-  EXPECT_EQ(keys.size(), defines.size());  // one key per distinct program text
+  const std::vector<FeatureSet> all = enumerateFeatureSets();
+  for (const FeatureSet& f : all) {
+    EXPECT_TRUE(isValid(f)) << cacheKey(f);
+    EXPECT_EQ(canonical(f), f) << cacheKey(f);
+    keys.insert(cacheKey(f));
+    defines.insert(shaderDefines(f));
+  }
+  EXPECT_GT(all.size(), 100u);
+  EXPECT_EQ(keys.size(), all.size());     // one key per distinct set
+  EXPECT_EQ(defines.size(), all.size());  // and one program text per key
 }
 
 TEST(FeatureSet, InvalidSetsAreRejected) {

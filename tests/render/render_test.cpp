@@ -37,35 +37,16 @@ TEST_F(RenderTest, ReportsTheGlRenderer) {
 }
 
 TEST_F(RenderTest, EveryValidVariantCompilesOncePerKey) {
-  int compiled = 0;
-  for (ViewCode view : {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline})
-    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
-      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
-        for (int configs : {1, 3, 16})
-          for (std::uint32_t mask : {0u, 1u, 7u})
-            for (int textured = 0; textured < 4; ++textured)
-              for (bool uniform : {true, false}) {
-                FeatureSet f;
-                f.view = view;
-                f.blend = blend;
-                f.curve = curve;
-                f.configCount = configs;
-                f.cartesianMask = mask;
-                f.colorTextured = textured & 1;
-                f.intensityTextured = textured & 2;
-                f.uniformAngles = uniform;
-                f.lightCount = configs == 16 ? 8 : 1;
-                f = canonical(f);
-                if (!isValid(f)) continue;
-                const std::size_t before = renderer_->programCount();
-                auto ok = renderer_->prepareProgram(f);
-                ASSERT_TRUE(ok.ok()) << cacheKey(f) << ": " << ok.error();
-                auto again = renderer_->prepareProgram(f);
-                ASSERT_TRUE(again.ok());
-                EXPECT_LE(renderer_->programCount(), before + 1) << cacheKey(f);
-                ++compiled;
-              }
-  EXPECT_GT(compiled, 100);
+  const std::vector<FeatureSet> all = enumerateFeatureSets();
+  for (const FeatureSet& f : all) {
+    const std::size_t before = renderer_->programCount();
+    auto ok = renderer_->prepareProgram(f);
+    ASSERT_TRUE(ok.ok()) << cacheKey(f) << ": " << ok.error();
+    EXPECT_EQ(renderer_->programCount(), before + 1) << cacheKey(f);  // a new key compiles
+    ASSERT_TRUE(renderer_->prepareProgram(f).ok());
+    EXPECT_EQ(renderer_->programCount(), before + 1) << cacheKey(f);  // the same key does not
+  }
+  EXPECT_GT(all.size(), 100u);
 }
 
 // Renders `doc` with the G-buffer and in linear float, evaluates the reference at every covered

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "glint/core/document.h"
 
@@ -63,6 +64,12 @@ FeatureSet canonical(FeatureSet f);
 
 /// True when the set describes a program that can exist (counts in range, mask within count).
 bool isValid(const FeatureSet& f);
+
+/// Every valid, canonical feature set over the structural axes (views, blend codes, curve codes,
+/// 1, 2, 3 and 16 configurations, Cartesian masks none / first / first three, each layer
+/// textured or not, uniform angles or not, 1 and 8 lights), each once: what the variant tests
+/// compile and key.
+std::vector<FeatureSet> enumerateFeatureSets();
 
 /// A stable text key, e.g. "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1".
 std::string cacheKey(const FeatureSet& f);
