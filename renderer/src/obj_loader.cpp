@@ -445,17 +445,10 @@ Result<Mesh> parseObj(const std::string& text, std::string name) {
   mesh.tangents.resize(n);
   std::size_t noUv = 0, degenerateUv = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 t = dPdu[i];
-    const Vec3 projected = t - glm::dot(t, normals[i]) * normals[i];
-    const double len2 = glm::dot(projected, projected);
-    Vec3 tangent;
-    if (len2 > 1e-12 * glm::dot(t, t) && len2 > 1e-300) {
-      tangent = projected / std::sqrt(len2);
-    } else {
-      tangent = glint::tangentFromNormal(normals[i]);
-      ++(corners[i].texcoord < 0 ? noUv : degenerateUv);
-    }
-    mesh.tangents[i] = glm::vec3(tangent);
+    // The same Gram-Schmidt and Duff et al. fallback the shading frame uses (core frame.h).
+    const glint::LocalFrame frame = glint::makeLocalFrame(normals[i], dPdu[i]);
+    if (frame.tangentFromFallback) ++(corners[i].texcoord < 0 ? noUv : degenerateUv);
+    mesh.tangents[i] = glm::vec3(frame.tangent);
   }
   if (noUv > 0) {
     mesh.warnings.push_back(withCommas(noUv) + " of " + withCommas(n) +
