@@ -57,6 +57,15 @@ inline double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+/// The head of docs/performance.md, written when the file is new.
+inline constexpr const char* kPerformanceHead =
+    "# Performance\n"
+    "\n"
+    "Every number on this page is written by a benchmark program, not by hand. Each section is\n"
+    "owned by one benchmark, sits between its `<!-- BEGIN name -->` and `<!-- END name -->`\n"
+    "markers (a run rewrites only its own), and names the machine, compiler, build type and the\n"
+    "exact command that produced it. Rerun that command to refresh it.\n";
+
 /// Replaces the section `name` (markers included) of the Markdown file at `path` with `body`
 /// wrapped in its markers, or appends it. Returns false when the file cannot be written.
 inline bool writeSection(const std::filesystem::path& path, const std::string& name,
@@ -70,7 +79,7 @@ inline bool writeSection(const std::filesystem::path& path, const std::string& n
     s << in.rdbuf();
     doc = s.str();
   }
-  if (trim(doc).empty()) doc = "# Performance\n";
+  if (trim(doc).empty()) doc = kPerformanceHead;
   const std::string section = begin + "\n" + body + "\n" + end;
   const std::size_t b = doc.find(begin);
   const std::size_t e = b == std::string::npos ? std::string::npos : doc.find(end, b);

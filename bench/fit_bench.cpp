@@ -34,6 +34,7 @@
 #include <ceres/ceres.h>
 #include <glm/geometric.hpp>
 
+#include "bench_report.h"
 #include "glint/core/evaluator.h"
 #include "glint/core/examples.h"
 #include "glint/core/fit.h"
@@ -451,21 +452,6 @@ struct MemoryRow {
 // ---------------------------------------------------------------------------------------------
 // The machine, for the record.
 
-std::string firstLineWith(const std::string& path, const std::string& key) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind(key, 0) == 0) return line;
-  return "";
-}
-
-std::string trim(std::string s) {
-  const auto notSpace = [](unsigned char c) { return !std::isspace(c); };
-  s.erase(s.begin(), std::find_if(s.begin(), s.end(), notSpace));
-  s.erase(std::find_if(s.rbegin(), s.rend(), notSpace).base(), s.end());
-  return s;
-}
-
 struct Machine {
   std::string cpu = "unknown CPU";
   int cores = 0;
@@ -488,9 +474,9 @@ std::string loadAverage() {
 
 Machine describeMachine() {
   Machine m;
-  const std::string model = firstLineWith("/proc/cpuinfo", "model name");
+  const std::string model = glint::bench::firstLineWith("/proc/cpuinfo", "model name");
   if (const auto colon = model.find(':'); colon != std::string::npos)
-    m.cpu = trim(model.substr(colon + 1));
+    m.cpu = glint::bench::trim(model.substr(colon + 1));
   {
     std::ifstream in("/proc/cpuinfo");
     std::string line;
@@ -498,7 +484,7 @@ Machine describeMachine() {
       if (line.rfind("processor", 0) == 0) ++m.cores;
     if (m.cores == 0) m.cores = static_cast<int>(std::thread::hardware_concurrency());
   }
-  std::string os = firstLineWith("/etc/os-release", "PRETTY_NAME=");
+  std::string os = glint::bench::firstLineWith("/etc/os-release", "PRETTY_NAME=");
   if (!os.empty()) {
     os = os.substr(std::string("PRETTY_NAME=").size());
     os.erase(std::remove(os.begin(), os.end(), '"'), os.end());
@@ -722,46 +708,12 @@ std::string plotSvg(const std::vector<PlotSeries>& series, const std::string& ti
 // ---------------------------------------------------------------------------------------------
 // Markdown.
 
-constexpr const char* kBeginMarker = "<!-- BEGIN core-bench -->";
-constexpr const char* kEndMarker = "<!-- END core-bench -->";
-
-constexpr const char* kDocumentHead =
-    "# Performance\n"
-    "\n"
-    "Every number on this page is written by a benchmark program, not by hand. Each section is\n"
-    "owned by one benchmark, sits between its `<!-- BEGIN name -->` and `<!-- END name -->`\n"
-    "markers (a run rewrites only its own), and names the machine, compiler, build type and the\n"
-    "exact command that produced it. Rerun that command to refresh it.\n";
-
-std::string readFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return "";
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 bool writeFile(const std::filesystem::path& path, const std::string& text) {
   std::error_code ec;
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << text;
   return static_cast<bool>(out);
-}
-
-// Replaces this benchmark's section (markers included) or appends it; a new file gets the head.
-std::string withSection(std::string document, const std::string& section) {
-  if (trim(document).empty()) document = kDocumentHead;
-  const std::size_t begin = document.find(kBeginMarker);
-  const std::size_t end =
-      begin == std::string::npos ? std::string::npos : document.find(kEndMarker, begin);
-  if (begin != std::string::npos && end != std::string::npos) {
-    document.replace(begin, end + std::string(kEndMarker).size() - begin, section);
-  } else {
-    while (!document.empty() && document.back() == '\n') document.pop_back();
-    document += "\n\n" + section + "\n";
-  }
-  return document;
 }
 
 const char* verdict(bool met) {
@@ -810,7 +762,6 @@ constexpr double kContendedRatio = 1.2;
 std::string markdownSection(const Results& r) {
   const FitLinearSolver defaultSolver = FitOptions{}.solver;
   std::ostringstream o;
-  o << kBeginMarker << "\n";
   o << "## Core: fitting and the reference evaluator\n\n";
   // The CMake target passes a build directory relative to the repository root.
   const bool fromRoot =
@@ -1065,7 +1016,6 @@ std::string markdownSection(const Results& r) {
       << format("%.1f", static_cast<double>(m.memory.totalBytes()) / 1024.0) << " KiB) | "
       << textured << " |\n";
   }
-  o << "\n" << kEndMarker;
   return o.str();
 }
 
@@ -1304,7 +1254,7 @@ int main(int argc, char** argv) {
   }
   const std::string section = markdownSection(r);
   if (!args.markdown.empty()) {
-    if (!writeFile(args.markdown, withSection(readFile(args.markdown), section))) {
+    if (!glint::bench::writeSection(args.markdown, "core-bench", section)) {
       std::fprintf(stderr, "cannot write %s\n", args.markdown.c_str());
       return 1;
     }
