@@ -30,6 +30,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(protocol)
 add_subdirectory(renderer)
+add_subdirectory(server)
 add_subdirectory(cli)
 
 if(GLINT_BUILD_TESTS)

@@ -4,5 +4,7 @@ add_executable(glint
   args.cpp
   commands.cpp
   render_command.cpp
+  serve_command.cpp
 )
-target_link_libraries(glint PRIVATE glint_renderer glint_protocol glint_core nlohmann_json::nlohmann_json glint_warnings)
+target_link_libraries(glint PRIVATE glint_server glint_renderer glint_protocol glint_core nlohmann_json::nlohmann_json glint_warnings)
+target_compile_definitions(glint PRIVATE GLINT_WEB_DIR="${PROJECT_SOURCE_DIR}/web")

@@ -221,6 +221,31 @@ int runCheck(const std::vector<std::string>& argv) {
   return worst;
 }
 
+int runApply(const std::vector<std::string>& argv) {
+  auto args = Args::parse(argv, {}, {});
+  if (!args) return fail("apply", args.problems()[0]);
+  if (args->positionals().size() != 2)
+    return fail("apply", {"DOC.json OPS.json", "a document file and an ops file are required"});
+  int code = 0;
+  auto doc = loadDocumentFile(args->positionals()[0], code);
+  if (!doc) return code;
+  const std::string& opsPath = args->positionals()[1];
+  Result<std::string> text = readFile(opsPath);
+  if (!text) return fail("apply", text.problems()[0]);
+  Result<json> parsed = protocol::parseJson(text.value());
+  if (!parsed) return failProblems(opsPath, parsed.problems());
+  if (!parsed->is_array()) return failProblems(opsPath, {{"", "must be an array of ops"}});
+  for (std::size_t i = 0; i < parsed->size(); ++i) {
+    const std::string pointer = "/" + std::to_string(i);
+    Result<Op> op = protocol::decodeOp(parsed.value()[i]);
+    if (!op) return failProblems(opsPath, prefixed(op.problems(), pointer));
+    Result<AppliedOp> applied = applyOp(doc.value(), op.value());
+    if (!applied) return failProblems(opsPath, prefixed(applied.problems(), pointer));
+  }
+  std::cout << protocol::encodeDocument(doc.value()).dump() << "\n";
+  return 0;
+}
+
 int runExample(const std::vector<std::string>& argv) {
   auto args = Args::parse(argv, {}, {"--list"});
   if (!args) return fail("example", args.problems()[0]);

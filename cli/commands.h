@@ -15,6 +15,8 @@ int runEval(const std::vector<std::string>& args);
 int runCheck(const std::vector<std::string>& args);
 int runExample(const std::vector<std::string>& args);
 int runRender(const std::vector<std::string>& args);
+int runApply(const std::vector<std::string>& args);
+int runServe(const std::vector<std::string>& args);
 
 /// Reads a document or recipe file (protocol/document_file.h). On failure prints every problem
 /// and sets `code` to the exit status (2 unreadable, 1 invalid).

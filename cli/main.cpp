@@ -25,6 +25,10 @@ commands:
         a still through the headless OpenGL renderer (EXR: linear float)
   render --info
         print the OpenGL vendor, renderer and version the renderer gets
+  apply DOC.json OPS.json
+        apply a JSON array of ops in order and print the resulting document (JSON)
+  serve [--host H] [--port P] [--ws-port Q] [--data DIR] [--help]
+        run the server: REST, the studio and the WebSocket (docs/protocol.md)
 
 exit status: 0 ok, 1 invalid input (document or stroke), 2 bad command line or unreadable file
 )";
@@ -45,6 +49,8 @@ int main(int argc, char** argv) {
     if (command == "check") return glint::cli::runCheck(args);
     if (command == "example") return glint::cli::runExample(args);
     if (command == "render") return glint::cli::runRender(args);
+    if (command == "apply") return glint::cli::runApply(args);
+    if (command == "serve") return glint::cli::runServe(args);
   } catch (const std::exception& e) {
     // No path is meant to throw; if one does (out of memory), say so in one line.
     std::cerr << "glint: " << command << ": internal error: " << e.what() << "\n";

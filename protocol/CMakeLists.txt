@@ -7,6 +7,7 @@ add_library(glint_protocol
   src/schema.cpp
   src/codec.cpp
   src/document_file.cpp
+  src/messages.cpp
 )
 add_library(glint::protocol ALIAS glint_protocol)
 target_include_directories(glint_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -21,6 +21,7 @@ add_custom_command(
 add_library(glint_renderer
   src/feature_set.cpp
   src/gpu_data.cpp
+  src/program_source.cpp
   src/gl_context.cpp
   src/renderer.cpp
   src/render_thread.cpp

@@ -1,5 +1,7 @@
 #include "glint/renderer/renderer.h"
 
+#include "glint/renderer/program_source.h"
+
 #include <cmath>
 #include <map>
 #include <string>
@@ -44,12 +46,10 @@ std::string shaderLog(GLuint shader) {
   return log;
 }
 
-// Compiles one stage: version, the variant's defines, then the file with #line so that compiler
-// messages name the file's own line numbers (source-string 1).
-Result<GLuint> compile(GLenum stage, const char* path, const std::string& defines) {
-  const std::string_view text = shaderText(path);
-  if (text.empty()) return Problem{"", std::string("shader not embedded: ") + path};
-  const std::string source = "#version 430 core\n" + defines + "#line 1 1\n" + std::string(text);
+// Compiles one stage of programSource (program_source.h): its #line makes compiler messages name
+// the file's own line numbers (source-string 1).
+Result<GLuint> compile(GLenum stage, const std::string& path, const std::string& source) {
+  if (source.empty()) return Problem{"", "shader not embedded: " + path};
   GLuint shader = glCreateShader(stage);
   const char* src = source.c_str();
   glShaderSource(shader, 1, &src, nullptr);
@@ -59,7 +59,7 @@ Result<GLuint> compile(GLenum stage, const char* path, const std::string& define
   if (!ok) {
     std::string log = shaderLog(shader);
     glDeleteShader(shader);
-    return Problem{"", std::string(path) + " (source 1 = this file): " + log};
+    return Problem{"", path + " (source 1 = this file): " + log};
   }
   return shader;
 }
@@ -73,6 +73,28 @@ void uniform1f(GLuint p, const char* name, double v) {
 void uniform3f(GLuint p, const char* name, Vec3 v) {
   glUniform3f(glGetUniformLocation(p, name), static_cast<float>(v.x), static_cast<float>(v.y),
               static_cast<float>(v.z));
+}
+
+/// Sets one entry of documentUniforms (a missing uniform, optimised out, is ignored by GL).
+void setUniform(GLuint p, const UniformValue& u) {
+  const GLint at = glGetUniformLocation(p, u.name.c_str());
+  const auto& v = u.values;
+  auto f = [&](std::size_t i) { return static_cast<float>(v[i]); };
+  auto i = [&](std::size_t k) { return static_cast<GLint>(v[k]); };
+  if (u.type == "int")
+    glUniform1i(at, i(0));
+  else if (u.type == "float")
+    glUniform1f(at, f(0));
+  else if (u.type == "vec2")
+    glUniform2f(at, f(0), f(1));
+  else if (u.type == "vec3")
+    glUniform3f(at, f(0), f(1), f(2));
+  else if (u.type == "vec4")
+    glUniform4f(at, f(0), f(1), f(2), f(3));
+  else if (u.type == "ivec2")
+    glUniform2i(at, i(0), i(1));
+  else if (u.type == "ivec3")
+    glUniform3i(at, i(0), i(1), i(2));
 }
 
 }  // namespace
@@ -155,12 +177,10 @@ struct Renderer::Impl {
     if (!isValid(features)) return Problem{"", "invalid feature set " + cacheKey(features)};
     const std::string key = cacheKey(features);
     if (auto it = programs.find(key); it != programs.end()) return it->second;
-    const std::string defines = shaderDefines(features);
-    const bool plane = features.view == ViewCode::Plane;
-    auto vs =
-        compile(GL_VERTEX_SHADER, plane ? "shaders/plane.vert" : "shaders/mesh.vert", defines);
+    const ProgramSource source = programSource(features);
+    auto vs = compile(GL_VERTEX_SHADER, source.vertexPath, source.vertex);
     if (!vs) return vs.problems();
-    auto fs = compile(GL_FRAGMENT_SHADER, "shaders/highlight.frag", defines);
+    auto fs = compile(GL_FRAGMENT_SHADER, source.fragmentPath, source.fragment);
     if (!fs) {
       glDeleteShader(vs.value());
       return fs.problems();
@@ -289,17 +309,9 @@ struct Renderer::Impl {
                 safeNormalize(lights[static_cast<std::size_t>(i)].direction, Vec3(0, 0, 1)));
       uniform3f(p, ("uLightColor" + idx).c_str(), lights[static_cast<std::size_t>(i)].color);
     }
-    uniform3f(p, "uDiffuse", doc.scene.diffuse);
-    uniform3f(p, "uBackground", doc.scene.background);
     uniform1i(p, "uEncodeSrgb", r.srgb8 ? 1 : 0);
     uniform1f(p, "uPlaneExtent", r.planeExtent);
     uniform3f(p, "uLocalLight", r.localLight);
-    uniform1i(p, "uPointCount", packed.pointCount);
-    uniform1f(p, "uMaxCurveRadius", packed.maxCurveRadius);
-    const double rotation = doc.scene.tangentRotation * kPi / 180.0;
-    glUniform2f(glGetUniformLocation(p, "uTangentRotation"), static_cast<float>(std::cos(rotation)),
-                static_cast<float>(std::sin(rotation)));
-    uniform1i(p, "uLutSize", packed.lutSize);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, curveBuffer);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, lutBuffer);
     glActiveTexture(GL_TEXTURE2);
@@ -310,33 +322,8 @@ struct Renderer::Impl {
     glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
     glBindSampler(3, cartesianSampler);
     uniform1i(p, "uLayersCartesian", 3);
-    for (int k = 0; k < packed.configCount && k < f.configCount; ++k) {
-      const glm::vec4 c = packed.constantLayers[static_cast<std::size_t>(k)];
-      glUniform4f(glGetUniformLocation(p, ("uConstantLayer[" + std::to_string(k) + "]").c_str()),
-                  c.x, c.y, c.z, c.w);
-    }
-    for (int k = 0; k < 3; ++k)
-      uniform1i(p, ("uCanonicalAxis[" + std::to_string(k) + "]").c_str(), packed.canonicalAxis[k]);
-    if (f.blend == BlendCode::General) {
-      for (std::size_t k = 0; k < packed.keyProjected.size(); ++k)
-        glUniform2f(glGetUniformLocation(p, ("uKeyProjected[" + std::to_string(k) + "]").c_str()),
-                    packed.keyProjected[k].x, packed.keyProjected[k].y);
-      const int tris = std::min<int>(static_cast<int>(packed.triangles.size()), kMaxBlendTriangles);
-      const int edges =
-          std::min<int>(static_cast<int>(packed.hullEdges.size()), kMaxBlendTriangles);
-      uniform1i(p, "uTriangleCount", tris);
-      uniform1i(p, "uHullEdgeCount", edges);
-      for (int t = 0; t < tris; ++t) {
-        const auto& tri = packed.triangles[static_cast<std::size_t>(t)];
-        glUniform3i(glGetUniformLocation(p, ("uTriangles[" + std::to_string(t) + "]").c_str()),
-                    tri[0], tri[1], tri[2]);
-      }
-      for (int e = 0; e < edges; ++e) {
-        const auto& edge = packed.hullEdges[static_cast<std::size_t>(e)];
-        glUniform2i(glGetUniformLocation(p, ("uHullEdges[" + std::to_string(e) + "]").c_str()),
-                    edge[0], edge[1]);
-      }
-    }
+    // The document's own uniforms come from the GL-free table the shader export also uses.
+    for (const UniformValue& u : documentUniforms(packed, f, doc.scene)) setUniform(p, u);
   }
 
   // Draws one view into the current target.

@@ -1,0 +1,111 @@
+// The WebSocket messages a client sends the server (docs/protocol.md, "WebSocket"): decoded here,
+// at the edge, into plain structs, with every problem named by its JSON pointer, so the server's
+// session code only ever sees well-typed values. Server-to-client messages are built by the
+// server (they need no decoding here; the browser reads them).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "glint/core/document.h"
+#include "glint/core/ops.h"
+#include "glint/core/result.h"
+#include "glint/core/types.h"
+
+namespace glint::protocol {
+
+/// Longest client name and presence tool name.
+inline constexpr std::size_t kMaxClientName = 64;
+inline constexpr std::size_t kMaxToolName = 32;
+/// Frame sides a view may ask for.
+inline constexpr int kMinFrameSide = 16;
+inline constexpr int kMaxFrameSide = 2048;
+
+struct HelloMessage {
+  int protocol = 0;
+  std::string doc;
+  std::string token;
+  std::string name = "anonymous";
+};
+
+/// An op, undo or redo; `seq` is the client's own counter, echoed in ack and reject.
+struct OpMessage {
+  std::int64_t seq = 0;
+  Op op;
+};
+struct UndoMessage {
+  std::int64_t seq = 0;
+  bool redo = false;
+};
+
+enum class ViewKind { Model, Plane };
+enum class FrameQuality { Auto, Lossy, Exact };
+enum class LossyFormat { Webp, Jpeg };
+
+struct ViewMessage {
+  std::vector<ViewKind> views;
+  int width = 512;
+  int height = 512;
+  std::optional<Camera> camera;
+  std::optional<Vec3> light;
+  Vec3 localLight{0, 0, 1};
+  FrameQuality quality = FrameQuality::Auto;
+  LossyFormat format = LossyFormat::Webp;
+  bool operator==(const ViewMessage&) const = default;
+};
+
+struct FollowMessage {
+  std::optional<std::int64_t> client;  ///< unset: stop following
+};
+
+enum class CursorArea { Plane, Model };
+struct Cursor {
+  CursorArea area = CursorArea::Plane;
+  double x = 0;
+  double y = 0;
+  bool operator==(const Cursor&) const = default;
+};
+struct PresenceMessage {
+  std::optional<Cursor> cursor;
+  std::optional<int> config;
+  std::string tool;
+};
+
+struct PickMessage {
+  std::int64_t seq = 0;
+  int x = 0;
+  int y = 0;
+};
+
+struct PingMessage {
+  double t = 0;
+};
+
+using ClientMessage = std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage,
+                                   PresenceMessage, PickMessage, PingMessage>;
+
+/// A decode failure: `code` is "unknown-type" for a type this version does not know, else
+/// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can
+/// echo it).
+struct MessageError {
+  std::string code;
+  std::vector<Problem> problems;
+  std::optional<std::int64_t> seq;
+};
+
+/// Decodes one client message (already parsed JSON). Pointers are absolute ("/op/points/3").
+std::variant<ClientMessage, MessageError> decodeClientMessage(const nlohmann::json& json);
+
+/// Wire names: "model"/"plane", "plane"/"model" cursor areas.
+const char* viewKindName(ViewKind kind);
+nlohmann::json encodeCursor(const Cursor& cursor);
+nlohmann::json encodeCamera(const Camera& camera);
+/// Decodes a Camera object (for REST query/body helpers); pointers relative to it.
+Result<Camera> decodeCamera(const nlohmann::json& json);
+
+}  // namespace glint::protocol

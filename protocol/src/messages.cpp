@@ -1,0 +1,225 @@
+// Client WebSocket messages (messages.h), decoded with the same toolkit as documents and ops, so
+// a message's problems read exactly like a document's: every one with its pointer.
+#include "glint/protocol/messages.h"
+
+#include <array>
+#include <string_view>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/protocol/codec.h"
+#include "json_reader.h"
+#include "json_writer.h"
+#include "schema.h"
+
+namespace glint::protocol {
+namespace detail {
+
+template <>
+struct EnumNames<ViewKind> {
+  static constexpr std::array kValues{std::pair{ViewKind::Model, std::string_view("model")},
+                                      std::pair{ViewKind::Plane, std::string_view("plane")}};
+};
+template <>
+struct EnumNames<FrameQuality> {
+  static constexpr std::array kValues{std::pair{FrameQuality::Auto, std::string_view("auto")},
+                                      std::pair{FrameQuality::Lossy, std::string_view("lossy")},
+                                      std::pair{FrameQuality::Exact, std::string_view("exact")}};
+};
+template <>
+struct EnumNames<LossyFormat> {
+  static constexpr std::array kValues{std::pair{LossyFormat::Webp, std::string_view("webp")},
+                                      std::pair{LossyFormat::Jpeg, std::string_view("jpeg")}};
+};
+template <>
+struct EnumNames<CursorArea> {
+  static constexpr std::array kValues{std::pair{CursorArea::Plane, std::string_view("plane")},
+                                      std::pair{CursorArea::Model, std::string_view("model")}};
+};
+
+/// Sequence numbers and client ids: JavaScript-safe non-negative integers.
+inline constexpr IntRange kWireInteger{0, (1LL << 53) - 1};
+inline constexpr IntRange kFrameSide{kMinFrameSide, kMaxFrameSide};
+inline constexpr IntRange kPixel{0, kMaxFrameSide - 1};
+inline constexpr MaxItems kMaxViews{2};
+
+template <typename Io>
+void describe(Io& io, Like<Cursor> auto& c) {
+  io.required("area", c.area);
+  io.required("x", c.x);
+  io.required("y", c.y);
+}
+
+template <typename Io>
+void describe(Io& io, Like<ViewMessage> auto& m) {
+  io.required("views", m.views, kMaxViews);
+  io.optional("width", m.width, kFrameSide);
+  io.optional("height", m.height, kFrameSide);
+  io.optional("camera", m.camera);
+  io.optional("light", m.light);
+  io.optional("localLight", m.localLight);
+  io.optional("quality", m.quality);
+  io.optional("format", m.format);
+}
+
+/// A string field of at most `max` characters (bytes of UTF-8).
+bool readBounded(ObjectReader& reader, std::string_view key, std::string& out, std::size_t max,
+                 bool required) {
+  const std::optional<Value> member =
+      required ? reader.requiredMember(key) : reader.optionalMember(key);
+  if (!member) return !required;
+  if (!read(*member, out)) return false;
+  if (out.size() > max) {
+    member->fail("must be at most " + std::to_string(max) + " characters long");
+    return false;
+  }
+  return true;
+}
+
+std::int64_t asInt64(std::uint64_t v) {
+  return static_cast<std::int64_t>(v);
+}
+
+}  // namespace detail
+
+namespace {
+
+using detail::ObjectReader;
+using detail::Problems;
+using detail::Value;
+
+constexpr std::array<std::string_view, 9> kTypes{"hello",  "op",       "undo", "redo", "view",
+                                                 "follow", "presence", "pick", "ping"};
+
+std::string typeList() {
+  std::string out;
+  for (std::string_view t : kTypes) out += (out.empty() ? "" : ", ") + std::string(t);
+  return out;
+}
+
+/// Reads the fields of a message of type `type` (known to be one of kTypes).
+ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& problems,
+                         std::optional<std::int64_t>& seq) {
+  using namespace detail;
+  auto readSeq = [&]() {
+    std::uint64_t s = 0;
+    if (r.required("seq", s, kWireInteger)) seq = asInt64(s);
+    return seq.value_or(0);
+  };
+  if (type == "hello") {
+    HelloMessage m;
+    r.required("protocol", m.protocol, IntRange{0, 1 << 30});
+    readBounded(r, "doc", m.doc, 128, true);
+    readBounded(r, "token", m.token, 128, true);
+    readBounded(r, "name", m.name, kMaxClientName, false);
+    return m;
+  }
+  if (type == "op") {
+    OpMessage m;
+    m.seq = readSeq();
+    if (const std::optional<Value> op = r.requiredMember("op")) {
+      Result<Op> decoded = decodeOp(op->json());
+      if (decoded) {
+        m.op = std::move(decoded.value());
+      } else {
+        for (const Problem& p : prefixed(decoded.problems(), "/op"))
+          problems.add(p.pointer, p.message);
+      }
+    }
+    return m;
+  }
+  if (type == "undo" || type == "redo") {
+    UndoMessage m;
+    m.seq = readSeq();
+    m.redo = type == "redo";
+    return m;
+  }
+  if (type == "view") {
+    ViewMessage m;
+    describe(r, m);
+    return m;
+  }
+  if (type == "follow") {
+    FollowMessage m;
+    std::uint64_t client = 0;
+    if (r.optionalMember("client")) {
+      if (r.optional("client", client, kWireInteger)) m.client = asInt64(client);
+    }
+    return m;
+  }
+  if (type == "presence") {
+    PresenceMessage m;
+    r.optional("cursor", m.cursor);
+    r.optional("config", m.config, kConfigIndex);
+    readBounded(r, "tool", m.tool, kMaxToolName, false);
+    return m;
+  }
+  if (type == "pick") {
+    PickMessage m;
+    m.seq = readSeq();
+    r.required("x", m.x, kPixel);
+    r.required("y", m.y, kPixel);
+    return m;
+  }
+  PingMessage m;
+  r.required("t", m.t);
+  return m;
+}
+
+}  // namespace
+
+std::variant<ClientMessage, MessageError> decodeClientMessage(const nlohmann::json& json) {
+  Problems problems;
+  std::optional<ClientMessage> message;
+  std::optional<std::int64_t> seq;
+  bool unknownType = false;
+  {
+    const Value root(json, problems);
+    ObjectReader reader(root);
+    if (reader.isObject()) {
+      std::string type;
+      if (const std::optional<Value> t = reader.requiredMember("type")) {
+        bool known = false;
+        if (t->json().is_string()) {
+          type = t->json().get<std::string>();
+          for (std::string_view k : kTypes) known = known || k == type;
+        }
+        if (known) {
+          message = readFields(type, reader, problems, seq);
+        } else {
+          unknownType = t->json().is_string();
+          t->fail("unknown message type; this server knows: " + typeList());
+          reader.skipRest();
+        }
+      } else {
+        reader.skipRest();
+      }
+    }
+  }
+  if (!problems.empty() || !message)
+    return MessageError{unknownType ? "unknown-type" : "bad-message", problems.take(), seq};
+  return std::move(*message);
+}
+
+const char* viewKindName(ViewKind kind) {
+  return kind == ViewKind::Model ? "model" : "plane";
+}
+
+nlohmann::json encodeCursor(const Cursor& cursor) {
+  return detail::encode(cursor);
+}
+
+nlohmann::json encodeCamera(const Camera& camera) {
+  return detail::encode(camera);
+}
+
+Result<Camera> decodeCamera(const nlohmann::json& json) {
+  Problems problems;
+  Camera camera;
+  detail::read(Value(json, problems), camera);
+  if (!problems.empty()) return problems.take();
+  return camera;
+}
+
+}  // namespace glint::protocol

@@ -1,0 +1,207 @@
+// Live documents: one authoritative Document per Session, and the Hub that loads, creates and
+// finds them.
+//
+// Ownership and threads: a Session's state (document, undo lists, clients) is owned by its
+// mutex; every change happens inside it, so ops get consecutive versions and every client
+// receives them in version order. Messages are decoded at the edge (the WebSocket connection,
+// the REST handler) and only typed values reach a Session. An op is committed to the Store
+// before anyone hears of it: the sender's ack and the broadcast are queued after the commit.
+//
+// Clients are reached through ClientSink, which the WebSocket layer implements; sending never
+// blocks (the sink queues on its own connection's strand). No socket or GL type appears here.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "glint/core/document.h"
+#include "glint/core/fit.h"
+#include "glint/core/ops.h"
+#include "glint/core/result.h"
+#include "glint/server/footprint.h"
+#include "glint/server/store.h"
+
+namespace glint::server {
+
+class FrameService;
+
+enum class Role { None, View, Edit };
+const char* roleName(Role role);
+
+/// The server's limits (docs/protocol.md, "Limits").
+struct Limits {
+  std::size_t maxMessageBytes = 16u << 20;
+  std::size_t maxStrokePoints = 100'000;
+  int maxClientsPerDocument = 8;
+  double opsPerSecond = 100;
+  double opsBurst = 200;
+  int maxFrameSide = 2048;
+  std::size_t maxRestBodyBytes = 32u << 20;
+  int maxImageSide = 4096;
+  std::size_t maxBatchOps = 1000;
+};
+
+/// What a Session tells a client. Implementations queue and return at once; they may be called
+/// from any thread.
+class ClientSink {
+ public:
+  virtual ~ClientSink() = default;
+  virtual void sendText(std::shared_ptr<const std::string> text) = 0;
+  /// A frame for view 0 (model) or 1 (plane): replaces a frame of that view that still waits.
+  virtual void sendFrame(int view, std::shared_ptr<const std::vector<std::uint8_t>> frame) = 0;
+  /// True when no frame of that view waits to be sent (the renderer skips views nobody can take).
+  virtual bool frameSlotFree(int view) const = 0;
+  /// Closes the connection with a WebSocket close code.
+  virtual void close(int code, std::string reason) = 0;
+};
+
+/// How an op, undo or redo went.
+struct OpOutcome {
+  bool ok = false;
+  std::uint64_t version = 0;      ///< after the op (ok)
+  std::optional<FitReport> fit;   ///< sketch-fit
+  std::string code;               ///< error code (docs/protocol.md), when !ok
+  std::vector<Problem> problems;  ///< when !ok
+};
+
+struct ClientEntry {
+  std::int64_t id = 0;
+  std::string name;
+  Role role = Role::View;
+  std::shared_ptr<ClientSink> sink;
+  std::optional<std::int64_t> following;
+};
+
+class Session {
+ public:
+  /// A session for a document loaded from the store: `doc` is at record.version; `tail` is the
+  /// end of its log (used to rebuild each user's undo and redo lists).
+  Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail, Store& store,
+          FrameService* frames);
+
+  const std::string& id() const { return record_.id; }
+  /// The record (name, tokens, version), as of now.
+  DocumentRecord record() const;
+  /// The role a token grants (constant-time comparisons); `owner` is the server's owner token.
+  Role roleFor(const std::string& token, const std::string& owner) const;
+
+  /// The document as of now, shared and immutable (renderers and REST read it without a lock).
+  std::shared_ptr<const Document> snapshot() const;
+
+  /// Adds a client; returns the welcome message (JSON text, with `welcomeExtra`'s fields added)
+  /// or a problem when the document already has `maxClients`. The others get "joined".
+  Result<std::string> join(std::int64_t clientId, const std::string& name, Role role,
+                           std::shared_ptr<ClientSink> sink, int maxClients,
+                           const nlohmann::json& welcomeExtra);
+  void leave(std::int64_t clientId);
+  /// Closes every client (the document was deleted).
+  void closeAll(int code, const std::string& reason);
+
+  /// Applies one op for `author` (a client's name; clientId -1 for REST), commits it, then acks
+  /// and broadcasts. A viewer's op is rejected with "read-only".
+  OpOutcome apply(std::int64_t clientId, const std::string& author, std::int64_t seq, Role role,
+                  const Op& op);
+  /// Several ops, all committed in one transaction or none applied (REST batches).
+  struct BatchOutcome {
+    bool ok = false;
+    std::vector<std::uint64_t> versions;
+    std::vector<std::optional<FitReport>> fits;
+    std::string code;
+    std::vector<Problem> problems;  ///< pointers start at "/ops/i"
+  };
+  BatchOutcome applyBatch(const std::string& author, const std::vector<Op>& ops);
+  /// Undoes (or redoes) `author`'s last op (undo).
+  OpOutcome undo(std::int64_t clientId, const std::string& author, std::int64_t seq, Role role,
+                 bool redo);
+  /// Replaces the whole document (REST PUT): a new version; undo lists end; clients get
+  /// "document".
+  OpOutcome replace(Document doc, const std::string& author);
+  Result<bool> rename(const std::string& name);
+
+  /// Relays a presence update (already bounded in rate by the caller) to the others.
+  void presence(std::int64_t clientId, const nlohmann::json& fields);
+  /// Records whom a client follows (for the clients list); frames are the FrameService's.
+  void setFollowing(std::int64_t clientId, std::optional<std::int64_t> target);
+  bool hasClient(std::int64_t clientId) const;
+  std::size_t clientCount() const;
+
+ private:
+  struct UndoEntry {
+    std::uint64_t version = 0;
+    Op op;       ///< what was applied
+    Op inverse;  ///< what undoes it
+  };
+  struct Touch {
+    std::uint64_t version = 0;
+    std::string author;
+    Footprint footprint;
+  };
+
+  /// Applies `op` to doc_ and builds its log entry; on failure doc_ is unchanged.
+  Result<AppliedOp> applyLocked(const Op& op);
+  /// After a commit: undo bookkeeping, snapshot, broadcast, frames.
+  void publishLocked(std::int64_t clientId, const std::string& author, const Op& op,
+                     const Op& inverse, std::uint64_t version, bool isUndo);
+  void broadcastLocked(const std::string& text, std::int64_t except);
+  void maybeSnapshotLocked();
+  void rebuildUndo(const std::vector<LogEntry>& tail);
+
+  mutable std::mutex mutex_;
+  DocumentRecord record_;
+  Document doc_;
+  std::shared_ptr<const Document> snapshot_;
+  Store& store_;
+  FrameService* frames_;
+  std::map<std::int64_t, ClientEntry> clients_;
+  std::map<std::string, std::vector<UndoEntry>> done_, undone_;
+  std::vector<Touch> touches_;  ///< footprints of recent ops, oldest first
+  std::uint64_t lastSnapshotVersion_ = 0;
+};
+
+/// All documents: the ones in memory and the store behind them.
+class Hub {
+ public:
+  Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken);
+
+  const Limits& limits() const { return limits_; }
+  const std::string& ownerToken() const { return owner_; }
+  Store& store() { return store_; }
+
+  /// The live session of a document, loaded from the store on first use; a problem with pointer
+  /// "" and message "not-found" when there is no such document.
+  Result<std::shared_ptr<Session>> open(const std::string& id);
+  /// Creates a document (new id and tokens unless `id` is given).
+  Result<DocumentRecord> create(const std::string& name, Document doc,
+                                std::optional<std::string> id = std::nullopt);
+  /// Deletes a document and closes its clients.
+  Result<bool> remove(const std::string& id);
+  /// On an empty store: creates the examples under their ids. Returns how many were created.
+  Result<int> seedExamples();
+  /// The document as it was at `version`: the newest snapshot at or below it plus the log.
+  Result<Document> documentAt(const std::string& id, std::uint64_t version);
+
+  std::int64_t nextClientId();
+
+ private:
+  Result<Document> load(const std::string& id, std::uint64_t untilVersion);
+
+  Store& store_;
+  FrameService* frames_;
+  Limits limits_;
+  std::string owner_;
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<Session>> sessions_;
+  std::int64_t nextClient_ = 1;
+};
+
+/// Ops that change no pixel of any view (renaming, selecting a configuration).
+bool opChangesPixels(const Op& op);
+
+}  // namespace glint::server

@@ -1,0 +1,382 @@
+#include "glint/server/frame_service.h"
+
+#include <algorithm>
+#include <cstring>
+#include <future>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/core/evaluator.h"
+#include "glint/renderer/frame_encoder.h"
+#include "glint/renderer/render_thread.h"
+#include "glint/server/session.h"
+
+namespace glint::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+std::uint64_t wallMicros() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+template <typename T>
+void putLe(std::uint8_t* out, T value) {
+  for (std::size_t i = 0; i < sizeof(T); ++i)
+    out[i] = static_cast<std::uint8_t>(static_cast<std::uint64_t>(value) >> (8 * i));
+}
+
+json vec3(Vec3 v) {
+  return json::array({v.x, v.y, v.z});
+}
+
+}  // namespace
+
+void writeFrameHeader(const FrameHeader& h, std::uint8_t* out) {
+  out[0] = 1;
+  out[1] = h.view;
+  out[2] = static_cast<std::uint8_t>(h.format);
+  out[3] = h.exact ? 1 : 0;
+  putLe(out + 4, h.frameNumber);
+  putLe(out + 8, h.documentVersion);
+  putLe(out + 16, h.serverTimeUs);
+  putLe(out + 24, h.width);
+  putLe(out + 26, h.height);
+}
+
+void setFrameNumber(std::vector<std::uint8_t>& frame, std::uint32_t number) {
+  if (frame.size() >= kFrameHeaderBytes) putLe(frame.data() + 4, number);
+}
+
+renderer::RenderRequest renderRequestFor(const protocol::ViewMessage& view,
+                                         protocol::ViewKind kind) {
+  renderer::RenderRequest r;
+  r.view =
+      kind == protocol::ViewKind::Model ? renderer::ViewCode::Model : renderer::ViewCode::Plane;
+  r.width = view.width;
+  r.height = view.height;
+  r.camera = view.camera;
+  r.light = view.light;
+  r.localLight = view.localLight;
+  r.srgb8 = true;
+  return r;
+}
+
+json pickAt(renderer::Renderer& renderer, const Document& doc, const protocol::ViewMessage& view,
+            int x, int y) {
+  if (x < 0 || y < 0 || x >= view.width || y >= view.height)
+    return {{"hit", false}, {"reason", "outside the view"}};
+  if (Result<bool> set = renderer.setDocument(doc); !set)
+    return {{"hit", false}, {"reason", set.error()}};
+  renderer::RenderRequest request = renderRequestFor(view, protocol::ViewKind::Model);
+  request.view = renderer::ViewCode::GBuffer;
+  Result<renderer::GBuffer> g = renderer.renderGBuffer(request);
+  if (!g) return {{"hit", false}, {"reason", g.error()}};
+  const std::size_t i = (static_cast<std::size_t>(y) * g->width + x) * 4;
+  if (g->normal[i + 3] < 0.5f) return {{"hit", false}};
+  auto at = [&](const std::vector<float>& v) { return Vec3(v[i], v[i + 1], v[i + 2]); };
+  Vec3 light =
+      view.light ? *view.light
+                 : (doc.scene.lights.empty() ? Vec3(0, 0, 1) : doc.scene.lights.front().direction);
+  ShadingInputs in{at(g->normal), at(g->tangent), light, at(g->view)};
+  in = withTangentRotation(doc.scene, in);
+  const HighlightEvaluator evaluator(doc.highlight);
+  const HighlightSample s = evaluator.sample(in);
+  json weights = json::array();
+  for (int k = 0; k < s.weights.count; ++k) weights.push_back(s.weights[k]);
+  return {{"hit", true},
+          {"position", vec3(at(g->position))},
+          {"normal", vec3(s.frame.normal)},
+          {"tangent", vec3(s.frame.tangent)},
+          {"dominant", s.dominant},
+          {"weights", weights},
+          {"plane", json::array({s.plane.x, s.plane.y})},
+          {"inside", s.inside},
+          {"color", vec3(s.color)},
+          {"intensity", s.intensity},
+          {"highlight", vec3(s.highlight)}};
+}
+
+// ---- the scheduler ------------------------------------------------------------------------------
+
+/// One render of one stream's view, and who receives it.
+struct FrameService::Job {
+  std::int64_t source = 0;
+  int view = 0;
+  bool exactOnly = false;  ///< re-encode the last picture colour-exact; no render
+  bool lossless = false;   ///< encode this render colour-exact (quality "exact")
+  protocol::LossyFormat format = protocol::LossyFormat::Webp;
+  std::shared_ptr<const Document> doc;
+  renderer::RenderRequest request;
+  std::uint64_t viewRev = 0;
+  std::vector<std::shared_ptr<ClientSink>> watchers;
+  std::future<Result<renderer::Frame>> frame;
+  std::shared_ptr<const std::vector<std::uint8_t>> rgba;
+  int width = 0, height = 0;
+  std::uint64_t version = 0;
+};
+
+FrameService::FrameService(renderer::RenderThread& render, FrameOptions options)
+    : render_(render), options_(options) {
+  thread_ = std::thread([this] { run(); });
+}
+
+FrameService::~FrameService() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+void FrameService::attach(std::int64_t client, const std::string& docId,
+                          std::shared_ptr<const Document> doc, std::weak_ptr<ClientSink> sink) {
+  std::lock_guard lock(mutex_);
+  Client& c = clients_[client];
+  c.docId = docId;
+  c.sink = std::move(sink);
+  if (!docs_.count(docId)) docs_[docId] = std::move(doc);
+}
+
+void FrameService::detach(std::int64_t client) {
+  std::lock_guard lock(mutex_);
+  clients_.erase(client);
+  for (auto& [id, c] : clients_)
+    if (c.following == client) {
+      c.following.reset();
+      dirty_ = true;
+    }
+  wake_.notify_all();
+}
+
+void FrameService::setView(std::int64_t client, const protocol::ViewMessage& view) {
+  std::lock_guard lock(mutex_);
+  auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  if (it->second.view && *it->second.view == view) return;  // nothing visible changed
+  it->second.view = view;
+  ++it->second.viewRev;
+  dirty_ = true;
+  wake_.notify_all();
+}
+
+void FrameService::follow(std::int64_t client, std::optional<std::int64_t> target) {
+  std::lock_guard lock(mutex_);
+  auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  if (target) {
+    auto t = clients_.find(*target);
+    if (t == clients_.end() || t->second.docId != it->second.docId || *target == client) return;
+  }
+  it->second.following = target;
+  // A new watcher of a stream needs a picture even if the stream has not changed.
+  const std::int64_t source = sourceOf(client);
+  auto s = clients_.find(source);
+  if (s != clients_.end())
+    for (ViewStream& stream : s->second.streams) stream.renderedVersion = UINT64_MAX;
+  dirty_ = true;
+  wake_.notify_all();
+}
+
+void FrameService::documentChanged(const std::string& docId, std::shared_ptr<const Document> doc,
+                                   bool pixels) {
+  std::lock_guard lock(mutex_);
+  docs_[docId] = std::move(doc);
+  if (pixels) {
+    dirty_ = true;
+    wake_.notify_all();
+  }
+}
+
+void FrameService::wake() {
+  std::lock_guard lock(mutex_);
+  dirty_ = true;
+  wake_.notify_all();
+}
+
+void FrameService::pick(std::int64_t client, int x, int y, std::function<void(json)> reply) {
+  std::shared_ptr<const Document> doc;
+  protocol::ViewMessage view;
+  {
+    std::lock_guard lock(mutex_);
+    auto it = clients_.find(sourceOf(client));
+    if (it == clients_.end() || !it->second.view) {
+      reply({{"hit", false}, {"reason", "send a view message first"}});
+      return;
+    }
+    view = *it->second.view;
+    doc = docs_[it->second.docId];
+  }
+  render_.submit([doc, view, x, y, reply = std::move(reply)](renderer::Renderer& r) {
+    reply(pickAt(r, *doc, view, x, y));
+    return true;
+  });
+}
+
+FrameService::Stats FrameService::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+std::int64_t FrameService::sourceOf(std::int64_t id) const {
+  // Follow chains end at a client that follows nobody; a cycle (A follows B follows A) ends at
+  // the client where it closes.
+  std::int64_t current = id;
+  for (std::size_t hops = 0; hops <= clients_.size(); ++hops) {
+    auto it = clients_.find(current);
+    if (it == clients_.end() || !it->second.following) return current;
+    const std::int64_t next = *it->second.following;
+    if (next == id || !clients_.count(next)) return current;
+    current = next;
+  }
+  return current;
+}
+
+std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point now,
+                                                               Clock::time_point& nextWake) {
+  // Watchers per stream source.
+  std::map<std::int64_t, std::vector<std::shared_ptr<ClientSink>>> watchers;
+  for (const auto& [id, c] : clients_)
+    if (auto sink = c.sink.lock()) watchers[sourceOf(id)].push_back(std::move(sink));
+
+  std::vector<Job> jobs;
+  for (auto& [source, sinks] : watchers) {
+    Client& c = clients_[source];
+    if (!c.view) continue;
+    const auto docIt = docs_.find(c.docId);
+    if (docIt == docs_.end() || !docIt->second) continue;
+    const std::shared_ptr<const Document>& doc = docIt->second;
+    for (protocol::ViewKind kind : c.view->views) {
+      const int v = kind == protocol::ViewKind::Model ? 0 : 1;
+      ViewStream& stream = c.streams[v];
+      // One frame in flight per socket: a stream whose every watcher still has a frame waiting
+      // is not drawn now; the sink's wake() brings the scheduler back.
+      const bool someoneCanTake =
+          std::any_of(sinks.begin(), sinks.end(), [&](auto& s) { return s->frameSlotFree(v); });
+      if (!someoneCanTake) continue;
+      const bool changed =
+          stream.renderedVersion != doc->version || stream.renderedViewRev != c.viewRev;
+      Job job;
+      job.source = source;
+      job.view = v;
+      job.watchers = sinks;
+      job.format = c.view->format;
+      if (changed) {
+        job.doc = doc;
+        job.request = renderRequestFor(*c.view, kind);
+        job.viewRev = c.viewRev;
+        job.lossless = c.view->quality == protocol::FrameQuality::Exact;
+        stream.renderedVersion = doc->version;
+        stream.renderedViewRev = c.viewRev;
+        stream.exactSent = job.lossless || c.view->quality == protocol::FrameQuality::Lossy;
+        stream.restAt = now + options_.restDelay;
+        jobs.push_back(std::move(job));
+      } else if (!stream.exactSent && stream.lastRgba) {
+        if (now >= stream.restAt) {
+          job.exactOnly = true;
+          job.rgba = stream.lastRgba;
+          job.width = stream.lastWidth;
+          job.height = stream.lastHeight;
+          job.version = stream.lastVersion;
+          stream.exactSent = true;
+          jobs.push_back(std::move(job));
+        } else {
+          nextWake = std::min(nextWake, stream.restAt);
+        }
+      }
+    }
+  }
+  return jobs;
+}
+
+void FrameService::run() {
+  for (;;) {
+    std::vector<Job> jobs;
+    {
+      std::unique_lock lock(mutex_);
+      Clock::time_point nextWake = Clock::now() + std::chrono::hours(1);
+      for (;;) {
+        if (stopping_) return;
+        dirty_ = false;
+        jobs = collectJobsLocked(Clock::now(), nextWake);
+        if (!jobs.empty()) break;
+        wake_.wait_until(lock, nextWake, [&] { return stopping_ || dirty_; });
+        nextWake = Clock::now() + std::chrono::hours(1);
+      }
+    }
+    // Queue every draw at once: the render thread draws job i+1 while this thread encodes job i.
+    for (Job& job : jobs) {
+      if (job.exactOnly) continue;
+      job.frame = render_.submit(
+          [doc = job.doc, request = job.request](renderer::Renderer& r) -> Result<renderer::Frame> {
+            if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
+            return r.render(request);
+          });
+    }
+    for (Job& job : jobs) {
+      bool lossless = job.lossless || job.exactOnly;
+      if (!job.exactOnly) {
+        Result<renderer::Frame> frame = job.frame.get();
+        if (!frame) continue;  // a document the renderer refuses: nothing to show
+        job.width = frame->width;
+        job.height = frame->height;
+        job.version = job.doc->version;
+        job.rgba = std::make_shared<const std::vector<std::uint8_t>>(std::move(frame->rgba8));
+      }
+      renderer::ImageRgba8 image{job.width, job.height,
+                                 std::vector<std::uint8_t>(job.rgba->begin(), job.rgba->end())};
+      renderer::EncodeOptions encode;
+      FrameFormatCode code = FrameFormatCode::WebpLossy;
+      if (lossless) {
+        encode.format = renderer::FrameFormat::WebpLossless;
+        encode.losslessLevel = options_.losslessLevel;
+        code = FrameFormatCode::WebpLossless;
+      } else if (job.format == protocol::LossyFormat::Jpeg) {
+        encode.format = renderer::FrameFormat::Jpeg;
+        encode.quality = options_.lossyQuality;
+        code = FrameFormatCode::Jpeg;
+      } else {
+        encode.format = renderer::FrameFormat::WebpLossy;
+        encode.quality = options_.lossyQuality;
+        encode.webpMethod = options_.webpMethod;
+      }
+      Result<std::vector<std::uint8_t>> bytes = renderer::encodeFrame(image, encode);
+      if (!bytes) continue;
+      auto message = std::make_shared<std::vector<std::uint8_t>>(kFrameHeaderBytes + bytes->size());
+      FrameHeader header;
+      header.view = static_cast<std::uint8_t>(job.view);
+      header.format = code;
+      header.exact = lossless;
+      header.documentVersion = job.version;
+      header.serverTimeUs = wallMicros();
+      header.width = static_cast<std::uint16_t>(job.width);
+      header.height = static_cast<std::uint16_t>(job.height);
+      writeFrameHeader(header, message->data());
+      std::memcpy(message->data() + kFrameHeaderBytes, bytes->data(), bytes->size());
+      for (auto& sink : job.watchers) sink->sendFrame(job.view, message);
+      std::lock_guard lock(mutex_);
+      stats_.sent += job.watchers.size();
+      if (job.exactOnly)
+        ++stats_.exact;
+      else
+        ++stats_.rendered;
+      if (!job.exactOnly) {
+        auto it = clients_.find(job.source);
+        if (it != clients_.end()) {
+          ViewStream& stream = it->second.streams[job.view];
+          stream.lastRgba = job.rgba;
+          stream.lastWidth = job.width;
+          stream.lastHeight = job.height;
+          stream.lastVersion = job.version;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace glint::server

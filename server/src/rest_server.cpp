@@ -1,0 +1,837 @@
+// REST on cpp-httplib 0.11.4 (Debian's). Hardening that library lacks is done here, before a
+// body is read (docs/deploy.md says what remains for the reverse proxy):
+//   - a pre-routing check refuses Transfer-Encoding (chunked bodies slip past
+//     payload_max_length), more than one Content-Length, and a Content-Length over the limit;
+//   - TCP_NODELAY (a GET took 43.5 ms without it, 1.5 ms with it), read and write timeouts, and
+//     enough workers that a few half-sent requests cannot hold them all.
+// Live data never streams over HTTP (a stream holds a worker); frames go over the WebSocket.
+#include "glint/server/rest_server.h"
+
+#include <httplib.h>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/core/examples.h"
+#include "glint/core/fit.h"
+#include "glint/core/polar_curve.h"
+#include "glint/core/validate.h"
+#include "glint/protocol/base64.h"
+#include "glint/protocol/codec.h"
+#include "glint/protocol/messages.h"
+#include "glint/renderer/frame_encoder.h"
+#include "glint/renderer/image.h"
+#include "glint/renderer/render_thread.h"
+#include "glint/server/exports.h"
+#include "glint/server/frame_service.h"
+#include "glint/server/session.h"
+#include "glint/server/tokens.h"
+
+namespace glint::server {
+
+namespace {
+
+using httplib::Request;
+using httplib::Response;
+using nlohmann::json;
+
+// ---- answers ----------------------------------------------------------------------------------
+
+void sendJson(Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+void sendError(Response& res, int status, const std::string& code, const std::string& message,
+               const std::string& pointer = "") {
+  sendJson(res, status, {{"error", {{"code", code}, {"message", message}, {"pointer", pointer}}}});
+}
+
+void sendProblems(Response& res, int status, const std::string& code,
+                  const std::vector<Problem>& problems) {
+  const Problem p = problems.empty() ? Problem{"", code} : problems.front();
+  json body = {{"error", {{"code", code}, {"message", p.message}, {"pointer", p.pointer}}}};
+  if (problems.size() > 1) {
+    json all = json::array();
+    for (const Problem& q : problems)
+      all.push_back({{"pointer", q.pointer}, {"message", q.message}});
+    body["error"]["problems"] = std::move(all);
+  }
+  sendJson(res, status, body);
+}
+
+/// The status for an op outcome's code.
+int statusFor(const std::string& code) {
+  if (code == "read-only") return 403;
+  if (code == "conflict") return 409;
+  if (code == "storage") return 500;
+  return 400;
+}
+
+// ---- requests -----------------------------------------------------------------------------------
+
+std::string tokenOf(const Request& req) {
+  const std::string auth = req.get_header_value("Authorization");
+  if (auth.rfind("Bearer ", 0) == 0) return auth.substr(7);
+  return req.get_param_value("token");
+}
+
+std::optional<json> bodyJson(const Request& req, Response& res) {
+  if (req.body.empty()) {
+    sendError(res, 400, "bad-json", "the request needs a JSON body");
+    return std::nullopt;
+  }
+  Result<json> parsed = protocol::parseJson(req.body);
+  if (!parsed) {
+    sendProblems(res, 400, "bad-json", parsed.problems());
+    return std::nullopt;
+  }
+  if (!parsed->is_object()) {
+    sendError(res, 400, "bad-message", "must be a JSON object");
+    return std::nullopt;
+  }
+  return std::move(parsed.value());
+}
+
+/// Fields of a small request body: every key must be one of `known`.
+bool onlyFields(const json& body, std::initializer_list<const char*> known, Response& res) {
+  for (const auto& [key, value] : body.items()) {
+    bool ok = false;
+    for (const char* k : known) ok = ok || key == k;
+    if (!ok) {
+      sendError(res, 400, "bad-message", "unknown field", "/" + key);
+      return false;
+    }
+  }
+  return true;
+}
+
+std::optional<std::string> stringField(const json& body, const char* key, Response& res,
+                                       bool required, std::size_t maxLength = 200) {
+  if (!body.contains(key)) {
+    if (required) sendError(res, 400, "bad-message", "is required", std::string("/") + key);
+    return required ? std::nullopt : std::optional<std::string>("");
+  }
+  const json& v = body[key];
+  if (!v.is_string()) {
+    sendError(res, 400, "bad-message", "must be a string", std::string("/") + key);
+    return std::nullopt;
+  }
+  std::string s = v.get<std::string>();
+  if (s.size() > maxLength) {
+    sendError(res, 400, "bad-message",
+              "must be at most " + std::to_string(maxLength) + " characters long",
+              std::string("/") + key);
+    return std::nullopt;
+  }
+  return s;
+}
+
+/// "x,y,z" (or "a,b" ...) as `count` finite numbers.
+std::optional<std::vector<double>> numberList(const std::string& text, std::size_t minCount,
+                                              std::size_t maxCount) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string part;
+  while (std::getline(in, part, ',')) {
+    double v = 0;
+    const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), v);
+    if (ec != std::errc() || end != part.data() + part.size() || !std::isfinite(v))
+      return std::nullopt;
+    out.push_back(v);
+  }
+  if (out.size() < minCount || out.size() > maxCount) return std::nullopt;
+  return out;
+}
+
+struct Context {
+  Hub& hub;
+  FrameService& frames;
+  renderer::RenderThread& render;
+  RestServerOptions options;
+};
+
+/// Opens the document of the route's first capture for a client holding at least `needed`;
+/// writes the error and returns null otherwise.
+std::shared_ptr<Session> openFor(Context& ctx, const Request& req, Response& res, Role needed) {
+  const std::string id = req.matches[1];
+  Result<std::shared_ptr<Session>> session = ctx.hub.open(id);
+  if (!session) {
+    if (session.error() == "not-found")
+      sendError(res, 404, "not-found", "no document with id " + id);
+    else
+      sendProblems(res, 500, "storage", session.problems());
+    return nullptr;
+  }
+  const std::string token = tokenOf(req);
+  if (token.empty()) {
+    sendError(res, 401, "unauthorized",
+              "this needs the document's token (Authorization: Bearer TOKEN)");
+    return nullptr;
+  }
+  const Role role = session.value()->roleFor(token, ctx.hub.ownerToken());
+  if (role == Role::None) {
+    sendError(res, 401, "unauthorized", "this token opens nothing here");
+    return nullptr;
+  }
+  if (needed == Role::Edit && role != Role::Edit) {
+    sendError(res, 403, "read-only", "a view token cannot change the document");
+    return nullptr;
+  }
+  return session.value();
+}
+
+json recordJson(const DocumentRecord& r, bool withTokens) {
+  json out = {{"id", r.id}, {"name", r.name}, {"version", r.version}, {"updated_ms", r.updatedMs}};
+  if (withTokens) {
+    out["edit_token"] = r.editToken;
+    out["view_token"] = r.viewToken;
+  }
+  return out;
+}
+
+/// The view a render or pick request describes, from query parameters (render) or a body
+/// (pick). Problems name the parameter.
+std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response& res,
+                                                   protocol::ViewKind& kind) {
+  protocol::ViewMessage view;
+  kind = protocol::ViewKind::Model;
+  if (req.has_param("view")) {
+    const std::string v = req.get_param_value("view");
+    if (v == "plane") {
+      kind = protocol::ViewKind::Plane;
+    } else if (v != "model") {
+      sendError(res, 400, "bad-message", "must be one of: model, plane", "/view");
+      return std::nullopt;
+    }
+  }
+  view.views = {kind};
+  if (req.has_param("size")) {
+    const std::string s = req.get_param_value("size");
+    int w = 0, h = 0;
+    char x = 0;
+    std::stringstream in(s);
+    if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < protocol::kMinFrameSide ||
+        h < protocol::kMinFrameSide || w > protocol::kMaxFrameSide || h > protocol::kMaxFrameSide) {
+      sendError(res, 400, "bad-message", "must be WxH with sides between 16 and 2048", "/size");
+      return std::nullopt;
+    }
+    view.width = w;
+    view.height = h;
+  }
+  if (req.has_param("light")) {
+    auto l = numberList(req.get_param_value("light"), 3, 3);
+    if (!l || std::hypot((*l)[0], (*l)[1], (*l)[2]) < 1e-9) {
+      sendError(res, 400, "bad-message", "must be x,y,z: three finite numbers, not all 0",
+                "/light");
+      return std::nullopt;
+    }
+    const Vec3 light((*l)[0], (*l)[1], (*l)[2]);
+    if (kind == protocol::ViewKind::Plane)
+      view.localLight = light;
+    else
+      view.light = light;
+  }
+  if (req.has_param("camera")) {
+    auto c = numberList(req.get_param_value("camera"), 3, 4);
+    if (!c) {
+      sendError(res, 400, "bad-message", "must be yaw,pitch,distance[,fovY]", "/camera");
+      return std::nullopt;
+    }
+    Camera camera{(*c)[0], (*c)[1], (*c)[2], c->size() > 3 ? (*c)[3] : 40.0};
+    std::vector<Problem> problems = validateOp(Document{}, SetCameraOp{camera});
+    if (!problems.empty()) {
+      sendProblems(res, 400, "bad-message", problems);
+      return std::nullopt;
+    }
+    view.camera = camera;
+  }
+  return view;
+}
+
+// ---- routes -------------------------------------------------------------------------------------
+
+using Handler = std::function<void(Context&, const Request&, Response&)>;
+
+struct Route {
+  const char* method;
+  const char* path;     ///< OpenAPI form
+  const char* pattern;  ///< httplib's regex
+  Handler handler;
+};
+
+void getConfig(Context& ctx, const Request& req, Response& res) {
+  std::string wsUrl = ctx.options.publicWsUrl;
+  if (wsUrl.empty()) {
+    std::string host = req.get_header_value("Host");
+    if (host.empty()) host = ctx.options.host;
+    // Host may carry the REST port ("localhost:8080", "[::1]:8080"): keep the name only.
+    if (const auto colon = host.rfind(':');
+        colon != std::string::npos && host.find(']', colon) == std::string::npos)
+      host = host.substr(0, colon);
+    wsUrl = "ws://" + host + ":" + std::to_string(ctx.options.wsPort) + "/ws";
+  }
+  const Limits& l = ctx.hub.limits();
+  sendJson(res, 200,
+           {{"protocol", protocol::kProtocolVersion},
+            {"ws_url", wsUrl},
+            {"ws_port", ctx.options.wsPort},
+            {"ws_path", "/ws"},
+            {"limits",
+             {{"max_message_bytes", l.maxMessageBytes},
+              {"max_stroke_points", l.maxStrokePoints},
+              {"max_clients", l.maxClientsPerDocument},
+              {"ops_per_second", l.opsPerSecond},
+              {"max_frame_side", l.maxFrameSide},
+              {"max_body_bytes", l.maxRestBodyBytes},
+              {"max_image_side", l.maxImageSide},
+              {"max_batch_ops", l.maxBatchOps}}}});
+}
+
+void getOpenApi(Context&, const Request&, Response& res) {
+  res.set_content(openApiDocument(), "application/json");
+}
+
+void getExamples(Context&, const Request&, Response& res) {
+  sendJson(res, 200, {{"examples", exampleIds()}});
+}
+
+void listDocs(Context& ctx, const Request& req, Response& res) {
+  const std::string token = tokenOf(req);
+  if (token.empty() || !constantTimeEqual(ctx.hub.ownerToken(), token)) {
+    sendError(res, 401, "unauthorized", "listing documents needs the server's owner token");
+    return;
+  }
+  json docs = json::array();
+  for (const DocumentRecord& r : ctx.hub.store().listDocuments())
+    docs.push_back(recordJson(r, true));
+  sendJson(res, 200, {{"documents", std::move(docs)}});
+}
+
+void createDoc(Context& ctx, const Request& req, Response& res) {
+  std::optional<json> body = bodyJson(req, res);
+  if (!body || !onlyFields(*body, {"name", "example", "document"}, res)) return;
+  std::optional<std::string> name = stringField(*body, "name", res, false);
+  std::optional<std::string> example = stringField(*body, "example", res, false);
+  if (!name || !example) return;
+  Document doc;
+  if (body->contains("document")) {
+    if (!example->empty()) {
+      sendError(res, 400, "bad-message", "give either example or document, not both", "/example");
+      return;
+    }
+    Result<Document> decoded = protocol::decodeDocument((*body)["document"]);
+    if (!decoded) {
+      sendProblems(res, 400, "bad-message", prefixed(decoded.problems(), "/document"));
+      return;
+    }
+    doc = std::move(decoded.value());
+  } else if (!example->empty()) {
+    std::optional<ExampleRecipe> recipe = exampleRecipe(*example);
+    if (!recipe) {
+      sendError(res, 400, "bad-message", "no example called " + *example, "/example");
+      return;
+    }
+    Result<Document> built = buildRecipe(*recipe);
+    if (!built) {
+      sendProblems(res, 500, "internal", built.problems());
+      return;
+    }
+    doc = std::move(built.value());
+  } else {
+    doc = makeDefaultDocument();
+  }
+  doc.version = 0;
+  const std::string finalName = name->empty() ? doc.name : *name;
+  Result<DocumentRecord> made = ctx.hub.create(finalName, std::move(doc));
+  if (!made) return sendProblems(res, 500, "storage", made.problems());
+  sendJson(res, 201, recordJson(made.value(), true));
+}
+
+void getDoc(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  const DocumentRecord r = session->record();
+  std::shared_ptr<const Document> doc = session->snapshot();
+  sendJson(res, 200,
+           {{"id", r.id},
+            {"name", r.name},
+            {"version", doc->version},
+            {"document", protocol::encodeDocument(*doc)}});
+}
+
+void replaceDoc(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  std::optional<json> body = bodyJson(req, res);
+  if (!body || !onlyFields(*body, {"document", "author"}, res)) return;
+  if (!body->contains("document"))
+    return sendError(res, 400, "bad-message", "is required", "/document");
+  std::optional<std::string> author = stringField(*body, "author", res, false, 64);
+  if (!author) return;
+  Result<Document> decoded = protocol::decodeDocument((*body)["document"]);
+  if (!decoded)
+    return sendProblems(res, 400, "bad-message", prefixed(decoded.problems(), "/document"));
+  OpOutcome out = session->replace(std::move(decoded.value()), author->empty() ? "rest" : *author);
+  if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
+  sendJson(res, 200, {{"id", session->id()}, {"version", out.version}});
+}
+
+void deleteDoc(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  Result<bool> removed = ctx.hub.remove(session->id());
+  if (!removed) return sendProblems(res, 500, "storage", removed.problems());
+  res.status = 204;
+}
+
+void renameDoc(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  std::optional<json> body = bodyJson(req, res);
+  if (!body || !onlyFields(*body, {"name"}, res)) return;
+  std::optional<std::string> name = stringField(*body, "name", res, true);
+  if (!name) return;
+  if (name->empty()) return sendError(res, 400, "bad-message", "must not be empty", "/name");
+  if (Result<bool> done = session->rename(*name); !done)
+    return sendProblems(res, 500, "storage", done.problems());
+  sendJson(res, 200, recordJson(session->record(), false));
+}
+
+void duplicateDoc(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  json body = json::object();
+  if (!req.body.empty()) {
+    std::optional<json> parsed = bodyJson(req, res);
+    if (!parsed) return;
+    body = *parsed;
+  }
+  if (!onlyFields(body, {"name"}, res)) return;
+  std::optional<std::string> name = stringField(body, "name", res, false);
+  if (!name) return;
+  Document copy = *session->snapshot();
+  copy.version = 0;
+  const std::string finalName = name->empty() ? session->record().name + " (copy)" : *name;
+  Result<DocumentRecord> made = ctx.hub.create(finalName, std::move(copy));
+  if (!made) return sendProblems(res, 500, "storage", made.problems());
+  sendJson(res, 201, recordJson(made.value(), true));
+}
+
+void postOps(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  std::optional<json> body = bodyJson(req, res);
+  if (!body || !onlyFields(*body, {"op", "ops", "author"}, res)) return;
+  std::optional<std::string> author = stringField(*body, "author", res, false, 64);
+  if (!author) return;
+  std::vector<Op> ops;
+  std::vector<Problem> problems;
+  auto decodeOne = [&](const json& j, const std::string& pointer) {
+    Result<Op> op = protocol::decodeOp(j);
+    if (op)
+      ops.push_back(std::move(op.value()));
+    else
+      for (Problem& p : prefixed(op.problems(), pointer)) problems.push_back(std::move(p));
+  };
+  if (body->contains("op") == body->contains("ops"))
+    return sendError(res, 400, "bad-message", "give exactly one of op and ops", "/op");
+  if (body->contains("op")) {
+    decodeOne((*body)["op"], "/op");
+  } else {
+    const json& list = (*body)["ops"];
+    if (!list.is_array()) return sendError(res, 400, "bad-message", "must be an array", "/ops");
+    if (list.size() > ctx.hub.limits().maxBatchOps)
+      return sendError(res, 400, "bad-message",
+                       "must hold at most " + std::to_string(ctx.hub.limits().maxBatchOps) +
+                           " ops, not " + std::to_string(list.size()),
+                       "/ops");
+    for (std::size_t i = 0; i < list.size(); ++i) decodeOne(list[i], "/ops/" + std::to_string(i));
+  }
+  if (!problems.empty()) return sendProblems(res, 400, "bad-message", problems);
+  for (std::size_t i = 0; i < ops.size(); ++i)
+    if (const auto* s = std::get_if<SketchFitOp>(&ops[i]);
+        s && s->points.size() > ctx.hub.limits().maxStrokePoints)
+      return sendError(
+          res, 400, "bad-message",
+          "must hold at most " + std::to_string(ctx.hub.limits().maxStrokePoints) + " points",
+          (body->contains("op") ? std::string("/op") : "/ops/" + std::to_string(i)) + "/points");
+  Session::BatchOutcome out = session->applyBatch(author->empty() ? "rest" : *author, ops);
+  if (!out.ok) {
+    // A single op's pointers say "/ops/0"; the request said "op".
+    if (body->contains("op"))
+      for (Problem& p : out.problems)
+        if (p.pointer.rfind("/ops/0", 0) == 0) p.pointer = "/op" + p.pointer.substr(6);
+    return sendProblems(res, statusFor(out.code), out.code, out.problems);
+  }
+  json fits = json::array();
+  for (const auto& f : out.fits) fits.push_back(f ? protocol::encodeFitReport(*f) : json(nullptr));
+  sendJson(res, 200,
+           {{"versions", out.versions},
+            {"version", out.versions.empty() ? session->snapshot()->version : out.versions.back()},
+            {"fits", std::move(fits)}});
+}
+
+std::optional<std::uint64_t> unsignedParam(const Request& req, const char* name, Response& res,
+                                           std::uint64_t fallback) {
+  if (!req.has_param(name)) return fallback;
+  const std::string s = req.get_param_value(name);
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size()) {
+    sendError(res, 400, "bad-message", "must be a non-negative integer", std::string("/") + name);
+    return std::nullopt;
+  }
+  return v;
+}
+
+void listOps(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  auto since = unsignedParam(req, "since", res, 0);
+  if (!since) return;
+  auto limit = unsignedParam(req, "limit", res, 1000);
+  if (!limit) return;
+  json ops = json::array();
+  for (const LogEntry& e : ctx.hub.store().log(session->id(), *since, UINT64_MAX,
+                                               std::min<std::uint64_t>(*limit, 10000))) {
+    Result<json> op = protocol::parseJson(e.op);
+    ops.push_back({{"version", e.version},
+                   {"author", e.author},
+                   {"seq", e.clientSeq},
+                   {"kind", logKindName(e.kind)},
+                   {"op", op ? op.value() : json(nullptr)},
+                   {"time_ms", e.timeMs}});
+  }
+  sendJson(res, 200, {{"ops", std::move(ops)}, {"version", session->snapshot()->version}});
+}
+
+void docAtVersion(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  std::uint64_t version = 0;
+  const std::string v = req.matches[2];
+  if (std::from_chars(v.data(), v.data() + v.size(), version).ec != std::errc())
+    return sendError(res, 400, "bad-message", "must be a version number", "/version");
+  Result<Document> doc = ctx.hub.documentAt(session->id(), version);
+  if (!doc) {
+    if (doc.problems().front().pointer == "/version")
+      return sendProblems(res, 404, "not-found", doc.problems());
+    return sendProblems(res, 500, "storage", doc.problems());
+  }
+  sendJson(res, 200,
+           {{"id", session->id()},
+            {"version", version},
+            {"document", protocol::encodeDocument(doc.value())}});
+}
+
+void renderStill(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  protocol::ViewKind kind{};
+  std::optional<protocol::ViewMessage> view = viewFromQuery(req, res, kind);
+  if (!view) return;
+  std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
+  const std::map<std::string, std::pair<renderer::ImageFileType, const char*>> formats{
+      {"png", {renderer::ImageFileType::Png, "image/png"}},
+      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
+      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}},
+      {"jpg", {renderer::ImageFileType::Jpeg, "image/jpeg"}},
+      {"exr", {renderer::ImageFileType::Exr, "image/x-exr"}}};
+  const auto f = formats.find(format);
+  if (f == formats.end())
+    return sendError(res, 400, "bad-message", "must be one of: png, webp, jpeg, exr", "/format");
+  renderer::RenderRequest request = renderRequestFor(*view, kind);
+  request.srgb8 = f->second.first != renderer::ImageFileType::Exr;
+  std::shared_ptr<const Document> doc = session->snapshot();
+  const auto type = f->second.first;
+  auto encoded =
+      ctx.render
+          .submit([doc, request, type](renderer::Renderer& r) -> Result<std::vector<std::uint8_t>> {
+            if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
+            Result<renderer::Frame> frame = r.render(request);
+            if (!frame) return frame.problems();
+            if (request.srgb8)
+              return renderer::encodeImage(
+                  type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)});
+            return renderer::encodeImage(
+                type, renderer::ImageRgbaF{frame->width, frame->height, std::move(frame->rgbaF)});
+          })
+          .get();
+  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
+  res.set_header("X-Glint-Version", std::to_string(doc->version));
+  res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
+}
+
+void pickPoint(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  std::optional<json> body = bodyJson(req, res);
+  if (!body || !onlyFields(*body, {"x", "y", "width", "height", "camera", "light"}, res)) return;
+  // The body is a view message without "views" plus the pixel: decode it as one.
+  json asView = {{"type", "view"}, {"views", {"model"}}};
+  for (const char* k : {"width", "height", "camera", "light"})
+    if (body->contains(k)) asView[k] = (*body)[k];
+  auto decoded = protocol::decodeClientMessage(asView);
+  if (auto* error = std::get_if<protocol::MessageError>(&decoded))
+    return sendProblems(res, 400, "bad-message", error->problems);
+  const auto view = std::get<protocol::ViewMessage>(std::get<protocol::ClientMessage>(decoded));
+  int xy[2] = {0, 0};
+  const char* names[2] = {"x", "y"};
+  const int sides[2] = {view.width, view.height};
+  for (int i = 0; i < 2; ++i) {
+    const json& v = body->contains(names[i]) ? (*body)[names[i]] : json();
+    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() >= sides[i])
+      return sendError(res, 400, "bad-message",
+                       "must be an integer pixel between 0 and " + std::to_string(sides[i] - 1),
+                       std::string("/") + names[i]);
+    xy[i] = v.get<int>();
+  }
+  std::shared_ptr<const Document> doc = session->snapshot();
+  json result = ctx.render
+                    .submit([doc, view, x = xy[0], y = xy[1]](renderer::Renderer& r) {
+                      return pickAt(r, *doc, view, x, y);
+                    })
+                    .get();
+  sendJson(res, 200, result);
+}
+
+void uploadLayer(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  int config = -1;
+  const std::string c = req.matches[2];
+  if (std::from_chars(c.data(), c.data() + c.size(), config).ec != std::errc() || config < 0 ||
+      config >= static_cast<int>(session->snapshot()->highlight.configs.size()))
+    return sendError(res, 404, "not-found", "no configuration " + c, "/config");
+  const std::string layerName = req.matches[3];
+  if (layerName != "color" && layerName != "intensity")
+    return sendError(res, 404, "not-found", "layers are color and intensity", "/layer");
+  if (req.body.empty())
+    return sendError(res, 400, "bad-message", "send the image file as the body");
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(req.body.data()),
+                                            req.body.size());
+  const int side = ctx.hub.limits().maxImageSide;
+  renderer::ReadLimits limits{side, side, static_cast<std::int64_t>(side) * side, 16};
+  Result<renderer::ImageRgbaF> image = renderer::readImageFromMemory(bytes, limits);
+  if (!image) return sendProblems(res, 415, "bad-image", image.problems());
+  Result<SetLayerOp> op = layerFromImage(
+      image.value(), config, layerName == "color" ? LayerKind::Color : LayerKind::Intensity);
+  if (!op) return sendProblems(res, 400, "bad-image", op.problems());
+  StoredImage stored{0, session->id(), layerName, "",
+                     std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
+  if (auto type = renderer::sniffImageFileType(bytes))
+    stored.format = std::string(renderer::imageFileTypeName(*type));
+  Result<std::int64_t> imageId = ctx.hub.store().putImage(stored);
+  if (!imageId) return sendProblems(res, 500, "storage", imageId.problems());
+  Session::BatchOutcome out = session->applyBatch("rest", {Op(std::move(op.value()))});
+  if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
+  sendJson(res, 200,
+           {{"version", out.versions.back()},
+            {"image", imageId.value()},
+            {"width", image->width},
+            {"height", image->height}});
+}
+
+void exportBundle(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  Result<json> bundle = documentBundle(*session->snapshot());
+  if (!bundle) return sendProblems(res, 500, "export", bundle.problems());
+  res.set_header("Content-Disposition",
+                 "attachment; filename=\"" + session->id() + ".glint.json\"");
+  sendJson(res, 200, bundle.value());
+}
+
+void exportShader(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  Result<json> shader = standaloneShader(*session->snapshot());
+  if (!shader) return sendProblems(res, 500, "export", shader.problems());
+  sendJson(res, 200, shader.value());
+}
+
+void fitStroke(Context&, const Request& req, Response& res) {
+  std::optional<json> body = bodyJson(req, res);
+  if (!body || !onlyFields(*body, {"points", "controls", "closed"}, res)) return;
+  if (!body->contains("points"))
+    return sendError(res, 400, "bad-message", "is required", "/points");
+  Result<std::vector<Vec2>> stroke = protocol::decodeStroke((*body)["points"]);
+  if (!stroke) return sendProblems(res, 400, "bad-message", prefixed(stroke.problems(), "/points"));
+  if (stroke->size() > 100'000)
+    return sendError(res, 400, "bad-message", "must hold at most 100000 points", "/points");
+  FitOptions options;
+  if (body->contains("controls")) {
+    const json& c = (*body)["controls"];
+    if (!c.is_number_integer() || c.get<long long>() < kMinControlPoints ||
+        c.get<long long>() > kMaxControlPoints)
+      return sendError(res, 400, "bad-message",
+                       "must be an integer between " + std::to_string(kMinControlPoints) + " and " +
+                           std::to_string(kMaxControlPoints),
+                       "/controls");
+    options.controlPoints = c.get<int>();
+  }
+  if (body->contains("closed")) {
+    if (!(*body)["closed"].is_boolean())
+      return sendError(res, 400, "bad-message", "must be true or false", "/closed");
+    options.closed = (*body)["closed"].get<bool>();
+  }
+  Result<FitResult> fit = fitCurve(stroke.value(), options);
+  if (!fit) return sendProblems(res, 400, "invalid-stroke", prefixed(fit.problems(), "/points"));
+  sendJson(res, 200,
+           {{"curve", protocol::encodeCurve(fit->curve)},
+            {"report", protocol::encodeFitReport(fit->report)}});
+}
+
+const std::vector<Route>& routes() {
+  static const std::vector<Route> table{
+      {"get", "/api/config", R"(/api/config)", getConfig},
+      {"get", "/api/openapi.json", R"(/api/openapi\.json)", getOpenApi},
+      {"get", "/api/examples", R"(/api/examples)", getExamples},
+      {"get", "/api/docs", R"(/api/docs)", listDocs},
+      {"post", "/api/docs", R"(/api/docs)", createDoc},
+      {"get", "/api/docs/{id}", R"(/api/docs/([A-Za-z0-9_-]+))", getDoc},
+      {"put", "/api/docs/{id}", R"(/api/docs/([A-Za-z0-9_-]+))", replaceDoc},
+      {"delete", "/api/docs/{id}", R"(/api/docs/([A-Za-z0-9_-]+))", deleteDoc},
+      {"post", "/api/docs/{id}/rename", R"(/api/docs/([A-Za-z0-9_-]+)/rename)", renameDoc},
+      {"post", "/api/docs/{id}/duplicate", R"(/api/docs/([A-Za-z0-9_-]+)/duplicate)", duplicateDoc},
+      {"post", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", postOps},
+      {"get", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", listOps},
+      {"get", "/api/docs/{id}/versions/{version}",
+       R"(/api/docs/([A-Za-z0-9_-]+)/versions/([0-9]+))", docAtVersion},
+      {"get", "/api/docs/{id}/render", R"(/api/docs/([A-Za-z0-9_-]+)/render)", renderStill},
+      {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
+      {"post", "/api/docs/{id}/layers/{config}/{layer}",
+       R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},
+      {"get", "/api/docs/{id}/export", R"(/api/docs/([A-Za-z0-9_-]+)/export)", exportBundle},
+      {"get", "/api/docs/{id}/shader", R"(/api/docs/([A-Za-z0-9_-]+)/shader)", exportShader},
+      {"post", "/api/fit", R"(/api/fit)", fitStroke},
+  };
+  return table;
+}
+
+}  // namespace
+
+std::vector<RouteInfo> restRoutes() {
+  std::vector<RouteInfo> out;
+  for (const Route& r : routes()) out.push_back({r.method, r.path});
+  return out;
+}
+
+struct RestServer::Impl {
+  Context ctx;
+  httplib::Server server;
+  std::thread thread;
+  int port = 0;
+};
+
+RestServer::RestServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RestServer::~RestServer() {
+  stop();
+}
+
+Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, FrameService& frames,
+                                                      renderer::RenderThread& render,
+                                                      RestServerOptions options) {
+  auto impl = std::unique_ptr<Impl>(new Impl{Context{hub, frames, render, options}, {}, {}, 0});
+  httplib::Server& s = impl->server;
+  const std::size_t maxBody = hub.limits().maxRestBodyBytes;
+  const int threads = std::max(4, options.threads);
+  s.new_task_queue = [threads] {
+    return new httplib::ThreadPool(static_cast<std::size_t>(threads));
+  };
+  s.set_tcp_nodelay(true);
+  s.set_read_timeout(options.readTimeoutSeconds, 0);
+  s.set_write_timeout(options.writeTimeoutSeconds, 0);
+  s.set_keep_alive_timeout(5);
+  s.set_keep_alive_max_count(1000);
+  s.set_payload_max_length(maxBody);
+  s.set_pre_routing_handler([maxBody](const Request& req, Response& res) {
+    auto refuse = [&](int status, const std::string& code, const std::string& message) {
+      res.set_header("Connection", "close");
+      sendError(res, status, code, message);
+      return httplib::Server::HandlerResponse::Handled;
+    };
+    if (req.has_header("Transfer-Encoding"))
+      return refuse(400, "bad-request",
+                    "Transfer-Encoding is not accepted: send the body with one Content-Length");
+    const std::size_t lengths = req.get_header_value_count("Content-Length");
+    if (lengths > 1) return refuse(400, "bad-request", "more than one Content-Length");
+    if (lengths == 1) {
+      const std::string v = req.get_header_value("Content-Length");
+      std::uint64_t n = 0;
+      const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+      if (ec != std::errc() || end != v.data() + v.size())
+        return refuse(400, "bad-request", "Content-Length must be a number");
+      if (n > maxBody)
+        return refuse(413, "too-large",
+                      "the body may hold at most " + std::to_string(maxBody) + " bytes");
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  s.set_exception_handler([](const Request&, Response& res, std::exception_ptr e) {
+    std::string what = "internal error";
+    try {
+      if (e) std::rethrow_exception(e);
+    } catch (const std::exception& ex) {
+      what = ex.what();
+    } catch (...) {
+    }
+    sendError(res, 500, "internal", what);
+  });
+  s.set_error_handler([](const Request&, Response& res) {
+    if (!res.body.empty()) return;
+    if (res.status == 404)
+      sendError(res, 404, "not-found", "no such route");
+    else if (res.status == 413)
+      sendError(res, 413, "too-large", "the body is too large");
+    else if (res.status == 405)
+      sendError(res, 405, "method-not-allowed", "not for this route");
+    else
+      sendError(res, res.status, "http", "HTTP error " + std::to_string(res.status));
+  });
+  Context* ctx = &impl->ctx;
+  for (const Route& r : routes()) {
+    auto handler = [ctx, h = r.handler](const Request& req, Response& res) { h(*ctx, req, res); };
+    const std::string method = r.method;
+    if (method == "get")
+      s.Get(r.pattern, handler);
+    else if (method == "post")
+      s.Post(r.pattern, handler);
+    else if (method == "put")
+      s.Put(r.pattern, handler);
+    else if (method == "delete")
+      s.Delete(r.pattern, handler);
+  }
+  if (!options.webDir.empty() && !s.set_mount_point("/", options.webDir))
+    return Problem{"/web", "cannot serve static files from " + options.webDir};
+  if (options.port == 0) {
+    impl->port = s.bind_to_any_port(options.host);
+  } else {
+    impl->port = s.bind_to_port(options.host, options.port) ? options.port : -1;
+  }
+  if (impl->port <= 0)
+    return Problem{"/port",
+                   "cannot listen on " + options.host + ":" + std::to_string(options.port)};
+  impl->thread = std::thread([server = &impl->server] { server->listen_after_bind(); });
+  return std::unique_ptr<RestServer>(new RestServer(std::move(impl)));
+}
+
+int RestServer::port() const {
+  return impl_->port;
+}
+
+void RestServer::stop() {
+  if (!impl_->thread.joinable()) return;
+  impl_->server.stop();
+  impl_->thread.join();
+}
+
+}  // namespace glint::server

@@ -1,0 +1,121 @@
+#include "glint/server/serve.h"
+
+#include <signal.h>
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "glint/renderer/render_thread.h"
+#include "glint/server/frame_service.h"
+#include "glint/server/rest_server.h"
+#include "glint/server/store.h"
+#include "glint/server/tokens.h"
+#include "glint/server/ws_server.h"
+
+namespace glint::server {
+
+namespace {
+
+/// The owner token lives in DATA/owner-token (mode 0600), created on first start.
+Result<std::string> ownerToken(const std::string& dataDir) {
+  const std::filesystem::path path = std::filesystem::path(dataDir) / "owner-token";
+  if (std::ifstream in(path); in) {
+    std::string token;
+    std::getline(in, token);
+    if (token.size() >= 32) return token;
+    return Problem{"", path.string() + " holds no token; delete it to make a new one"};
+  }
+  const std::string token = randomToken();
+  const std::filesystem::path temporary = path.string() + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::trunc);
+    if (!out) return Problem{"", "cannot write " + temporary.string()};
+    ::chmod(temporary.c_str(), 0600);
+    out << token << "\n";
+    if (!out.flush()) return Problem{"", "cannot write " + temporary.string()};
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, path, ec);
+  if (ec) return Problem{"", "cannot create " + path.string() + ": " + ec.message()};
+  return token;
+}
+
+int failed(const std::string& what, const std::vector<Problem>& problems) {
+  std::cerr << "glint serve: " << what << ": "
+            << (problems.empty() ? std::string("failed") : problems.front().toString()) << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int runServer(const ServeOptions& options) {
+  // Signals are taken by sigwait on this thread only: block them before any thread starts, so
+  // every thread inherits the mask.
+  sigset_t stopSignals;
+  sigemptyset(&stopSignals);
+  sigaddset(&stopSignals, SIGINT);
+  sigaddset(&stopSignals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stopSignals, nullptr);
+  signal(SIGPIPE, SIG_IGN);  // a peer that went away is an error code, not a dead server
+
+  Result<std::unique_ptr<Store>> store = Store::open(options.dataDir);
+  if (!store) return failed("storage", store.problems());
+  Result<std::string> owner = ownerToken(options.dataDir);
+  if (!owner) return failed("owner token", owner.problems());
+  Result<std::unique_ptr<renderer::RenderThread>> render = renderer::RenderThread::start();
+  if (!render) return failed("renderer", render.problems());
+  const renderer::GlInfo info =
+      render.value()->submit([](renderer::Renderer& r) { return r.info(); }).get();
+  auto frames = std::make_unique<FrameService>(*render.value());
+  auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value());
+  Result<int> seeded = hub->seedExamples();
+  if (!seeded) return failed("seeding the examples", seeded.problems());
+
+  const std::string restOrigin = "http://" + options.host + ":" + std::to_string(options.port);
+  WsServerOptions wsOptions;
+  wsOptions.host = options.host;
+  wsOptions.port = options.wsPort;
+  wsOptions.allowedOrigins = options.origins;
+  for (const std::string& host : {options.host, std::string("localhost"), std::string("127.0.0.1")})
+    wsOptions.allowedOrigins.push_back("http://" + host + ":" + std::to_string(options.port));
+  Result<std::unique_ptr<WsServer>> ws = WsServer::start(*hub, *frames, wsOptions);
+  if (!ws) return failed("WebSocket", ws.problems());
+
+  RestServerOptions restOptions;
+  restOptions.host = options.host;
+  restOptions.port = options.port;
+  restOptions.wsPort = ws.value()->port();
+  restOptions.publicWsUrl = options.publicWsUrl;
+  restOptions.webDir = options.webDir;
+  Result<std::unique_ptr<RestServer>> rest =
+      RestServer::start(*hub, *frames, *render.value(), restOptions);
+  if (!rest) return failed("REST", rest.problems());
+
+  const std::string url = "http://" + options.host + ":" + std::to_string(rest.value()->port());
+  std::cout << "glint serve: " << url << "/ (WebSocket ws://" << options.host << ":"
+            << ws.value()->port() << "/ws)\n"
+            << "glint serve: renderer " << info.renderer << " (" << info.vendor << ")\n"
+            << "glint serve: data in " << store.value()->path() << "; "
+            << (seeded.value() > 0 ? std::to_string(seeded.value()) + " examples created"
+                                   : std::string("documents restored"))
+            << "\n"
+            << "studio: " << url << "/#owner=" << owner.value() << "\n"
+            << std::flush;
+
+  int signal = 0;
+  sigwait(&stopSignals, &signal);
+  std::cout << "glint serve: stopping (" << (signal == SIGINT ? "SIGINT" : "SIGTERM") << ")\n"
+            << std::flush;
+  rest.value()->stop();
+  ws.value()->stop();
+  // Sessions hold the connections' sinks; they go before the WebSocket server that owns the
+  // connections' I/O, then the frame service, then the render thread.
+  hub.reset();
+  ws.value().reset();
+  frames.reset();
+  return 0;
+}
+
+}  // namespace glint::server

@@ -1,0 +1,501 @@
+#include "glint/server/session.h"
+
+#include <algorithm>
+#include <chrono>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/core/examples.h"
+#include "glint/protocol/codec.h"
+#include "glint/protocol/messages.h"
+#include "glint/server/frame_service.h"
+#include "glint/server/tokens.h"
+
+namespace glint::server {
+
+namespace {
+
+using nlohmann::json;
+
+/// A whole document is written to the store every this many versions, so that loading one
+/// replays at most this many ops.
+constexpr std::uint64_t kSnapshotEvery = 200;
+/// Undo depth per user, and how much of the log is read back to rebuild it.
+constexpr std::size_t kMaxUndoDepth = 200;
+constexpr std::size_t kUndoTailEntries = 2000;
+
+std::int64_t nowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+OpOutcome failure(std::string code, std::vector<Problem> problems) {
+  OpOutcome out;
+  out.code = std::move(code);
+  out.problems = std::move(problems);
+  return out;
+}
+
+std::optional<Op> decodeStoredOp(const std::string& text) {
+  Result<json> parsed = protocol::parseJson(text);
+  if (!parsed) return std::nullopt;
+  Result<Op> op = protocol::decodeOp(parsed.value());
+  if (!op) return std::nullopt;
+  return std::move(op.value());
+}
+
+}  // namespace
+
+const char* roleName(Role role) {
+  switch (role) {
+    case Role::Edit:
+      return "edit";
+    case Role::View:
+      return "view";
+    case Role::None:
+      return "none";
+  }
+  return "none";
+}
+
+bool opChangesPixels(const Op& op) {
+  return !std::holds_alternative<RenameConfigurationOp>(op) &&
+         !std::holds_alternative<SelectConfigurationOp>(op);
+}
+
+// ---- Session ----------------------------------------------------------------------------------
+
+Session::Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail,
+                 Store& store, FrameService* frames)
+    : record_(std::move(record)),
+      doc_(std::move(doc)),
+      snapshot_(std::make_shared<const Document>(doc_)),
+      store_(store),
+      frames_(frames),
+      lastSnapshotVersion_(doc_.version) {
+  rebuildUndo(tail);
+}
+
+void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
+  // Replays the bookkeeping (not the document) of the log's end: ops push onto their author's
+  // undo list, undos move the top to the redo list, redos move it back; a replace ends them all.
+  for (const LogEntry& e : tail) {
+    if (e.kind == LogKind::Replace) {
+      done_.clear();
+      undone_.clear();
+      touches_.clear();
+      continue;
+    }
+    std::optional<Op> op = decodeStoredOp(e.op);
+    std::optional<Op> inverse = decodeStoredOp(e.inverse);
+    if (!op || !inverse) continue;
+    touches_.push_back({e.version, e.author, footprintOf(*op, *inverse)});
+    auto& done = done_[e.author];
+    auto& undone = undone_[e.author];
+    if (e.kind == LogKind::Op) {
+      done.push_back({e.version, std::move(*op), std::move(*inverse)});
+      undone.clear();
+    } else if (e.kind == LogKind::Undo) {
+      if (!done.empty()) done.pop_back();
+      undone.push_back({e.version, std::move(*op), std::move(*inverse)});
+    } else if (e.kind == LogKind::Redo) {
+      if (!undone.empty()) undone.pop_back();
+      done.push_back({e.version, std::move(*op), std::move(*inverse)});
+    }
+    if (done.size() > kMaxUndoDepth) done.erase(done.begin());
+  }
+}
+
+DocumentRecord Session::record() const {
+  std::lock_guard lock(mutex_);
+  DocumentRecord r = record_;
+  r.version = doc_.version;
+  return r;
+}
+
+Role Session::roleFor(const std::string& token, const std::string& owner) const {
+  std::lock_guard lock(mutex_);
+  // Every comparison runs, whichever matches, so timing says nothing about which token it was.
+  const bool edit = constantTimeEqual(token, record_.editToken);
+  const bool isOwner = constantTimeEqual(token, owner);
+  const bool view = constantTimeEqual(token, record_.viewToken);
+  if (edit || isOwner) return Role::Edit;
+  if (view) return Role::View;
+  return Role::None;
+}
+
+std::shared_ptr<const Document> Session::snapshot() const {
+  std::lock_guard lock(mutex_);
+  return snapshot_;
+}
+
+Result<std::string> Session::join(std::int64_t clientId, const std::string& name, Role role,
+                                  std::shared_ptr<ClientSink> sink, int maxClients,
+                                  const json& welcomeExtra) {
+  std::lock_guard lock(mutex_);
+  if (static_cast<int>(clients_.size()) >= maxClients)
+    return Problem{"", "this document already has " + std::to_string(clients_.size()) +
+                           " clients, the most it takes"};
+  json others = json::array();
+  for (const auto& [id, c] : clients_) {
+    json entry = {{"client", id}, {"name", c.name}, {"role", roleName(c.role)}};
+    if (c.following) entry["following"] = *c.following;
+    others.push_back(std::move(entry));
+  }
+  clients_[clientId] = ClientEntry{clientId, name, role, sink, std::nullopt};
+  broadcastLocked(
+      json{{"type", "joined"}, {"client", clientId}, {"name", name}, {"role", roleName(role)}}
+          .dump(),
+      clientId);
+  if (frames_) frames_->attach(clientId, record_.id, snapshot_, sink);
+  json welcome = {{"type", "welcome"},
+                  {"protocol", protocol::kProtocolVersion},
+                  {"client", clientId},
+                  {"role", roleName(role)},
+                  {"document", protocol::encodeDocument(doc_)},
+                  {"version", doc_.version},
+                  {"clients", std::move(others)}};
+  welcome.update(welcomeExtra);
+  return welcome.dump();
+}
+
+void Session::leave(std::int64_t clientId) {
+  std::lock_guard lock(mutex_);
+  auto it = clients_.find(clientId);
+  if (it == clients_.end()) return;
+  const std::string name = it->second.name;
+  clients_.erase(it);
+  for (auto& [id, c] : clients_)
+    if (c.following == clientId) c.following.reset();
+  if (frames_) frames_->detach(clientId);
+  broadcastLocked(json{{"type", "left"}, {"client", clientId}, {"name", name}}.dump(), -1);
+}
+
+void Session::closeAll(int code, const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  for (auto& [id, c] : clients_) c.sink->close(code, reason);
+}
+
+bool Session::hasClient(std::int64_t clientId) const {
+  std::lock_guard lock(mutex_);
+  return clients_.count(clientId) > 0;
+}
+
+std::size_t Session::clientCount() const {
+  std::lock_guard lock(mutex_);
+  return clients_.size();
+}
+
+void Session::setFollowing(std::int64_t clientId, std::optional<std::int64_t> target) {
+  std::lock_guard lock(mutex_);
+  auto it = clients_.find(clientId);
+  if (it != clients_.end()) it->second.following = target;
+}
+
+void Session::presence(std::int64_t clientId, const json& fields) {
+  std::lock_guard lock(mutex_);
+  auto it = clients_.find(clientId);
+  if (it == clients_.end()) return;
+  json message = fields;
+  message["type"] = "presence";
+  message["client"] = clientId;
+  message["name"] = it->second.name;
+  broadcastLocked(message.dump(), clientId);
+}
+
+void Session::broadcastLocked(const std::string& message, std::int64_t except) {
+  auto shared = std::make_shared<const std::string>(message);
+  for (auto& [id, c] : clients_)
+    if (id != except) c.sink->sendText(shared);
+}
+
+Result<AppliedOp> Session::applyLocked(const Op& op) {
+  return applyOp(doc_, op);
+}
+
+void Session::publishLocked(std::int64_t clientId, const std::string& author, const Op& op,
+                            const Op& inverse, std::uint64_t version, bool isUndo) {
+  touches_.push_back({version, author, footprintOf(op, inverse)});
+  if (touches_.size() > kUndoTailEntries) touches_.erase(touches_.begin());
+  snapshot_ = std::make_shared<const Document>(doc_);
+  json broadcast = {{"type", "op"},       {"author", clientId},           {"name", author},
+                    {"version", version}, {"op", protocol::encodeOp(op)}, {"undo", isUndo}};
+  broadcastLocked(broadcast.dump(), clientId);
+  if (frames_) frames_->documentChanged(record_.id, snapshot_, opChangesPixels(op));
+  maybeSnapshotLocked();
+}
+
+void Session::maybeSnapshotLocked() {
+  if (doc_.version - lastSnapshotVersion_ < kSnapshotEvery) return;
+  // A failed snapshot loses nothing (the log has every op); the next op tries again.
+  if (store_.writeSnapshot(record_.id, {doc_.version, protocol::encodeDocument(doc_).dump()}))
+    lastSnapshotVersion_ = doc_.version;
+}
+
+OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::int64_t seq,
+                         Role role, const Op& op) {
+  if (role != Role::Edit)
+    return failure("read-only", {{"", "this client may view the document but not edit it"}});
+  std::lock_guard lock(mutex_);
+  const std::uint64_t before = doc_.version;
+  Result<AppliedOp> applied = applyLocked(op);
+  if (!applied) return failure("invalid-op", prefixed(applied.problems(), "/op"));
+  LogEntry entry{doc_.version,
+                 author,
+                 seq,
+                 LogKind::Op,
+                 protocol::encodeOp(op).dump(),
+                 protocol::encodeOp(applied->inverse).dump(),
+                 nowMs()};
+  if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
+    // Not durable, so it never happened: restore the document exactly and say why.
+    applyOp(doc_, applied->inverse);
+    doc_.version = before;
+    return failure("storage", committed.problems());
+  }
+  auto& done = done_[author];
+  done.push_back({doc_.version, op, applied->inverse});
+  if (done.size() > kMaxUndoDepth) done.erase(done.begin());
+  undone_[author].clear();
+  publishLocked(clientId, author, op, applied->inverse, doc_.version, false);
+  OpOutcome out;
+  out.ok = true;
+  out.version = doc_.version;
+  out.fit = applied->fit;
+  return out;
+}
+
+Session::BatchOutcome Session::applyBatch(const std::string& author, const std::vector<Op>& ops) {
+  BatchOutcome out;
+  std::lock_guard lock(mutex_);
+  const std::uint64_t before = doc_.version;
+  std::vector<Op> inverses;
+  std::vector<LogEntry> entries;
+  auto rollBack = [&] {
+    for (auto it = inverses.rbegin(); it != inverses.rend(); ++it) applyOp(doc_, *it);
+    doc_.version = before;
+  };
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    Result<AppliedOp> applied = applyLocked(ops[i]);
+    if (!applied) {
+      rollBack();
+      out.code = "invalid-op";
+      out.problems = prefixed(applied.problems(), "/ops/" + std::to_string(i));
+      return out;
+    }
+    entries.push_back({doc_.version, author, -1, LogKind::Op, protocol::encodeOp(ops[i]).dump(),
+                       protocol::encodeOp(applied->inverse).dump(), nowMs()});
+    out.versions.push_back(doc_.version);
+    out.fits.push_back(applied->fit);
+    inverses.push_back(std::move(applied->inverse));
+  }
+  if (Result<bool> committed = store_.appendLog(record_.id, entries); !committed) {
+    rollBack();
+    out.versions.clear();
+    out.fits.clear();
+    out.code = "storage";
+    out.problems = committed.problems();
+    return out;
+  }
+  // Publish each op as if it had come alone, with the document as it was after it: the snapshot
+  // of the last one serves for all (clients apply the ops themselves).
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    auto& done = done_[author];
+    done.push_back({out.versions[i], ops[i], inverses[i]});
+    if (done.size() > kMaxUndoDepth) done.erase(done.begin());
+    undone_[author].clear();
+    publishLocked(-1, author, ops[i], inverses[i], out.versions[i], false);
+  }
+  out.ok = true;
+  return out;
+}
+
+OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::int64_t seq,
+                        Role role, bool redo) {
+  if (role != Role::Edit)
+    return failure("read-only", {{"", "this client may view the document but not edit it"}});
+  std::lock_guard lock(mutex_);
+  auto& from = redo ? undone_[author] : done_[author];
+  auto& to = redo ? done_[author] : undone_[author];
+  if (from.empty())
+    return failure(redo ? "nothing-to-redo" : "nothing-to-undo",
+                   {{"", std::string("you have no op to ") + (redo ? "redo" : "undo")}});
+  const UndoEntry& last = from.back();
+  // Refuse when someone else changed the same part since: applying the saved inverse would
+  // silently throw their work away.
+  const Footprint mine = footprintOf(last.op, last.inverse);
+  for (const Touch& t : touches_) {
+    if (t.version <= last.version || t.author == author) continue;
+    if (t.footprint.overlaps(mine))
+      return failure("conflict", {{"", std::string("cannot ") + (redo ? "redo" : "undo") +
+                                           ": your op at version " + std::to_string(last.version) +
+                                           " touched what " + t.author + " changed at version " +
+                                           std::to_string(t.version)}});
+  }
+  const std::uint64_t before = doc_.version;
+  Result<AppliedOp> applied = applyLocked(last.inverse);
+  if (!applied) return failure("conflict", prefixed(applied.problems(), "/op"));
+  LogEntry entry{doc_.version,
+                 author,
+                 seq,
+                 redo ? LogKind::Redo : LogKind::Undo,
+                 protocol::encodeOp(last.inverse).dump(),
+                 protocol::encodeOp(applied->inverse).dump(),
+                 nowMs()};
+  if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
+    applyOp(doc_, applied->inverse);
+    doc_.version = before;
+    return failure("storage", committed.problems());
+  }
+  const Op inverse = last.inverse;
+  to.push_back({doc_.version, inverse, applied->inverse});
+  from.pop_back();
+  publishLocked(clientId, author, inverse, applied->inverse, doc_.version, true);
+  OpOutcome out;
+  out.ok = true;
+  out.version = doc_.version;
+  return out;
+}
+
+OpOutcome Session::replace(Document doc, const std::string& author) {
+  std::lock_guard lock(mutex_);
+  doc.version = doc_.version + 1;
+  const std::string encoded = protocol::encodeDocument(doc).dump();
+  LogEntry entry{doc.version, author, -1, LogKind::Replace, encoded, "", nowMs()};
+  if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed)
+    return failure("storage", committed.problems());
+  if (store_.writeSnapshot(record_.id, {doc.version, encoded})) lastSnapshotVersion_ = doc.version;
+  doc_ = std::move(doc);
+  done_.clear();
+  undone_.clear();
+  touches_.clear();
+  snapshot_ = std::make_shared<const Document>(doc_);
+  broadcastLocked(json{{"type", "document"},
+                       {"document", protocol::encodeDocument(doc_)},
+                       {"version", doc_.version},
+                       {"reason", "replaced by " + author}}
+                      .dump(),
+                  -1);
+  if (frames_) frames_->documentChanged(record_.id, snapshot_, true);
+  OpOutcome out;
+  out.ok = true;
+  out.version = doc_.version;
+  return out;
+}
+
+Result<bool> Session::rename(const std::string& name) {
+  std::lock_guard lock(mutex_);
+  Result<bool> done = store_.renameDocument(record_.id, name);
+  if (done) record_.name = name;
+  return done;
+}
+
+// ---- Hub --------------------------------------------------------------------------------------
+
+Hub::Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken)
+    : store_(store), frames_(frames), limits_(limits), owner_(std::move(ownerToken)) {}
+
+std::int64_t Hub::nextClientId() {
+  std::lock_guard lock(mutex_);
+  return nextClient_++;
+}
+
+Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion) {
+  std::optional<Snapshot> snap = store_.latestSnapshot(id, untilVersion);
+  if (!snap) return Problem{"", "document " + id + " has no snapshot"};
+  Result<json> parsed = protocol::parseJson(snap->document);
+  if (!parsed) return parsed.problems();
+  Result<Document> doc = protocol::decodeDocument(parsed.value());
+  if (!doc) return prefixed(doc.problems(), "(snapshot " + std::to_string(snap->version) + ")");
+  doc->version = snap->version;
+  for (const LogEntry& e : store_.log(id, snap->version, untilVersion)) {
+    if (e.kind == LogKind::Replace) {
+      Result<json> j = protocol::parseJson(e.op);
+      Result<Document> replaced = j ? protocol::decodeDocument(j.value()) : j.problems();
+      if (!replaced) return Problem{"", "log entry " + std::to_string(e.version) + " unreadable"};
+      doc.value() = std::move(replaced.value());
+      doc->version = e.version;
+      continue;
+    }
+    std::optional<Op> op = decodeStoredOp(e.op);
+    if (!op) return Problem{"", "log entry " + std::to_string(e.version) + " unreadable"};
+    if (Result<AppliedOp> a = applyOp(doc.value(), *op); !a)
+      return Problem{"",
+                     "log entry " + std::to_string(e.version) + " no longer applies: " + a.error()};
+    if (doc->version != e.version)
+      return Problem{"", "log entry " + std::to_string(e.version) + " out of sequence"};
+  }
+  return doc;
+}
+
+Result<std::shared_ptr<Session>> Hub::open(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  if (auto it = sessions_.find(id); it != sessions_.end()) return it->second;
+  std::optional<DocumentRecord> record = store_.findDocument(id);
+  if (!record) return Problem{"", "not-found"};
+  Result<Document> doc = load(id, UINT64_MAX);
+  if (!doc) return doc.problems();
+  const std::uint64_t version = doc->version;
+  std::vector<LogEntry> tail =
+      store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version);
+  auto session = std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, frames_);
+  sessions_[id] = session;
+  return session;
+}
+
+Result<DocumentRecord> Hub::create(const std::string& name, Document doc,
+                                   std::optional<std::string> id) {
+  DocumentRecord record;
+  record.id = id ? *id : randomId();
+  record.name = name;
+  record.editToken = randomToken();
+  record.viewToken = randomToken();
+  record.version = doc.version;
+  doc.name = name;
+  Result<bool> created = store_.createDocument(record, protocol::encodeDocument(doc).dump());
+  if (!created) return created.problems();
+  return record;
+}
+
+Result<bool> Hub::remove(const std::string& id) {
+  std::shared_ptr<Session> session;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = sessions_.find(id); it != sessions_.end()) {
+      session = it->second;
+      sessions_.erase(it);
+    }
+  }
+  Result<bool> removed = store_.deleteDocument(id);
+  if (session) session->closeAll(4004, "the document was deleted");
+  return removed;
+}
+
+Result<int> Hub::seedExamples() {
+  if (!store_.listDocuments().empty()) return 0;
+  int created = 0;
+  for (const std::string& id : exampleIds()) {
+    std::optional<ExampleRecipe> recipe = exampleRecipe(id);
+    if (!recipe) continue;
+    Result<Document> doc = buildRecipe(*recipe);
+    if (!doc) return doc.problems();
+    doc->version = 0;
+    const std::string name = doc->name;
+    Result<DocumentRecord> made = create(name, std::move(doc.value()), id);
+    if (!made) return made.problems();
+    ++created;
+  }
+  return created;
+}
+
+Result<Document> Hub::documentAt(const std::string& id, std::uint64_t version) {
+  std::optional<DocumentRecord> record = store_.findDocument(id);
+  if (!record) return Problem{"", "not-found"};
+  if (version > record->version)
+    return Problem{"/version", "the document is at version " + std::to_string(record->version)};
+  return load(id, version);
+}
+
+}  // namespace glint::server

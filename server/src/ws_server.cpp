@@ -1,0 +1,572 @@
+// The WebSocket endpoint on Boost.Beast. Each connection lives on its own strand: reads,
+// writes and its queues are touched only there, and other threads reach it by posting
+// (ClientSink). One write is in flight per connection; text messages queue in order (bounded:
+// a client that stops reading is closed), frames wait in one slot per view, where a newer frame
+// replaces an older one.
+#include "glint/server/ws_server.h"
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <optional>
+#include <thread>
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include "glint/core/validate.h"
+#include "glint/protocol/codec.h"
+#include "glint/protocol/messages.h"
+#include "glint/server/frame_service.h"
+#include "glint/server/session.h"
+
+namespace glint::server {
+
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+/// Text a client has not read yet, past which it is closed as too slow (its frames never
+/// queue: they replace each other).
+constexpr std::size_t kMaxQueuedTextBytes = 64u << 20;
+constexpr auto kHelloTimeout = std::chrono::seconds(10);
+constexpr auto kPresenceInterval = std::chrono::milliseconds(50);  // at most 20 per second
+/// Messages of any kind per second per connection, past which they are dropped with an error.
+constexpr double kMessagesPerSecond = 1000;
+
+/// A token bucket: `rate` per second, at most `burst` at once.
+class RateLimit {
+ public:
+  RateLimit(double rate, double burst) : rate_(rate), burst_(burst), tokens_(burst) {}
+  bool take() {
+    const Clock::time_point now = Clock::now();
+    tokens_ =
+        std::min(burst_, tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+    if (tokens_ < 1) return false;
+    tokens_ -= 1;
+    return true;
+  }
+
+ private:
+  double rate_, burst_, tokens_;
+  Clock::time_point last_ = Clock::now();
+};
+
+json errorJson(const std::string& type, const std::string& code, const Problem& p) {
+  return {{"type", type}, {"code", code}, {"message", p.message}, {"pointer", p.pointer}};
+}
+
+}  // namespace
+
+struct Shared {
+  Hub& hub;
+  FrameService& frames;
+  WsServerOptions options;
+  std::atomic<int> connections{0};
+};
+
+class Connection : public ClientSink, public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(tcp::socket socket, Shared& shared)
+      : ws_(std::move(socket)),
+        shared_(shared),
+        helloTimer_(ws_.get_executor()),
+        presenceTimer_(ws_.get_executor()),
+        opLimit_(shared.hub.limits().opsPerSecond, shared.hub.limits().opsBurst),
+        messageLimit_(kMessagesPerSecond, kMessagesPerSecond) {
+    ++shared_.connections;
+  }
+  ~Connection() override { --shared_.connections; }
+
+  void start() {
+    net::dispatch(ws_.get_executor(), [self = shared_from_this()] { self->readHandshake(); });
+  }
+
+  // ---- ClientSink (any thread) ----
+  void sendText(std::shared_ptr<const std::string> text) override {
+    net::post(ws_.get_executor(),
+              [self = shared_from_this(), text = std::move(text)] { self->queueText(text); });
+  }
+  void sendFrame(int view, std::shared_ptr<const std::vector<std::uint8_t>> frame) override {
+    frameWaiting_[view] = true;
+    net::post(ws_.get_executor(), [self = shared_from_this(), view, frame = std::move(frame)] {
+      if (self->closed_) return;
+      self->pendingFrames_[view] = frame;  // a newer frame replaces the one that waits
+      self->pump();
+    });
+  }
+  bool frameSlotFree(int view) const override { return !frameWaiting_[view]; }
+  void close(int code, std::string reason) override {
+    net::post(ws_.get_executor(), [self = shared_from_this(), code, reason = std::move(reason)] {
+      self->closeAfterWrites(code, reason);
+    });
+  }
+
+ private:
+  // ---- handshake ----
+  void readHandshake() {
+    parser_.emplace();
+    parser_->header_limit(16 * 1024);
+    parser_->body_limit(0);
+    beast::get_lowest_layer(ws_).expires_after(kHelloTimeout);
+    http::async_read(beast::get_lowest_layer(ws_), buffer_, *parser_,
+                     [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                       if (!ec) self->onHandshakeRequest();
+                     });
+  }
+
+  void refuse(http::status status, std::string body) {
+    auto res = std::make_shared<http::response<http::string_body>>(status, 11);
+    res->set(http::field::content_type, "text/plain");
+    res->set(http::field::connection, "close");
+    res->body() = std::move(body) + "\n";
+    res->prepare_payload();
+    http::async_write(beast::get_lowest_layer(ws_), *res,
+                      [self = shared_from_this(), res](beast::error_code, std::size_t) {
+                        beast::error_code ignored;
+                        beast::get_lowest_layer(self->ws_).socket().shutdown(
+                            tcp::socket::shutdown_both, ignored);
+                      });
+  }
+
+  bool originAllowed(std::string_view origin) const {
+    if (origin.empty()) return true;  // not a browser; the token still decides
+    for (const std::string& allowed : shared_.options.allowedOrigins)
+      if (origin == allowed) return true;
+    return false;
+  }
+
+  void onHandshakeRequest() {
+    http::request<http::empty_body> req = parser_->release();
+    if (req.target() != "/ws") return refuse(http::status::not_found, "the WebSocket is at /ws");
+    if (!websocket::is_upgrade(req))
+      return refuse(http::status::bad_request, "expected a WebSocket upgrade");
+    const auto origin = req[http::field::origin];
+    if (!originAllowed(std::string_view(origin.data(), origin.size())))
+      return refuse(http::status::forbidden, "this Origin may not open the WebSocket");
+    if (shared_.connections > shared_.options.maxConnections)
+      return refuse(http::status::service_unavailable, "too many connections");
+    beast::get_lowest_layer(ws_).expires_never();
+    websocket::stream_base::timeout timeouts;
+    timeouts.handshake_timeout = std::chrono::seconds(10);
+    timeouts.idle_timeout = std::chrono::seconds(120);
+    timeouts.keep_alive_pings = true;
+    ws_.set_option(timeouts);
+    ws_.read_message_max(shared_.hub.limits().maxMessageBytes);
+    ws_.auto_fragment(false);
+    ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
+      if (ec) return;
+      self->helloTimer_.expires_after(kHelloTimeout);
+      self->helloTimer_.async_wait([weak = std::weak_ptr<Connection>(self)](beast::error_code e) {
+        auto c = weak.lock();
+        if (e || !c || c->session_) return;
+        c->sendError("hello-first", {"", "no hello within 10 seconds"});
+        c->closeAfterWrites(1008, "no hello");
+      });
+      self->doRead();
+    });
+  }
+
+  // ---- reading ----
+  void doRead() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      self->onRead(ec);
+    });
+  }
+
+  void onRead(beast::error_code ec) {
+    if (ec) return finish();  // closed, timed out, or over read_message_max (Beast sent 1009)
+    if (!ws_.got_text()) {
+      buffer_.consume(buffer_.size());
+      sendError("bad-message", {"", "binary messages are not accepted; send JSON text"});
+    } else {
+      const std::string text = beast::buffers_to_string(buffer_.data());
+      buffer_.consume(buffer_.size());
+      if (messageLimit_.take())
+        handleText(text);
+      else
+        sendError("rate-limited", {"", "too many messages; slow down"});
+    }
+    if (!closing_) doRead();
+  }
+
+  void finish() {
+    if (closed_) return;
+    closed_ = true;
+    helloTimer_.cancel();
+    presenceTimer_.cancel();
+    if (session_) session_->leave(clientId_);
+    session_.reset();
+  }
+
+  // ---- messages ----
+  void handleText(const std::string& text) {
+    Result<json> parsed = protocol::parseJson(text);
+    if (!parsed) return sendError("bad-json", parsed.problems().front());
+    auto decoded = protocol::decodeClientMessage(parsed.value());
+    if (auto* error = std::get_if<protocol::MessageError>(&decoded)) {
+      const json& j = parsed.value();
+      const bool isEdit = j.is_object() && j.contains("type") && j["type"].is_string() &&
+                          (j["type"] == "op" || j["type"] == "undo" || j["type"] == "redo");
+      if (isEdit && error->seq) return sendReject(*error->seq, error->code, error->problems);
+      return sendError(error->code, error->problems.front());
+    }
+    std::visit([this](auto& m) { handle(m); }, std::get<protocol::ClientMessage>(decoded));
+  }
+
+  bool requireSession() {
+    if (session_) return true;
+    sendError("hello-first", {"", "send hello first"});
+    return false;
+  }
+
+  void handle(protocol::HelloMessage& m) {
+    if (session_) return sendError("bad-message", {"/type", "hello was already sent"});
+    if (m.protocol != protocol::kProtocolVersion) {
+      sendError(
+          "protocol-version",
+          {"/protocol", "unsupported protocol version " + std::to_string(m.protocol) +
+                            "; this server speaks " + std::to_string(protocol::kProtocolVersion)});
+      return closeAfterWrites(4002, "protocol version");
+    }
+    Result<std::shared_ptr<Session>> session = shared_.hub.open(m.doc);
+    if (!session) {
+      const bool notFound = session.error() == "not-found";
+      sendError(notFound ? "not-found" : "storage",
+                {"/doc", notFound ? "no document with this id" : session.error()});
+      return closeAfterWrites(4004, "no such document");
+    }
+    const Role role = session.value()->roleFor(m.token, shared_.hub.ownerToken());
+    if (role == Role::None) {
+      sendError("unauthorized", {"/token", "this token opens nothing here"});
+      return closeAfterWrites(1008, "unauthorized");
+    }
+    const std::int64_t id = shared_.hub.nextClientId();
+    const Limits& limits = shared_.hub.limits();
+    json extra = {{"limits",
+                   {{"max_message_bytes", limits.maxMessageBytes},
+                    {"max_stroke_points", limits.maxStrokePoints},
+                    {"max_clients", limits.maxClientsPerDocument},
+                    {"ops_per_second", limits.opsPerSecond},
+                    {"ops_burst", limits.opsBurst},
+                    {"max_frame_side", limits.maxFrameSide}}}};
+    Result<std::string> welcome = session.value()->join(id, m.name, role, shared_from_this(),
+                                                        limits.maxClientsPerDocument, extra);
+    if (!welcome) {
+      sendError("too-many-clients", welcome.problems().front());
+      return closeAfterWrites(4003, "document full");
+    }
+    helloTimer_.cancel();
+    session_ = session.value();
+    clientId_ = id;
+    role_ = role;
+    name_ = m.name;
+    queueText(std::make_shared<const std::string>(std::move(welcome.value())));
+  }
+
+  /// Edits share their gatekeeping: a session, the rate, the stroke size.
+  bool admitEdit(std::int64_t seq) {
+    if (!requireSession()) return false;
+    if (role_ == Role::Edit && !opLimit_.take()) {
+      sendReject(seq, "rate-limited", {{"", "more than the ops per second this server allows"}});
+      return false;
+    }
+    return true;
+  }
+
+  void handle(protocol::OpMessage& m) {
+    if (!admitEdit(m.seq)) return;
+    if (const auto* sketch = std::get_if<SketchFitOp>(&m.op);
+        sketch && sketch->points.size() > shared_.hub.limits().maxStrokePoints)
+      return sendReject(
+          m.seq, "bad-message",
+          {{"/op/points", "must hold at most " +
+                              std::to_string(shared_.hub.limits().maxStrokePoints) +
+                              " points, not " + std::to_string(sketch->points.size())}});
+    OpOutcome out = session_->apply(clientId_, name_, m.seq, role_, m.op);
+    answer(m.seq, out);
+  }
+
+  void handle(protocol::UndoMessage& m) {
+    if (!admitEdit(m.seq)) return;
+    answer(m.seq, session_->undo(clientId_, name_, m.seq, role_, m.redo));
+  }
+
+  void answer(std::int64_t seq, const OpOutcome& out) {
+    if (!out.ok) return sendReject(seq, out.code, out.problems);
+    json ack = {{"type", "ack"}, {"seq", seq}, {"version", out.version}};
+    if (out.fit) ack["fit"] = protocol::encodeFitReport(*out.fit);
+    queueText(std::make_shared<const std::string>(ack.dump()));
+  }
+
+  void handle(protocol::ViewMessage& m) {
+    if (!requireSession()) return;
+    if (m.camera) {
+      std::vector<Problem> problems = validateOp(Document{}, SetCameraOp{*m.camera});
+      if (!problems.empty()) return sendError("bad-message", problems.front());
+    }
+    if (m.light && glm::length(*m.light) < 1e-9)
+      return sendError("bad-message", {"/light", "must not be the zero vector"});
+    if (glm::length(m.localLight) < 1e-9)
+      return sendError("bad-message", {"/localLight", "must not be the zero vector"});
+    shared_.frames.setView(clientId_, m);
+  }
+
+  void handle(protocol::FollowMessage& m) {
+    if (!requireSession()) return;
+    if (m.client && !session_->hasClient(*m.client))
+      return sendError("not-found", {"/client", "no such client in this document"});
+    shared_.frames.follow(clientId_, m.client);
+    session_->setFollowing(clientId_, m.client);
+  }
+
+  void handle(protocol::PresenceMessage& m) {
+    if (!requireSession()) return;
+    json fields = {{"tool", m.tool}};
+    fields["cursor"] = m.cursor ? protocol::encodeCursor(*m.cursor) : json(nullptr);
+    fields["config"] = m.config ? json(*m.config) : json(nullptr);
+    pendingPresence_ = std::move(fields);
+    const Clock::time_point now = Clock::now();
+    if (now - lastPresence_ >= kPresenceInterval) return flushPresence();
+    if (presenceArmed_) return;  // the timer sends the newest one
+    presenceArmed_ = true;
+    presenceTimer_.expires_at(lastPresence_ + kPresenceInterval);
+    presenceTimer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      self->presenceArmed_ = false;
+      if (!ec) self->flushPresence();
+    });
+  }
+
+  void flushPresence() {
+    if (!pendingPresence_ || !session_) return;
+    lastPresence_ = Clock::now();
+    session_->presence(clientId_, *pendingPresence_);
+    pendingPresence_.reset();
+  }
+
+  void handle(protocol::PickMessage& m) {
+    if (!requireSession()) return;
+    std::weak_ptr<Connection> weak = shared_from_this();
+    shared_.frames.pick(clientId_, m.x, m.y, [weak, seq = m.seq](json result) {
+      auto self = weak.lock();
+      if (!self) return;
+      result["type"] = "pick";
+      result["seq"] = seq;
+      self->sendText(std::make_shared<const std::string>(result.dump()));
+    });
+  }
+
+  void handle(protocol::PingMessage& m) {
+    const auto ms = std::chrono::duration<double, std::milli>(
+                        std::chrono::system_clock::now().time_since_epoch())
+                        .count();
+    queueText(std::make_shared<const std::string>(
+        json{{"type", "pong"}, {"t", m.t}, {"server_ms", ms}}.dump()));
+  }
+
+  void sendError(const std::string& code, const Problem& p) {
+    queueText(std::make_shared<const std::string>(errorJson("error", code, p).dump()));
+  }
+  void sendReject(std::int64_t seq, const std::string& code, const std::vector<Problem>& ps) {
+    json r = errorJson("reject", code, ps.empty() ? Problem{"", code} : ps.front());
+    r["seq"] = seq;
+    queueText(std::make_shared<const std::string>(r.dump()));
+  }
+
+  // ---- writing (strand only) ----
+  void queueText(std::shared_ptr<const std::string> text) {
+    if (closed_ || closing_) return;
+    queuedTextBytes_ += text->size();
+    texts_.push_back(std::move(text));
+    if (queuedTextBytes_ > kMaxQueuedTextBytes) return tooSlow();
+    pump();
+  }
+
+  void tooSlow() {
+    // The peer does not read, so a close handshake would wait behind the stuck write: drop the
+    // connection. (Its queues go with it; memory stays bounded.)
+    closing_ = true;
+    texts_.clear();
+    queuedTextBytes_ = 0;
+    for (auto& f : pendingFrames_) f.reset();
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ignored);
+    beast::get_lowest_layer(ws_).socket().close(ignored);
+    finish();
+  }
+
+  void closeAfterWrites(int code, const std::string& reason) {
+    if (closed_ || closing_) return;
+    closeCode_ = code;
+    closeReason_ = reason;
+    pump();
+  }
+
+  void pump() {
+    if (writing_ || closed_) return;
+    if (!texts_.empty()) {
+      writing_ = true;
+      std::shared_ptr<const std::string> text = texts_.front();
+      texts_.pop_front();
+      queuedTextBytes_ -= text->size();
+      ws_.text(true);
+      ws_.async_write(net::buffer(*text),
+                      [self = shared_from_this(), text](beast::error_code ec, std::size_t) {
+                        self->onWrite(ec, -1);
+                      });
+      return;
+    }
+    if (closeCode_) {
+      closing_ = true;
+      writing_ = true;
+      ws_.async_close(
+          websocket::close_reason(static_cast<websocket::close_code>(*closeCode_), closeReason_),
+          [self = shared_from_this()](beast::error_code) {
+            self->writing_ = false;
+            self->finish();
+          });
+      closeCode_.reset();
+      return;
+    }
+    for (int view = 0; view < 2; ++view) {
+      if (!pendingFrames_[view]) continue;
+      writing_ = true;
+      writingFrame_ = *pendingFrames_[view];
+      pendingFrames_[view].reset();
+      setFrameNumber(writingFrame_, ++frameNumber_);
+      ws_.binary(true);
+      ws_.async_write(net::buffer(writingFrame_),
+                      [self = shared_from_this(), view](beast::error_code ec, std::size_t) {
+                        self->onWrite(ec, view);
+                      });
+      return;
+    }
+  }
+
+  void onWrite(beast::error_code ec, int frameView) {
+    writing_ = false;
+    if (frameView >= 0) {
+      frameWaiting_[frameView] = pendingFrames_[frameView] != nullptr;
+      shared_.frames.wake();
+    }
+    if (ec) {
+      closing_ = true;
+      return finish();
+    }
+    pump();
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Shared& shared_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::empty_body>> parser_;
+  net::steady_timer helloTimer_;
+  net::steady_timer presenceTimer_;
+  RateLimit opLimit_;
+  RateLimit messageLimit_;
+
+  std::shared_ptr<Session> session_;
+  std::int64_t clientId_ = 0;
+  Role role_ = Role::None;
+  std::string name_;
+
+  std::deque<std::shared_ptr<const std::string>> texts_;
+  std::size_t queuedTextBytes_ = 0;
+  std::array<std::shared_ptr<const std::vector<std::uint8_t>>, 2> pendingFrames_;
+  std::array<std::atomic<bool>, 2> frameWaiting_{};
+  std::vector<std::uint8_t> writingFrame_;
+  std::uint32_t frameNumber_ = 0;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool closed_ = false;
+  std::optional<int> closeCode_;
+  std::string closeReason_;
+
+  std::optional<json> pendingPresence_;
+  Clock::time_point lastPresence_{};
+  bool presenceArmed_ = false;
+};
+
+struct WsServer::Impl {
+  // Declared first so it is destroyed last: connections still held by the io_context's handlers
+  // refer to it when the io_context destroys them.
+  std::unique_ptr<Shared> shared;
+  net::io_context ioc;
+  tcp::acceptor acceptor{ioc};
+  std::vector<std::thread> threads;
+  int port = 0;
+  bool stopped = false;
+
+  void accept() {
+    acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket s) {
+      if (ec) {
+        if (ec == net::error::operation_aborted) return;
+      } else {
+        beast::error_code ignored;
+        s.set_option(tcp::no_delay(true), ignored);
+        std::make_shared<Connection>(std::move(s), *shared)->start();
+      }
+      accept();
+    });
+  }
+};
+
+WsServer::WsServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+WsServer::~WsServer() {
+  stop();
+}
+
+Result<std::unique_ptr<WsServer>> WsServer::start(Hub& hub, FrameService& frames,
+                                                  WsServerOptions options) {
+  auto impl = std::make_unique<Impl>();
+  beast::error_code ec;
+  const net::ip::address address = net::ip::make_address(options.host, ec);
+  if (ec) return Problem{"/host", "not an IP address: " + options.host};
+  const tcp::endpoint endpoint(address, static_cast<unsigned short>(options.port));
+  impl->acceptor.open(endpoint.protocol(), ec);
+  if (!ec) impl->acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) impl->acceptor.bind(endpoint, ec);
+  if (!ec) impl->acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec)
+    return Problem{"/ws-port", "cannot listen on " + options.host + ":" +
+                                   std::to_string(options.port) + ": " + ec.message()};
+  impl->port = impl->acceptor.local_endpoint().port();
+  const int threads = std::max(1, options.threads);
+  impl->shared.reset(new Shared{hub, frames, std::move(options)});
+  impl->accept();
+  for (int i = 0; i < threads; ++i) impl->threads.emplace_back([io = &impl->ioc] { io->run(); });
+  return std::unique_ptr<WsServer>(new WsServer(std::move(impl)));
+}
+
+int WsServer::port() const {
+  return impl_->port;
+}
+
+void WsServer::stop() {
+  if (impl_->stopped) return;
+  impl_->stopped = true;
+  net::post(impl_->ioc, [impl = impl_.get()] {
+    beast::error_code ignored;
+    impl->acceptor.close(ignored);
+  });
+  impl_->ioc.stop();
+  for (std::thread& t : impl_->threads) t.join();
+}
+
+}  // namespace glint::server
