@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what Glint needs on Debian 12, and nothing when it is all there (idempotent).
 # Runs as root (or through sudo). Used by run.sh, test.sh and docker/Dockerfile alike.
+# Usage: scripts/install-deps.sh [--test]   (--test adds what only the tests need)
 set -euo pipefail
 
 packages=(
@@ -15,6 +16,14 @@ packages=(
   libegl-dev libgles-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libopenimageio-dev openimageio-tools libwebp-dev zlib1g-dev libtinyobjloader-dev libcpp-httplib-dev libboost-dev libsqlite3-dev
 )
+if [ "${1:-}" = "--test" ]; then
+  packages+=(
+    # server tests and benchmark: third-party clients (Debian's Python sees python3-websockets)
+    python3-websockets curl
+    # docker/nginx.conf is syntax-checked and exercised by tests/docker with a real nginx
+    nginx-light
+  )
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The main job: install what is missing, build, and run Glint on the example documents
-# (validate them, evaluate one point, render every example as a still).
-# (From the server issue on, this starts `glint serve` with the examples loaded.)
+# The main job: install what is missing, build, and run the Glint server with its SQLite store
+# (./glint-data) and the example documents (created on first start). It prints the studio's URL
+# and runs until Ctrl+C. Extra arguments go to `glint serve` (e.g. --port 9000, --host 0.0.0.0).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/install-deps.sh"
@@ -11,18 +11,5 @@ echo
 echo "== glint check examples/*.json"
 "$glint" check "$root"/examples/*.json
 echo
-echo "== glint eval examples/fig7-trefoil.json: light halfway between the normal and bitangent keys"
-"$glint" eval "$root/examples/fig7-trefoil.json" --normal 0,0,1 --tangent 1,0,0 \
-  --light 0,1,1 --view 0,-1,1
-echo
-echo "== glint render: the examples as stills (headless OpenGL)"
-"$glint" render --info
-mkdir -p "$root/build/renders"
-for doc in "$root"/examples/*.json; do
-  name="$(basename "$doc" .json)"
-  "$glint" render "$doc" --size 512x512 -o "$root/build/renders/$name.png"
-done
-"$glint" render "$root/examples/fig7-trefoil.json" --view plane --local-light 0,1,1 \
-  --size 512x512 -o "$root/build/renders/fig7-trefoil-plane.png"
-echo
-echo "glint is built at $glint; stills are in build/renders/; try: $glint --help"
+echo "== glint serve (Ctrl+C stops it; data in $root/glint-data)"
+exec "$glint" serve --data "$root/glint-data" "$@"

@@ -3,7 +3,7 @@
 # then the core tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-"$root/scripts/install-deps.sh"
+"$root/scripts/install-deps.sh" --test
 
 echo "== build (RelWithDebInfo)"
 "$root/scripts/build.sh" "$root/build"

@@ -1,0 +1,82 @@
+// The OpenAPI description (server/openapi.json, hand-written) and the route table agree both
+// ways; exports hold what they promise.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/core/examples.h"
+#include "glint/protocol/base64.h"
+#include "glint/renderer/image.h"
+#include "glint/server/exports.h"
+#include "glint/server/rest_server.h"
+
+namespace glint::server {
+namespace {
+
+using nlohmann::json;
+
+TEST(OpenApi, DescribesExactlyTheRoutesThatExist) {
+  const json doc = json::parse(openApiDocument());
+  EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
+  std::set<std::pair<std::string, std::string>> described, served;
+  for (const auto& [path, methods] : doc["paths"].items())
+    for (const auto& [method, op] : methods.items()) {
+      described.insert({method, path});
+      EXPECT_TRUE(op.contains("responses")) << method << " " << path;
+    }
+  for (const RouteInfo& r : restRoutes()) served.insert({r.method, r.path});
+  for (const auto& r : served)
+    EXPECT_TRUE(described.count(r)) << "undocumented: " << r.first << " " << r.second;
+  for (const auto& r : described)
+    EXPECT_TRUE(served.count(r)) << "no such route: " << r.first << " " << r.second;
+}
+
+TEST(Exports, BundleHoldsTheDocumentAndEveryLayerAsAPng) {
+  const Document doc = buildRecipe(*exampleRecipe("fig10-colours")).value();
+  const json bundle = documentBundle(doc).value();
+  EXPECT_EQ(bundle["document"]["name"], doc.name);
+  for (std::size_t k = 0; k < doc.highlight.configs.size(); ++k)
+    for (const char* layer : {"color", "intensity"}) {
+      const std::string key = "configs/" + std::to_string(k) + "/" + layer + ".png";
+      ASSERT_TRUE(bundle["images"].contains(key)) << key;
+      auto bytes = protocol::decodeBase64(bundle["images"][key].get<std::string>()).value();
+      auto image = renderer::readImageFromMemory(bytes).value();
+      EXPECT_EQ(image.width, doc.highlight.layerSize);
+    }
+}
+
+TEST(Exports, AnImportedImageIsUprightAndRoundTripsThroughTheBundle) {
+  // A 2x2 image: top row red, bottom row blue (linear).
+  renderer::ImageRgbaF image{2, 2, {1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 1}};
+  SetLayerOp op = layerFromImage(image, 0, LayerKind::Color).value();
+  // Layer row 0 is b = 0 (the bottom): blue.
+  EXPECT_EQ(op.pixels[2], 1.0f);
+  EXPECT_EQ(op.pixels[0], 0.0f);
+  EXPECT_EQ(op.pixels[6 + 0], 1.0f);  // row 1 (the top): red
+  SetLayerOp grey = layerFromImage(image, 0, LayerKind::Intensity).value();
+  EXPECT_NEAR(grey.pixels[0], 0.0722, 1e-6);
+  EXPECT_NEAR(grey.pixels[2], 0.2126, 1e-6);
+}
+
+TEST(Exports, TheShaderCarriesItsSourcesDataAndUniforms) {
+  const Document doc = buildRecipe(*exampleRecipe("fig7-trefoil")).value();
+  const json shader = standaloneShader(doc).value();
+  EXPECT_NE(shader["fragment"]["source"].get<std::string>().find("#version 430"),
+            std::string::npos);
+  EXPECT_NE(shader["fragment"]["source"].get<std::string>().find("#define GLINT_CONFIGS"),
+            std::string::npos);
+  auto segments =
+      protocol::decodeFloats(shader["storage_buffers"][0]["data"].get<std::string>()).value();
+  // One vec4 per segment and configuration, then one per angle.
+  const std::size_t n = doc.highlight.angles.size();
+  EXPECT_EQ(segments.size(), 4 * (n * doc.highlight.configs.size() + n));
+  bool pointCount = false;
+  for (const json& u : shader["uniforms"])
+    if (u["name"] == "uPointCount") pointCount = u["value"][0] == static_cast<double>(n);
+  EXPECT_TRUE(pointCount);
+}
+
+}  // namespace
+}  // namespace glint::server

@@ -1,0 +1,193 @@
+// Sessions without sockets: a fake sink records what clients would receive.
+#include "glint/server/session.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <mutex>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/core/examples.h"
+#include "glint/protocol/codec.h"
+
+namespace glint::server {
+namespace {
+
+using nlohmann::json;
+
+class FakeSink : public ClientSink {
+ public:
+  void sendText(std::shared_ptr<const std::string> text) override {
+    std::lock_guard lock(mutex);
+    texts.push_back(json::parse(*text));
+  }
+  void sendFrame(int, std::shared_ptr<const std::vector<std::uint8_t>>) override {}
+  bool frameSlotFree(int) const override { return true; }
+  void close(int code, std::string) override { closed = code; }
+
+  std::vector<json> ofType(const std::string& type) {
+    std::lock_guard lock(mutex);
+    std::vector<json> out;
+    for (const json& t : texts)
+      if (t["type"] == type) out.push_back(t);
+    return out;
+  }
+
+  std::mutex mutex;
+  std::vector<json> texts;
+  int closed = 0;
+};
+
+class SessionTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = (std::filesystem::temp_directory_path() /
+           ("glint-session-" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+            std::to_string(::getpid())))
+              .string();
+    std::filesystem::remove_all(dir);
+    store = std::move(Store::open(dir).value());
+    hub = std::make_unique<Hub>(*store, nullptr, Limits{}, "owner-token-owner-token-owner-tok");
+    Result<DocumentRecord> made = hub->create("doc", makeDefaultDocument(), "doc");
+    ASSERT_TRUE(made.ok()) << made.error();
+    session = hub->open("doc").value();
+  }
+
+  static BrushStrokeOp brushAt(double x, double y) {
+    BrushStrokeOp op;
+    op.points = {{x, y}};
+    op.radius = 0.03;
+    op.color = {1, 0, 0};
+    return op;
+  }
+
+  std::string dir;
+  std::unique_ptr<Store> store;
+  std::unique_ptr<Hub> hub;
+  std::shared_ptr<Session> session;
+};
+
+TEST_F(SessionTest, TokensGiveRoles) {
+  const DocumentRecord r = session->record();
+  EXPECT_EQ(session->roleFor(r.editToken, hub->ownerToken()), Role::Edit);
+  EXPECT_EQ(session->roleFor(r.viewToken, hub->ownerToken()), Role::View);
+  EXPECT_EQ(session->roleFor(hub->ownerToken(), hub->ownerToken()), Role::Edit);
+  EXPECT_EQ(session->roleFor("guess", hub->ownerToken()), Role::None);
+  EXPECT_EQ(session->roleFor("", hub->ownerToken()), Role::None);
+}
+
+TEST_F(SessionTest, OpsAreAckedWithConsecutiveVersionsAndBroadcastToTheOthers) {
+  auto ann = std::make_shared<FakeSink>();
+  auto bob = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8, json::object()).ok());
+  ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8, json::object()).ok());
+  for (int i = 0; i < 5; ++i) {
+    OpOutcome out = session->apply(1, "ann", i, Role::Edit, SetDiffuseOp{{0.1 * i, 0, 0}});
+    ASSERT_TRUE(out.ok);
+    EXPECT_EQ(out.version, static_cast<std::uint64_t>(i + 1));
+  }
+  const std::vector<json> seen = bob->ofType("op");
+  ASSERT_EQ(seen.size(), 5u);
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i]["version"], i + 1);
+  EXPECT_TRUE(ann->ofType("op").empty());  // the sender gets an ack instead
+  // The viewer cannot edit; nothing changes.
+  OpOutcome refused = session->apply(2, "bob", 0, Role::View, SetDiffuseOp{{1, 1, 1}});
+  EXPECT_FALSE(refused.ok);
+  EXPECT_EQ(refused.code, "read-only");
+  EXPECT_EQ(session->snapshot()->version, 5u);
+  // Every committed op is in the store's log, in order.
+  EXPECT_EQ(store->log("doc").size(), 5u);
+}
+
+TEST_F(SessionTest, UndoTakesBackOnlyTheSendersOpWhenOthersEditedElsewhere) {
+  const Document before = *session->snapshot();
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, brushAt(0.1, 0.1)).ok);
+  const Document afterAnn = *session->snapshot();
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, brushAt(0.9, 0.9)).ok);
+  OpOutcome undone = session->undo(1, "ann", 2, Role::Edit, false);
+  ASSERT_TRUE(undone.ok) << (undone.problems.empty() ? "" : undone.problems[0].message);
+  const Document now = *session->snapshot();
+  // Ann's texels are back to the original; Bob's stroke stays.
+  const auto& layer = now.highlight.configs[0].color;
+  EXPECT_EQ(layer.at(12, 12), before.highlight.configs[0].color.at(12, 12));
+  EXPECT_NE(layer.at(115, 115), before.highlight.configs[0].color.at(115, 115));
+  EXPECT_NE(afterAnn.highlight.configs[0].color.at(12, 12),
+            before.highlight.configs[0].color.at(12, 12));
+  // Redo brings Ann's stroke back.
+  ASSERT_TRUE(session->undo(1, "ann", 3, Role::Edit, true).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color.at(12, 12),
+            afterAnn.highlight.configs[0].color.at(12, 12));
+}
+
+TEST_F(SessionTest, UndoIsRefusedWhenSomeoneElseOverwroteTheSameRegion) {
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, brushAt(0.5, 0.5)).ok);
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, brushAt(0.51, 0.5)).ok);
+  const Document before = *session->snapshot();
+  OpOutcome out = session->undo(1, "ann", 2, Role::Edit, false);
+  EXPECT_FALSE(out.ok);
+  EXPECT_EQ(out.code, "conflict");
+  EXPECT_EQ(*session->snapshot(), before);
+  // Bob's own undo is fine: nobody touched his region after him.
+  EXPECT_TRUE(session->undo(2, "bob", 2, Role::Edit, false).ok);
+  EXPECT_EQ(session->undo(2, "bob", 3, Role::Edit, false).code, "nothing-to-undo");
+}
+
+TEST_F(SessionTest, ABatchIsAllOrNothing) {
+  const Document before = *session->snapshot();
+  Session::BatchOutcome out =
+      session->applyBatch("rest", {SetDiffuseOp{{0.5, 0.5, 0.5}}, RemoveConfigurationOp{7}});
+  EXPECT_FALSE(out.ok);
+  EXPECT_EQ(out.code, "invalid-op");
+  ASSERT_FALSE(out.problems.empty());
+  EXPECT_EQ(out.problems[0].pointer.rfind("/ops/1", 0), 0u) << out.problems[0].pointer;
+  EXPECT_EQ(*session->snapshot(), before);
+  EXPECT_TRUE(store->log("doc").empty());
+  Session::BatchOutcome ok =
+      session->applyBatch("rest", {SetDiffuseOp{{0.5, 0.5, 0.5}}, ScaleCurveOp{0, 0.8}});
+  ASSERT_TRUE(ok.ok);
+  EXPECT_EQ(ok.versions, (std::vector<std::uint64_t>{1, 2}));
+}
+
+TEST_F(SessionTest, ReloadingFromTheStoreRestoresTheDocumentAndTheUndoLists) {
+  SketchFitOp sketch;
+  for (int i = 0; i < 40; ++i) {
+    const double a = 2 * kPi * i / 40;
+    sketch.points.push_back({0.3 * std::cos(a), 0.2 * std::sin(a)});
+  }
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, sketch).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 2, Role::Edit, brushAt(0.3, 0.3)).ok);
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, SetDiffuseOp{{0.2, 0.3, 0.4}}).ok);
+  ASSERT_TRUE(session->undo(2, "bob", 2, Role::Edit, false).ok);
+  const Document live = *session->snapshot();
+  // A second hub on the same store: as after a restart.
+  Hub again(*store, nullptr, Limits{}, hub->ownerToken());
+  std::shared_ptr<Session> restored = again.open("doc").value();
+  EXPECT_EQ(*restored->snapshot(), live);
+  // Ann's last op (the brush) is still hers to undo; Bob's undo can be redone.
+  EXPECT_TRUE(restored->undo(1, "ann", 3, Role::Edit, false).ok);
+  EXPECT_TRUE(restored->undo(2, "bob", 3, Role::Edit, true).ok);
+  EXPECT_EQ(restored->snapshot()->scene.diffuse, Rgb(0.2, 0.3, 0.4));
+  // History: the document at version 1 is the one after the sketch alone.
+  Result<Document> atOne = again.documentAt("doc", 1);
+  ASSERT_TRUE(atOne.ok()) << atOne.error();
+  EXPECT_EQ(atOne->highlight.configs[0].points, live.highlight.configs[0].points);
+  EXPECT_EQ(atOne->version, 1u);
+  EXPECT_FALSE(again.documentAt("doc", 99).ok());
+}
+
+TEST_F(SessionTest, ADocumentTakesAtMostItsClientLimit) {
+  ASSERT_TRUE(
+      session->join(1, "a", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+  ASSERT_TRUE(
+      session->join(2, "b", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+  EXPECT_FALSE(
+      session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+  session->leave(1);
+  EXPECT_TRUE(
+      session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+}
+
+}  // namespace
+}  // namespace glint::server

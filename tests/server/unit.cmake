@@ -1,0 +1,12 @@
+# C++ unit tests of the server's parts that need no sockets: footprints, tokens, the store,
+# sessions with per-user undo (a fake sink), client messages, frame headers, exports and the
+# OpenAPI description against the route table. Label server.
+glint_add_gtest(server_unit_tests server
+  ${CMAKE_CURRENT_LIST_DIR}/footprint_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/store_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/session_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
+)
+target_link_libraries(server_unit_tests PRIVATE glint_server glint_protocol glint_core
+                      nlohmann_json::nlohmann_json)
