@@ -28,6 +28,7 @@
 #include "glint/protocol/messages.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/image.h"
+#include "glint/renderer/mesh.h"
 #include "glint/renderer/render_thread.h"
 #include "glint/server/exports.h"
 #include "glint/server/frame_service.h"
@@ -457,12 +458,10 @@ void postOps(Context& ctx, const Request& req, Response& res) {
   }
   if (!problems.empty()) return sendProblems(res, 400, "bad-message", problems);
   for (std::size_t i = 0; i < ops.size(); ++i)
-    if (const auto* s = std::get_if<SketchFitOp>(&ops[i]);
-        s && s->points.size() > ctx.hub.limits().maxStrokePoints)
-      return sendError(
-          res, 400, "bad-message",
-          "must hold at most " + std::to_string(ctx.hub.limits().maxStrokePoints) + " points",
-          (body->contains("op") ? std::string("/op") : "/ops/" + std::to_string(i)) + "/points");
+    if (std::vector<Problem> limits = ctx.hub.checkOpLimits(ops[i]); !limits.empty())
+      return sendProblems(res, 400, "invalid-op",
+                          prefixed(limits, body->contains("op") ? std::string("/op")
+                                                                : "/ops/" + std::to_string(i)));
   Session::BatchOutcome out = session->applyBatch(author->empty() ? "rest" : *author, ops);
   if (!out.ok) {
     // A single op's pointers say "/ops/0"; the request said "op".
@@ -640,6 +639,34 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
             {"height", image->height}});
 }
 
+void uploadMesh(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  if (req.body.empty()) return sendError(res, 400, "bad-message", "send the OBJ file as the body");
+  // Parsed here (GL-free, on this worker); only the upload to the GPU runs on the render thread.
+  Result<renderer::Mesh> mesh = renderer::parseObj(req.body, "upload");
+  if (!mesh) return sendProblems(res, 415, "bad-mesh", mesh.problems());
+  StoredImage stored{0, session->id(), "mesh", "obj",
+                     std::vector<std::uint8_t>(req.body.begin(), req.body.end())};
+  Result<std::int64_t> id = ctx.hub.store().putImage(stored);
+  if (!id) return sendProblems(res, 500, "storage", id.problems());
+  const std::string name = "obj-" + std::to_string(id.value());
+  Result<bool> added =
+      ctx.render
+          .submit([&mesh, name](renderer::Renderer& r) { return r.addMesh(name, mesh.value()); })
+          .get();
+  if (!added) return sendProblems(res, 500, "render", added.problems());
+  ctx.hub.registerMesh(name);
+  Session::BatchOutcome out = session->applyBatch("rest", {Op(SetMeshOp{name})});
+  if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
+  json warnings = mesh->warnings;
+  sendJson(res, 200,
+           {{"mesh", name},
+            {"version", out.versions.back()},
+            {"triangles", mesh->indices.size() / 3},
+            {"warnings", std::move(warnings)}});
+}
+
 void exportBundle(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
@@ -710,6 +737,7 @@ const std::vector<Route>& routes() {
       {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
       {"post", "/api/docs/{id}/layers/{config}/{layer}",
        R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},
+      {"post", "/api/docs/{id}/mesh", R"(/api/docs/([A-Za-z0-9_-]+)/mesh)", uploadMesh},
       {"get", "/api/docs/{id}/export", R"(/api/docs/([A-Za-z0-9_-]+)/export)", exportBundle},
       {"get", "/api/docs/{id}/shader", R"(/api/docs/([A-Za-z0-9_-]+)/shader)", exportShader},
       {"post", "/api/fit", R"(/api/fit)", fitStroke},

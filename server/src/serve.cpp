@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "glint/renderer/mesh.h"
 #include "glint/renderer/render_thread.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/rest_server.h"
@@ -70,6 +71,18 @@ int runServer(const ServeOptions& options) {
       render.value()->submit([](renderer::Renderer& r) { return r.info(); }).get();
   auto frames = std::make_unique<FrameService>(*render.value());
   auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value());
+  // Uploaded meshes (OBJ files in the store) are parsed and sent to the GPU again.
+  for (const StoredImage& obj : store.value()->imagesOfFormat("obj")) {
+    const std::string name = "obj-" + std::to_string(obj.id);
+    Result<renderer::Mesh> mesh =
+        renderer::parseObj(std::string(obj.bytes.begin(), obj.bytes.end()), name);
+    if (!mesh) continue;  // it parsed when it was uploaded; a newer parser may refuse it
+    Result<bool> added =
+        render.value()
+            ->submit([&mesh, name](renderer::Renderer& r) { return r.addMesh(name, mesh.value()); })
+            .get();
+    if (added) hub->registerMesh(name);
+  }
   Result<int> seeded = hub->seedExamples();
   if (!seeded) return failed("seeding the examples", seeded.problems());
 

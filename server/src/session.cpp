@@ -402,6 +402,27 @@ std::int64_t Hub::nextClientId() {
   return nextClient_++;
 }
 
+void Hub::registerMesh(const std::string& name) {
+  std::lock_guard lock(meshMutex_);
+  meshes_.insert(name);
+}
+
+bool Hub::hasMesh(const std::string& name) const {
+  std::lock_guard lock(meshMutex_);
+  return meshes_.count(name) > 0;
+}
+
+std::vector<Problem> Hub::checkOpLimits(const Op& op) const {
+  if (const auto* sketch = std::get_if<SketchFitOp>(&op);
+      sketch && sketch->points.size() > limits_.maxStrokePoints)
+    return {{"/points", "must hold at most " + std::to_string(limits_.maxStrokePoints) +
+                            " points, not " + std::to_string(sketch->points.size())}};
+  if (const auto* mesh = std::get_if<SetMeshOp>(&op); mesh && !hasMesh(mesh->mesh))
+    return {{"/mesh", "no mesh called '" + mesh->mesh +
+                          "'; sphere, torus, vase, plane or an uploaded obj-N"}};
+  return {};
+}
+
 Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion) {
   std::optional<Snapshot> snap = store_.latestSnapshot(id, untilVersion);
   if (!snap) return Problem{"", "document " + id + " has no snapshot"};

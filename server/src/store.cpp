@@ -338,6 +338,17 @@ std::optional<StoredImage> Store::image(std::int64_t id) {
   return StoredImage{s.integer(0), s.text(1), s.text(2), s.text(3), s.blob(4)};
 }
 
+std::vector<StoredImage> Store::imagesOfFormat(const std::string& format) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT id, doc_id, name, format, bytes FROM images WHERE format = ? ORDER BY id");
+  s.bind(1, format);
+  std::vector<StoredImage> out;
+  while (s.step() == SQLITE_ROW)
+    out.push_back({s.integer(0), s.text(1), s.text(2), s.text(3), s.blob(4)});
+  return out;
+}
+
 std::string Store::integrityCheck() {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db, "PRAGMA integrity_check");

@@ -291,13 +291,8 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
 
   void handle(protocol::OpMessage& m) {
     if (!admitEdit(m.seq)) return;
-    if (const auto* sketch = std::get_if<SketchFitOp>(&m.op);
-        sketch && sketch->points.size() > shared_.hub.limits().maxStrokePoints)
-      return sendReject(
-          m.seq, "bad-message",
-          {{"/op/points", "must hold at most " +
-                              std::to_string(shared_.hub.limits().maxStrokePoints) +
-                              " points, not " + std::to_string(sketch->points.size())}});
+    if (std::vector<Problem> limits = shared_.hub.checkOpLimits(m.op); !limits.empty())
+      return sendReject(m.seq, "invalid-op", prefixed(limits, "/op"));
     OpOutcome out = session_->apply(clientId_, name_, m.seq, role_, m.op);
     answer(m.seq, out);
   }

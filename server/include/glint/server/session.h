@@ -16,6 +16,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -189,6 +190,13 @@ class Hub {
 
   std::int64_t nextClientId();
 
+  /// Meshes a document may name: the procedural ones and every uploaded OBJ ("obj-N").
+  void registerMesh(const std::string& name);
+  bool hasMesh(const std::string& name) const;
+  /// The server's own limits on an op, beyond core's validation: a stroke's length, a mesh that
+  /// exists. Pointers are relative to the op.
+  std::vector<Problem> checkOpLimits(const Op& op) const;
+
  private:
   Result<Document> load(const std::string& id, std::uint64_t untilVersion);
 
@@ -199,6 +207,8 @@ class Hub {
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::int64_t nextClient_ = 1;
+  mutable std::mutex meshMutex_;
+  std::set<std::string> meshes_{"sphere", "torus", "vase", "plane"};
 };
 
 /// Ops that change no pixel of any view (renaming, selecting a configuration).

@@ -87,6 +87,8 @@ class Store {
 
   Result<std::int64_t> putImage(const StoredImage& image);
   std::optional<StoredImage> image(std::int64_t id);
+  /// Every stored file of a format ("obj": the uploaded meshes), oldest first.
+  std::vector<StoredImage> imagesOfFormat(const std::string& format);
 
   /// SQLite's PRAGMA integrity_check: "ok" when the database is sound.
   std::string integrityCheck();
