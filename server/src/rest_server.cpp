@@ -319,7 +319,7 @@ void listDocs(Context& ctx, const Request& req, Response& res) {
 void createDoc(Context& ctx, const Request& req, Response& res) {
   std::optional<json> body = bodyJson(req, res);
   if (!body || !onlyFields(*body, {"name", "example", "document"}, res)) return;
-  std::optional<std::string> name = stringField(*body, "name", res, false);
+  std::optional<std::string> name = stringField(*body, "name", res, false, 128);
   std::optional<std::string> example = stringField(*body, "example", res, false);
   if (!name || !example) return;
   Document doc;
@@ -398,7 +398,7 @@ void renameDoc(Context& ctx, const Request& req, Response& res) {
   if (!session) return;
   std::optional<json> body = bodyJson(req, res);
   if (!body || !onlyFields(*body, {"name"}, res)) return;
-  std::optional<std::string> name = stringField(*body, "name", res, true);
+  std::optional<std::string> name = stringField(*body, "name", res, true, 128);
   if (!name) return;
   if (name->empty()) return sendError(res, 400, "bad-message", "must not be empty", "/name");
   if (Result<bool> done = session->rename(*name); !done)
@@ -416,7 +416,7 @@ void duplicateDoc(Context& ctx, const Request& req, Response& res) {
     body = *parsed;
   }
   if (!onlyFields(body, {"name"}, res)) return;
-  std::optional<std::string> name = stringField(body, "name", res, false);
+  std::optional<std::string> name = stringField(body, "name", res, false, 128);
   if (!name) return;
   Document copy = *session->snapshot();
   copy.version = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <type_traits>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -21,8 +22,11 @@ using nlohmann::json;
 /// A whole document is written to the store every this many versions, so that loading one
 /// replays at most this many ops.
 constexpr std::uint64_t kSnapshotEvery = 200;
-/// Undo depth per user, and how much of the log is read back to rebuild it.
+/// Undo depth per user, the memory all undo and redo lists of a document may hold (a whole-layer
+/// op on 1024^2 layers keeps 12 MB for its inverse), and how much of the log is read back to
+/// rebuild them.
 constexpr std::size_t kMaxUndoDepth = 200;
+constexpr std::size_t kMaxUndoBytes = 256u << 20;
 constexpr std::size_t kUndoTailEntries = 2000;
 
 std::int64_t nowMs() {
@@ -44,6 +48,31 @@ std::optional<Op> decodeStoredOp(const std::string& text) {
   Result<Op> op = protocol::decodeOp(parsed.value());
   if (!op) return std::nullopt;
   return std::move(op.value());
+}
+
+/// Bytes an op's payload holds (its pixels, tiles, points), roughly.
+std::size_t payloadBytes(const Op& op) {
+  return std::visit(
+      [](const auto& o) -> std::size_t {
+        using T = std::decay_t<decltype(o)>;
+        std::size_t bytes = sizeof(T);
+        if constexpr (std::is_same_v<T, RestoreTilesOp>) {
+          for (const LayerTile& t : o.tiles) bytes += t.texels.size() * sizeof(float);
+        } else if constexpr (std::is_same_v<T, SetLayerOp>) {
+          bytes += o.pixels.size() * sizeof(float);
+        } else if constexpr (std::is_same_v<T, SetCurvesOp>) {
+          for (const auto& points : o.points) bytes += points.size() * sizeof(ControlPoint);
+          bytes += o.angles.size() * sizeof(double);
+        } else if constexpr (std::is_same_v<T, SketchFitOp> || std::is_same_v<T, BrushStrokeOp>) {
+          bytes += o.points.size() * sizeof(Vec2);
+        } else if constexpr (std::is_same_v<T, AddConfigurationOp>) {
+          if (o.source)
+            bytes += o.source->color.size() * sizeof(ColorTexel) +
+                     o.source->intensity.size() * sizeof(float);
+        }
+        return bytes;
+      },
+      op);
 }
 
 }  // namespace
@@ -83,9 +112,7 @@ void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
   // undo list, undos move the top to the redo list, redos move it back; a replace ends them all.
   for (const LogEntry& e : tail) {
     if (e.kind == LogKind::Replace) {
-      done_.clear();
-      undone_.clear();
-      touches_.clear();
+      clearUndoLocked();
       continue;
     }
     std::optional<Op> op = decodeStoredOp(e.op);
@@ -94,18 +121,58 @@ void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
     touches_.push_back({e.version, e.author, footprintOf(*op, *inverse)});
     auto& done = done_[e.author];
     auto& undone = undone_[e.author];
+    auto pop = [&](std::vector<UndoEntry>& list) {
+      if (list.empty()) return;
+      undoBytes_ -= list.back().bytes;
+      list.pop_back();
+    };
     if (e.kind == LogKind::Op) {
-      done.push_back({e.version, std::move(*op), std::move(*inverse)});
+      for (const UndoEntry& u : undone) undoBytes_ -= u.bytes;
       undone.clear();
+      pushUndoLocked(done, e.version, *op, std::move(*inverse));
     } else if (e.kind == LogKind::Undo) {
-      if (!done.empty()) done.pop_back();
-      undone.push_back({e.version, std::move(*op), std::move(*inverse)});
+      pop(done);
+      pushUndoLocked(undone, e.version, *op, std::move(*inverse));
     } else if (e.kind == LogKind::Redo) {
-      if (!undone.empty()) undone.pop_back();
-      done.push_back({e.version, std::move(*op), std::move(*inverse)});
+      pop(undone);
+      pushUndoLocked(done, e.version, *op, std::move(*inverse));
     }
-    if (done.size() > kMaxUndoDepth) done.erase(done.begin());
   }
+}
+
+void Session::pushUndoLocked(std::vector<UndoEntry>& list, std::uint64_t version, const Op& op,
+                             Op inverse) {
+  UndoEntry entry{version, footprintOf(op, inverse), std::move(inverse), 0};
+  entry.bytes = payloadBytes(entry.inverse);
+  undoBytes_ += entry.bytes;
+  list.push_back(std::move(entry));
+  if (list.size() > kMaxUndoDepth) {
+    undoBytes_ -= list.front().bytes;
+    list.erase(list.begin());
+  }
+  while (undoBytes_ > kMaxUndoBytes) {
+    // The oldest entry of any list goes first (each list is ordered by version).
+    std::vector<UndoEntry>* oldest = nullptr;
+    for (auto* lists : {&done_, &undone_})
+      for (auto& [author, l] : *lists)
+        if (!l.empty() && (!oldest || l.front().version < oldest->front().version)) oldest = &l;
+    if (!oldest || (oldest == &list && list.size() == 1)) break;  // keep the newest entry
+    undoBytes_ -= oldest->front().bytes;
+    oldest->erase(oldest->begin());
+  }
+}
+
+void Session::clearRedoLocked(const std::string& author) {
+  auto& undone = undone_[author];
+  for (const UndoEntry& u : undone) undoBytes_ -= u.bytes;
+  undone.clear();
+}
+
+void Session::clearUndoLocked() {
+  done_.clear();
+  undone_.clear();
+  touches_.clear();
+  undoBytes_ = 0;
 }
 
 DocumentRecord Session::record() const {
@@ -255,10 +322,8 @@ OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::
     doc_.version = before;
     return failure("storage", committed.problems());
   }
-  auto& done = done_[author];
-  done.push_back({doc_.version, op, applied->inverse});
-  if (done.size() > kMaxUndoDepth) done.erase(done.begin());
-  undone_[author].clear();
+  clearRedoLocked(author);
+  pushUndoLocked(done_[author], doc_.version, op, applied->inverse);
   publishLocked(clientId, author, op, applied->inverse, doc_.version, false);
   OpOutcome out;
   out.ok = true;
@@ -302,10 +367,8 @@ Session::BatchOutcome Session::applyBatch(const std::string& author, const std::
   // Publish each op as if it had come alone, with the document as it was after it: the snapshot
   // of the last one serves for all (clients apply the ops themselves).
   for (std::size_t i = 0; i < ops.size(); ++i) {
-    auto& done = done_[author];
-    done.push_back({out.versions[i], ops[i], inverses[i]});
-    if (done.size() > kMaxUndoDepth) done.erase(done.begin());
-    undone_[author].clear();
+    clearRedoLocked(author);
+    pushUndoLocked(done_[author], out.versions[i], ops[i], inverses[i]);
     publishLocked(-1, author, ops[i], inverses[i], out.versions[i], false);
   }
   out.ok = true;
@@ -325,10 +388,9 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
   const UndoEntry& last = from.back();
   // Refuse when someone else changed the same part since: applying the saved inverse would
   // silently throw their work away.
-  const Footprint mine = footprintOf(last.op, last.inverse);
   for (const Touch& t : touches_) {
     if (t.version <= last.version || t.author == author) continue;
-    if (t.footprint.overlaps(mine))
+    if (t.footprint.overlaps(last.footprint))
       return failure("conflict", {{"", std::string("cannot ") + (redo ? "redo" : "undo") +
                                            ": your op at version " + std::to_string(last.version) +
                                            " touched what " + t.author + " changed at version " +
@@ -350,8 +412,9 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
     return failure("storage", committed.problems());
   }
   const Op inverse = last.inverse;
-  to.push_back({doc_.version, inverse, applied->inverse});
+  undoBytes_ -= last.bytes;
   from.pop_back();
+  pushUndoLocked(to, doc_.version, inverse, applied->inverse);
   publishLocked(clientId, author, inverse, applied->inverse, doc_.version, true);
   OpOutcome out;
   out.ok = true;
@@ -368,9 +431,7 @@ OpOutcome Session::replace(Document doc, const std::string& author) {
     return failure("storage", committed.problems());
   if (store_.writeSnapshot(record_.id, {doc.version, encoded})) lastSnapshotVersion_ = doc.version;
   doc_ = std::move(doc);
-  done_.clear();
-  undone_.clear();
-  touches_.clear();
+  clearUndoLocked();
   snapshot_ = std::make_shared<const Document>(doc_);
   broadcastLocked(json{{"type", "document"},
                        {"document", protocol::encodeDocument(doc_)},

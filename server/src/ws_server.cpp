@@ -306,7 +306,9 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     if (!out.ok) return sendReject(seq, out.code, out.problems);
     json ack = {{"type", "ack"}, {"seq", seq}, {"version", out.version}};
     if (out.fit) ack["fit"] = protocol::encodeFitReport(*out.fit);
-    queueText(std::make_shared<const std::string>(ack.dump()));
+    // Posted, not queued directly: ops of lower versions that other clients committed while this
+    // handler ran were posted to this strand already, and must reach the client first.
+    sendText(std::make_shared<const std::string>(ack.dump()));
   }
 
   void handle(protocol::ViewMessage& m) {
@@ -367,6 +369,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   }
 
   void handle(protocol::PingMessage& m) {
+    if (!requireSession()) return;
     const auto ms = std::chrono::duration<double, std::milli>(
                         std::chrono::system_clock::now().time_since_epoch())
                         .count();

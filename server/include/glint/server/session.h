@@ -136,8 +136,9 @@ class Session {
  private:
   struct UndoEntry {
     std::uint64_t version = 0;
-    Op op;       ///< what was applied
-    Op inverse;  ///< what undoes it
+    Footprint footprint;    ///< what the applied op touched
+    Op inverse;             ///< what undoes it
+    std::size_t bytes = 0;  ///< payload size of `inverse`, for the memory budget
   };
   struct Touch {
     std::uint64_t version = 0;
@@ -153,6 +154,12 @@ class Session {
   void broadcastLocked(const std::string& text, std::int64_t except);
   void maybeSnapshotLocked();
   void rebuildUndo(const std::vector<LogEntry>& tail);
+  /// Pushes onto an undo or redo list, then keeps every list within its depth and all of them
+  /// together within kMaxUndoBytes by dropping the oldest entries first.
+  void pushUndoLocked(std::vector<UndoEntry>& list, std::uint64_t version, const Op& op,
+                      Op inverse);
+  void clearUndoLocked();
+  void clearRedoLocked(const std::string& author);
 
   mutable std::mutex mutex_;
   DocumentRecord record_;
@@ -162,6 +169,7 @@ class Session {
   FrameService* frames_;
   std::map<std::int64_t, ClientEntry> clients_;
   std::map<std::string, std::vector<UndoEntry>> done_, undone_;
+  std::size_t undoBytes_ = 0;
   std::vector<Touch> touches_;  ///< footprints of recent ops, oldest first
   std::uint64_t lastSnapshotVersion_ = 0;
 };
