@@ -446,3 +446,28 @@ Result<AppliedOp> applyOp(Document& doc, const Op& op, const FitOptions& fitOpti
 }
 
 }  // namespace glint
+
+namespace glint {
+
+Op effectOf(const Document& after, const Op& op, const Op& inverse) {
+  if (const auto* tiles = std::get_if<RestoreTilesOp>(&inverse)) {
+    std::vector<std::pair<int, int>> which;
+    which.reserve(tiles->tiles.size());
+    for (const LayerTile& t : tiles->tiles) which.emplace_back(t.x, t.y);
+    return RestoreTilesOp{
+        tiles->config, tiles->layer,
+        paint::saveTiles(after.highlight.configs[tiles->config], tiles->layer, which)};
+  }
+  if (std::holds_alternative<SetCurvesOp>(inverse)) return snapshotCurves(after.highlight);
+  if (const auto* add = std::get_if<AddConfigurationOp>(&op); add && !add->source) {
+    const auto* remove = std::get_if<RemoveConfigurationOp>(&inverse);
+    AddConfigurationOp effect;
+    effect.index = remove->index;
+    effect.source = after.highlight.configs[remove->index];
+    effect.select = after.highlight.selected;
+    return effect;
+  }
+  return op;
+}
+
+}  // namespace glint

@@ -282,13 +282,23 @@ Result<AppliedOp> Session::applyLocked(const Op& op) {
   return applyOp(doc_, op);
 }
 
-void Session::publishLocked(std::int64_t clientId, const std::string& author, const Op& op,
-                            const Op& inverse, std::uint64_t version, bool isUndo) {
+void Session::publishLocked(std::int64_t clientId, std::int64_t seq, const std::string& author,
+                            const Op& op, const Op& inverse, const Op& effect,
+                            std::uint64_t version, bool isUndo,
+                            const std::optional<FitReport>& fit) {
   touches_.push_back({version, author, footprintOf(op, inverse)});
   if (touches_.size() > kUndoTailEntries) touches_.erase(touches_.begin());
   snapshot_ = std::make_shared<const Document>(doc_);
-  json broadcast = {{"type", "op"},       {"author", clientId},           {"name", author},
-                    {"version", version}, {"op", protocol::encodeOp(op)}, {"undo", isUndo}};
+  json broadcast = {
+      {"type", "op"},       {"author", clientId},           {"name", author},
+      {"version", version}, {"op", protocol::encodeOp(op)}, {"effect", protocol::encodeOp(effect)},
+      {"undo", isUndo}};
+  if (auto sender = clients_.find(clientId); sender != clients_.end()) {
+    json ack = {
+        {"type", "ack"}, {"seq", seq}, {"version", version}, {"effect", broadcast["effect"]}};
+    if (fit) ack["fit"] = protocol::encodeFitReport(*fit);
+    sender->second.sink->sendText(std::make_shared<const std::string>(ack.dump()));
+  }
   broadcastLocked(broadcast.dump(), clientId);
   if (frames_) frames_->documentChanged(record_.id, snapshot_, opChangesPixels(op));
   maybeSnapshotLocked();
@@ -324,11 +334,14 @@ OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::
   }
   clearRedoLocked(author);
   pushUndoLocked(done_[author], doc_.version, op, applied->inverse);
-  publishLocked(clientId, author, op, applied->inverse, doc_.version, false);
+  Op effect = effectOf(doc_, op, applied->inverse);
+  publishLocked(clientId, seq, author, op, applied->inverse, effect, doc_.version, false,
+                applied->fit);
   OpOutcome out;
   out.ok = true;
   out.version = doc_.version;
   out.fit = applied->fit;
+  out.effect = std::move(effect);
   return out;
 }
 
@@ -337,6 +350,7 @@ Session::BatchOutcome Session::applyBatch(const std::string& author, const std::
   std::lock_guard lock(mutex_);
   const std::uint64_t before = doc_.version;
   std::vector<Op> inverses;
+  std::vector<Op> effects;  // each read from the document right after its op
   std::vector<LogEntry> entries;
   auto rollBack = [&] {
     for (auto it = inverses.rbegin(); it != inverses.rend(); ++it) applyOp(doc_, *it);
@@ -354,6 +368,7 @@ Session::BatchOutcome Session::applyBatch(const std::string& author, const std::
                        protocol::encodeOp(applied->inverse).dump(), nowMs()});
     out.versions.push_back(doc_.version);
     out.fits.push_back(applied->fit);
+    effects.push_back(effectOf(doc_, ops[i], applied->inverse));
     inverses.push_back(std::move(applied->inverse));
   }
   if (Result<bool> committed = store_.appendLog(record_.id, entries); !committed) {
@@ -369,7 +384,8 @@ Session::BatchOutcome Session::applyBatch(const std::string& author, const std::
   for (std::size_t i = 0; i < ops.size(); ++i) {
     clearRedoLocked(author);
     pushUndoLocked(done_[author], out.versions[i], ops[i], inverses[i]);
-    publishLocked(-1, author, ops[i], inverses[i], out.versions[i], false);
+    publishLocked(-1, -1, author, ops[i], inverses[i], effects[i], out.versions[i], false,
+                  out.fits[i]);
   }
   out.ok = true;
   return out;
@@ -415,10 +431,13 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
   undoBytes_ -= last.bytes;
   from.pop_back();
   pushUndoLocked(to, doc_.version, inverse, applied->inverse);
-  publishLocked(clientId, author, inverse, applied->inverse, doc_.version, true);
+  Op effect = effectOf(doc_, inverse, applied->inverse);
+  publishLocked(clientId, seq, author, inverse, applied->inverse, effect, doc_.version, true,
+                std::nullopt);
   OpOutcome out;
   out.ok = true;
   out.version = doc_.version;
+  out.effect = std::move(effect);
   return out;
 }
 

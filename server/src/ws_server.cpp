@@ -302,13 +302,9 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     answer(m.seq, session_->undo(clientId_, name_, m.seq, role_, m.redo));
   }
 
+  /// The session sent the ack itself (in version order); a refusal is this connection's to send.
   void answer(std::int64_t seq, const OpOutcome& out) {
-    if (!out.ok) return sendReject(seq, out.code, out.problems);
-    json ack = {{"type", "ack"}, {"seq", seq}, {"version", out.version}};
-    if (out.fit) ack["fit"] = protocol::encodeFitReport(*out.fit);
-    // Posted, not queued directly: ops of lower versions that other clients committed while this
-    // handler ran were posted to this strand already, and must reach the client first.
-    sendText(std::make_shared<const std::string>(ack.dump()));
+    if (!out.ok) sendReject(seq, out.code, out.problems);
   }
 
   void handle(protocol::ViewMessage& m) {

@@ -110,6 +110,28 @@ TEST(Ops, EveryKindHasAnExactInverse) {
   for (const Op& op : oneOfEachKind()) expectExactInverse(doc, op);
 }
 
+TEST(Ops, EffectsReproduceEveryKindWithoutFittingOrPainting) {
+  const Document doc = fig7();
+  for (const Op& op : oneOfEachKind()) {
+    Document after = doc;
+    auto applied = applyOp(after, op);
+    ASSERT_TRUE(applied.ok()) << opKindName(op) << ": " << applied.error();
+    const Op effect = effectOf(after, op, applied->inverse);
+    // A mirror implements only kinds that set data (edit-control-point sets its fields).
+    EXPECT_FALSE(std::holds_alternative<SketchFitOp>(effect) ||
+                 std::holds_alternative<BrushStrokeOp>(effect) ||
+                 std::holds_alternative<GradientOp>(effect) ||
+                 std::holds_alternative<FilterOp>(effect) ||
+                 std::holds_alternative<SetLayerOp>(effect) ||
+                 std::holds_alternative<ScaleCurveOp>(effect) ||
+                 std::holds_alternative<ResampleCurveOp>(effect))
+        << opKindName(op) << " -> " << opKindName(effect);
+    Document mirrored = doc;
+    ASSERT_TRUE(applyOp(mirrored, effect).ok()) << opKindName(op);
+    EXPECT_TRUE(mirrored == after) << opKindName(op) << "'s effect differs from the op";
+  }
+}
+
 TEST(Ops, KindNamesAreUniqueAndStable) {
   std::set<std::string> names;
   for (const Op& op : oneOfEachKind()) names.insert(opKindName(op));

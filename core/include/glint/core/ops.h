@@ -258,4 +258,12 @@ std::vector<Problem> validateOp(const Document& doc, const Op& op);
 /// failure the document is unchanged.
 Result<AppliedOp> applyOp(Document& doc, const Op& op, const FitOptions& fitOptions = {});
 
+/// What an applied op did, as plain data: the op that sets exactly the values `op` changed, read
+/// from the document after it (`after`). Shape ops become set-curves, paint ops restore-tiles of
+/// the tiles they changed (the tiles their inverse saved), an add-configuration without a source
+/// one with the configuration it made; every other op is its own effect. Applying the effect to
+/// the document before the op gives the document after it, bit for bit, with no fit and no
+/// rasterisation: what a client that mirrors the document (the studio) applies.
+Op effectOf(const Document& after, const Op& op, const Op& inverse);
+
 }  // namespace glint

@@ -68,6 +68,7 @@ struct OpOutcome {
   bool ok = false;
   std::uint64_t version = 0;      ///< after the op (ok)
   std::optional<FitReport> fit;   ///< sketch-fit
+  std::optional<Op> effect;       ///< what the op set, as data (core's effectOf), when ok
   std::string code;               ///< error code (docs/protocol.md), when !ok
   std::vector<Problem> problems;  ///< when !ok
 };
@@ -105,8 +106,9 @@ class Session {
   /// Closes every client (the document was deleted).
   void closeAll(int code, const std::string& reason);
 
-  /// Applies one op for `author` (a client's name; clientId -1 for REST), commits it, then acks
-  /// and broadcasts. A viewer's op is rejected with "read-only".
+  /// Applies one op for `author` (a client's name; clientId -1 for REST), commits it, then sends
+  /// the client its ack and everyone else the op. A viewer's op is rejected with "read-only";
+  /// rejections are the caller's to send.
   OpOutcome apply(std::int64_t clientId, const std::string& author, std::int64_t seq, Role role,
                   const Op& op);
   /// Several ops, all committed in one transaction or none applied (REST batches).
@@ -149,8 +151,11 @@ class Session {
   /// Applies `op` to doc_ and builds its log entry; on failure doc_ is unchanged.
   Result<AppliedOp> applyLocked(const Op& op);
   /// After a commit: undo bookkeeping, snapshot, broadcast, frames.
-  void publishLocked(std::int64_t clientId, const std::string& author, const Op& op,
-                     const Op& inverse, std::uint64_t version, bool isUndo);
+  /// Also sends the sender (when it is a client here) its ack, under the same lock, so that no
+  /// op of a higher version can reach it first.
+  void publishLocked(std::int64_t clientId, std::int64_t seq, const std::string& author,
+                     const Op& op, const Op& inverse, const Op& effect, std::uint64_t version,
+                     bool isUndo, const std::optional<FitReport>& fit);
   void broadcastLocked(const std::string& text, std::int64_t except);
   void maybeSnapshotLocked();
   void rebuildUndo(const std::vector<LogEntry>& tail);
