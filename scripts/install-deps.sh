@@ -22,7 +22,12 @@ if [ "${1:-}" = "--test" ]; then
     python3-websockets curl
     # docker/nginx.conf is syntax-checked and exercised by tests/docker with a real nginx
     nginx-light
+    # the studio's tests drive Debian's Chromium with playwright-core (npm, tests/web)
+    chromium
   )
+  # Node.js and npm from Debian unless a Node.js with npm is there already (NodeSource's nodejs
+  # package carries npm and conflicts with Debian's npm package).
+  command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 fi
 
 missing=()

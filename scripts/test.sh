@@ -5,6 +5,9 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/install-deps.sh" --test
 
+echo "== npm packages of the browser tests (tests/web: playwright-core, locked)"
+npm ci --prefix "$root/tests/web" --no-audit --no-fund --loglevel=error
+
 echo "== build (RelWithDebInfo)"
 "$root/scripts/build.sh" "$root/build"
 echo "== ctest (all labels)"

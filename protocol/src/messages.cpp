@@ -59,6 +59,8 @@ void describe(Io& io, Like<ViewMessage> auto& m) {
   io.optional("camera", m.camera);
   io.optional("light", m.light);
   io.optional("localLight", m.localLight);
+  io.optional("planeExtent", m.planeExtent);
+  io.optional("planeSize", m.planeSize, kFrameSide);
   io.optional("quality", m.quality);
   io.optional("format", m.format);
 }
@@ -89,8 +91,8 @@ using detail::ObjectReader;
 using detail::Problems;
 using detail::Value;
 
-constexpr std::array<std::string_view, 9> kTypes{"hello",  "op",       "undo", "redo", "view",
-                                                 "follow", "presence", "pick", "ping"};
+constexpr std::array<std::string_view, 10> kTypes{"hello",  "op",       "undo", "redo", "view",
+                                                  "follow", "presence", "pick", "ping", "weights"};
 
 std::string typeList() {
   std::string out;
@@ -160,6 +162,12 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
     m.seq = readSeq();
     r.required("x", m.x, kPixel);
     r.required("y", m.y, kPixel);
+    return m;
+  }
+  if (type == "weights") {
+    WeightsMessage m;
+    m.seq = readSeq();
+    r.required("light", m.light);
     return m;
   }
   PingMessage m;

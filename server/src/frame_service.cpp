@@ -62,6 +62,8 @@ renderer::RenderRequest renderRequestFor(const protocol::ViewMessage& view,
   r.camera = view.camera;
   r.light = view.light;
   r.localLight = view.localLight;
+  r.planeExtent = view.planeExtent;
+  if (kind == protocol::ViewKind::Plane && view.planeSize) r.width = r.height = *view.planeSize;
   r.srgb8 = true;
   return r;
 }

@@ -361,11 +361,18 @@ void getDoc(Context& ctx, const Request& req, Response& res) {
   if (!session) return;
   const DocumentRecord r = session->record();
   std::shared_ptr<const Document> doc = session->snapshot();
-  sendJson(res, 200,
-           {{"id", r.id},
-            {"name", r.name},
-            {"version", doc->version},
-            {"document", protocol::encodeDocument(*doc)}});
+  json out = {{"id", r.id},
+              {"name", r.name},
+              {"version", doc->version},
+              {"role", "view"},
+              {"document", protocol::encodeDocument(*doc)}};
+  // An editor may hand out both links (the studio's share buttons); a viewer learns nothing more.
+  if (session->roleFor(tokenOf(req), ctx.hub.ownerToken()) == Role::Edit) {
+    out["role"] = "edit";
+    out["edit_token"] = r.editToken;
+    out["view_token"] = r.viewToken;
+  }
+  sendJson(res, 200, out);
 }
 
 void replaceDoc(Context& ctx, const Request& req, Response& res) {

@@ -22,6 +22,7 @@
 #include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
+#include "glint/core/blend.h"
 #include "glint/core/validate.h"
 #include "glint/protocol/codec.h"
 #include "glint/protocol/messages.h"
@@ -317,6 +318,8 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       return sendError("bad-message", {"/light", "must not be the zero vector"});
     if (glm::length(m.localLight) < 1e-9)
       return sendError("bad-message", {"/localLight", "must not be the zero vector"});
+    if (!(m.planeExtent >= 0.01 && m.planeExtent <= 4))
+      return sendError("bad-message", {"/planeExtent", "must be between 0.01 and 4"});
     shared_.frames.setView(clientId_, m);
   }
 
@@ -362,6 +365,25 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       result["seq"] = seq;
       self->sendText(std::make_shared<const std::string>(result.dump()));
     });
+  }
+
+  void handle(protocol::WeightsMessage& m) {
+    if (!requireSession()) return;
+    if (glm::length(m.light) < 1e-9)
+      return sendError("bad-message", {"/light", "must not be the zero vector"});
+    std::shared_ptr<const Document> doc = session_->snapshot();
+    std::vector<Vec3> keys;
+    for (const Configuration& c : doc->highlight.configs) keys.push_back(c.key);
+    const KeyBlender blender(keys);
+    const BlendWeights w = blender.weights(glm::normalize(m.light));
+    json weights = json::array();
+    for (int k = 0; k < w.count; ++k) weights.push_back(w[k]);
+    queueText(std::make_shared<const std::string>(json{
+        {"type", "weights"},
+        {"seq", m.seq},
+        {"version", doc->version},
+        {"weights", std::move(weights)},
+        {"dominant", w.dominant()}}.dump()));
   }
 
   void handle(protocol::PingMessage& m) {

@@ -54,6 +54,10 @@ struct ViewMessage {
   std::optional<Camera> camera;
   std::optional<Vec3> light;
   Vec3 localLight{0, 0, 1};
+  /// Plane view: half the width of the square shown, in plane units (1: the unit disk fills it).
+  double planeExtent = 1.0;
+  /// Plane view: its frames' side (square); unset: width x height, as the model view.
+  std::optional<int> planeSize;
   FrameQuality quality = FrameQuality::Auto;
   LossyFormat format = LossyFormat::Webp;
   bool operator==(const ViewMessage&) const = default;
@@ -86,8 +90,14 @@ struct PingMessage {
   double t = 0;
 };
 
+/// The blend weights of the keys for a light in the local frame (the light widget's readout).
+struct WeightsMessage {
+  std::int64_t seq = 0;
+  Vec3 light{0, 0, 1};
+};
+
 using ClientMessage = std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage,
-                                   PresenceMessage, PickMessage, PingMessage>;
+                                   PresenceMessage, PickMessage, PingMessage, WeightsMessage>;
 
 /// A decode failure: `code` is "unknown-type" for a type this version does not know, else
 /// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can

@@ -1,0 +1,616 @@
+// The studio: wires the connection, the mirror of the document and the areas together, and owns
+// the state they share (the current light, the camera, the plane's extent, who is here).
+// window.glintStudio exposes it to the tests and to anyone scripting the page.
+import { Connection } from './connection.js';
+import { Mirror } from './mirror.js';
+import { FrameView } from './frames.js';
+import { LightWidget } from './light_widget.js';
+import { ShapeArea } from './shape_area.js';
+import { ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
+import { notify, plainError, pressed } from './ui.js';
+
+const $ = (id) => document.getElementById(id);
+const PALETTE = ['#ff8c42', '#4ecdc4', '#c7f464', '#ff6b9d', '#a78bfa', '#ffd166', '#06d6a0', '#118ab2'];
+
+function toHex(rgb) {
+  return '#' + rgb.map((v) => Math.round(255 * linearToSrgb(v)).toString(16).padStart(2, '0')).join('');
+}
+
+function fragmentParams() {
+  const out = {};
+  for (const part of location.hash.slice(1).split('&')) {
+    const [k, v] = part.split('=');
+    if (k) out[k] = decodeURIComponent(v ?? '');
+  }
+  return out;
+}
+
+function rememberDoc(id, tokens) {
+  const known = JSON.parse(localStorage.getItem('glint-docs') || '{}');
+  known[id] = { ...(known[id] || {}), ...tokens };
+  localStorage.setItem('glint-docs', JSON.stringify(known));
+}
+
+class Studio {
+  constructor() {
+    const query = new URLSearchParams(location.search);
+    const fragment = fragmentParams();
+    this.docId = query.get('doc');
+    this.owner = fragment.owner || localStorage.getItem('glint-owner') || '';
+    if (fragment.owner) localStorage.setItem('glint-owner', fragment.owner);
+    this.token = fragment.token || this.owner;
+    this.name = query.get('name') || localStorage.getItem('glint-name') || `artist-${Math.floor(Math.random() * 9000 + 1000)}`;
+    localStorage.setItem('glint-name', this.name);
+    this.mirror = new Mirror();
+    this.role = 'none';
+    this.light = [0.3, 0.4, Math.sqrt(1 - 0.25)];
+    this.camera = null;
+    this.planeExtent = 0.5;
+    this.clients = new Map();  // id -> {name, role, cursor, color}
+    this.me = null;
+    this.following = null;
+    this.weights = [];
+    this.pendingEdits = 0;
+    this.pickMark = null;
+    this.frameTimes = [];
+    this.weightsSeq = 0;
+
+    this.modelView = new FrameView($('model-view'));
+    this.planeView = new FrameView($('plane-view'));
+    this.shape = new ShapeArea($('shape-canvas'), this);
+    this.colour = new ColourArea($('colour-canvas'), this);
+    this.lightWidget = new LightWidget($('light-widget'), this);
+    this.planeView.overlays.push((ctx, w) => this.colour.planeOverlay(ctx, w));
+    this.modelView.overlays.push((ctx) => this.drawModelCursors(ctx));
+    this.bindControls();
+    this.mirror.addEventListener('change', (e) => this.onDocumentChange(e.detail));
+    setInterval(() => this.updateStats(), 500);
+  }
+
+  get canEdit() { return this.role === 'edit'; }
+
+  configColor(k, alpha = 1) {
+    const hex = PALETTE[k % PALETTE.length];
+    return alpha === 1 ? hex : hex + Math.round(alpha * 255).toString(16).padStart(2, '0');
+  }
+
+  start() {
+    if (!this.docId) {
+      $('doc-title').textContent = 'Glint: choose a document';
+      this.openDocList();
+      return;
+    }
+    if (!this.token) {
+      notify('This link has no token: open a share link (…#token=…) or the owner link the server printed.');
+      return;
+    }
+    this.conn = new Connection({ docId: this.docId, token: this.token, name: this.name });
+    this.conn.addEventListener('state', (e) => this.onState(e.detail));
+    this.conn.addEventListener('message', (e) => this.onMessage(e.detail));
+    this.conn.addEventListener('frame', (e) => this.onFrame(e.detail));
+    this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
+    this.conn.connect();
+    new ResizeObserver(() => this.sendView()).observe($('model-view').parentElement);
+  }
+
+  // ---- server messages ----
+  onState(state) {
+    const el = $('connection');
+    el.dataset.state = state;
+    el.textContent = state === 'connected' ? 'connected' : state === 'connecting' ? 'reconnecting…' : 'offline';
+    this.updateSaveStatus();
+  }
+
+  onMessage(m) {
+    switch (m.type) {
+      case 'welcome': {
+        this.me = m.client;
+        this.role = m.role;
+        document.body.dataset.role = m.role;
+        this.clients.clear();
+        this.clients.set(m.client, { name: this.name, role: m.role, me: true });
+        for (const c of m.clients) this.clients.set(c.client, { name: c.name, role: c.role, following: c.following });
+        if (!this.camera) this.camera = { ...m.document.scene?.camera ?? { yaw: 0, pitch: 0, distance: 3, fovY: 40 } };
+        this.mirror.load(m.document, m.version);
+        this.fitExtent();
+        this.renderPresence();
+        this.sendView(true);
+        if (this.following !== null) this.conn.send({ type: 'follow', client: this.following });
+        this.requestWeights();
+        break;
+      }
+      case 'op':
+        if (this.mirror.apply(m.effect, m.version) === null) this.resync();
+        break;
+      case 'ack':
+        if (this.mirror.apply(m.effect, m.version) === null) this.resync();
+        break;
+      case 'document':
+        this.mirror.load(m.document, m.version);
+        notify(`The document was replaced (${m.reason}); your undo history for it ended.`, 'info');
+        break;
+      case 'reject': break;  // answered through the edit's promise
+      case 'error': notify(plainError(m)); break;
+      case 'joined': this.clients.set(m.client, { name: m.name, role: m.role }); this.renderPresence(); break;
+      case 'left':
+        this.clients.delete(m.client);
+        if (this.following === m.client) this.follow(null);
+        this.renderPresence();
+        break;
+      case 'presence': {
+        const c = this.clients.get(m.client);
+        if (c) { c.cursor = m.cursor; c.tool = m.tool; c.config = m.config; this.shape.draw(); this.modelView.redraw(); }
+        break;
+      }
+      case 'weights':
+        if (m.seq === this.weightsSeq) this.showWeights(m.weights);
+        break;
+      case 'pick': this.showPick(m); break;
+      default: break;
+    }
+  }
+
+  resync() {
+    // A gap in versions (or an effect this page cannot apply): reconnecting brings the whole
+    // document again.
+    this.conn.drop();
+  }
+
+  onFrame({ header, bytes }) {
+    if (header.view === 0) { this.modelView.push(header, bytes); this.frameTimes.push(performance.now()); }
+    else this.planeView.push(header, bytes);
+  }
+
+  // ---- edits ----
+  /** Sends an op; the promise resolves with the ack. Errors are shown in plain words. */
+  edit(op) {
+    if (!this.canEdit) { notify(plainError({ code: 'read-only' })); return Promise.reject({ code: 'read-only' }); }
+    this.pendingEdits += 1;
+    this.updateSaveStatus();
+    return this.conn.sendOp(op).then(
+      (ack) => { this.pendingEdits -= 1; this.updateSaveStatus(); return ack; },
+      (e) => { this.pendingEdits -= 1; this.updateSaveStatus(); notify(plainError(e)); throw e; });
+  }
+
+  /** For tests and scripts: an op, bypassing the page's role check (the server decides). */
+  sendOp(op) { return this.conn.sendOp(op); }
+
+  undo(redo = false) {
+    if (!this.canEdit) return;
+    this.conn.request(redo ? 'redo' : 'undo').catch((e) => notify(plainError(e)));
+  }
+
+  selectConfig(k) {
+    if (!this.mirror.doc || k < 0 || k >= this.mirror.doc.highlight.configs.length) return;
+    if (this.canEdit) this.edit({ kind: 'select-configuration', index: k }).catch(() => {});
+    else { this.mirror.doc.highlight.selected = k; this.onDocumentChange({ kind: 'select-configuration' }); }
+  }
+
+  updateSaveStatus() {
+    const el = $('save-status');
+    const v = this.mirror.version;
+    el.dataset.version = String(v);
+    if (!this.conn || this.conn.state !== 'connected') el.textContent = this.mirror.doc ? `offline, showing version ${v}` : 'not connected';
+    else if (this.pendingEdits > 0) el.textContent = 'saving…';
+    else el.textContent = `saved, version ${v}`;
+  }
+
+  // ---- views ----
+  setLight(l) {
+    this.light = l;
+    this.lightWidget.draw();
+    this.sendView();
+    this.requestWeights();
+  }
+
+  requestWeights() {
+    if (!this.conn || this.conn.state !== 'connected') return;
+    this.conn.send({ type: 'weights', seq: ++this.weightsSeq, light: this.light });
+  }
+
+  showWeights(weights) {
+    this.weights = weights;
+    const el = $('blend-weights');
+    el.dataset.weights = JSON.stringify(weights);
+    el.replaceChildren();
+    const configs = this.mirror.doc?.highlight.configs ?? [];
+    weights.forEach((w, k) => {
+      const row = document.createElement('div');
+      row.className = 'row';
+      const name = document.createElement('span'); name.textContent = configs[k]?.name || `key ${k}`;
+      const bar = document.createElement('div'); bar.className = 'bar'; bar.style.width = `${Math.round(w * 100)}%`; bar.style.background = this.configColor(k);
+      const value = document.createElement('span'); value.textContent = w.toFixed(2);
+      row.append(name, bar, value);
+      el.append(row);
+    });
+    this.lightWidget.draw();
+  }
+
+  frameSize() {
+    const choice = $('view-size').value;
+    if (choice !== 'fit') {
+      const [w, h] = choice.split('x').map(Number);
+      return [w, h];
+    }
+    // The box's size is set by the layout, not by the canvas in it (no feedback loop).
+    const box = $('model-view').parentElement.getBoundingClientRect();
+    const side = Math.max(64, Math.min(2048, Math.floor(Math.min(box.width, box.height)) - 4));
+    return [side, side];
+  }
+
+  /** Sizes the 3D view's canvas on the page: the frame, scaled to fit its box. */
+  layoutModelView() {
+    const canvas = $('model-view');
+    const box = canvas.parentElement.getBoundingClientRect();
+    const [w, h] = this.frameSize();
+    const scale = Math.min(1, (box.width - 4) / w, (box.height - 4) / h);
+    canvas.style.width = `${Math.floor(w * scale)}px`;
+    canvas.style.height = `${Math.floor(h * scale)}px`;
+  }
+
+  sendView(now = false) {
+    this.layoutModelView();
+    if (!this.conn || this.conn.state !== 'connected') return;
+    if (this.viewQueued && !now) return;
+    this.viewQueued = true;
+    requestAnimationFrame(() => {
+      this.viewQueued = false;
+      const [width, height] = this.frameSize();
+      const planeBox = $('plane-view').getBoundingClientRect();
+      const message = {
+        type: 'view', views: ['model', 'plane'], width, height,
+        planeSize: Math.max(64, Math.min(1024, Math.round(planeBox.width || 300))),
+        light: this.light, localLight: this.light, planeExtent: this.planeExtent, format: 'webp',
+      };
+      if (this.camera) message.camera = this.camera;
+      this.conn.send(message);
+    });
+  }
+
+  fitExtent() {
+    // The shape area and the plane view show the same square: large enough for every curve.
+    const h = this.mirror.doc.highlight;
+    let max = 0.05;
+    for (const c of h.configs) for (const p of c.points) max = Math.max(max, p.radius);
+    this.planeExtent = Math.min(2, Math.max(0.2, Math.ceil(max * 1.35 * 20) / 20));
+  }
+
+  orbit(dYaw, dPitch, zoom = 1) {
+    const c = this.camera;
+    c.yaw = (c.yaw + dYaw) % 360;
+    c.pitch = Math.max(-89, Math.min(89, c.pitch + dPitch));
+    c.distance = Math.max(1.2, Math.min(20, c.distance * zoom));
+    this.sendView();
+  }
+
+  showPick(m) {
+    const el = $('pick-info');
+    if (!m.hit) { el.textContent = m.reason ? `No surface here (${m.reason}).` : 'No surface under that pixel.'; this.pickMark = null; this.shape.draw(); return; }
+    const configs = this.mirror.doc?.highlight.configs ?? [];
+    const f = (v) => v.map((x) => x.toFixed(3)).join(', ');
+    el.textContent =
+      `dominant: ${configs[m.dominant]?.name || m.dominant} · weights ${m.weights.map((w) => w.toFixed(2)).join(' / ')}\n` +
+      `plane (x, y) = (${m.plane[0].toFixed(3)}, ${m.plane[1].toFixed(3)}) · ${m.inside ? 'inside' : 'outside'} the highlight\n` +
+      `highlight ${f(m.highlight)} · colour ${f(m.color)} · intensity ${m.intensity.toFixed(3)}`;
+    this.pickMark = m.plane;
+    this.shape.draw();
+  }
+
+  // ---- presence ----
+  presence(fields) {
+    if (!this.conn || this.conn.state !== 'connected') return;
+    const now = performance.now();
+    if (now - (this.lastPresence || 0) < 50) return;
+    this.lastPresence = now;
+    this.conn.send({ type: 'presence', tool: this.shape.tool, config: this.mirror.doc?.highlight.selected ?? 0, ...(fields.cursor ? { cursor: fields.cursor } : {}) });
+  }
+
+  cursors(area) {
+    const out = [];
+    for (const [id, c] of this.clients)
+      if (!c.me && c.cursor && c.cursor.area === area) out.push({ ...c.cursor, name: c.name, color: PALETTE[id % PALETTE.length] });
+    return out;
+  }
+
+  drawModelCursors(ctx) {
+    for (const c of this.cursors('model')) {
+      ctx.strokeStyle = c.color;
+      ctx.beginPath(); ctx.arc(c.x, c.y, 6, 0, 2 * Math.PI); ctx.stroke();
+      ctx.fillStyle = c.color; ctx.font = '12px system-ui'; ctx.fillText(c.name, c.x + 8, c.y - 8);
+    }
+  }
+
+  renderPresence() {
+    const box = $('presence');
+    box.replaceChildren();
+    for (const [id, c] of this.clients) {
+      const b = document.createElement('button');
+      b.className = 'avatar' + (c.me ? ' me' : '') + (this.following === id ? ' followed' : '');
+      b.style.background = PALETTE[id % PALETTE.length];
+      b.style.color = '#111';
+      b.textContent = (c.name || '?').slice(0, 2).toUpperCase();
+      b.dataset.client = String(id);
+      const what = c.me ? 'you' : this.following === id ? 'click to stop following' : 'click to follow their view';
+      b.title = `${c.name} (${c.role === 'edit' ? 'editor' : 'viewer'}): ${what}`;
+      b.setAttribute('aria-label', b.title);
+      if (!c.me) b.addEventListener('click', () => this.follow(this.following === id ? null : id));
+      box.append(b);
+    }
+  }
+
+  follow(id) {
+    this.following = id;
+    this.conn.send(id === null ? { type: 'follow' } : { type: 'follow', client: id });
+    this.renderPresence();
+    if (id !== null) notify(`Following ${this.clients.get(id)?.name}'s view; click their avatar again to stop.`, 'info');
+  }
+
+  // ---- document ----
+  onDocumentChange(detail) {
+    const doc = this.mirror.doc;
+    if (!doc) return;
+    $('doc-title').textContent = doc.name;
+    document.title = `${doc.name} · Glint`;
+    const c = this.mirror.selected;
+    $('colour-hint').textContent = `${c.name || 'configuration ' + doc.highlight.selected} · ${c.parameterisation}`;
+    $('param-polar').setAttribute('aria-pressed', String(c.parameterisation === 'polar'));
+    $('param-cartesian').setAttribute('aria-pressed', String(c.parameterisation === 'cartesian'));
+    $('control-count').value = String(doc.highlight.angles.length);
+    $('mesh-select').value = doc.scene.mesh;
+    if (![...$('mesh-select').options].some((o) => o.value === doc.scene.mesh)) {
+      const o = document.createElement('option'); o.value = o.textContent = doc.scene.mesh; $('mesh-select').append(o);
+      $('mesh-select').value = doc.scene.mesh;
+    }
+    $('diffuse-color').value = toHex(doc.scene.diffuse);
+    const list = $('key-list');
+    list.replaceChildren();
+    doc.highlight.configs.forEach((cfg, k) => {
+      const li = document.createElement('li');
+      li.textContent = `${cfg.name || 'key ' + k} (${cfg.key.map((v) => v.toFixed(2)).join(', ')})`;
+      li.className = k === doc.highlight.selected ? 'selected' : '';
+      li.style.color = k === doc.highlight.selected ? '' : this.configColor(k);
+      li.tabIndex = 0;
+      li.addEventListener('click', () => this.selectConfig(k));
+      li.addEventListener('keydown', (e) => { if (e.key === 'Enter') this.selectConfig(k); });
+      list.append(li);
+    });
+    if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
+    this.shape.draw();
+    this.colour.draw();
+    this.lightWidget.draw();
+    this.updateSaveStatus();
+  }
+
+  // ---- documents (REST) ----
+  async api(path, { method = 'GET', body, token = this.token, raw = false } = {}) {
+    const headers = {};
+    if (token) headers.Authorization = `Bearer ${token}`;
+    let payload = body;
+    if (body !== undefined && !(body instanceof Blob) && !(body instanceof ArrayBuffer)) { headers['Content-Type'] = 'application/json'; payload = JSON.stringify(body); }
+    else if (body !== undefined) headers['Content-Type'] = 'application/octet-stream';
+    const res = await fetch(path, { method, headers, body: payload });
+    if (raw) return res;
+    const text = await res.text();
+    const json = text ? JSON.parse(text) : {};
+    if (!res.ok) throw json.error || { message: `HTTP ${res.status}` };
+    return json;
+  }
+
+  async openDocList() {
+    const dialog = $('doc-list');
+    const items = $('doc-items');
+    items.replaceChildren();
+    const add = (id, name, token) => {
+      const li = document.createElement('li');
+      const a = document.createElement('a');
+      a.href = `/?doc=${encodeURIComponent(id)}#token=${encodeURIComponent(token)}`;
+      a.textContent = name || id;
+      const meta = document.createElement('span'); meta.className = 'hint'; meta.textContent = id;
+      li.append(a, meta);
+      items.append(li);
+    };
+    try {
+      if (this.owner) {
+        const { documents } = await this.api('/api/docs', { token: this.owner });
+        for (const d of documents) add(d.id, `${d.name} (v${d.version})`, d.edit_token);
+      } else {
+        const known = JSON.parse(localStorage.getItem('glint-docs') || '{}');
+        for (const [id, t] of Object.entries(known)) add(id, t.name || id, t.edit_token || t.view_token);
+      }
+      const { examples } = await this.api('/api/examples', { token: '' });
+      $('doc-new-example').replaceChildren(...examples.map((e) => { const o = document.createElement('option'); o.value = o.textContent = e; return o; }));
+    } catch (e) { notify(plainError(e)); }
+    $('doc-name').value = this.mirror.doc?.name ?? '';
+    if (!dialog.open) dialog.showModal();
+  }
+
+  async createDoc(body) {
+    try {
+      const made = await this.api('/api/docs', { method: 'POST', body, token: '' });
+      rememberDoc(made.id, { name: made.name, edit_token: made.edit_token, view_token: made.view_token });
+      location.href = `/?doc=${encodeURIComponent(made.id)}#token=${encodeURIComponent(made.edit_token)}`;
+    } catch (e) { notify(plainError(e)); }
+  }
+
+  async share(kind) {
+    try {
+      const d = await this.api(`/api/docs/${encodeURIComponent(this.docId)}`);
+      const token = kind === 'edit' ? d.edit_token : d.view_token;
+      const link = `${location.origin}/?doc=${encodeURIComponent(this.docId)}#token=${encodeURIComponent(token)}`;
+      try { await navigator.clipboard.writeText(link); notify(`${kind === 'edit' ? 'Edit' : 'View'} link copied: ${link}`, 'info', 10000); }
+      catch { notify(`${kind === 'edit' ? 'Edit' : 'View'} link (copy it by hand): ${link}`, 'info', 20000); }
+    } catch (e) { notify(plainError(e)); }
+  }
+
+  updateStats() {
+    const now = performance.now();
+    this.frameTimes = this.frameTimes.filter((t) => now - t < 1000);
+    $('stat-fps').textContent = String(this.frameTimes.length);
+    $('stat-latency').textContent = this.conn?.latencyMs != null ? this.conn.latencyMs.toFixed(1) : '–';
+    $('stat-bytes').textContent = (this.modelView.bytes / 1024).toFixed(1);
+  }
+
+  // ---- controls ----
+  bindControls() {
+    const shapeTools = $('shape-tools');
+    for (const b of shapeTools.querySelectorAll('[data-tool]'))
+      b.addEventListener('click', () => this.setShapeTool(b.dataset.tool));
+    $('break-tangent').addEventListener('click', () => this.shape.toggleBreak());
+    $('control-count').addEventListener('change', (e) => {
+      const count = Math.round(Number(e.target.value));
+      if (count >= 3 && count <= 256) this.edit({ kind: 'resample-curve', count }).catch(() => {});
+      else notify('The number of control points must be between 3 and 256.');
+    });
+    const colourTools = $('colour-tools');
+    for (const b of colourTools.querySelectorAll('[data-layer]')) b.addEventListener('click', () => this.setLayer(b.dataset.layer));
+    for (const b of colourTools.querySelectorAll('[data-tool]')) b.addEventListener('click', () => this.setColourTool(b.dataset.tool));
+    const filter = (kind, id) => () => {
+      const amount = Number($(id).value);
+      this.edit({ kind: 'filter', config: this.mirror.doc.highlight.selected, filter: kind, amount }).catch(() => {});
+    };
+    $('apply-gain').addEventListener('click', filter('gain', 'filter-gain'));
+    $('apply-gamma').addEventListener('click', filter('gamma', 'filter-gamma'));
+    $('apply-blur').addEventListener('click', filter('blur', 'filter-blur'));
+    $('import-image').addEventListener('change', async (e) => {
+      const file = e.target.files[0];
+      if (!file) return;
+      try {
+        await this.api(`/api/docs/${encodeURIComponent(this.docId)}/layers/${this.mirror.doc.highlight.selected}/${this.colour.layer}`, { method: 'POST', body: file });
+        notify(`${file.name} imported into the ${this.colour.layer} layer.`, 'info');
+      } catch (err) { notify(`Could not import ${file.name}: ${plainError(err)}`); }
+      e.target.value = '';
+    });
+    const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.mirror.doc.highlight.selected, parameterisation: p }).catch(() => {});
+    $('param-polar').addEventListener('click', param('polar'));
+    $('param-cartesian').addEventListener('click', param('cartesian'));
+
+    // The plane view: brushes paint on the final result (space "plane").
+    const plane = $('plane-view');
+    const toPlane = (e) => {
+      const r = plane.getBoundingClientRect();
+      return [(((e.clientX - r.left) / r.width) * 2 - 1) * this.planeExtent, (1 - ((e.clientY - r.top) / r.height) * 2) * this.planeExtent];
+    };
+    plane.addEventListener('pointerdown', (e) => this.colour.down(e, 'plane', plane, toPlane));
+    plane.addEventListener('pointermove', (e) => this.colour.move(e));
+    plane.addEventListener('pointerup', (e) => this.colour.up(e));
+
+    // The 3D view: drag to orbit, wheel to zoom, click to pick.
+    const model = $('model-view');
+    let drag = null;
+    model.addEventListener('pointerdown', (e) => { model.setPointerCapture(e.pointerId); drag = { x: e.clientX, y: e.clientY, moved: false }; });
+    model.addEventListener('pointermove', (e) => {
+      const r = model.getBoundingClientRect();
+      const sx = model.width / r.width;
+      this.presence({ cursor: { area: 'model', x: (e.clientX - r.left) * sx, y: (e.clientY - r.top) * sx } });
+      if (!drag || !this.camera) return;
+      const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+      if (Math.abs(dx) + Math.abs(dy) > 2) drag.moved = true;
+      if (!drag.moved) return;
+      drag.x = e.clientX; drag.y = e.clientY;
+      this.orbit(-dx * 0.4, dy * 0.3);
+    });
+    model.addEventListener('pointerup', (e) => {
+      if (drag && !drag.moved) {
+        const r = model.getBoundingClientRect();
+        const x = Math.floor(((e.clientX - r.left) / r.width) * model.width);
+        const y = Math.floor(((e.clientY - r.top) / r.height) * model.height);
+        this.conn?.send({ type: 'pick', seq: 1, x, y });
+      }
+      drag = null;
+    });
+    model.addEventListener('wheel', (e) => { e.preventDefault(); if (this.camera) this.orbit(0, 0, e.deltaY > 0 ? 1.1 : 1 / 1.1); }, { passive: false });
+    model.addEventListener('keydown', (e) => {
+      const moves = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] };
+      if (moves[e.key] && this.camera) { e.preventDefault(); this.orbit(...moves[e.key]); }
+    });
+    $('view-size').addEventListener('change', () => this.sendView(true));
+    $('mesh-select').addEventListener('change', (e) => this.edit({ kind: 'set-mesh', mesh: e.target.value }).catch(() => {}));
+    $('mesh-upload').addEventListener('change', async (e) => {
+      const file = e.target.files[0];
+      if (!file) return;
+      try {
+        const out = await this.api(`/api/docs/${encodeURIComponent(this.docId)}/mesh`, { method: 'POST', body: file });
+        notify(`${file.name}: ${out.triangles} triangles${out.warnings.length ? '; ' + out.warnings.join('; ') : ''}.`, 'info', 10000);
+      } catch (err) { notify(`Could not use ${file.name}: ${plainError(err)}`); }
+      e.target.value = '';
+    });
+    $('diffuse-color').addEventListener('change', (e) => this.edit({ kind: 'set-diffuse', color: hexToLinear(e.target.value) }).catch(() => {}));
+
+    // Keys.
+    $('key-add').addEventListener('click', () => {
+      const n = this.mirror.doc.highlight.configs.length;
+      this.edit({ kind: 'add-configuration', key: this.light, name: `key ${n}`, select: n }).catch(() => {});
+    });
+    $('key-remove').addEventListener('click', () => this.edit({ kind: 'remove-configuration', index: this.mirror.doc.highlight.selected }).catch(() => {}));
+    $('key-jump').addEventListener('click', () => { const c = this.mirror.selected; if (c) this.setLight([...c.key]); });
+
+    // Top bar.
+    $('undo').addEventListener('click', () => this.undo(false));
+    $('redo').addEventListener('click', () => this.undo(true));
+    $('share-edit').addEventListener('click', () => this.share('edit'));
+    $('share-view').addEventListener('click', () => this.share('view'));
+    $('toggle-stats').addEventListener('click', () => { $('stats-overlay').hidden = !$('stats-overlay').hidden; });
+    $('help-button').addEventListener('click', () => $('help-sheet').showModal());
+    $('help-close').addEventListener('click', () => $('help-sheet').close());
+    $('doc-menu').addEventListener('click', () => this.openDocList());
+    $('doc-list-close').addEventListener('click', () => $('doc-list').close());
+    $('doc-new').addEventListener('click', () => this.createDoc({}));
+    $('doc-new-from-example').addEventListener('click', () => this.createDoc({ example: $('doc-new-example').value }));
+    $('doc-rename').addEventListener('click', async () => {
+      try { await this.api(`/api/docs/${encodeURIComponent(this.docId)}/rename`, { method: 'POST', body: { name: $('doc-name').value } }); notify('Renamed.', 'info'); this.openDocList(); }
+      catch (e) { notify(plainError(e)); }
+    });
+    $('doc-duplicate').addEventListener('click', async () => {
+      try {
+        const made = await this.api(`/api/docs/${encodeURIComponent(this.docId)}/duplicate`, { method: 'POST', body: {} });
+        rememberDoc(made.id, { name: made.name, edit_token: made.edit_token, view_token: made.view_token });
+        location.href = `/?doc=${encodeURIComponent(made.id)}#token=${encodeURIComponent(made.edit_token)}`;
+      } catch (e) { notify(plainError(e)); }
+    });
+    $('doc-delete').addEventListener('click', async () => {
+      if (!confirm('Delete this document for everyone? This cannot be undone.')) return;
+      try { await this.api(`/api/docs/${encodeURIComponent(this.docId)}`, { method: 'DELETE', raw: true }); location.href = '/'; }
+      catch (e) { notify(plainError(e)); }
+    });
+
+    document.addEventListener('keydown', (e) => this.shortcut(e));
+  }
+
+  setShapeTool(tool) {
+    this.shape.tool = tool;
+    this.shape.arc = null;
+    pressed($('shape-tools'), '[data-tool]', tool, 'tool');
+    this.setWarning(tool === 'select-arc' ? 'sketch over the part of the curve to change' : '');
+    this.shape.draw();
+  }
+
+  setColourTool(tool) { this.colour.tool = tool; pressed($('colour-tools'), '[data-tool]', tool, 'tool'); }
+  setLayer(layer) { this.colour.layer = layer; pressed($('colour-tools'), '[data-layer]', layer, 'layer'); this.colour.draw(); }
+  setWarning(text) { $('stroke-warning').textContent = text; }
+  setResidual(fit) {
+    $('fit-residual').textContent = `fit: rms ${fit.rms.toFixed(4)}, max ${fit.max.toFixed(4)}${fit.star_shaped ? '' : ' · the stroke was not star-shaped'}`;
+  }
+  notify(text, kind) { notify(text, kind); }
+
+  shortcut(e) {
+    if (e.target.closest('input, select, textarea') || document.querySelector('dialog[open]')) return;
+    const k = e.key;
+    if ((e.ctrlKey || e.metaKey) && k.toLowerCase() === 'z') { e.preventDefault(); this.undo(e.shiftKey); return; }
+    if (e.ctrlKey || e.metaKey || e.altKey) return;
+    const actions = {
+      s: () => this.setShapeTool('sketch'), a: () => this.setShapeTool('select-arc'), e: () => this.setShapeTool('edit'),
+      b: () => this.shape.toggleBreak(), p: () => this.setColourTool('brush'), x: () => this.setColourTool('eraser'),
+      g: () => this.setColourTool('gradient'), c: () => this.setLayer('color'), i: () => this.setLayer('intensity'),
+      k: () => $('key-add').click(), j: () => $('key-jump').click(), f: () => $('toggle-stats').click(),
+      d: () => this.openDocList(), '?': () => $('help-sheet').showModal(),
+      '[': () => { const s = $('brush-size'); s.value = String(Math.max(0.005, Number(s.value) / 1.25)); },
+      ']': () => { const s = $('brush-size'); s.value = String(Math.min(0.3, Number(s.value) * 1.25)); },
+    };
+    if (actions[k]) { e.preventDefault(); actions[k](); return; }
+    if (/^[1-9]$/.test(k)) this.selectConfig(Number(k) - 1);
+  }
+}
+
+const studio = new Studio();
+window.glintStudio = studio;
+studio.start();

@@ -1,0 +1,160 @@
+// The colour area: the selected configuration's colour or intensity layer, in its
+// parameterisation (polar: angle across, radius up; Cartesian: plane x across, y up), with
+// brushes, an eraser, vectorial gradients, intensity filters and image import (paper section 4).
+// Brush strokes and gradients are drawn at once over the layer, before the server's result
+// replaces them. The same brush paints on the result on the plane (space "plane").
+
+export function srgbToLinear(c) {
+  return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4);
+}
+export function linearToSrgb(l) {
+  const v = Math.min(Math.max(l, 0), 1);
+  return v <= 0.0031308 ? 12.92 * v : 1.055 * Math.pow(v, 1 / 2.4) - 0.055;
+}
+export function hexToLinear(hex) {
+  const n = parseInt(hex.slice(1), 16);
+  return [(n >> 16) & 255, (n >> 8) & 255, n & 255].map((v) => Math.round(srgbToLinear(v / 255) * 1e6) / 1e6);
+}
+
+export class ColourArea {
+  constructor(canvas, studio) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d');
+    this.studio = studio;
+    this.layer = 'color';
+    this.tool = 'brush';
+    this.stroke = null;
+    this.pending = [];  // strokes sent and not yet reflected
+    canvas.addEventListener('pointerdown', (e) => this.down(e, 'layer'));
+    canvas.addEventListener('pointermove', (e) => this.move(e, 'layer'));
+    canvas.addEventListener('pointerup', (e) => this.up(e));
+  }
+
+  settings() {
+    const value = (id) => document.getElementById(id).value;
+    return {
+      radius: Number(value('brush-size')),
+      hardness: Number(value('brush-hardness')),
+      opacity: Number(value('brush-opacity')),
+      color: hexToLinear(value('brush-color')),
+      value: Number(value('brush-value')),
+    };
+  }
+
+  toLayer(e, canvas = this.canvas) {
+    const r = canvas.getBoundingClientRect();
+    return [(e.clientX - r.left) / r.width, 1 - (e.clientY - r.top) / r.height];
+  }
+
+  /** Starts a stroke in layer space ("layer") or on the plane view ("plane", plane coordinates). */
+  down(e, space, canvas = this.canvas, toPoint = (ev) => this.toLayer(ev)) {
+    if (!this.studio.canEdit || !this.studio.mirror.selected) return;
+    canvas.setPointerCapture(e.pointerId);
+    this.stroke = { space, points: [toPoint(e)], toPoint, canvas };
+  }
+
+  move(e) {
+    if (!this.stroke) return;
+    this.stroke.points.push(this.stroke.toPoint(e));
+    if (this.stroke.space === 'layer') this.draw();
+    else this.studio.planeView.redraw();
+  }
+
+  up() {
+    const s = this.stroke;
+    this.stroke = null;
+    if (!s) return;
+    const config = this.studio.mirror.doc.highlight.selected;
+    const set = this.settings();
+    let op;
+    if (this.tool === 'gradient') {
+      if (s.points.length < 2) return;
+      const from = hexToLinear(document.getElementById('gradient-from').value);
+      const to = hexToLinear(document.getElementById('gradient-to').value);
+      op = {
+        kind: 'gradient', config, layer: this.layer, space: s.space,
+        gradient: document.getElementById('gradient-kind').value,
+        start: s.points[0], end: s.points[s.points.length - 1],
+        stops: [{ position: 0, color: from }, { position: 1, color: to }],
+        opacity: set.opacity,
+      };
+    } else {
+      // Thin the stroke: points closer than a fifth of the radius add nothing to the stamps.
+      const pts = [s.points[0]];
+      const minStep = s.space === 'layer' ? set.radius / 5 : (set.radius / 5) * this.studio.planeExtent;
+      for (const p of s.points) {
+        const q = pts[pts.length - 1];
+        if (Math.hypot(p[0] - q[0], p[1] - q[1]) >= minStep) pts.push(p);
+      }
+      op = {
+        kind: 'brush-stroke', config, layer: this.layer, space: s.space, points: pts,
+        radius: set.radius, hardness: set.hardness, opacity: set.opacity,
+        color: set.color, value: set.value, eraser: this.tool === 'eraser',
+      };
+    }
+    const preview = { ...s, op };
+    this.pending.push(preview);
+    const done = () => { this.pending = this.pending.filter((p) => p !== preview); this.draw(); this.studio.planeView.redraw(); };
+    this.studio.edit(op).then(done, done);
+    this.draw();
+  }
+
+  draw() {
+    const { ctx, canvas } = this;
+    const c = this.studio.mirror.selected;
+    const w = canvas.width;
+    ctx.clearRect(0, 0, w, w);
+    if (!c) return;
+    const n = this.studio.mirror.doc.highlight.layerSize;
+    const image = new ImageData(n, n);
+    const data = this.layer === 'color' ? c.color : c.intensity;
+    const ch = this.layer === 'color' ? 3 : 1;
+    for (let y = 0; y < n; ++y)
+      for (let x = 0; x < n; ++x) {
+        const src = ((n - 1 - y) * n + x) * ch;  // image row 0 is the layer's top (b = 1)
+        const dst = (y * n + x) * 4;
+        for (let k = 0; k < 3; ++k) image.data[dst + k] = Math.round(255 * linearToSrgb(data[src + (ch === 3 ? k : 0)]));
+        image.data[dst + 3] = 255;
+      }
+    if (!this.bitmapCanvas || this.bitmapCanvas.width !== n) {
+      this.bitmapCanvas = document.createElement('canvas');
+      this.bitmapCanvas.width = this.bitmapCanvas.height = n;
+    }
+    this.bitmapCanvas.getContext('2d').putImageData(image, 0, 0);
+    ctx.imageSmoothingEnabled = false;
+    ctx.drawImage(this.bitmapCanvas, 0, 0, w, w);
+    ctx.fillStyle = '#9aa0aa'; ctx.font = '11px system-ui';
+    const polar = c.parameterisation === 'polar';
+    ctx.fillText(polar ? 'angle →' : 'x →', w - 48, w - 4);
+    ctx.fillText(polar ? '↑ radius (inside the curve)' : '↑ y', 4, 12);
+    for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
+      if (p.space === 'layer') this.drawStroke(ctx, p, w, (q) => [q[0] * w, (1 - q[1]) * w], w);
+  }
+
+  /** The local preview of a stroke: the brush footprint or the gradient's line. */
+  drawStroke(ctx, s, w, toPixel, unit) {
+    const set = this.settings();
+    if (this.tool === 'gradient' || s.op?.kind === 'gradient') {
+      const a = toPixel(s.points[0]), b = toPixel(s.points[s.points.length - 1]);
+      ctx.strokeStyle = '#ffffff'; ctx.setLineDash([5, 4]);
+      ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
+      ctx.setLineDash([]);
+      return;
+    }
+    const radius = (s.op?.radius ?? set.radius) * unit;
+    const [r, g, b] = (s.op?.color ?? set.color).map((v) => Math.round(255 * linearToSrgb(v)));
+    ctx.fillStyle = this.tool === 'eraser' || s.op?.eraser ? 'rgba(0,0,0,0.6)' : `rgba(${r},${g},${b},0.5)`;
+    for (const p of s.points) {
+      const [x, y] = toPixel(p);
+      ctx.beginPath(); ctx.arc(x, y, radius, 0, 2 * Math.PI); ctx.fill();
+    }
+  }
+
+  /** Overlay for the plane view (strokes painted on the result). */
+  planeOverlay(ctx, w) {
+    const E = this.studio.planeExtent;
+    const toPixel = ([x, y]) => [w / 2 + (x / E) * (w / 2), w / 2 - (y / E) * (w / 2)];
+    for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
+      if (p.space === 'plane') this.drawStroke(ctx, p, w, toPixel, (w / 2) / E);
+  }
+}

@@ -1,0 +1,124 @@
+// The WebSocket session (docs/protocol.md, "WebSocket"): hello, acks matched to ops by seq,
+// binary frames with their 28-byte header, ping for latency, and reconnecting with back-off.
+// After a reconnect the server's welcome carries the whole document: the page resyncs from it,
+// so ops it missed while away are never lost.
+
+export const FRAME_FORMATS = ['image/webp', 'image/webp', 'image/jpeg', 'image/png'];
+
+export function parseFrameHeader(buffer) {
+  const v = new DataView(buffer);
+  return {
+    headerVersion: v.getUint8(0),
+    view: v.getUint8(1),
+    format: v.getUint8(2),
+    exact: (v.getUint8(3) & 1) === 1,
+    frameNumber: v.getUint32(4, true),
+    version: Number(v.getBigUint64(8, true)),
+    serverTimeUs: Number(v.getBigUint64(16, true)),
+    width: v.getUint16(24, true),
+    height: v.getUint16(26, true),
+  };
+}
+
+export class Connection extends EventTarget {
+  constructor({ docId, token, name }) {
+    super();
+    this.docId = docId;
+    this.token = token;
+    this.name = name;
+    this.state = 'offline';
+    this.seq = 0;
+    this.pending = new Map();  // seq -> {resolve, reject}
+    this.retryMs = 300;
+    this.latencyMs = null;
+    this.closedByUs = false;
+  }
+
+  setState(state) {
+    if (this.state === state) return;
+    this.state = state;
+    this.dispatchEvent(new CustomEvent('state', { detail: state }));
+  }
+
+  async connect() {
+    this.setState('connecting');
+    let url;
+    try {
+      const config = await (await fetch('/api/config')).json();
+      // A relative ws_url ("/ws", behind a proxy) is resolved against this page's origin.
+      url = new URL(config.ws_url, location.href);
+      if (url.protocol === 'http:') url.protocol = 'ws:';
+      if (url.protocol === 'https:') url.protocol = 'wss:';
+    } catch (e) {
+      return this.retry();
+    }
+    const ws = new WebSocket(url);
+    ws.binaryType = 'arraybuffer';
+    this.ws = ws;
+    ws.onopen = () => {
+      ws.send(JSON.stringify({ type: 'hello', protocol: 1, doc: this.docId, token: this.token, name: this.name }));
+    };
+    ws.onmessage = (event) => {
+      if (typeof event.data === 'string') this.onText(JSON.parse(event.data));
+      else this.dispatchEvent(new CustomEvent('frame', { detail: { header: parseFrameHeader(event.data), bytes: event.data } }));
+    };
+    ws.onclose = (event) => {
+      if (this.ws !== ws) return;
+      for (const [, p] of this.pending) p.reject({ code: 'connection-lost', message: 'the connection dropped before the server answered' });
+      this.pending.clear();
+      clearInterval(this.pingTimer);
+      // Refusals the server means (wrong token, unknown document, stale protocol) are final.
+      if ([1008, 4002, 4004].includes(event.code) || this.closedByUs) {
+        this.setState('offline');
+        this.dispatchEvent(new CustomEvent('closed', { detail: { code: event.code, reason: event.reason } }));
+        return;
+      }
+      this.retry();
+    };
+  }
+
+  retry() {
+    this.setState('connecting');
+    clearTimeout(this.retryTimer);
+    this.retryTimer = setTimeout(() => this.connect(), this.retryMs);
+    this.retryMs = Math.min(this.retryMs * 2, 5000);
+  }
+
+  onText(message) {
+    if (message.type === 'welcome') {
+      this.retryMs = 300;
+      this.setState('connected');
+      clearInterval(this.pingTimer);
+      this.pingTimer = setInterval(() => this.send({ type: 'ping', t: performance.now() }), 2000);
+    } else if (message.type === 'pong') {
+      this.latencyMs = performance.now() - message.t;
+    } else if ((message.type === 'ack' || message.type === 'reject') && this.pending.has(message.seq)) {
+      const p = this.pending.get(message.seq);
+      this.pending.delete(message.seq);
+      if (message.type === 'ack') p.resolve(message); else p.reject(message);
+    }
+    this.dispatchEvent(new CustomEvent('message', { detail: message }));
+  }
+
+  send(message) {
+    if (this.ws && this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(message));
+  }
+
+  /** Sends an op (or undo/redo when `type` says so); resolves with the ack, rejects with the reject. */
+  request(type, fields = {}) {
+    const seq = ++this.seq;
+    return new Promise((resolve, reject) => {
+      if (!this.ws || this.ws.readyState !== WebSocket.OPEN || this.state !== 'connected') {
+        reject({ code: 'offline', message: 'not connected to the server: the edit was not sent' });
+        return;
+      }
+      this.pending.set(seq, { resolve, reject });
+      this.send({ type, seq, ...fields });
+    });
+  }
+
+  sendOp(op) { return this.request('op', { op }); }
+
+  /** Drops the socket as if the network failed (tests and the reconnect button use it). */
+  drop() { if (this.ws) this.ws.close(); }
+}

@@ -1,0 +1,113 @@
+// The light widget: the hemisphere of light directions in the local frame (T, B, N), seen from
+// above N (orthographic: a direction (x, y, z) sits at (x, y) in the unit disk). Keys of the
+// configurations are dots (the selected one ringed), the current light a sun. Dragging moves the
+// light; clicking a key selects its configuration; dragging a key (edit mode) moves it.
+
+export class LightWidget {
+  constructor(canvas, studio) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d');
+    this.studio = studio;
+    this.drag = null;
+    canvas.addEventListener('pointerdown', (e) => this.down(e));
+    canvas.addEventListener('pointermove', (e) => this.move(e));
+    canvas.addEventListener('pointerup', (e) => this.up(e));
+    canvas.addEventListener('keydown', (e) => this.key(e));
+  }
+
+  /** Canvas pixel -> unit-disk point, clamped inside the disk. */
+  toDisk(e) {
+    const r = this.canvas.getBoundingClientRect();
+    const x = ((e.clientX - r.left) / r.width) * 2 - 1;
+    const y = 1 - ((e.clientY - r.top) / r.height) * 2;
+    const len = Math.hypot(x, y) / 0.9;
+    const s = len > 1 ? 1 / len : 1;
+    return [(x / 0.9) * s, (y / 0.9) * s];
+  }
+
+  static direction([x, y]) {
+    const z = Math.sqrt(Math.max(0, 1 - x * x - y * y));
+    // Keep a sliver above the horizon so that the light stays a valid key and light.
+    return z < 0.02 ? [x * 0.9998, y * 0.9998, 0.02] : [x, y, z];
+  }
+
+  keyAt(p) {
+    const configs = this.studio.mirror.doc?.highlight.configs ?? [];
+    let best = -1, bestD = 0.08;
+    configs.forEach((c, k) => {
+      const d = Math.hypot(c.key[0] - p[0], c.key[1] - p[1]);
+      if (d < bestD) { best = k; bestD = d; }
+    });
+    return best;
+  }
+
+  down(e) {
+    this.canvas.setPointerCapture(e.pointerId);
+    const p = this.toDisk(e);
+    const key = this.keyAt(p);
+    if (key >= 0 && (e.shiftKey || e.altKey) && this.studio.canEdit) this.drag = { kind: 'key', key, moved: false };
+    else if (key >= 0 && !e.ctrlKey) this.drag = { kind: 'maybe-select', key, start: p };
+    else { this.drag = { kind: 'light' }; this.studio.setLight(LightWidget.direction(p)); }
+  }
+
+  move(e) {
+    if (!this.drag) return;
+    const p = this.toDisk(e);
+    if (this.drag.kind === 'maybe-select' && Math.hypot(p[0] - this.drag.start[0], p[1] - this.drag.start[1]) > 0.03)
+      this.drag = { kind: 'light' };
+    if (this.drag.kind === 'light') this.studio.setLight(LightWidget.direction(p));
+    if (this.drag.kind === 'key') { this.drag.moved = true; this.drag.at = LightWidget.direction(p); this.draw(); }
+  }
+
+  up(e) {
+    const d = this.drag;
+    this.drag = null;
+    if (!d) return;
+    if (d.kind === 'maybe-select') this.studio.selectConfig(d.key);
+    if (d.kind === 'key' && d.moved) this.studio.edit({ kind: 'set-key-direction', config: d.key, key: d.at });
+    this.draw();
+  }
+
+  key(e) {
+    const step = 0.05;
+    const moves = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step] };
+    if (!moves[e.key]) return;
+    e.preventDefault();
+    const l = this.studio.light;
+    this.studio.setLight(LightWidget.direction([l[0] + moves[e.key][0], l[1] + moves[e.key][1]]));
+  }
+
+  draw() {
+    const { ctx, canvas } = this;
+    const w = canvas.width, h = canvas.height, R = 0.45 * w;
+    const at = ([x, y]) => [w / 2 + x * R, h / 2 - y * R];
+    ctx.clearRect(0, 0, w, h);
+    ctx.fillStyle = '#111318';
+    ctx.beginPath(); ctx.arc(w / 2, h / 2, R, 0, 2 * Math.PI); ctx.fill();
+    ctx.strokeStyle = '#2c3038';
+    for (const r of [0.5, Math.sin(Math.PI / 3), 1]) { ctx.beginPath(); ctx.arc(w / 2, h / 2, R * r, 0, 2 * Math.PI); ctx.stroke(); }
+    ctx.beginPath(); ctx.moveTo(w / 2 - R, h / 2); ctx.lineTo(w / 2 + R, h / 2); ctx.moveTo(w / 2, h / 2 - R); ctx.lineTo(w / 2, h / 2 + R); ctx.stroke();
+    ctx.fillStyle = '#9aa0aa'; ctx.font = '11px system-ui';
+    ctx.fillText('T', w / 2 + R + 3, h / 2 + 4); ctx.fillText('B', w / 2 - 3, h / 2 - R - 4); ctx.fillText('N', w / 2 + 4, h / 2 - 4);
+    const doc = this.studio.mirror.doc;
+    if (doc) {
+      const weights = this.studio.weights ?? [];
+      doc.highlight.configs.forEach((c, k) => {
+        const key = this.drag?.kind === 'key' && this.drag.key === k && this.drag.at ? this.drag.at : c.key;
+        const [x, y] = at(key);
+        ctx.fillStyle = this.studio.configColor(k);
+        ctx.beginPath(); ctx.arc(x, y, 5 + 6 * (weights[k] ?? 0), 0, 2 * Math.PI); ctx.fill();
+        if (k === doc.highlight.selected) { ctx.strokeStyle = '#fff'; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(x, y, 13, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1; }
+        ctx.fillStyle = '#ddd'; ctx.fillText(c.name || String(k), x + 9, y - 8);
+      });
+    }
+    const [lx, ly] = at(this.studio.light);
+    ctx.fillStyle = '#ffd84a';
+    ctx.beginPath(); ctx.arc(lx, ly, 7, 0, 2 * Math.PI); ctx.fill();
+    ctx.strokeStyle = '#ffd84a';
+    for (let k = 0; k < 8; ++k) {
+      const a = (k * Math.PI) / 4;
+      ctx.beginPath(); ctx.moveTo(lx + 9 * Math.cos(a), ly + 9 * Math.sin(a)); ctx.lineTo(lx + 13 * Math.cos(a), ly + 13 * Math.sin(a)); ctx.stroke();
+    }
+  }
+}

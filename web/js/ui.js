@@ -1,0 +1,38 @@
+// Small pieces of page chrome: messages in plain words, and what server error codes mean.
+
+const PLAIN = {
+  'read-only': 'This link can only view the document: your edit was not applied.',
+  conflict: 'Someone else changed the same part since your edit, so it was not undone.',
+  'nothing-to-undo': 'You have nothing to undo.',
+  'nothing-to-redo': 'You have nothing to redo.',
+  'rate-limited': 'You are editing faster than the server accepts; slow down a little.',
+  unauthorized: 'This link is not valid (or no longer): ask for a new one.',
+  'not-found': 'This document does not exist (it may have been deleted).',
+  'too-many-clients': 'This document already has as many people in it as it takes.',
+  storage: 'The server could not save your edit; nothing changed. Try again.',
+  offline: 'Not connected to the server: your edit was not sent.',
+  'connection-lost': 'The connection dropped before the server answered; check whether your edit arrived.',
+};
+
+export function plainError(e) {
+  if (!e) return 'Something went wrong.';
+  const base = PLAIN[e.code];
+  const detail = e.message && e.code !== 'read-only' ? ` (${e.pointer ? e.pointer + ': ' : ''}${e.message})` : '';
+  if (base) return base + (e.code === 'conflict' || e.code === 'invalid-op' ? detail : '');
+  if (e.code === 'invalid-op' || e.code === 'bad-message') return `The server refused the edit${detail}.`;
+  return (e.message || String(e.code || e)) + (e.pointer ? ` (at ${e.pointer})` : '');
+}
+
+export function notify(text, kind = 'error', ms = 6000) {
+  const box = document.getElementById('messages');
+  const div = document.createElement('div');
+  div.className = `message ${kind}`;
+  div.textContent = text;
+  box.appendChild(div);
+  while (box.children.length > 4) box.firstChild.remove();
+  setTimeout(() => div.remove(), ms);
+}
+
+export function pressed(group, selector, value, attribute) {
+  for (const b of group.querySelectorAll(selector)) b.setAttribute('aria-pressed', String(b.dataset[attribute] === value));
+}
