@@ -558,19 +558,22 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   request.srgb8 = f->second.first != renderer::ImageFileType::Exr;
   std::shared_ptr<const Document> doc = session->snapshot();
   const auto type = f->second.first;
-  auto encoded =
+  // Only the draw runs on the render thread; encoding happens here, on this worker, so a slow
+  // PNG does not hold up every WebSocket frame queued behind it.
+  Result<renderer::Frame> frame =
       ctx.render
-          .submit([doc, request, type](renderer::Renderer& r) -> Result<std::vector<std::uint8_t>> {
+          .submit([doc, request](renderer::Renderer& r) -> Result<renderer::Frame> {
             if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
-            Result<renderer::Frame> frame = r.render(request);
-            if (!frame) return frame.problems();
-            if (request.srgb8)
-              return renderer::encodeImage(
-                  type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)});
-            return renderer::encodeImage(
-                type, renderer::ImageRgbaF{frame->width, frame->height, std::move(frame->rgbaF)});
+            return r.render(request);
           })
           .get();
+  if (!frame) return sendProblems(res, 500, "render", frame.problems());
+  Result<std::vector<std::uint8_t>> encoded =
+      request.srgb8
+          ? renderer::encodeImage(
+                type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)})
+          : renderer::encodeImage(
+                type, renderer::ImageRgbaF{frame->width, frame->height, std::move(frame->rgbaF)});
   if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
   res.set_header("X-Glint-Version", std::to_string(doc->version));
   res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
