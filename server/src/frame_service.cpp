@@ -108,6 +108,9 @@ json pickAt(renderer::Renderer& renderer, const Document& doc, const protocol::V
 /// One render of one stream's view, and who receives it.
 struct FrameService::Job {
   std::int64_t source = 0;
+  std::vector<std::int64_t> alsoFor;  ///< other streams with an identical view: one render for all
+  std::string docId;
+  protocol::ViewMessage viewParams;
   int view = 0;
   bool exactOnly = false;  ///< re-encode the last picture colour-exact; no render
   bool lossless = false;   ///< encode this render colour-exact (quality "exact")
@@ -269,6 +272,23 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
       job.watchers = sinks;
       job.format = c.view->format;
       if (changed) {
+        // Streams that show the same document through the same view (a review where everyone
+        // kept the default camera) share one render and one encode.
+        auto same = std::find_if(jobs.begin(), jobs.end(), [&](const Job& j) {
+          return !j.exactOnly && j.view == v && j.docId == c.docId && j.viewParams == *c.view &&
+                 j.doc == doc;
+        });
+        if (same != jobs.end()) {
+          same->alsoFor.push_back(source);
+          for (auto& sink : sinks) same->watchers.push_back(sink);
+          stream.renderedVersion = doc->version;
+          stream.renderedViewRev = c.viewRev;
+          stream.exactSent = same->lossless || c.view->quality == protocol::FrameQuality::Lossy;
+          stream.restAt = now + options_.restDelay;
+          continue;
+        }
+        job.docId = c.docId;
+        job.viewParams = *c.view;
         job.doc = doc;
         job.request = renderRequestFor(*c.view, kind);
         job.viewRev = c.viewRev;
@@ -280,6 +300,14 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
         jobs.push_back(std::move(job));
       } else if (!stream.exactSent && stream.lastRgba) {
         if (now >= stream.restAt) {
+          auto same = std::find_if(jobs.begin(), jobs.end(), [&](const Job& j) {
+            return j.exactOnly && j.view == v && j.rgba == stream.lastRgba;
+          });
+          stream.exactSent = true;
+          if (same != jobs.end()) {
+            for (auto& sink : sinks) same->watchers.push_back(sink);
+            continue;
+          }
           job.exactOnly = true;
           job.rgba = stream.lastRgba;
           job.width = stream.lastWidth;
@@ -368,8 +396,10 @@ void FrameService::run() {
       else
         ++stats_.rendered;
       if (!job.exactOnly) {
-        auto it = clients_.find(job.source);
-        if (it != clients_.end()) {
+        job.alsoFor.push_back(job.source);
+        for (std::int64_t source : job.alsoFor) {
+          auto it = clients_.find(source);
+          if (it == clients_.end()) continue;
           ViewStream& stream = it->second.streams[job.view];
           stream.lastRgba = job.rgba;
           stream.lastWidth = job.width;

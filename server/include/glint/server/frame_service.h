@@ -3,10 +3,11 @@
 // hands them to the clients' sinks (docs/protocol.md, "Binary frames").
 //
 // A client that follows another shares that client's stream: its frames are rendered and
-// encoded once and sent to every watcher. While a view changes, frames are lossy; once it has
-// rested for FrameOptions::restDelay the last picture is sent again, colour-exact. The service's
-// own thread schedules and encodes; the render thread only draws and reads back, so encoding a
-// frame overlaps drawing the next.
+// encoded once and sent to every watcher. Streams whose views are identical (same document,
+// size, camera, light) share each render the same way. While a view changes, frames are lossy; once
+// it has rested for FrameOptions::restDelay the last picture is sent again, colour-exact. The
+// service's own thread schedules and encodes; the render thread only draws and reads back, so
+// encoding a frame overlaps drawing the next.
 #pragma once
 
 #include <chrono>
