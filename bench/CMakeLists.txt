@@ -52,3 +52,51 @@ add_custom_target(bench-render
 
 # Frame encoding: WebP, JPEG and PNG speed, size and PSNR (renderer/encode-bench.cmake).
 include(${PROJECT_SOURCE_DIR}/renderer/encode-bench.cmake)
+
+# Server: op to frame latency over the WebSocket, frame rate while the light is dragged, REST
+# render throughput, against a `glint serve` the script starts itself (about 10 minutes on 2
+# cores). Debian's interpreter: it sees python3-websockets.
+add_custom_target(bench-server
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server_bench.py
+          --glint $<TARGET_FILE:glint>
+          --markdown ${PROJECT_SOURCE_DIR}/docs/performance.md
+  DEPENDS glint
+  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+  USES_TERMINAL
+  COMMENT "Server benchmark: latency, frame rate, REST renders -> docs/performance.md")
+
+if(GLINT_BUILD_TESTS)
+  # A few ops, a short drag and a second of REST, written into the build tree: the harness
+  # still drives the server and writes its section. No timing assertion.
+  add_test(NAME server_bench_smoke
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server_bench.py
+                   --glint $<TARGET_FILE:glint> --quick
+                   --markdown ${CMAKE_CURRENT_BINARY_DIR}/smoke/performance.md)
+  set_tests_properties(server_bench_smoke PROPERTIES LABELS server TIMEOUT 180)
+endif()
+
+# Browser: stroke-to-frame latency and the frame rate while the light is dragged, measured inside
+# the studio's page (Debian's Chromium driven by playwright-core from tests/web/node_modules)
+# against a `glint serve` the script starts itself, at 512x512 and 1280x1024 (about 4 minutes on
+# 2 cores).
+find_program(GLINT_NODE node)
+if(GLINT_NODE)
+  add_custom_target(bench-browser
+    COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_bench.mjs
+            --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+            --markdown ${PROJECT_SOURCE_DIR}/docs/performance.md
+    DEPENDS glint
+    WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+    USES_TERMINAL
+    COMMENT "Browser benchmark: stroke to frame, frames while the light is dragged -> docs/performance.md")
+  if(GLINT_BUILD_TESTS AND EXISTS "${PROJECT_SOURCE_DIR}/tests/web/node_modules/playwright-core/package.json"
+     AND EXISTS /usr/bin/chromium)
+    # Five strokes of each kind and a 2 s drag per size, written into the build tree: the
+    # harness still drives the studio and writes its section. No timing assertion.
+    add_test(NAME browser_bench_smoke
+             COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_bench.mjs
+                     --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR} --quick
+                     --markdown ${CMAKE_CURRENT_BINARY_DIR}/smoke/performance.md)
+    set_tests_properties(browser_bench_smoke PROPERTIES LABELS web RUN_SERIAL TRUE TIMEOUT 300)
+  endif()
+endif()

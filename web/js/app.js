@@ -107,6 +107,8 @@ class Studio {
         this.me = m.client;
         this.role = m.role;
         document.body.dataset.role = m.role;
+        // A viewer's page has no editing tool: hidden (.edit-only) or disabled (.edit-control).
+        for (const el of document.querySelectorAll('.edit-control')) el.disabled = m.role !== 'edit';
         this.clients.clear();
         this.clients.set(m.client, { name: this.name, role: m.role, me: true });
         for (const c of m.clients) this.clients.set(c.client, { name: c.name, role: c.role, following: c.following });
@@ -374,6 +376,13 @@ class Studio {
       li.addEventListener('keydown', (e) => { if (e.key === 'Enter') this.selectConfig(k); });
       list.append(li);
     });
+    // The shape area and plane view grow when a curve outgrows them (never shrink under a hand).
+    if (detail.kind === 'set-curves' || detail.kind === 'edit-control-point') {
+      const before = this.planeExtent;
+      let max = 0;
+      for (const cfg of doc.highlight.configs) for (const p of cfg.points) max = Math.max(max, p.radius);
+      if (max > 0.92 * before) { this.fitExtent(); if (this.planeExtent !== before) this.sendView(); }
+    }
     if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
     this.shape.draw();
     this.colour.draw();

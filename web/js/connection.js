@@ -77,6 +77,22 @@ export class Connection extends EventTarget {
     };
   }
 
+  /** Pings; a server silent for 6 s (frozen, or a dead network path) counts as gone. */
+  heartbeat() {
+    if (performance.now() - this.lastPong > 6000) {
+      // A close handshake with a frozen peer would hang: forget this socket and start anew.
+      const ws = this.ws;
+      this.ws = null;
+      clearInterval(this.pingTimer);
+      for (const [, p] of this.pending) p.reject({ code: 'connection-lost', message: 'the server stopped answering' });
+      this.pending.clear();
+      try { ws.close(); } catch (e) { /* already closing */ }
+      this.retry();
+      return;
+    }
+    this.send({ type: 'ping', t: performance.now() });
+  }
+
   retry() {
     this.setState('connecting');
     clearTimeout(this.retryTimer);
@@ -89,9 +105,11 @@ export class Connection extends EventTarget {
       this.retryMs = 300;
       this.setState('connected');
       clearInterval(this.pingTimer);
-      this.pingTimer = setInterval(() => this.send({ type: 'ping', t: performance.now() }), 2000);
+      this.lastPong = performance.now();
+      this.pingTimer = setInterval(() => this.heartbeat(), 2000);
     } else if (message.type === 'pong') {
       this.latencyMs = performance.now() - message.t;
+      this.lastPong = performance.now();
     } else if ((message.type === 'ack' || message.type === 'reject') && this.pending.has(message.seq)) {
       const p = this.pending.get(message.seq);
       this.pending.delete(message.seq);

@@ -1,0 +1,442 @@
+#!/usr/bin/env node
+// Browser benchmark: what a person using the studio (web/) waits for, measured inside the page.
+//
+// Starts its own `glint serve` (a copy of the binary, free loopback ports, a fresh data folder)
+// and Debian's Chromium (playwright-core from tests/web/node_modules, headless, software
+// compositing), opens the studio on a fresh copy of an example, sets the studio's frame size
+// (#view-size: 512x512, then 1280x1024) and measures:
+//
+// 1. stroke to frame: from the pointerup that ends a stroke (taken in the page, in a capturing
+//    listener, before the studio's own handler) to the moment #model-view is drawn with a frame
+//    whose document version (its data-version, from the frame header) is at least the version
+//    the op was acknowledged with (a MutationObserver on #model-view; the next animation frame
+//    after it is reported too). Brush strokes in the colour area (#colour-canvas, tool brush)
+//    and closed sketches in the shape area (#shape-canvas, tool sketch); the page rests (no frame
+//    for 400 ms: the colour-exact frame has come) before each stroke. Split into pointerup to ack
+//    (#save-status[data-version] reaching the version) and ack to frame.
+// 2. frames per second while the light is dragged: the mouse held down on #light-widget and moved
+//    along a sweeping path at about 60 moves a second for the time given; frames are the
+//    increases of #model-view[data-frames] inside the drag.
+//
+// Writes the section `browser-bench` of docs/performance.md (between its BEGIN and END markers,
+// or appended; the rest of the file is kept byte for byte) when --markdown is given. Run from the
+// repository root:
+//
+//     node bench/browser_bench.mjs --glint build/cli/glint --markdown docs/performance.md
+//
+// --quick: 5 strokes of each kind and a 2 s drag per size (a smoke run, about a minute).
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+import {
+  GlintServer, Studio, assert, cpuSummary, gitSummary, launchBrowser, parseArgs, sleep,
+} from '../tests/web/harness.mjs';
+
+const SECTION = 'browser-bench';
+const PERFORMANCE_HEAD =
+  '# Performance\n' +
+  '\n' +
+  'Every number on this page is written by a benchmark program, not by hand. Each section is\n' +
+  'owned by one benchmark, sits between its `<!-- BEGIN name -->` and `<!-- END name -->`\n' +
+  'markers (a run rewrites only its own), and names the machine, compiler, build type and the\n' +
+  'exact command that produced it. Rerun that command to refresh it.\n';
+
+const SIZES = [[512, 512], [1280, 1024]];
+const TARGET_MS = { '512x512': 50, '1280x1024': 100 };  // p95 of stroke to frame
+const VIEWPORT = { width: 1400, height: 1250 };
+const EXAMPLE = 'default';
+
+// ---- statistics --------------------------------------------------------------------------------
+
+function percentile(values, q) {
+  if (!values.length) return NaN;
+  const v = [...values].sort((a, b) => a - b);
+  if (v.length === 1) return v[0];
+  const pos = ((v.length - 1) * q) / 100;
+  const lo = Math.floor(pos), hi = Math.min(lo + 1, v.length - 1);
+  return v[lo] + (v[hi] - v[lo]) * (pos - lo);
+}
+
+function fmt(x, digits = 3) {
+  if (x === null || x === undefined || Number.isNaN(x)) return 'n/a';
+  if (x === 0) return '0';
+  if (Math.abs(x) >= 10 ** digits) return x.toFixed(0);
+  const decimals = Math.max(0, digits - 1 - Math.floor(Math.log10(Math.abs(x))));
+  return x.toFixed(decimals);
+}
+
+// ---- in the page -------------------------------------------------------------------------------
+
+// Installs the probes: pointerup times, #save-status versions, #model-view frames.
+async function installProbes(page) {
+  await page.evaluate(() => {
+    if (window.__bench) return;
+    const b = window.__bench = { up: [], save: [], model: [], moves: 0, sent: [], acks: [], arrived: [] };
+    // The studio's connection (window.glintStudio.conn, web/js/connection.js), where exposed: when
+    // the op leaves, when its ack and the frames arrive.
+    const conn = window.glintStudio?.conn;
+    if (conn) {
+      const send = conn.send.bind(conn);
+      conn.send = (m) => { if (m && m.type === 'op') b.sent.push([performance.now(), m.seq]); return send(m); };
+      // Before the studio handles the ack (its mirror, redraws): wrap onText, which onmessage calls.
+      const onText = conn.onText.bind(conn);
+      conn.onText = (m) => { if (m.type === 'ack') b.acks.push([performance.now(), m.seq, m.version]); return onText(m); };
+      conn.addEventListener('frame', (e) => { if (e.detail.header.view === 0) b.arrived.push([performance.now(), e.detail.header.version]); });
+    }
+    addEventListener('pointerup', () => b.up.push(performance.now()), true);
+    addEventListener('pointermove', () => { b.moves++; }, true);
+    const save = document.querySelector('#save-status');
+    new MutationObserver(() => {
+      b.save.push([performance.now(), Number(save.dataset.version)]);
+    }).observe(save, { attributes: true, attributeFilter: ['data-version'] });
+    const model = document.querySelector('#model-view');
+    new MutationObserver(() => {
+      const t = performance.now();
+      const entry = [t, Number(model.dataset.frames), Number(model.dataset.version), 0];
+      b.model.push(entry);
+      requestAnimationFrame(() => { entry[3] = performance.now(); });
+    }).observe(model, { attributes: true, attributeFilter: ['data-version'] });
+  });
+}
+
+const probes = (page) => page.evaluate(() => ({
+  up: window.__bench.up.length, save: window.__bench.save.length, model: window.__bench.model.length,
+  sent: window.__bench.sent.length, acks: window.__bench.acks.length, arrived: window.__bench.arrived.length,
+}));
+
+// Waits until #model-view has had no new frame for `quiet` ms.
+async function rest(s, quiet = 400, timeout = 15000) {
+  const deadline = Date.now() + timeout;
+  let last = (await s.frameState('#model-view')).frames, since = Date.now();
+  while (Date.now() - since < quiet && Date.now() < deadline) {
+    await sleep(50);
+    const f = (await s.frameState('#model-view')).frames;
+    if (f !== last) { last = f; since = Date.now(); }
+  }
+}
+
+// One stroke, measured: returns {total, ack, frame, raf, version}.
+async function measuredStroke(s, sel, points, { steps = 1 } = {}) {
+  const before = await probes(s.page);
+  const v0 = await s.version();
+  await s.stroke(sel, points, { steps });
+  const target = v0 + 1;
+  await s.page.waitForFunction(([n, m, v]) => {
+    const b = window.__bench;
+    if (b.up.length <= n) return false;
+    const up = b.up[b.up.length - 1];
+    return b.model.slice(m).some((e) => e[2] >= v && e[0] >= up && e[3] > 0);
+  }, [before.up, before.model, target], { timeout: 30000, polling: 20 });
+  const r = await s.page.evaluate(([p, v]) => {
+    const b = window.__bench;
+    const up = b.up[b.up.length - 1];
+    const applied = b.save.slice(p.save).find((e) => e[1] >= v && e[0] >= up);
+    const frame = b.model.slice(p.model).find((e) => e[2] >= v && e[0] >= up);
+    const sent = b.sent.slice(p.sent).find((e) => e[0] >= up);
+    const ack = sent ? b.acks.slice(p.acks).find((e) => e[1] === sent[1]) : null;
+    const arrived = b.arrived.slice(p.arrived).find((e) => e[1] >= v && e[0] >= up);
+    const t = (e) => (e ? e[0] : null);
+    return { up, applied: t(applied), frame: frame[0], raf: frame[3], version: frame[2], sent: t(sent), ack: t(ack), arrived: t(arrived) };
+  }, [before, target]);
+  const d = (a, b) => (a === null || b === null ? NaN : b - a);
+  return {
+    total: r.frame - r.up, raf: r.raf - r.up, version: r.version,
+    ack: d(r.up, r.applied), frame: d(r.applied, r.frame),
+    toSend: d(r.up, r.sent), roundTrip: d(r.sent, r.ack), ackHandling: d(r.ack, r.applied),
+    ackToArrival: d(r.ack, r.arrived), arrivalToDrawn: d(r.arrived, r.frame),
+  };
+}
+
+function stats(samples, key) {
+  const v = samples.map((x) => x[key]).filter((x) => Number.isFinite(x));
+  return { n: v.length, p50: percentile(v, 50), p95: percentile(v, 95), max: v.length ? Math.max(...v) : NaN };
+}
+
+// ---- the cells ---------------------------------------------------------------------------------
+
+async function setSize(s, w, h) {
+  const views = s.sentOfType('view').length;
+  await s.page.locator('#view-size').selectOption(`${w}x${h}`);
+  await s.page.waitForFunction(([w, h]) => {
+    const c = document.querySelector('#model-view');
+    return c.width === w && c.height === h;
+  }, [w, h], { timeout: 30000 });
+  const sent = s.sentOfType('view').slice(views).at(-1);
+  assert(sent && sent.width === w && sent.height === h, `the studio asked for ${sent?.width}x${sent?.height} frames, not ${w}x${h}`);
+  await rest(s, 600);
+  return sent;
+}
+
+async function strokeCell(s, kind, count, log) {
+  const samples = [];
+  if (kind === 'brush') {
+    await s.pickTool('#colour-tools', 'brush');
+  } else {
+    await s.pickTool('#shape-tools', 'sketch');
+  }
+  const E = await s.page.evaluate(() => window.glintStudio?.planeExtent ?? 1);
+  for (let k = 0; k < count + 2; k++) {
+    await rest(s);
+    let pts, sel;
+    if (kind === 'brush') {
+      // A short horizontal stroke, its row moving each time (layer space; b = 1 at the top).
+      const b = 0.15 + 0.7 * ((k * 0.37) % 1), a0 = 0.1 + 0.5 * ((k * 0.61) % 1);
+      pts = [];
+      for (let j = 0; j <= 10; j++) pts.push([a0 + 0.025 * j, 1 - b]);
+      sel = '#colour-canvas';
+    } else {
+      // A closed lopsided trefoil, alternately 100% and 85% of its size (a new curve each time).
+      const scale = k % 2 ? 0.85 : 1;
+      pts = [];
+      for (let j = 0; j <= 48; j++) {
+        const t = (2 * Math.PI * j) / 48;
+        const r = scale * (0.27 + 0.06 * Math.cos(3 * t) + 0.04 * Math.sin(t));
+        pts.push([(r * Math.cos(t) / E + 1) / 2, (1 - r * Math.sin(t) / E) / 2]);
+      }
+      sel = '#shape-canvas';
+    }
+    const m = await measuredStroke(s, sel, pts);
+    if (k >= 2) samples.push(m);  // two warm-up strokes per cell
+  }
+  const t = stats(samples, 'total');
+  log(`  ${kind}: ${t.n} strokes, p50 ${fmt(t.p50)} ms, p95 ${fmt(t.p95)} ms, max ${fmt(t.max)} ms`);
+  return samples;
+}
+
+async function dragCell(s, seconds, log) {
+  await rest(s, 600);
+  const box = await s.box('#light-widget');
+  const at = ([x, y]) => [box.x + ((x * 0.9 + 1) / 2) * box.width, box.y + ((1 - y * 0.9) / 2) * box.height];
+  // Sweep 140 degrees of azimuth and back every 2.5 s at 45 degrees elevation, as the server
+  // benchmark does; start away from the keys.
+  const path = (t) => {
+    const az = ((-160 + 140 * (0.5 - 0.5 * Math.cos((2 * Math.PI * t) / 2.5))) * Math.PI) / 180;
+    const rad = Math.cos(Math.PI / 4);
+    return [rad * Math.cos(az), rad * Math.sin(az)];
+  };
+  const views0 = s.sentOfType('view').length;
+  const mark = await s.page.evaluate(() => ({ model: window.__bench.model.length, moves: window.__bench.moves }));
+  const [x0, y0] = at(path(0));
+  await s.page.mouse.move(x0, y0);
+  await s.page.mouse.down();
+  const tStart = await s.page.evaluate(() => performance.now());
+  const wall0 = Date.now();
+  while (Date.now() - wall0 < seconds * 1000) {
+    const tick = Date.now();
+    const [x, y] = at(path((tick - wall0) / 1000));
+    await s.page.mouse.move(x, y);
+    const spent = Date.now() - tick;
+    if (spent < 16) await sleep(16 - spent);
+  }
+  const tEnd = await s.page.evaluate(() => performance.now());
+  await s.page.mouse.up();
+  const r = await s.page.evaluate(([m, mv, a, b]) => {
+    const frames = window.__bench.model.slice(m).filter((e) => e[0] >= a && e[0] <= b).map((e) => e[0]);
+    return { frames, moves: window.__bench.moves - mv };
+  }, [mark.model, mark.moves, tStart, tEnd]);
+  const dur = (tEnd - tStart) / 1000;
+  const views = s.sentOfType('view').length - views0;
+  const gaps = r.frames.slice(1).map((t, i) => t - r.frames[i]);
+  const perSecond = [];
+  for (let k = 0; k + 1 <= Math.floor(dur); k++) perSecond.push(r.frames.filter((t) => t >= tStart + 1000 * k && t < tStart + 1000 * (k + 1)).length);
+  const cell = {
+    seconds: dur, frames: r.frames.length, fps: r.frames.length / dur, worst: perSecond.length ? Math.min(...perSecond) : NaN,
+    views, moves: r.moves, gapP50: percentile(gaps, 50), gapP95: percentile(gaps, 95), gapMax: gaps.length ? Math.max(...gaps) : NaN,
+  };
+  log(`  light drag: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${views} view messages, ${r.moves} pointer moves)`);
+  return cell;
+}
+
+// ---- the report --------------------------------------------------------------------------------
+
+function commandLine(source) {
+  const rel = (a) => {
+    const full = path.resolve(a);
+    if (full === source) return '.';
+    return fs.existsSync(full) && full.startsWith(source + path.sep) ? path.relative(source, full) : a;
+  };
+  return ['node', ...process.argv.slice(1).map(rel)].join(' ');
+}
+
+function report(info, cells) {
+  const L = [];
+  L.push('## Browser: stroke to frame, frames while the light is dragged');
+  L.push('');
+  L.push(`Written by \`bench/browser_bench.mjs\`, run as \`${info.command}\` from the repository root on ${info.date}: ` +
+    `${info.cpu}, ${info.cores} cores, ${info.os}; Chromium ${info.chromium} (Debian's, headless, driven by playwright-core ${info.playwright}` +
+    `, software compositing: \`--disable-gpu\`); server GL: ${info.renderer}. ` +
+    `The script starts its own \`glint serve\` (a copy of the binary, free loopback ports, a fresh data folder) and one page of the studio ` +
+    `(viewport ${VIEWPORT.width}x${VIEWPORT.height}) on a fresh copy of the \`${EXAMPLE}\` example, and sets the studio's frame size with its ` +
+    `\`#view-size\` control (the page asks the server for frames of that size; the canvas is scaled to fit its box on screen). ` +
+    `The studio watches both the 3D view and the plane view, so every op and every light move costs the server two renders. ` +
+    `Server, browser and the driving Node process share the ${info.cores} cores. Source tree at ${info.git}. ` +
+    `1-minute load average ${info.load0} at the start and ${info.load1} at the end; the run took ${fmt(info.seconds)} s.` +
+    (info.quick ? ' **Quick run (--quick): too few samples to judge the targets.**' : ''));
+  L.push('');
+  L.push('### Targets');
+  L.push('');
+  L.push('| target | measured | verdict |');
+  L.push('|---|---:|---|');
+  for (const c of cells) {
+    const key = `${c.w}x${c.h}`;
+    for (const kind of ['brush', 'sketch']) {
+      const t = stats(c[kind], 'total');
+      const ok = t.p95 < TARGET_MS[key];
+      L.push(`| stroke to frame p95 < ${TARGET_MS[key]} ms at ${c.w}x${c.h}, ${kind === 'brush' ? 'brush stroke (colour area)' : 'sketch (shape area)'} | ${fmt(t.p95)} ms | ${ok ? 'met' : 'NOT met'} |`);
+    }
+  }
+  L.push('');
+  L.push('### Stroke to frame');
+  L.push('');
+  L.push('Time from the pointerup that ends a stroke to the first drawing of `#model-view` with a frame of a document version at or above the ' +
+    'stroke\'s acknowledged one, measured in the page with `performance.now()` (a capturing pointerup listener; a MutationObserver on ' +
+    '`#model-view[data-version]`, which the studio sets right after drawing the decoded frame). *+rAF* is the same to the next ' +
+    'animation frame after that drawing (when the compositor can show it). *ack* is pointerup to `#save-status[data-version]` reaching the ' +
+    'version (the op sent, fitted or painted, committed, acknowledged and applied to the page\'s mirror); *ack to frame* is the rest ' +
+    '(render, encode, delivery, `createImageBitmap` decode, draw). Brush: an 11-point horizontal stroke of the default brush (radius 0.05) ' +
+    'in the colour area, a new row and column each time; sketch: a closed 49-point trefoil in the shape area, alternately at 100% and 85% ' +
+    'of its size (the server fits it). Before each stroke the page rests (no new frame for 400 ms). The first two strokes of each cell are ' +
+    'a warm-up and not counted. Percentiles interpolate between ranks.');
+  L.push('');
+  L.push('| size | stroke | strokes | p50 ms | p95 ms | max ms | +rAF p50 | +rAF p95 | ack p50 | ack p95 | ack to frame p50 | ack to frame p95 |');
+  L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
+  for (const c of cells) {
+    for (const kind of ['brush', 'sketch']) {
+      const t = stats(c[kind], 'total'), r = stats(c[kind], 'raf'), a = stats(c[kind], 'ack'), f = stats(c[kind], 'frame');
+      L.push(`| ${c.w}x${c.h} | ${kind} | ${t.n} | ${fmt(t.p50)} | ${fmt(t.p95)} | ${fmt(t.max)} | ${fmt(r.p50)} | ${fmt(r.p95)} | ${fmt(a.p50)} | ${fmt(a.p95)} | ${fmt(f.p50)} | ${fmt(f.p95)} |`);
+    }
+  }
+  L.push('');
+  L.push('Where the median goes, from the studio\'s own connection object (`window.glintStudio.conn`: its `send`, its `onText` before the ' +
+    'studio handles a message, its `frame` event): *pointerup to send* is the page\'s handling of the stroke\'s end until the op is handed to the WebSocket; ' +
+    '*send to ack* the round trip to the server (apply, commit, ack) until the page starts handling the ack; *ack to frame in* the server\'s render, encode and delivery ' +
+    'until the binary frame of that version arrives in the page; *ack handled* the page\'s handling of the ack (its mirror, the redraw ' +
+    'of the areas) until `#save-status` shows the version; *frame in to drawn* the page\'s decode (`createImageBitmap`) and drawing.');
+  L.push('');
+  L.push('| size | stroke | pointerup to send p50 | send to ack p50 | send to ack p95 | ack handled p50 | ack to frame in p50 | ack to frame in p95 | frame in to drawn p50 | frame in to drawn p95 |');
+  L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|');
+  for (const c of cells) {
+    for (const kind of ['brush', 'sketch']) {
+      const g = (k) => stats(c[kind], k);
+      L.push(`| ${c.w}x${c.h} | ${kind} | ${fmt(g('toSend').p50)} | ${fmt(g('roundTrip').p50)} | ${fmt(g('roundTrip').p95)} | ${fmt(g('ackHandling').p50)} | ${fmt(g('ackToArrival').p50)} | ${fmt(g('ackToArrival').p95)} | ${fmt(g('arrivalToDrawn').p50)} | ${fmt(g('arrivalToDrawn').p95)} |`);
+    }
+  }
+  L.push('');
+  L.push('### Frames while the light is dragged');
+  L.push('');
+  L.push('The mouse held down on `#light-widget` and moved (one `mouse.move` about every 16 ms) along a sweep of 140 degrees of azimuth and ' +
+    'back every 2.5 s at 45 degrees from the pole; the studio sends a `view` with the new light (at most one per animation frame) and the ' +
+    'server renders the 3D view and the plane view. *frames/s* counts `#model-view` drawings with a new frame inside the drag, ' +
+    '*worst second* those of its slowest whole second; *gap* is the time between consecutive frames drawn.');
+  L.push('');
+  L.push('| size | seconds | pointer moves | view messages | frames | frames/s | worst second | gap p50 ms | gap p95 ms | gap max ms |');
+  L.push('|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
+  for (const c of cells) {
+    const d = c.drag;
+    L.push(`| ${c.w}x${c.h} | ${fmt(d.seconds)} | ${d.moves} | ${d.views} | ${d.frames} | ${fmt(d.fps)} | ${d.worst} | ${fmt(d.gapP50)} | ${fmt(d.gapP95)} | ${fmt(d.gapMax)} |`);
+  }
+  L.push('');
+  L.push('### What this means');
+  L.push('');
+  for (const c of cells) {
+    const key = `${c.w}x${c.h}`;
+    const b = stats(c.brush, 'total'), sk = stats(c.sketch, 'total');
+    const ba = stats(c.brush, 'ack'), sa = stats(c.sketch, 'ack');
+    L.push(`- **${key}**: a brush stroke shows in the 3D view ${fmt(b.p50)} ms after the pointer is lifted at the median (p95 ${fmt(b.p95)} ms; ` +
+      `${fmt(ba.p50)} ms of it until the ack), a sketch ${fmt(sk.p50)} ms (p95 ${fmt(sk.p95)} ms; ${fmt(sa.p50)} ms until the ack, the fit ` +
+      `included); the target of ${TARGET_MS[key]} ms at p95 is ${b.p95 < TARGET_MS[key] && sk.p95 < TARGET_MS[key] ? 'met for both' :
+      b.p95 < TARGET_MS[key] ? 'met for brush strokes only' : sk.p95 < TARGET_MS[key] ? 'met for sketches only' : 'NOT met'}. ` +
+      `Dragging the light gives ${fmt(c.drag.fps)} frames/s.`);
+  }
+  for (const c of cells) {
+    const g = (kind, k) => fmt(stats(c[kind], k).p50);
+    L.push(`- **Where the ${c.w}x${c.h} median goes** (brush / sketch): pointerup to send ${g('brush', 'toSend')} / ${g('sketch', 'toSend')} ms, ` +
+      `send to ack ${g('brush', 'roundTrip')} / ${g('sketch', 'roundTrip')} ms, ack to frame in ${g('brush', 'ackToArrival')} / ${g('sketch', 'ackToArrival')} ms ` +
+      `(the server's render and encode), frame in to drawn ${g('brush', 'arrivalToDrawn')} / ${g('sketch', 'arrivalToDrawn')} ms (decoding and drawing in the page).`);
+  }
+  L.push('- Compare the server benchmark above (op to frame as a WebSocket client sees it, no browser): its *ack* is the server\'s apply ' +
+    'and commit alone; *send to ack* here adds the way through Chromium (renderer, network process) and the page\'s event loop, ' +
+    'on the same 2 cores on which the server starts rendering as soon as the op is applied. The page\'s own decode and draw of a ' +
+    'frame grows with its size and is part of every number above.');
+  return L.join('\n') + '\n';
+}
+
+function writeSection(file, body) {
+  const begin = `<!-- BEGIN ${SECTION} -->`, end = `<!-- END ${SECTION} -->`;
+  let doc = '';
+  try { doc = fs.readFileSync(file, 'utf8'); } catch (e) { if (e.code !== 'ENOENT') throw e; }
+  if (!doc.trim()) doc = PERFORMANCE_HEAD;
+  const section = `${begin}\n${body.replace(/\n+$/, '')}\n${end}`;
+  const b = doc.indexOf(begin);
+  const e = b >= 0 ? doc.indexOf(end, b) : -1;
+  if (b >= 0 && e >= 0) doc = doc.slice(0, b) + section + doc.slice(e + end.length);
+  else doc = doc.replace(/\n+$/, '') + '\n\n' + section + '\n';
+  fs.mkdirSync(path.dirname(path.resolve(file)), { recursive: true });
+  const tmp = `${file}.tmp`;
+  fs.writeFileSync(tmp, doc);
+  fs.renameSync(tmp, file);
+}
+
+// ---- main --------------------------------------------------------------------------------------
+
+async function main() {
+  const args = parseArgs();
+  if (args.rest.length) {
+    console.error(`unknown arguments: ${args.rest.join(' ')}`);
+    return 2;
+  }
+  const started = Date.now();
+  const source = args.source;
+  const count = args.quick ? 5 : 30;
+  const dragSeconds = args.quick ? 2 : 5;
+  const log = (x) => console.log(x);
+  const server = new GlintServer({ glint: args.glint, source });
+  const load = () => os.loadavg()[0].toFixed(2);
+  const info = {
+    ...(() => { const c = cpuSummary(); return { cpu: c.model, cores: c.cores }; })(),
+    os: (() => { try { return fs.readFileSync('/etc/os-release', 'utf8').match(/^PRETTY_NAME="?([^"\n]+)/m)[1]; } catch { return os.type(); } })(),
+    git: gitSummary(source), date: new Date().toISOString().slice(0, 10), command: commandLine(source),
+    load0: load(), quick: args.quick,
+    playwright: JSON.parse(fs.readFileSync(path.join(source, 'tests', 'web', 'node_modules', 'playwright-core', 'package.json'), 'utf8')).version,
+  };
+  let browser;
+  const cells = [];
+  try {
+    await server.start();
+    info.renderer = (server.log().match(/^glint serve: renderer (.+)$/m) || [])[1] ?? 'unknown';
+    browser = await launchBrowser();
+    info.chromium = browser.version();
+    log(`glint serve ${server.base}; Chromium ${info.chromium}; ${count} strokes of each kind per size`);
+    const d = await server.newDoc(EXAMPLE, 'browser bench');
+    const s = await Studio.open(null, browser, server, { doc: d.id, token: d.edit_token, label: 'bench', viewport: VIEWPORT, name: 'bench' });
+    await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+    await installProbes(s.page);
+    for (const [w, h] of SIZES) {
+      log(`${w}x${h}:`);
+      await setSize(s, w, h);
+      const cell = { w, h };
+      cell.brush = await strokeCell(s, 'brush', count, log);
+      cell.sketch = await strokeCell(s, 'sketch', count, log);
+      cell.drag = await dragCell(s, dragSeconds, log);
+      cells.push(cell);
+    }
+    if (s.pageErrors.length) throw new Error(`errors in the page: ${s.pageErrors.join('; ')}`);
+    await s.close();
+  } finally {
+    if (browser) await browser.close().catch(() => {});
+    await server.stop();
+    if (!args.keep) fs.rmSync(server.work, { recursive: true, force: true });
+  }
+  info.load1 = load();
+  info.seconds = (Date.now() - started) / 1000;
+  const body = report(info, cells);
+  console.log('\n' + body);
+  if (args.markdown) {
+    writeSection(args.markdown, body);
+    console.log(`wrote the ${SECTION} section of ${args.markdown}`);
+  }
+  return 0;
+}
+
+main().then((rc) => { process.exitCode = rc; }, (e) => { console.error(e.stack || e); process.exitCode = 1; });

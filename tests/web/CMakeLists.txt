@@ -1,0 +1,19 @@
+# Browser tests of the studio (web/): a real `glint serve` on free loopback ports, Debian's
+# Chromium driven by playwright-core (tests/web/node_modules, from package-lock.json; see
+# web/README.md). Screenshots of every step go to the artifacts folder.
+find_program(GLINT_NODE node REQUIRED)
+# Chromium and playwright-core are not checked here: scripts/test.sh installs them, and a test
+# that cannot find them fails and says so, rather than vanishing from the suite.
+
+# Single-user studio: sketch, re-sketch an arc, brush and gradient, light widget, accessibility.
+add_test(NAME web_studio_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/studio.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+# Several people: two editors, undo of one's own op, the view-only link, reconnecting.
+add_test(NAME web_collab_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/collab.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+set_tests_properties(web_studio_test web_collab_test PROPERTIES
+                     LABELS web RUN_SERIAL TRUE TIMEOUT 300)

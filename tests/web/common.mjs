@@ -1,0 +1,111 @@
+// What the studio tests share: where things are on the studio's canvases (web/README.md and the
+// studio's own mapping, read from window.glintStudio where the contract does not fix it), strokes
+// in plane and layer coordinates, and the REST comparisons.
+import { assert, sleep } from './harness.mjs';
+
+export const VIEWPORT = { width: 1400, height: 1250 };  // every area on screen, no scrolling
+
+// The sketching plane's half side shown by the shape area and the plane view (the studio picks it
+// from the curves: window.glintStudio.planeExtent). Falls back to 1 (the protocol's default).
+export async function planeExtent(studio) {
+  return studio.page.evaluate(() => window.glintStudio?.planeExtent ?? 1);
+}
+
+// Plane point (x right, y up, origin in the middle) -> fraction of a square plane canvas.
+export const planeToFrac = (E) => ([x, y]) => [(x / E + 1) / 2, (1 - y / E) / 2];
+
+// Layer point (a across, b up; web/js/colour_area.js draws b = 1 at the top) -> fraction.
+export const layerToFrac = ([a, b]) => [a, 1 - b];
+
+// A polar stroke r(theta) from theta0 to theta1 (radians), n points, in plane coordinates.
+export function polarStroke(r, theta0, theta1, n) {
+  const out = [];
+  for (let k = 0; k < n; k++) {
+    const t = theta0 + ((theta1 - theta0) * k) / (n - 1);
+    out.push([r(t) * Math.cos(t), r(t) * Math.sin(t)]);
+  }
+  return out;
+}
+
+export function wrap(theta) {
+  const t = theta % (2 * Math.PI);
+  return t < 0 ? t + 2 * Math.PI : t;
+}
+
+// Whether angle a lies on the counter-clockwise arc from begin to end.
+export function inArc(a, { begin, end }) {
+  const span = wrap(end - begin);
+  return wrap(a - begin) <= span;
+}
+
+export function angularDistance(a, b) {
+  const d = wrap(a - b);
+  return Math.min(d, 2 * Math.PI - d);
+}
+
+// The periodic polar Hermite of core/polar_curve.h (as web/js/curve.js draws it).
+export function curveRadius(angles, points, theta) {
+  const n = angles.length;
+  const a = wrap(theta);
+  let i = n - 1;
+  for (let k = 0; k < n; ++k) if (angles[k] > a) { i = k - 1; break; }
+  if (i < 0) i = n - 1;
+  const start = angles[i];
+  const end = i + 1 < n ? angles[i + 1] : angles[0] + 2 * Math.PI;
+  const h = end - start;
+  let local = a - start;
+  if (local < 0) local += 2 * Math.PI;
+  const t = Math.min(Math.max(local / h, 0), 1);
+  const p0 = points[i], p1 = points[(i + 1) % n];
+  const t2 = t * t, t3 = t2 * t;
+  const d = (2 * t3 - 3 * t2 + 1) * p0.radius + (t3 - 2 * t2 + t) * h * (p0.tangentRight ?? 0) +
+    (-2 * t3 + 3 * t2) * p1.radius + (t3 - t2) * h * (p1.tangentLeft ?? 0);
+  return Math.max(d, 1e-3);
+}
+
+// Picks a tool and checks the studio shows it as chosen (aria-pressed).
+export async function chooseTool(studio, area, tool) {
+  const loc = await studio.pickTool(area, tool);
+  const pressed = await loc.getAttribute('aria-pressed');
+  assert(pressed === 'true' || pressed === null,
+    `${area} [data-tool=${tool}] clicked but aria-pressed is ${pressed}`);
+}
+
+// Waits for the WebSocket `ack` of the next op the page sends after `from` sent messages; returns
+// {op, ack} (or throws with what the page sent and received).
+export async function nextAck(studio, fromSent, { timeout = 30000, kind = null } = {}) {
+  const deadline = Date.now() + timeout;
+  for (;;) {
+    const ops = studio.sent.slice(fromSent).map((e) => e.msg).filter((m) => m.type === 'op' && (!kind || m.op?.kind === kind));
+    if (ops.length) {
+      const op = ops[0];
+      const ans = studio.received.map((e) => e.msg).find((m) => (m.type === 'ack' || m.type === 'reject') && m.seq === op.seq);
+      if (ans) {
+        assert(ans.type === 'ack', `the server rejected the page's ${op.op.kind}: ${JSON.stringify(ans)}`);
+        return { op: op.op, seq: op.seq, ack: ans };
+      }
+    }
+    if (Date.now() > deadline) {
+      throw new Error(`no ack for an op${kind ? ` (${kind})` : ''} within ${timeout} ms; page sent ` +
+        JSON.stringify(studio.sent.slice(fromSent).map((e) => e.msg.type === 'op' ? `op:${e.msg.op?.kind}` : e.msg.type)));
+    }
+    await sleep(50);
+  }
+}
+
+export function radii(doc, config = 0) {
+  return doc.document.highlight.configs[config].points.map((p) => p.radius);
+}
+
+export function sameJSON(a, b) {
+  return JSON.stringify(a) === JSON.stringify(b);
+}
+
+// The layer's data string (or fill) as the REST document holds it: compared as a whole.
+export function layerOf(doc, config, layer) {
+  return JSON.stringify(doc.document.highlight.configs[config][layer]);
+}
+
+// The closed sketch the shape tests draw: a lopsided trefoil (not symmetric under a flip of
+// either axis, so a flipped mapping shows in the fitted radii).
+export const SKETCH_R = (t) => 0.27 + 0.06 * Math.cos(3 * t) + 0.04 * Math.sin(t);

@@ -1,0 +1,439 @@
+// The studio in one browser, against a real `glint serve` on free loopback ports (web/README.md,
+// docs/protocol.md "The server"): sketch a closed curve, re-sketch one arc, a brush stroke and a
+// gradient, dragging the light, and basic accessibility. Screenshots of every step go to
+// ARTIFACTS/studio/TEST/.
+//
+//   node tests/web/studio.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
+//                                  [--only REGEX] [--keep]
+import fs from 'node:fs';
+import path from 'node:path';
+
+import {
+  Runner, Studio, assert, controlsWithNames, describeDiff, environment, gridDiff, parseArgs,
+  regionDiff, sleep, tabSequence,
+} from './harness.mjs';
+import {
+  SKETCH_R, VIEWPORT, angularDistance, chooseTool, curveRadius, inArc, layerOf, layerToFrac,
+  nextAck, planeExtent, planeToFrac, polarStroke, radii,
+} from './common.mjs';
+
+const args = parseArgs();
+const runner = new Runner('studio', args);
+let env;
+
+runner.beforeAll = async () => {
+  env = await environment(args);
+  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
+  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
+};
+runner.afterAll = async () => env?.close();
+
+async function openEditor(t, example, label = 'editor') {
+  const d = await env.server.newDoc(example, `${t.name} (${label})`);
+  const s = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.edit_token, label, viewport: VIEWPORT, name: label });
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  return { d, s };
+}
+
+// ---- shape -------------------------------------------------------------------------------------
+
+runner.test('sketch a closed shape: curve, version and 3D view change', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  const v0 = await s.version();
+  const m0 = await s.settle('#model-view', v0);
+  const model0 = await s.grid('#model-view');
+  const shape0 = await s.grid('#shape-canvas');
+  const rest0 = await env.server.doc(d.id, d.view_token);
+  t.log(`opened ${d.id} at version ${v0}; model view ${model0.w}x${model0.h} (${model0.how}), ${m0.frames} frames`);
+  await s.shot('opened');
+
+  await chooseTool(s, '#shape-tools', 'sketch');
+  const E = await planeExtent(s);
+  const stroke = polarStroke(SKETCH_R, 0, 2 * Math.PI, 72).map(planeToFrac(E));
+  stroke.push(stroke[0]);
+  const from = s.sent.length;
+  await s.stroke('#shape-canvas', stroke, { steps: 2 });
+  await s.shot('sketched');
+  const { op, ack } = await nextAck(s, from, { kind: 'sketch-fit' });
+  t.log(`sent sketch-fit with ${op.points.length} points (arc ${JSON.stringify(op.arc ?? null)}), ack version ${ack.version}`);
+  assert(op.arc === undefined, `a whole-curve sketch carried an arc: ${JSON.stringify(op.arc)}`);
+
+  const v1 = await s.waitVersion(v0 + 1);
+  assert(v1 === ack.version, `#save-status[data-version] is ${v1}, the ack said ${ack.version}`);
+  const m1 = await s.settle('#model-view', v1);
+  const model1 = await s.grid('#model-view');
+  const shape1 = await s.grid('#shape-canvas');
+  await s.shot('fitted');
+  const dm = gridDiff(model0, model1);
+  const ds = gridDiff(shape0, shape1);
+  t.log(`model view at version ${m1.version}: ${describeDiff(dm)}`);
+  t.log(`shape canvas: ${describeDiff(ds)}`);
+  assert(m1.version >= v1, `#model-view[data-version] ${m1.version} < ${v1}`);
+  assert(dm.changed > 0 && dm.max > 15, `the 3D view did not change after the sketch: ${describeDiff(dm)}`);
+  assert(ds.changed > 0, `the shape canvas did not change after the sketch: ${describeDiff(ds)}`);
+
+  // The fitted curve follows the stroke (in plane coordinates, y up): a flipped or scaled mapping
+  // of the canvas would show here.
+  const rest1 = await env.server.doc(d.id, d.view_token);
+  assert(rest1.version === v1, `REST version ${rest1.version}, page ${v1}`);
+  const h = rest1.document.highlight;
+  let worst = 0;
+  for (let k = 0; k < 36; k++) {
+    const th = (2 * Math.PI * k) / 36;
+    worst = Math.max(worst, Math.abs(curveRadius(h.angles, h.configs[0].points, th) - SKETCH_R(th)));
+  }
+  t.log(`fitted radius vs the drawn r(theta): largest difference ${worst.toFixed(4)} (plane units); before all ${radii(rest0)[0]}`);
+  assert(worst < 0.03, `the fitted curve is ${worst.toFixed(3)} off the drawn shape: the shape area's mapping to the plane is wrong`);
+  const mirror = await s.page.evaluate(() => window.glintStudio?.mirror?.doc?.highlight.configs[0].points.map((p) => p.radius));
+  if (mirror) assert(JSON.stringify(mirror) === JSON.stringify(radii(rest1)), 'the page\'s mirror of the curve differs from the REST document');
+});
+
+runner.test('select an arc, re-sketch it: only that arc changes', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  const before = await env.server.doc(d.id, d.view_token);
+  const r0 = radii(before);
+  const angles = before.document.highlight.angles;
+  const v0 = await s.version();
+  await s.settle('#model-view', v0);
+  const model0 = await s.grid('#model-view');
+  await s.shot('opened');
+  const E = await planeExtent(s);
+  const a0 = (30 * Math.PI) / 180, a1 = (120 * Math.PI) / 180;
+  const R = r0[0];
+
+  await chooseTool(s, '#shape-tools', 'select-arc');
+  const from = s.sent.length;
+  // First stroke: along the curve over the arc (selects it; no op).
+  await s.stroke('#shape-canvas', polarStroke(() => R, a0, a1, 30).map(planeToFrac(E)), { steps: 2 });
+  await sleep(300);
+  await s.shot('arc-selected');
+  assert(!s.sent.slice(from).some((e) => e.msg.type === 'op'), 'the selection stroke sent an op');
+  // Second stroke: the new shape of that arc, bulging out to R + 0.1 in the middle.
+  const bulge = (th) => R + 0.1 * Math.sin((Math.PI * (th - a0)) / (a1 - a0));
+  await s.stroke('#shape-canvas', polarStroke(bulge, a0, a1, 40).map(planeToFrac(E)), { steps: 2 });
+  const { op, ack } = await nextAck(s, from, { kind: 'sketch-fit' });
+  t.log(`sent sketch-fit arc ${JSON.stringify(op.arc)} closed ${op.closed}, ${op.points.length} points; ack version ${ack.version}`);
+  assert(op.arc, 'the re-sketch of an arc was sent without an arc');
+  assert(angularDistance(op.arc.begin, a0) < 0.1 && angularDistance(op.arc.end, a1) < 0.1,
+    `the arc sent (${op.arc.begin.toFixed(3)}..${op.arc.end.toFixed(3)}) is not the one selected (${a0.toFixed(3)}..${a1.toFixed(3)})`);
+  const v1 = await s.waitVersion(v0 + 1);
+  await s.settle('#model-view', v1);
+  const model1 = await s.grid('#model-view');
+  await s.shot('arc-replaced');
+
+  const after = await env.server.doc(d.id, d.view_token);
+  const r1 = radii(after);
+  assert(after.version === v0 + 1, `REST version ${after.version}, expected ${v0 + 1} (one op)`);
+  const moved = [], keptOutside = [], brokenOutside = [];
+  angles.forEach((a, i) => {
+    const inside = inArc(a, op.arc);
+    if (inside && r1[i] !== r0[i]) moved.push(i);
+    if (!inside) (r1[i] === r0[i] ? keptOutside : brokenOutside).push(i);
+  });
+  t.log(`control points: ${moved.length} inside moved, ${keptOutside.length} outside kept exactly, ${brokenOutside.length} outside changed`);
+  assert(brokenOutside.length === 0, `points outside the arc changed radius: ${brokenOutside.map((i) => `#${i} ${r0[i]} -> ${r1[i]}`).join(', ')}`);
+  assert(moved.length > 0, 'no control point inside the arc moved');
+  const mid = (a0 + a1) / 2;
+  const rMid = curveRadius(after.document.highlight.angles, after.document.highlight.configs[0].points, mid);
+  t.log(`radius at the arc's middle: ${rMid.toFixed(4)} (drawn ${bulge(mid).toFixed(4)}, before ${R})`);
+  assert(Math.abs(rMid - bulge(mid)) < 0.04, `the re-sketched arc does not follow the stroke: ${rMid.toFixed(3)} at its middle, drawn ${bulge(mid).toFixed(3)}`);
+  const dm = gridDiff(model0, model1);
+  t.log(`model view: ${describeDiff(dm)}`);
+  assert(dm.changed > 0, 'the 3D view did not change after the arc was re-sketched');
+});
+
+// ---- colour ------------------------------------------------------------------------------------
+
+// Where a layer point of a polar configuration falls on the plane view: angle = 2 pi a, radius
+// b * r(angle) (core/include/glint/core/layer.h).
+function polarLayerToPlane(doc, [a, b]) {
+  const h = doc.document.highlight;
+  const th = 2 * Math.PI * a;
+  const r = b * curveRadius(h.angles, h.configs[0].points, th);
+  return [r * Math.cos(th), r * Math.sin(th)];
+}
+
+function bboxOf(fracs, margin) {
+  const xs = fracs.map((p) => p[0]), ys = fracs.map((p) => p[1]);
+  return [Math.min(...xs) - margin, Math.min(...ys) - margin, Math.max(...xs) + margin, Math.max(...ys) + margin];
+}
+
+runner.test('brush stroke and gradient change the plane view there', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  const doc0 = await env.server.doc(d.id, d.view_token);
+  assert(doc0.document.highlight.configs[0].parameterisation === 'polar', 'the default example is not polar');
+  let v = await s.version();
+  await s.settle('#plane-view', v);
+  const plane0 = await s.grid('#plane-view');
+  const colour0 = await s.grid('#colour-canvas');
+  await s.shot('opened');
+  const E = await planeExtent(s);
+  const toPlaneFrac = planeToFrac(E);
+
+  // Brush: colour layer, the default colour (#ffcc66 over the white layer), a short stroke at
+  // angles 36..72 degrees, 60% of the way out.
+  await chooseTool(s, '#colour-tools', 'brush');
+  const layerPts = [];
+  for (let k = 0; k <= 10; k++) layerPts.push([0.1 + 0.01 * k, 0.6]);
+  let from = s.sent.length;
+  await s.stroke('#colour-canvas', layerPts.map(layerToFrac), { steps: 2 });
+  const brush = await nextAck(s, from, { kind: 'brush-stroke' });
+  t.log(`brush-stroke: ${brush.op.points.length} points, layer ${brush.op.layer}, space ${brush.op.space}, radius ${brush.op.radius}, first ${JSON.stringify(brush.op.points[0])}, version ${brush.ack.version}`);
+  assert(brush.op.layer === 'color' && (brush.op.space ?? 'layer') === 'layer', `unexpected brush op ${JSON.stringify({ layer: brush.op.layer, space: brush.op.space })}`);
+  const p0 = brush.op.points[0];
+  assert(Math.abs(p0[0] - 0.1) < 0.02 && Math.abs(p0[1] - 0.6) < 0.02, `the brush's first point ${JSON.stringify(p0)} is not where the mouse went down (layer 0.1, 0.6)`);
+  v = await s.waitVersion(brush.ack.version);
+  await s.settle('#plane-view', v);
+  const plane1 = await s.grid('#plane-view');
+  const colour1 = await s.grid('#colour-canvas');
+  await s.shot('brushed');
+  const dBrush = gridDiff(plane0, plane1);
+  const where = bboxOf(layerPts.map((p) => toPlaneFrac(polarLayerToPlane(doc0, p))), (brush.op.radius * 2 * Math.PI * 0.6 * 0.35) / (2 * E) + 0.06);
+  const rd = regionDiff(dBrush, where);
+  t.log(`plane view after the brush: ${describeDiff(dBrush)}`);
+  t.log(`expected region [${where.map((x) => x.toFixed(2)).join(',')}]: mean diff inside ${rd.inside.toFixed(2)} (max ${rd.inMax.toFixed(1)}), outside ${rd.outside.toFixed(2)} (max ${rd.outMax.toFixed(1)})`);
+  assert(dBrush.changed > 0, 'the plane view did not change after the brush stroke');
+  if (!(rd.inMax > 10 && rd.inside > 4 * rd.outside)) {
+    // Say how it is off: the same region mirrored top to bottom (plane y down) or left to right.
+    const flipY = regionDiff(dBrush, [where[0], 1 - where[3], where[2], 1 - where[1]]);
+    const flipX = regionDiff(dBrush, [1 - where[2], where[1], 1 - where[0], where[3]]);
+    const how = flipY.inside > 4 * flipY.outside ? 'it appeared mirrored top to bottom: the plane view shows plane y pointing down, the shape area and the plane-view brush (web/js/app.js toPlane) take y up'
+      : flipX.inside > 4 * flipX.outside ? 'it appeared mirrored left to right' : 'not at a mirrored place either';
+    t.check(false, `the plane view changed elsewhere than under the brush (expected region [${where.map((x) => x.toFixed(2)).join(',')}] ` +
+      `for layer points at angles 36..72 degrees, 0.6 of the radius; changed cells' bbox [${dBrush.bbox.map((x) => x.toFixed(2)).join(',')}]): ${how}`);
+  }
+  assert(dBrush.changedShare < 0.25, `the brush stroke changed ${(100 * dBrush.changedShare).toFixed(0)}% of the plane view`);
+  const dCol = gridDiff(colour0, colour1);
+  t.log(`colour canvas after the brush: ${describeDiff(dCol)}`);
+  assert(dCol.changed > 0, 'the colour area does not show the brush stroke');
+
+  // Gradient: intensity layer, linear, white at b = 0.2 to black at b = 0.9 (the outer part of
+  // the highlight darkens, the middle stays).
+  await s.page.locator('#colour-tools [data-layer=intensity]').click();
+  await chooseTool(s, '#colour-tools', 'gradient');
+  from = s.sent.length;
+  const g0 = [0.5, 0.2], g1 = [0.5, 0.9];
+  const gStroke = [];
+  for (let k = 0; k <= 10; k++) gStroke.push([0.5, 0.2 + 0.07 * k]);
+  await s.stroke('#colour-canvas', gStroke.map(layerToFrac), { steps: 2 });
+  const grad = await nextAck(s, from, { kind: 'gradient' });
+  t.log(`gradient: ${grad.op.gradient} on ${grad.op.layer}, start ${JSON.stringify(grad.op.start)} end ${JSON.stringify(grad.op.end)}, version ${grad.ack.version}`);
+  assert(Math.hypot(grad.op.start[0] - g0[0], grad.op.start[1] - g0[1]) < 0.02 &&
+    Math.hypot(grad.op.end[0] - g1[0], grad.op.end[1] - g1[1]) < 0.02,
+    `the gradient's start/end ${JSON.stringify([grad.op.start, grad.op.end])} are not the drag's ${JSON.stringify([g0, g1])}`);
+  v = await s.waitVersion(grad.ack.version);
+  await s.settle('#plane-view', v);
+  const plane2 = await s.grid('#plane-view');
+  await s.shot('gradient');
+  const dGrad = gridDiff(plane1, plane2);
+  t.log(`plane view after the gradient: ${describeDiff(dGrad)}`);
+  assert(dGrad.changed > 0, 'the plane view did not change after the gradient');
+  // Inner disc (b < 0.2: untouched by the ramp, white end) against the outer ring (b 0.6..0.95).
+  const doc2 = await env.server.doc(d.id, d.view_token);
+  const ring = (b0, b1) => {
+    let sum = 0, n = 0;
+    for (let k = 0; k < 48; k++) for (let j = 0; j <= 4; j++) {
+      const [fx, fy] = toPlaneFrac(polarLayerToPlane(doc2, [k / 48, b0 + ((b1 - b0) * j) / 4]));
+      const c = Math.min(dGrad.n - 1, Math.floor(fy * dGrad.n)) * dGrad.n + Math.min(dGrad.n - 1, Math.floor(fx * dGrad.n));
+      sum += dGrad.cells[c]; n++;
+    }
+    return sum / n;
+  };
+  const inner = ring(0.0, 0.15), outer = ring(0.65, 0.95);
+  t.log(`gradient change by radius: inner disc ${inner.toFixed(2)}, outer ring ${outer.toFixed(2)}`);
+  assert(outer > 2 * inner + 2, `the gradient did not change the plane view where it darkens the layer (outer ${outer.toFixed(2)} vs inner ${inner.toFixed(2)})`);
+  // The brush stroke's colour is still there (the gradient was on the other layer).
+  assert(layerOf(doc2, 0, 'color') !== layerOf(doc0, 0, 'color'), 'the colour layer lost the brush stroke');
+
+  // "Brushes paint here too": a stroke on the plane view itself (space plane) changes the plane
+  // view under the pointer. Upper right: plane angle 30..60 degrees, radius 0.2.
+  await s.page.locator('#colour-tools [data-layer=color]').click();
+  await chooseTool(s, '#colour-tools', 'brush');
+  const planePts = polarStroke(() => 0.2, Math.PI / 6, Math.PI / 3, 8);
+  from = s.sent.length;
+  await s.stroke('#plane-view', planePts.map(toPlaneFrac), { steps: 2 });
+  const onPlane = await nextAck(s, from, { kind: 'brush-stroke' });
+  const q0 = onPlane.op.points[0];
+  t.log(`brush on the plane view: space ${onPlane.op.space}, first point ${JSON.stringify(q0)} (drawn at ${JSON.stringify(planePts[0])}), version ${onPlane.ack.version}`);
+  assert(onPlane.op.space === 'plane', `a stroke on the plane view was sent in space ${onPlane.op.space}`);
+  assert(Math.hypot(q0[0] - planePts[0][0], q0[1] - planePts[0][1]) < 0.02, 'the plane-view brush points are not the plane coordinates under the pointer');
+  v = await s.waitVersion(onPlane.ack.version);
+  await s.settle('#plane-view', v);
+  const plane3 = await s.grid('#plane-view');
+  await s.shot('brush-on-plane-view');
+  const dPlane = gridDiff(plane2, plane3);
+  const under = bboxOf(planePts.map(toPlaneFrac), 0.08);
+  const ru = regionDiff(dPlane, under);
+  t.log(`plane view after the plane-view brush: ${describeDiff(dPlane)}; under the pointer [${under.map((x) => x.toFixed(2)).join(',')}] ${ru.inside.toFixed(2)}, elsewhere ${ru.outside.toFixed(2)}`);
+  assert(dPlane.changed > 0, 'a brush stroke on the plane view did not change it');
+  t.check(ru.inside > 4 * ru.outside, `a brush stroke on the plane view changed it elsewhere than under the pointer (under [${under.map((x) => x.toFixed(2)).join(',')}], ` +
+    `changed cells' bbox [${dPlane.bbox.map((x) => x.toFixed(2)).join(',')}]): the plane frames and the page's plane coordinates disagree (y flipped)`);
+});
+
+// ---- light -------------------------------------------------------------------------------------
+
+runner.test('drag the light over the hemisphere: blend weights and 3D view change', async (t) => {
+  const { d, s } = await openEditor(t, 'fig7-trefoil');
+  const v0 = await s.version();
+  await s.settle('#model-view', v0);
+  await s.page.waitForFunction(() => JSON.parse(document.querySelector('#blend-weights')?.dataset.weights || '[]').length > 0, null, { timeout: 10000 });
+  const w0 = JSON.parse(await s.attr('#blend-weights', 'data-weights'));
+  const model0 = await s.grid('#model-view');
+  const keys = (await env.server.doc(d.id, d.view_token)).document.highlight.configs.map((c) => c.key);
+  t.log(`${keys.length} keys ${JSON.stringify(keys)}; weights ${JSON.stringify(w0)}`);
+  assert(w0.length === keys.length, `#blend-weights holds ${w0.length} weights for ${keys.length} configurations`);
+  await s.shot('opened');
+
+  // Disk point -> widget fraction (web/js/light_widget.js: the unit disk is 0.9 of the half side).
+  const toFrac = ([x, y]) => [(x * 0.9 + 1) / 2, (1 - y * 0.9) / 2];
+  const path = [];
+  for (let k = 0; k <= 30; k++) { const u = -0.75 + (1.5 * k) / 30; path.push([u, -0.35 + 0.3 * Math.sin(Math.PI * k / 30)]); }
+  const nearKey = path.slice(0, 2).some((p) => keys.some((kk) => Math.hypot(kk[0] - p[0], kk[1] - p[1]) < 0.12));
+  assert(!nearKey, 'the drag would start on a key (test geometry)');
+  const views0 = s.sentOfType('view').length;
+  const frames0 = (await s.frameState('#model-view')).frames;
+  await s.stroke('#light-widget', path.map(toFrac), { steps: 3, pauseMs: 15 });
+  const views = s.sentOfType('view').slice(views0);
+  await s.page.waitForFunction((w) => document.querySelector('#blend-weights').dataset.weights !== w, JSON.stringify(w0), { timeout: 10000 });
+  const m1 = await s.settle('#model-view', v0);
+  const w1 = JSON.parse(await s.attr('#blend-weights', 'data-weights'));
+  const model1 = await s.grid('#model-view');
+  await s.shot('light-dragged');
+  const light = await s.page.evaluate(() => window.glintStudio?.light);
+  t.log(`${views.length} view messages during the drag, ${m1.frames - frames0} frames; last light ${JSON.stringify(views.at(-1)?.light)}; studio light ${JSON.stringify(light)}`);
+  t.log(`weights after: ${JSON.stringify(w1)}`);
+  assert(views.length >= 3, `only ${views.length} view messages while dragging the light`);
+  assert(w1.length === keys.length, `#blend-weights holds ${w1.length} weights`);
+  const sum = w1.reduce((a, b) => a + b, 0);
+  assert(Math.abs(sum - 1) < 1e-3, `the blend weights sum to ${sum}`);
+  assert(w1.some((w, k) => Math.abs(w - w0[k]) > 0.01), 'the blend weights did not change');
+  const dm = gridDiff(model0, model1);
+  t.log(`model view: ${describeDiff(dm)}`);
+  assert(dm.changed > 0 && dm.max > 15, `the 3D view did not change with the light: ${describeDiff(dm)}`);
+  if (light) {
+    const end = path.at(-1);
+    assert(Math.hypot(light[0] - end[0], light[1] - end[1]) < 0.05, `the light ${JSON.stringify(light)} is not where the drag ended ${JSON.stringify(end)}`);
+  }
+  // The weights shown are the server's for that light (a `weights` request of our own).
+  const ans = await s.page.evaluate(async (l) => {
+    const cfg = await (await fetch('/api/config')).json();
+    const url = new URL(cfg.ws_url, location.href);
+    const q = new URLSearchParams(location.search);
+    const token = new URLSearchParams(location.hash.slice(1)).get('token');
+    return new Promise((resolve) => {
+      const ws = new WebSocket(url);
+      const timer = setTimeout(() => resolve({ error: 'timeout' }), 10000);
+      ws.onopen = () => ws.send(JSON.stringify({ type: 'hello', protocol: 1, doc: q.get('doc'), token, name: 'probe' }));
+      ws.onmessage = (e) => {
+        if (typeof e.data !== 'string') return;
+        const m = JSON.parse(e.data);
+        if (m.type === 'welcome') ws.send(JSON.stringify({ type: 'weights', seq: 7, light: l }));
+        if (m.type === 'weights' || m.type === 'error') { clearTimeout(timer); ws.close(); resolve(m); }
+      };
+    });
+  }, light);
+  t.log(`server weights at the studio's light: ${JSON.stringify(ans.weights ?? ans)}`);
+  if (ans.weights) assert(ans.weights.every((w, k) => Math.abs(w - w1[k]) < 1e-6), `#blend-weights ${JSON.stringify(w1)} differ from the server's ${JSON.stringify(ans.weights)} at the same light`);
+});
+
+// ---- accessibility -----------------------------------------------------------------------------
+
+runner.test('accessibility: names of the tool controls, Tab reaches every tool', async (t) => {
+  const { s } = await openEditor(t, 'default');
+  await s.shot('opened');
+  const roots = ['#shape-tools', '#colour-tools', '#topbar', '#side-panel', '#model-panel'];
+  const controls = await controlsWithNames(s.page, roots);
+  t.writeJSON('controls.json', controls);
+  for (const r of roots) assert(!controls.some((c) => c.root === r && c.missing), `${r} is missing from the page`);
+  const unnamed = controls.filter((c) => c.visible && !c.name);
+  t.log(`${controls.length} controls in ${roots.join(' ')}; ${controls.filter((c) => c.visible).length} visible; unnamed: ${unnamed.length}`);
+  const titleOnly = controls.filter((c) => c.visible && c.via === 'title');
+  if (titleOnly.length) t.log(`named by title only: ${titleOnly.map((c) => c.id || c.tool || c.html).join(', ')}`);
+  assert(unnamed.length === 0, `controls without an accessible name:\n  ${unnamed.map((c) => c.html).join('\n  ')}`);
+
+  const tools = controls.filter((c) => (c.root === '#shape-tools' || c.root === '#colour-tools') && c.visible && !c.disabled && c.tag === 'button');
+  const seq = await tabSequence(s.page, 160);
+  t.writeJSON('tab-order.json', seq);
+  const reached = new Set(seq.filter(Boolean).map((e) => `${e.id}|${e.tool}`));
+  const missed = tools.filter((c) => !reached.has(`${c.id}|${c.tool}`) && c.tool);
+  t.log(`Tab visited ${new Set(seq.filter(Boolean).map((e) => e.key)).size} distinct elements; tool buttons in the tool areas: ${tools.filter((c) => c.tool).length}, missed ${missed.length}`);
+  assert(missed.length === 0, `tool buttons Tab never reaches: ${missed.map((c) => c.tool).join(', ')}`);
+  // Focus moves through the tools in order (shape tools before colour tools, as on the page).
+  const order = seq.filter((e) => e && e.tool && e.area).map((e) => `${e.area}:${e.tool}`);
+  t.log(`tool focus order: ${[...new Set(order)].join(' ')}`);
+  const firstColour = order.findIndex((x) => x.startsWith('#colour-tools'));
+  const lastShape = order.findIndex((x) => x.startsWith('#shape-tools'));
+  assert(lastShape >= 0 && firstColour > lastShape, 'Tab does not reach the shape tools before the colour tools');
+  // A tool button works from the keyboard: focus it, press Enter.
+  await s.page.locator('#shape-tools [data-tool=select-arc]').focus();
+  await s.page.keyboard.press('Enter');
+  const pressed = await s.attr('#shape-tools [data-tool=select-arc]', 'aria-pressed');
+  assert(pressed === 'true', `Enter on the focused select-arc tool left aria-pressed ${pressed}`);
+  await s.shot('keyboard-tool');
+  // Names that say which control is which: the same name on several controls of one area is
+  // ambiguous to a screen reader (reported, not failed).
+  const byName = new Map();
+  for (const c of controls.filter((c) => c.visible)) {
+    const k = `${c.root}|${c.name.toLowerCase()}`;
+    byName.set(k, [...(byName.get(k) ?? []), c.id || c.tool || c.html.slice(0, 40)]);
+  }
+  const dup = [...byName].filter(([, v]) => v.length > 1).map(([k, v]) => `${k.split('|')[1]} (${k.split('|')[0]}: ${v.join(', ')})`);
+  if (dup.length) t.log(`controls sharing one accessible name: ${dup.join('; ')}`);
+  // The light widget works from the keyboard (arrow keys move the light).
+  const light0 = await s.page.evaluate(() => window.glintStudio?.light);
+  const views0 = s.sentOfType('view').length;
+  await s.page.locator('#light-widget').focus();
+  await s.page.keyboard.press('ArrowLeft');
+  await s.page.keyboard.press('ArrowLeft');
+  await sleep(300);
+  const light1 = await s.page.evaluate(() => window.glintStudio?.light);
+  t.log(`light before ${JSON.stringify(light0)}, after two ArrowLeft on #light-widget ${JSON.stringify(light1)}; view messages ${s.sentOfType('view').length - views0}`);
+  assert(s.sentOfType('view').length > views0, 'arrow keys on the focused light widget do not move the light');
+});
+
+// ---- the DOM contract --------------------------------------------------------------------------
+
+runner.test('DOM contract of web/README.md; the owner link lists the documents', async (t) => {
+  const readme = fs.readFileSync(path.join(args.source, 'web', 'README.md'), 'utf8');
+  const table = readme.split('## Layout')[1].split('State the tests read')[0];
+  const ids = [...new Set([...table.matchAll(/`#([a-z][a-z0-9-]*)`/g)].map((m) => m[1]))];
+  const { d, s } = await openEditor(t, 'default');
+  const missing = await s.page.evaluate((ids) => ids.filter((id) => !document.getElementById(id)), ids);
+  t.log(`${ids.length} ids in web/README.md's layout table; missing from the page: ${JSON.stringify(missing)}`);
+  assert(missing.length === 0, `ids of web/README.md missing from the studio: ${missing.join(', ')}`);
+  const state = await s.page.evaluate(() => ({
+    connection: document.querySelector('#connection').dataset.state,
+    version: document.querySelector('#save-status').dataset.version,
+    role: document.body.dataset.role,
+    weights: document.querySelector('#blend-weights').dataset.weights,
+    model: { ...document.querySelector('#model-view').dataset },
+    plane: { ...document.querySelector('#plane-view').dataset },
+    live: document.querySelector('#messages').getAttribute('aria-live'),
+  }));
+  t.log(`state attributes: ${JSON.stringify(state)}`);
+  assert(state.connection === 'connected' && state.role === 'edit', 'connection/role attributes');
+  assert(Number.isInteger(Number(state.version)), `#save-status[data-version] is ${state.version}`);
+  assert(Array.isArray(JSON.parse(state.weights)), '#blend-weights[data-weights] is not a JSON array');
+  for (const v of ['model', 'plane']) {
+    assert(Number(state[v].frames) > 0 && Number(state[v].version) === Number(state.version), `#${v}-view data-frames/data-version: ${JSON.stringify(state[v])}`);
+  }
+  assert(state.live, '#messages has no aria-live');
+  await s.page.locator('#help-button').click();
+  await s.page.waitForSelector('#help-sheet[open]', { timeout: 5000 });
+  await s.shot('help-sheet');
+  await s.page.keyboard.press('Escape');
+
+  // The owner link: the document list, one entry per document, each a link to it.
+  const o = await Studio.open(t, env.browser, env.server, { doc: '', token: '', label: 'owner', viewport: VIEWPORT, waitConnected: false });
+  await o.page.goto(`${env.server.base}/#owner=${env.server.owner}`);
+  await o.page.waitForSelector('#doc-list[open] #doc-items li', { timeout: 10000 });
+  await sleep(300);
+  const listed = await o.page.locator('#doc-items li a').evaluateAll((as) => as.map((a) => a.getAttribute('href')));
+  const docs = await env.server.docs();
+  t.log(`owner's document list: ${listed.length} links for ${Object.keys(docs).length} documents`);
+  await o.shot('document-list');
+  assert(listed.length === Object.keys(docs).length, `the owner's list shows ${listed.length} documents, the server has ${Object.keys(docs).length}`);
+  assert(listed.some((h) => h.includes(`doc=${d.id}`)), `the owner's list has no link to ${d.id}`);
+});
+
+process.exitCode = await runner.run();
