@@ -489,6 +489,9 @@ class Studio {
       } catch (err) { notify(`Could not import ${file.name}: ${plainError(err)}`); }
       e.target.value = '';
     });
+    // Changing a stop or the kind re-places the last gradient, if it is still the newest edit.
+    for (const id of ['gradient-kind', 'gradient-from', 'gradient-to', 'gradient-mid', 'gradient-mid-pos', 'gradient-mid-on'])
+      $(id).addEventListener('change', () => { if (this.colour.lastGradient) this.colour.reviseGradient(this.colour.lastGradient); });
     const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.mirror.doc.highlight.selected, parameterisation: p }).catch(() => {});
     $('param-polar').addEventListener('click', param('polar'));
     $('param-cartesian').addEventListener('click', param('cartesian'));

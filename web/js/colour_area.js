@@ -50,7 +50,8 @@ export class ColourArea {
   down(e, space, canvas = this.canvas, toPoint = (ev) => this.toLayer(ev)) {
     if (!this.studio.canEdit || !this.studio.mirror.selected) return;
     canvas.setPointerCapture(e.pointerId);
-    this.stroke = { space, points: [toPoint(e)], toPoint, canvas };
+    const p = toPoint(e);
+    this.stroke = { space, points: [p], toPoint, canvas, editHandle: space === 'layer' ? this.handleAt(p) : null };
   }
 
   move(e) {
@@ -67,17 +68,14 @@ export class ColourArea {
     const config = this.studio.mirror.doc.highlight.selected;
     const set = this.settings();
     let op;
+    if (s.editHandle) {
+      // A handle of the last gradient moved: undo that gradient, place the edited one.
+      this.reviseGradient({ ...this.lastGradient, [s.editHandle]: s.points[s.points.length - 1] });
+      return;
+    }
     if (this.tool === 'gradient') {
       if (s.points.length < 2) return;
-      const from = hexToLinear(document.getElementById('gradient-from').value);
-      const to = hexToLinear(document.getElementById('gradient-to').value);
-      op = {
-        kind: 'gradient', config, layer: this.layer, space: s.space,
-        gradient: document.getElementById('gradient-kind').value,
-        start: s.points[0], end: s.points[s.points.length - 1],
-        stops: [{ position: 0, color: from }, { position: 1, color: to }],
-        opacity: set.opacity,
-      };
+      op = this.gradientOp(config, s.space, s.points[0], s.points[s.points.length - 1]);
     } else {
       // Thin the stroke: points closer than a fifth of the radius add nothing to the stamps.
       const pts = [s.points[0]];
@@ -92,11 +90,57 @@ export class ColourArea {
         color: set.color, value: set.value, eraser: this.tool === 'eraser',
       };
     }
-    const preview = { ...s, op };
+    this.send(s, op);
+  }
+
+  send(stroke, op) {
+    const preview = { ...stroke, op };
     this.pending.push(preview);
     const done = () => { this.pending = this.pending.filter((p) => p !== preview); this.draw(); this.studio.planeView.redraw(); };
-    this.studio.edit(op).then(done, done);
+    this.studio.edit(op).then((ack) => {
+      // The gradient stays editable by its handles until another edit of this page.
+      this.lastGradient = op.kind === 'gradient' ? { ...op, version: ack.version } : null;
+      done();
+    }, done);
     this.draw();
+  }
+
+  /** The gradient op of the tool's settings: its kind, two or three stops, the opacity. */
+  gradientOp(config, space, start, end) {
+    const value = (id) => document.getElementById(id).value;
+    const stops = [{ position: 0, color: hexToLinear(value('gradient-from')) }];
+    if (document.getElementById('gradient-mid-on').checked)
+      stops.push({ position: Number(value('gradient-mid-pos')), color: hexToLinear(value('gradient-mid')) });
+    stops.push({ position: 1, color: hexToLinear(value('gradient-to')) });
+    return {
+      kind: 'gradient', config, layer: this.layer, space, gradient: value('gradient-kind'),
+      start, end, stops, opacity: this.settings().opacity,
+    };
+  }
+
+  /** Replaces the last gradient (still the newest version) by one with new handles or stops. */
+  reviseGradient(next) {
+    const last = this.lastGradient;
+    if (!last || last.version !== this.studio.mirror.version) {
+      this.lastGradient = null;
+      this.studio.notify('Someone edited since your gradient: place a new one instead.', 'info');
+      this.draw();
+      return;
+    }
+    const op = this.gradientOp(last.config, last.space, next.start, next.end);
+    this.lastGradient = null;
+    this.studio.conn.request('undo').then(
+      () => this.send({ space: last.space, points: [op.start, op.end] }, op),
+      (e) => this.studio.notify(`The gradient could not be revised: ${e.message || e.code}`));
+  }
+
+  /** A pointer near a handle of the last gradient (layer space only). */
+  handleAt(p) {
+    const g = this.lastGradient;
+    if (!g || g.space !== 'layer' || this.tool !== 'gradient') return null;
+    for (const name of ['start', 'end'])
+      if (Math.hypot(g[name][0] - p[0], g[name][1] - p[1]) < 0.03) return name;
+    return null;
   }
 
   draw() {
@@ -128,7 +172,17 @@ export class ColourArea {
     ctx.fillText(polar ? 'angle →' : 'x →', w - 48, w - 4);
     ctx.fillText(polar ? '↑ radius (inside the curve)' : '↑ y', 4, 12);
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
-      if (p.space === 'layer') this.drawStroke(ctx, p, w, (q) => [q[0] * w, (1 - q[1]) * w], w);
+      if (p.space === 'layer' && !p.editHandle) this.drawStroke(ctx, p, w, (q) => [q[0] * w, (1 - q[1]) * w], w);
+    const g = this.lastGradient;
+    if (g && g.space === 'layer' && this.tool === 'gradient') {
+      // The last gradient's handles: drag one to move it (the gradient is placed again).
+      const moving = this.stroke?.editHandle;
+      const at = (name) => (moving === name ? this.stroke.points[this.stroke.points.length - 1] : g[name]);
+      const [a, b] = [at('start'), at('end')].map((q) => [q[0] * w, (1 - q[1]) * w]);
+      ctx.strokeStyle = '#ffffff'; ctx.setLineDash([4, 4]);
+      ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke(); ctx.setLineDash([]);
+      for (const [x, y] of [a, b]) { ctx.beginPath(); ctx.arc(x, y, 6, 0, 2 * Math.PI); ctx.stroke(); }
+    }
   }
 
   /** The local preview of a stroke: the brush footprint or the gradient's line. */
