@@ -401,6 +401,9 @@ runner.test('DOM contract of web/README.md; the owner link lists the documents',
   const missing = await s.page.evaluate((ids) => ids.filter((id) => !document.getElementById(id)), ids);
   t.log(`${ids.length} ids in web/README.md's layout table; missing from the page: ${JSON.stringify(missing)}`);
   assert(missing.length === 0, `ids of web/README.md missing from the studio: ${missing.join(', ')}`);
+  // Both views' first frames arrive in either order (the smaller one decodes first): wait for
+  // both before reading the attributes.
+  await s.page.waitForFunction(() => ['model-view', 'plane-view'].every((id) => Number(document.getElementById(id).dataset.frames) > 0), null, { timeout: 15000 }).catch(() => {});
   const state = await s.page.evaluate(() => ({
     connection: document.querySelector('#connection').dataset.state,
     version: document.querySelector('#save-status').dataset.version,

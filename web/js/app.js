@@ -262,7 +262,7 @@ class Studio {
       const message = {
         type: 'view', views: ['model', 'plane'], width, height,
         planeSize: Math.max(64, Math.min(1024, Math.round(planeBox.width || 300))),
-        light: this.light, localLight: this.light, planeExtent: this.planeExtent, format: 'webp',
+        light: this.light, localLight: this.light, planeExtent: this.planeExtent, format: $('frame-format').value,
       };
       if (this.camera) message.camera = this.camera;
       this.conn.send(message);
@@ -536,6 +536,7 @@ class Studio {
       if (moves[e.key] && this.camera) { e.preventDefault(); this.orbit(...moves[e.key]); }
     });
     $('view-size').addEventListener('change', () => this.sendView(true));
+    $('frame-format').addEventListener('change', () => this.sendView(true));
     $('mesh-select').addEventListener('change', (e) => this.edit({ kind: 'set-mesh', mesh: e.target.value }).catch(() => {}));
     $('mesh-upload').addEventListener('change', async (e) => {
       const file = e.target.files[0];
