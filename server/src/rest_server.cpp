@@ -316,6 +316,14 @@ void listDocs(Context& ctx, const Request& req, Response& res) {
   sendJson(res, 200, {{"documents", std::move(docs)}});
 }
 
+/// A new document (from version 0, with new tokens): 201 with its record and tokens.
+void createAndAnswer(Context& ctx, Response& res, const std::string& name, Document doc) {
+  doc.version = 0;
+  Result<DocumentRecord> made = ctx.hub.create(name, std::move(doc));
+  if (!made) return sendProblems(res, 500, "storage", made.problems());
+  sendJson(res, 201, recordJson(made.value(), true));
+}
+
 void createDoc(Context& ctx, const Request& req, Response& res) {
   std::optional<json> body = bodyJson(req, res);
   if (!body || !onlyFields(*body, {"name", "example", "document"}, res)) return;
@@ -349,11 +357,8 @@ void createDoc(Context& ctx, const Request& req, Response& res) {
   } else {
     doc = makeDefaultDocument();
   }
-  doc.version = 0;
   const std::string finalName = name->empty() ? doc.name : *name;
-  Result<DocumentRecord> made = ctx.hub.create(finalName, std::move(doc));
-  if (!made) return sendProblems(res, 500, "storage", made.problems());
-  sendJson(res, 201, recordJson(made.value(), true));
+  createAndAnswer(ctx, res, finalName, std::move(doc));
 }
 
 void getDoc(Context& ctx, const Request& req, Response& res) {
@@ -425,12 +430,8 @@ void duplicateDoc(Context& ctx, const Request& req, Response& res) {
   if (!onlyFields(body, {"name"}, res)) return;
   std::optional<std::string> name = stringField(body, "name", res, false, 128);
   if (!name) return;
-  Document copy = *session->snapshot();
-  copy.version = 0;
-  const std::string finalName = name->empty() ? session->record().name + " (copy)" : *name;
-  Result<DocumentRecord> made = ctx.hub.create(finalName, std::move(copy));
-  if (!made) return sendProblems(res, 500, "storage", made.problems());
-  sendJson(res, 201, recordJson(made.value(), true));
+  createAndAnswer(ctx, res, name->empty() ? session->record().name + " (copy)" : *name,
+                  *session->snapshot());
 }
 
 void postOps(Context& ctx, const Request& req, Response& res) {

@@ -270,6 +270,23 @@ class ServerCase(unittest.TestCase):
         self.assertEqual(status, 200)
 
 
+class SharedServerCase(ServerCase):
+    """One server for the whole class (with its document tokens in cls.docs), checked alive
+    after every test."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = cls.start_server()
+        cls.docs = cls.server.docs()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.cleanup()
+
+    def tearDown(self):
+        self.assertServerAlive(self.server)
+
+
 # ---- documents and ops ----------------------------------------------------------------------
 
 def glint_apply(doc, ops):

@@ -22,23 +22,18 @@ import glint_server_util as U  # noqa: E402
 DOC = "fig7-trefoil"
 
 
-class BadInputCase(U.ServerCase):
+class BadInputCase(U.SharedServerCase):
     @classmethod
     def setUpClass(cls):
-        cls.server = cls.start_server()
-        cls.docs = cls.server.docs()
+        super().setUpClass()
         cls.edit = cls.docs[DOC]["edit_token"]
         cls.view = cls.docs[DOC]["view_token"]
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.cleanup()
 
     def setUp(self):
         self.before = self.server.document(DOC)
 
     def tearDown(self):
-        self.assertServerAlive(self.server)
+        super().tearDown()
         after = self.server.document(DOC)
         self.assertEqual(after["version"], self.before["version"],
                          "bad input changed the version of %s" % DOC)

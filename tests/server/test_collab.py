@@ -34,20 +34,8 @@ def versions_seen(client):
     return out
 
 
-class Collab(U.ServerCase):
+class Collab(U.SharedServerCase):
     server_args = ("--ops-per-second", "1000")
-
-    @classmethod
-    def setUpClass(cls):
-        cls.server = cls.start_server()
-        cls.docs = cls.server.docs()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.cleanup()
-
-    def tearDown(self):
-        self.assertServerAlive(self.server)
 
     # ---- concurrent editing --------------------------------------------------------------------
 

@@ -20,19 +20,7 @@ import glint_server_util as U  # noqa: E402
 DOC = "fig8-dispersion"
 
 
-class HttpHardening(U.ServerCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.server = cls.start_server()
-        cls.docs = cls.server.docs()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.cleanup()
-
-    def tearDown(self):
-        self.assertServerAlive(self.server)
-
+class HttpHardening(U.SharedServerCase):
     def raw(self, text, timeout=5.0):
         data = text.encode() if isinstance(text, str) else text
         return U.raw_http(self.server.port, data, timeout)

@@ -23,17 +23,8 @@ BASELINE_S = 6.0
 SLOW_S = 20.0
 
 
-class SlowClient(U.ServerCase):
+class SlowClient(U.SharedServerCase):
     server_args = ("--ops-per-second", "1000")
-
-    @classmethod
-    def setUpClass(cls):
-        cls.server = cls.start_server()
-        cls.docs = cls.server.docs()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.cleanup()
 
     def test_slow_reader_does_not_hurt_others(self):
         U.run_async(self._go(), timeout=150)
