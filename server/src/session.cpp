@@ -554,6 +554,7 @@ Result<DocumentRecord> Hub::create(const std::string& name, Document doc,
   record.editToken = randomToken();
   record.viewToken = randomToken();
   record.version = doc.version;
+  record.createdMs = record.updatedMs = nowMs();  // as the store records them
   doc.name = name;
   Result<bool> created = store_.createDocument(record, protocol::encodeDocument(doc).dump());
   if (!created) return created.problems();
