@@ -14,7 +14,8 @@ echo "== ctest (all labels)"
 ctest --test-dir "$root/build" --output-on-failure -j 2
 
 echo "== build (ASan + UBSan, core tests)"
-"$root/scripts/build.sh" "$root/build-asan" -DGLINT_SANITIZE=ON -DGLINT_BUILD_BENCH=OFF
+# Only what the core label runs: its two suites and the glint program (cli_test).
+GLINT_TARGETS="core_tests protocol_tests glint" "$root/scripts/build.sh" "$root/build-asan" -DGLINT_SANITIZE=ON -DGLINT_BUILD_BENCH=OFF
 echo "== ctest -L core under sanitizers"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j 2 -L core
