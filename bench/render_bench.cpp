@@ -40,6 +40,7 @@ struct Variant {
   ViewCode view = ViewCode::Model;
   CurveCode curve = CurveCode::Exact;
   int lut = 0;
+  HighlightPasses passes = HighlightPasses::Auto;
 };
 
 struct Size {
@@ -58,6 +59,7 @@ RenderRequest requestFor(const Variant& v, Size s) {
   r.view = v.view;
   r.curve = v.curve;
   r.lutSize = v.lut > 0 ? v.lut : 256;
+  r.passes = v.passes;
   r.width = s.w;
   r.height = s.h;
   r.light = glm::normalize(Vec3(0.35, 0.55, 1.0));
@@ -98,7 +100,12 @@ int main(int argc, char** argv) {
        256},
       {"3 configurations, polar, LUT K = 1024", "fig7-trefoil", ViewCode::Model, CurveCode::Lut,
        1024},
+      {"1 configuration, polar, exact, one pass", "default", ViewCode::Model, CurveCode::Exact, 0,
+       HighlightPasses::Single},
+      {"3 configurations, polar, exact, one pass", "fig7-trefoil", ViewCode::Model,
+       CurveCode::Exact, 0, HighlightPasses::Single},
   };
+  const bool masked = info.software && info.stencilExport;  // what HighlightPasses::Auto draws
   const std::vector<Size> sizes = {{256, 256}, {512, 512}, {1280, 1024}};
   std::map<std::string, Document> docs;
   for (const Variant& v : variants)
@@ -191,7 +198,14 @@ int main(int argc, char** argv) {
     << bench::machineSummary() << "; GL: " << info.renderer << ", " << info.version << " ("
     << info.platform << "). Medians of " << reps
     << " frames per cell, taken round-robin over all cells. Frame = draw + readback (RGBA8) of "
-       "the 35k-triangle UV sphere filling the frame, one light.\n\n";
+       "the 35k-triangle UV sphere filling the frame, one light. The model view is drawn as the "
+       "renderer draws it by default (renderer.h, `HighlightPasses::Auto`), which on this "
+       "renderer is "
+    << (masked ? "**masked**: a cheap prepass writes the diffuse term and marks in the stencil "
+                 "buffer where the highlight may be non-zero, and the full shader runs only there"
+               : "**one pass**")
+    << "; the rows marked *one pass* force a single pass of the full shader (the same pixels: "
+       "render tests check it).\n\n";
   o << "| variant |";
   for (const Size& s : sizes) o << " " << s.label() << " ms | ratio |";
   o << "\n|---|";
@@ -244,16 +258,30 @@ int main(int argc, char** argv) {
                 bench::median(times["512x512"]["3 configurations, polar, exact"]),
                 bench::median(times["1280x1024"]["3 configurations, polar, exact"]));
   o << buf;
-  o << "\n### Reading these numbers\n\n"
-       "- **Why the highlight costs more than the baseline on llvmpipe.** llvmpipe runs a fragment "
-       "shader on 8 pixels at once and executes both sides of every branch under a mask, so the "
-       "shader's early outs (light below the horizon, view outside every curve) save nothing "
-       "here: every pixel pays for the plane frame, the blend, the angle, one curve read per "
-       "configuration and one filtered layer read per configuration. Removing the layer reads "
-       "took a 1280x1024 three-configuration frame from about 25 to 19 ms in an ablation run in "
-       "this session; replacing the curve by a constant took it to 18 ms. A GPU skips the early "
-       "outs per warp, and most of the sphere takes them; this page has no GPU measurement yet "
-       "(no machine with one was lent to the session that wrote it).\n"
+  const auto at1280 = [&](const char* name) { return bench::median(times["1280x1024"][name]); };
+  std::snprintf(buf, sizeof buf,
+                "\n### Reading these numbers\n\n"
+                "- **One pass or masked.** At 1280x1024 three configurations take %.2f ms in one "
+                "pass and %.2f ms %s; one configuration %.2f and %.2f ms. ",
+                at1280("3 configurations, polar, exact, one pass"),
+                at1280("3 configurations, polar, exact"), masked ? "masked" : "by default",
+                at1280("1 configuration, polar, exact, one pass"),
+                at1280("1 configuration, polar, exact"));
+  o << buf;
+  o << "llvmpipe runs a fragment shader on a block of pixels at once and executes both sides of "
+       "every branch under a mask, so in one pass the shader's early outs (light below the "
+       "horizon, view outside every curve) save nothing: every pixel pays for the plane frame, "
+       "the blend, the angle and the curve and layer reads of every configuration. It does skip "
+       "a block whose pixels all fail the stencil test before shading, and that is what the "
+       "masked view uses: the prepass costs a second pass over the mesh and a shader cheaper than "
+       "the baseline's, and the full shader then runs only on blocks near the highlight. A "
+       "`discard` of those pixels does not do it (an ablation in the session that made the masked "
+       "view: 6% less time for three configurations, 20% more for one), because llvmpipe "
+       "skips a block only when its pixels fail the tests before the shader runs. At 256x256 "
+       "the second pass over the mesh costs about as much as it saves. A GPU skips the early outs "
+       "per warp and needs no "
+       "prepass, so `Auto` draws one pass there; this page has no GPU measurement yet (no machine "
+       "with one was lent to the sessions that wrote it).\n"
        "- **What was fixed on the way.** The read-back buffer of a 1280x1024 frame is above "
        "glibc's mmap threshold, so each frame was a fresh mapping the kernel zero-filled page by "
        "page (perf: a third of the frame); raising M_MMAP_THRESHOLD took the baseline from 59 to "

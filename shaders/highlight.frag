@@ -3,11 +3,20 @@
 // compiled is chosen by the GLINT_* defines of renderer/src/feature_set.cpp (shaderDefines):
 // one program per feature set, nothing a document does not use.
 
+#if GLINT_VIEW_PREPASS
+// The prepass marks, per pixel, whether the highlight pass must shade it (renderer.cpp).
+#extension GL_ARB_shader_stencil_export : require
+#endif
+
 const float kPi = 3.14159265358979323846;
 const float kTwoPi = 6.28318530717958647692;
 const float kMinCurveRadius = 1e-3;     // polar_curve.h
 const float kPlaneFrameEpsilon = 1e-5;  // frame.h
 const float kHorizonFadeWidth = 0.02;   // evaluator.h
+// highlight()'s bound on the plane radius is uMaxCurveRadius * kBoundMargin; the prepass marks
+// with a wider one, so that a pixel the highlight pass could light is never left unmarked.
+const float kBoundMargin = 1.001;
+const float kPrepassBoundMargin = 1.01;
 
 #if GLINT_VIEW_PLANE
 in vec2 vPlane;
@@ -34,6 +43,27 @@ uniform vec3 uDiffuse;
 uniform vec3 uBackground;
 uniform bool uEncodeSrgb;  // write sRGB-encoded values (8-bit frames) or linear (float targets)
 
+#if GLINT_HAS_HIGHLIGHT || GLINT_VIEW_PREPASS
+// >= every d(theta) of every configuration: farther views are outside (gpu_data.h).
+uniform float uMaxCurveRadius;
+
+// The early outs of highlight() below, shared with the prepass so that both decide alike: the
+// mirror direction r of the light about the unit normal n, and whether the highlight can be
+// non-zero at all: the light above the horizon, the view in front of the sketching plane, and
+// the plane radius sin(V, R) (known before the plane frame) within `bound`.
+bool mayHighlight(vec3 n, vec3 light, vec3 view, float bound, out float nDotL, out vec3 r,
+                  out float pz) {
+  nDotL = dot(n, light);
+  r = vec3(0.0);
+  pz = 0.0;
+  if (nDotL <= 0.0) return false;
+  r = normalize(2.0 * nDotL * n - light);
+  pz = dot(view, r);
+  if (pz <= 0.0) return false;
+  return 1.0 - pz * pz < bound * bound;
+}
+#endif
+
 // The G-buffer and the baseline draw no highlight: none of its data or code is compiled in.
 #if GLINT_HAS_HIGHLIGHT
 // The shader only reads its storage buffers, so depth can be tested before it runs (Mesa
@@ -44,8 +74,7 @@ layout(early_fragment_tests) in;
 // configuration k's segment i in its local parameter t; then uPointCount entries (angle_i, ...).
 layout(std430, binding = 0) readonly buffer CurveBuffer { vec4 uSegments[]; };
 uniform int uPointCount;
-uniform float uMaxCurveRadius;
-uniform vec2 uTangentRotation;  // (cos, sin) of Scene::tangentRotation  // >= every d(theta): farther views are outside (gpu_data.h)
+uniform vec2 uTangentRotation;  // (cos, sin) of Scene::tangentRotation
 #if GLINT_CURVE_LUT
 // uLut[k * uLutSize + j] = (d_k(2 pi j / K), the step to the next sample), unclamped.
 layout(std430, binding = 1) readonly buffer LutBuffer { vec2 uLut[]; };
@@ -242,15 +271,12 @@ vec3 highlightOnPlane(float r, float theta) {
 // HighlightEvaluator::highlight for world-space N, T, L, V.
 vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
   vec3 n = normalize(normal);
-  float nDotL = dot(n, light);
-  if (nDotL <= 0.0) return vec3(0.0);
-  vec3 r = normalize(2.0 * nDotL * n - light);
-  float pz = dot(view, r);
-  if (pz <= 0.0) return vec3(0.0);
-  // The plane radius is sin(V, R), known before the plane frame: a view outside every
-  // configuration's curve (gpu_data.h's bound, with 0.1% margin for float rounding) is done.
-  float bound = uMaxCurveRadius * 1.001;
-  if (1.0 - pz * pz >= bound * bound) return vec3(0.0);
+  float nDotL, pz;
+  vec3 r;
+  // A view outside every configuration's curve (gpu_data.h's bound, with 0.1% margin for float
+  // rounding) is done.
+  if (!mayHighlight(n, light, view, uMaxCurveRadius * kBoundMargin, nDotL, r, pz))
+    return vec3(0.0);
   // withTangentRotation (Rodrigues about the normal), then makeLocalFrame: Gram-Schmidt, with
   // Duff et al.'s basis for a degenerate tangent.
   tangent = tangent * uTangentRotation.x + cross(n, tangent) * uTangentRotation.y +
@@ -309,6 +335,9 @@ void main() {
   vec3 n = normalize(vNormal);
   vec3 v = normalize(uEye - vPosition);
   vec3 color = vec3(0.0);
+#if GLINT_VIEW_PREPASS
+  int marked = 0;
+#endif
   for (int i = 0; i < GLINT_LIGHTS; ++i) {
     vec3 l = uLightDirection[i];
 #if GLINT_VIEW_BASELINE
@@ -316,6 +345,15 @@ void main() {
     vec3 hv = normalize(l + v);
     float spec = pow(max(dot(n, hv), 0.0), 64.0) * step(0.0, dot(n, l));
     color += uLightColor[i] * (uDiffuse * max(dot(n, l), 0.0) + vec3(spec));
+#elif GLINT_VIEW_PREPASS
+    // What the model view writes where highlight() is zero for every light (the same sum,
+    // without its zero term), and a mark where it may not be.
+    float nDotL, pz;
+    vec3 r;
+    if (mayHighlight(n, l, v, uMaxCurveRadius * kPrepassBoundMargin, nDotL, r, pz)) marked = 1;
+#if GLINT_DIFFUSE
+    color += uLightColor[i] * (uDiffuse * max(dot(n, l), 0.0));
+#endif
 #else
     vec3 lit = highlight(vNormal, vTangent, l, v);
 #if GLINT_DIFFUSE
@@ -324,6 +362,9 @@ void main() {
     color += uLightColor[i] * lit;
 #endif
   }
+#if GLINT_VIEW_PREPASS
+  gl_FragStencilRefARB = marked;
+#endif
   outColor = vec4(encode(color), 1.0);
 #endif
 }

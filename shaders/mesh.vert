@@ -7,6 +7,10 @@ layout(location = 2) in vec3 aTangent;
 
 uniform mat4 uClipFromWorld;
 
+// The masked model view draws the mesh twice and shades where the depth is equal: both programs
+// must place every vertex bit for bit alike (renderer.cpp, HighlightPasses).
+invariant gl_Position;
+
 out vec3 vPosition;
 out vec3 vNormal;
 out vec3 vTangent;

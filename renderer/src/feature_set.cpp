@@ -20,6 +20,8 @@ const char* viewName(ViewCode v) {
       return "gbuffer";
     case ViewCode::Baseline:
       return "baseline";
+    case ViewCode::Prepass:
+      return "prepass";
   }
   return "?";
 }
@@ -71,13 +73,16 @@ FeatureSet featuresOf(const Document& doc, const RenderKnobs& knobs) {
 }
 
 FeatureSet canonical(FeatureSet f) {
-  if (f.view == ViewCode::GBuffer || f.view == ViewCode::Baseline) {
-    // No highlight at all: every highlight feature is irrelevant.
+  if (f.view == ViewCode::GBuffer || f.view == ViewCode::Baseline || f.view == ViewCode::Prepass) {
+    // No highlight drawn: every highlight feature is irrelevant. The prepass keeps what its
+    // diffuse term needs (the lights, diffuse on or off).
     const ViewCode view = f.view;
     const int lights = f.lightCount;
+    const bool diffuse = f.diffuse;
     f = FeatureSet{};
     f.view = view;
-    f.lightCount = view == ViewCode::Baseline ? lights : 1;
+    f.lightCount = view == ViewCode::GBuffer ? 1 : lights;
+    if (view == ViewCode::Prepass) f.diffuse = diffuse;
     return f;
   }
   if (f.view == ViewCode::Plane) {
@@ -102,7 +107,8 @@ bool isValid(const FeatureSet& f) {
 
 std::vector<FeatureSet> enumerateFeatureSets() {
   std::vector<FeatureSet> out;
-  for (ViewCode view : {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline})
+  for (ViewCode view :
+       {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline, ViewCode::Prepass})
     for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
       for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
         for (int configs : {1, 2, 3, 16})
@@ -120,9 +126,15 @@ std::vector<FeatureSet> enumerateFeatureSets() {
                   f.intensityTextured = textured & 2;
                   f.uniformAngles = uniform;
                   f.lightCount = lights;
-                  f = canonical(f);
-                  if (!isValid(f)) continue;
-                  if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
+                  // The diffuse switch is a structural axis of the prepass only (in the model
+                  // view it removes one term and is covered by the render tests).
+                  for (bool diffuse : {true, false}) {
+                    if (!diffuse && view != ViewCode::Prepass) continue;
+                    f.diffuse = diffuse;
+                    const FeatureSet c = canonical(f);
+                    if (isValid(c) && std::find(out.begin(), out.end(), c) == out.end())
+                      out.push_back(c);
+                  }
                 }
   return out;
 }
@@ -142,6 +154,7 @@ std::string shaderDefines(const FeatureSet& f) {
     << "#define GLINT_VIEW_PLANE " << (f.view == ViewCode::Plane) << "\n"
     << "#define GLINT_VIEW_GBUFFER " << (f.view == ViewCode::GBuffer) << "\n"
     << "#define GLINT_VIEW_BASELINE " << (f.view == ViewCode::Baseline) << "\n"
+    << "#define GLINT_VIEW_PREPASS " << (f.view == ViewCode::Prepass) << "\n"
     << "#define GLINT_HAS_HIGHLIGHT " << (f.view == ViewCode::Model || f.view == ViewCode::Plane)
     << "\n"
     << "#define GLINT_BLEND_SINGLE " << (f.blend == BlendCode::Single) << "\n"

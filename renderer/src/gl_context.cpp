@@ -2,6 +2,7 @@
 
 #include <malloc.h>
 
+#include <string_view>
 #include <vector>
 
 #include <EGL/egl.h>
@@ -123,6 +124,13 @@ Result<std::unique_ptr<GlContext>> GlContext::create() {
   ctx->info_.version = glString(GL_VERSION);
   ctx->info_.software = ctx->info_.renderer.find("llvmpipe") != std::string::npos ||
                         ctx->info_.renderer.find("softpipe") != std::string::npos;
+  GLint extensions = 0;
+  glGetIntegerv(GL_NUM_EXTENSIONS, &extensions);
+  for (GLint i = 0; i < extensions; ++i) {
+    const char* name = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, i));
+    if (name && std::string_view(name) == "GL_ARB_shader_stencil_export")
+      ctx->info_.stencilExport = true;
+  }
   return ctx;
 }
 

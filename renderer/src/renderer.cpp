@@ -166,8 +166,10 @@ struct Renderer::Impl {
     glDrawBuffers(attachments, buffers);
     glGenRenderbuffers(1, &target.depth);
     glBindRenderbuffer(GL_RENDERBUFFER, target.depth);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, target.depth);
+    // Stencil for the masked model view (HighlightPasses).
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                              target.depth);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       return Problem{"", "framebuffer incomplete"};
     return true;
@@ -326,6 +328,12 @@ struct Renderer::Impl {
     for (const UniformValue& u : documentUniforms(packed, f, doc.scene)) setUniform(p, u);
   }
 
+  bool maskedPasses(HighlightPasses passes) const {
+    if (!context->info().stencilExport) return false;
+    if (passes == HighlightPasses::Auto) return context->info().software;
+    return passes == HighlightPasses::Masked;
+  }
+
   // Draws one view into the current target.
   Result<bool> draw(const RenderRequest& r, int attachments) {
     if (!haveDocument) return Problem{"", "no document set"};
@@ -360,7 +368,7 @@ struct Renderer::Impl {
       return r.srgb8 ? linearToSrgb(linear) : linear;
     };
     glClearColor(encode(bg.r), encode(bg.g), encode(bg.b), r.view == ViewCode::GBuffer ? 0.f : 1.f);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
 
     const Camera camera = r.camera.value_or(doc.scene.camera);
     const double aspect = static_cast<double>(r.width) / r.height;
@@ -386,7 +394,33 @@ struct Renderer::Impl {
       glCullFace(GL_BACK);
       glFrontFace(GL_CW);
       glBindVertexArray(m.value()->vao);
-      glDrawElements(GL_TRIANGLES, m.value()->indexCount, GL_UNSIGNED_INT, nullptr);
+      const GLsizei indices = m.value()->indexCount;
+      if (r.view == ViewCode::Model && maskedPasses(r.passes)) {
+        // The prepass: diffuse everywhere, stencil 1 where the highlight may be non-zero.
+        FeatureSet pre = f;
+        pre.view = ViewCode::Prepass;
+        pre = canonical(pre);
+        auto prepass = program(pre);
+        if (!prepass) return prepass.problems();
+        setUniforms(prepass.value(), pre, r, camera, lights, projection * view);
+        glEnable(GL_STENCIL_TEST);
+        glStencilMask(0xff);
+        glStencilFunc(GL_ALWAYS, 0, 0xff);
+        glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);  // the reference comes from the shader
+        glDrawElements(GL_TRIANGLES, indices, GL_UNSIGNED_INT, nullptr);
+        // The full shader where marked and front-most; it overwrites what the prepass wrote.
+        glUseProgram(p.value());
+        glStencilFunc(GL_EQUAL, 1, 0xff);
+        glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+        glDepthFunc(GL_EQUAL);
+        glDepthMask(GL_FALSE);
+        glDrawElements(GL_TRIANGLES, indices, GL_UNSIGNED_INT, nullptr);
+        glDepthMask(GL_TRUE);
+        glDepthFunc(GL_LESS);
+        glDisable(GL_STENCIL_TEST);
+      } else {
+        glDrawElements(GL_TRIANGLES, indices, GL_UNSIGNED_INT, nullptr);
+      }
     }
     glBindVertexArray(0);
     if (GLenum e = glGetError(); e != GL_NO_ERROR)

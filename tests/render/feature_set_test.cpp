@@ -36,6 +36,19 @@ TEST(FeatureSet, ViewsDropWhatTheyDoNotDraw) {
   const FeatureSet p = featuresOf(doc, {ViewCode::Plane, CurveCode::Exact});
   EXPECT_FALSE(p.diffuse);
   EXPECT_EQ(p.lightCount, 1);
+  // The prepass keeps only its diffuse term and the lights: every document of one light count
+  // and diffuse switch shares it.
+  Document twoLights = doc;
+  twoLights.scene.lights.push_back(twoLights.scene.lights[0]);
+  const FeatureSet pre = featuresOf(twoLights, {ViewCode::Prepass, CurveCode::Lut});
+  FeatureSet expected{ViewCode::Prepass};
+  expected.lightCount = 2;
+  EXPECT_EQ(pre, expected);
+  Document dark = example("default");
+  dark.scene.diffuse = {0, 0, 0};
+  EXPECT_FALSE(featuresOf(dark, {ViewCode::Prepass, CurveCode::Exact}).diffuse);
+  EXPECT_EQ(cacheKey(featuresOf(example("default"), {ViewCode::Prepass, CurveCode::Exact})),
+            cacheKey(featuresOf(doc, {ViewCode::Prepass, CurveCode::Exact})));
   // Different sliders, same structure: the same key.
   Document moved = doc;
   moved.scene.lights[0].direction = {1, 2, 3};

@@ -58,8 +58,8 @@ struct Comparison {
   double maxError = 0;  // over pixels that are not on the curve's outline
 };
 
-Comparison compareWithReference(Renderer& renderer, const Document& doc, const RenderRequest& r,
-                                EvaluatorOptions options) {
+Comparison compareOnce(Renderer& renderer, const Document& doc, const RenderRequest& r,
+                       EvaluatorOptions options) {
   Comparison c;
   EXPECT_TRUE(renderer.setDocument(doc).ok());
   auto g = renderer.renderGBuffer(r);
@@ -106,6 +106,23 @@ Comparison compareWithReference(Renderer& renderer, const Document& doc, const R
     c.maxError = std::max(c.maxError, error > 2e-3 ? 0.0 : error);
   }
   return c;
+}
+
+// Both ways of drawing the model view (renderer.h, HighlightPasses) against the reference: the
+// worse of the two.
+Comparison compareWithReference(Renderer& renderer, const Document& doc, const RenderRequest& r,
+                                EvaluatorOptions options) {
+  Comparison worst;
+  for (HighlightPasses passes : {HighlightPasses::Single, HighlightPasses::Masked}) {
+    RenderRequest q = r;
+    q.passes = passes;
+    const Comparison c = compareOnce(renderer, doc, q, options);
+    worst.covered = c.covered;
+    worst.lit = c.lit;
+    worst.outliers = std::max(worst.outliers, c.outliers);
+    worst.maxError = std::max(worst.maxError, c.maxError);
+  }
+  return worst;
 }
 
 TEST_F(RenderTest, GpuMatchesTheReferenceEvaluatorForEveryExample) {
@@ -247,6 +264,73 @@ TEST_F(RenderTest, HardCasesRenderFinitePixels) {
   auto f = renderer_->render(r);
   ASSERT_TRUE(f.ok()) << f.error();
   for (float v : f->rgbaF) ASSERT_TRUE(std::isfinite(v));
+}
+
+// The masked model view (a prepass marks where the highlight may be non-zero, the full shader
+// runs only there) gives the single pass's pixels: on every example, every procedural mesh, and
+// lights from overhead to grazing and below the horizon, in 8-bit frames and in linear float.
+// Where the mark is missing the full shader adds exactly zero, and where it is present the same
+// program computes the same value, so the frames are equal; the test allows no difference.
+TEST_F(RenderTest, MaskedModelViewEqualsTheSinglePass) {
+  if (!renderer_->info().stencilExport)
+    GTEST_SKIP() << "no GL_ARB_shader_stencil_export: the masked view draws one pass";
+  const Vec3 lights[] = {{0.35, 0.55, 1.0}, {-0.6, 0.2, 0.5}, {1, 0, 0.02}, {0, 0, -1}};
+  int marked = 0;
+  for (const std::string& id : exampleIds()) {
+    Document doc = example(id);
+    for (const char* mesh : {"sphere", "torus", "vase", "plane"}) {
+      doc.scene.mesh = mesh;
+      ASSERT_TRUE(renderer_->setDocument(doc).ok());
+      for (Vec3 light : lights)
+        for (bool srgb8 : {true, false}) {
+          SCOPED_TRACE(id + " " + mesh + (srgb8 ? " 8-bit" : " float"));
+          RenderRequest r;
+          r.width = r.height = 96;
+          r.light = glm::normalize(light);
+          r.srgb8 = srgb8;
+          r.passes = HighlightPasses::Single;
+          auto single = renderer_->render(r);
+          r.passes = HighlightPasses::Masked;
+          auto masked = renderer_->render(r);
+          ASSERT_TRUE(single.ok() && masked.ok());
+          if (srgb8) {
+            ASSERT_EQ(single->rgba8.size(), masked->rgba8.size());
+            std::size_t differ = 0;
+            for (std::size_t i = 0; i < single->rgba8.size(); ++i)
+              differ += single->rgba8[i] != masked->rgba8[i];
+            EXPECT_EQ(differ, 0u);
+          } else {
+            ASSERT_EQ(single->rgbaF.size(), masked->rgbaF.size());
+            std::size_t differ = 0;
+            for (std::size_t i = 0; i < single->rgbaF.size(); ++i)
+              differ += single->rgbaF[i] != masked->rgbaF[i];
+            EXPECT_EQ(differ, 0u);
+            for (float v : masked->rgbaF) ASSERT_TRUE(std::isfinite(v));
+          }
+          ++marked;
+        }
+    }
+  }
+  EXPECT_GT(marked, 100);
+}
+
+// The prepass is a program of its own, compiled once: the masked view really draws in two.
+TEST_F(RenderTest, MaskedModelViewCompilesItsPrepassOnce) {
+  if (!renderer_->info().stencilExport)
+    GTEST_SKIP() << "no GL_ARB_shader_stencil_export: the masked view draws one pass";
+  Document doc = example("fig7-trefoil");
+  doc.scene.lights.push_back(DirectionalLight{Vec3(0, 1, 1), Rgb(0.5)});  // a fresh light count
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  RenderRequest r;
+  r.width = r.height = 32;
+  r.passes = HighlightPasses::Single;
+  ASSERT_TRUE(renderer_->render(r).ok());
+  const std::size_t single = renderer_->programCount();
+  r.passes = HighlightPasses::Masked;
+  ASSERT_TRUE(renderer_->render(r).ok());
+  EXPECT_EQ(renderer_->programCount(), single + 1);
+  ASSERT_TRUE(renderer_->render(r).ok());
+  EXPECT_EQ(renderer_->programCount(), single + 1);
 }
 
 TEST_F(RenderTest, PlaneViewShowsTheHighlightOnThePlane) {

@@ -33,6 +33,9 @@ enum class ViewCode : std::uint8_t {
   Plane,     ///< the sketching-plane view of the highlight for one light (paper Figure 3(a))
   GBuffer,   ///< normal, tangent, view direction, position per pixel (tests and picking)
   Baseline,  ///< a plain Blinn-Phong shader on the same mesh (the benchmark's yardstick)
+  /// The model view's first pass where it is drawn in two (renderer.h, HighlightPasses): the
+  /// diffuse term alone, and a stencil mark on the pixels where the highlight may be non-zero.
+  Prepass,
 };
 
 struct FeatureSet {

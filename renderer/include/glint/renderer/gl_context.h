@@ -17,11 +17,12 @@
 namespace glint::renderer {
 
 struct GlInfo {
-  std::string vendor;     ///< GL_VENDOR
-  std::string renderer;   ///< GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
-  std::string version;    ///< GL_VERSION
-  std::string platform;   ///< "device" or "surfaceless"
-  bool software = false;  ///< llvmpipe / softpipe
+  std::string vendor;          ///< GL_VENDOR
+  std::string renderer;        ///< GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
+  std::string version;         ///< GL_VERSION
+  std::string platform;        ///< "device" or "surfaceless"
+  bool software = false;       ///< llvmpipe / softpipe
+  bool stencilExport = false;  ///< GL_ARB_shader_stencil_export (the masked model view)
 };
 
 class GlContext {

@@ -19,6 +19,23 @@
 
 namespace glint::renderer {
 
+/// How the model view is drawn.
+///
+/// Single: one pass, the shader decides per pixel. Masked: two passes; a cheap prepass writes
+/// the diffuse term everywhere and marks in the stencil buffer the pixels where the highlight
+/// may be non-zero (shaders/highlight.frag, mayHighlight), then the full shader runs only where
+/// the mark is and the depth equal, and overwrites those pixels. Both give the same pixels:
+/// where the mark is missing, the full shader would have added exactly zero.
+///
+/// A GPU runs the full shader's early outs per warp, so one pass is cheap there. A software
+/// rasteriser (llvmpipe) runs a shader on a block of pixels at once, and under a mask it runs
+/// every branch for every pixel, so the early outs save nothing; but it skips a whole block that
+/// fails the stencil test before shading. On llvmpipe the masked model view of three
+/// configurations at 1280x1024 takes a third less time (docs/performance.md, "Renderer").
+/// Auto: Masked on software rasterisers that have GL_ARB_shader_stencil_export, Single
+/// elsewhere. Masked without that extension draws Single.
+enum class HighlightPasses : std::uint8_t { Auto, Single, Masked };
+
 struct RenderRequest {
   ViewCode view = ViewCode::Model;
   CurveCode curve = CurveCode::Exact;
@@ -35,6 +52,8 @@ struct RenderRequest {
   double planeExtent = 1.0;
   /// true: 8-bit sRGB-encoded RGBA (frames); false: linear float RGBA (tests, EXR).
   bool srgb8 = true;
+  /// Model view only; the pixels do not depend on it, the time does.
+  HighlightPasses passes = HighlightPasses::Auto;
 };
 
 struct Frame {
