@@ -339,6 +339,16 @@ void FrameService::run() {
         nextWake = Clock::now() + std::chrono::hours(1);
       }
     }
+    // Shortest first: the render thread and this one serve jobs in order, and serving the
+    // smallest picture first (a plane view of a few hundred pixels beside a 1280 x 1024 model
+    // view) gives the least mean wait over all frames; the big one waits for a draw of a few
+    // milliseconds. Resting re-encodes (no draw, the slowest encode) go last.
+    std::stable_sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) {
+      auto cost = [](const Job& j) {
+        return j.exactOnly ? INT64_MAX : std::int64_t{j.request.width} * j.request.height;
+      };
+      return cost(a) < cost(b);
+    });
     // Queue every draw at once: the render thread draws job i+1 while this thread encodes job i.
     for (Job& job : jobs) {
       if (job.exactOnly) continue;
