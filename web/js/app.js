@@ -364,18 +364,7 @@ class Studio {
       $('mesh-select').value = doc.scene.mesh;
     }
     $('diffuse-color').value = toHex(doc.scene.diffuse);
-    const list = $('key-list');
-    list.replaceChildren();
-    doc.highlight.configs.forEach((cfg, k) => {
-      const li = document.createElement('li');
-      li.textContent = `${cfg.name || 'key ' + k} (${cfg.key.map((v) => v.toFixed(2)).join(', ')})`;
-      li.className = k === doc.highlight.selected ? 'selected' : '';
-      li.style.color = k === doc.highlight.selected ? '' : this.configColor(k);
-      li.tabIndex = 0;
-      li.addEventListener('click', () => this.selectConfig(k));
-      li.addEventListener('keydown', (e) => { if (e.key === 'Enter') this.selectConfig(k); });
-      list.append(li);
-    });
+    this.renderKeyList();
     // The shape area and plane view grow when a curve outgrows them (never shrink under a hand).
     if (detail.kind === 'set-curves' || detail.kind === 'edit-control-point') {
       const before = this.planeExtent;
@@ -384,10 +373,32 @@ class Studio {
       if (max > 0.92 * before) { this.fitExtent(); if (this.planeExtent !== before) this.sendView(); }
     }
     if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
+    if (detail.kind === 'restore-tiles') this.colour.tilesChanged(detail.effect);
     this.shape.draw();
-    this.colour.draw();
+    this.colour.requestDraw();
     this.lightWidget.draw();
     this.updateSaveStatus();
+  }
+
+  /** The key-directions as a list; rebuilt only when a name, a key or the selection changed. */
+  renderKeyList() {
+    const h = this.mirror.doc.highlight;
+    const items = h.configs.map((cfg, k) => `${cfg.name || 'key ' + k} (${cfg.key.map((v) => v.toFixed(2)).join(', ')})`);
+    const signature = JSON.stringify([h.selected, items]);
+    if (signature === this.keyListSignature) return;
+    this.keyListSignature = signature;
+    const list = $('key-list');
+    list.replaceChildren();
+    items.forEach((text, k) => {
+      const li = document.createElement('li');
+      li.textContent = text;
+      li.className = k === h.selected ? 'selected' : '';
+      li.style.color = k === h.selected ? '' : this.configColor(k);
+      li.tabIndex = 0;
+      li.addEventListener('click', () => this.selectConfig(k));
+      li.addEventListener('keydown', (e) => { if (e.key === 'Enter') this.selectConfig(k); });
+      list.append(li);
+    });
   }
 
   // ---- documents (REST) ----

@@ -4,6 +4,8 @@
 // Brush strokes and gradients are drawn at once over the layer, before the server's result
 // replaces them. The same brush paints on the result on the plane (space "plane").
 
+import { TILE } from './mirror.js';
+
 export function srgbToLinear(c) {
   return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4);
 }
@@ -14,6 +16,16 @@ export function linearToSrgb(l) {
 export function hexToLinear(hex) {
   const n = parseInt(hex.slice(1), 16);
   return [(n >> 16) & 255, (n >> 8) & 255, n & 255].map((v) => Math.round(srgbToLinear(v / 255) * 1e6) / 1e6);
+}
+
+// 8-bit sRGB of linear values in [0, 1] by table: with 4096 steps a value moves at most 0.4 of a
+// level before rounding (the curve is steepest at 0: 12.92 x 255 / 8192), so the result is the
+// exact conversion's or one level from it at a rounding boundary; a 1024 x 1024 layer converts in
+// milliseconds instead of a hundred (three Math.pow per texel).
+const SRGB_STEPS = 4096;
+const SRGB_TABLE = Uint8ClampedArray.from({ length: SRGB_STEPS + 1 }, (_, i) => Math.round(255 * linearToSrgb(i / SRGB_STEPS)));
+function srgb8(l) {
+  return SRGB_TABLE[Math.round(Math.min(Math.max(l, 0), 1) * SRGB_STEPS)];
 }
 
 export class ColourArea {
@@ -57,7 +69,7 @@ export class ColourArea {
   move(e) {
     if (!this.stroke) return;
     this.stroke.points.push(this.stroke.toPoint(e));
-    if (this.stroke.space === 'layer') this.draw();
+    if (this.stroke.space === 'layer') this.requestDraw();
     else this.studio.planeView.redraw();
   }
 
@@ -96,13 +108,13 @@ export class ColourArea {
   send(stroke, op) {
     const preview = { ...stroke, op };
     this.pending.push(preview);
-    const done = () => { this.pending = this.pending.filter((p) => p !== preview); this.draw(); this.studio.planeView.redraw(); };
+    const done = () => { this.pending = this.pending.filter((p) => p !== preview); this.requestDraw(); this.studio.planeView.redraw(); };
     this.studio.edit(op).then((ack) => {
       // The gradient stays editable by its handles until another edit of this page.
       this.lastGradient = op.kind === 'gradient' ? { ...op, version: ack.version } : null;
       done();
     }, done);
-    this.draw();
+    this.requestDraw();
   }
 
   /** The gradient op of the tool's settings: its kind, two or three stops, the opacity. */
@@ -143,6 +155,52 @@ export class ColourArea {
     return null;
   }
 
+  /** Redraws at the next animation frame; several requests before it draw once. */
+  requestDraw() {
+    if (this.drawQueued) return;
+    this.drawQueued = true;
+    requestAnimationFrame(() => { this.drawQueued = false; this.draw(); });
+  }
+
+  /** An effect changed texels (restore-tiles): the cached picture of that layer is stale there. */
+  tilesChanged(effect) {
+    const cache = this.layerCache;
+    const c = this.studio.mirror.doc?.highlight.configs[effect.config];
+    if (!cache || !c || (effect.layer === 'color' ? c.color : c.intensity) !== cache.data) return;
+    for (const t of effect.tiles) cache.dirty.push([t.x * TILE, t.y * TILE, TILE, TILE]);
+  }
+
+  /**
+   * The shown layer as an n x n canvas in sRGB, image row 0 at the layer's top (b = 1). Kept
+   * between draws: converted again only where effects changed texels, or whole when the
+   * configuration, the layer or the document (a reload) changed.
+   */
+  layerCanvas(data, ch, n) {
+    let cache = this.layerCache;
+    if (!cache || cache.data !== data || cache.n !== n) {
+      const canvas = document.createElement('canvas');
+      canvas.width = canvas.height = n;
+      cache = this.layerCache = { data, n, ch, canvas, ctx: canvas.getContext('2d'), image: new ImageData(n, n), dirty: [[0, 0, n, n]] };
+    }
+    if (!cache.dirty.length) return cache.canvas;
+    const out = cache.image.data;
+    for (const [x0, y0, w, h] of cache.dirty) {
+      const x1 = Math.min(n, x0 + w), y1 = Math.min(n, y0 + h);
+      for (let y = y0; y < y1; ++y)  // layer row y is image row n - 1 - y
+        for (let x = x0; x < x1; ++x) {
+          const src = (y * n + x) * ch;
+          const dst = ((n - 1 - y) * n + x) * 4;
+          out[dst] = srgb8(data[src]);
+          out[dst + 1] = srgb8(data[src + (ch === 3 ? 1 : 0)]);
+          out[dst + 2] = srgb8(data[src + (ch === 3 ? 2 : 0)]);
+          out[dst + 3] = 255;
+        }
+      cache.ctx.putImageData(cache.image, 0, 0, x0, n - y1, x1 - x0, y1 - y0);
+    }
+    cache.dirty = [];
+    return cache.canvas;
+  }
+
   draw() {
     const { ctx, canvas } = this;
     const c = this.studio.mirror.selected;
@@ -150,23 +208,9 @@ export class ColourArea {
     ctx.clearRect(0, 0, w, w);
     if (!c) return;
     const n = this.studio.mirror.doc.highlight.layerSize;
-    const image = new ImageData(n, n);
-    const data = this.layer === 'color' ? c.color : c.intensity;
-    const ch = this.layer === 'color' ? 3 : 1;
-    for (let y = 0; y < n; ++y)
-      for (let x = 0; x < n; ++x) {
-        const src = ((n - 1 - y) * n + x) * ch;  // image row 0 is the layer's top (b = 1)
-        const dst = (y * n + x) * 4;
-        for (let k = 0; k < 3; ++k) image.data[dst + k] = Math.round(255 * linearToSrgb(data[src + (ch === 3 ? k : 0)]));
-        image.data[dst + 3] = 255;
-      }
-    if (!this.bitmapCanvas || this.bitmapCanvas.width !== n) {
-      this.bitmapCanvas = document.createElement('canvas');
-      this.bitmapCanvas.width = this.bitmapCanvas.height = n;
-    }
-    this.bitmapCanvas.getContext('2d').putImageData(image, 0, 0);
+    const layer = this.layerCanvas(this.layer === 'color' ? c.color : c.intensity, this.layer === 'color' ? 3 : 1, n);
     ctx.imageSmoothingEnabled = false;
-    ctx.drawImage(this.bitmapCanvas, 0, 0, w, w);
+    ctx.drawImage(layer, 0, 0, w, w);
     ctx.fillStyle = '#9aa0aa'; ctx.font = '11px system-ui';
     const polar = c.parameterisation === 'polar';
     ctx.fillText(polar ? 'angle →' : 'x →', w - 48, w - 4);

@@ -3,10 +3,13 @@
 // so the page never fits a curve or rasterises a brush). Layers are decoded into Float32Arrays,
 // row 0 first (layer-space b = 0 at the bottom).
 
-const TILE = 16;
+/** Texels per side of a layer tile, the unit of restore-tiles effects (core/layer.h). */
+export const TILE = 16;
 
 export function decodeFloats(base64) {
-  const bytes = Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
+  const text = atob(base64);
+  const bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; ++i) bytes[i] = text.charCodeAt(i);
   return new Float32Array(bytes.buffer, 0, bytes.length >> 2);
 }
 
