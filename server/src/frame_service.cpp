@@ -190,12 +190,51 @@ void FrameService::follow(std::int64_t client, std::optional<std::int64_t> targe
 
 void FrameService::documentChanged(const std::string& docId, std::shared_ptr<const Document> doc,
                                    bool pixels) {
+  // Frames are handed to sinks under the lock (sendFrame only posts to the socket's strand), so
+  // a socket gets them in the order this service decided, held ones included.
   std::lock_guard lock(mutex_);
+  const std::uint64_t committed = doc->version;
+  if (auto p = pending_.find(docId); p != pending_.end()) {
+    if (p->second->version > committed) {
+      // The pending version was never committed: its pictures must not be shown, and the
+      // version number will be used again, so every stream of the document draws again.
+      pixels = true;
+      for (auto& [id, c] : clients_)
+        if (c.docId == docId)
+          for (ViewStream& stream : c.streams) {
+            stream.renderedVersion = UINT64_MAX;
+            stream.lastRgba.reset();
+            stream.exactSent = true;
+          }
+    }
+    pending_.erase(p);
+  }
   docs_[docId] = std::move(doc);
+  // Held frames up to the committed version go now; newer ones (a failed commit's) are dropped.
+  for (auto it = held_.begin(); it != held_.end();) {
+    if (it->docId != docId) {
+      ++it;
+      continue;
+    }
+    if (it->version <= committed) {
+      stats_.sent += it->watchers.size();
+      for (auto& sink : it->watchers) sink->sendFrame(it->view, it->message);
+    } else {
+      ++stats_.dropped;
+    }
+    it = held_.erase(it);
+  }
   if (pixels) {
     dirty_ = true;
     wake_.notify_all();
   }
+}
+
+void FrameService::documentPending(const std::string& docId, std::shared_ptr<const Document> doc) {
+  std::lock_guard lock(mutex_);
+  pending_[docId] = std::move(doc);
+  dirty_ = true;
+  wake_.notify_all();
 }
 
 void FrameService::wake() {
@@ -228,6 +267,11 @@ FrameService::Stats FrameService::stats() const {
   return stats_;
 }
 
+std::uint64_t FrameService::committedVersionLocked(const std::string& docId) const {
+  const auto it = docs_.find(docId);
+  return it != docs_.end() && it->second ? it->second->version : 0;
+}
+
 std::int64_t FrameService::sourceOf(std::int64_t id) const {
   // Follow chains end at a client that follows nobody; a cycle (A follows B follows A) ends at
   // the client where it closes.
@@ -253,7 +297,9 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
   for (auto& [source, sinks] : watchers) {
     Client& c = clients_[source];
     if (!c.view) continue;
-    const auto docIt = docs_.find(c.docId);
+    // The newest document: the one being committed if there is one.
+    auto docIt = pending_.find(c.docId);
+    if (docIt == pending_.end()) docIt = docs_.find(c.docId);
     if (docIt == docs_.end() || !docIt->second) continue;
     const std::shared_ptr<const Document>& doc = docIt->second;
     for (protocol::ViewKind kind : c.view->views) {
@@ -268,6 +314,7 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
           stream.renderedVersion != doc->version || stream.renderedViewRev != c.viewRev;
       Job job;
       job.source = source;
+      job.docId = c.docId;
       job.view = v;
       job.watchers = sinks;
       job.format = c.view->format;
@@ -299,7 +346,8 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
         stream.restAt = now + options_.restDelay;
         jobs.push_back(std::move(job));
       } else if (!stream.exactSent && stream.lastRgba) {
-        if (now >= stream.restAt) {
+        // The resting frame of a picture whose version is being committed waits for the commit.
+        if (now >= stream.restAt && stream.lastVersion <= committedVersionLocked(c.docId)) {
           auto same = std::find_if(jobs.begin(), jobs.end(), [&](const Job& j) {
             return j.exactOnly && j.view == v && j.rgba == stream.lastRgba;
           });
@@ -315,9 +363,9 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
           job.version = stream.lastVersion;
           stream.exactSent = true;
           jobs.push_back(std::move(job));
-        } else {
+        } else if (now < stream.restAt) {
           nextWake = std::min(nextWake, stream.restAt);
-        }
+        }  // else the commit's documentChanged wakes the scheduler
       }
     }
   }
@@ -398,13 +446,25 @@ void FrameService::run() {
       header.height = static_cast<std::uint16_t>(job.height);
       writeFrameHeader(header, message->data());
       std::memcpy(message->data() + kFrameHeaderBytes, bytes->data(), bytes->size());
-      for (auto& sink : job.watchers) sink->sendFrame(job.view, message);
       std::lock_guard lock(mutex_);
-      stats_.sent += job.watchers.size();
       if (job.exactOnly)
         ++stats_.exact;
       else
         ++stats_.rendered;
+      // A picture of the version being committed waits for documentChanged; one of a version
+      // whose commit failed meanwhile (neither committed nor pending) is never shown.
+      if (job.version > committedVersionLocked(job.docId)) {
+        const auto p = pending_.find(job.docId);
+        if (job.exactOnly || p == pending_.end() || p->second != job.doc) {
+          ++stats_.dropped;
+          continue;
+        }
+        ++stats_.held;
+        held_.push_back({job.docId, job.version, job.view, job.watchers, message});
+      } else {
+        stats_.sent += job.watchers.size();
+        for (auto& sink : job.watchers) sink->sendFrame(job.view, message);
+      }
       if (!job.exactOnly) {
         job.alsoFor.push_back(job.source);
         for (std::int64_t source : job.alsoFor) {

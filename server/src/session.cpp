@@ -288,7 +288,9 @@ void Session::publishLocked(std::int64_t clientId, std::int64_t seq, const std::
                             const std::optional<FitReport>& fit) {
   touches_.push_back({version, author, footprintOf(op, inverse)});
   if (touches_.size() > kUndoTailEntries) touches_.erase(touches_.begin());
-  snapshot_ = std::make_shared<const Document>(doc_);
+  // The copy made for rendering ahead is this very document (nothing changed doc_ since).
+  snapshot_ = pending_ ? std::move(pending_) : std::make_shared<const Document>(doc_);
+  pending_.reset();
   json broadcast = {
       {"type", "op"},       {"author", clientId},           {"name", author},
       {"version", version}, {"op", protocol::encodeOp(op)}, {"effect", protocol::encodeOp(effect)},
@@ -302,6 +304,18 @@ void Session::publishLocked(std::int64_t clientId, std::int64_t seq, const std::
   broadcastLocked(broadcast.dump(), clientId);
   if (frames_) frames_->documentChanged(record_.id, snapshot_, opChangesPixels(op));
   maybeSnapshotLocked();
+}
+
+void Session::renderAheadLocked(const Op& op) {
+  if (!frames_ || !opChangesPixels(op)) return;
+  pending_ = std::make_shared<const Document>(doc_);
+  frames_->documentPending(record_.id, pending_);
+}
+
+void Session::cancelRenderAheadLocked() {
+  if (!pending_) return;
+  pending_.reset();
+  if (frames_) frames_->documentChanged(record_.id, snapshot_, true);
 }
 
 void Session::maybeSnapshotLocked() {
@@ -319,6 +333,7 @@ OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::
   const std::uint64_t before = doc_.version;
   Result<AppliedOp> applied = applyLocked(op);
   if (!applied) return failure("invalid-op", prefixed(applied.problems(), "/op"));
+  renderAheadLocked(op);
   LogEntry entry{doc_.version,
                  author,
                  seq,
@@ -330,6 +345,7 @@ OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::
     // Not durable, so it never happened: restore the document exactly and say why.
     applyOp(doc_, applied->inverse);
     doc_.version = before;
+    cancelRenderAheadLocked();
     return failure("storage", committed.problems());
   }
   clearRedoLocked(author);
@@ -415,6 +431,7 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
   const std::uint64_t before = doc_.version;
   Result<AppliedOp> applied = applyLocked(last.inverse);
   if (!applied) return failure("conflict", prefixed(applied.problems(), "/op"));
+  renderAheadLocked(last.inverse);
   LogEntry entry{doc_.version,
                  author,
                  seq,
@@ -425,6 +442,7 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
   if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
     applyOp(doc_, applied->inverse);
     doc_.version = before;
+    cancelRenderAheadLocked();
     return failure("storage", committed.problems());
   }
   const Op inverse = last.inverse;

@@ -1,12 +1,16 @@
 # C++ unit tests of the server's parts that need no sockets: footprints, tokens, the store,
-# sessions with per-user undo (a fake sink), client messages, frame headers, exports and the
-# OpenAPI description against the route table. Label server.
+# sessions with per-user undo (a fake sink), client messages, frame headers, exports, the
+# OpenAPI description against the route table, and the frame service on a real render thread
+# (held frames of ops being committed, a failed commit injected with an SQLite trigger).
+# Label server.
 glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/footprint_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/store_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/session_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp
 )
-target_link_libraries(server_unit_tests PRIVATE glint_server glint_protocol glint_core
-                      nlohmann_json::nlohmann_json)
+find_package(SQLite3 REQUIRED)  # the frame service test injects a failing commit
+target_link_libraries(server_unit_tests PRIVATE glint_server glint_renderer glint_protocol
+                      glint_core nlohmann_json::nlohmann_json SQLite::SQLite3)

@@ -8,6 +8,12 @@
 // it has rested for FrameOptions::restDelay the last picture is sent again, colour-exact. The
 // service's own thread schedules and encodes; the render thread only draws and reads back, so
 // encoding a frame overlaps drawing the next.
+//
+// Drawing may start before an op is durable: the session hands over the applied document
+// (documentPending) before its commit, so the draw overlaps the SQLite commit; the frames of a
+// version that is not committed yet are held, sent once documentChanged brings that version,
+// and dropped if it brings an older one (the commit failed). No client sees a picture of an op
+// the server has not acknowledged.
 #pragma once
 
 #include <chrono>
@@ -86,8 +92,13 @@ class FrameService {
   void setView(std::int64_t client, const protocol::ViewMessage& view);
   /// Unset: stop following. A target that is unknown or in another document is ignored.
   void follow(std::int64_t client, std::optional<std::int64_t> target);
-  /// The document changed; when `pixels` is false (a rename) nothing is re-rendered.
+  /// The document changed (committed); when `pixels` is false (a rename) nothing is
+  /// re-rendered. Releases the held frames of versions up to doc's; after documentPending with
+  /// a newer version, it is a roll-back: that version's frames are dropped and drawn again when
+  /// the version number is reused.
   void documentChanged(const std::string& docId, std::shared_ptr<const Document> doc, bool pixels);
+  /// The document as applied by an op whose commit is under way: drawn now, its frames held.
+  void documentPending(const std::string& docId, std::shared_ptr<const Document> doc);
   /// A sink's frame slot became free: frames held back for it may go now.
   void wake();
   /// Pick at a pixel of the client's model view; `reply` runs on the render thread.
@@ -97,6 +108,8 @@ class FrameService {
     std::uint64_t rendered = 0;  ///< renders (one per stream and view)
     std::uint64_t sent = 0;      ///< frames handed to sinks
     std::uint64_t exact = 0;     ///< resting colour-exact frames encoded
+    std::uint64_t held = 0;      ///< frames encoded before their version was committed
+    std::uint64_t dropped = 0;   ///< held frames of a version whose commit failed
   };
   Stats stats() const;
 
@@ -119,10 +132,19 @@ class FrameService {
     ViewStream streams[2];
   };
   struct Job;
+  /// An encoded frame of a version still being committed.
+  struct HeldFrame {
+    std::string docId;
+    std::uint64_t version = 0;
+    int view = 0;
+    std::vector<std::shared_ptr<ClientSink>> watchers;
+    std::shared_ptr<std::vector<std::uint8_t>> message;
+  };
 
   void run();
   /// The client whose stream `id` watches (itself, or whom it follows, transitively).
   std::int64_t sourceOf(std::int64_t id) const;
+  std::uint64_t committedVersionLocked(const std::string& docId) const;
   std::vector<Job> collectJobsLocked(std::chrono::steady_clock::time_point now,
                                      std::chrono::steady_clock::time_point& nextWake);
 
@@ -133,7 +155,9 @@ class FrameService {
   bool stopping_ = false;
   bool dirty_ = false;
   std::map<std::int64_t, Client> clients_;
-  std::map<std::string, std::shared_ptr<const Document>> docs_;
+  std::map<std::string, std::shared_ptr<const Document>> docs_;     ///< committed
+  std::map<std::string, std::shared_ptr<const Document>> pending_;  ///< committing (drawn)
+  std::vector<HeldFrame> held_;
   Stats stats_;
   std::thread thread_;
 };

@@ -156,6 +156,11 @@ class Session {
   void publishLocked(std::int64_t clientId, std::int64_t seq, const std::string& author,
                      const Op& op, const Op& inverse, const Op& effect, std::uint64_t version,
                      bool isUndo, const std::optional<FitReport>& fit);
+  /// Right after an op is applied and before its commit: hands the frame service the new
+  /// document so that drawing overlaps the commit (its frames wait for the commit).
+  void renderAheadLocked(const Op& op);
+  /// The commit failed and doc_ is restored: the frame service forgets the pending document.
+  void cancelRenderAheadLocked();
   void broadcastLocked(const std::string& text, std::int64_t except);
   void maybeSnapshotLocked();
   void rebuildUndo(const std::vector<LogEntry>& tail);
@@ -170,6 +175,8 @@ class Session {
   DocumentRecord record_;
   Document doc_;
   std::shared_ptr<const Document> snapshot_;
+  /// doc_ as applied by the op being committed (renderAheadLocked); null otherwise.
+  std::shared_ptr<const Document> pending_;
   Store& store_;
   FrameService* frames_;
   std::map<std::int64_t, ClientEntry> clients_;

@@ -1,0 +1,236 @@
+// The frame service with a real render thread (llvmpipe or a GPU) and recording sinks: frames of
+// an op that is still being committed wait for the commit, and those of an op whose commit fails
+// are never sent (docs/protocol.md: no client sees an op the server has not acknowledged).
+#include "glint/server/frame_service.h"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "glint/core/examples.h"
+#include "glint/renderer/frame_encoder.h"
+#include "glint/renderer/render_thread.h"
+#include "glint/server/session.h"
+
+namespace glint::server {
+namespace {
+
+using nlohmann::json;
+
+struct SentFrame {
+  int view = 0;
+  std::uint64_t version = 0;
+  std::vector<std::uint8_t> bytes;  ///< the whole message, header included
+};
+
+class RecordingSink : public ClientSink {
+ public:
+  void sendText(std::shared_ptr<const std::string> text) override {
+    std::lock_guard lock(mutex);
+    texts.push_back(json::parse(*text));
+  }
+  void sendFrame(int view, std::shared_ptr<const std::vector<std::uint8_t>> frame) override {
+    std::uint64_t version = 0;
+    std::memcpy(&version, frame->data() + 8, sizeof version);  // header: documentVersion
+    std::lock_guard lock(mutex);
+    frames.push_back({view, version, *frame});
+  }
+  bool frameSlotFree(int) const override { return true; }
+  void close(int, std::string) override {}
+
+  std::vector<SentFrame> framesOf(std::uint64_t version) {
+    std::lock_guard lock(mutex);
+    std::vector<SentFrame> out;
+    for (const SentFrame& f : frames)
+      if (f.version == version) out.push_back(f);
+    return out;
+  }
+  std::vector<json> ofType(const std::string& type) {
+    std::lock_guard lock(mutex);
+    std::vector<json> out;
+    for (const json& t : texts)
+      if (t["type"] == type) out.push_back(t);
+    return out;
+  }
+
+  std::mutex mutex;
+  std::vector<SentFrame> frames;
+  std::vector<json> texts;
+};
+
+template <typename Pred>
+bool waitFor(Pred pred, std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+
+protocol::ViewMessage smallModelView() {
+  protocol::ViewMessage view;
+  view.views = {protocol::ViewKind::Model};
+  view.width = view.height = 48;
+  view.quality = protocol::FrameQuality::Exact;  // lossless: the pixels can be compared
+  return view;
+}
+
+class FrameServiceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto started = renderer::RenderThread::start();
+    ASSERT_TRUE(started.ok()) << started.error();
+    render_ = std::move(started.value());
+  }
+  static void TearDownTestSuite() { render_.reset(); }
+
+  // The picture the renderer draws of `doc` through `view`, as a lossless frame decodes.
+  static std::vector<std::uint8_t> pixelsOf(const Document& doc,
+                                            const protocol::ViewMessage& view) {
+    auto frame = render_
+                     ->submit([&](renderer::Renderer& r) -> Result<renderer::Frame> {
+                       if (auto set = r.setDocument(doc); !set) return set.problems();
+                       return r.render(renderRequestFor(view, protocol::ViewKind::Model));
+                     })
+                     .get();
+    EXPECT_TRUE(frame.ok()) << frame.error();
+    return frame.ok() ? frame->rgba8 : std::vector<std::uint8_t>{};
+  }
+  static std::vector<std::uint8_t> decoded(const SentFrame& f) {
+    auto image =
+        renderer::decodeWebp(std::span<const std::uint8_t>(f.bytes).subspan(kFrameHeaderBytes));
+    EXPECT_TRUE(image.ok()) << image.error();
+    return image.ok() ? image->pixels : std::vector<std::uint8_t>{};
+  }
+
+  static std::unique_ptr<renderer::RenderThread> render_;
+};
+std::unique_ptr<renderer::RenderThread> FrameServiceTest::render_;
+
+TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
+  FrameService frames(*render_);
+  auto sink = std::make_shared<RecordingSink>();
+  auto doc0 = std::make_shared<const Document>(makeDefaultDocument());
+  frames.attach(1, "d", doc0, sink);
+  frames.setView(1, smallModelView());
+  ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc0->version).empty(); }));
+
+  Document next = *doc0;
+  next.version = doc0->version + 1;
+  next.scene.diffuse = {0.8, 0.1, 0.1};
+  auto doc1 = std::make_shared<const Document>(next);
+  frames.documentPending("d", doc1);
+  // Drawn and encoded, but held: the commit is still running.
+  ASSERT_TRUE(waitFor([&] { return frames.stats().held == 1; }));
+  EXPECT_TRUE(sink->framesOf(doc1->version).empty());
+  frames.documentChanged("d", doc1, true);  // committed
+  const std::vector<SentFrame> sent = sink->framesOf(doc1->version);
+  ASSERT_EQ(sent.size(), 1u) << "the held frame goes as soon as the commit is announced";
+  EXPECT_EQ(decoded(sent[0]), pixelsOf(*doc1, smallModelView()));
+  // Nothing was drawn twice for it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(sink->framesOf(doc1->version).size(), 1u);
+  EXPECT_EQ(frames.stats().dropped, 0u);
+}
+
+TEST_F(FrameServiceTest, HeldFramesOfAFailedCommitAreDroppedAndTheVersionIsDrawnAgain) {
+  FrameService frames(*render_);
+  auto sink = std::make_shared<RecordingSink>();
+  auto doc0 = std::make_shared<const Document>(makeDefaultDocument());
+  frames.attach(1, "d", doc0, sink);
+  frames.setView(1, smallModelView());
+  ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc0->version).empty(); }));
+  Document failed = *doc0;
+  failed.version = doc0->version + 1;
+  failed.scene.diffuse = {0.8, 0.1, 0.1};
+  frames.documentPending("d", std::make_shared<const Document>(failed));
+  ASSERT_TRUE(waitFor([&] { return frames.stats().held == 1; }));
+  frames.documentChanged("d", doc0, true);  // the commit failed: back to version 0
+  EXPECT_EQ(frames.stats().dropped, 1u);
+  // The same version number, another document: drawn afresh, not the held picture.
+  Document next = *doc0;
+  next.version = doc0->version + 1;
+  next.scene.diffuse = {0.1, 0.1, 0.8};
+  auto doc1 = std::make_shared<const Document>(next);
+  frames.documentChanged("d", doc1, true);
+  ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc1->version).empty(); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const std::vector<SentFrame> sent = sink->framesOf(doc1->version);
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_EQ(decoded(sent[0]), pixelsOf(*doc1, smallModelView()));
+  EXPECT_NE(decoded(sent[0]), pixelsOf(failed, smallModelView()));
+}
+
+// A session whose commit fails (a trigger in the database refuses the insert, as a full disk or
+// an I/O error would): the op is rejected with "storage", the document is as before, no client
+// hears of it or sees a picture of it, and the next op, which gets the same version number, is
+// drawn from scratch.
+TEST_F(FrameServiceTest, AFailedCommitIsNeverSeenAndItsVersionIsDrawnAgain) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("glint-frames-" + std::to_string(::getpid())))
+          .string();
+  std::filesystem::remove_all(dir);
+  {
+    std::unique_ptr<Store> store = std::move(Store::open(dir).value());
+    FrameService frames(*render_);
+    Hub hub(*store, &frames, Limits{}, "owner-token-owner-token-owner-tok");
+    ASSERT_TRUE(hub.create("doc", makeDefaultDocument(), "doc").ok());
+    std::shared_ptr<Session> session = hub.open("doc").value();
+    auto ann = std::make_shared<RecordingSink>();
+    auto bob = std::make_shared<RecordingSink>();
+    ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8, json::object()).ok());
+    ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8, json::object()).ok());
+    frames.setView(1, smallModelView());
+    frames.setView(2, smallModelView());
+    const std::uint64_t before = session->snapshot()->version;
+    ASSERT_TRUE(waitFor([&] { return !bob->framesOf(before).empty(); }));
+
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((std::filesystem::path(dir) / "glint.db").c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "CREATE TRIGGER refuse BEFORE INSERT ON ops "
+                           "BEGIN SELECT RAISE(ABORT, 'injected failure'); END",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    OpOutcome failed = session->apply(1, "ann", 1, Role::Edit, SetDiffuseOp{{0.9, 0.0, 0.0}});
+    EXPECT_FALSE(failed.ok);
+    EXPECT_EQ(failed.code, "storage");
+    EXPECT_EQ(session->snapshot()->version, before);
+    EXPECT_EQ(session->snapshot()->scene.diffuse, makeDefaultDocument().scene.diffuse);
+    // Give the frame service time to draw whatever it was handed (the trigger fails the commit
+    // at once, often before the draw starts; the test below fails it after).
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    for (auto* sink : {ann.get(), bob.get()}) {
+      EXPECT_TRUE(sink->framesOf(before + 1).empty()) << "a picture of the failed op was sent";
+      EXPECT_TRUE(sink->ofType("op").empty());
+      EXPECT_TRUE(sink->ofType("ack").empty());
+    }
+
+    ASSERT_EQ(sqlite3_exec(db, "DROP TRIGGER refuse", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+    OpOutcome ok = session->apply(1, "ann", 2, Role::Edit, SetDiffuseOp{{0.0, 0.0, 0.9}});
+    ASSERT_TRUE(ok.ok) << ok.code;
+    EXPECT_EQ(ok.version, before + 1);  // the failed op's number, used again
+    for (auto* sink : {ann.get(), bob.get()}) {
+      ASSERT_TRUE(waitFor([&] { return !sink->framesOf(before + 1).empty(); }));
+      for (const SentFrame& f : sink->framesOf(before + 1))
+        EXPECT_EQ(decoded(f), pixelsOf(*session->snapshot(), smallModelView()))
+            << "a frame of version " << before + 1 << " shows another picture than its document";
+    }
+    EXPECT_EQ(store->log("doc").size(), 1u);
+    session->leave(1);
+    session->leave(2);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace glint::server
