@@ -270,6 +270,139 @@ runner.test('brush stroke and gradient change the plane view there', async (t) =
     `changed cells' bbox [${dPlane.bbox.map((x) => x.toFixed(2)).join(',')}]): the plane frames and the page's plane coordinates disagree (y flipped)`);
 });
 
+// ---- the paper's Figure 7, from nothing -------------------------------------------------------
+
+// Issue 5's "done": from a blank document, with the mouse alone (clicks, drags, and colour
+// pickers), an artist makes the Figure 7 trefoil: three keys (normal, tangent, bitangent), a
+// trefoil at each (larger toward the tangent keys), green, blue and red colour gradients from the
+// centre out, intensity falling off to the outline; halfway between the normal and bitangent keys
+// the green and red blend to yellow on the sketching plane.
+runner.test('Figure 7 from a blank document, with the mouse alone', async (t) => {
+  const s = await Studio.open(t, env.browser, env.server, { doc: '', token: '', label: 'artist', viewport: VIEWPORT, waitConnected: false });
+  await s.page.goto(`${env.server.base}/#owner=${env.server.owner}`);
+  await s.page.locator('#doc-new').click();
+  await s.page.waitForURL(/[?&]doc=/, { timeout: 20000 });
+  await s.waitConnected();
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  const url = new URL(s.page.url());
+  const id = url.searchParams.get('doc');
+  const token = decodeURIComponent(url.hash.replace(/^#token=/, ''));
+  let rest = await env.server.doc(id, token);
+  assert(rest.document.highlight.configs.length === 1, `a blank document has ${rest.document.highlight.configs.length} configurations`);
+  await s.shot('blank');
+
+  // Keys: drag the light towards the tangent, add a key there; the same towards the bitangent.
+  const widget = await s.box('#light-widget');
+  const atDisk = ([x, y]) => [widget.x + ((x * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - y * 0.9) / 2) * widget.height];
+  const dragLight = async (to) => {
+    const [x0, y0] = atDisk([-0.3, -0.3]);
+    const [x1, y1] = atDisk(to);
+    await s.page.mouse.move(x0, y0);
+    await s.page.mouse.down();
+    await s.page.mouse.move(x1, y1, { steps: 8 });
+    await s.page.mouse.up();
+  };
+  for (const to of [[0.97, 0], [0, 0.97]]) {
+    await dragLight(to);
+    const from = s.sent.length;
+    await s.page.locator('#key-add').click();
+    await nextAck(s, from, { kind: 'add-configuration' });
+  }
+  rest = await env.server.doc(id, token);
+  const keys = rest.document.highlight.configs.map((c) => c.key);
+  t.log(`keys: ${JSON.stringify(keys.map((k) => k.map((v) => +v.toFixed(2))))}`);
+  assert(keys.length === 3 && keys[1][0] > 0.9 && keys[2][1] > 0.9, `the keys are not normal, tangent, bitangent: ${JSON.stringify(keys)}`);
+
+  // Each key: select it in the key list, sketch its trefoil, paint its colour and intensity.
+  const looks = [
+    { size: 0.24, color: '#00ff00', name: 'green' },
+    { size: 0.36, color: '#0000ff', name: 'blue' },
+    { size: 0.36, color: '#ff0000', name: 'red' },
+  ];
+  const trefoil = (size) => (th) => size * (0.62 + 0.38 * Math.cos(3 * th));
+  for (let k = 0; k < 3; k++) {
+    await s.page.locator(`#key-list li:nth-child(${k + 1})`).click();
+    await s.page.waitForFunction((k) => window.glintStudio.mirror.doc.highlight.selected === k, k, { timeout: 10000 });
+    await chooseTool(s, '#shape-tools', 'sketch');
+    const E = await planeExtent(s);
+    const size = Math.min(looks[k].size, 0.95 * E / 1.0);
+    const stroke = polarStroke(trefoil(size), 0, 2 * Math.PI, 90).map(planeToFrac(E));
+    stroke.push(stroke[0]);
+    let from = s.sent.length;
+    await s.stroke('#shape-canvas', stroke, { steps: 2 });
+    await nextAck(s, from, { kind: 'sketch-fit' });
+    // Colour: a linear gradient from the centre (b = 0) to the outline (b = 1), full colour to 45%.
+    await s.page.locator('#colour-tools [data-layer=color]').click();
+    await chooseTool(s, '#colour-tools', 'gradient');
+    await s.page.locator('#gradient-kind').selectOption('linear');
+    await s.page.locator('#gradient-from').fill(looks[k].color);
+    await s.page.locator('#gradient-to').fill(looks[k].color.replace(/ff/g, '73'));
+    const ramp = [];
+    for (let j = 0; j <= 10; j++) ramp.push([0.5, 0.02 + 0.096 * j]);
+    from = s.sent.length;
+    await s.stroke('#colour-canvas', ramp.map(layerToFrac), { steps: 2 });
+    await nextAck(s, from, { kind: 'gradient' });
+    // Intensity: white at the centre to black at the outline.
+    await s.page.locator('#colour-tools [data-layer=intensity]').click();
+    await s.page.locator('#gradient-from').fill('#ffffff');
+    await s.page.locator('#gradient-to').fill('#000000');
+    from = s.sent.length;
+    await s.stroke('#colour-canvas', ramp.map(layerToFrac), { steps: 2 });
+    await nextAck(s, from, { kind: 'gradient' });
+    await s.shot(`key-${k}-${looks[k].name}`);
+  }
+
+  // The document is Figure 7's: three trefoils, the tangent keys' larger, the colours in place.
+  rest = await env.server.doc(id, token);
+  const h = rest.document.highlight;
+  const lobes = (c) => {
+    const r = [];
+    for (let j = 0; j < 360; j++) r.push(curveRadius(h.angles, c.points, (2 * Math.PI * j) / 360));
+    let peaks = 0;
+    for (let j = 0; j < 360; j++) if (r[j] > r[(j + 359) % 360] && r[j] >= r[(j + 1) % 360] && r[j] > 1.2 * Math.min(...r)) peaks++;
+    return { peaks, max: Math.max(...r) };
+  };
+  const shapes = h.configs.map(lobes);
+  t.log(`curves: ${shapes.map((x, k) => `${looks[k].name}: ${x.peaks} lobes, max radius ${x.max.toFixed(3)}`).join('; ')}`);
+  for (const [k, x] of shapes.entries()) assert(x.peaks === 3, `configuration ${k} has ${x.peaks} lobes, not a trefoil's 3`);
+  assert(shapes[1].max > 1.2 * shapes[0].max && shapes[2].max > 1.2 * shapes[0].max, 'the tangent keys\' trefoils are not larger than the normal one');
+  const texel = (layer, size, a, b, channels) => {
+    if ('fill' in layer) return Array.isArray(layer.fill) ? layer.fill : [layer.fill];
+    const n = layer.width ?? size;
+    const bytes = Buffer.from(layer.data, 'base64');
+    const f = new Float32Array(bytes.buffer, bytes.byteOffset, bytes.length / 4);
+    const i = (Math.round(b * (n - 1)) * n + Math.round(a * (n - 1))) * channels;
+    return Array.from(f.slice(i, i + channels));
+  };
+  const dominant = ['red', 'green', 'blue'];
+  for (let k = 0; k < 3; k++) {
+    const c = texel(h.configs[k].color, h.layerSize, 0.3, 0.1, 3);
+    const inner = texel(h.configs[k].intensity, h.layerSize, 0.3, 0.1, 1)[0];
+    const outer = texel(h.configs[k].intensity, h.layerSize, 0.3, 0.9, 1)[0];
+    t.log(`${looks[k].name} key: colour near the centre ${c.map((v) => v.toFixed(2))}, intensity ${inner.toFixed(2)} near the centre, ${outer.toFixed(2)} near the outline`);
+    assert(dominant[c.indexOf(Math.max(...c))] === looks[k].name && Math.max(...c) > 0.6, `configuration ${k} is not ${looks[k].name} near its centre: ${c}`);
+    assert(inner > 0.8 && outer < 0.3, `configuration ${k}'s intensity does not fall off to the outline (${inner}, ${outer})`);
+  }
+
+  // Halfway between the normal and bitangent keys, the plane view shows yellow at the centre.
+  await dragLight([0, Math.SQRT1_2]);
+  const v = await s.version();
+  await sleep(300);
+  await s.settle('#plane-view', v);
+  const centre = await s.page.evaluate(() => {
+    const c = document.querySelector('#plane-view');
+    const ctx = c.getContext('2d');
+    const d = ctx.getImageData(Math.floor(c.width / 2) - 3, Math.floor(c.height / 2) - 3, 6, 6).data;
+    const m = [0, 0, 0];
+    for (let i = 0; i < d.length; i += 4) for (let k = 0; k < 3; k++) m[k] += d[i + k] / (d.length / 4);
+    return m;
+  });
+  await s.shot('halfway-normal-bitangent');
+  t.log(`plane view centre halfway between the normal and bitangent keys: rgb ${centre.map((x) => x.toFixed(0))}`);
+  assert(centre[0] > 100 && centre[1] > 100 && centre[2] < 0.5 * Math.min(centre[0], centre[1]),
+    `the centre is not yellow (green and red blended): rgb ${centre.map((x) => x.toFixed(0))}`);
+});
+
 // ---- light -------------------------------------------------------------------------------------
 
 runner.test('drag the light over the hemisphere: blend weights and 3D view change', async (t) => {

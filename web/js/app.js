@@ -167,6 +167,7 @@ class Studio {
   /** Sends an op; the promise resolves with the ack. Errors are shown in plain words. */
   edit(op) {
     if (!this.canEdit) { notify(plainError({ code: 'read-only' })); return Promise.reject({ code: 'read-only' }); }
+    if (op.kind !== 'gradient') this.colour.lastGradient = null;  // "editable until the next edit"
     this.pendingEdits += 1;
     this.updateSaveStatus();
     return this.conn.sendOp(op).then(
@@ -609,7 +610,14 @@ class Studio {
   }
 
   setColourTool(tool) { this.colour.tool = tool; pressed($('colour-tools'), '[data-tool]', tool, 'tool'); }
-  setLayer(layer) { this.colour.layer = layer; pressed($('colour-tools'), '[data-layer]', layer, 'layer'); this.colour.draw(); }
+  setLayer(layer) {
+    // The last gradient was placed on the other layer: stop colours picked from now on are for
+    // the next gradient, not a revision of that one.
+    if (layer !== this.colour.layer) this.colour.lastGradient = null;
+    this.colour.layer = layer;
+    pressed($('colour-tools'), '[data-layer]', layer, 'layer');
+    this.colour.draw();
+  }
   setWarning(text) { $('stroke-warning').textContent = text; }
   setResidual(fit) {
     $('fit-residual').textContent = `fit: rms ${fit.rms.toFixed(4)}, max ${fit.max.toFixed(4)}${fit.star_shaped ? '' : ' · the stroke was not star-shaped'}`;
