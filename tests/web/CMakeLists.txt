@@ -5,7 +5,8 @@ find_program(GLINT_NODE node REQUIRED)
 # Chromium and playwright-core are not checked here: scripts/test.sh installs them, and a test
 # that cannot find them fails and says so, rather than vanishing from the suite.
 
-# Single-user studio: sketch, re-sketch an arc, brush and gradient, light widget, accessibility.
+# Single-user studio: sketch, re-sketch an arc, brush and gradient, Figure 7 from a blank
+# document, light widget, accessibility.
 add_test(NAME web_studio_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/studio.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
@@ -17,3 +18,14 @@ add_test(NAME web_collab_test
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
 set_tests_properties(web_studio_test web_collab_test PROPERTIES
                      LABELS web RUN_SERIAL TRUE TIMEOUT 300)
+
+# Screenshots of each area of the studio for docs/studio.md (not a test: run it after a UI change,
+# look at the pictures, commit them).
+add_custom_target(docs-screenshots
+  COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/area_screenshots.mjs
+          --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+          --out ${PROJECT_SOURCE_DIR}/docs/images
+  DEPENDS glint
+  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+  USES_TERMINAL
+  COMMENT "Studio screenshots, one per area -> docs/images/studio-*.png")

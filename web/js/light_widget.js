@@ -98,7 +98,11 @@ export class LightWidget {
         ctx.fillStyle = this.studio.configColor(k);
         ctx.beginPath(); ctx.arc(x, y, 5 + 6 * (weights[k] ?? 0), 0, 2 * Math.PI); ctx.fill();
         if (k === doc.highlight.selected) { ctx.strokeStyle = '#fff'; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(x, y, 13, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1; }
-        ctx.fillStyle = '#ddd'; ctx.fillText(c.name || String(k), x + 9, y - 8);
+        // The name beside the key, on the side with room for it (keys near the rim's right).
+        const label = c.name || String(k);
+        const width = ctx.measureText(label).width;
+        const lx = x + 9 + width <= w - 2 ? x + 9 : Math.max(2, x - 9 - width);
+        ctx.fillStyle = '#ddd'; ctx.fillText(label, lx, Math.max(11, y - 8));
       });
     }
     const [lx, ly] = at(this.studio.light);
