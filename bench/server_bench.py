@@ -1008,8 +1008,9 @@ def report(info, latency, drag, rest, quick):
         "Where the time goes. *ack*, *stamped* and *delivery* split the median: *ack* is op "
         "sent to `ack` received (decoding, applying, the SQLite commit); *stamped* is op sent to "
         "the frame's server time (the header's, taken after encoding, just before the frame is "
-        "queued on the socket: the commit, waiting for the frame service and the render thread, "
-        "drawing, read-back and encoding); *delivery* is that server time to the frame's "
+        "queued on the socket: waiting for the frame service and the render thread, drawing, "
+        "read-back and encoding, which start before the commit ends, and the commit, before "
+        "which no frame of the op is sent); *delivery* is that server time to the frame's "
         "arrival in the client (the socket write, the loopback and the client's own event loop; "
         "one clock, one machine). *ops/s* and *frames/s* (received) count all clients together; "
         "*encodes* are the distinct pictures among those frames (a frame sent to several "
@@ -1115,8 +1116,9 @@ def meaning(info, latency, drag, rest):
     if one1:
         out.append(
             "- **One client.** At 512x512 an op takes %s ms at the median from the client's send "
-            "to its frame: %s ms to the ack (apply and commit; the frame service hears of the "
-            "change only after the commit), %s ms to the frame's server stamp, so about %s ms "
+            "to its frame: %s ms to the ack (apply and commit; the frame service is handed the "
+            "applied document before the commit and draws while it runs), %s ms to the frame's "
+            "server stamp, so about %s ms "
             "from the ack to the end of encoding (the draw and read-back on the render thread, "
             "then the encode on the frame service's thread), and %s ms of delivery. The server "
             "used %.0f%% of one core and the client %.0f%%, of %d%%%s." % (
