@@ -356,6 +356,7 @@ void createDoc(Context& ctx, const Request& req, Response& res) {
     doc = std::move(built.value());
   } else {
     doc = makeDefaultDocument();
+    doc.name = "untitled";  // a blank document, not a copy of the example called "default"
   }
   const std::string finalName = name->empty() ? doc.name : *name;
   createAndAnswer(ctx, res, finalName, std::move(doc));

@@ -289,6 +289,7 @@ runner.test('Figure 7 from a blank document, with the mouse alone', async (t) =>
   const token = decodeURIComponent(url.hash.replace(/^#token=/, ''));
   let rest = await env.server.doc(id, token);
   assert(rest.document.highlight.configs.length === 1, `a blank document has ${rest.document.highlight.configs.length} configurations`);
+  assert(rest.name === 'untitled', `a new blank document is called "${rest.name}", not "untitled"`);
   await s.shot('blank');
 
   // Keys: drag the light towards the tangent, add a key there; the same towards the bitangent.
