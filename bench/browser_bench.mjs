@@ -17,6 +17,8 @@
 // 2. frames per second while the light is dragged: the mouse held down on #light-widget and moved
 //    along a sweeping path at about 60 moves a second for the time given; frames are the
 //    increases of #model-view[data-frames] inside the drag.
+// 3. the strokes of 1. again, with no driver attached to the browser (selfDrivenCells below): the
+//    targets are judged on these, as an artist's browser has no DevTools session.
 //
 // Writes the section `browser-bench` of docs/performance.md (between its BEGIN and END markers,
 // or appended; the rest of the file is kept byte for byte) when --markdown is given. Run from the
@@ -25,12 +27,14 @@
 //     node bench/browser_bench.mjs --glint build/cli/glint --markdown docs/performance.md
 //
 // --quick: 5 strokes of each kind and a 2 s drag per size (a smoke run, about a minute).
+import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 
 import {
-  GlintServer, Studio, assert, cpuSummary, gitSummary, launchBrowser, parseArgs, sleep,
+  CHROMIUM, CHROMIUM_ARGS, GlintServer, Studio, assert, cpuSummary, gitSummary, launchBrowser,
+  parseArgs, sleep,
 } from '../tests/web/harness.mjs';
 
 const SECTION = 'browser-bench';
@@ -248,6 +252,68 @@ async function dragCell(s, seconds, log) {
   return cell;
 }
 
+// ---- without DevTools ------------------------------------------------------------------------
+
+// The same strokes with no driver attached to the browser: Playwright's CDP session reports every
+// WebSocket message (binary frames base64-encoded) to this process, work on the page's critical
+// path that no artist's browser does. A copy of web/ with bench/browser_selfdriven.js added is
+// served by a second `glint serve --web COPY`, and Chromium is started on it directly; the page
+// makes the strokes itself (synthetic pointer events) and logs each time on the console, which
+// Chromium's --enable-logging prints on stderr. Returns {size: {brush: [ms], sketch: [ms]}}.
+async function selfDrivenCells(args, source, count, log) {
+  const web = fs.mkdtempSync(path.join(os.tmpdir(), 'glint-bench-web-'));
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'glint-bench-profile-'));
+  fs.cpSync(path.join(source, 'web'), web, { recursive: true });
+  fs.copyFileSync(path.join(source, 'bench', 'browser_selfdriven.js'), path.join(web, 'js', 'bench_selfdriven.js'));
+  const index = path.join(web, 'index.html');
+  const html = fs.readFileSync(index, 'utf8');
+  assert(html.includes('</body>'), 'web/index.html has no </body> to add the self-driving script before');
+  fs.writeFileSync(index, html.replace('</body>', '<script type="module" src="js/bench_selfdriven.js"></script>\n</body>'));
+  const server = new GlintServer({ glint: args.glint, source, extraArgs: ['--web', web] });
+  let chromium = null;
+  try {
+    await server.start();
+    const d = await server.newDoc(EXAMPLE, 'browser bench, no DevTools');
+    const url = `${server.base}/?doc=${encodeURIComponent(d.id)}&selfdriven=${count}#token=${encodeURIComponent(d.edit_token)}`;
+    chromium = spawn(CHROMIUM, [...CHROMIUM_ARGS, '--headless', `--user-data-dir=${profile}`,
+      `--window-size=${VIEWPORT.width},${VIEWPORT.height}`, '--enable-logging=stderr', '--v=0', url],
+    { stdio: ['ignore', 'ignore', 'pipe'] });
+    const out = {};
+    let text = '', finished = null;
+    chromium.stderr.on('data', (chunk) => {
+      text += chunk;
+      let nl;
+      while ((nl = text.indexOf('\n')) >= 0) {
+        const line = text.slice(0, nl);
+        text = text.slice(nl + 1);
+        const m = line.match(/"BENCH (\{.*\})", source:/);
+        if (!m) continue;
+        const r = JSON.parse(m[1]);
+        if (r.error) finished = new Error(`the self-driven page failed: ${r.error}`);
+        else if (r.done) finished = true;
+        else ((out[r.size] ??= { brush: [], sketch: [] })[r.kind]).push(r.ms);
+      }
+    });
+    const deadline = Date.now() + 20 * 60 * 1000;
+    while (finished === null) {
+      if (Date.now() > deadline) throw new Error('the self-driven page did not finish in 20 minutes');
+      if (chromium.exitCode !== null) throw new Error(`Chromium exited (${chromium.exitCode}) before the self-driven page finished`);
+      await sleep(200);
+    }
+    if (finished instanceof Error) throw finished;
+    for (const [size, kinds] of Object.entries(out))
+      for (const [kind, v] of Object.entries(kinds))
+        log(`  ${size} ${kind} without DevTools: ${v.length} strokes, p50 ${fmt(percentile(v, 50))} ms, p95 ${fmt(percentile(v, 95))} ms`);
+    return out;
+  } finally {
+    chromium?.kill('SIGKILL');
+    await server.stop();
+    fs.rmSync(web, { recursive: true, force: true });
+    fs.rmSync(profile, { recursive: true, force: true });
+    if (!args.keep) fs.rmSync(server.work, { recursive: true, force: true });
+  }
+}
+
 // ---- the report --------------------------------------------------------------------------------
 
 function commandLine(source) {
@@ -276,18 +342,40 @@ function report(info, cells) {
   L.push('');
   L.push('### Targets');
   L.push('');
-  L.push('| target | measured | verdict |');
-  L.push('|---|---:|---|');
+  L.push('Judged on the browser as an artist has it, with no driver attached (*without DevTools*, below); the same strokes driven by ' +
+    'Playwright, whose DevTools session receives a copy of every WebSocket message, are alongside.');
+  L.push('');
+  L.push('| target | without DevTools | verdict | driven by Playwright |');
+  L.push('|---|---:|---|---:|');
   for (const c of cells) {
     const key = `${c.w}x${c.h}`;
     for (const kind of ['brush', 'sketch']) {
       const t = stats(c[kind], 'total');
-      const ok = t.p95 < TARGET_MS[key];
-      L.push(`| stroke to frame p95 < ${TARGET_MS[key]} ms at ${c.w}x${c.h}, ${kind === 'brush' ? 'brush stroke (colour area)' : 'sketch (shape area)'} | ${fmt(t.p95)} ms | ${ok ? 'met' : 'NOT met'} |`);
+      const free = percentile(c.free[kind], 95);
+      const ok = free < TARGET_MS[key];
+      L.push(`| stroke to frame p95 < ${TARGET_MS[key]} ms at ${c.w}x${c.h}, ${kind === 'brush' ? 'brush stroke (colour area)' : 'sketch (shape area)'} | ${fmt(free)} ms | ${ok ? 'met' : 'NOT met'} | ${fmt(t.p95)} ms |`);
     }
   }
   L.push('');
-  L.push('### Stroke to frame');
+  L.push('### Without DevTools attached');
+  L.push('');
+  L.push('The same strokes (the same counts, warm-up and rests) made by the page itself: a copy of `web/` with `bench/browser_selfdriven.js` ' +
+    'added, served by a second `glint serve --web COPY` on a fresh copy of the example, in a Chromium started directly (same flags, ' +
+    `window ${VIEWPORT.width}x${VIEWPORT.height}) that no driver is attached to. The page dispatches synthetic pointer events on the canvases and takes ` +
+    'the time from its pointerup to the drawing of `#model-view` with the stroke\'s version, as in the table below; the results come back as ' +
+    'console lines. Synthetic events skip the browser process\'s input routing (about a millisecond); everything after the page\'s pointerup ' +
+    'handler is the real path.');
+  L.push('');
+  L.push('| size | stroke | strokes | p50 ms | p95 ms | max ms | Playwright-driven p50 | Playwright-driven p95 |');
+  L.push('|---|---|---:|---:|---:|---:|---:|---:|');
+  for (const c of cells) {
+    for (const kind of ['brush', 'sketch']) {
+      const v = c.free[kind], t = stats(c[kind], 'total');
+      L.push(`| ${c.w}x${c.h} | ${kind} | ${v.length} | ${fmt(percentile(v, 50))} | ${fmt(percentile(v, 95))} | ${fmt(v.length ? Math.max(...v) : NaN)} | ${fmt(t.p50)} | ${fmt(t.p95)} |`);
+    }
+  }
+  L.push('');
+  L.push('### Stroke to frame, driven by Playwright');
   L.push('');
   L.push('Time from the pointerup that ends a stroke to the first drawing of `#model-view` with a frame of a document version at or above the ' +
     'stroke\'s acknowledged one, measured in the page with `performance.now()` (a capturing pointerup listener; a MutationObserver on ' +
@@ -341,13 +429,14 @@ function report(info, cells) {
   L.push('');
   for (const c of cells) {
     const key = `${c.w}x${c.h}`;
+    const fb = { p50: percentile(c.free.brush, 50), p95: percentile(c.free.brush, 95) };
+    const fs_ = { p50: percentile(c.free.sketch, 50), p95: percentile(c.free.sketch, 95) };
     const b = stats(c.brush, 'total'), sk = stats(c.sketch, 'total');
-    const ba = stats(c.brush, 'ack'), sa = stats(c.sketch, 'ack');
-    L.push(`- **${key}**: a brush stroke shows in the 3D view ${fmt(b.p50)} ms after the pointer is lifted at the median (p95 ${fmt(b.p95)} ms; ` +
-      `${fmt(ba.p50)} ms of it until the ack), a sketch ${fmt(sk.p50)} ms (p95 ${fmt(sk.p95)} ms; ${fmt(sa.p50)} ms until the ack, the fit ` +
-      `included); the target of ${TARGET_MS[key]} ms at p95 is ${b.p95 < TARGET_MS[key] && sk.p95 < TARGET_MS[key] ? 'met for both' :
-      b.p95 < TARGET_MS[key] ? 'met for brush strokes only' : sk.p95 < TARGET_MS[key] ? 'met for sketches only' : 'NOT met'}. ` +
-      `Dragging the light gives ${fmt(c.drag.fps)} frames/s.`);
+    L.push(`- **${key}**: with no driver attached, a brush stroke shows in the 3D view ${fmt(fb.p50)} ms after the pointer is lifted at the ` +
+      `median (p95 ${fmt(fb.p95)} ms), a sketch ${fmt(fs_.p50)} ms (p95 ${fmt(fs_.p95)} ms, the fit included); the target of ${TARGET_MS[key]} ms at p95 is ` +
+      `${fb.p95 < TARGET_MS[key] && fs_.p95 < TARGET_MS[key] ? 'met for both' : fb.p95 < TARGET_MS[key] ? 'met for brush strokes only' :
+        fs_.p95 < TARGET_MS[key] ? 'met for sketches only' : 'NOT met'}. Driven by Playwright the same strokes take ${fmt(b.p50)} and ` +
+      `${fmt(sk.p50)} ms (p95 ${fmt(b.p95)} and ${fmt(sk.p95)} ms). Dragging the light gives ${fmt(c.drag.fps)} frames/s.`);
   }
   for (const c of cells) {
     const g = (kind, k) => fmt(stats(c[kind], k).p50);
@@ -355,6 +444,9 @@ function report(info, cells) {
       `send to ack ${g('brush', 'roundTrip')} / ${g('sketch', 'roundTrip')} ms, ack to frame in ${g('brush', 'ackToArrival')} / ${g('sketch', 'ackToArrival')} ms ` +
       `(the server's render and encode), frame in to drawn ${g('brush', 'arrivalToDrawn')} / ${g('sketch', 'arrivalToDrawn')} ms (decoding and drawing in the page).`);
   }
+  L.push('- **Why the two differ.** Playwright keeps a DevTools session on the page, and DevTools receives a copy of every WebSocket ' +
+    'message, binary frames base64-encoded, from the page\'s own threads and sends it on to the driving process: per stroke an ack, a plane ' +
+    'frame and a 3D frame, on the same 2 cores, on the path every frame takes. An artist\'s browser has no such session.');
   L.push('- Compare the server benchmark above (op to frame as a WebSocket client sees it, no browser): its *ack* is the server\'s apply ' +
     'and commit alone; *send to ack* here adds the way through Chromium (renderer, network process) and the page\'s event loop, ' +
     'on the same 2 cores on which the server starts rendering as soon as the op is applied. The page\'s own decode and draw of a ' +
@@ -428,6 +520,9 @@ async function main() {
     await server.stop();
     if (!args.keep) fs.rmSync(server.work, { recursive: true, force: true });
   }
+  log('without DevTools attached (a self-driven page):');
+  const free = await selfDrivenCells(args, source, count, log);
+  for (const c of cells) c.free = free[`${c.w}x${c.h}`] ?? { brush: [], sketch: [] };
   info.load1 = load();
   info.seconds = (Date.now() - started) / 1000;
   const body = report(info, cells);
