@@ -18,52 +18,12 @@
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/render_thread.h"
 #include "glint/server/session.h"
+#include "recording_sink.h"
 
 namespace glint::server {
 namespace {
 
 using nlohmann::json;
-
-struct SentFrame {
-  int view = 0;
-  std::uint64_t version = 0;
-  std::vector<std::uint8_t> bytes;  ///< the whole message, header included
-};
-
-class RecordingSink : public ClientSink {
- public:
-  void sendText(std::shared_ptr<const std::string> text) override {
-    std::lock_guard lock(mutex);
-    texts.push_back(json::parse(*text));
-  }
-  void sendFrame(int view, std::shared_ptr<const std::vector<std::uint8_t>> frame) override {
-    std::uint64_t version = 0;
-    std::memcpy(&version, frame->data() + 8, sizeof version);  // header: documentVersion
-    std::lock_guard lock(mutex);
-    frames.push_back({view, version, *frame});
-  }
-  bool frameSlotFree(int) const override { return true; }
-  void close(int, std::string) override {}
-
-  std::vector<SentFrame> framesOf(std::uint64_t version) {
-    std::lock_guard lock(mutex);
-    std::vector<SentFrame> out;
-    for (const SentFrame& f : frames)
-      if (f.version == version) out.push_back(f);
-    return out;
-  }
-  std::vector<json> ofType(const std::string& type) {
-    std::lock_guard lock(mutex);
-    std::vector<json> out;
-    for (const json& t : texts)
-      if (t["type"] == type) out.push_back(t);
-    return out;
-  }
-
-  std::mutex mutex;
-  std::vector<SentFrame> frames;
-  std::vector<json> texts;
-};
 
 template <typename Pred>
 bool waitFor(Pred pred, std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
@@ -111,6 +71,24 @@ class FrameServiceTest : public ::testing::Test {
     return image.ok() ? image->pixels : std::vector<std::uint8_t>{};
   }
 
+  // Attaches client 1 to document "d" (the default document) with the small model view and waits
+  // for its first frame; returns that document.
+  static std::shared_ptr<const Document> streaming(FrameService& frames,
+                                                   const std::shared_ptr<RecordingSink>& sink) {
+    auto doc = std::make_shared<const Document>(makeDefaultDocument());
+    frames.attach(1, "d", doc, sink);
+    frames.setView(1, smallModelView());
+    EXPECT_TRUE(waitFor([&] { return !sink->framesOf(doc->version).empty(); }));
+    return doc;
+  }
+  // `doc` at the next version with another diffuse colour.
+  static Document nextVersion(const Document& doc, Rgb diffuse) {
+    Document next = doc;
+    next.version = doc.version + 1;
+    next.scene.diffuse = diffuse;
+    return next;
+  }
+
   static std::unique_ptr<renderer::RenderThread> render_;
 };
 std::unique_ptr<renderer::RenderThread> FrameServiceTest::render_;
@@ -118,15 +96,9 @@ std::unique_ptr<renderer::RenderThread> FrameServiceTest::render_;
 TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
   FrameService frames(*render_);
   auto sink = std::make_shared<RecordingSink>();
-  auto doc0 = std::make_shared<const Document>(makeDefaultDocument());
-  frames.attach(1, "d", doc0, sink);
-  frames.setView(1, smallModelView());
-  ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc0->version).empty(); }));
-
-  Document next = *doc0;
-  next.version = doc0->version + 1;
-  next.scene.diffuse = {0.8, 0.1, 0.1};
-  auto doc1 = std::make_shared<const Document>(next);
+  const auto doc0 = streaming(frames, sink);
+  ASSERT_FALSE(HasFailure()) << "no first frame";
+  auto doc1 = std::make_shared<const Document>(nextVersion(*doc0, {0.8, 0.1, 0.1}));
   frames.documentPending("d", doc1);
   // Drawn and encoded, but held: the commit is still running.
   ASSERT_TRUE(waitFor([&] { return frames.stats().held == 1; }));
@@ -144,22 +116,15 @@ TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
 TEST_F(FrameServiceTest, HeldFramesOfAFailedCommitAreDroppedAndTheVersionIsDrawnAgain) {
   FrameService frames(*render_);
   auto sink = std::make_shared<RecordingSink>();
-  auto doc0 = std::make_shared<const Document>(makeDefaultDocument());
-  frames.attach(1, "d", doc0, sink);
-  frames.setView(1, smallModelView());
-  ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc0->version).empty(); }));
-  Document failed = *doc0;
-  failed.version = doc0->version + 1;
-  failed.scene.diffuse = {0.8, 0.1, 0.1};
+  const auto doc0 = streaming(frames, sink);
+  ASSERT_FALSE(HasFailure()) << "no first frame";
+  const Document failed = nextVersion(*doc0, {0.8, 0.1, 0.1});
   frames.documentPending("d", std::make_shared<const Document>(failed));
   ASSERT_TRUE(waitFor([&] { return frames.stats().held == 1; }));
   frames.documentChanged("d", doc0, true);  // the commit failed: back to version 0
   EXPECT_EQ(frames.stats().dropped, 1u);
   // The same version number, another document: drawn afresh, not the held picture.
-  Document next = *doc0;
-  next.version = doc0->version + 1;
-  next.scene.diffuse = {0.1, 0.1, 0.8};
-  auto doc1 = std::make_shared<const Document>(next);
+  auto doc1 = std::make_shared<const Document>(nextVersion(*doc0, {0.1, 0.1, 0.8}));
   frames.documentChanged("d", doc1, true);
   ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc1->version).empty(); }));
   std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -10,34 +10,14 @@
 
 #include "glint/core/examples.h"
 #include "glint/protocol/codec.h"
+#include "recording_sink.h"
 
 namespace glint::server {
 namespace {
 
 using nlohmann::json;
 
-class FakeSink : public ClientSink {
- public:
-  void sendText(std::shared_ptr<const std::string> text) override {
-    std::lock_guard lock(mutex);
-    texts.push_back(json::parse(*text));
-  }
-  void sendFrame(int, std::shared_ptr<const std::vector<std::uint8_t>>) override {}
-  bool frameSlotFree(int) const override { return true; }
-  void close(int code, std::string) override { closed = code; }
-
-  std::vector<json> ofType(const std::string& type) {
-    std::lock_guard lock(mutex);
-    std::vector<json> out;
-    for (const json& t : texts)
-      if (t["type"] == type) out.push_back(t);
-    return out;
-  }
-
-  std::mutex mutex;
-  std::vector<json> texts;
-  int closed = 0;
-};
+using FakeSink = RecordingSink;
 
 class SessionTest : public ::testing::Test {
  protected:

@@ -10,6 +10,7 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/recording_sink.h
 )
 find_package(SQLite3 REQUIRED)  # the frame service test injects a failing commit
 target_link_libraries(server_unit_tests PRIVATE glint_server glint_renderer glint_protocol
