@@ -9,8 +9,9 @@
 // 1. stroke to frame: from the pointerup that ends a stroke (taken in the page, in a capturing
 //    listener, before the studio's own handler) to the moment #model-view is drawn with a frame
 //    whose document version (its data-version, from the frame header) is at least the version
-//    the op was acknowledged with (a MutationObserver on #model-view; the next animation frame
-//    after it is reported too). Brush strokes in the colour area (#colour-canvas, tool brush)
+//    the op was acknowledged with (a MutationObserver on #model-view, taking the time at which
+//    the studio's frame worker drew it, FrameView.drawnAt; the next animation frame after it is
+//    reported too). Brush strokes in the colour area (#colour-canvas, tool brush)
 //    and closed sketches in the shape area (#shape-canvas, tool sketch); the page rests (no frame
 //    for 400 ms: the colour-exact frame has come) before each stroke. Split into pointerup to ack
 //    (#save-status[data-version] reaching the version) and ack to frame.
@@ -96,7 +97,8 @@ async function installProbes(page) {
     }).observe(save, { attributes: true, attributeFilter: ['data-version'] });
     const model = document.querySelector('#model-view');
     new MutationObserver(() => {
-      const t = performance.now();
+      // When the frame decoder's worker drew the frame on the canvas (web/js/frames.js, drawnAt).
+      const t = window.glintStudio?.modelView?.drawnAt ?? performance.now();
       const entry = [t, Number(model.dataset.frames), Number(model.dataset.version), 0];
       b.model.push(entry);
       requestAnimationFrame(() => { entry[3] = performance.now(); });
@@ -379,7 +381,8 @@ function report(info, cells) {
   L.push('');
   L.push('Time from the pointerup that ends a stroke to the first drawing of `#model-view` with a frame of a document version at or above the ' +
     'stroke\'s acknowledged one, measured in the page with `performance.now()` (a capturing pointerup listener; a MutationObserver on ' +
-    '`#model-view[data-version]`, which the studio sets right after drawing the decoded frame). *+rAF* is the same to the next ' +
+    '`#model-view[data-version]`, which the studio sets when its frame worker reports the decoded frame drawn on the canvas; the time ' +
+    'taken is the worker\'s, `FrameView.drawnAt`, a message earlier). *+rAF* is the same to the next ' +
     'animation frame after that drawing (when the compositor can show it). *ack* is pointerup to `#save-status[data-version]` reaching the ' +
     'version (the op sent, fitted or painted, committed, acknowledged and applied to the page\'s mirror); *ack to frame* is the rest ' +
     '(render, encode, delivery, `createImageBitmap` decode, draw). Brush: an 11-point horizontal stroke of the default brush (radius 0.05) ' +
@@ -400,7 +403,7 @@ function report(info, cells) {
     'studio handles a message, its `frame` event): *pointerup to send* is the page\'s handling of the stroke\'s end until the op is handed to the WebSocket; ' +
     '*send to ack* the round trip to the server (apply, commit, ack) until the page starts handling the ack; *ack to frame in* the server\'s render, encode and delivery ' +
     'until the binary frame of that version arrives in the page; *ack handled* the page\'s handling of the ack (its mirror, the redraw ' +
-    'of the areas) until `#save-status` shows the version; *frame in to drawn* the page\'s decode (`createImageBitmap`) and drawing.');
+    'of the areas) until `#save-status` shows the version; *frame in to drawn* the decode (`createImageBitmap`) and drawing in the studio\'s frame worker.');
   L.push('');
   L.push('| size | stroke | pointerup to send p50 | send to ack p50 | send to ack p95 | ack handled p50 | ack to frame in p50 | ack to frame in p95 | frame in to drawn p50 | frame in to drawn p95 |');
   L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|');

@@ -65,7 +65,9 @@ async function measuredStroke(canvas, pts) {
   for (const p of pts.slice(1)) { fire(canvas, 'pointermove', p); await sleep(4); }
   let drawn = 0;
   const seen = new MutationObserver(() => {
-    if (!drawn && Number(model.dataset.version) >= target) drawn = performance.now();
+    // When the frame decoder's worker drew it on the canvas (web/js/frames.js, drawnAt); the
+    // page learns it a message later.
+    if (!drawn && Number(model.dataset.version) >= target) drawn = window.glintStudio.modelView.drawnAt ?? performance.now();
   });
   seen.observe(model, { attributes: true, attributeFilter: ['data-version'] });
   const up = performance.now();

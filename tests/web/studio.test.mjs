@@ -391,8 +391,12 @@ runner.test('Figure 7 from a blank document, with the mouse alone', async (t) =>
   await sleep(300);
   await s.settle('#plane-view', v);
   const centre = await s.page.evaluate(() => {
+    // The view's canvas belongs to the frame decoder's worker: read a copy of what it shows.
     const c = document.querySelector('#plane-view');
-    const ctx = c.getContext('2d');
+    const copy = document.createElement('canvas');
+    copy.width = c.width; copy.height = c.height;
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(c, 0, 0);
     const d = ctx.getImageData(Math.floor(c.width / 2) - 3, Math.floor(c.height / 2) - 3, 6, 6).data;
     const m = [0, 0, 0];
     for (let i = 0; i < d.length; i += 4) for (let k = 0; k < 3; k++) m[k] += d[i + k] / (d.length / 4);

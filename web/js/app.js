@@ -7,9 +7,26 @@ import { FrameView } from './frames.js';
 import { LightWidget } from './light_widget.js';
 import { ShapeArea } from './shape_area.js';
 import { ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
-import { notify, plainError, pressed } from './ui.js';
+import { notify, plainError, pressed, requestDraw, setAttr, setText, setValue } from './ui.js';
 
 const $ = (id) => document.getElementById(id);
+/** An edit's "saving…" shows only when its ack takes this long: a fast one goes straight to "saved". */
+const SAVING_SHOWN_AFTER_MS = 250;
+
+/**
+ * The areas that show what an effect of each kind changes; the others keep their pixels. A kind
+ * not listed redraws all three.
+ */
+const AREAS_SHOWING = {
+  'restore-tiles': ['colour'],
+  'set-parameterisation': ['colour'],
+  'set-curves': ['shape'],
+  'edit-control-point': ['shape'],
+  'set-key-direction': ['light'],
+  'rename-configuration': ['light'],
+  'set-diffuse': [], 'set-lights': [], 'set-mesh': [], 'set-camera': [], 'set-background': [], 'set-tangent-rotation': [],
+};
+
 const PALETTE = ['#ff8c42', '#4ecdc4', '#c7f464', '#ff6b9d', '#a78bfa', '#ffd166', '#06d6a0', '#118ab2'];
 
 function toHex(rgb) {
@@ -51,12 +68,13 @@ class Studio {
     this.following = null;
     this.weights = [];
     this.pendingEdits = 0;
+    this.pendingSince = 0;
     this.pickMark = null;
     this.frameTimes = [];
     this.weightsSeq = 0;
 
-    this.modelView = new FrameView($('model-view'));
-    this.planeView = new FrameView($('plane-view'));
+    this.modelView = new FrameView($('model-view'), $('model-overlay'), 0);
+    this.planeView = new FrameView($('plane-view'), $('plane-overlay'), 1);
     this.shape = new ShapeArea($('shape-canvas'), this);
     this.colour = new ColourArea($('colour-canvas'), this);
     this.lightWidget = new LightWidget($('light-widget'), this);
@@ -90,14 +108,14 @@ class Studio {
     this.conn.addEventListener('frame', (e) => this.onFrame(e.detail));
     this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
     this.conn.connect();
-    new ResizeObserver(() => this.sendView()).observe($('model-view').parentElement);
+    new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
   }
 
   // ---- server messages ----
   onState(state) {
     const el = $('connection');
-    el.dataset.state = state;
-    el.textContent = state === 'connected' ? 'connected' : state === 'connecting' ? 'reconnecting…' : 'offline';
+    setAttr(el, 'data-state', state);
+    setText(el, state === 'connected' ? 'connected' : state === 'connecting' ? 'reconnecting…' : 'offline');
     this.updateSaveStatus();
   }
 
@@ -168,8 +186,10 @@ class Studio {
   edit(op) {
     if (!this.canEdit) { notify(plainError({ code: 'read-only' })); return Promise.reject({ code: 'read-only' }); }
     if (op.kind !== 'gradient') this.colour.lastGradient = null;  // "editable until the next edit"
-    this.pendingEdits += 1;
-    this.updateSaveStatus();
+    if (this.pendingEdits++ === 0) {
+      this.pendingSince = performance.now();
+      setTimeout(() => this.updateSaveStatus(), SAVING_SHOWN_AFTER_MS);
+    }
     return this.conn.sendOp(op).then(
       (ack) => { this.pendingEdits -= 1; this.updateSaveStatus(); return ack; },
       (e) => { this.pendingEdits -= 1; this.updateSaveStatus(); notify(plainError(e)); throw e; });
@@ -192,10 +212,11 @@ class Studio {
   updateSaveStatus() {
     const el = $('save-status');
     const v = this.mirror.version;
-    el.dataset.version = String(v);
-    if (!this.conn || this.conn.state !== 'connected') el.textContent = this.mirror.doc ? `offline, showing version ${v}` : 'not connected';
-    else if (this.pendingEdits > 0) el.textContent = 'saving…';
-    else el.textContent = `saved, version ${v}`;
+    setAttr(el, 'data-version', String(v));
+    const slow = this.pendingEdits > 0 && performance.now() - this.pendingSince >= SAVING_SHOWN_AFTER_MS - 1;
+    if (!this.conn || this.conn.state !== 'connected') setText(el, this.mirror.doc ? `offline, showing version ${v}` : 'not connected');
+    else if (slow) setText(el, 'saving…');
+    else setText(el, `saved, version ${v}`);
   }
 
   // ---- views ----
@@ -236,19 +257,19 @@ class Studio {
       return [w, h];
     }
     // The box's size is set by the layout, not by the canvas in it (no feedback loop).
-    const box = $('model-view').parentElement.getBoundingClientRect();
+    const box = $('model-stack').parentElement.getBoundingClientRect();
     const side = Math.max(64, Math.min(2048, Math.floor(Math.min(box.width, box.height)) - 4));
     return [side, side];
   }
 
-  /** Sizes the 3D view's canvas on the page: the frame, scaled to fit its box. */
+  /** Sizes the 3D view (its frame and marks) on the page: the frame, scaled to fit its box. */
   layoutModelView() {
-    const canvas = $('model-view');
-    const box = canvas.parentElement.getBoundingClientRect();
+    const stack = $('model-stack');
+    const box = stack.parentElement.getBoundingClientRect();
     const [w, h] = this.frameSize();
     const scale = Math.min(1, (box.width - 4) / w, (box.height - 4) / h);
-    canvas.style.width = `${Math.floor(w * scale)}px`;
-    canvas.style.height = `${Math.floor(h * scale)}px`;
+    stack.style.width = `${Math.floor(w * scale)}px`;
+    stack.style.height = `${Math.floor(h * scale)}px`;
   }
 
   sendView(now = false) {
@@ -352,19 +373,19 @@ class Studio {
   onDocumentChange(detail) {
     const doc = this.mirror.doc;
     if (!doc) return;
-    $('doc-title').textContent = doc.name;
-    document.title = `${doc.name} · Glint`;
+    setText($('doc-title'), doc.name);
+    if (document.title !== `${doc.name} · Glint`) document.title = `${doc.name} · Glint`;
     const c = this.mirror.selected;
-    $('colour-hint').textContent = `${c.name || 'configuration ' + doc.highlight.selected} · ${c.parameterisation}`;
-    $('param-polar').setAttribute('aria-pressed', String(c.parameterisation === 'polar'));
-    $('param-cartesian').setAttribute('aria-pressed', String(c.parameterisation === 'cartesian'));
-    $('control-count').value = String(doc.highlight.angles.length);
-    $('mesh-select').value = doc.scene.mesh;
+    setText($('colour-hint'), `${c.name || 'configuration ' + doc.highlight.selected} · ${c.parameterisation}`);
+    setAttr($('param-polar'), 'aria-pressed', String(c.parameterisation === 'polar'));
+    setAttr($('param-cartesian'), 'aria-pressed', String(c.parameterisation === 'cartesian'));
+    setValue($('control-count'), String(doc.highlight.angles.length));
+    setValue($('mesh-select'), doc.scene.mesh);
     if (![...$('mesh-select').options].some((o) => o.value === doc.scene.mesh)) {
       const o = document.createElement('option'); o.value = o.textContent = doc.scene.mesh; $('mesh-select').append(o);
       $('mesh-select').value = doc.scene.mesh;
     }
-    $('diffuse-color').value = toHex(doc.scene.diffuse);
+    setValue($('diffuse-color'), toHex(doc.scene.diffuse));
     this.renderKeyList();
     // The shape area and plane view grow when a curve outgrows them (never shrink under a hand).
     if (detail.kind === 'set-curves' || detail.kind === 'edit-control-point') {
@@ -375,9 +396,12 @@ class Studio {
     }
     if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
     if (detail.kind === 'restore-tiles') this.colour.tilesChanged(detail.effect);
-    this.shape.draw();
-    this.colour.requestDraw();
-    this.lightWidget.draw();
+    // Only the areas that show what changed are drawn again (a brush stroke leaves the shape
+    // area and the light widget as they were).
+    const areas = AREAS_SHOWING[detail.kind] ?? ['shape', 'colour', 'light'];
+    if (areas.includes('shape')) requestDraw(this.shape);
+    if (areas.includes('colour')) this.colour.requestDraw();
+    if (areas.includes('light')) requestDraw(this.lightWidget);
     this.updateSaveStatus();
   }
 
@@ -466,9 +490,9 @@ class Studio {
   updateStats() {
     const now = performance.now();
     this.frameTimes = this.frameTimes.filter((t) => now - t < 1000);
-    $('stat-fps').textContent = String(this.frameTimes.length);
-    $('stat-latency').textContent = this.conn?.latencyMs != null ? this.conn.latencyMs.toFixed(1) : '–';
-    $('stat-bytes').textContent = (this.modelView.bytes / 1024).toFixed(1);
+    setText($('stat-fps'), String(this.frameTimes.length));
+    setText($('stat-latency'), this.conn?.latencyMs != null ? this.conn.latencyMs.toFixed(1) : '–');
+    setText($('stat-bytes'), (this.modelView.bytes / 1024).toFixed(1));
   }
 
   // ---- controls ----
@@ -524,7 +548,7 @@ class Studio {
     model.addEventListener('pointerdown', (e) => { model.setPointerCapture(e.pointerId); drag = { x: e.clientX, y: e.clientY, moved: false }; });
     model.addEventListener('pointermove', (e) => {
       const r = model.getBoundingClientRect();
-      const sx = model.width / r.width;
+      const sx = this.modelView.width / r.width;
       this.presence({ cursor: { area: 'model', x: (e.clientX - r.left) * sx, y: (e.clientY - r.top) * sx } });
       if (!drag || !this.camera) return;
       const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
@@ -536,8 +560,8 @@ class Studio {
     model.addEventListener('pointerup', (e) => {
       if (drag && !drag.moved) {
         const r = model.getBoundingClientRect();
-        const x = Math.floor(((e.clientX - r.left) / r.width) * model.width);
-        const y = Math.floor(((e.clientY - r.top) / r.height) * model.height);
+        const x = Math.floor(((e.clientX - r.left) / r.width) * this.modelView.width);
+        const y = Math.floor(((e.clientY - r.top) / r.height) * this.modelView.height);
         this.conn?.send({ type: 'pick', seq: 1, x, y });
       }
       drag = null;

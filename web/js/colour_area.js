@@ -5,6 +5,7 @@
 // replaces them. The same brush paints on the result on the plane (space "plane").
 
 import { TILE } from './mirror.js';
+import { requestDraw } from './ui.js';
 
 export function srgbToLinear(c) {
   return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4);
@@ -108,7 +109,11 @@ export class ColourArea {
   send(stroke, op) {
     const preview = { ...stroke, op };
     this.pending.push(preview);
-    const done = () => { this.pending = this.pending.filter((p) => p !== preview); this.requestDraw(); this.studio.planeView.redraw(); };
+    const done = () => {
+      this.pending = this.pending.filter((p) => p !== preview);
+      if (stroke.space === 'plane') this.studio.planeView.redraw();  // its overlay showed the stroke
+      else this.requestDraw();
+    };
     this.studio.edit(op).then((ack) => {
       // The gradient stays editable by its handles until another edit of this page.
       this.lastGradient = op.kind === 'gradient' ? { ...op, version: ack.version } : null;
@@ -156,11 +161,7 @@ export class ColourArea {
   }
 
   /** Redraws at the next animation frame; several requests before it draw once. */
-  requestDraw() {
-    if (this.drawQueued) return;
-    this.drawQueued = true;
-    requestAnimationFrame(() => { this.drawQueued = false; this.draw(); });
-  }
+  requestDraw() { requestDraw(this); }
 
   /** An effect changed texels (restore-tiles): the cached picture of that layer is stale there. */
   tilesChanged(effect) {

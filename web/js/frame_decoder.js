@@ -1,14 +1,40 @@
 // A dedicated worker that decodes the server's frames (WebP, JPEG or PNG after the 28-byte
-// header) into ImageBitmaps, so that neither the copy into a Blob nor the decode runs on the
-// page's main thread, where they would delay the handling of acks and pointer events.
+// header) and draws them, so that neither the copy into a Blob, nor the decode, nor the drawing
+// waits for the page's main thread, which handles acks, pointer events and the page's layout.
 //
-// Message in: {id, buffer (transferred ArrayBuffer), offset, type}. Message out: {id, bitmap}
-// (transferred) or {id, error}.
+// A view's canvas is handed over once (transferControlToOffscreen on the page): the worker then
+// draws each decoded frame of that view on it, and the browser shows it without a main-thread
+// frame. A view without a canvas here gets the ImageBitmap back instead.
+//
+// Messages in: {view, surface (transferred OffscreenCanvas)}, or {id, view, buffer (transferred
+// ArrayBuffer), offset, type}. Messages out: {id, width, height, drawnAt} once drawn (drawnAt:
+// performance.timeOrigin + performance.now(), a wall-clock time in ms), {id, bitmap}
+// (transferred) for a view without a canvas here, or {id, error}.
+const surfaces = new Map();  // view -> {canvas, ctx}
+
 self.onmessage = async (event) => {
-  const { id, buffer, offset, type } = event.data;
+  const m = event.data;
+  if (m.surface) {
+    surfaces.set(m.view, { canvas: m.surface, ctx: m.surface.getContext('2d') });
+    return;
+  }
+  const { id, view, buffer, offset, type } = m;
   try {
     const bitmap = await createImageBitmap(new Blob([new Uint8Array(buffer, offset)], { type }));
-    self.postMessage({ id, bitmap }, [bitmap]);
+    const surface = surfaces.get(view);
+    if (!surface) {
+      self.postMessage({ id, bitmap }, [bitmap]);
+      return;
+    }
+    const { canvas, ctx } = surface;
+    const { width, height } = bitmap;
+    if (canvas.width !== width || canvas.height !== height) {
+      canvas.width = width;
+      canvas.height = height;
+    }
+    ctx.drawImage(bitmap, 0, 0);
+    bitmap.close();
+    self.postMessage({ id, width, height, drawnAt: performance.timeOrigin + performance.now() });
   } catch (e) {
     self.postMessage({ id, error: String(e?.message ?? e) });
   }

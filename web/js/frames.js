@@ -1,12 +1,15 @@
-// A canvas that shows the server's frames for one view (0 model, 1 plane): decodes each binary
-// frame (WebP or JPEG after the 28-byte header) off the main thread, draws the newest one, and
-// counts frames, bytes and the document version shown (data-frames and data-version, which the
-// tests and the benchmark read).
+// A canvas that shows the server's frames for one view (0 model, 1 plane), with a transparent
+// canvas over it for the page's own marks (strokes being painted, other people's cursors, a
+// pick); counts frames, bytes and the document version shown (data-frames and data-version,
+// which the tests and the benchmark read).
 //
-// Decoding runs in one dedicated worker shared by the views (js/frame_decoder.js): the frame's
-// bytes are transferred to it, not copied, and come back as an ImageBitmap. Where a worker
-// cannot be started the page decodes with createImageBitmap itself.
+// Decoding and drawing run in one dedicated worker shared by the views (js/frame_decoder.js):
+// each view's canvas is transferred to it (transferControlToOffscreen), the frame's bytes are
+// transferred too, and the worker draws the decoded frame itself, so a frame reaches the screen
+// without waiting for the main thread. Where a worker or OffscreenCanvas is missing, the page
+// decodes with createImageBitmap and draws itself.
 import { FRAME_FORMATS } from './connection.js';
+import { notify } from './ui.js';
 
 const HEADER_BYTES = 28;
 
@@ -20,29 +23,45 @@ class FrameDecoder {
         const p = this.waiting.get(e.data.id);
         if (!p) return;
         this.waiting.delete(e.data.id);
-        if (e.data.bitmap) p.resolve(e.data.bitmap);
-        else p.reject(new Error(e.data.error));
+        if (e.data.error) p.reject(new Error(e.data.error));
+        else p.resolve(e.data);
       };
-      this.worker.onerror = () => this.fallBack();
+      this.worker.onerror = () => this.failed();
     } catch {
       this.worker = null;
     }
   }
 
-  fallBack() {
-    // The worker failed to load: decode here from now on, and fail the decodes it held.
+  failed() {
+    // The worker did not load (a broken install): the canvases it was given cannot be drawn
+    // from here any more, so say so instead of showing stale frames without a word.
     this.worker = null;
     for (const [, p] of this.waiting) p.reject(new Error('the frame decoder stopped'));
     this.waiting.clear();
+    notify('The frame decoder (js/frame_decoder.js) failed to start: the views cannot show frames. Reload the page.');
   }
 
-  /** Resolves with the ImageBitmap of `buffer` (header included); the buffer is transferred. */
-  decode(buffer, type) {
-    if (!this.worker) return createImageBitmap(new Blob([new Uint8Array(buffer, HEADER_BYTES)], { type }));
+  /** Hands `canvas` to the worker, which draws view `view`'s frames on it; false where it cannot. */
+  attach(view, canvas) {
+    if (!this.worker || typeof canvas.transferControlToOffscreen !== 'function') return false;
+    const surface = canvas.transferControlToOffscreen();
+    this.worker.postMessage({ view, surface }, [surface]);
+    return true;
+  }
+
+  /**
+   * Decodes `buffer` (header included; transferred) of view `view`. Resolves with {width,
+   * height, drawnAt} once the worker has drawn it on the view's canvas, or with {bitmap} for a
+   * view the worker has no canvas of.
+   */
+  decode(view, buffer, type) {
+    if (!this.worker) {
+      return createImageBitmap(new Blob([new Uint8Array(buffer, HEADER_BYTES)], { type })).then((bitmap) => ({ bitmap }));
+    }
     const id = this.nextId++;
     return new Promise((resolve, reject) => {
       this.waiting.set(id, { resolve, reject });
-      this.worker.postMessage({ id, buffer, offset: HEADER_BYTES, type }, [buffer]);
+      this.worker.postMessage({ id, view, buffer, offset: HEADER_BYTES, type }, [buffer]);
     });
   }
 }
@@ -50,18 +69,23 @@ class FrameDecoder {
 let sharedDecoder = null;
 
 export class FrameView {
-  constructor(canvas) {
+  constructor(canvas, overlay, view) {
     this.canvas = canvas;
-    this.ctx = canvas.getContext('2d');
+    this.overlay = overlay;
+    this.overlayCtx = overlay.getContext('2d');
+    this.view = view;
     this.frames = 0;
     this.bytes = 0;
     this.version = -1;
+    this.width = canvas.width;  // the shown frame's size (the canvas's own may lag behind it)
+    this.height = canvas.height;
+    this.drawnAt = null;  // performance.now() of the drawing of the shown frame
     this.decoding = false;
     this.waiting = null;
-    this.overlays = [];  // functions (ctx, width, height) drawn over each frame
-    this.last = null;
+    this.overlays = [];  // functions (ctx, width, height) drawing the marks over the frame
     sharedDecoder ??= new FrameDecoder();
     this.decoder = sharedDecoder;
+    this.ctx = this.decoder.attach(view, canvas) ? null : canvas.getContext('2d');
   }
 
   push(header, buffer) {
@@ -76,23 +100,32 @@ export class FrameView {
       const next = this.waiting;
       this.waiting = null;
       const bytes = next.buffer.byteLength;  // before the buffer is transferred
-      let bitmap;
+      let shown;
       try {
-        bitmap = await this.decoder.decode(next.buffer, FRAME_FORMATS[next.header.format]);
+        shown = await this.decoder.decode(this.view, next.buffer, FRAME_FORMATS[next.header.format]);
       } catch {
         continue;  // an undecodable frame is dropped; the next one replaces it
       }
-      if (this.canvas.width !== bitmap.width || this.canvas.height !== bitmap.height) {
-        this.canvas.width = bitmap.width;
-        this.canvas.height = bitmap.height;
+      if (shown.bitmap) {
+        const { bitmap } = shown;
+        if (this.canvas.width !== bitmap.width || this.canvas.height !== bitmap.height) {
+          this.canvas.width = bitmap.width;
+          this.canvas.height = bitmap.height;
+        }
+        this.ctx.drawImage(bitmap, 0, 0);
+        bitmap.close();
+        shown = { width: bitmap.width, height: bitmap.height, drawnAt: performance.timeOrigin + performance.now() };
       }
-      this.last?.close?.();
-      this.last = bitmap;
+      this.drawnAt = shown.drawnAt - performance.timeOrigin;
       this.frames += 1;
       this.bytes = bytes;
       this.version = next.header.version;
       this.exact = next.header.exact;
-      this.redraw();
+      if (this.width !== shown.width || this.height !== shown.height) {
+        this.width = shown.width;
+        this.height = shown.height;
+        this.redraw();  // the marks are in frame pixels
+      }
       this.canvas.dataset.frames = String(this.frames);
       this.canvas.dataset.version = String(this.version);
       this.canvas.dispatchEvent(new CustomEvent('frame', { detail: next.header }));
@@ -100,8 +133,15 @@ export class FrameView {
     this.decoding = false;
   }
 
+  /** Draws the marks again (the frame under them is the worker's). */
   redraw() {
-    if (this.last) this.ctx.drawImage(this.last, 0, 0);
-    for (const draw of this.overlays) draw(this.ctx, this.canvas.width, this.canvas.height);
+    const { overlay, overlayCtx: ctx } = this;
+    if (overlay.width !== this.width || overlay.height !== this.height) {
+      overlay.width = this.width;
+      overlay.height = this.height;
+    } else {
+      ctx.clearRect(0, 0, overlay.width, overlay.height);
+    }
+    for (const draw of this.overlays) draw(ctx, this.width, this.height);
   }
 }

@@ -34,5 +34,33 @@ export function notify(text, kind = 'error', ms = 6000) {
 }
 
 export function pressed(group, selector, value, attribute) {
-  for (const b of group.querySelectorAll(selector)) b.setAttribute('aria-pressed', String(b.dataset[attribute] === value));
+  for (const b of group.querySelectorAll(selector)) setAttr(b, 'aria-pressed', String(b.dataset[attribute] === value));
+}
+
+// Writes that change nothing are skipped: assigning textContent replaces the text node even when
+// the text is the same, and that alone makes the browser lay out and paint the page again. On a
+// software-composited page that costs milliseconds per message, on the cores that also render.
+
+const drawsQueued = new Set();
+
+/** Calls `area.draw()` at the next animation frame; several requests before it draw once. */
+export function requestDraw(area) {
+  if (drawsQueued.has(area)) return;
+  drawsQueued.add(area);
+  requestAnimationFrame(() => { drawsQueued.delete(area); area.draw(); });
+}
+
+/** Sets an element's text, if it differs. */
+export function setText(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
+
+/** Sets an attribute, if it differs. */
+export function setAttr(el, name, value) {
+  if (el.getAttribute(name) !== value) el.setAttribute(name, value);
+}
+
+/** Sets a form control's value, if it differs. */
+export function setValue(el, value) {
+  if (el.value !== value) el.value = value;
 }
