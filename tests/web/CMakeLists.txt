@@ -6,12 +6,13 @@ find_program(GLINT_NODE node REQUIRED)
 # that cannot find them fails and says so, rather than vanishing from the suite.
 
 # Single-user studio: sketch, re-sketch an arc, brush and gradient, Figure 7 from a blank
-# document, light widget, accessibility.
+# document, light widget, what an edit redraws and the save status, accessibility.
 add_test(NAME web_studio_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/studio.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-# Several people: two editors, undo of one's own op, the view-only link, reconnecting.
+# Several people: two editors, undo of one's own op, presence cursors, the view-only link,
+# reconnecting.
 add_test(NAME web_collab_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/collab.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}

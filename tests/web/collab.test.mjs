@@ -1,5 +1,6 @@
 // The studio with several people, against a real `glint serve` on free loopback ports: two
-// editors on one document (an edit in one shows in the other; undo undoes only one's own op), the
+// editors on one document (an edit in one shows in the other; undo undoes only one's own op;
+// each sees the other's cursor over the 3D view and on the sketching plane), the
 // view-only link (no tools, its ops refused), and losing the server (the page shows it, reconnects
 // and catches up with an edit made while it was away). Screenshots of every step go to
 // ARTIFACTS/collab/TEST/.
@@ -139,6 +140,57 @@ runner.test('two editors: an edit shows in the other; undo undoes only my op', a
 });
 
 // ---- the view-only link ------------------------------------------------------------------------
+
+runner.test('presence: the other editor\'s cursor shows over the 3D view and on the sketching plane', async (t) => {
+  const d = await env.server.newDoc('default', 'presence');
+  const a = await open(t, d, d.edit_token, 'alice');
+  const b = await open(t, d, d.edit_token, 'bob');
+  await a.settle('#model-view', 0);
+  await b.settle('#model-view', 0);
+  await waitUntil(async () => (await a.page.locator('#presence [data-client]').count()) === 2, { timeout: 10000, what: 'alice to see two avatars' });
+  // Bob's pointer over his 3D view, ending at 30% across and 40% down.
+  const box = await b.box('#model-view');
+  for (let k = 0; k <= 6; k++) await b.page.mouse.move(box.x + box.width * (0.1 + 0.2 * k / 6), box.y + box.height * (0.2 + 0.2 * k / 6));
+  await b.page.mouse.move(box.x + box.width * 0.3, box.y + box.height * 0.4);
+  await a.page.waitForFunction(() => {
+    const { width: w, height: h } = window.glintStudio.modelView;
+    return window.glintStudio.cursors('model').some((c) => c.name === 'bob' && Math.abs(c.x / w - 0.3) < 0.02 && Math.abs(c.y / h - 0.4) < 0.02);
+  }, null, { timeout: 5000 }).catch(() => {});
+  const seen = await a.page.evaluate(() => {
+    const c = window.glintStudio.cursors('model').find((q) => q.name === 'bob');
+    const overlay = document.querySelector('#model-overlay');
+    const { width: w, height: h } = window.glintStudio.modelView;
+    const px = overlay.getContext('2d').getImageData(0, 0, overlay.width, overlay.height).data;
+    // Where the overlay has marks: their bounding box, as fractions of the frame.
+    let x0 = 1, y0 = 1, x1 = 0, y1 = 0, n = 0;
+    for (let y = 0; y < overlay.height; y++)
+      for (let x = 0; x < overlay.width; x++)
+        if (px[(y * overlay.width + x) * 4 + 3] > 0) { n++; x0 = Math.min(x0, x / w); x1 = Math.max(x1, x / w); y0 = Math.min(y0, y / h); y1 = Math.max(y1, y / h); }
+    return { cursor: [c.x / w, c.y / h], overlay: [overlay.width, overlay.height], frame: [w, h], marked: n, bbox: [x0, y0, x1, y1] };
+  });
+  t.log(`alice sees bob's 3D-view cursor at ${seen.cursor.map((v) => v.toFixed(3))} of the frame; her overlay ${seen.overlay.join('x')} (frame ${seen.frame.join('x')}) has ${seen.marked} marked pixels in [${seen.bbox.map((v) => v.toFixed(2))}]`);
+  await a.shot('bob-cursor-on-3d-view');
+  assert(Math.abs(seen.cursor[0] - 0.3) < 0.02 && Math.abs(seen.cursor[1] - 0.4) < 0.02, `bob's cursor is at ${seen.cursor}, not where his pointer stopped (0.3, 0.4)`);
+  assert(seen.overlay[0] === seen.frame[0] && seen.overlay[1] === seen.frame[1], 'the 3D view\'s overlay is not the frame\'s size');
+  assert(seen.marked > 20 && seen.bbox[0] > 0.25 && seen.bbox[0] < 0.3 && seen.bbox[1] < 0.4 && seen.bbox[1] > 0.3,
+    `the overlay's marks [${seen.bbox}] are not around bob's cursor (0.3, 0.4)`);
+  const model = await a.grid('#model-view');
+  assert(model.how === 'drawImage(canvas)', `the 3D view was read by ${model.how}`);
+
+  // Bob's pointer over his shape area: alice's shape area has his cursor on the plane.
+  const E = await planeExtent(b);
+  const sb = await b.box('#shape-canvas');
+  const [fx, fy] = planeToFrac(E)([0.1, -0.05]);
+  await b.page.mouse.move(sb.x + sb.width * (fx - 0.05), sb.y + sb.height * fy);
+  await b.page.mouse.move(sb.x + sb.width * fx, sb.y + sb.height * fy);
+  // The last position always goes out (presence is throttled to one message per 50 ms).
+  await a.page.waitForFunction(() => window.glintStudio.cursors('plane').some((c) => c.name === 'bob' && Math.abs(c.x - 0.1) < 0.02), null, { timeout: 5000 })
+    .catch(() => {});
+  const onPlane = await a.page.evaluate(() => window.glintStudio.cursors('plane').find((c) => c.name === 'bob'));
+  t.log(`alice sees bob's plane cursor at (${onPlane.x.toFixed(3)}, ${onPlane.y.toFixed(3)})`);
+  assert(Math.abs(onPlane.x - 0.1) < 0.02 && Math.abs(onPlane.y + 0.05) < 0.02, `bob's plane cursor is at (${onPlane.x}, ${onPlane.y}), not (0.1, -0.05)`);
+  await a.shot('bob-cursor-on-plane');
+});
 
 runner.test('view-only link: no tools, ops refused, still follows edits', async (t) => {
   const d = await env.server.newDoc('default', 'view only');

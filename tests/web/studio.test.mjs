@@ -1,6 +1,7 @@
 // The studio in one browser, against a real `glint serve` on free loopback ports (web/README.md,
 // docs/protocol.md "The server"): sketch a closed curve, re-sketch one arc, a brush stroke and a
-// gradient, dragging the light, and basic accessibility. Screenshots of every step go to
+// gradient, dragging the light, what an edit redraws and the save status, and basic
+// accessibility. Screenshots of every step go to
 // ARTIFACTS/studio/TEST/.
 //
 //   node tests/web/studio.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
@@ -527,6 +528,78 @@ runner.test('accessibility: names of the tool controls, Tab reaches every tool',
   const light1 = await s.page.evaluate(() => window.glintStudio?.light);
   t.log(`light before ${JSON.stringify(light0)}, after two ArrowLeft on #light-widget ${JSON.stringify(light1)}; view messages ${s.sentOfType('view').length - views0}`);
   assert(s.sentOfType('view').length > views0, 'arrow keys on the focused light widget do not move the light');
+});
+
+// ---- what an edit redraws -----------------------------------------------------------------------
+
+runner.test('an edit redraws only what it changed; "saving…" only while an ack is slow', async (t) => {
+  const { s } = await openEditor(t, 'default');
+  let v = await s.version();
+  await s.settle('#model-view', v);
+  // Count the areas' drawings and every text #save-status shows, from here on.
+  await s.page.evaluate(() => {
+    const studio = window.glintStudio;
+    const counts = window.__draws = { shape: 0, colour: 0, light: 0 };
+    for (const [name, area] of [['shape', studio.shape], ['colour', studio.colour], ['light', studio.lightWidget]]) {
+      const draw = area.draw.bind(area);
+      area.draw = () => { counts[name] += 1; return draw(); };
+    }
+    const el = document.querySelector('#save-status');
+    const texts = window.__saveTexts = [];
+    new MutationObserver(() => texts.push(el.textContent)).observe(el, { childList: true, characterData: true, subtree: true });
+  });
+  const take = () => s.page.evaluate(() => {
+    const out = { draws: { ...window.__draws }, texts: [...window.__saveTexts] };
+    for (const k of Object.keys(window.__draws)) window.__draws[k] = 0;
+    window.__saveTexts.length = 0;
+    return out;
+  });
+
+  // A brush stroke in the colour area: the colour area draws; the shape area and the light
+  // widget show nothing it changes and keep their pixels; a quick ack goes straight to "saved".
+  await chooseTool(s, '#colour-tools', 'brush');
+  await take();
+  let from = s.sent.length;
+  await s.stroke('#colour-canvas', [[0.3, 0.5], [0.4, 0.5], [0.5, 0.5]].map(layerToFrac), { steps: 2 });
+  const brush = await nextAck(s, from, { kind: 'brush-stroke' });
+  v = await s.waitVersion(brush.ack.version);
+  await s.settle('#model-view', v);
+  const afterBrush = await take();
+  t.log(`brush stroke (ack ${brush.ack.version}): draws ${JSON.stringify(afterBrush.draws)}, #save-status showed ${JSON.stringify(afterBrush.texts)}`);
+  assert(afterBrush.draws.colour > 0, 'the colour area did not draw the brush stroke');
+  assert(afterBrush.draws.shape === 0 && afterBrush.draws.light === 0,
+    `a brush stroke redrew areas it cannot change: ${JSON.stringify(afterBrush.draws)}`);
+  assert(!afterBrush.texts.includes('saving…'), `a quick ack still flashed "saving…": ${JSON.stringify(afterBrush.texts)}`);
+  assert(afterBrush.texts.at(-1) === `saved, version ${v}`, `#save-status shows ${JSON.stringify(afterBrush.texts.at(-1))}, not "saved, version ${v}"`);
+
+  // A sketch redraws the shape area, not the colour area.
+  await chooseTool(s, '#shape-tools', 'sketch');
+  await take();
+  from = s.sent.length;
+  const E = await planeExtent(s);
+  const closed = polarStroke((th) => 0.8 * SKETCH_R(th), 0, 2 * Math.PI, 48).map(planeToFrac(E));
+  closed.push(closed[0]);
+  await s.stroke('#shape-canvas', closed, { steps: 2 });
+  const sketch = await nextAck(s, from, { kind: 'sketch-fit' });
+  v = await s.waitVersion(sketch.ack.version);
+  await s.settle('#model-view', v);
+  const afterSketch = await take();
+  t.log(`sketch (ack ${sketch.ack.version}): draws ${JSON.stringify(afterSketch.draws)}`);
+  assert(afterSketch.draws.shape > 0, 'the shape area did not draw the fitted curve');
+  assert(afterSketch.draws.colour === 0, `a sketch redrew the colour area: ${JSON.stringify(afterSketch.draws)}`);
+
+  // With the server stopped the ack is slow: "saving…" shows, then "saved" once it comes.
+  await chooseTool(s, '#colour-tools', 'brush');
+  env.server.pause();
+  try {
+    await s.stroke('#colour-canvas', [[0.3, 0.3], [0.4, 0.3]].map(layerToFrac), { steps: 2 });
+    await s.page.waitForFunction(() => document.querySelector('#save-status').textContent === 'saving…', null, { timeout: 3000 });
+    await s.shot('saving');
+  } finally {
+    env.server.resume();
+  }
+  await s.page.waitForFunction((n) => document.querySelector('#save-status').textContent === `saved, version ${n}`, v + 1, { timeout: 10000 });
+  t.log(`slow ack: #save-status showed ${JSON.stringify((await take()).texts)}`);
 });
 
 // ---- the DOM contract --------------------------------------------------------------------------

@@ -321,11 +321,16 @@ class Studio {
   }
 
   // ---- presence ----
+  /** Tells the others where this pointer is: at most every 50 ms, and the last position always. */
   presence(fields) {
     if (!this.conn || this.conn.state !== 'connected') return;
-    const now = performance.now();
-    if (now - (this.lastPresence || 0) < 50) return;
-    this.lastPresence = now;
+    this.presenceNext = fields;
+    const wait = 50 - (performance.now() - (this.lastPresence || 0));
+    if (wait > 0) {
+      this.presenceTimer ??= setTimeout(() => { this.presenceTimer = null; this.presence(this.presenceNext); }, wait);
+      return;
+    }
+    this.lastPresence = performance.now();
     this.conn.send({ type: 'presence', tool: this.shape.tool, config: this.mirror.doc?.highlight.selected ?? 0, ...(fields.cursor ? { cursor: fields.cursor } : {}) });
   }
 
