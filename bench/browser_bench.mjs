@@ -327,6 +327,15 @@ function commandLine(source) {
   return ['node', ...process.argv.slice(1).map(rel)].join(' ');
 }
 
+// A table with one row per frame size and stroke kind: `columns` after those two, and
+// row(cell, kind) gives their values.
+function strokeTable(L, cells, columns, row) {
+  L.push(`| size | stroke | ${columns.join(' | ')} |`);
+  L.push(`|---|---|${columns.map(() => '---:').join('|')}|`);
+  for (const c of cells)
+    for (const kind of ['brush', 'sketch']) L.push(`| ${c.w}x${c.h} | ${kind} | ${row(c, kind).join(' | ')} |`);
+}
+
 function report(info, cells) {
   const L = [];
   L.push('## Browser: stroke to frame, frames while the light is dragged');
@@ -368,14 +377,10 @@ function report(info, cells) {
     'console lines. Synthetic events skip the browser process\'s input routing (about a millisecond); everything after the page\'s pointerup ' +
     'handler is the real path.');
   L.push('');
-  L.push('| size | stroke | strokes | p50 ms | p95 ms | max ms | Playwright-driven p50 | Playwright-driven p95 |');
-  L.push('|---|---|---:|---:|---:|---:|---:|---:|');
-  for (const c of cells) {
-    for (const kind of ['brush', 'sketch']) {
-      const v = c.free[kind], t = stats(c[kind], 'total');
-      L.push(`| ${c.w}x${c.h} | ${kind} | ${v.length} | ${fmt(percentile(v, 50))} | ${fmt(percentile(v, 95))} | ${fmt(v.length ? Math.max(...v) : NaN)} | ${fmt(t.p50)} | ${fmt(t.p95)} |`);
-    }
-  }
+  strokeTable(L, cells, ['strokes', 'p50 ms', 'p95 ms', 'max ms', 'Playwright-driven p50', 'Playwright-driven p95'], (c, kind) => {
+    const v = c.free[kind], t = stats(c[kind], 'total');
+    return [v.length, fmt(percentile(v, 50)), fmt(percentile(v, 95)), fmt(v.length ? Math.max(...v) : NaN), fmt(t.p50), fmt(t.p95)];
+  });
   L.push('');
   L.push('### Stroke to frame, driven by Playwright');
   L.push('');
@@ -390,14 +395,10 @@ function report(info, cells) {
     'of its size (the server fits it). Before each stroke the page rests (no new frame for 400 ms). The first two strokes of each cell are ' +
     'a warm-up and not counted. Percentiles interpolate between ranks.');
   L.push('');
-  L.push('| size | stroke | strokes | p50 ms | p95 ms | max ms | +rAF p50 | +rAF p95 | ack p50 | ack p95 | ack to frame p50 | ack to frame p95 |');
-  L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
-  for (const c of cells) {
-    for (const kind of ['brush', 'sketch']) {
-      const t = stats(c[kind], 'total'), r = stats(c[kind], 'raf'), a = stats(c[kind], 'ack'), f = stats(c[kind], 'frame');
-      L.push(`| ${c.w}x${c.h} | ${kind} | ${t.n} | ${fmt(t.p50)} | ${fmt(t.p95)} | ${fmt(t.max)} | ${fmt(r.p50)} | ${fmt(r.p95)} | ${fmt(a.p50)} | ${fmt(a.p95)} | ${fmt(f.p50)} | ${fmt(f.p95)} |`);
-    }
-  }
+  strokeTable(L, cells, ['strokes', 'p50 ms', 'p95 ms', 'max ms', '+rAF p50', '+rAF p95', 'ack p50', 'ack p95', 'ack to frame p50', 'ack to frame p95'], (c, kind) => {
+    const t = stats(c[kind], 'total'), r = stats(c[kind], 'raf'), a = stats(c[kind], 'ack'), f = stats(c[kind], 'frame');
+    return [t.n, fmt(t.p50), fmt(t.p95), fmt(t.max), fmt(r.p50), fmt(r.p95), fmt(a.p50), fmt(a.p95), fmt(f.p50), fmt(f.p95)];
+  });
   L.push('');
   L.push('Where the median goes, from the studio\'s own connection object (`window.glintStudio.conn`: its `send`, its `onText` before the ' +
     'studio handles a message, its `frame` event): *pointerup to send* is the page\'s handling of the stroke\'s end until the op is handed to the WebSocket; ' +
@@ -405,14 +406,10 @@ function report(info, cells) {
     'until the binary frame of that version arrives in the page; *ack handled* the page\'s handling of the ack (its mirror, the redraw ' +
     'of the areas) until `#save-status` shows the version; *frame in to drawn* the decode (`createImageBitmap`) and drawing in the studio\'s frame worker.');
   L.push('');
-  L.push('| size | stroke | pointerup to send p50 | send to ack p50 | send to ack p95 | ack handled p50 | ack to frame in p50 | ack to frame in p95 | frame in to drawn p50 | frame in to drawn p95 |');
-  L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|');
-  for (const c of cells) {
-    for (const kind of ['brush', 'sketch']) {
-      const g = (k) => stats(c[kind], k);
-      L.push(`| ${c.w}x${c.h} | ${kind} | ${fmt(g('toSend').p50)} | ${fmt(g('roundTrip').p50)} | ${fmt(g('roundTrip').p95)} | ${fmt(g('ackHandling').p50)} | ${fmt(g('ackToArrival').p50)} | ${fmt(g('ackToArrival').p95)} | ${fmt(g('arrivalToDrawn').p50)} | ${fmt(g('arrivalToDrawn').p95)} |`);
-    }
-  }
+  strokeTable(L, cells, ['pointerup to send p50', 'send to ack p50', 'send to ack p95', 'ack handled p50', 'ack to frame in p50', 'ack to frame in p95', 'frame in to drawn p50', 'frame in to drawn p95'], (c, kind) => {
+    const g = (k) => stats(c[kind], k);
+    return [fmt(g('toSend').p50), fmt(g('roundTrip').p50), fmt(g('roundTrip').p95), fmt(g('ackHandling').p50), fmt(g('ackToArrival').p50), fmt(g('ackToArrival').p95), fmt(g('arrivalToDrawn').p50), fmt(g('arrivalToDrawn').p95)];
+  });
   L.push('');
   L.push('### Frames while the light is dragged');
   L.push('');
