@@ -33,9 +33,7 @@ import http.client
 import json
 import math
 import os
-import platform
 import random
-import shlex
 import shutil
 import signal
 import socket
@@ -49,15 +47,14 @@ import time
 import websockets
 import websockets.exceptions
 
-SECTION = "server-bench"
-PERFORMANCE_HEAD = (
-    "# Performance\n"
-    "\n"
-    "Every number on this page is written by a benchmark program, not by hand. Each section is\n"
-    "owned by one benchmark, sits between its `<!-- BEGIN name -->` and `<!-- END name -->`\n"
-    "markers (a run rewrites only its own), and names the machine, compiler, build type and the\n"
-    "exact command that produced it. Rerun that command to refresh it.\n")
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_common  # noqa: E402
+from bench_common import (  # noqa: E402
+    CpuMeter, arc_light, command_line, cpu_summary, fmt, git_summary, loadavg, median,
+    os_summary, percentile, plural)
 
+SECTION = "server-bench"
 EXAMPLE = "fig7-trefoil"  # 3 configurations, 60 control points, textured layers
 SIZES = ((512, 512), (1280, 1024))
 THINK_S = (0.0, 0.020)
@@ -79,153 +76,8 @@ class BenchError(Exception):
 
 # ---- statistics and formatting ----------------------------------------------------------------
 
-def percentile(values, q):
-    """Linear interpolation between closest ranks (numpy's default), q in [0, 100]."""
-    if not values:
-        return float("nan")
-    v = sorted(values)
-    if len(v) == 1:
-        return v[0]
-    pos = (len(v) - 1) * q / 100.0
-    lo = int(math.floor(pos))
-    hi = min(lo + 1, len(v) - 1)
-    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
-
-
-def median(values):
-    return percentile(values, 50)
-
-
-def fmt(x, digits=3):
-    """A number with about `digits` significant figures, as the other sections write them."""
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "n/a"
-    if x == 0:
-        return "0"
-    if abs(x) >= 10 ** digits:
-        return "%.0f" % x
-    decimals = max(0, digits - 1 - int(math.floor(math.log10(abs(x)))))
-    return "%.*f" % (decimals, x)
-
-
 def kib(n):
     return "%s KB" % fmt(n / 1000.0)
-
-
-# ---- the machine --------------------------------------------------------------------------------
-
-def cpu_summary():
-    model, cores = "unknown CPU", 0
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name") and model == "unknown CPU":
-                    model = line.split(":", 1)[1].strip()
-                if line.startswith("processor"):
-                    cores += 1
-    except OSError:
-        pass
-    return model, cores or os.cpu_count() or 0
-
-
-def os_summary():
-    try:
-        with open("/etc/os-release") as f:
-            for line in f:
-                if line.startswith("PRETTY_NAME="):
-                    return line.split("=", 1)[1].strip().strip('"')
-    except OSError:
-        pass
-    return platform.platform()
-
-
-def loadavg():
-    try:
-        with open("/proc/loadavg") as f:
-            return float(f.read().split()[0])
-    except (OSError, ValueError, IndexError):
-        return float("nan")
-
-
-def git_summary(source):
-    try:
-        head = subprocess.run(["git", "-C", source, "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", source, "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if not head:
-        return None
-    return head + (" with uncommitted changes" if dirty else "")
-
-
-CLK_TCK = os.sysconf("SC_CLK_TCK")
-
-
-def thread_cpu(pid):
-    """{tid: (name, CPU seconds)} of every thread of a process."""
-    out = {}
-    base = "/proc/%d/task" % pid
-    try:
-        tids = os.listdir(base)
-    except OSError:
-        return out
-    for tid in tids:
-        try:
-            with open("%s/%s/stat" % (base, tid)) as f:
-                stat = f.read()
-        except OSError:
-            continue
-        name = stat[stat.index("(") + 1:stat.rindex(")")]
-        fields = stat[stat.rindex(")") + 2:].split()
-        out[int(tid)] = (name, (int(fields[11]) + int(fields[12])) / CLK_TCK)
-    return out
-
-
-def machine_busy():
-    """CPU seconds the whole machine has been busy (all cores), from /proc/stat."""
-    try:
-        with open("/proc/stat") as f:
-            fields = [int(x) for x in f.readline().split()[1:9]]
-    except (OSError, ValueError):
-        return float("nan")
-    user, nice, system, _idle, _iowait, irq, softirq, steal = fields
-    return (user + nice + system + irq + softirq + steal) / CLK_TCK
-
-
-class CpuMeter:
-    """CPU used by the server (all threads, and its llvmpipe workers), by this process and by
-    everything else on the machine between start() and stop(), as a share of one core."""
-
-    def __init__(self, pid):
-        self.pid = pid
-
-    def start(self):
-        self.t0 = time.monotonic()
-        self.server0 = thread_cpu(self.pid)
-        self.self0 = os.times()
-        self.busy0 = machine_busy()
-        return self
-
-    def stop(self):
-        wall = max(1e-9, time.monotonic() - self.t0)
-        server1 = thread_cpu(self.pid)
-        self1 = os.times()
-        busy = machine_busy() - self.busy0
-        per_thread = {}
-        for tid, (name, cpu) in server1.items():
-            before = self.server0.get(tid, (name, 0.0))[1]
-            per_thread[tid] = (name, max(0.0, cpu - before))
-        total = sum(c for _, c in per_thread.values())
-        llvmpipe = sum(c for n, c in per_thread.values() if n.startswith("llvmpipe"))
-        others = sorted(((c, tid, n) for tid, (n, c) in per_thread.items()
-                         if not n.startswith("llvmpipe")), reverse=True)
-        client = (self1.user - self.self0.user) + (self1.system - self.self0.system)
-        return {"wall": wall, "server": 100 * total / wall, "llvmpipe": 100 * llvmpipe / wall,
-                "busiest": [(tid - self.pid, n, 100 * c / wall) for c, tid, n in others[:3]],
-                "client": 100 * client / wall,
-                "other": max(0.0, 100 * (busy - total - client) / wall)}
 
 
 # ---- the server ---------------------------------------------------------------------------------
@@ -597,15 +449,6 @@ async def latency_cell(server, docs, width, height, ops, warmup, seed, cameras=F
             await c.close()
 
 
-def arc_light(t, period):
-    """A world light direction sweeping -70..70 degrees of azimuth and back, 35 degrees up."""
-    phase = (t / period) % 1.0
-    a = math.radians(-70 + 140 * (2 * phase if phase < 0.5 else 2 - 2 * phase))
-    e = math.radians(35)
-    return [round(math.cos(e) * math.sin(a), 6), round(math.sin(e), 6),
-            round(math.cos(e) * math.cos(a), 6)]
-
-
 async def drag_cell(server, doc_id, token, width, height, seconds, rate=60.0):
     c = await Client.join(server, doc_id, token, "bench-drag")
     try:
@@ -761,10 +604,6 @@ def other_cpu(server, seconds=1.0):
     meter = CpuMeter(server.proc.pid).start()
     time.sleep(seconds)
     return meter.stop()["other"]
-
-
-def plural(n, word):
-    return "%d %s%s" % (n, word, "" if n == 1 else "s")
 
 
 def wait_quiet(server, args, log, what):
@@ -1273,42 +1112,8 @@ def meaning(info, latency, drag, rest):
     return out
 
 
-# ---- the document -------------------------------------------------------------------------------
-
 def write_section(path, body):
-    """Replaces the section (markers included) or appends it; the rest of the file is kept byte
-    for byte (bench/bench_report.h, writeSection)."""
-    begin, end = "<!-- BEGIN %s -->" % SECTION, "<!-- END %s -->" % SECTION
-    try:
-        with open(path, "rb") as f:
-            doc = f.read().decode("utf-8")
-    except FileNotFoundError:
-        doc = ""
-    if not doc.strip():
-        doc = PERFORMANCE_HEAD
-    section = begin + "\n" + body.rstrip("\n") + "\n" + end
-    b = doc.find(begin)
-    e = doc.find(end, b) if b >= 0 else -1
-    if b >= 0 and e >= 0:
-        doc = doc[:b] + section + doc[e + len(end):]
-    else:
-        doc = doc.rstrip("\n") + "\n\n" + section + "\n"
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as f:
-        f.write(doc.encode("utf-8"))
-    os.replace(tmp, path)
-
-
-def command_line(source):
-    """This run's command as typed from the repository root (paths inside it made relative)."""
-    def rel(arg):
-        if os.path.exists(arg) or os.path.isdir(os.path.dirname(os.path.abspath(arg))):
-            full = os.path.abspath(arg)
-            if full.startswith(source + os.sep):
-                return os.path.relpath(full, source)
-        return arg
-    return shlex.join([sys.executable] + [rel(a) for a in sys.argv])
+    bench_common.write_section(path, SECTION, body)
 
 
 def main():
