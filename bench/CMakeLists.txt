@@ -73,6 +73,15 @@ if(GLINT_BUILD_TESTS)
                    --glint $<TARGET_FILE:glint> --quick
                    --markdown ${CMAKE_CURRENT_BINARY_DIR}/smoke/performance.md)
   set_tests_properties(server_bench_smoke PROPERTIES LABELS server TIMEOUT 180)
+  # Hostile clients (bench/hostile_bench.py, run by hand: its command is in docs/performance.md)
+  # with small inputs, 2 s frame-rate windows and 50 idle connections, written into the build
+  # tree: the harness gets to the end whatever the server does (a crash is counted, not a
+  # failure) and writes its section. No timing or memory assertion.
+  add_test(NAME hostile_bench_smoke
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile_bench.py
+                   --glint $<TARGET_FILE:glint> --quick
+                   --write ${CMAKE_CURRENT_BINARY_DIR}/smoke/hostile-performance.md)
+  set_tests_properties(hostile_bench_smoke PROPERTIES LABELS server TIMEOUT 300)
 endif()
 
 # Browser: stroke-to-frame latency and the frame rate while the light is dragged, measured inside
