@@ -114,6 +114,9 @@ def describe(e, elapsed=None, limit=None):
     if isinstance(e, websockets.exceptions.ConnectionClosed):
         return "WebSocket closed (%s)" % (e.rcvd.code if e.rcvd else "no close frame")
     text = str(e).splitlines()[0] if str(e) else ""
+    m = re.search(r"handshake answered b'HTTP/1\.[01] (\d{3}) ([^\\']*)", text)
+    if m:  # U.raw_ws_connect: the upgrade was refused
+        return "upgrade answered HTTP %s %s" % (m.group(1), m.group(2))
     if len(text) > 120:
         text = text[:117] + "..."
     return "%s%s" % (type(e).__name__, ": " + text if text else "")
@@ -467,6 +470,7 @@ class Sweep:
         row["cases"].append({"label": label, "answer": answer, "ms": 1000 * dt,
                              "problem": problem, "limit_s": limit})
         row["rss"], row["hwm"] = (st if st else (None, None))
+        row["pid"] = self.sup.server.pid if st else None
         row["window_rss"] = self.sup.window_rss_kb
         log("  %-44s %-60s %8.0f ms%s  (RSS %s)" % (
             label[:44], answer[:60], 1000 * dt, "  SERVER: " + problem if problem else "",
@@ -637,21 +641,34 @@ def run_sweep(sup, args):
                 status, _, data = await asyncio.to_thread(
                     s().request, "POST", "/api/docs/%s/layers/0/color" % created["id"], png,
                     created["edit_token"], {"Content-Type": "image/png"}, limit)
+                t_answer = time.monotonic()
                 answer = rest_answer(status, data)
                 if status != 200:
                     return answer
                 v = json.loads(data)["version"]
-                seen = []
-                for w in watchers:
+
+                async def arrival(w, pred, what):
                     try:
-                        await w.wait_until(lambda w=w: any(f["version"] >= v for f in w.frames),
-                                           20, "a frame of version %d" % v)
-                        seen.append(time.monotonic() - t0)
+                        await w.wait_until(pred, 20, what)
+                        return time.monotonic() - t0
                     except AssertionError:
-                        pass
-                return "%s (version %d); %d of 2 watchers got its frame%s" % (
-                    answer, v, len(seen), " within %s ms of the upload" % B.fmt(
-                        1000 * max(seen)) if seen else "")
+                        return None
+                ops = await asyncio.gather(*(arrival(
+                    w, lambda w=w: w.find(lambda m: m.get("type") == "op" and
+                                          m.get("version") == v), "its op") for w in watchers))
+                frames = await asyncio.gather(*(arrival(
+                    w, lambda w=w: any(f["version"] >= v for f in w.frames),
+                    "a frame of version %d" % v) for w in watchers))
+
+                def got(times, what):
+                    done = [x for x in times if x is not None]
+                    return "%d of 2 watchers got %s%s" % (
+                        len(done), what, " (%s ms after the upload was sent)" % B.fmt(
+                            1000 * max(done)) if done else " within 20 s")
+                return "%s (version %d, the upload took %s ms); %s; %s; %d of 2 still " \
+                       "connected" % (answer, v, B.fmt(1000 * (t_answer - t0)),
+                                      got(ops, "its op"), got(frames, "its frame"),
+                                      sum(1 for w in watchers if not w.closed))
             finally:
                 for w in watchers:
                     await w.close()
@@ -1147,8 +1164,22 @@ def report_body(info, mem, fps, hel, h, baseline_data=None):
                 else "the process that was running then (restarted after an earlier step)",
                 " (%+.0f%%)" % (100 * mem["retained"]) if mem.get("retained") is not None
                 else ""))
+        growth, prev = [], (mem["first_pid"], mem["start_rss"])
+        for row in mem["rows"]:
+            if row.get("rss") is None:
+                prev = (None, None)
+                continue
+            if prev[0] == row["pid"] and prev[1] is not None:
+                growth.append((row["rss"] - prev[1], row["step"]))
+            prev = (row["pid"], row["rss"])
+        growth = sorted((g for g in growth if g[0] > 0), reverse=True)[:3]
+        if growth:
+            L.append("")
+            L.append("VmRSS grew most over these steps (from the end of the step before, in the "
+                     "same process): %s." % "; ".join(
+                         "%s, +%s" % (md(step), mb(kb)) for kb, step in growth))
         answers = [c["answer"] for row in mem["rows"] for c in row["cases"]]
-        fives = [a for a in answers if a.startswith("5")]
+        fives = [a for a in answers if re.match(r"5\d\d\b", a)]
         if fives:
             L.append("")
             L.append("%d of the %d inputs were answered with a 5xx status (a server error, "
