@@ -1,7 +1,10 @@
-// parseJson: nlohmann's strict parser, driven through SAX so that the tree it builds can refuse
-// what nlohmann accepts silently. A duplicate key would otherwise keep only its last value (a
-// second "radius" quietly winning), and unbounded nesting would reach code that recurses.
+// JSON text in and out. parseJson: nlohmann's strict parser, driven through SAX so that the tree it
+// builds can refuse what nlohmann accepts silently. A duplicate key would otherwise keep only its
+// last value (a second "radius" quietly winning), and unbounded nesting would reach code that
+// recurses.
 #include <algorithm>
+#include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -119,6 +122,44 @@ class TreeBuilder final : public json::json_sax_t {
   std::string message_;
 };
 
+/// Length of the well-formed UTF-8 character at the start of `s` (RFC 3629, Table 3-7 of the
+/// Unicode standard), or 0 when its first byte does not start one.
+std::size_t utf8CharLength(std::string_view s) {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
+  const unsigned char b0 = byte(0);
+  if (b0 < 0x80) return 1;
+  std::size_t length = 0;
+  unsigned char low = 0x80, high = 0xBF;  // the range of the second byte
+  if (b0 >= 0xC2 && b0 <= 0xDF) {
+    length = 2;
+  } else if (b0 >= 0xE0 && b0 <= 0xEF) {
+    length = 3;
+    if (b0 == 0xE0) low = 0xA0;   // no overlong forms
+    if (b0 == 0xED) high = 0x9F;  // no UTF-16 surrogates
+  } else if (b0 >= 0xF0 && b0 <= 0xF4) {
+    length = 4;
+    if (b0 == 0xF0) low = 0x90;   // no overlong forms
+    if (b0 == 0xF4) high = 0x8F;  // nothing above U+10FFFF
+  } else {
+    return 0;
+  }
+  if (s.size() < length) return 0;
+  if (byte(1) < low || byte(1) > high) return 0;
+  for (std::size_t i = 2; i < length; ++i)
+    if (byte(i) < 0x80 || byte(i) > 0xBF) return 0;
+  return length;
+}
+
+/// Where the first byte that is not part of a well-formed UTF-8 character is, if any.
+std::optional<std::size_t> firstInvalidUtf8(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t n = utf8CharLength(text.substr(i));
+    if (n == 0) return i;
+    i += n;
+  }
+  return std::nullopt;
+}
+
 /// "line L, column C" of the character before `position` (nlohmann reports the position just
 /// past the character that failed), both counted from 1, columns in bytes.
 std::string lineAndColumn(std::string_view text, std::size_t position) {
@@ -149,13 +190,42 @@ std::string describeError(std::string_view text, std::size_t position, const std
 
 }  // namespace
 
+std::string toValidUtf8(std::string_view text) {
+  if (!firstInvalidUtf8(text)) return std::string(text);
+  std::string out;
+  out.reserve(text.size() + 8);
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t n = utf8CharLength(text.substr(i));
+    if (n == 0) {
+      out += "\xEF\xBF\xBD";  // U+FFFD REPLACEMENT CHARACTER
+      ++i;
+    } else {
+      out.append(text.substr(i, n));
+      i += n;
+    }
+  }
+  return out;
+}
+
+std::string dumpJson(const nlohmann::json& value) {
+  return value.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
 Result<nlohmann::json> parseJson(std::string_view text) {
+  if (const std::optional<std::size_t> bad = firstInvalidUtf8(text)) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned char>(text[*bad]));
+    return Problem{"", "invalid JSON at " + lineAndColumn(text, *bad + 1) +
+                           ": invalid UTF-8 (byte " + hex + "); JSON text must be UTF-8"};
+  }
   TreeBuilder builder;
   const bool ok = json::sax_parse(text.begin(), text.end(), &builder);
   if (ok) return std::move(builder.root());
   if (builder.problem()) return *builder.problem();
-  return Problem{"", "invalid JSON at " +
-                         describeError(text, builder.errorPosition(), builder.errorMessage())};
+  // nlohmann quotes the bytes it read, and may cut a character in two ("é" is c3 a9; it quotes
+  // c3 alone): the message must stay UTF-8 to be sent back.
+  return Problem{"", "invalid JSON at " + toValidUtf8(describeError(text, builder.errorPosition(),
+                                                                    builder.errorMessage()))};
 }
 
 }  // namespace glint::protocol

@@ -49,6 +49,50 @@ TEST(ParseJson, RejectsWhatRfc8259Rejects) {
   }
 }
 
+/// True when `text` is well-formed UTF-8 (what nlohmann's dump needs of every string).
+bool wellFormedUtf8(const std::string& text) {
+  try {
+    (void)json(text).dump();
+    return true;
+  } catch (const json::type_error&) {
+    return false;
+  }
+}
+
+TEST(ParseJson, ErrorMessagesAreValidUtf8EvenWhenTheInputBreaksACharacter) {
+  // nlohmann quotes the bytes it read up to the error: for "é" (c3 a9) that is c3 alone. The
+  // server dumps the message into its error reply, and a dump of invalid UTF-8 throws.
+  for (const char* text : {"\xc3\xa9", "{\"t\":1\xc3\xa9}", "[\xe2\x82\xac]", "\xf0\x9f\x98\x80",
+                           "{\"a\": \"\xff\"}", "\xff\xfe", "{\"\xc3\"}", "[1, 2\xc3"}) {
+    const Problem p = parseProblem(text);
+    EXPECT_EQ(p.pointer, "") << text;
+    EXPECT_EQ(p.message.rfind("invalid JSON at line 1, column ", 0), 0u) << p.message;
+    EXPECT_TRUE(wellFormedUtf8(p.message)) << "not UTF-8: " << p.message;
+  }
+}
+
+TEST(ParseJson, NamesAnInvalidUtf8ByteAndWhereItIs) {
+  EXPECT_EQ(parseProblem("{\"a\":\n \"x\xff\"}").message,
+            "invalid JSON at line 2, column 4: invalid UTF-8 (byte 0xFF); JSON text must be "
+            "UTF-8");
+  EXPECT_EQ(parseProblem("[\"\xc3(\"]").message,
+            "invalid JSON at line 1, column 3: invalid UTF-8 (byte 0xC3); JSON text must be "
+            "UTF-8");
+  // Overlong forms and UTF-16 surrogates are not UTF-8 either.
+  EXPECT_NE(parseProblem("\"\xc0\xaf\"").message.find("byte 0xC0"), std::string::npos);
+  EXPECT_NE(parseProblem("\"\xed\xa0\x80\"").message.find("byte 0xED"), std::string::npos);
+  // A quoted valid character stays as it is.
+  EXPECT_NE(parseProblem("[\"é\"x]").message.find("last read: '\"é\"x'"), std::string::npos);
+}
+
+TEST(DumpJson, NeverThrowsAndReplacesInvalidUtf8) {
+  const json j = {{"message", std::string("half a character: \xc3")}};
+  EXPECT_THROW((void)j.dump(), json::type_error);
+  const std::string text = dumpJson(j);
+  EXPECT_EQ(text, "{\"message\":\"half a character: \xef\xbf\xbd\"}");
+  EXPECT_EQ(dumpJson(json{{"a", 1}, {"b", "é"}}), R"({"a":1,"b":"é"})");
+}
+
 TEST(ParseJson, NumberOverflowIsAnErrorWithPosition) {
   EXPECT_EQ(parseProblem("[1,\n 1e400]").message,
             "invalid JSON at line 2, column 6: number overflow parsing '1e400'");

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -46,7 +47,19 @@ inline constexpr int kMaxImageSide = kMaxImportSide;
 /// rejecting duplicate keys and nesting deeper than kMaxJsonDepth. Errors read
 /// "invalid JSON at line 3, column 7: ..." with pointer "", or, for a duplicate key, name its
 /// pointer.
+/// Text that is not UTF-8 is refused before parsing, naming the first bad byte and where it is;
+/// a message never quotes a partial character (it stays valid UTF-8, so it can be sent back).
 Result<nlohmann::json> parseJson(std::string_view text);
+
+/// The compact JSON text of `value`. Never throws: a string in it that is not valid UTF-8 (which
+/// parseJson never produces, but a truncated name or a library's message might hold) has each
+/// bad byte replaced by U+FFFD. Everything the server sends or stores is written by it, so no
+/// input can make an encoder throw on a thread that cannot answer.
+std::string dumpJson(const nlohmann::json& value);
+
+/// `text` with every byte that is not part of a well-formed UTF-8 character (RFC 3629: no
+/// overlong forms, no surrogates, nothing above U+10FFFF) replaced by U+FFFD.
+std::string toValidUtf8(std::string_view text);
 
 /// The document as JSON, with "v": kProtocolVersion. Uniform layers are written as fills.
 nlohmann::json encodeDocument(const Document& doc);
