@@ -16,6 +16,7 @@ add_library(glint_server
   src/rest_server.cpp
   src/exports.cpp
   src/serve.cpp
+  src/unexpected.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp
 )
 add_library(glint::server ALIAS glint_server)

@@ -1,5 +1,7 @@
 #include "glint/renderer/render_thread.h"
 
+#include <cstdio>
+
 namespace glint::renderer {
 
 Result<std::unique_ptr<RenderThread>> RenderThread::start() {
@@ -34,7 +36,15 @@ void RenderThread::run(std::promise<Result<bool>>& started) {
       job = std::move(jobs_.front());
       jobs_.pop_front();
     }
-    job(*renderer_);
+    // submit's jobs are packaged tasks (their exceptions reach the caller's future); anything
+    // else thrown here must not end the thread every frame and still depends on.
+    try {
+      job(*renderer_);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "glint: a render job failed: %s\n", e.what());
+    } catch (...) {
+      std::fprintf(stderr, "glint: a render job failed\n");
+    }
   }
   renderer_.reset();  // GL objects and the context die on the thread that made them
 }

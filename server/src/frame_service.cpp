@@ -1,5 +1,7 @@
 #include "glint/server/frame_service.h"
 
+#include "unexpected.h"
+
 #include <algorithm>
 #include <cstring>
 #include <future>
@@ -374,12 +376,23 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
 
 void FrameService::run() {
   for (;;) {
+    try {
+      if (!serveOnce()) return;
+    } catch (...) {
+      // A frame lost; the streams draw again on their next change.
+      logUnexpected("the frame service");
+    }
+  }
+}
+
+bool FrameService::serveOnce() {
+  {
     std::vector<Job> jobs;
     {
       std::unique_lock lock(mutex_);
       Clock::time_point nextWake = Clock::now() + std::chrono::hours(1);
       for (;;) {
-        if (stopping_) return;
+        if (stopping_) return false;
         dirty_ = false;
         jobs = collectJobsLocked(Clock::now(), nextWake);
         if (!jobs.empty()) break;
@@ -479,6 +492,7 @@ void FrameService::run() {
       }
     }
   }
+  return true;
 }
 
 }  // namespace glint::server

@@ -34,6 +34,7 @@
 #include "glint/server/frame_service.h"
 #include "glint/server/session.h"
 #include "glint/server/tokens.h"
+#include "unexpected.h"
 
 namespace glint::server {
 
@@ -47,7 +48,7 @@ using nlohmann::json;
 
 void sendJson(Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(), "application/json");
+  res.set_content(protocol::dumpJson(body), "application/json");
 }
 
 void sendError(Response& res, int status, const std::string& code, const std::string& message,
@@ -817,14 +818,14 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, FrameService& fr
     return httplib::Server::HandlerResponse::Unhandled;
   });
   s.set_exception_handler([](const Request&, Response& res, std::exception_ptr e) {
-    std::string what = "internal error";
     try {
       if (e) std::rethrow_exception(e);
-    } catch (const std::exception& ex) {
-      what = ex.what();
     } catch (...) {
+      logUnexpected("a REST handler");
     }
-    sendError(res, 500, "internal", what);
+    // The library's words stay in the log: they may quote the request, or name our internals.
+    res.set_header("Connection", "close");
+    sendError(res, 500, "internal", kInternalErrorMessage);
   });
   s.set_error_handler([](const Request&, Response& res) {
     if (!res.body.empty()) return;

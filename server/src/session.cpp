@@ -213,8 +213,8 @@ Result<std::string> Session::join(std::int64_t clientId, const std::string& name
   }
   clients_[clientId] = ClientEntry{clientId, name, role, sink, std::nullopt};
   broadcastLocked(
-      json{{"type", "joined"}, {"client", clientId}, {"name", name}, {"role", roleName(role)}}
-          .dump(),
+      protocol::dumpJson(
+          json{{"type", "joined"}, {"client", clientId}, {"name", name}, {"role", roleName(role)}}),
       clientId);
   if (frames_) frames_->attach(clientId, record_.id, snapshot_, sink);
   json welcome = {{"type", "welcome"},
@@ -225,7 +225,7 @@ Result<std::string> Session::join(std::int64_t clientId, const std::string& name
                   {"version", doc_.version},
                   {"clients", std::move(others)}};
   welcome.update(welcomeExtra);
-  return welcome.dump();
+  return protocol::dumpJson(welcome);
 }
 
 void Session::leave(std::int64_t clientId) {
@@ -237,7 +237,8 @@ void Session::leave(std::int64_t clientId) {
   for (auto& [id, c] : clients_)
     if (c.following == clientId) c.following.reset();
   if (frames_) frames_->detach(clientId);
-  broadcastLocked(json{{"type", "left"}, {"client", clientId}, {"name", name}}.dump(), -1);
+  broadcastLocked(protocol::dumpJson(json{{"type", "left"}, {"client", clientId}, {"name", name}}),
+                  -1);
 }
 
 void Session::closeAll(int code, const std::string& reason) {
@@ -269,7 +270,7 @@ void Session::presence(std::int64_t clientId, const json& fields) {
   message["type"] = "presence";
   message["client"] = clientId;
   message["name"] = it->second.name;
-  broadcastLocked(message.dump(), clientId);
+  broadcastLocked(protocol::dumpJson(message), clientId);
 }
 
 void Session::broadcastLocked(const std::string& message, std::int64_t except) {
@@ -299,9 +300,9 @@ void Session::publishLocked(std::int64_t clientId, std::int64_t seq, const std::
     json ack = {
         {"type", "ack"}, {"seq", seq}, {"version", version}, {"effect", broadcast["effect"]}};
     if (fit) ack["fit"] = protocol::encodeFitReport(*fit);
-    sender->second.sink->sendText(std::make_shared<const std::string>(ack.dump()));
+    sender->second.sink->sendText(std::make_shared<const std::string>(protocol::dumpJson(ack)));
   }
-  broadcastLocked(broadcast.dump(), clientId);
+  broadcastLocked(protocol::dumpJson(broadcast), clientId);
   if (frames_) frames_->documentChanged(record_.id, snapshot_, opChangesPixels(op));
   maybeSnapshotLocked();
 }
@@ -321,7 +322,8 @@ void Session::cancelRenderAheadLocked() {
 void Session::maybeSnapshotLocked() {
   if (doc_.version - lastSnapshotVersion_ < kSnapshotEvery) return;
   // A failed snapshot loses nothing (the log has every op); the next op tries again.
-  if (store_.writeSnapshot(record_.id, {doc_.version, protocol::encodeDocument(doc_).dump()}))
+  if (store_.writeSnapshot(record_.id,
+                           {doc_.version, protocol::dumpJson(protocol::encodeDocument(doc_))}))
     lastSnapshotVersion_ = doc_.version;
 }
 
@@ -338,8 +340,8 @@ OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::
                  author,
                  seq,
                  LogKind::Op,
-                 protocol::encodeOp(op).dump(),
-                 protocol::encodeOp(applied->inverse).dump(),
+                 protocol::dumpJson(protocol::encodeOp(op)),
+                 protocol::dumpJson(protocol::encodeOp(applied->inverse)),
                  nowMs()};
   if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
     // Not durable, so it never happened: restore the document exactly and say why.
@@ -380,8 +382,9 @@ Session::BatchOutcome Session::applyBatch(const std::string& author, const std::
       out.problems = prefixed(applied.problems(), "/ops/" + std::to_string(i));
       return out;
     }
-    entries.push_back({doc_.version, author, -1, LogKind::Op, protocol::encodeOp(ops[i]).dump(),
-                       protocol::encodeOp(applied->inverse).dump(), nowMs()});
+    entries.push_back({doc_.version, author, -1, LogKind::Op,
+                       protocol::dumpJson(protocol::encodeOp(ops[i])),
+                       protocol::dumpJson(protocol::encodeOp(applied->inverse)), nowMs()});
     out.versions.push_back(doc_.version);
     out.fits.push_back(applied->fit);
     effects.push_back(effectOf(doc_, ops[i], applied->inverse));
@@ -436,8 +439,8 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
                  author,
                  seq,
                  redo ? LogKind::Redo : LogKind::Undo,
-                 protocol::encodeOp(last.inverse).dump(),
-                 protocol::encodeOp(applied->inverse).dump(),
+                 protocol::dumpJson(protocol::encodeOp(last.inverse)),
+                 protocol::dumpJson(protocol::encodeOp(applied->inverse)),
                  nowMs()};
   if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
     applyOp(doc_, applied->inverse);
@@ -462,7 +465,7 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
 OpOutcome Session::replace(Document doc, const std::string& author) {
   std::lock_guard lock(mutex_);
   doc.version = doc_.version + 1;
-  const std::string encoded = protocol::encodeDocument(doc).dump();
+  const std::string encoded = protocol::dumpJson(protocol::encodeDocument(doc));
   LogEntry entry{doc.version, author, -1, LogKind::Replace, encoded, "", nowMs()};
   if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed)
     return failure("storage", committed.problems());
@@ -470,11 +473,10 @@ OpOutcome Session::replace(Document doc, const std::string& author) {
   doc_ = std::move(doc);
   clearUndoLocked();
   snapshot_ = std::make_shared<const Document>(doc_);
-  broadcastLocked(json{{"type", "document"},
-                       {"document", protocol::encodeDocument(doc_)},
-                       {"version", doc_.version},
-                       {"reason", "replaced by " + author}}
-                      .dump(),
+  broadcastLocked(protocol::dumpJson(json{{"type", "document"},
+                                          {"document", protocol::encodeDocument(doc_)},
+                                          {"version", doc_.version},
+                                          {"reason", "replaced by " + author}}),
                   -1);
   if (frames_) frames_->documentChanged(record_.id, snapshot_, true);
   OpOutcome out;
@@ -574,7 +576,8 @@ Result<DocumentRecord> Hub::create(const std::string& name, Document doc,
   record.version = doc.version;
   record.createdMs = record.updatedMs = nowMs();  // as the store records them
   doc.name = name;
-  Result<bool> created = store_.createDocument(record, protocol::encodeDocument(doc).dump());
+  Result<bool> created =
+      store_.createDocument(record, protocol::dumpJson(protocol::encodeDocument(doc)));
   if (!created) return created.problems();
   return record;
 }

@@ -28,6 +28,7 @@
 #include "glint/protocol/messages.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/session.h"
+#include "unexpected.h"
 
 namespace glint::server {
 
@@ -46,7 +47,8 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxQueuedTextBytes = 64u << 20;
 constexpr auto kHelloTimeout = std::chrono::seconds(10);
 constexpr auto kPresenceInterval = std::chrono::milliseconds(50);  // at most 20 per second
-/// Messages of any kind per second per connection, past which they are dropped with an error.
+/// Messages of any kind per second per connection (with a burst as large), past which the
+/// connection reads more slowly: nothing is dropped.
 constexpr double kMessagesPerSecond = 1000;
 
 /// A token bucket: `rate` per second, at most `burst` at once.
@@ -54,16 +56,27 @@ class RateLimit {
  public:
   RateLimit(double rate, double burst) : rate_(rate), burst_(burst), tokens_(burst) {}
   bool take() {
-    const Clock::time_point now = Clock::now();
-    tokens_ =
-        std::min(burst_, tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
-    last_ = now;
+    refill();
     if (tokens_ < 1) return false;
     tokens_ -= 1;
     return true;
   }
+  /// Takes one even when there is none (going into debt); returns the seconds until the debt
+  /// is paid, 0 when there was a token.
+  double takeDebt() {
+    refill();
+    tokens_ -= 1;
+    return tokens_ >= 0 ? 0 : -tokens_ / rate_;
+  }
 
  private:
+  void refill() {
+    const Clock::time_point now = Clock::now();
+    tokens_ =
+        std::min(burst_, tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+  }
+
   double rate_, burst_, tokens_;
   Clock::time_point last_ = Clock::now();
 };
@@ -88,6 +101,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
         shared_(shared),
         helloTimer_(ws_.get_executor()),
         presenceTimer_(ws_.get_executor()),
+        readTimer_(ws_.get_executor()),
         opLimit_(shared.hub.limits().opsPerSecond, shared.hub.limits().opsBurst),
         messageLimit_(kMessagesPerSecond, kMessagesPerSecond) {
     ++shared_.connections;
@@ -198,12 +212,18 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     } else {
       const std::string text = beast::buffers_to_string(buffer_.data());
       buffer_.consume(buffer_.size());
-      if (messageLimit_.take())
-        handleText(text);
-      else
-        sendError("rate-limited", {"", "too many messages; slow down"});
+      handleTextSafely(text);
     }
-    if (!closing_) doRead();
+    if (closing_) return;
+    // Past kMessagesPerSecond the next read waits: the client's messages queue in its own
+    // socket (TCP pushes back), none is dropped, and each still gets its answer.
+    const double wait = messageLimit_.takeDebt();
+    if (wait <= 0) return doRead();
+    readTimer_.expires_after(
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wait)));
+    readTimer_.async_wait([self = shared_from_this()](beast::error_code timerError) {
+      if (!timerError && !self->closed_) self->doRead();
+    });
   }
 
   void finish() {
@@ -211,11 +231,27 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     closed_ = true;
     helloTimer_.cancel();
     presenceTimer_.cancel();
+    readTimer_.cancel();
     if (session_) session_->leave(clientId_);
     session_.reset();
   }
 
   // ---- messages ----
+  /// handleText, with the catch-all: a bug or an exhausted resource answers `internal` to this
+  /// client and leaves the connection (and the process) running.
+  void handleTextSafely(const std::string& text) {
+    try {
+      handleText(text);
+    } catch (...) {
+      logUnexpected("a WebSocket message handler");
+      try {
+        sendError("internal", {"", kInternalErrorMessage});
+      } catch (...) {
+        logUnexpected("a WebSocket error reply");
+      }
+    }
+  }
+
   void handleText(const std::string& text) {
     Result<json> parsed = protocol::parseJson(text);
     if (!parsed) return sendError("bad-json", parsed.problems().front());
@@ -225,14 +261,15 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       const bool isEdit = j.is_object() && j.contains("type") && j["type"].is_string() &&
                           (j["type"] == "op" || j["type"] == "undo" || j["type"] == "redo");
       if (isEdit && error->seq) return sendReject(*error->seq, error->code, error->problems);
-      return sendError(error->code, error->problems.front());
+      return sendError(error->code, error->problems.front(), error->seq);
     }
     std::visit([this](auto& m) { handle(m); }, std::get<protocol::ClientMessage>(decoded));
   }
 
-  bool requireSession() {
+  /// False (and says why) before hello; `seq` is echoed by requests that have one.
+  bool requireSession(std::optional<std::int64_t> seq = std::nullopt) {
     if (session_) return true;
-    sendError("hello-first", {"", "send hello first"});
+    sendError("hello-first", {"", "send hello first"}, seq);
     return false;
   }
 
@@ -282,7 +319,10 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
 
   /// Edits share their gatekeeping: a session, the rate, the stroke size.
   bool admitEdit(std::int64_t seq) {
-    if (!requireSession()) return false;
+    if (!session_) {
+      sendReject(seq, "hello-first", {{"", "send hello first"}});
+      return false;
+    }
     if (role_ == Role::Edit && !opLimit_.take()) {
       sendReject(seq, "rate-limited", {{"", "more than the ops per second this server allows"}});
       return false;
@@ -356,21 +396,21 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   }
 
   void handle(protocol::PickMessage& m) {
-    if (!requireSession()) return;
+    if (!requireSession(m.seq)) return;
     std::weak_ptr<Connection> weak = shared_from_this();
     shared_.frames.pick(clientId_, m.x, m.y, [weak, seq = m.seq](json result) {
       auto self = weak.lock();
       if (!self) return;
       result["type"] = "pick";
       result["seq"] = seq;
-      self->sendText(std::make_shared<const std::string>(result.dump()));
+      self->sendText(std::make_shared<const std::string>(protocol::dumpJson(result)));
     });
   }
 
   void handle(protocol::WeightsMessage& m) {
-    if (!requireSession()) return;
+    if (!requireSession(m.seq)) return;
     if (glm::length(m.light) < 1e-9)
-      return sendError("bad-message", {"/light", "must not be the zero vector"});
+      return sendError("bad-message", {"/light", "must not be the zero vector"}, m.seq);
     std::shared_ptr<const Document> doc = session_->snapshot();
     std::vector<Vec3> keys;
     for (const Configuration& c : doc->highlight.configs) keys.push_back(c.key);
@@ -378,12 +418,12 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     const BlendWeights w = blender.weights(glm::normalize(m.light));
     json weights = json::array();
     for (int k = 0; k < w.count; ++k) weights.push_back(w[k]);
-    queueText(std::make_shared<const std::string>(json{
-        {"type", "weights"},
-        {"seq", m.seq},
-        {"version", doc->version},
-        {"weights", std::move(weights)},
-        {"dominant", w.dominant()}}.dump()));
+    queueText(
+        std::make_shared<const std::string>(protocol::dumpJson(json{{"type", "weights"},
+                                                                    {"seq", m.seq},
+                                                                    {"version", doc->version},
+                                                                    {"weights", std::move(weights)},
+                                                                    {"dominant", w.dominant()}})));
   }
 
   void handle(protocol::PingMessage& m) {
@@ -392,16 +432,19 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
                         std::chrono::system_clock::now().time_since_epoch())
                         .count();
     queueText(std::make_shared<const std::string>(
-        json{{"type", "pong"}, {"t", m.t}, {"server_ms", ms}}.dump()));
+        protocol::dumpJson(json{{"type", "pong"}, {"t", m.t}, {"server_ms", ms}})));
   }
 
-  void sendError(const std::string& code, const Problem& p) {
-    queueText(std::make_shared<const std::string>(errorJson("error", code, p).dump()));
+  void sendError(const std::string& code, const Problem& p,
+                 std::optional<std::int64_t> seq = std::nullopt) {
+    json e = errorJson("error", code, p);
+    if (seq) e["seq"] = *seq;
+    queueText(std::make_shared<const std::string>(protocol::dumpJson(e)));
   }
   void sendReject(std::int64_t seq, const std::string& code, const std::vector<Problem>& ps) {
     json r = errorJson("reject", code, ps.empty() ? Problem{"", code} : ps.front());
     r["seq"] = seq;
-    queueText(std::make_shared<const std::string>(r.dump()));
+    queueText(std::make_shared<const std::string>(protocol::dumpJson(r)));
   }
 
   // ---- writing (strand only) ----
@@ -493,6 +536,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   std::optional<http::request_parser<http::empty_body>> parser_;
   net::steady_timer helloTimer_;
   net::steady_timer presenceTimer_;
+  net::steady_timer readTimer_;  ///< paces reads past kMessagesPerSecond
   RateLimit opLimit_;
   RateLimit messageLimit_;
 
@@ -566,7 +610,18 @@ Result<std::unique_ptr<WsServer>> WsServer::start(Hub& hub, FrameService& frames
   const int threads = std::max(1, options.threads);
   impl->shared.reset(new Shared{hub, frames, std::move(options)});
   impl->accept();
-  for (int i = 0; i < threads; ++i) impl->threads.emplace_back([io = &impl->ioc] { io->run(); });
+  for (int i = 0; i < threads; ++i)
+    impl->threads.emplace_back([io = &impl->ioc] {
+      // An exception out of a handler unwinds run(); log it and go on serving the others.
+      for (;;) {
+        try {
+          io->run();
+          return;
+        } catch (...) {
+          logUnexpected("a WebSocket thread");
+        }
+      }
+    });
   return std::unique_ptr<WsServer>(new WsServer(std::move(impl)));
 }
 

@@ -272,7 +272,8 @@ class WebSocketBadInput(BadInputCase):
             msg = await c2.wait_type(("error", "welcome"), 10)
             self.check_error(msg, "error", "bad-message", "/name", "a name of 65 characters")
             await c2.close()
-            # Anything before hello is refused with hello-first, a ping included.
+            # Anything before hello is refused with hello-first, a ping included; an op, like
+            # every op, gets its reject by seq.
             for first in ({"type": "op", "seq": 1, "op": {"kind": "set-diffuse",
                                                           "color": [1, 0, 0]}},
                           {"type": "view", "views": ["model"], "width": 32, "height": 32},
@@ -280,8 +281,10 @@ class WebSocketBadInput(BadInputCase):
                 c = await U.WsClient.connect(self.server, "no hello")
                 await c.send(first)
                 msg = await c.wait_type(("error", "pong", "ack", "reject"), 10)
-                self.check_error(msg, "error", "hello-first", None,
-                                 "%s before hello" % first["type"])
+                self.check_error(msg, "reject" if first["type"] == "op" else "error",
+                                 "hello-first", None, "%s before hello" % first["type"])
+                if first["type"] == "op":
+                    self.assertEqual(msg["seq"], 1)
                 await c.close()
         U.run_async(go())
 

@@ -142,6 +142,8 @@ class FrameService {
   };
 
   void run();
+  /// One round: collect the jobs due, draw and encode them. False when stopping.
+  bool serveOnce();
   /// The client whose stream `id` watches (itself, or whom it follows, transitively).
   std::int64_t sourceOf(std::int64_t id) const;
   std::uint64_t committedVersionLocked(const std::string& docId) const;
