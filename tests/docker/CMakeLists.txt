@@ -5,3 +5,10 @@ add_test(NAME docker_files_test
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docker_files.py
           --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(docker_files_test PROPERTIES LABELS server TIMEOUT 120)
+# nginx.conf as shipped, in front of a real `glint serve`, under slowloris, slow-body, stalled and
+# header-flood attacks: REST and the WebSocket still answer and nginx cuts the attackers. About a
+# minute (nginx's real 10 s timeouts) and 1500 sockets held at once: alone. Skips without nginx.
+add_test(NAME nginx_slow_clients_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_nginx_slow_clients.py
+          --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(nginx_slow_clients_test PROPERTIES LABELS server TIMEOUT 240 RUN_SERIAL TRUE)

@@ -22,7 +22,6 @@ import json
 import os
 import re
 import shlex
-import shutil
 import socket
 import subprocess
 import sys
@@ -31,9 +30,12 @@ import threading
 import time
 import unittest
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from nginx_util import (NGINX, NO_NGINX, Nginx, directives, find, nginx_copy,  # noqa: E402
+                        nginx_parse, seconds, server_block)
+
 SOURCE = None
-NGINX = shutil.which("nginx")
-NO_NGINX = "nginx is not installed (apt-get install nginx-light): nginx.conf not run"
 
 
 def read(rel):
@@ -157,88 +159,7 @@ def yaml_key(lines, key):
     return None
 
 
-# ---- nginx.conf ----------------------------------------------------------------------------
-
-
-def nginx_parse(text):
-    """nginx.conf as a tree: [(directive, [args], children or None)]."""
-    tokens = re.findall(r"""#[^\n]*|'(?:\\.|[^'\\])*'|"(?:\\.|[^"\\])*"|[{};]|[^\s{};'"#]+""", text)
-    tokens = [t for t in tokens if not t.startswith("#")]
-    pos = 0
-
-    def block():
-        nonlocal pos
-        items, words = [], []
-        while pos < len(tokens):
-            t = tokens[pos]
-            pos += 1
-            if t == ";":
-                items.append((words[0], words[1:], None))
-                words = []
-            elif t == "{":
-                children = block()
-                items.append((words[0], words[1:], children))
-                words = []
-            elif t == "}":
-                return items
-            else:
-                words.append(t[1:-1] if t[0] in "'\"" else t)
-        return items
-    return block()
-
-
-def find(tree, name, *args):
-    """Every directive `name` (with these first args) anywhere in the tree."""
-    out = []
-    for d, a, children in tree:
-        if d == name and list(a[:len(args)]) == list(args):
-            out.append((d, a, children))
-        if children:
-            out += find(children, name, *args)
-    return out
-
-
-def server_block(tree):
-    """The one `server { ... }` block (not an upstream's `server host:port;`)."""
-    (children,), = [[c] for _, _, c in find(tree, "server") if c is not None]
-    return children
-
-
-def directives(children, name):
-    return [a for d, a, _ in children if d == name]
-
-
-def seconds(value):
-    units = {"ms": 0.001, "s": 1, "m": 60, "h": 3600, "d": 86400}
-    m = re.fullmatch(r"(\d+)(ms|s|m|h|d)?", value)
-    return int(m.group(1)) * units[m.group(2) or "s"]
-
-
-def nginx_copy(conf, tmp, service, ports=None, listen=None, daemon=False):
-    """conf with the upstream host `service` made 127.0.0.1 (and its ports mapped through
-    `ports`), pid, logs and temporary folders inside tmp, optionally listening on `listen` and
-    running in the foreground as one process."""
-    def upstream(m):
-        port = int(m.group(2))
-        return "%s127.0.0.1:%d" % (m.group(1), (ports or {}).get(port, port))
-    text = re.sub(r"(\bserver\s+)%s:(\d+)" % re.escape(service), upstream, conf)
-    text = re.sub(r"(?m)^(\s*pid\s+)[^;]+;", r"\g<1>%s/nginx.pid;" % tmp, text)
-    text = re.sub(r"(?m)^(\s*error_log\s+)\S+", r"\g<1>%s/error.log" % tmp, text)
-    text = re.sub(r"(?m)^(\s*access_log\s+)(?!off\b)\S+", r"\g<1>%s/access.log" % tmp, text)
-    temp = "".join("    %s_temp_path %s/%s;\n" % (kind, tmp, kind) for kind in nginx_temp_kinds())
-    text = re.sub(r"(?m)^http\s*\{\n", lambda m: m.group(0) + temp, text, count=1)
-    if listen is not None:
-        text = re.sub(r"(?m)^(\s*listen\s+)[^;]+;", r"\g<1>%s;" % listen, text)
-    if daemon:
-        text = "daemon off;\nmaster_process off;\n" + text
-    return text
-
-
-def nginx_temp_kinds():
-    """The temporary folders this nginx has modules for (client_body and proxy always)."""
-    built = subprocess.run([NGINX, "-V"], capture_output=True, text=True).stderr
-    return ["client_body", "proxy"] + [k for k in ("fastcgi", "uwsgi", "scgi")
-                                       if "--without-http_%s_module" % k not in built]
+# nginx.conf is parsed and rewritten by nginx_util.py (shared with test_nginx_slow_clients.py).
 
 
 class DockerFiles(unittest.TestCase):
@@ -567,34 +488,17 @@ class NginxProxy(unittest.TestCase):
         ports = {int(flags["--port"][0]): cls.rest.server_address[1],
                  int(flags["--ws-port"][0]): cls.ws.port}
         cls.port = free_port()
-        path = os.path.join(tmp, "nginx.conf")
-        with open(path, "w") as f:
-            f.write(nginx_copy(conf, tmp, "glint", ports, "127.0.0.1:%d" % cls.port, daemon=True))
-        cls.nginx = subprocess.Popen([NGINX, "-p", tmp, "-e", os.path.join(tmp, "startup.log"),
-                                      "-c", path], stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE)
-        deadline = time.time() + 20
-        while True:
-            try:
-                socket.create_connection(("127.0.0.1", cls.port), timeout=1).close()
-                break
-            except OSError:
-                if cls.nginx.poll() is not None or time.time() > deadline:
-                    err = cls.nginx.stderr.read().decode() if cls.nginx.poll() is not None else ""
-                    cls.tearDownClass()
-                    raise RuntimeError("nginx did not start: " + err)
-                time.sleep(0.05)
+        cls.nginx = Nginx(nginx_copy(conf, tmp, "glint", ports, "127.0.0.1:%d" % cls.port,
+                                     daemon=True), tmp, cls.port)
+        try:
+            cls.nginx.wait_ready()
+        except Exception:
+            cls.tearDownClass()
+            raise
 
     @classmethod
     def tearDownClass(cls):
-        if cls.nginx.poll() is None:
-            cls.nginx.terminate()
-            try:
-                cls.nginx.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                cls.nginx.kill()
-                cls.nginx.wait()
-        cls.nginx.stderr.close()
+        cls.nginx.stop()
         cls.rest.shutdown()
         cls.rest.server_close()
         cls.ws.listener.close()
