@@ -648,11 +648,11 @@ def run_sweep(sup, args):
                 v = json.loads(data)["version"]
 
                 async def arrival(w, pred, what):
-                    try:
-                        await w.wait_until(pred, 20, what)
-                        return time.monotonic() - t0
+                    try:  # a watcher the server dropped waits no longer
+                        await w.wait_until(lambda: pred() or w.closed, 20, what)
                     except AssertionError:
                         return None
+                    return time.monotonic() - t0 if pred() else None
                 ops = await asyncio.gather(*(arrival(
                     w, lambda w=w: w.find(lambda m: m.get("type") == "op" and
                                           m.get("version") == v), "its op") for w in watchers))
@@ -664,11 +664,13 @@ def run_sweep(sup, args):
                     done = [x for x in times if x is not None]
                     return "%d of 2 watchers got %s%s" % (
                         len(done), what, " (%s ms after the upload was sent)" % B.fmt(
-                            1000 * max(done)) if done else " within 20 s")
+                            1000 * max(done)) if done else "")
+                closed = [w.close_code for w in watchers if w.closed]
                 return "%s (version %d, the upload took %s ms); %s; %s; %d of 2 still " \
-                       "connected" % (answer, v, B.fmt(1000 * (t_answer - t0)),
-                                      got(ops, "its op"), got(frames, "its frame"),
-                                      sum(1 for w in watchers if not w.closed))
+                       "connected%s" % (answer, v, B.fmt(1000 * (t_answer - t0)),
+                                        got(ops, "its op"), got(frames, "its frame"),
+                                        2 - len(closed), " (the others closed: %s)" % ", ".join(
+                                            str(c) for c in closed) if closed else "")
             finally:
                 for w in watchers:
                     await w.close()
@@ -1179,7 +1181,7 @@ def report_body(info, mem, fps, hel, h, baseline_data=None):
                      "same process): %s." % "; ".join(
                          "%s, +%s" % (md(step), mb(kb)) for kb, step in growth))
         answers = [c["answer"] for row in mem["rows"] for c in row["cases"]]
-        fives = [a for a in answers if re.match(r"5\d\d\b", a)]
+        fives = [a for a in answers if re.match(r"5\d\d( [a-z][a-z-]*| \(.*\))$", a)]
         if fives:
             L.append("")
             L.append("%d of the %d inputs were answered with a 5xx status (a server error, "
