@@ -328,8 +328,18 @@ class Supervisor:
 
     # -- health
 
-    def healthy(self, timeout=5.0):
-        """None when REST and the WebSocket both answer; else what failed."""
+    def healthy(self, timeout=5.0, patience=10.0):
+        """None when REST and the WebSocket both answer; else what failed. A refusal (a 503
+        while the connections of a step are still being closed, say) is tried again for
+        `patience` seconds; a process that exited is not."""
+        deadline = time.monotonic() + patience
+        while True:
+            problem = self._health(timeout)
+            if problem is None or problem == "exited" or time.monotonic() >= deadline:
+                return problem
+            time.sleep(0.5)
+
+    def _health(self, timeout):
         s = self.server
         if not s.alive():
             return "exited"
@@ -442,6 +452,25 @@ def rest_answer(status, data):
     return str(status)
 
 
+def big_request(server, method, path, body, token=None, content_type="application/json",
+                timeout=60):
+    """A request with a large body: (status, body). A server that answers before it has read
+    the whole body (a 413, say) and closes is heard, not reported as a broken pipe."""
+    conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=timeout)
+    headers = {"Content-Type": content_type}
+    if token:
+        headers["Authorization"] = "Bearer " + token
+    try:
+        try:
+            conn.request(method, path, body=body, headers=headers)
+        except (BrokenPipeError, ConnectionResetError):
+            pass  # its answer may be waiting in the receive buffer
+        resp = conn.getresponse()
+        return resp.status, resp.read()
+    finally:
+        conn.close()
+
+
 class Sweep:
     def __init__(self, sup, args):
         self.sup = sup
@@ -538,8 +567,7 @@ def run_sweep(sup, args):
         pts = ",".join("[%.15f,%.15f]" % (0.3 * math.cos(2 * math.pi * i / n),
                                           0.3 * math.sin(2 * math.pi * i / n)) for i in range(n))
         body = ('{"points": [%s], "closed": true}' % pts).encode()
-        status, _, data = s().request("POST", "/api/fit", body=body,
-                                      headers={"Content-Type": "application/json"}, timeout=limit)
+        status, data = big_request(s(), "POST", "/api/fit", body, timeout=limit)
         return "%s (%s MB, %s points)" % (rest_answer(status, data), B.fmt(len(body) / 1e6),
                                           "{:,}".format(n))
     sweep.step("POST /api/fit, %d MB" % (fit_bytes // 10 ** 6), "a stroke of points on a circle")
@@ -697,9 +725,8 @@ def run_sweep(sup, args):
         created = small_doc("hostile-obj")
         small.update(id=created["id"], edit=created["edit_token"])
         body = b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * faces
-        status, _, data = s().request("POST", "/api/docs/%s/mesh" % created["id"], body=body,
-                                      token=created["edit_token"],
-                                      headers={"Content-Type": "text/plain"}, timeout=limit)
+        status, data = big_request(s(), "POST", "/api/docs/%s/mesh" % created["id"], body,
+                                   created["edit_token"], "text/plain", limit)
         answer = rest_answer(status, data)
         if status == 200:
             got = json.loads(data)
@@ -1126,7 +1153,9 @@ def report_body(info, mem, fps, hel, h, baseline_data=None):
             "still and one WebSocket frame of `%s`, so that the renderer's own memory is in "
             "the start) its VmRSS was %s. Each step below ran with the time limit shown; after "
             "each, the script checked that the server still answered `GET /api/config` and a "
-            "WebSocket hello within 5 s. A server that had died or stopped answering was "
+            "WebSocket hello within 5 s (asked again every 0.5 s for up to 10 s while it "
+            "refused, so that a step's last connections have time to close). A server that "
+            "had died or stopped answering was "
             "counted, restarted on the same data folder and warmed up again (its start VmRSS "
             "noted), and the sweep went on. The bad bodies go to `%s`. *RSS after* is VmRSS "
             "once the step and the check were done; *VmHWM* is the process's high-water mark "
