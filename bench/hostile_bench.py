@@ -1118,13 +1118,15 @@ def report_body(info, mem, fps, hel, h, baseline_data=None):
         L.append("")
     L.append(
         "Written by `bench/hostile_bench.py`, run as `%s` from the repository root on %s: %s, "
-        "%d cores, %s; GL: %s. The binary: `%s` (modified %s). Source tree at %s. The script "
+        "%d cores, %s; GL: %s. The binary: `%s` (modified %s%s). Source tree (this script) at "
+        "%s. The script "
         "starts its own `glint serve` with the default limits (a copy of the binary, free "
         "loopback ports, a fresh data folder) for each of the three measures and drives it "
         "from one Python process (websockets %s, http.client, raw sockets) on the same %d "
         "cores. 1-minute load average %.2f at the start and %.2f at the end; the run took "
         "%.0f s." % (info["command"], info["date"], info["cpu"], info["cores"], info["os"],
                      info.get("renderer") or "unknown", info["binary"], info["binary_mtime"],
+                     ", built from %s" % info["binary_from"] if info.get("binary_from") else "",
                      info["git"] or "unknown", websockets.__version__, info["cores"],
                      info["load0"], info["load1"], info["elapsed"]))
     L.append("")
@@ -1318,7 +1320,8 @@ def report_body(info, mem, fps, hel, h, baseline_data=None):
 
 
 def baseline_summary(info, mem, fps, hel):
-    return {"git": info["git"], "date": info["date"], "binary": info["binary"],
+    return {"git": info.get("binary_from") or info["git"], "date": info["date"],
+            "binary": info["binary"],
             "targets": {key: [measured, v] for key, _, measured, v in targets(mem, fps, hel)}}
 
 
@@ -1366,7 +1369,8 @@ def section_text(info, mem, fps, hel, as_baseline, old_block, old_data):
             "and keeps the block (and its numbers as a column of the targets table).")
         L.append("")
         L.append(BASELINE_BEGIN)
-        L.append("### Baseline: before the fixes, at %s" % info["git"])
+        L.append("### Baseline: before the fixes, the server of %s" % (
+            info.get("binary_from") or info["git"]))
         L.append("")
         L.append(report_body(info, mem, fps, hel, "####").rstrip("\n"))
         L.append("")
@@ -1391,6 +1395,9 @@ def main():
     parser.add_argument("--as-baseline", action="store_true",
                         help="write this run as the section's 'before' block, which later runs "
                              "keep")
+    parser.add_argument("--binary-from", metavar="COMMIT",
+                        help="the commit the binary was built from, when that is not the source "
+                             "tree's HEAD (a baseline binary built earlier); named in the section")
     parser.add_argument("--json", metavar="PATH", help="also write the raw results as JSON")
     parser.add_argument("--quick", action="store_true", help="a small version (smoke test)")
     parser.add_argument("--only", choices=("memory", "fps", "hello"), action="append",
@@ -1414,7 +1421,8 @@ def main():
             "binary": os.path.relpath(glint, SOURCE) if glint.startswith(SOURCE + os.sep)
             else glint,
             "binary_mtime": datetime.datetime.fromtimestamp(
-                os.path.getmtime(glint)).strftime("%Y-%m-%d %H:%M")}
+                os.path.getmtime(glint)).strftime("%Y-%m-%d %H:%M"),
+            "binary_from": args.binary_from}
     work = tempfile.mkdtemp(prefix="glint-hostile-bench-")
     binary = os.path.join(work, "glint")  # a copy: the build may replace the binary meanwhile
     shutil.copy2(glint, binary)
