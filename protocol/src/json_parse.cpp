@@ -22,6 +22,8 @@ using nlohmann::json;
 /// Builds a json tree from SAX events, tracking the JSON pointer of the container being filled.
 class TreeBuilder final : public json::json_sax_t {
  public:
+  explicit TreeBuilder(std::size_t maxValues) : maxValues_(maxValues) {}
+
   bool null() override { return put(nullptr); }
   bool boolean(bool value) override { return put(value); }
   bool number_integer(number_integer_t value) override { return put(value); }
@@ -54,6 +56,7 @@ class TreeBuilder final : public json::json_sax_t {
   }
 
   json& root() { return root_; }
+  bool overBudget() const { return overBudget_; }
   const std::optional<Problem>& problem() const { return problem_; }
   std::size_t errorPosition() const { return position_; }
   const std::string& errorMessage() const { return message_; }
@@ -82,11 +85,30 @@ class TreeBuilder final : public json::json_sax_t {
   }
 
   bool put(json&& value) {
+    if (!count()) return false;
     insert(std::move(value));
     return true;
   }
 
+  /// Counts one more value; false (with the problem) past the budget. The problem names the
+  /// open array or object with the most members (the stroke, not its last point).
+  bool count() {
+    if (++values_ <= maxValues_) return true;
+    overBudget_ = true;
+    std::size_t largest = 0, depth = 0;
+    for (std::size_t i = 0; i < stack_.size(); ++i)
+      if (stack_[i].container->size() >= largest) {
+        largest = stack_[i].container->size();
+        depth = i + 1;
+      }
+    problem_ = Problem{pointer(depth), "more than " + std::to_string(maxValues_) +
+                                           " JSON values (numbers, strings, arrays and objects); "
+                                           "this is as many as one message may hold"};
+    return false;
+  }
+
   bool open(json&& container) {
+    if (!count()) return false;
     std::string segment;
     if (!stack_.empty()) {
       const json& parent = *stack_.back().container;
@@ -109,12 +131,16 @@ class TreeBuilder final : public json::json_sax_t {
     return true;
   }
 
-  std::string pointer() const {
+  /// The pointer of the container `depth` levels down (all of the open ones by default).
+  std::string pointer(std::size_t depth = SIZE_MAX) const {
     std::string out;
-    for (std::size_t i = 1; i < stack_.size(); ++i) out += "/" + stack_[i].segment;
+    for (std::size_t i = 1; i < std::min(depth, stack_.size()); ++i) out += "/" + stack_[i].segment;
     return out;
   }
 
+  std::size_t maxValues_;
+  std::size_t values_ = 0;
+  bool overBudget_ = false;
   json root_;
   std::vector<Frame> stack_;
   std::optional<Problem> problem_;
@@ -211,17 +237,21 @@ std::string dumpJson(const nlohmann::json& value) {
   return value.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
-Result<nlohmann::json> parseJson(std::string_view text) {
+Result<nlohmann::json> parseJson(std::string_view text, std::size_t maxValues,
+                                 nlohmann::json* partial) {
   if (const std::optional<std::size_t> bad = firstInvalidUtf8(text)) {
     char hex[8];
     std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned char>(text[*bad]));
     return Problem{"", "invalid JSON at " + lineAndColumn(text, *bad + 1) +
                            ": invalid UTF-8 (byte " + hex + "); JSON text must be UTF-8"};
   }
-  TreeBuilder builder;
+  TreeBuilder builder(maxValues);
   const bool ok = json::sax_parse(text.begin(), text.end(), &builder);
   if (ok) return std::move(builder.root());
-  if (builder.problem()) return *builder.problem();
+  if (builder.problem()) {
+    if (partial && builder.overBudget()) *partial = std::move(builder.root());
+    return *builder.problem();
+  }
   // nlohmann quotes the bytes it read, and may cut a character in two ("é" is c3 a9; it quotes
   // c3 alone): the message must stay UTF-8 to be sent back.
   return Problem{"", "invalid JSON at " + toValidUtf8(describeError(text, builder.errorPosition(),

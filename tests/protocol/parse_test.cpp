@@ -10,8 +10,8 @@ namespace {
 
 using nlohmann::json;
 
-Problem parseProblem(std::string_view text) {
-  Result<json> r = parseJson(text);
+Problem parseProblem(std::string_view text, std::size_t maxValues = SIZE_MAX) {
+  Result<json> r = parseJson(text, maxValues);
   EXPECT_FALSE(r.ok()) << text << " parsed";
   return r ? Problem{} : r.problems().front();
 }
@@ -125,6 +125,26 @@ TEST(ParseJson, LimitsNesting) {
   EXPECT_EQ(p.pointer.size(), 2u * kMaxJsonDepth);  // "/0" per level below the root
   // A hostile input fails fast rather than exhausting the stack.
   EXPECT_FALSE(parseJson(nested(1'000'000)).ok());
+}
+
+TEST(ParseJson, StopsAtItsValueBudget) {
+  // Two values per point plus the point's array, plus the outer array: 3 points are 10 values.
+  const std::string stroke = "[[0.1, 0.2], [0.3, 0.4], [0.5, 0.6]]";
+  EXPECT_TRUE(parseJson(stroke, 10).ok());
+  const Problem p = parseProblem(std::string_view(stroke), 9);
+  EXPECT_EQ(p.pointer, "");  // the stroke (3 members so far), not its last point (1)
+  EXPECT_EQ(p.message.rfind("more than 9 JSON values", 0), 0u) << p.message;
+  EXPECT_EQ(parseProblem(R"({"a": {"b": [1, 2, 3]}})", 4).pointer, "/a/b");
+  // The tree read so far comes back when asked for, and only for this problem.
+  json partial;
+  const std::string op = R"({"seq": 7, "op": {"points": [[1, 2], [3, 4], [5, 6]]}})";
+  Result<json> cut = parseJson(op, 8, &partial);
+  ASSERT_FALSE(cut.ok());
+  EXPECT_EQ(cut.problems().front().pointer, "/op/points");
+  EXPECT_EQ(partial.at("seq"), 7);
+  json untouched = 5;
+  EXPECT_FALSE(parseJson("[1,", SIZE_MAX, &untouched).ok());
+  EXPECT_EQ(untouched, 5);
 }
 
 TEST(ParseJson, KeepsUnicode) {

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -49,7 +50,14 @@ inline constexpr int kMaxImageSide = kMaxImportSide;
 /// pointer.
 /// Text that is not UTF-8 is refused before parsing, naming the first bad byte and where it is;
 /// a message never quotes a partial character (it stays valid UTF-8, so it can be sent back).
-Result<nlohmann::json> parseJson(std::string_view text);
+///
+/// `maxValues` bounds the tree it builds (every number, string, array and object counts one): a
+/// server passes its budget so that a message of tiny numbers cannot grow into a tree many times
+/// its size; parsing stops at the first value past it, naming the open array or object with the
+/// most members. Then, and only then, `partial` (when given) receives the tree read so far, so
+/// that a server can still answer by the message's "seq" when it came first.
+Result<nlohmann::json> parseJson(std::string_view text, std::size_t maxValues = SIZE_MAX,
+                                 nlohmann::json* partial = nullptr);
 
 /// The compact JSON text of `value`. Never throws: a string in it that is not valid UTF-8 (which
 /// parseJson never produces, but a truncated name or a library's message might hold) has each
