@@ -6,7 +6,7 @@
 #   target_link_libraries(glint_renderer PRIVATE ${GLINT_RENDERER_ENCODE_LIBRARIES})
 #
 # It defines:
-#   GLINT_RENDERER_ENCODE_SOURCES    the two sources (absolute paths)
+#   GLINT_RENDERER_ENCODE_SOURCES    the sources (absolute paths)
 #   GLINT_RENDERER_ENCODE_LIBRARIES  glint_oiio PkgConfig::libwebp ZLIB::ZLIB
 #   glint_oiio                       an INTERFACE target wrapping OpenImageIO::OpenImageIO
 #   PkgConfig::libwebp               pkg-config's libwebp
@@ -26,6 +26,7 @@
 set(GLINT_RENDERER_ENCODE_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/frame_encoder.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/image_io.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/image_resize.cpp
 )
 set(GLINT_RENDERER_ENCODE_LIBRARIES glint_oiio PkgConfig::libwebp ZLIB::ZLIB)
 

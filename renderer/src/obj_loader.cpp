@@ -2,6 +2,7 @@
 // triangulation, then deduplication, unit-sphere normalisation, normals and tangents.
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -105,6 +106,7 @@ std::optional<Problem> forEachLine(std::string_view text, Visit&& visit) {
 }
 
 struct ScanCounts {
+  ObjLimits limits;
   std::size_t positions = 0;
   std::size_t normals = 0;
   std::size_t texcoords = 0;
@@ -123,7 +125,9 @@ std::optional<Problem> scanCoordinates(std::string_view text, ScanCounts& counts
     std::size_t need = 0;
     if (*keyword == "v") {
       need = 3;
-      ++counts.positions;
+      if (++counts.positions > counts.limits.maxPositions)
+        return lineProblem(line, "more than " + withCommas(counts.limits.maxPositions) +
+                                     " vertex positions (the most this mesh may have)");
     } else if (*keyword == "vn") {
       need = 3;
       ++counts.normals;
@@ -201,9 +205,9 @@ std::optional<Problem> scanFaces(std::string_view text, ScanCounts& counts) {
       return std::nullopt;
     }
     counts.triangles += corners - 2;
-    if (counts.triangles > kMaxTriangles) {
-      return lineProblem(
-          line, "more than " + withCommas(kMaxTriangles) + " triangles (the most a mesh may have)");
+    if (counts.triangles > counts.limits.maxTriangles) {
+      return lineProblem(line, "more than " + withCommas(counts.limits.maxTriangles) +
+                                   " triangles (the most this mesh may have)");
     }
     return std::nullopt;
   });
@@ -241,9 +245,11 @@ void forwardParserWarnings(const std::string& warning, std::vector<std::string>&
 
 }  // namespace
 
-Result<Mesh> parseObj(const std::string& text, std::string name) {
-  // 1. Validating scan (line-numbered errors, triangle cap before anything is built).
+Result<Mesh> parseObj(const std::string& text, std::string name, const ObjLimits& limits) {
+  // 1. Validating scan (line-numbered errors, size caps before anything is built).
   ScanCounts counts;
+  counts.limits = limits;
+  counts.limits.maxTriangles = std::min(counts.limits.maxTriangles, kMaxTriangles);
   if (auto problem = scanCoordinates(text, counts)) return *problem;
   if (auto problem = scanFaces(text, counts)) return *problem;
   if (counts.triangles == 0)

@@ -103,6 +103,7 @@ struct Renderer::Impl {
   std::unique_ptr<GlContext> context;
   std::map<std::string, GLuint> programs;
   std::map<std::string, GpuMesh> meshes;
+  MeshSource meshSource;
   UploadCounters uploads;
   Document doc;
   bool haveDocument = false;
@@ -210,6 +211,11 @@ struct Renderer::Impl {
   Result<const GpuMesh*> mesh(const std::string& name) {
     if (auto it = meshes.find(name); it != meshes.end()) return &it->second;
     std::optional<Mesh> m = makeProceduralMesh(name);
+    if (!m && meshSource) {
+      Result<Mesh> loaded = meshSource(name);
+      if (!loaded) return prefixed(loaded.problems(), "/scene/mesh");
+      m = std::move(loaded.value());
+    }
     if (!m) return Problem{"/scene/mesh", "unknown mesh '" + name + "'"};
     return uploadMesh(name, *m);
   }
@@ -481,6 +487,10 @@ Result<bool> Renderer::setDocument(const Document& doc) {
   impl_->modelFeatures = featuresOf(doc, RenderKnobs{});
   impl_->upload(packHighlight(doc.highlight, impl_->packedLut), impl_->packedLut);
   return true;
+}
+
+void Renderer::setMeshSource(MeshSource source) {
+  impl_->meshSource = std::move(source);
 }
 
 Result<bool> Renderer::addMesh(const std::string& name, const Mesh& mesh) {

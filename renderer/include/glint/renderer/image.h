@@ -104,6 +104,11 @@ Result<std::vector<std::uint8_t>> encodeImage(ImageFileType type, const ImageRgb
 /// exactly (8-bit codes match srgb8ToLinear); float files (EXR) stay as they are. Grey is
 /// replicated to RGB; a missing alpha is 1. Only the first subimage and MIP level are read.
 Result<ImageRgbaF> readImage(const std::string& path, const ReadLimits& limits = {});
+/// `image` at width x height (image_resize.cpp, OpenImageIO): the mean of the covered pixels when
+/// shrinking, bilinear when growing, so no value leaves the source's range. An upload is resized
+/// to its layer's size before it becomes an op, stored or sent.
+Result<ImageRgbaF> resizeImage(const ImageRgbaF& image, int width, int height);
+
 /// The same from bytes in memory (an upload); the bytes must outlive the call only.
 Result<ImageRgbaF> readImageFromMemory(std::span<const std::uint8_t> bytes,
                                        const ReadLimits& limits = {});

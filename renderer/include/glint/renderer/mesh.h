@@ -144,7 +144,7 @@ std::optional<Mesh> makeProceduralMesh(std::string_view name);
 //  1. A scan of the text that rejects, with the pointer "/line/<n>" (1-based line number):
 //     a non-finite or out-of-float-range coordinate in v, vn or vt (NaN, inf, 1e39), a number
 //     that does not parse, a face index that is 0 or refers to a vertex that does not exist,
-//     and more than kMaxTriangles triangles (counted before the mesh is built).
+//     and more triangles or positions than ObjLimits allows (counted before the mesh is built).
 //  2. Triangulation (tinyobjloader: quads split along the shorter diagonal, larger polygons by ear
 //     clipping); triangles that repeat a position index are dropped (with a warning).
 //  3. Vertex deduplication: one output vertex per distinct (position, normal, uv) index triple.
@@ -166,7 +166,15 @@ std::optional<Mesh> makeProceduralMesh(std::string_view name);
 /// Reads and imports an OBJ file. Mesh::name is the file's name without directory or extension.
 Result<Mesh> loadObj(const std::string& path);
 
+/// What an OBJ may hold, checked by the scan before tinyobjloader allocates anything (a server
+/// passes tighter ones: an upload's size in memory is about 100 bytes per triangle).
+struct ObjLimits {
+  std::size_t maxTriangles = kMaxTriangles;  ///< after triangulation; never above kMaxTriangles
+  std::size_t maxPositions = kMaxTriangles;  ///< "v" lines
+};
+
 /// Imports OBJ text held in memory (e.g. an upload); `name` becomes Mesh::name.
-Result<Mesh> parseObj(const std::string& text, std::string name = "obj");
+Result<Mesh> parseObj(const std::string& text, std::string name = "obj",
+                      const ObjLimits& limits = {});
 
 }  // namespace glint::renderer

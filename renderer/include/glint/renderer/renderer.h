@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -96,6 +97,12 @@ class Renderer {
   /// Registers a mesh under a name (an imported OBJ, or a test's own); a document whose
   /// scene.mesh names it draws it. Replaces a mesh of that name, procedural ones included.
   Result<bool> addMesh(const std::string& name, const Mesh& mesh);
+
+  /// Where a mesh that is neither added nor procedural comes from, asked on the first draw that
+  /// names it (on the render thread): a server loads uploaded OBJs this way, only when a document
+  /// shows one, instead of parsing every stored file at start.
+  using MeshSource = std::function<Result<Mesh>(const std::string& name)>;
+  void setMeshSource(MeshSource source);
 
   /// Compiles (or finds in the cache) the program of a feature set; the error names the shader
   /// file and line. Exposed so tests can build every variant.
