@@ -233,6 +233,23 @@ struct Validator {
 
 // ---- application: each returns the exact inverse ---------------------------------------------
 
+/// Drops from a paint op's saved tiles the ones it left exactly as they were (compared after the
+/// op ran): the inverse restores the same layer with less, and so the log, the undo lists, the
+/// op's effect and its undo footprint hold what changed, not the whole layer.
+void keepChangedTiles(const Configuration& c, RestoreTilesOp& saved) {
+  std::vector<std::pair<int, int>> which;
+  which.reserve(saved.tiles.size());
+  for (const LayerTile& t : saved.tiles) which.emplace_back(t.x, t.y);
+  const std::vector<LayerTile> now = paint::saveTiles(c, saved.layer, which);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < saved.tiles.size(); ++i) {
+    if (saved.tiles[i].texels == now[i].texels) continue;
+    if (kept != i) saved.tiles[kept] = std::move(saved.tiles[i]);  // never a self-move
+    ++kept;
+  }
+  saved.tiles.resize(kept);
+}
+
 struct Applier {
   Document& doc;
   const FitOptions& fitOptions;
@@ -285,12 +302,14 @@ struct Applier {
     const paint::Coverage coverage = paint::brushCoverage(doc.highlight, c, op);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveTiles(c, op.layer, coverage.tiles)};
     paint::applyBrush(c, op, coverage);
+    keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
   }
   Result<AppliedOp> operator()(const GradientOp& op) const {
     Configuration& c = configOf(doc, op.config);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveAllTiles(c, op.layer)};
     paint::applyGradient(doc.highlight, c, op);
+    keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
   }
   Result<AppliedOp> operator()(const FilterOp& op) const {
@@ -298,12 +317,14 @@ struct Applier {
     RestoreTilesOp inverse{op.config, LayerKind::Intensity,
                            paint::saveAllTiles(c, LayerKind::Intensity)};
     paint::applyFilter(c, op);
+    keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
   }
   Result<AppliedOp> operator()(const SetLayerOp& op) const {
     Configuration& c = configOf(doc, op.config);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveAllTiles(c, op.layer)};
     paint::applySetLayer(c, doc.highlight.layerSize, op);
+    keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
   }
   Result<AppliedOp> operator()(const RestoreTilesOp& op) const {

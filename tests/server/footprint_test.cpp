@@ -19,6 +19,7 @@ TEST(Footprint, BrushStrokesOverlapOnlyWhereTheirTilesMeet) {
   BrushStrokeOp left;
   left.points = {{0.1, 0.1}};
   left.radius = 0.03;
+  left.color = {1, 0, 0};  // a stroke that changes no texel (white on white) touches nothing
   BrushStrokeOp right = left;
   right.points = {{0.9, 0.9}};
   BrushStrokeOp nearLeft = left;
