@@ -14,6 +14,7 @@
 #include <cmath>
 #include <functional>
 #include <regex>
+#include <semaphore>
 #include <sstream>
 #include <thread>
 
@@ -74,6 +75,7 @@ int statusFor(const std::string& code) {
   if (code == "read-only") return 403;
   if (code == "conflict") return 409;
   if (code == "storage") return 500;
+  if (code == "too-large") return 413;
   return 400;
 }
 
@@ -85,14 +87,18 @@ std::string tokenOf(const Request& req) {
   return req.get_param_value("token");
 }
 
-std::optional<json> bodyJson(const Request& req, Response& res) {
+std::optional<json> bodyJson(const Request& req, Response& res, const Limits& limits) {
   if (req.body.empty()) {
     sendError(res, 400, "bad-json", "the request needs a JSON body");
     return std::nullopt;
   }
-  Result<json> parsed = protocol::parseJson(req.body);
+  json partial;
+  Result<json> parsed = protocol::parseJson(req.body, limits.maxJsonValues, &partial);
   if (!parsed) {
-    sendProblems(res, 400, "bad-json", parsed.problems());
+    if (partial.is_null())
+      sendProblems(res, 400, "bad-json", parsed.problems());
+    else
+      sendProblems(res, 413, "too-large", parsed.problems());
     return std::nullopt;
   }
   if (!parsed->is_object()) {
@@ -158,7 +164,33 @@ struct Context {
   FrameService& frames;
   renderer::RenderThread& render;
   RestServerOptions options;
+  /// Uploads decoded at once (an image may need 16 bytes a pixel while it is resized, a mesh
+  /// about 100 bytes a triangle): the rest wait their turn, so memory stays bounded however many
+  /// workers receive one.
+  std::counting_semaphore<> imports{2};
 };
+
+/// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
+class ImportSlot {
+ public:
+  explicit ImportSlot(std::counting_semaphore<>& slots)
+      : slots_(slots), held_(slots.try_acquire_for(std::chrono::seconds(30))) {}
+  ~ImportSlot() {
+    if (held_) slots_.release();
+  }
+  ImportSlot(const ImportSlot&) = delete;
+  ImportSlot& operator=(const ImportSlot&) = delete;
+  explicit operator bool() const { return held_; }
+
+ private:
+  std::counting_semaphore<>& slots_;
+  bool held_;
+};
+
+void sendBusy(Response& res) {
+  res.set_header("Retry-After", "5");
+  sendError(res, 503, "busy", "other uploads are being imported; try again in a few seconds");
+}
 
 /// Opens the document of the route's first capture for a client holding at least `needed`;
 /// writes the error and returns null otherwise.
@@ -258,6 +290,25 @@ std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response&
   return view;
 }
 
+// ---- limits -------------------------------------------------------------------------------------
+
+constexpr std::size_t kMaxHeaderCount = 100;
+constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
+
+/// The largest body a route takes, checked from Content-Length before the body is read: small
+/// JSON bodies get small limits, so that no route buffers more than its largest valid request.
+std::size_t bodyLimitFor(const std::string& method, const std::string& path, const Limits& limits) {
+  constexpr std::size_t kSmallBody = 64 * 1024;  // rename, duplicate, pick
+  auto endsWith = [&](std::string_view tail) { return path.ends_with(tail); };
+  if (method == "POST" && (endsWith("/rename") || endsWith("/duplicate") || endsWith("/pick") ||
+                           path.find("/tokens/") != std::string::npos))
+    return kSmallBody;
+  if (method == "POST" && path == "/api/fit") return limits.maxFitBodyBytes;
+  if (method == "POST" && endsWith("/mesh")) return limits.maxObjBytes;
+  if (method == "GET" || method == "DELETE" || method == "HEAD") return 0;
+  return limits.maxRestBodyBytes;
+}
+
 // ---- routes -------------------------------------------------------------------------------------
 
 using Handler = std::function<void(Context&, const Request&, Response&)>;
@@ -320,13 +371,15 @@ void listDocs(Context& ctx, const Request& req, Response& res) {
 /// A new document (from version 0, with new tokens): 201 with its record and tokens.
 void createAndAnswer(Context& ctx, Response& res, const std::string& name, Document doc) {
   doc.version = 0;
+  if (std::vector<Problem> over = checkDocumentBudget(doc, ctx.hub.limits()); !over.empty())
+    return sendProblems(res, 413, "too-large", prefixed(over, "/document"));
   Result<DocumentRecord> made = ctx.hub.create(name, std::move(doc));
   if (!made) return sendProblems(res, 500, "storage", made.problems());
   sendJson(res, 201, recordJson(made.value(), true));
 }
 
 void createDoc(Context& ctx, const Request& req, Response& res) {
-  std::optional<json> body = bodyJson(req, res);
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"name", "example", "document"}, res)) return;
   std::optional<std::string> name = stringField(*body, "name", res, false, 128);
   std::optional<std::string> example = stringField(*body, "example", res, false);
@@ -385,7 +438,7 @@ void getDoc(Context& ctx, const Request& req, Response& res) {
 void replaceDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
-  std::optional<json> body = bodyJson(req, res);
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"document", "author"}, res)) return;
   if (!body->contains("document"))
     return sendError(res, 400, "bad-message", "is required", "/document");
@@ -410,7 +463,7 @@ void deleteDoc(Context& ctx, const Request& req, Response& res) {
 void renameDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
-  std::optional<json> body = bodyJson(req, res);
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"name"}, res)) return;
   std::optional<std::string> name = stringField(*body, "name", res, true, 128);
   if (!name) return;
@@ -420,12 +473,31 @@ void renameDoc(Context& ctx, const Request& req, Response& res) {
   sendJson(res, 200, recordJson(session->record(), false));
 }
 
+/// POST /api/docs/{id}/tokens/{edit|view}: the owner revokes a share link.
+void rotateToken(Context& ctx, const Request& req, Response& res) {
+  const std::string token = tokenOf(req);
+  if (token.empty() || !constantTimeEqual(ctx.hub.ownerToken(), token))
+    return sendError(res, 401, "unauthorized", "revoking a link needs the server's owner token");
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  if (!req.body.empty()) {
+    std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
+    if (!body || !onlyFields(*body, {}, res)) return;
+  }
+  const std::string which = req.matches[2];
+  if (which != "edit" && which != "view")
+    return sendError(res, 404, "not-found", "the tokens are edit and view", "/kind");
+  Result<std::string> fresh = session->rotateToken(which == "edit" ? Grant::Edit : Grant::View);
+  if (!fresh) return sendProblems(res, 500, "storage", fresh.problems());
+  sendJson(res, 200, recordJson(session->record(), true));
+}
+
 void duplicateDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
   json body = json::object();
   if (!req.body.empty()) {
-    std::optional<json> parsed = bodyJson(req, res);
+    std::optional<json> parsed = bodyJson(req, res, ctx.hub.limits());
     if (!parsed) return;
     body = *parsed;
   }
@@ -439,7 +511,7 @@ void duplicateDoc(Context& ctx, const Request& req, Response& res) {
 void postOps(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
-  std::optional<json> body = bodyJson(req, res);
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"op", "ops", "author"}, res)) return;
   std::optional<std::string> author = stringField(*body, "author", res, false, 64);
   if (!author) return;
@@ -585,7 +657,7 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
 void pickPoint(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
-  std::optional<json> body = bodyJson(req, res);
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"x", "y", "width", "height", "camera", "light"}, res)) return;
   // The body is a view message without "views" plus the pixel: decode it as one.
   json asView = {{"type", "view"}, {"views", {"model"}}};
@@ -630,12 +702,19 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
     return sendError(res, 400, "bad-message", "send the image file as the body");
   const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(req.body.data()),
                                             req.body.size());
+  ImportSlot slot(ctx.imports);
+  if (!slot) return sendBusy(res);
   const int side = ctx.hub.limits().maxImageSide;
   renderer::ReadLimits limits{side, side, static_cast<std::int64_t>(side) * side, 16};
   Result<renderer::ImageRgbaF> image = renderer::readImageFromMemory(bytes, limits);
   if (!image) return sendProblems(res, 415, "bad-image", image.problems());
+  // The op carries the layer's size, not the file's: a 2048x2048 image into a 128x128 layer is
+  // 128x128 in the op, the log and every broadcast.
+  const int layerSide = session->snapshot()->highlight.layerSize;
+  Result<renderer::ImageRgbaF> sized = renderer::resizeImage(image.value(), layerSide, layerSide);
+  if (!sized) return sendProblems(res, 415, "bad-image", sized.problems());
   Result<SetLayerOp> op = layerFromImage(
-      image.value(), config, layerName == "color" ? LayerKind::Color : LayerKind::Intensity);
+      sized.value(), config, layerName == "color" ? LayerKind::Color : LayerKind::Intensity);
   if (!op) return sendProblems(res, 400, "bad-image", op.problems());
   StoredImage stored{0, session->id(), layerName, "",
                      std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
@@ -656,8 +735,12 @@ void uploadMesh(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
   if (req.body.empty()) return sendError(res, 400, "bad-message", "send the OBJ file as the body");
+  ImportSlot slot(ctx.imports);
+  if (!slot) return sendBusy(res);
   // Parsed here (GL-free, on this worker); only the upload to the GPU runs on the render thread.
-  Result<renderer::Mesh> mesh = renderer::parseObj(req.body, "upload");
+  const Limits& limits = ctx.hub.limits();
+  Result<renderer::Mesh> mesh = renderer::parseObj(
+      req.body, "upload", renderer::ObjLimits{limits.maxObjTriangles, limits.maxObjVertices});
   if (!mesh) return sendProblems(res, 415, "bad-mesh", mesh.problems());
   StoredImage stored{0, session->id(), "mesh", "obj",
                      std::vector<std::uint8_t>(req.body.begin(), req.body.end())};
@@ -698,15 +781,18 @@ void exportShader(Context& ctx, const Request& req, Response& res) {
   sendJson(res, 200, shader.value());
 }
 
-void fitStroke(Context&, const Request& req, Response& res) {
-  std::optional<json> body = bodyJson(req, res);
+void fitStroke(Context& ctx, const Request& req, Response& res) {
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"points", "controls", "closed"}, res)) return;
   if (!body->contains("points"))
     return sendError(res, 400, "bad-message", "is required", "/points");
   Result<std::vector<Vec2>> stroke = protocol::decodeStroke((*body)["points"]);
   if (!stroke) return sendProblems(res, 400, "bad-message", prefixed(stroke.problems(), "/points"));
-  if (stroke->size() > 100'000)
-    return sendError(res, 400, "bad-message", "must hold at most 100000 points", "/points");
+  if (const std::size_t most = ctx.hub.limits().maxStrokePoints; stroke->size() > most)
+    return sendError(res, 400, "bad-message",
+                     "must hold at most " + std::to_string(most) + " points, not " +
+                         std::to_string(stroke->size()),
+                     "/points");
   FitOptions options;
   if (body->contains("controls")) {
     const json& c = (*body)["controls"];
@@ -742,6 +828,8 @@ const std::vector<Route>& routes() {
       {"delete", "/api/docs/{id}", R"(/api/docs/([A-Za-z0-9_-]+))", deleteDoc},
       {"post", "/api/docs/{id}/rename", R"(/api/docs/([A-Za-z0-9_-]+)/rename)", renameDoc},
       {"post", "/api/docs/{id}/duplicate", R"(/api/docs/([A-Za-z0-9_-]+)/duplicate)", duplicateDoc},
+      {"post", "/api/docs/{id}/tokens/{kind}", R"(/api/docs/([A-Za-z0-9_-]+)/tokens/([a-z]+))",
+       rotateToken},
       {"post", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", postOps},
       {"get", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", listOps},
       {"get", "/api/docs/{id}/versions/{version}",
@@ -794,12 +882,21 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, FrameService& fr
   s.set_keep_alive_timeout(5);
   s.set_keep_alive_max_count(1000);
   s.set_payload_max_length(maxBody);
-  s.set_pre_routing_handler([maxBody](const Request& req, Response& res) {
+  const Limits limits = hub.limits();
+  s.set_pre_routing_handler([maxBody, limits](const Request& req, Response& res) {
     auto refuse = [&](int status, const std::string& code, const std::string& message) {
       res.set_header("Connection", "close");
       sendError(res, status, code, message);
       return httplib::Server::HandlerResponse::Handled;
     };
+    // httplib has read the header block by now (nginx bounds it in front, docs/deploy.md); no
+    // handler runs for one past these limits.
+    std::size_t headerBytes = 0;
+    for (const auto& [name, value] : req.headers) headerBytes += name.size() + value.size() + 4;
+    if (req.headers.size() > kMaxHeaderCount || headerBytes > kMaxHeaderBytes)
+      return refuse(431, "too-large",
+                    "at most " + std::to_string(kMaxHeaderCount) + " header lines and " +
+                        std::to_string(kMaxHeaderBytes) + " bytes of headers");
     if (req.has_header("Transfer-Encoding"))
       return refuse(400, "bad-request",
                     "Transfer-Encoding is not accepted: send the body with one Content-Length");
@@ -811,9 +908,9 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, FrameService& fr
       const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
       if (ec != std::errc() || end != v.data() + v.size())
         return refuse(400, "bad-request", "Content-Length must be a number");
-      if (n > maxBody)
+      if (const std::size_t most = bodyLimitFor(req.method, req.path, limits); n > most)
         return refuse(413, "too-large",
-                      "the body may hold at most " + std::to_string(maxBody) + " bytes");
+                      "this route takes a body of at most " + std::to_string(most) + " bytes");
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });

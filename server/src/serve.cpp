@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -11,6 +12,7 @@
 #include "glint/renderer/render_thread.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/rest_server.h"
+#include "glint/server/session.h"
 #include "glint/server/store.h"
 #include "glint/server/tokens.h"
 #include "glint/server/ws_server.h"
@@ -43,6 +45,19 @@ Result<std::string> ownerToken(const std::string& dataDir) {
   return token;
 }
 
+/// An uploaded mesh ("obj-N": the store's file N), read and parsed with the upload limits.
+Result<renderer::Mesh> loadStoredMesh(Store& store, const std::string& name, const Limits& limits) {
+  std::int64_t id = 0;
+  const std::string_view digits = std::string_view(name).substr(name.rfind('-') + 1);
+  if (!name.starts_with("obj-") ||
+      std::from_chars(digits.data(), digits.data() + digits.size(), id).ec != std::errc())
+    return Problem{"", "unknown mesh '" + name + "'"};
+  std::optional<StoredImage> file = store.image(id);
+  if (!file || file->format != "obj") return Problem{"", "no stored mesh '" + name + "'"};
+  return renderer::parseObj(std::string(file->bytes.begin(), file->bytes.end()), name,
+                            renderer::ObjLimits{limits.maxObjTriangles, limits.maxObjVertices});
+}
+
 int failed(const std::string& what, const std::vector<Problem>& problems) {
   std::cerr << "glint serve: " << what << ": "
             << (problems.empty() ? std::string("failed") : problems.front().toString()) << "\n";
@@ -71,18 +86,17 @@ int runServer(const ServeOptions& options) {
       render.value()->submit([](renderer::Renderer& r) { return r.info(); }).get();
   auto frames = std::make_unique<FrameService>(*render.value());
   auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value());
-  // Uploaded meshes (OBJ files in the store) are parsed and sent to the GPU again.
-  for (const StoredImage& obj : store.value()->imagesOfFormat("obj")) {
-    const std::string name = "obj-" + std::to_string(obj.id);
-    Result<renderer::Mesh> mesh =
-        renderer::parseObj(std::string(obj.bytes.begin(), obj.bytes.end()), name);
-    if (!mesh) continue;  // it parsed when it was uploaded; a newer parser may refuse it
-    Result<bool> added =
-        render.value()
-            ->submit([&mesh, name](renderer::Renderer& r) { return r.addMesh(name, mesh.value()); })
-            .get();
-    if (added) hub->registerMesh(name);
-  }
+  // Uploaded meshes (OBJ files in the store) are known by name at once, but read, parsed and sent
+  // to the GPU only when a draw first needs one: a start costs nothing per stored mesh.
+  for (const std::int64_t id : store.value()->imageIdsOfFormat("obj"))
+    hub->registerMesh("obj-" + std::to_string(id));
+  render.value()
+      ->submit([store = store.value().get(), limits = options.limits](renderer::Renderer& r) {
+        r.setMeshSource([store, limits](const std::string& name) -> Result<renderer::Mesh> {
+          return loadStoredMesh(*store, name, limits);
+        });
+      })
+      .get();
   Result<int> seeded = hub->seedExamples();
   if (!seeded) return failed("seeding the examples", seeded.problems());
 

@@ -77,6 +77,19 @@ std::size_t payloadBytes(const Op& op) {
 
 }  // namespace
 
+Role roleOf(Grant grant) {
+  switch (grant) {
+    case Grant::Owner:
+    case Grant::Edit:
+      return Role::Edit;
+    case Grant::View:
+      return Role::View;
+    case Grant::None:
+      return Role::None;
+  }
+  return Role::None;
+}
+
 const char* roleName(Role role) {
   switch (role) {
     case Role::Edit:
@@ -89,6 +102,22 @@ const char* roleName(Role role) {
   return "none";
 }
 
+std::vector<Problem> checkDocumentBudget(const Document& doc, const Limits& limits,
+                                         int extraConfigurations) {
+  const std::int64_t side = doc.highlight.layerSize;
+  const std::int64_t configs =
+      static_cast<std::int64_t>(doc.highlight.configs.size()) + extraConfigurations;
+  const std::int64_t texels = configs * side * side;
+  if (texels <= limits.maxLayerTexels) return {};
+  const std::int64_t fit = side > 0 ? limits.maxLayerTexels / (side * side) : 0;
+  return {{"/highlight/configs",
+           std::to_string(configs) + " configurations of " + std::to_string(side) + "x" +
+               std::to_string(side) + " layers are " + std::to_string(texels) +
+               " texels; a document may hold at most " + std::to_string(limits.maxLayerTexels) +
+               " (here " + std::to_string(fit) +
+               " configurations: use a smaller layerSize for more)"}};
+}
+
 bool opChangesPixels(const Op& op) {
   return !std::holds_alternative<RenameConfigurationOp>(op) &&
          !std::holds_alternative<SelectConfigurationOp>(op);
@@ -97,13 +126,15 @@ bool opChangesPixels(const Op& op) {
 // ---- Session ----------------------------------------------------------------------------------
 
 Session::Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail,
-                 Store& store, FrameService* frames)
+                 Store& store, FrameService* frames, Limits limits,
+                 std::optional<std::uint64_t> lastSnapshotVersion)
     : record_(std::move(record)),
       doc_(std::move(doc)),
       snapshot_(std::make_shared<const Document>(doc_)),
       store_(store),
       frames_(frames),
-      lastSnapshotVersion_(doc_.version) {
+      lastSnapshotVersion_(lastSnapshotVersion.value_or(doc_.version)),
+      limits_(limits) {
   rebuildUndo(tail);
 }
 
@@ -182,15 +213,39 @@ DocumentRecord Session::record() const {
   return r;
 }
 
-Role Session::roleFor(const std::string& token, const std::string& owner) const {
+Grant Session::grantFor(const std::string& token, const std::string& owner) const {
   std::lock_guard lock(mutex_);
   // Every comparison runs, whichever matches, so timing says nothing about which token it was.
   const bool edit = constantTimeEqual(token, record_.editToken);
   const bool isOwner = constantTimeEqual(token, owner);
   const bool view = constantTimeEqual(token, record_.viewToken);
-  if (edit || isOwner) return Role::Edit;
-  if (view) return Role::View;
-  return Role::None;
+  if (isOwner) return Grant::Owner;
+  if (edit) return Grant::Edit;
+  if (view) return Grant::View;
+  return Grant::None;
+}
+
+Role Session::roleFor(const std::string& token, const std::string& owner) const {
+  return roleOf(grantFor(token, owner));
+}
+
+Result<std::string> Session::rotateToken(Grant which) {
+  if (which != Grant::Edit && which != Grant::View)
+    return Problem{"/token", "only a document's edit or view token can be replaced"};
+  std::lock_guard lock(mutex_);
+  const std::string fresh = randomToken();
+  const std::string edit = which == Grant::Edit ? fresh : record_.editToken;
+  const std::string view = which == Grant::View ? fresh : record_.viewToken;
+  if (Result<bool> stored = store_.setTokens(record_.id, edit, view); !stored)
+    return stored.problems();
+  record_.editToken = edit;
+  record_.viewToken = view;
+  for (auto& [id, c] : clients_)
+    if (c.grant == which)
+      c.sink->close(
+          kTokenRevokedCloseCode,
+          std::string("the ") + (which == Grant::Edit ? "edit" : "view") + " link was revoked");
+  return fresh;
 }
 
 std::shared_ptr<const Document> Session::snapshot() const {
@@ -200,7 +255,7 @@ std::shared_ptr<const Document> Session::snapshot() const {
 
 Result<std::string> Session::join(std::int64_t clientId, const std::string& name, Role role,
                                   std::shared_ptr<ClientSink> sink, int maxClients,
-                                  const json& welcomeExtra) {
+                                  const json& welcomeExtra, Grant grant) {
   std::lock_guard lock(mutex_);
   if (static_cast<int>(clients_.size()) >= maxClients)
     return Problem{"", "this document already has " + std::to_string(clients_.size()) +
@@ -211,7 +266,7 @@ Result<std::string> Session::join(std::int64_t clientId, const std::string& name
     if (c.following) entry["following"] = *c.following;
     others.push_back(std::move(entry));
   }
-  clients_[clientId] = ClientEntry{clientId, name, role, sink, std::nullopt};
+  clients_[clientId] = ClientEntry{clientId, name, role, sink, std::nullopt, grant};
   broadcastLocked(
       protocol::dumpJson(
           json{{"type", "joined"}, {"client", clientId}, {"name", name}, {"role", roleName(role)}}),
@@ -279,7 +334,15 @@ void Session::broadcastLocked(const std::string& message, std::int64_t except) {
     if (id != except) c.sink->sendText(shared);
 }
 
+std::vector<Problem> Session::budgetLocked(const Op& op) const {
+  // The one op that grows a document's memory.
+  if (!std::holds_alternative<AddConfigurationOp>(op)) return {};
+  return checkDocumentBudget(doc_, limits_, 1);
+}
+
 Result<AppliedOp> Session::applyLocked(const Op& op) {
+  // Undo and redo come here directly: an undone removal must fit the budget too.
+  if (std::vector<Problem> over = budgetLocked(op); !over.empty()) return over;
   return applyOp(doc_, op);
 }
 
@@ -333,6 +396,8 @@ OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::
     return failure("read-only", {{"", "this client may view the document but not edit it"}});
   std::lock_guard lock(mutex_);
   const std::uint64_t before = doc_.version;
+  if (std::vector<Problem> over = budgetLocked(op); !over.empty())
+    return failure("too-large", prefixed(over, "/op"));
   Result<AppliedOp> applied = applyLocked(op);
   if (!applied) return failure("invalid-op", prefixed(applied.problems(), "/op"));
   renderAheadLocked(op);
@@ -375,6 +440,12 @@ Session::BatchOutcome Session::applyBatch(const std::string& author, const std::
     doc_.version = before;
   };
   for (std::size_t i = 0; i < ops.size(); ++i) {
+    if (std::vector<Problem> over = budgetLocked(ops[i]); !over.empty()) {
+      rollBack();
+      out.code = "too-large";
+      out.problems = prefixed(over, "/ops/" + std::to_string(i));
+      return out;
+    }
     Result<AppliedOp> applied = applyLocked(ops[i]);
     if (!applied) {
       rollBack();
@@ -463,6 +534,8 @@ OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::i
 }
 
 OpOutcome Session::replace(Document doc, const std::string& author) {
+  if (std::vector<Problem> over = checkDocumentBudget(doc, limits_); !over.empty())
+    return failure("too-large", prefixed(over, "/document"));
   std::lock_guard lock(mutex_);
   doc.version = doc_.version + 1;
   const std::string encoded = protocol::dumpJson(protocol::encodeDocument(doc));
@@ -523,9 +596,11 @@ std::vector<Problem> Hub::checkOpLimits(const Op& op) const {
   return {};
 }
 
-Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion) {
+Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion,
+                           std::uint64_t* snapshotVersion) {
   std::optional<Snapshot> snap = store_.latestSnapshot(id, untilVersion);
   if (!snap) return Problem{"", "document " + id + " has no snapshot"};
+  if (snapshotVersion) *snapshotVersion = snap->version;
   Result<json> parsed = protocol::parseJson(snap->document);
   if (!parsed) return parsed.problems();
   Result<Document> doc = protocol::decodeDocument(parsed.value());
@@ -556,12 +631,14 @@ Result<std::shared_ptr<Session>> Hub::open(const std::string& id) {
   if (auto it = sessions_.find(id); it != sessions_.end()) return it->second;
   std::optional<DocumentRecord> record = store_.findDocument(id);
   if (!record) return Problem{"", "not-found"};
-  Result<Document> doc = load(id, UINT64_MAX);
+  std::uint64_t snapshotVersion = 0;
+  Result<Document> doc = load(id, UINT64_MAX, &snapshotVersion);
   if (!doc) return doc.problems();
   const std::uint64_t version = doc->version;
   std::vector<LogEntry> tail =
       store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version);
-  auto session = std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, frames_);
+  auto session = std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, frames_,
+                                           limits_, snapshotVersion);
   sessions_[id] = session;
   return session;
 }
@@ -576,6 +653,8 @@ Result<DocumentRecord> Hub::create(const std::string& name, Document doc,
   record.version = doc.version;
   record.createdMs = record.updatedMs = nowMs();  // as the store records them
   doc.name = name;
+  if (std::vector<Problem> over = checkDocumentBudget(doc, limits_); !over.empty())
+    return prefixed(over, "/document");
   Result<bool> created =
       store_.createDocument(record, protocol::dumpJson(protocol::encodeDocument(doc)));
   if (!created) return created.problems();

@@ -241,6 +241,16 @@ Result<bool> Store::renameDocument(const std::string& id, const std::string& nam
   });
 }
 
+Result<bool> Store::setTokens(const std::string& id, const std::string& editToken,
+                              const std::string& viewToken) {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->transaction("new tokens for " + id, [&] {
+    Statement s(impl_->db, "UPDATE documents SET edit_token = ?, view_token = ? WHERE id = ?");
+    s.bind(1, editToken).bind(2, viewToken).bind(3, id);
+    return s.step() == SQLITE_DONE;
+  });
+}
+
 Result<bool> Store::deleteDocument(const std::string& id) {
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("delete " + id, [&] {
@@ -338,14 +348,12 @@ std::optional<StoredImage> Store::image(std::int64_t id) {
   return StoredImage{s.integer(0), s.text(1), s.text(2), s.text(3), s.blob(4)};
 }
 
-std::vector<StoredImage> Store::imagesOfFormat(const std::string& format) {
+std::vector<std::int64_t> Store::imageIdsOfFormat(const std::string& format) {
   std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db,
-              "SELECT id, doc_id, name, format, bytes FROM images WHERE format = ? ORDER BY id");
+  Statement s(impl_->db, "SELECT id FROM images WHERE format = ? ORDER BY id");
   s.bind(1, format);
-  std::vector<StoredImage> out;
-  while (s.step() == SQLITE_ROW)
-    out.push_back({s.integer(0), s.text(1), s.text(2), s.text(3), s.blob(4)});
+  std::vector<std::int64_t> out;
+  while (s.step() == SQLITE_ROW) out.push_back(s.integer(0));
   return out;
 }
 

@@ -9,6 +9,9 @@
 #include <atomic>
 #include <chrono>
 #include <deque>
+#include <list>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -43,8 +46,15 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 /// Text a client has not read yet, past which it is closed as too slow (its frames never
-/// queue: they replace each other).
+/// queue: they replace each other). One whole-layer op on a 1024^2 colour layer, with its
+/// effect, is about 34 MB of JSON.
 constexpr std::size_t kMaxQueuedTextBytes = 64u << 20;
+/// While all connections together queue more than WsServerOptions::maxQueuedBytes, a client
+/// holding more than this is closed as too slow (the others go on).
+constexpr std::size_t kFairQueuedTextBytes = 4u << 20;
+/// How long a too-slow client's last write may take before its connection is cut without a
+/// close frame.
+constexpr auto kSlowCloseTimeout = std::chrono::seconds(10);
 constexpr auto kHelloTimeout = std::chrono::seconds(10);
 constexpr auto kPresenceInterval = std::chrono::milliseconds(50);  // at most 20 per second
 /// Messages of any kind per second per connection (with a burst as large), past which the
@@ -87,11 +97,73 @@ json errorJson(const std::string& type, const std::string& code, const Problem& 
 
 }  // namespace
 
+class Connection;
+
+/// Connections that have not said hello yet (the TCP connection, the upgrade, the wait for
+/// hello), oldest first. Bounded per address and in all: a newcomer past either bound evicts the
+/// oldest waiting connection of its address (or of all), so idle handshakes cannot lock anyone
+/// out, and a client that says hello at once always gets in.
+class Lobby {
+ public:
+  Lobby(int maxWaiting, int maxPerAddress) : max_(maxWaiting), maxPerAddress_(maxPerAddress) {}
+
+  /// Adds a connection under a new ticket; returns it and, when a bound was passed, the
+  /// connection to evict (already out of the lobby).
+  std::pair<std::uint64_t, std::shared_ptr<Connection>> enter(std::weak_ptr<Connection> c,
+                                                              const std::string& address) {
+    std::lock_guard lock(mutex_);
+    const std::uint64_t ticket = next_++;
+    waiting_[ticket] = {std::move(c), address};
+    const bool overAddress = ++perAddress_[address] > maxPerAddress_;
+    std::shared_ptr<Connection> evicted;
+    if (overAddress || static_cast<int>(waiting_.size()) > max_) {
+      // Tickets grow with time: the map's first entries are the oldest.
+      for (auto it = waiting_.begin(); it != waiting_.end() && it->first != ticket; ++it) {
+        if (overAddress && it->second.address != address) continue;
+        evicted = it->second.connection.lock();
+        eraseLocked(it);
+        break;
+      }
+    }
+    return {ticket, std::move(evicted)};
+  }
+
+  /// The connection said hello or closed (a ticket already evicted is ignored).
+  void leave(std::uint64_t ticket) {
+    std::lock_guard lock(mutex_);
+    if (auto it = waiting_.find(ticket); it != waiting_.end()) eraseLocked(it);
+  }
+
+  int size() const {
+    std::lock_guard lock(mutex_);
+    return static_cast<int>(waiting_.size());
+  }
+
+ private:
+  struct Waiting {
+    std::weak_ptr<Connection> connection;
+    std::string address;
+  };
+  void eraseLocked(std::map<std::uint64_t, Waiting>::iterator it) {
+    if (--perAddress_[it->second.address] == 0) perAddress_.erase(it->second.address);
+    waiting_.erase(it);
+  }
+
+  mutable std::mutex mutex_;
+  std::map<std::uint64_t, Waiting> waiting_;
+  std::map<std::string, int> perAddress_;
+  std::uint64_t next_ = 1;
+  const int max_, maxPerAddress_;
+};
+
 struct Shared {
   Hub& hub;
   FrameService& frames;
   WsServerOptions options;
-  std::atomic<int> connections{0};
+  Lobby lobby{options.maxWaitingForHello, options.maxWaitingPerAddress};
+  std::atomic<int> joined{0};  ///< connections past hello
+  /// Text queued for every connection together (WsServerOptions::maxQueuedBytes).
+  std::atomic<std::size_t> queuedBytes{0};
 };
 
 class Connection : public ClientSink, public std::enable_shared_from_this<Connection> {
@@ -102,14 +174,36 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
         helloTimer_(ws_.get_executor()),
         presenceTimer_(ws_.get_executor()),
         readTimer_(ws_.get_executor()),
+        slowTimer_(ws_.get_executor()),
         opLimit_(shared.hub.limits().opsPerSecond, shared.hub.limits().opsBurst),
-        messageLimit_(kMessagesPerSecond, kMessagesPerSecond) {
-    ++shared_.connections;
-  }
-  ~Connection() override { --shared_.connections; }
+        messageLimit_(kMessagesPerSecond, kMessagesPerSecond) {}
+  ~Connection() override { releaseBudgets(); }
 
   void start() {
-    net::dispatch(ws_.get_executor(), [self = shared_from_this()] { self->readHandshake(); });
+    net::dispatch(ws_.get_executor(), [self = shared_from_this()] {
+      beast::error_code ec;
+      const tcp::endpoint peer = beast::get_lowest_layer(self->ws_).socket().remote_endpoint(ec);
+      auto [ticket, evicted] =
+          self->shared_.lobby.enter(self, ec ? std::string("?") : peer.address().to_string());
+      self->ticket_ = ticket;
+      if (evicted) evicted->evict();
+      self->readHandshake();
+    });
+  }
+
+  /// Out of the lobby to make room for a newcomer (any thread).
+  void evict() {
+    net::post(ws_.get_executor(), [self = shared_from_this()] {
+      if (self->closed_ || self->session_) return;
+      if (!self->upgraded_) {
+        beast::error_code ignored;
+        beast::get_lowest_layer(self->ws_).socket().close(ignored);
+        return self->finish();
+      }
+      self->sendError("too-many-waiting",
+                      {"", "too many connections are waiting for hello; send hello at once"});
+      self->closeAfterWrites(1013, "too many connections waiting for hello");
+    });
   }
 
   // ---- ClientSink (any thread) ----
@@ -174,7 +268,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     const auto origin = req[http::field::origin];
     if (!originAllowed(std::string_view(origin.data(), origin.size())))
       return refuse(http::status::forbidden, "this Origin may not open the WebSocket");
-    if (shared_.connections > shared_.options.maxConnections)
+    if (shared_.joined >= shared_.options.maxConnections)
       return refuse(http::status::service_unavailable, "too many connections");
     beast::get_lowest_layer(ws_).expires_never();
     websocket::stream_base::timeout timeouts;
@@ -185,7 +279,8 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     ws_.read_message_max(shared_.hub.limits().maxMessageBytes);
     ws_.auto_fragment(false);
     ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
-      if (ec) return;
+      if (ec) return self->finish();
+      self->upgraded_ = true;
       self->helloTimer_.expires_after(kHelloTimeout);
       self->helloTimer_.async_wait([weak = std::weak_ptr<Connection>(self)](beast::error_code e) {
         auto c = weak.lock();
@@ -226,9 +321,21 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     });
   }
 
+  /// The lobby place, the joined count and the queued bytes go back (idempotent).
+  void releaseBudgets() {
+    shared_.lobby.leave(ticket_);
+    if (joined_) --shared_.joined;
+    joined_ = false;
+    shared_.queuedBytes -= queuedTextBytes_;
+    queuedTextBytes_ = 0;
+  }
+
   void finish() {
     if (closed_) return;
     closed_ = true;
+    releaseBudgets();
+    texts_.clear();
+    slowTimer_.cancel();
     helloTimer_.cancel();
     presenceTimer_.cancel();
     readTimer_.cancel();
@@ -253,8 +360,21 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   }
 
   void handleText(const std::string& text) {
-    Result<json> parsed = protocol::parseJson(text);
-    if (!parsed) return sendError("bad-json", parsed.problems().front());
+    json partial;
+    Result<json> parsed = protocol::parseJson(text, shared_.hub.limits().maxJsonValues, &partial);
+    if (!parsed) {
+      if (partial.is_null()) return sendError("bad-json", parsed.problems().front());
+      // Over the value budget: answered by the seq when the message gave it before the bulk.
+      const std::optional<std::int64_t> seq =
+          partial.is_object() && partial.contains("seq") && partial["seq"].is_number_integer()
+              ? std::optional<std::int64_t>(partial["seq"].get<std::int64_t>())
+              : std::nullopt;
+      const bool isEdit =
+          partial.is_object() && partial.contains("type") && partial["type"].is_string() &&
+          (partial["type"] == "op" || partial["type"] == "undo" || partial["type"] == "redo");
+      if (isEdit && seq) return sendReject(*seq, "too-large", parsed.problems());
+      return sendError("too-large", parsed.problems().front(), seq);
+    }
     auto decoded = protocol::decodeClientMessage(parsed.value());
     if (auto* error = std::get_if<protocol::MessageError>(&decoded)) {
       const json& j = parsed.value();
@@ -289,7 +409,8 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
                 {"/doc", notFound ? "no document with this id" : session.error()});
       return closeAfterWrites(4004, "no such document");
     }
-    const Role role = session.value()->roleFor(m.token, shared_.hub.ownerToken());
+    const Grant grant = session.value()->grantFor(m.token, shared_.hub.ownerToken());
+    const Role role = roleOf(grant);
     if (role == Role::None) {
       sendError("unauthorized", {"/token", "this token opens nothing here"});
       return closeAfterWrites(1008, "unauthorized");
@@ -304,12 +425,15 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
                     {"ops_burst", limits.opsBurst},
                     {"max_frame_side", limits.maxFrameSide}}}};
     Result<std::string> welcome = session.value()->join(id, m.name, role, shared_from_this(),
-                                                        limits.maxClientsPerDocument, extra);
+                                                        limits.maxClientsPerDocument, extra, grant);
     if (!welcome) {
       sendError("too-many-clients", welcome.problems().front());
       return closeAfterWrites(4003, "document full");
     }
     helloTimer_.cancel();
+    shared_.lobby.leave(ticket_);
+    if (!joined_) ++shared_.joined;
+    joined_ = true;
     session_ = session.value();
     clientId_ = id;
     role_ = role;
@@ -449,24 +573,47 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
 
   // ---- writing (strand only) ----
   void queueText(std::shared_ptr<const std::string> text) {
-    if (closed_ || closing_) return;
-    queuedTextBytes_ += text->size();
+    if (closed_ || closing_ || draining_) return;
+    const std::size_t size = text->size();
+    queuedTextBytes_ += size;
+    const std::size_t total = shared_.queuedBytes += size;
     texts_.push_back(std::move(text));
-    if (queuedTextBytes_ > kMaxQueuedTextBytes) return tooSlow();
+    // Over its own bound, or over the server's while holding more than its fair share: this
+    // client is not reading what it is sent.
+    if (queuedTextBytes_ > kMaxQueuedTextBytes ||
+        (total > shared_.options.maxQueuedBytes && queuedTextBytes_ > kFairQueuedTextBytes))
+      return tooSlow();
     pump();
   }
 
+  void popText() {
+    queuedTextBytes_ -= texts_.front()->size();
+    shared_.queuedBytes -= texts_.front()->size();
+    texts_.pop_front();
+  }
+
+  /// The client does not read its socket: what waits for it is dropped at once (memory goes
+  /// back now), it is told why with close code 4008 once the write in flight ends, and if that
+  /// write does not end within kSlowCloseTimeout the connection is cut.
   void tooSlow() {
-    // The peer does not read, so a close handshake would wait behind the stuck write: drop the
-    // connection. (Its queues go with it; memory stays bounded.)
-    closing_ = true;
-    texts_.clear();
-    queuedTextBytes_ = 0;
+    draining_ = true;
+    while (!texts_.empty()) popText();
     for (auto& f : pendingFrames_) f.reset();
-    beast::error_code ignored;
-    beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ignored);
-    beast::get_lowest_layer(ws_).socket().close(ignored);
-    finish();
+    texts_.push_back(std::make_shared<const std::string>(protocol::dumpJson(errorJson(
+        "error", "too-slow", {"", "this client did not read its socket; it is closed"}))));
+    queuedTextBytes_ += texts_.back()->size();
+    shared_.queuedBytes += texts_.back()->size();
+    closeCode_ = 4008;
+    closeReason_ = "too slow";
+    slowTimer_.expires_after(kSlowCloseTimeout);
+    slowTimer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || self->closed_) return;
+      beast::error_code ignored;
+      beast::get_lowest_layer(self->ws_).socket().shutdown(tcp::socket::shutdown_both, ignored);
+      beast::get_lowest_layer(self->ws_).socket().close(ignored);
+      self->finish();
+    });
+    pump();
   }
 
   void closeAfterWrites(int code, const std::string& reason) {
@@ -481,8 +628,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     if (!texts_.empty()) {
       writing_ = true;
       std::shared_ptr<const std::string> text = texts_.front();
-      texts_.pop_front();
-      queuedTextBytes_ -= text->size();
+      popText();
       ws_.text(true);
       ws_.async_write(net::buffer(*text),
                       [self = shared_from_this(), text](beast::error_code ec, std::size_t) {
@@ -537,6 +683,11 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   net::steady_timer helloTimer_;
   net::steady_timer presenceTimer_;
   net::steady_timer readTimer_;  ///< paces reads past kMessagesPerSecond
+  net::steady_timer slowTimer_;  ///< cuts a too-slow client whose last write never ends
+  std::uint64_t ticket_ = 0;     ///< its place in the lobby until hello
+  bool upgraded_ = false;        ///< the WebSocket handshake is done
+  bool joined_ = false;          ///< hello was answered with welcome
+  bool draining_ = false;        ///< too slow: nothing more is queued
   RateLimit opLimit_;
   RateLimit messageLimit_;
 

@@ -110,7 +110,9 @@ TEST_F(SessionTest, UndoIsRefusedWhenSomeoneElseOverwroteTheSameRegion) {
   EXPECT_EQ(out.code, "conflict");
   EXPECT_EQ(*session->snapshot(), before);
   // Bob's own undo is fine: nobody touched his region after him.
-  EXPECT_TRUE(session->undo(2, "bob", 2, Role::Edit, false).ok);
+  OpOutcome bobUndo = session->undo(2, "bob", 2, Role::Edit, false);
+  EXPECT_TRUE(bobUndo.ok) << bobUndo.code << ": "
+                          << (bobUndo.problems.empty() ? "" : bobUndo.problems[0].toString());
   EXPECT_EQ(session->undo(2, "bob", 3, Role::Edit, false).code, "nothing-to-undo");
 }
 
@@ -167,6 +169,60 @@ TEST_F(SessionTest, ADocumentTakesAtMostItsClientLimit) {
   session->leave(1);
   EXPECT_TRUE(
       session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+}
+
+TEST_F(SessionTest, SnapshotsCountVersionsSinceTheLastOneOnDiskNotSinceLoad) {
+  // A server restarted every 150 ops must still write a snapshot every 200 versions, or a load
+  // replays the whole log.
+  std::uint64_t version = 0;
+  for (int restart = 0; restart < 3; ++restart) {
+    for (int i = 0; i < 150; ++i)
+      version = session->apply(-1, "rest", i, Role::Edit, SetDiffuseOp{{0.001 * i, 0, 0}}).version;
+    session.reset();
+    hub = std::make_unique<Hub>(*store, nullptr, Limits{}, "owner-token-owner-token-owner-tok");
+    session = hub->open("doc").value();
+  }
+  ASSERT_EQ(version, 450u);
+  const std::optional<Snapshot> newest = store->latestSnapshot("doc", UINT64_MAX);
+  ASSERT_TRUE(newest.has_value());
+  EXPECT_EQ(newest->version, 400u);
+}
+
+TEST_F(SessionTest, PaintInversesKeepOnlyTheTilesTheOpChanged) {
+  // A linear gradient over a 16-texel-wide strip of the layer changes no tile outside it: the
+  // inverse (and so the log, the undo list and the effect) holds those tiles, not the layer.
+  // Layer space: the layer is [0, 1] wide. Left of start the gradient is its first stop, which is
+  // the value the layer already holds, so only the tiles right of x = 0.9 change.
+  SetLayerOp uniform{0, LayerKind::Intensity, 1, 1, {0.5f}};
+  ASSERT_TRUE(session->apply(-1, "rest", 0, Role::Edit, uniform).ok);
+  const Document before = *session->snapshot();
+  const double held = 0.5;
+  GradientOp gradient;
+  gradient.config = 0;
+  gradient.layer = LayerKind::Intensity;
+  gradient.start = {0.9, 0};
+  gradient.end = {1.0, 0};
+  gradient.stops = {{0, {held, held, held}}, {1, {0.25, 0.25, 0.25}}};
+  OpOutcome out = session->apply(-1, "rest", 1, Role::Edit, gradient);
+  ASSERT_TRUE(out.ok) << (out.problems.empty() ? out.code : out.problems.front().message);
+  // A filter that changes nothing stores no tile at all.
+  OpOutcome same = session->apply(-1, "rest", 3, Role::Edit, FilterOp{0, FilterKind::Gain, 1.0});
+  ASSERT_TRUE(same.ok);
+  EXPECT_TRUE(std::get<RestoreTilesOp>(*same.effect).tiles.empty());
+  ASSERT_TRUE(session->undo(-1, "rest", 4, Role::Edit, false).ok);  // an empty restore
+  const std::vector<LogEntry> log = store->log("doc", 0, 2);
+  ASSERT_FALSE(log.empty());
+  const json inverse = json::parse(log.back().inverse);
+  const int side = makeDefaultDocument().highlight.layerSize / kTileSize;
+  const std::size_t all = static_cast<std::size_t>(side) * side;
+  EXPECT_LT(inverse["tiles"].size(), all);
+  ASSERT_TRUE(out.effect.has_value());
+  EXPECT_EQ(std::get<RestoreTilesOp>(*out.effect).tiles.size(), inverse["tiles"].size());
+  EXPECT_GT(inverse["tiles"].size(), 0u);
+  // Undo restores exactly what was there.
+  ASSERT_TRUE(session->undo(-1, "rest", 2, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].intensity,
+            before.highlight.configs[0].intensity);
 }
 
 }  // namespace

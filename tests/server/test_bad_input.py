@@ -196,8 +196,9 @@ class WebSocketBadInput(BadInputCase):
         if c.closed:
             self.assertEqual(c.close_code, 1009, "closed with %s" % c.close_code)
             return
+        # Refused while it is parsed (past the JSON value budget), by its seq.
         reply = c.replies.get(7) or c.of_type("error")[0]
-        self.check_error(reply, ("reject", "error"), ("invalid-op", "bad-message"),
+        self.check_error(reply, "reject", ("invalid-op", "bad-message", "too-large"),
                          lambda p: p.endswith("/points"), "a million-point stroke")
         await c.ping()
         # One point over the limit is refused too; the limit itself is fine (on a scratch doc).

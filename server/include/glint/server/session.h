@@ -36,6 +36,11 @@ class FrameService;
 enum class Role { None, View, Edit };
 const char* roleName(Role role);
 
+/// Which token opened a document: a document's own edit or view token, or the server's owner
+/// token (which acts as every document's edit token).
+enum class Grant { None, Owner, Edit, View };
+Role roleOf(Grant grant);
+
 /// The server's limits (docs/protocol.md, "Limits").
 struct Limits {
   std::size_t maxMessageBytes = 16u << 20;
@@ -47,6 +52,20 @@ struct Limits {
   std::size_t maxRestBodyBytes = 32u << 20;
   int maxImageSide = 4096;
   std::size_t maxBatchOps = 1000;
+  /// POST /api/fit: a stroke of maxStrokePoints points written out in full is about 5 MB.
+  std::size_t maxFitBodyBytes = 8u << 20;
+  /// An uploaded OBJ: its bytes, and what it may hold once parsed (about 100 bytes a triangle on
+  /// the CPU and the GPU together).
+  std::size_t maxObjBytes = 32u << 20;
+  std::size_t maxObjTriangles = 1'000'000;
+  std::size_t maxObjVertices = 1'000'000;
+  /// JSON values (numbers, strings, arrays, objects) one message or body may hold: a 100,000-point
+  /// stroke is 300,001. Checked while parsing, so a tree never outgrows it.
+  std::size_t maxJsonValues = 1'000'000;
+  /// A document's layers: its configurations times layerSize^2 texels (4 of 1024^2, 16 of 512^2;
+  /// 16 bytes each in memory, colour and intensity). Checked on creation, replacement and every
+  /// add-configuration.
+  std::int64_t maxLayerTexels = std::int64_t{4} << 20;
 };
 
 /// What a Session tells a client. Implementations queue and return at once; they may be called
@@ -79,20 +98,33 @@ struct ClientEntry {
   Role role = Role::View;
   std::shared_ptr<ClientSink> sink;
   std::optional<std::int64_t> following;
+  Grant grant = Grant::None;  ///< the token it joined with (None: not known, e.g. tests)
 };
+
+/// The close code of a connection whose token was revoked (docs/protocol.md).
+inline constexpr int kTokenRevokedCloseCode = 4005;
 
 class Session {
  public:
   /// A session for a document loaded from the store: `doc` is at record.version; `tail` is the
   /// end of its log (used to rebuild each user's undo and redo lists).
+  /// `lastSnapshotVersion` is the version of the newest snapshot in the store (snapshots are
+  /// written every kSnapshotEvery versions after it; `doc`'s version when not given).
   Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail, Store& store,
-          FrameService* frames);
+          FrameService* frames, Limits limits = {},
+          std::optional<std::uint64_t> lastSnapshotVersion = std::nullopt);
 
   const std::string& id() const { return record_.id; }
   /// The record (name, tokens, version), as of now.
   DocumentRecord record() const;
   /// The role a token grants (constant-time comparisons); `owner` is the server's owner token.
   Role roleFor(const std::string& token, const std::string& owner) const;
+  /// Which token it is (the same comparisons).
+  Grant grantFor(const std::string& token, const std::string& owner) const;
+  /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
+  /// replaces it in the store, and every client that joined with the old one is closed with
+  /// kTokenRevokedCloseCode. Returns the new token.
+  Result<std::string> rotateToken(Grant which);
 
   /// The document as of now, shared and immutable (renderers and REST read it without a lock).
   std::shared_ptr<const Document> snapshot() const;
@@ -101,7 +133,7 @@ class Session {
   /// or a problem when the document already has `maxClients`. The others get "joined".
   Result<std::string> join(std::int64_t clientId, const std::string& name, Role role,
                            std::shared_ptr<ClientSink> sink, int maxClients,
-                           const nlohmann::json& welcomeExtra);
+                           const nlohmann::json& welcomeExtra, Grant grant = Grant::None);
   void leave(std::int64_t clientId);
   /// Closes every client (the document was deleted).
   void closeAll(int code, const std::string& reason);
@@ -150,6 +182,8 @@ class Session {
 
   /// Applies `op` to doc_ and builds its log entry; on failure doc_ is unchanged.
   Result<AppliedOp> applyLocked(const Op& op);
+  /// Problems when `op` would take doc_ past its size budget (checkDocumentBudget).
+  std::vector<Problem> budgetLocked(const Op& op) const;
   /// After a commit: undo bookkeeping, snapshot, broadcast, frames.
   /// Also sends the sender (when it is a client here) its ack, under the same lock, so that no
   /// op of a higher version can reach it first.
@@ -184,6 +218,7 @@ class Session {
   std::size_t undoBytes_ = 0;
   std::vector<Touch> touches_;  ///< footprints of recent ops, oldest first
   std::uint64_t lastSnapshotVersion_ = 0;
+  Limits limits_;
 };
 
 /// All documents: the ones in memory and the store behind them.
@@ -218,7 +253,10 @@ class Hub {
   std::vector<Problem> checkOpLimits(const Op& op) const;
 
  private:
-  Result<Document> load(const std::string& id, std::uint64_t untilVersion);
+  /// The document at `untilVersion` (its newest snapshot at or below, plus the log); the
+  /// snapshot's version goes to `snapshotVersion` when given.
+  Result<Document> load(const std::string& id, std::uint64_t untilVersion,
+                        std::uint64_t* snapshotVersion = nullptr);
 
   Store& store_;
   FrameService* frames_;
@@ -230,6 +268,11 @@ class Hub {
   mutable std::mutex meshMutex_;
   std::set<std::string> meshes_{"sphere", "torus", "vase", "plane"};
 };
+
+/// The budget of a document's size: its layers' texels (Limits::maxLayerTexels), with `extra`
+/// configurations more than it has (an add-configuration about to apply). Empty when it fits.
+std::vector<Problem> checkDocumentBudget(const Document& doc, const Limits& limits,
+                                         int extraConfigurations = 0);
 
 /// Ops that change no pixel of any view (renaming, selecting a configuration).
 bool opChangesPixels(const Op& op);

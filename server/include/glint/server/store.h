@@ -71,6 +71,9 @@ class Store {
   std::vector<DocumentRecord> listDocuments();
   std::optional<DocumentRecord> findDocument(const std::string& id);
   Result<bool> renameDocument(const std::string& id, const std::string& name);
+  /// Replaces a document's capability tokens (a share link revoked).
+  Result<bool> setTokens(const std::string& id, const std::string& editToken,
+                         const std::string& viewToken);
   /// Deletes the document with its log, snapshots and images.
   Result<bool> deleteDocument(const std::string& id);
 
@@ -88,7 +91,8 @@ class Store {
   Result<std::int64_t> putImage(const StoredImage& image);
   std::optional<StoredImage> image(std::int64_t id);
   /// Every stored file of a format ("obj": the uploaded meshes), oldest first.
-  std::vector<StoredImage> imagesOfFormat(const std::string& format);
+  /// The ids of the stored files of a format ("obj"), without their bytes.
+  std::vector<std::int64_t> imageIdsOfFormat(const std::string& format);
 
   /// SQLite's PRAGMA integrity_check: "ok" when the database is sound.
   std::string integrityCheck();

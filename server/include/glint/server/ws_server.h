@@ -3,6 +3,7 @@
 // Beast's headers stay in ws_server.cpp.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,7 +22,15 @@ struct WsServerOptions {
   /// allowed (not a browser), one with another Origin gets 403.
   std::vector<std::string> allowedOrigins;
   int threads = 2;
+  /// Connections past hello, all documents together; more get HTTP 503 at the upgrade.
   int maxConnections = 512;
+  /// Connections not past hello yet (docs/protocol.md, "Limits"): a newcomer past either bound
+  /// evicts the oldest waiting one (of its address, or of all).
+  int maxWaitingForHello = 256;
+  int maxWaitingPerAddress = 64;
+  /// Text queued for all clients together; past it, the clients holding the most are closed as
+  /// too slow (4008).
+  std::size_t maxQueuedBytes = 256u << 20;
 };
 
 class WsServer {
