@@ -8,11 +8,18 @@
 #include "glint/server/rest_server.h"
 
 #include <httplib.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <functional>
+#include <future>
+#include <map>
+#include <mutex>
 #include <regex>
 #include <semaphore>
 #include <sstream>
@@ -159,6 +166,98 @@ std::optional<std::vector<double>> numberList(const std::string& text, std::size
   return out;
 }
 
+/// One thread at a lower CPU priority (nice 10) that runs jobs in order: the encodes of REST
+/// stills, so that they yield the cores to the live frames' draws and encodes.
+class LowPriorityWorker {
+ public:
+  LowPriorityWorker() : thread_([this] { loop(); }) {}
+  ~LowPriorityWorker() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  LowPriorityWorker(const LowPriorityWorker&) = delete;
+  LowPriorityWorker& operator=(const LowPriorityWorker&) = delete;
+
+  template <typename F>
+  auto run(F job) -> std::future<std::invoke_result_t<F>> {
+    auto task = std::make_shared<std::packaged_task<std::invoke_result_t<F>()>>(std::move(job));
+    auto result = task->get_future();
+    {
+      std::lock_guard lock(mutex_);
+      jobs_.push_back([task] { (*task)(); });
+    }
+    wake_.notify_one();
+    return result;
+  }
+
+ private:
+  void loop() {
+    // Linux keeps a nice value per thread; raising it needs no privilege.
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+    for (;;) {
+      std::function<void()> job;
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [&] { return stopping_ || !jobs_.empty(); });
+        if (jobs_.empty()) return;
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+      }
+      job();  // a packaged task: its exception goes to the caller's future
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> jobs_;
+  bool stopping_ = false;
+  std::thread thread_;
+};
+
+/// REST renders and picks each token has queued or running at once (kStillsPerToken): the
+/// rest are refused with 429 at once, so one token cannot fill the render thread's still lane.
+constexpr int kStillsPerToken = 2;
+
+struct StillsInFlight {
+  std::mutex mutex;
+  std::map<std::string, int> perToken;
+};
+
+/// Holds one of a token's still places for as long as it lives.
+class StillSlot {
+ public:
+  StillSlot(StillsInFlight& stills, std::string token) : stills_(stills), token_(std::move(token)) {
+    std::lock_guard lock(stills_.mutex);
+    int& n = stills_.perToken[token_];
+    held_ = n < kStillsPerToken;
+    if (held_) ++n;
+  }
+  ~StillSlot() {
+    if (!held_) return;
+    std::lock_guard lock(stills_.mutex);
+    if (auto it = stills_.perToken.find(token_); --it->second == 0) stills_.perToken.erase(it);
+  }
+  StillSlot(const StillSlot&) = delete;
+  StillSlot& operator=(const StillSlot&) = delete;
+  explicit operator bool() const { return held_; }
+
+ private:
+  StillsInFlight& stills_;
+  std::string token_;
+  bool held_ = false;
+};
+
+void sendStillsBusy(Response& res) {
+  res.set_header("Retry-After", "1");
+  sendError(res, 429, "rate-limited",
+            "this token already has " + std::to_string(kStillsPerToken) +
+                " renders or picks under way; ask again when one is answered");
+}
+
 struct Context {
   Hub& hub;
   FrameService& frames;
@@ -168,6 +267,8 @@ struct Context {
   /// about 100 bytes a triangle): the rest wait their turn, so memory stays bounded however many
   /// workers receive one.
   std::counting_semaphore<> imports{2};
+  StillsInFlight stills{};
+  LowPriorityWorker stillEncoder{};
 };
 
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
@@ -635,20 +736,32 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   const auto type = f->second.first;
   // Only the draw runs on the render thread; encoding happens here, on this worker, so a slow
   // PNG does not hold up every WebSocket frame queued behind it.
+  // Stills take the render thread's still lane, in this token's queue (see RenderThread): live
+  // views keep their frame rate however many stills are asked for.
+  StillSlot slot(ctx.stills, tokenOf(req));
+  if (!slot) return sendStillsBusy(res);
   Result<renderer::Frame> frame =
       ctx.render
-          .submit([doc, request](renderer::Renderer& r) -> Result<renderer::Frame> {
-            if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
-            return r.render(request);
-          })
+          .submitStill(
+              [doc, request](renderer::Renderer& r) -> Result<renderer::Frame> {
+                if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
+                return r.render(request);
+              },
+              tokenOf(req))
           .get();
   if (!frame) return sendProblems(res, 500, "render", frame.problems());
+  // Encoded on the stills' own low-priority thread: on cores that also draw live frames, a
+  // flood of large PNG encodes yields to them.
   Result<std::vector<std::uint8_t>> encoded =
-      request.srgb8
-          ? renderer::encodeImage(
-                type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)})
-          : renderer::encodeImage(
+      ctx.stillEncoder
+          .run([&]() -> Result<std::vector<std::uint8_t>> {
+            if (request.srgb8)
+              return renderer::encodeImage(
+                  type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)});
+            return renderer::encodeImage(
                 type, renderer::ImageRgbaF{frame->width, frame->height, std::move(frame->rgbaF)});
+          })
+          .get();
   if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
   res.set_header("X-Glint-Version", std::to_string(doc->version));
   res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
@@ -679,10 +792,12 @@ void pickPoint(Context& ctx, const Request& req, Response& res) {
     xy[i] = v.get<int>();
   }
   std::shared_ptr<const Document> doc = session->snapshot();
+  StillSlot slot(ctx.stills, tokenOf(req));
+  if (!slot) return sendStillsBusy(res);
   json result = ctx.render
-                    .submit([doc, view, x = xy[0], y = xy[1]](renderer::Renderer& r) {
-                      return pickAt(r, *doc, view, x, y);
-                    })
+                    .submitStill([doc, view, x = xy[0], y = xy[1]](
+                                     renderer::Renderer& r) { return pickAt(r, *doc, view, x, y); },
+                                 tokenOf(req))
                     .get();
   sendJson(res, 200, result);
 }
