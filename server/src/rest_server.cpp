@@ -1,7 +1,9 @@
 // REST on cpp-httplib 0.11.4 (Debian's). Hardening that library lacks is done here, before a
 // body is read (docs/deploy.md says what remains for the reverse proxy):
 //   - a pre-routing check refuses Transfer-Encoding (chunked bodies slip past
-//     payload_max_length), more than one Content-Length, and a Content-Length over the limit;
+//     payload_max_length), more than one Content-Length, a Content-Length over its route's limit,
+//     and more headers than kMaxHeaderCount / kMaxHeaderBytes;
+//   - one request per connection, so that a refused body is never read;
 //   - TCP_NODELAY (a GET took 43.5 ms without it, 1.5 ms with it), read and write timeouts, and
 //     enough workers that a few half-sent requests cannot hold them all.
 // Live data never streams over HTTP (a stream holds a worker); frames go over the WebSocket.
@@ -113,6 +115,23 @@ std::optional<json> bodyJson(const Request& req, Response& res, const Limits& li
     return std::nullopt;
   }
   return std::move(parsed.value());
+}
+
+/// The layer budget (checkDocumentBudget) read off a document's JSON, before decoding allocates
+/// its layers: 16 fills of 1024^2 are a few bytes of JSON and 256 MB once decoded. Shapes that
+/// are wrong are left for the decoder to name.
+std::vector<Problem> documentJsonBudget(const json& doc, const Limits& limits) {
+  if (!doc.is_object() || !doc.contains("highlight") || !doc["highlight"].is_object()) return {};
+  const json& h = doc["highlight"];
+  Document sized;
+  if (h.contains("layerSize") && h["layerSize"].is_number_integer()) {
+    const long long side = h["layerSize"].get<long long>();
+    if (side < 1 || side > kMaxLayerSize) return {};
+    sized.highlight.layerSize = static_cast<int>(side);
+  }
+  if (!h.contains("configs") || !h["configs"].is_array()) return {};
+  sized.highlight.configs.resize(std::min<std::size_t>(h["configs"].size(), 1024));
+  return checkDocumentBudget(sized, limits);
 }
 
 /// Fields of a small request body: every key must be one of `known`.
@@ -491,6 +510,9 @@ void createDoc(Context& ctx, const Request& req, Response& res) {
       sendError(res, 400, "bad-message", "give either example or document, not both", "/example");
       return;
     }
+    if (std::vector<Problem> over = documentJsonBudget((*body)["document"], ctx.hub.limits());
+        !over.empty())
+      return sendProblems(res, 413, "too-large", prefixed(over, "/document"));
     Result<Document> decoded = protocol::decodeDocument((*body)["document"]);
     if (!decoded) {
       sendProblems(res, 400, "bad-message", prefixed(decoded.problems(), "/document"));
@@ -545,6 +567,9 @@ void replaceDoc(Context& ctx, const Request& req, Response& res) {
     return sendError(res, 400, "bad-message", "is required", "/document");
   std::optional<std::string> author = stringField(*body, "author", res, false, 64);
   if (!author) return;
+  if (std::vector<Problem> over = documentJsonBudget((*body)["document"], ctx.hub.limits());
+      !over.empty())
+    return sendProblems(res, 413, "too-large", prefixed(over, "/document"));
   Result<Document> decoded = protocol::decodeDocument((*body)["document"]);
   if (!decoded)
     return sendProblems(res, 400, "bad-message", prefixed(decoded.problems(), "/document"));
@@ -994,8 +1019,13 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, FrameService& fr
   s.set_tcp_nodelay(true);
   s.set_read_timeout(options.readTimeoutSeconds, 0);
   s.set_write_timeout(options.writeTimeoutSeconds, 0);
+  // One request per connection (the answer says Connection: close). httplib 0.11.4 keeps a
+  // connection only by the request's headers: a body refused from its Content-Length would stay
+  // unread in the socket and be parsed as the next request line (an unbounded line: the 30 MB
+  // body became 60 MB of server memory). Closing after each answer leaves it unread, and an
+  // idle kept-alive connection can no longer hold one of the workers.
   s.set_keep_alive_timeout(5);
-  s.set_keep_alive_max_count(1000);
+  s.set_keep_alive_max_count(1);
   s.set_payload_max_length(maxBody);
   const Limits limits = hub.limits();
   s.set_pre_routing_handler([maxBody, limits](const Request& req, Response& res) {

@@ -1,5 +1,6 @@
 #include "glint/server/serve.h"
 
+#include <malloc.h>
 #include <signal.h>
 #include <sys/stat.h>
 
@@ -131,8 +132,16 @@ int runServer(const ServeOptions& options) {
             << "studio: " << url << "/#owner=" << owner.value() << "\n"
             << std::flush;
 
+  // While it waits for a stop signal, this thread gives the heap's free pages back to the
+  // system every few seconds: glibc keeps what a burst of large requests freed (a 30 MB body,
+  // a refused document) mapped otherwise, and retained memory would only grow.
   int signal = 0;
-  sigwait(&stopSignals, &signal);
+  for (;;) {
+    const timespec every{5, 0};
+    signal = sigtimedwait(&stopSignals, nullptr, &every);
+    if (signal == SIGINT || signal == SIGTERM) break;
+    malloc_trim(0);
+  }
   std::cout << "glint serve: stopping (" << (signal == SIGINT ? "SIGINT" : "SIGTERM") << ")\n"
             << std::flush;
   rest.value()->stop();

@@ -220,8 +220,13 @@ class Budgets(U.SharedServerCase):
         s = self.server
         # 16 configurations of 1024^2 would be 16 M texels (256 MB): refused at creation, by
         # PUT and by add-configuration, naming the field.
+        before = s.rss_kb()
         status, got = s.json("POST", "/api/docs", body={"document": layer_doc(16, 1024)})
+        grew = s.rss_kb() - before
         self.assertEqual(status, 413, U.short(got))
+        # Refused from its JSON, before decoding would allocate the layers.
+        self.assertLess(grew, 64 * 1024, "a refused document grew the server by %d MB" %
+                        (grew // 1024))
         self.assertEqual(got["error"]["code"], "too-large")
         self.assertEqual(got["error"]["pointer"], "/document/highlight/configs")
         self.assertIn("at most 4194304", got["error"]["message"])

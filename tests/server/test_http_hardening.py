@@ -207,6 +207,8 @@ class HttpHardening(U.SharedServerCase):
                     value = "color"
                 elif low in ("v", "version") or "version" in low:
                     value = str(scratch["version"])
+                elif low == "kind":  # tokens/{kind}: edit or view
+                    value = "view"
                 elif i == 0 or "id" in low or "doc" in low:
                     value = scratch["id"]
                 else:
