@@ -106,7 +106,7 @@ class Studio {
     this.conn.addEventListener('state', (e) => this.onState(e.detail));
     this.conn.addEventListener('message', (e) => this.onMessage(e.detail));
     this.conn.addEventListener('frame', (e) => this.onFrame(e.detail));
-    this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
+    this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' || e.detail.code === 4005 ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
     this.conn.connect();
     new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
   }

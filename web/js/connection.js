@@ -67,8 +67,9 @@ export class Connection extends EventTarget {
       for (const [, p] of this.pending) p.reject({ code: 'connection-lost', message: 'the connection dropped before the server answered' });
       this.pending.clear();
       clearInterval(this.pingTimer);
-      // Refusals the server means (wrong token, unknown document, stale protocol) are final.
-      if ([1008, 4002, 4004].includes(event.code) || this.closedByUs) {
+      // Refusals the server means (wrong token, unknown document, stale protocol, a revoked
+      // link) are final.
+      if ([1008, 4002, 4004, 4005].includes(event.code) || this.closedByUs) {
         this.setState('offline');
         this.dispatchEvent(new CustomEvent('closed', { detail: { code: event.code, reason: event.reason } }));
         return;

@@ -12,13 +12,17 @@ const PLAIN = {
   storage: 'The server could not save your edit; nothing changed. Try again.',
   offline: 'Not connected to the server: your edit was not sent.',
   'connection-lost': 'The connection dropped before the server answered; check whether your edit arrived.',
+  'too-large': 'That is more than the server takes in one go.',
+  'too-slow': 'The connection was too slow to keep up; reconnecting.',
+  internal: 'The server failed on that request (it is logged); try again.',
+  busy: 'The server is importing other uploads; try again in a few seconds.',
 };
 
 export function plainError(e) {
   if (!e) return 'Something went wrong.';
   const base = PLAIN[e.code];
   const detail = e.message && e.code !== 'read-only' ? ` (${e.pointer ? e.pointer + ': ' : ''}${e.message})` : '';
-  if (base) return base + (e.code === 'conflict' || e.code === 'invalid-op' ? detail : '');
+  if (base) return base + (['conflict', 'invalid-op', 'too-large'].includes(e.code) ? detail : '');
   if (e.code === 'invalid-op' || e.code === 'bad-message') return `The server refused the edit${detail}.`;
   return (e.message || String(e.code || e)) + (e.pointer ? ` (at ${e.pointer})` : '');
 }
