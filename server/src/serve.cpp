@@ -4,10 +4,12 @@
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
 #include "glint/renderer/mesh.h"
 #include "glint/renderer/render_thread.h"
@@ -76,6 +78,10 @@ int runServer(const ServeOptions& options) {
   sigaddset(&stopSignals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stopSignals, nullptr);
   signal(SIGPIPE, SIG_IGN);  // a peer that went away is an error code, not a dead server
+  // As many malloc arenas as cores (glibc's default is 8 per core): every httplib worker that
+  // took a large body kept it in an arena of its own, and six 24 MB uploads left 190 MB that
+  // malloc_trim could not return; with one arena per core it returns all of it.
+  mallopt(M_ARENA_MAX, static_cast<int>(std::max(2u, std::thread::hardware_concurrency())));
 
   Result<std::unique_ptr<Store>> store = Store::open(options.dataDir);
   if (!store) return failed("storage", store.problems());
