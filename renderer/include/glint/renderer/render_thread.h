@@ -49,8 +49,8 @@ class RenderThread {
   /// The still lane's budget while live work is active: the share of the thread's time, and how
   /// much unused time may be saved up (one still of up to this long may start at once).
   struct RenderShare {
-    double stillShare = 0.05;
-    std::chrono::milliseconds maxCredit{250};
+    double stillShare = 0.03;
+    std::chrono::milliseconds maxCredit{100};
   };
   void setShare(RenderShare share);
 
