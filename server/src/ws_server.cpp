@@ -91,6 +91,14 @@ class RateLimit {
   Clock::time_point last_ = Clock::now();
 };
 
+/// An op, undo or redo message (answered by ack or reject, never by a bare error).
+bool isEdit(const json& message) {
+  if (!message.is_object() || !message.contains("type") || !message["type"].is_string())
+    return false;
+  const std::string& type = message["type"].get_ref<const std::string&>();
+  return type == "op" || type == "undo" || type == "redo";
+}
+
 json errorJson(const std::string& type, const std::string& code, const Problem& p) {
   return {{"type", type}, {"code", code}, {"message", p.message}, {"pointer", p.pointer}};
 }
@@ -369,18 +377,13 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
           partial.is_object() && partial.contains("seq") && partial["seq"].is_number_integer()
               ? std::optional<std::int64_t>(partial["seq"].get<std::int64_t>())
               : std::nullopt;
-      const bool isEdit =
-          partial.is_object() && partial.contains("type") && partial["type"].is_string() &&
-          (partial["type"] == "op" || partial["type"] == "undo" || partial["type"] == "redo");
-      if (isEdit && seq) return sendReject(*seq, "too-large", parsed.problems());
+      if (isEdit(partial) && seq) return sendReject(*seq, "too-large", parsed.problems());
       return sendError("too-large", parsed.problems().front(), seq);
     }
     auto decoded = protocol::decodeClientMessage(parsed.value());
     if (auto* error = std::get_if<protocol::MessageError>(&decoded)) {
-      const json& j = parsed.value();
-      const bool isEdit = j.is_object() && j.contains("type") && j["type"].is_string() &&
-                          (j["type"] == "op" || j["type"] == "undo" || j["type"] == "redo");
-      if (isEdit && error->seq) return sendReject(*error->seq, error->code, error->problems);
+      if (isEdit(parsed.value()) && error->seq)
+        return sendReject(*error->seq, error->code, error->problems);
       return sendError(error->code, error->problems.front(), error->seq);
     }
     std::visit([this](auto& m) { handle(m); }, std::get<protocol::ClientMessage>(decoded));
