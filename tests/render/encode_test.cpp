@@ -647,6 +647,31 @@ std::vector<std::vector<std::uint8_t>> oneOfEach() {
   return all;
 }
 
+TEST(ResizeImage, ShrinkingAveragesAndNeverLeavesTheSourceRange) {
+  // A 64 x 64 checkerboard of 0 and 1 (per texel) shrunk to 16 x 16: every texel covers a 4 x 4
+  // block, half ones, so it is 0.5, and no texel rings outside [0, 1].
+  ImageRgbaF board{64, 64, std::vector<float>(64 * 64 * 4)};
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int c = 0; c < 4; ++c) board.pixels[(y * 64 + x) * 4 + c] = ((x + y) % 2) ? 1.f : 0.f;
+  Result<ImageRgbaF> small = resizeImage(board, 16, 16);
+  ASSERT_TRUE(small.ok()) << small.error();
+  ASSERT_EQ(small->pixels.size(), 16u * 16 * 4);
+  for (float v : small->pixels) EXPECT_NEAR(v, 0.5f, 1e-5f);
+  // Growing a two-level step stays within the two levels (no overshoot either side).
+  ImageRgbaF step{2, 1, {0.2f, 0.2f, 0.2f, 1, 0.8f, 0.8f, 0.8f, 1}};
+  Result<ImageRgbaF> big = resizeImage(step, 64, 8);
+  ASSERT_TRUE(big.ok()) << big.error();
+  for (float v : big->pixels) {
+    EXPECT_GE(v, 0.2f - 1e-6f);
+    EXPECT_LE(v, 1.f + 1e-6f);
+  }
+  // The same size is the same image; an empty one is an error.
+  EXPECT_EQ(resizeImage(board, 64, 64)->pixels, board.pixels);
+  EXPECT_FALSE(resizeImage(ImageRgbaF{}, 8, 8).ok());
+  EXPECT_FALSE(resizeImage(board, 0, 8).ok());
+}
+
 TEST(HostileData, TruncatedImagesGiveErrors) {
   for (const std::vector<std::uint8_t>& bytes : oneOfEach()) {
     ASSERT_TRUE(readImageFromMemory(bytes).ok()) << readImageFromMemory(bytes).error();
