@@ -334,6 +334,35 @@ class Revocation(U.SharedServerCase):
         await again.close()
 
 
+class StoredMeshes(U.ServerCase):
+    """An uploaded mesh is not parsed at start, yet draws after a restart."""
+
+    def test_an_uploaded_mesh_draws_after_a_restart(self):
+        s = self.start_server()
+        try:
+            doc = s.new_doc("default", name="mesh")
+            # A flat quad facing the camera: nothing like the sphere.
+            obj = b"v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\n"
+            _, got = s.json("POST", "/api/docs/%s/mesh" % doc["id"], body=obj,
+                            token=doc["edit_token"], headers={"Content-Type": "text/plain"},
+                            expect=200)
+            self.assertEqual(got["triangles"], 2)
+            still = "/api/docs/%s/render?size=64x64&format=png" % doc["id"]
+            status, _, quad = s.request("GET", still, token=doc["edit_token"])
+            self.assertEqual(status, 200)
+            s.stop()
+            s.start()
+            status, _, again = s.request("GET", still, token=doc["edit_token"])
+            self.assertEqual(status, 200, again[:200])
+            self.assertEqual(again, quad, "the mesh drew differently after the restart")
+            s.json("POST", "/api/docs/%s/ops" % doc["id"], token=doc["edit_token"],
+                   body={"op": {"kind": "set-mesh", "mesh": "sphere"}}, expect=200)
+            _, _, sphere = s.request("GET", still, token=doc["edit_token"])
+            self.assertNotEqual(sphere, quad)
+        finally:
+            s.cleanup()
+
+
 class Connections(U.ServerCase):
     """Connections that never say hello, and clients that never read."""
 
