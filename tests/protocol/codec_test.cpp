@@ -387,7 +387,9 @@ TEST(DecodeOp, ChecksPixelAndTileData) {
                             {"/tiles/2/data", "must hold between 1 and 256 texels, not 0"}}));
   const float four[] = {0, 0, 0, 0};
   restore["layer"] = "color";
-  restore["tiles"] = {tile(0, 0, encodeFloats(four))};
+  // json::array: a braced list of one json is an array for GCC but a copy of that one value
+  // for clang (CWG 2137), and the sanitizer build is a clang build.
+  restore["tiles"] = json::array({tile(0, 0, encodeFloats(four))});
   EXPECT_TRUE(sameProblems(problemsOf(decodeOp(restore)),
                            {{"/tiles/0/data",
                              "must hold whole texels of 3 float32 values, not "
