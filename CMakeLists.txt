@@ -18,13 +18,45 @@ endif()
 option(GLINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GLINT_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GLINT_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(GLINT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; implies GLINT_SANITIZE)" OFF)
 
 include(cmake/GlintWarnings.cmake)
 include(cmake/GlintDependencies.cmake)
 
-if(GLINT_SANITIZE)
+if(GLINT_FUZZ)
+  # libFuzzer ships with clang (Debian: libclang-rt-14-dev); GCC has no equivalent.
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GLINT_FUZZ needs clang (libFuzzer is part of it), not ${CMAKE_CXX_COMPILER_ID} "
+                        "(${CMAKE_CXX_COMPILER}). Configure a fresh build folder with "
+                        "-DCMAKE_CXX_COMPILER=clang++ (Debian 12: apt install clang libclang-rt-14-dev).")
+  endif()
+  if(NOT GLINT_BUILD_TESTS)
+    message(FATAL_ERROR "GLINT_FUZZ needs GLINT_BUILD_TESTS=ON (the fuzz targets are ctest tests)")
+  endif()
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS -fsanitize=fuzzer)
+  set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=fuzzer)
+  check_cxx_source_compiles([[
+    #include <cstddef>
+    #include <cstdint>
+    extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }
+  ]] GLINT_HAVE_LIBFUZZER)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(NOT GLINT_HAVE_LIBFUZZER)
+    message(FATAL_ERROR "GLINT_FUZZ: ${CMAKE_CXX_COMPILER} cannot link -fsanitize=fuzzer "
+                        "(Debian 12: apt install libclang-rt-14-dev)")
+  endif()
+endif()
+if(GLINT_SANITIZE OR GLINT_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(GLINT_FUZZ)
+  # Every library gets libFuzzer's coverage instrumentation; only tests/fuzz's executables link
+  # libFuzzer itself (-fsanitize=fuzzer), so the other programs keep their own main().
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
 endif()
 
 add_subdirectory(core)

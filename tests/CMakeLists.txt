@@ -14,3 +14,7 @@ add_subdirectory(cli)
 add_subdirectory(server)
 add_subdirectory(docker)
 add_subdirectory(web)
+# libFuzzer targets (label fuzz), with GLINT_FUZZ only: they need clang.
+if(GLINT_FUZZ)
+  add_subdirectory(fuzz)
+endif()
