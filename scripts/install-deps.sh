@@ -24,6 +24,8 @@ if [ "${1:-}" = "--test" ]; then
     nginx-light
     # the studio's tests drive Debian's Chromium with playwright-core (npm, tests/web)
     chromium
+    # the sanitizer stage is a clang build with the libFuzzer targets (docs/fuzzing.md)
+    clang libclang-rt-14-dev
   )
   # Node.js and npm from Debian unless a Node.js with npm is there already (NodeSource's nodejs
   # package carries npm and conflicts with Debian's npm package).

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test: the full suite in a RelWithDebInfo build,
-# then the core tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
+# then the core tests again and the libFuzzer targets under AddressSanitizer +
+# UndefinedBehaviorSanitizer (a clang build).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/install-deps.sh" --test
@@ -13,9 +14,16 @@ echo "== build (RelWithDebInfo)"
 echo "== ctest (all labels)"
 ctest --test-dir "$root/build" --output-on-failure -j 2
 
-echo "== build (ASan + UBSan, core tests)"
-# Only what the core label runs: its two suites and the glint program (cli_test).
-GLINT_TARGETS="core_tests protocol_tests glint" "$root/scripts/build.sh" "$root/build-asan" -DGLINT_SANITIZE=ON -DGLINT_BUILD_BENCH=OFF
-echo "== ctest -L core under sanitizers"
+echo "== build (clang, ASan + UBSan + libFuzzer: core tests and fuzz targets)"
+# Only what the core and fuzz labels run: the core label's two suites and the glint program
+# (cli_test), and the libFuzzer targets of tests/fuzz (docs/fuzzing.md), which need clang. A
+# build-asan folder configured by another compiler (GCC, before) is started afresh.
+if [ -f "$root/build-asan/CMakeCache.txt" ] &&
+  ! grep -q '^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++' "$root/build-asan/CMakeCache.txt"; then
+  rm -rf "$root/build-asan"
+fi
+GLINT_TARGETS="core_tests protocol_tests glint fuzzers" "$root/scripts/build.sh" "$root/build-asan" \
+  -DCMAKE_CXX_COMPILER=clang++ -DGLINT_FUZZ=ON -DGLINT_BUILD_BENCH=OFF
+echo "== ctest -L 'core|fuzz' under sanitizers (each fuzz target: its regressions, then 5 s)"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 -L core
+  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 -L 'core|fuzz'
