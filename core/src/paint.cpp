@@ -193,6 +193,26 @@ std::vector<Vec2> toLayerSpace(const Highlight& h, const Configuration& c, Paint
   return out;
 }
 
+namespace {
+
+/// The first and last texel of a layer of `size` texels whose centre a span of layer space from
+/// `lo` to `hi` may cover (first > last: none). Clamped in double before the conversion: a stroke
+/// may reach far outside the layer (any finite point is valid), and converting a value beyond
+/// int's range is undefined (x86 gives INT_MIN, and a stroke from inside the layer to a far point
+/// painted nothing).
+int firstTexel(double lo, int size) {
+  const double t = std::floor(lo * size - 0.5);
+  if (!(t > 0)) return 0;  // also NaN
+  return t >= size ? size : static_cast<int>(t);
+}
+int lastTexel(double hi, int size) {
+  const double t = std::ceil(hi * size - 0.5);
+  if (!(t < size - 1)) return t >= size - 1 ? size - 1 : -1;  // NaN: none
+  return t <= -1 ? -1 : static_cast<int>(t);
+}
+
+}  // namespace
+
 Coverage brushCoverage(const Highlight& h, const Configuration& c, const BrushStrokeOp& op) {
   Coverage cov;
   cov.size = h.layerSize;
@@ -211,10 +231,8 @@ Coverage brushCoverage(const Highlight& h, const Configuration& c, const BrushSt
       const Vec2 a = a0 + Vec2(shift, 0), b = b0 + Vec2(shift, 0);
       const double lo_x = std::min(a.x, b.x) - op.radius, hi_x = std::max(a.x, b.x) + op.radius;
       const double lo_y = std::min(a.y, b.y) - op.radius, hi_y = std::max(a.y, b.y) + op.radius;
-      const int x0 = std::max(0, static_cast<int>(std::floor(lo_x * size - 0.5)));
-      const int x1 = std::min(size - 1, static_cast<int>(std::ceil(hi_x * size - 0.5)));
-      const int y0 = std::max(0, static_cast<int>(std::floor(lo_y * size - 0.5)));
-      const int y1 = std::min(size - 1, static_cast<int>(std::ceil(hi_y * size - 0.5)));
+      const int x0 = firstTexel(lo_x, size), x1 = lastTexel(hi_x, size);
+      const int y0 = firstTexel(lo_y, size), y1 = lastTexel(hi_y, size);
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {
           const Vec2 p((x + 0.5) / size, (y + 0.5) / size);

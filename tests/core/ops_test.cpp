@@ -283,6 +283,22 @@ TEST(Ops, BrushTouchesOnlyTexelsNearTheStroke) {
   EXPECT_LE(inverse.tiles.size(), 4u);
 }
 
+TEST(Ops, BrushStrokeReachingFarOutsideTheLayerPaintsItsPartInside) {
+  // Found by fuzz_op: any finite point is valid, and the texel bounds of a segment to 1e10 did
+  // not fit an int (undefined; on x86 the segment painted nothing).
+  Document doc = fig7();
+  BrushStrokeOp b;
+  b.config = 0;
+  b.layer = LayerKind::Intensity;
+  b.points = {{0.5, 0.5}, {1e10, 0.5}, {1e10, -1e300}};
+  b.radius = 0.02;
+  b.hardness = 1;
+  b.value = 0.25;
+  ASSERT_TRUE(applyOp(doc, b).ok());
+  const IntensityLayer& after = doc.highlight.configs[0].intensity;
+  for (int x : {64, 100, 127}) EXPECT_NEAR(after.at(x, 63), 0.25f, 1e-6) << "x = " << x;
+}
+
 TEST(Ops, BrushWrapsAroundThePolarSeam) {
   Document doc = fig7();  // polar layers
   BrushStrokeOp b;
