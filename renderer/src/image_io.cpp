@@ -396,6 +396,49 @@ std::optional<std::string> pngStructureError(std::span<const std::uint8_t> b) {
   }
 }
 
+// Walks an OpenEXR header (every part's, for a multi-part file) before OpenEXR sees it: each
+// attribute is a name, a type and a 32-bit size, and no size may claim more bytes than the data
+// holds. OpenEXR allocates a string attribute's declared size before reading it, so a 70-byte
+// upload claiming 2 GB would take 2 GB (found by tests/fuzz/fuzz_image).
+std::optional<std::string> exrHeaderError(std::span<const std::uint8_t> b) {
+  if (b.size() < 8) return "truncated OpenEXR (it ends before its header)";
+  const bool multipart = (b[5] & 0x10) != 0;  // version field, bit 12
+  std::size_t at = 8;
+  auto skipString = [&](const char* what) -> std::optional<std::string> {
+    const std::size_t end = std::min(b.size(), at + 256);
+    for (std::size_t i = at; i < end; ++i)
+      if (b[i] == 0) {
+        at = i + 1;
+        return std::nullopt;
+      }
+    return std::string("corrupt OpenEXR: an attribute ") + what + " is not terminated";
+  };
+  for (int part = 0; part < 10000; ++part) {
+    for (;;) {  // one header: attributes up to an empty name
+      if (at >= b.size()) return "truncated OpenEXR (it ends inside its header)";
+      if (b[at] == 0) {
+        ++at;
+        break;
+      }
+      const std::size_t nameAt = at;
+      if (auto e = skipString("name")) return e;
+      const std::string name(reinterpret_cast<const char*>(&b[nameAt]), at - nameAt - 1);
+      if (auto e = skipString("type")) return e;
+      if (b.size() - at < 4) return "truncated OpenEXR (it ends inside attribute '" + name + "')";
+      const std::uint32_t size = std::uint32_t{b[at]} | std::uint32_t{b[at + 1]} << 8 |
+                                 std::uint32_t{b[at + 2]} << 16 | std::uint32_t{b[at + 3]} << 24;
+      at += 4;
+      if (size > 0x7fffffffu || size > b.size() - at)
+        return "corrupt OpenEXR: attribute '" + name + "' claims " + std::to_string(size) +
+               " bytes, more than the data holds";
+      at += size;
+    }
+    // A multi-part file lists headers up to an empty one.
+    if (!multipart || (at < b.size() && b[at] == 0)) return std::nullopt;
+  }
+  return "corrupt OpenEXR: too many parts";
+}
+
 // Reads a whole (small) file; used for WebP and for sniffing.
 Result<std::vector<std::uint8_t>> readFileBytes(const std::string& path, std::size_t maxBytes) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
@@ -428,6 +471,9 @@ Result<ImageRgbaF> readBytes(ImageFileType type, std::span<const std::uint8_t> b
             sizeProblem(subject, bigEndian32(&bytes[16]), bigEndian32(&bytes[20]), limits))
       return *big;
   }
+  if (type == ImageFileType::Exr)
+    if (const std::optional<std::string> error = exrHeaderError(bytes))
+      return Problem{"", subject + ": " + *error};
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
   return readOiio(type, oiioName(type), &proxy, subject, limits);
 }

@@ -672,6 +672,22 @@ TEST(ResizeImage, ShrinkingAveragesAndNeverLeavesTheSourceRange) {
   EXPECT_FALSE(resizeImage(board, 0, 8).ok());
 }
 
+TEST(HostileData, ExrAttributeClaimingMoreThanTheDataIsRefusedBeforeOpenExrAllocates) {
+  // OpenEXR allocates a string attribute's declared size before reading it: this 40-byte header
+  // claimed 1.9 GB (tests/fuzz/regressions/fuzz_image/exr-attribute-claims-2gb).
+  std::vector<std::uint8_t> exr = {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0};
+  for (const char* s : {"capDate", "string"}) exr.insert(exr.end(), s, s + std::strlen(s) + 1);
+  for (int b : {0x13, 0x00, 0x00, 0x72}) exr.push_back(static_cast<std::uint8_t>(b));  // 0x72000013
+  for (int i = 0; i < 16; ++i) exr.push_back('x');
+  Result<ImageRgbaF> read = readImageFromMemory(exr);
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.error().find("attribute 'capDate' claims 1912602643 bytes"), std::string::npos)
+      << read.error();
+  // A header cut short is an error too, not a read past the data.
+  exr.resize(20);
+  EXPECT_FALSE(readImageFromMemory(exr).ok());
+}
+
 TEST(HostileData, TruncatedImagesGiveErrors) {
   for (const std::vector<std::uint8_t>& bytes : oneOfEach()) {
     ASSERT_TRUE(readImageFromMemory(bytes).ok()) << readImageFromMemory(bytes).error();
