@@ -25,6 +25,8 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
 
 #include <unistd.h>
 #include <zlib.h>
@@ -396,11 +398,81 @@ std::optional<std::string> pngStructureError(std::span<const std::uint8_t> b) {
   }
 }
 
-// Walks an OpenEXR header (every part's, for a multi-part file) before OpenEXR sees it: each
-// attribute is a name, a type and a 32-bit size, and no size may claim more bytes than the data
-// holds. OpenEXR allocates a string attribute's declared size before reading it, so a 70-byte
-// upload claiming 2 GB would take 2 GB (found by tests/fuzz/fuzz_image).
-std::optional<std::string> exrHeaderError(std::span<const std::uint8_t> b) {
+std::uint32_t littleEndian32(const std::uint8_t* p) {
+  return std::uint32_t{p[0]} | std::uint32_t{p[1]} << 8 | std::uint32_t{p[2]} << 16 |
+         std::uint32_t{p[3]} << 24;
+}
+
+// The bytes OpenEXR 3.1 reads for an attribute value of a type whose reader takes a fixed length
+// whatever the declared size says; nullopt for the types read by their declared size (string,
+// unknown ones, and floatvector and idmanifest when their sizes are whole) or by their content
+// (chlist, preview, stringvector).
+std::optional<std::size_t> fixedExrValueSize(std::string_view type) {
+  static constexpr std::pair<std::string_view, std::size_t> kFixed[] = {
+      {"box2i", 16},      {"box2f", 16},   {"chromaticities", 32},
+      {"compression", 1}, {"double", 8},   {"envmap", 1},
+      {"float", 4},       {"int", 4},      {"keycode", 28},
+      {"lineOrder", 1},   {"m33f", 36},    {"m33d", 72},
+      {"m44f", 64},       {"m44d", 128},   {"rational", 8},
+      {"tiledesc", 9},    {"timecode", 8}, {"v2i", 8},
+      {"v2f", 8},         {"v2d", 16},     {"v3i", 12},
+      {"v3f", 12},        {"v3d", 24},     {"deepImageState", 1}};
+  for (const auto& [name, size] : kFixed)
+    if (name == type) return size;
+  return std::nullopt;
+}
+
+// Why OpenEXR would read a different number of bytes than `value` holds for an attribute of this
+// type, or what in it would make OpenEXR allocate more than the data holds; nullopt when neither.
+std::optional<std::string> exrValueError(std::string_view type, std::span<const std::uint8_t> v) {
+  if (const std::optional<std::size_t> fixed = fixedExrValueSize(type))
+    return v.size() == *fixed ? std::nullopt
+                              : std::optional<std::string>("holds " + std::to_string(v.size()) +
+                                                           " bytes, not " + std::to_string(*fixed));
+  if (type == "chlist") {  // channels (name, 16 bytes) up to an empty name, which ends the value
+    std::size_t at = 0;
+    while (at < v.size() && v[at] != 0) {
+      const std::size_t end = std::min(v.size(), at + 256);
+      std::size_t zero = at;
+      while (zero < end && v[zero] != 0) ++zero;
+      if (zero == end) return "has a channel name that is not terminated";
+      at = zero + 1 + 16;
+    }
+    if (at + 1 != v.size()) return "has channels that do not end where its size says";
+    return std::nullopt;
+  }
+  if (type == "preview") {  // width, height, then width x height RGBA bytes
+    if (v.size() < 8) return "is shorter than a preview's size";
+    const std::uint64_t pixels = std::uint64_t{littleEndian32(&v[0])} * littleEndian32(&v[4]);
+    if (pixels > (v.size() - 8) / 4 || 8 + 4 * pixels != v.size())
+      return "holds a preview whose pixels do not fill its size";
+    return std::nullopt;
+  }
+  if (type == "floatvector" && v.size() % 4 != 0) return "holds a part of a float";
+  if (type == "idmanifest" && v.size() < 4) return "is shorter than a manifest's size field";
+  if (type == "stringvector") {  // strings, each a 32-bit length and its bytes
+    for (std::size_t at = 0; at < v.size();) {
+      if (v.size() - at < 4) return "has a string length cut short";
+      const std::uint32_t length = littleEndian32(&v[at]);
+      at += 4;
+      if (length > v.size() - at) return "has a string longer than the attribute";
+      at += length;
+    }
+  }
+  return std::nullopt;
+}
+
+// Walks an OpenEXR header (every part's, for a multi-part file) before OpenEXR sees it, reading
+// each attribute as OpenEXR 3.1 will: a name, a type, a 32-bit size and a value. No size may claim
+// more bytes than the data holds, and a value must be read by OpenEXR's reader of its type to
+// exactly its size: OpenEXR allocates a string's or an unknown type's declared size before
+// reading it (a 70-byte upload claiming 2 GB took 2 GB), and a value it reads to another length
+// (a channel list with a wrong size) puts it out of step with the sizes, so that it takes bytes of
+// a value for the next attribute's size (a 1.3 KB upload then took 1.9 GB). Data windows (and a
+// multi-part file's chunk counts, which size its offset tables) must be within the limits. Found
+// by tests/fuzz/fuzz_image.
+std::optional<std::string> exrHeaderError(std::span<const std::uint8_t> b,
+                                          const ReadLimits& limits) {
   if (b.size() < 8) return "truncated OpenEXR (it ends before its header)";
   const bool multipart = (b[5] & 0x10) != 0;  // version field, bit 12
   std::size_t at = 8;
@@ -423,14 +495,34 @@ std::optional<std::string> exrHeaderError(std::span<const std::uint8_t> b) {
       const std::size_t nameAt = at;
       if (auto e = skipString("name")) return e;
       const std::string name(reinterpret_cast<const char*>(&b[nameAt]), at - nameAt - 1);
+      const std::size_t typeAt = at;
       if (auto e = skipString("type")) return e;
+      const std::string type(reinterpret_cast<const char*>(&b[typeAt]), at - typeAt - 1);
       if (b.size() - at < 4) return "truncated OpenEXR (it ends inside attribute '" + name + "')";
-      const std::uint32_t size = std::uint32_t{b[at]} | std::uint32_t{b[at + 1]} << 8 |
-                                 std::uint32_t{b[at + 2]} << 16 | std::uint32_t{b[at + 3]} << 24;
+      const std::uint32_t size = littleEndian32(&b[at]);
       at += 4;
       if (size > 0x7fffffffu || size > b.size() - at)
         return "corrupt OpenEXR: attribute '" + name + "' claims " + std::to_string(size) +
                " bytes, more than the data holds";
+      const std::span<const std::uint8_t> value = b.subspan(at, size);
+      if (const std::optional<std::string> e = exrValueError(type, value))
+        return "corrupt OpenEXR: attribute '" + name + "' of type " + type + " " + *e;
+      if (name == "dataWindow" && type == "box2i") {
+        const auto coordinate = [&](int i) {
+          return static_cast<std::int64_t>(
+              static_cast<std::int32_t>(littleEndian32(&value[4 * i])));
+        };
+        const std::int64_t w = coordinate(2) - coordinate(0) + 1,
+                           h = coordinate(3) - coordinate(1) + 1;
+        if (w > limits.maxWidth || h > limits.maxHeight ||
+            (w > 0 && h > 0 && w * h > limits.maxPixels))
+          return "OpenEXR data window is " + std::to_string(w) + " x " + std::to_string(h) +
+                 ", larger than the limit of " + limitText(limits);
+      }
+      if (name == "chunkCount" && type == "int" &&
+          static_cast<std::int64_t>(littleEndian32(value.data())) > limits.maxPixels)
+        return "corrupt OpenEXR: " + std::to_string(littleEndian32(value.data())) +
+               " chunks, more than the limit's pixels";
       at += size;
     }
     // A multi-part file lists headers up to an empty one.
@@ -472,7 +564,7 @@ Result<ImageRgbaF> readBytes(ImageFileType type, std::span<const std::uint8_t> b
       return *big;
   }
   if (type == ImageFileType::Exr)
-    if (const std::optional<std::string> error = exrHeaderError(bytes))
+    if (const std::optional<std::string> error = exrHeaderError(bytes, limits))
       return Problem{"", subject + ": " + *error};
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
   return readOiio(type, oiioName(type), &proxy, subject, limits);

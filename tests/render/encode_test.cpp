@@ -688,6 +688,42 @@ TEST(HostileData, ExrAttributeClaimingMoreThanTheDataIsRefusedBeforeOpenExrAlloc
   EXPECT_FALSE(readImageFromMemory(exr).ok());
 }
 
+TEST(HostileData, ExrValuesMustBeReadToTheirSizeAndWindowsWithinTheLimits) {
+  // OpenEXR reads most attribute types to their own length, not the declared size: a channel list
+  // declared empty put it out of step with the walk, and it then took bytes of the next attribute
+  // for a size and allocated 1.8 GB for this 29-byte upload
+  // (tests/fuzz/regressions/fuzz_image/exr-chlist-size-out-of-step, found by fuzz_image).
+  const std::vector<std::uint8_t> chlist = {0x76, 0x2f, 0x31, 0x01, 2,   0,    0, 0, 'e', 0,
+                                            'c',  'h',  'l',  'i',  's', 't',  0, 0, 0,   0,
+                                            0,    0,    'n',  0,    0,   0xf6, 0, 0, 'l'};
+  Result<ImageRgbaF> read = readImageFromMemory(chlist);
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.error().find("attribute 'e' of type chlist"), std::string::npos) << read.error();
+
+  // What OpenEXR writes is accepted as it is; a box2i with a 17-byte size, and a data window
+  // beyond the limits (OpenEXR sizes its offset tables from it before anyone sees the header),
+  // are not.
+  const std::vector<std::uint8_t> good = encodeImage(ImageFileType::Exr, linearImage(6, 4)).value();
+  ASSERT_TRUE(readImageFromMemory(good).ok());
+  const std::string key = std::string("dataWindow") + '\0' + "box2i" + '\0';
+  const auto at = std::search(good.begin(), good.end(), key.begin(), key.end());
+  ASSERT_NE(at, good.end());
+  const std::size_t sizeAt = static_cast<std::size_t>(at - good.begin()) + key.size();
+  std::vector<std::uint8_t> longBox = good;
+  longBox[sizeAt] = 17;
+  longBox.insert(longBox.begin() + static_cast<std::ptrdiff_t>(sizeAt + 4 + 16), 0);
+  read = readImageFromMemory(longBox);
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.error().find("'dataWindow' of type box2i holds 17 bytes, not 16"),
+            std::string::npos)
+      << read.error();
+  std::vector<std::uint8_t> tall = good;
+  for (int i = 0; i < 4; ++i) tall[sizeAt + 4 + 12 + i] = i == 3 ? 0x7f : 0xf0;  // yMax
+  read = readImageFromMemory(tall);
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.error().find("OpenEXR data window is 6 x "), std::string::npos) << read.error();
+}
+
 TEST(HostileData, TruncatedImagesGiveErrors) {
   for (const std::vector<std::uint8_t>& bytes : oneOfEach()) {
     ASSERT_TRUE(readImageFromMemory(bytes).ok()) << readImageFromMemory(bytes).error();
