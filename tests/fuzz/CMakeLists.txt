@@ -25,11 +25,15 @@ add_dependencies(fuzzers fuzz_seeds)
 # How long each test fuzzes (the regressions and seeds are replayed first, whatever this is).
 set(GLINT_FUZZ_SECONDS 5 CACHE STRING "Seconds each fuzz test fuzzes after replaying its inputs")
 
-# glint_add_fuzzer(NAME MAX_LEN LIBRARIES...): tests/fuzz/NAME.cpp, fed inputs of at most
-# MAX_LEN bytes.
+# glint_add_fuzzer(NAME MAX_LEN LIBRARIES... [FLAGS libFuzzer flags...]): tests/fuzz/NAME.cpp,
+# fed inputs of at most MAX_LEN bytes; FLAGS replace the memory limit (-rss_limit_mb=2048).
 function(glint_add_fuzzer name max_len)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "FLAGS")
+  if(NOT arg_FLAGS)
+    set(arg_FLAGS -rss_limit_mb=2048)
+  endif()
   add_executable(${name} ${name}.cpp fuzz_util.h)
-  target_link_libraries(${name} PRIVATE ${ARGN} glint_warnings)
+  target_link_libraries(${name} PRIVATE ${arg_UNPARSED_ARGUMENTS} glint_warnings)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   add_dependencies(fuzzers ${name})
@@ -40,7 +44,7 @@ function(glint_add_fuzzer name max_len)
             --regressions ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}
             --work ${CMAKE_CURRENT_BINARY_DIR}/work/${name}
             --seconds ${GLINT_FUZZ_SECONDS}
-            -- -max_len=${max_len} -rss_limit_mb=2048 -timeout=60
+            -- -max_len=${max_len} ${arg_FLAGS} -timeout=60
                -dict=${GLINT_FUZZ_SEEDS}/${name}.dict)
   # The leaks of libraries that are not Glint's (lsan.supp says which and why) are suppressed;
   # ASAN_OPTIONS and UBSAN_OPTIONS come from the caller (scripts/test.sh).
@@ -55,7 +59,12 @@ glint_add_fuzzer(fuzz_client_message 16384 glint_protocol glint_core)
 glint_add_fuzzer(fuzz_obj 16384 glint_server glint_renderer glint_protocol glint_core)
 # layerFromImage is the server's (exports.h); zlib recomputes mutated PNGs' CRCs.
 find_package(ZLIB REQUIRED)
-glint_add_fuzzer(fuzz_image 65536 glint_server glint_renderer glint_core ZLIB::ZLIB)
+# Under ASan the process keeps the memory of the large pixel buffers it freed (at 2.2 GB of RSS
+# the live heap was 55 MB), so RSS is no measure of a leak here: the target is stopped by any one
+# allocation of 512 MB or more instead (a 4096 x 4096 upload needs 268 MB at most; OpenEXR's
+# 2 GB header string, fixed in c088718, would have been one).
+glint_add_fuzzer(fuzz_image 65536 glint_server glint_renderer glint_core ZLIB::ZLIB
+                 FLAGS -rss_limit_mb=4096 -malloc_limit_mb=512)
 glint_add_fuzzer(fuzz_rest 65536 glint_server glint_renderer glint_protocol glint_core)
 # It serves the studio's static files from the source tree, as `glint serve` does.
 target_compile_definitions(fuzz_rest PRIVATE GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
