@@ -5,6 +5,8 @@ find_package(SQLite3 REQUIRED)
 find_package(Boost REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
+# libcrypto: SHA-256 of author keys (tokens.cpp) and of stored blobs (the store).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 add_library(glint_server
   src/tokens.cpp
@@ -17,6 +19,7 @@ add_library(glint_server
   src/exports.cpp
   src/serve.cpp
   src/unexpected.cpp
+  src/task_runner.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp
 )
 add_library(glint::server ALIAS glint_server)
@@ -24,7 +27,7 @@ target_include_directories(glint_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(glint_server
   PUBLIC glint_protocol glint_renderer glint_core nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 Boost::headers PkgConfig::HTTPLIB Threads::Threads glint_warnings)
+  PRIVATE SQLite::SQLite3 OpenSSL::Crypto Boost::headers PkgConfig::HTTPLIB Threads::Threads glint_warnings)
 
 # The OpenAPI description is a hand-written file (a test compares it with the routes that exist),
 # embedded at configure time.

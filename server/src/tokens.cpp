@@ -1,5 +1,6 @@
 #include "glint/server/tokens.h"
 
+#include <openssl/sha.h>
 #include <sys/random.h>
 
 #include <array>
@@ -56,6 +57,18 @@ bool constantTimeEqual(std::string_view a, std::string_view b) {
   volatile unsigned char diff = 0;
   for (std::size_t i = 0; i < a.size(); ++i) diff = diff | static_cast<unsigned char>(a[i] ^ b[i]);
   return diff == 0;
+}
+
+std::string publicIdOf(std::string_view secret, std::string_view prefix) {
+  unsigned char digest[SHA256_DIGEST_LENGTH];
+  SHA256(reinterpret_cast<const unsigned char*>(secret.data()), secret.size(), digest);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out(prefix);
+  for (int i = 0; i < 8; ++i) {
+    out += kHex[digest[i] >> 4];
+    out += kHex[digest[i] & 15];
+  }
+  return out;
 }
 
 }  // namespace glint::server
