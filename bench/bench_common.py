@@ -214,3 +214,126 @@ def command_line(source):
                 return os.path.relpath(full, source)
         return arg
     return shlex.join([sys.executable] + [rel(a) for a in sys.argv])
+
+
+# ---- processes, data folders, images (bench/actor_bench.py) ----------------------------------
+
+def proc_status(pid):
+    """(VmRSS, VmHWM) of a process in kB, or None when it is gone."""
+    try:
+        with open("/proc/%d/status" % pid) as f:
+            got = {}
+            for line in f:
+                if line.startswith(("VmRSS:", "VmHWM:")):
+                    got[line.split(":")[0]] = int(line.split()[1])
+        return got.get("VmRSS"), got.get("VmHWM")
+    except (OSError, ValueError):
+        return None
+
+
+def folder_sizes(path):
+    """{path relative to `path`: bytes} of every file below it (SQLite's -shm, an index in shared
+    memory that is rebuilt on open, left out)."""
+    out = {}
+    for root, _dirs, files in os.walk(path):
+        for name in files:
+            if name.endswith("-shm"):
+                continue
+            full = os.path.join(root, name)
+            try:
+                out[os.path.relpath(full, path)] = os.path.getsize(full)
+            except OSError:
+                pass
+    return out
+
+
+def sqlite_checkpoint(db_path, timeout=10.0):
+    """PRAGMA wal_checkpoint(TRUNCATE) on a WAL database that a running server holds open,
+    from a connection of our own: (busy, log frames, checkpointed frames), busy 0 when the WAL
+    was copied into the database and truncated; or the error as text."""
+    import sqlite3
+    try:
+        con = sqlite3.connect(db_path, timeout=timeout)
+        try:
+            return tuple(con.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone())
+        finally:
+            con.close()
+    except sqlite3.Error as e:
+        return "%s: %s" % (type(e).__name__, e)
+
+
+def photo_png(width, height, seed=16, noise_bits=2, level=6):
+    """An 8-bit RGB PNG as bytes: smooth gradients (red along x, green along y, a blue wave along
+    the diagonal) plus `noise_bits` of uniform noise per channel, so that it compresses about as
+    badly as a photo (4000x4000 with 2 bits: about 18 MB) and is not trivially compressible
+    after resizing either. Standard library only, a few seconds for 4000x4000: rows are summed
+    as big integers (no carries: every byte stays below 256) and written with PNG's Sub filter,
+    computed lane-wise in 16 bits."""
+    import random
+    import struct
+    import zlib
+    rng = random.Random(seed)
+    w3 = 3 * width
+    span = 256 - (1 << noise_bits)
+
+    def lanes(data, high):  # each byte in the low half of a 16-bit lane (+0x100 when high)
+        out = bytearray(2 * len(data))
+        out[1::2] = data
+        if high:
+            out[0::2] = b"\1" * len(data)
+        return int.from_bytes(out, "big")
+
+    red = bytearray(w3)
+    for x in range(width):
+        red[3 * x] = x * span // max(1, width - 1)
+    red = int.from_bytes(red, "big")
+    diagonal = bytearray(3 * (width + height))
+    for i in range(width + height):
+        diagonal[3 * i + 2] = int((span - 1) * (0.5 + 0.5 * math.sin(i / (width / 7.0))))
+    greens = {}
+    noise = bytes(b & ((1 << noise_bits) - 1) for b in range(256))
+    comp = zlib.compressobj(level)
+    chunks = []
+    for y in range(height):
+        g = y * span // max(1, height - 1)
+        if g not in greens:
+            row = bytearray(w3)
+            row[1::3] = bytes([g]) * width
+            greens[g] = int.from_bytes(row, "big")
+        pixels = (red + greens[g] + int.from_bytes(diagonal[3 * y:3 * y + w3], "big")
+                  + int.from_bytes(rng.randbytes(w3).translate(noise), "big")).to_bytes(w3, "big")
+        left = b"\0\0\0" + pixels[:-3]
+        sub = (lanes(pixels, True) - lanes(left, False)).to_bytes(2 * w3, "big")[1::2]
+        chunks.append(comp.compress(b"\1" + sub))
+    chunks.append(comp.flush())
+
+    def chunk(tag, data):
+        body = tag + data
+        return (struct.pack(">I", len(data)) + body
+                + struct.pack(">I", zlib.crc32(body) & 0xffffffff))
+    return (b"\x89PNG\r\n\x1a\n"
+            + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", b"".join(chunks)) + chunk(b"IEND", b""))
+
+
+def machine_lines():
+    """What `lscpu` (its main lines), `nproc` and `free -g` say about this machine."""
+    out = []
+
+    def run(cmd):
+        try:
+            return subprocess.run(cmd, capture_output=True, text=True, timeout=10).stdout
+        except (OSError, subprocess.SubprocessError):
+            return ""
+    keep = ("Architecture", "CPU(s)", "Model name", "Thread(s) per core", "Core(s) per socket",
+            "Socket(s)", "CPU max MHz", "L2 cache", "L3 cache", "Hypervisor vendor")
+    for line in run(["lscpu"]).splitlines():
+        if line.split(":")[0].strip() in keep:
+            out.append("lscpu: " + " ".join(line.split()))
+    nproc = run(["nproc"]).strip()
+    if nproc:
+        out.append("nproc: " + nproc)
+    for line in run(["free", "-g"]).splitlines():
+        if line.startswith(("Mem:", "Swap:")) or line.strip().startswith("total"):
+            out.append("free -g: " + " ".join(line.split()))
+    return out
