@@ -82,6 +82,16 @@ if(GLINT_BUILD_TESTS)
                    --glint $<TARGET_FILE:glint> --quick
                    --write ${CMAKE_CURRENT_BINARY_DIR}/smoke/hostile-performance.md)
   set_tests_properties(hostile_bench_smoke PROPERTIES LABELS server TIMEOUT 300)
+  # Documents as actors (bench/actor_bench.py, run by hand: its command is in docs/performance.md)
+  # with small counts (1,000 ops, 10 documents, 100 opened and closed, a 1000x1000 PNG), written
+  # into the build tree: the harness drives every measure to its end and writes its section (a
+  # measure the server refuses is a result; a bug of the harness exits 2 and fails the test). No
+  # timing or memory assertion.
+  add_test(NAME actor_bench_smoke
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/actor_bench.py
+                   --binary $<TARGET_FILE:glint> --quick
+                   --write ${CMAKE_CURRENT_BINARY_DIR}/smoke/actor-performance.md)
+  set_tests_properties(actor_bench_smoke PROPERTIES LABELS server TIMEOUT 300)
 endif()
 
 # Browser: stroke-to-frame latency and the frame rate while the light is dragged, measured inside
