@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
+#include <type_traits>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -24,15 +27,10 @@ TileRect tileRect(int size, int tx, int ty) {
           std::min(size, (ty + 1) * kTileSize)};
 }
 
-// Visits every texel of a layer kind as `channels` floats.
-template <typename F>
-void withTexels(Configuration& c, LayerKind kind, int x, int y, F f) {
-  if (kind == LayerKind::Color) {
-    glm::vec3& t = c.color.at(x, y);
-    f(&t.x);
-  } else {
-    f(&c.intensity.at(x, y));
-  }
+// Texel (x, y) of a row-major layer `width` wide. The loops below write through the span of
+// texels() (one copy-on-write check per op), not through the non-const at() (one per texel).
+std::size_t texelIndex(int width, int x, int y) {
+  return static_cast<std::size_t>(y) * width + x;
 }
 
 double distanceToSegment(Vec2 p, Vec2 a, Vec2 b) {
@@ -76,24 +74,51 @@ void blurLayer(Layer<Texel>& layer, double sigma, bool wrapHorizontal) {
     sum += kernel[i + radius] = std::exp(-0.5 * i * i / (sigma * sigma));
   for (double& k : kernel) k /= sum;
   const int w = layer.width(), hgt = layer.height();
-  Layer<Texel> tmp = layer;
-  for (int y = 0; y < hgt; ++y)
-    for (int x = 0; x < w; ++x) {
-      double acc = 0;
-      for (int i = -radius; i <= radius; ++i) {
-        int xi = x + i;
-        xi = wrapHorizontal ? ((xi % w) + w) % w : std::clamp(xi, 0, w - 1);
-        acc += kernel[i + radius] * layer.at(xi, y);
+  Layer<Texel> tmp(w, hgt, Texel(0));  // the first pass writes every texel
+  {
+    const std::span<const Texel> src = std::as_const(layer).texels();
+    const std::span<Texel> dst = tmp.texels();
+    for (int y = 0; y < hgt; ++y)
+      for (int x = 0; x < w; ++x) {
+        double acc = 0;
+        for (int i = -radius; i <= radius; ++i) {
+          int xi = x + i;
+          xi = wrapHorizontal ? ((xi % w) + w) % w : std::clamp(xi, 0, w - 1);
+          acc += kernel[i + radius] * src[texelIndex(w, xi, y)];
+        }
+        dst[texelIndex(w, x, y)] = static_cast<Texel>(acc);
       }
-      tmp.at(x, y) = static_cast<Texel>(acc);
-    }
+  }
+  const std::span<const Texel> src = std::as_const(tmp).texels();
+  const std::span<Texel> dst = layer.texels();
   for (int y = 0; y < hgt; ++y)
     for (int x = 0; x < w; ++x) {
       double acc = 0;
       for (int i = -radius; i <= radius; ++i)
-        acc += kernel[i + radius] * tmp.at(x, std::clamp(y + i, 0, hgt - 1));
-      layer.at(x, y) = static_cast<Texel>(acc);
+        acc += kernel[i + radius] * src[texelIndex(w, x, std::clamp(y + i, 0, hgt - 1))];
+      dst[texelIndex(w, x, y)] = static_cast<Texel>(acc);
     }
+}
+
+// Writes saved tiles (validated for the layer) back into a layer's texels.
+template <typename Texel>
+void restoreInto(Layer<Texel>& layer, int channelCount, const std::vector<LayerTile>& tiles) {
+  const int size = layer.width();
+  const std::span<Texel> texels = layer.texels();
+  for (const LayerTile& t : tiles) {
+    const TileRect r = tileRect(size, t.x, t.y);
+    std::size_t i = 0;
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        Texel& texel = texels[texelIndex(size, x, y)];
+        if constexpr (std::is_same_v<Texel, float>) {
+          texel = t.texels[i];
+        } else {
+          for (int k = 0; k < 3; ++k) texel[k] = t.texels[i + k];
+        }
+        i += channelCount;
+      }
+  }
 }
 
 }  // namespace
@@ -135,18 +160,11 @@ std::vector<LayerTile> saveAllTiles(const Configuration& c, LayerKind kind) {
 }
 
 void restoreTiles(Configuration& c, LayerKind kind, const std::vector<LayerTile>& tiles) {
-  const int size = c.intensity.width();
-  const int ch = channels(kind);
-  for (const LayerTile& t : tiles) {
-    const TileRect r = tileRect(size, t.x, t.y);
-    std::size_t i = 0;
-    for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x) {
-        withTexels(c, kind, x, y, [&](float* texel) {
-          for (int k = 0; k < ch; ++k) texel[k] = t.texels[i + k];
-        });
-        i += ch;
-      }
+  if (tiles.empty()) return;  // writes nothing: the layer may stay shared with its copies
+  if (kind == LayerKind::Color) {
+    restoreInto(c.color, channels(kind), tiles);
+  } else {
+    restoreInto(c.intensity, channels(kind), tiles);
   }
 }
 
@@ -258,21 +276,31 @@ Coverage brushCoverage(const Highlight& h, const Configuration& c, const BrushSt
 }
 
 void applyBrush(Configuration& c, const BrushStrokeOp& op, const Coverage& coverage) {
+  // Coverage is 0 outside its tiles. None: nothing to write, and the layer stays shared.
+  if (coverage.tiles.empty()) return;
   const int size = coverage.size;
   const Rgb target = op.eraser ? Rgb(0) : op.color;
   const double targetValue = op.eraser ? 0.0 : op.value;
-  for (int y = 0; y < size; ++y)
-    for (int x = 0; x < size; ++x) {
-      const double a = op.opacity * coverage.values[static_cast<std::size_t>(y) * size + x];
-      if (a <= 0) continue;
-      if (op.layer == LayerKind::Color) {
-        glm::vec3& t = c.color.at(x, y);
-        t = glm::vec3(Rgb(t) + (target - Rgb(t)) * a);
-      } else {
-        float& t = c.intensity.at(x, y);
-        t = static_cast<float>(t + (targetValue - t) * a);
+  const std::span<glm::vec3> colors =
+      op.layer == LayerKind::Color ? c.color.texels() : std::span<glm::vec3>();
+  const std::span<float> intensities =
+      op.layer == LayerKind::Intensity ? c.intensity.texels() : std::span<float>();
+  for (auto [tx, ty] : coverage.tiles) {
+    const TileRect r = tileRect(size, tx, ty);
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        const std::size_t i = texelIndex(size, x, y);
+        const double a = op.opacity * coverage.values[i];
+        if (a <= 0) continue;
+        if (op.layer == LayerKind::Color) {
+          glm::vec3& t = colors[i];
+          t = glm::vec3(Rgb(t) + (target - Rgb(t)) * a);
+        } else {
+          float& t = intensities[i];
+          t = static_cast<float>(t + (targetValue - t) * a);
+        }
       }
-    }
+  }
 }
 
 void applyGradient(const Highlight& h, Configuration& c, const GradientOp& op) {
@@ -281,6 +309,10 @@ void applyGradient(const Highlight& h, Configuration& c, const GradientOp& op) {
   const double len2 = glm::dot(axis, axis);
   const double len = std::sqrt(len2);
   const double axisAngle = std::atan2(axis.y, axis.x);
+  const std::span<glm::vec3> colors =
+      op.layer == LayerKind::Color ? c.color.texels() : std::span<glm::vec3>();
+  const std::span<float> intensities =
+      op.layer == LayerKind::Intensity ? c.intensity.texels() : std::span<float>();
   // The layer as it was, so plane-space gradients read the curve, not half-painted texels.
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
@@ -302,23 +334,23 @@ void applyGradient(const Highlight& h, Configuration& c, const GradientOp& op) {
       }
       const Rgb g = gradientColor(op.stops, t);
       if (op.layer == LayerKind::Color) {
-        glm::vec3& texel = c.color.at(x, y);
+        glm::vec3& texel = colors[texelIndex(size, x, y)];
         texel = glm::vec3(Rgb(texel) + (g - Rgb(texel)) * op.opacity);
       } else {
-        float& texel = c.intensity.at(x, y);
+        float& texel = intensities[texelIndex(size, x, y)];
         texel = static_cast<float>(texel + (g.r - texel) * op.opacity);
       }
     }
 }
 
 void applyFilter(Configuration& c, const FilterOp& op) {
-  auto texels = c.intensity.texels();
   switch (op.kind) {
     case FilterKind::Gain:
-      for (float& v : texels) v = static_cast<float>(std::min(v * op.amount, 1e4));
+      for (float& v : c.intensity.texels()) v = static_cast<float>(std::min(v * op.amount, 1e4));
       break;
     case FilterKind::Gamma:
-      for (float& v : texels) v = static_cast<float>(std::pow(static_cast<double>(v), op.amount));
+      for (float& v : c.intensity.texels())
+        v = static_cast<float>(std::pow(static_cast<double>(v), op.amount));
       break;
     case FilterKind::Blur:
       blurLayer(c.intensity, op.amount, c.parameterisation == Parameterisation::Polar);
@@ -329,8 +361,9 @@ void applyFilter(Configuration& c, const FilterOp& op) {
 void applySetLayer(Configuration& c, int layerSize, const SetLayerOp& op) {
   if (op.layer == LayerKind::Color) {
     ColorLayer src(op.width, op.height, glm::vec3(0));
-    for (std::size_t i = 0; i < src.size(); ++i)
-      src.texels()[i] = {op.pixels[3 * i], op.pixels[3 * i + 1], op.pixels[3 * i + 2]};
+    const std::span<glm::vec3> texels = src.texels();
+    for (std::size_t i = 0; i < texels.size(); ++i)
+      texels[i] = {op.pixels[3 * i], op.pixels[3 * i + 1], op.pixels[3 * i + 2]};
     c.color = resampled(src, layerSize, layerSize);
   } else {
     IntensityLayer src(op.width, op.height, 0.f);
