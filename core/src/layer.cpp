@@ -2,13 +2,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <span>
+#include <type_traits>
 
 namespace glint {
 
 template <typename Texel>
 bool Layer<Texel>::isUniform() const {
-  return std::all_of(texels_.begin(), texels_.end(),
-                     [&](const Texel& t) { return t == texels_.front(); });
+  const std::span<const Texel> all = texels();
+  return std::all_of(all.begin(), all.end(), [&](const Texel& t) { return t == all.front(); });
+}
+
+template <typename Texel>
+void Layer<Texel>::detach() {
+  std::shared_ptr<Texel[]> own = std::make_shared_for_overwrite<Texel[]>(size_);
+  std::copy_n(texels_.get(), size_, own.get());
+  texels_ = std::move(own);
 }
 
 template class Layer<float>;
@@ -21,14 +31,16 @@ Layer<Texel> resampledImpl(const Layer<Texel>& layer, int width, int height) {
   if (layer.width() == width && layer.height() == height) return layer;
   Layer<Texel> out(width, height, Texel(0));
   if (layer.empty()) return out;
+  const std::span<Texel> texels = out.texels();  // once: at() would check per texel
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       const double a = (x + 0.5) / width;
       const double b = (y + 0.5) / height;
+      Texel& t = texels[static_cast<std::size_t>(y) * width + x];
       if constexpr (std::is_same_v<Texel, float>) {
-        out.at(x, y) = static_cast<float>(sampleBilinear(layer, a, b, HorizontalWrap::Clamp));
+        t = static_cast<float>(sampleBilinear(layer, a, b, HorizontalWrap::Clamp));
       } else {
-        out.at(x, y) = Texel(sampleBilinear(layer, a, b, HorizontalWrap::Clamp));
+        t = Texel(sampleBilinear(layer, a, b, HorizontalWrap::Clamp));
       }
     }
   }

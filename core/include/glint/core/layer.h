@@ -13,10 +13,13 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
-#include <vector>
+#include <utility>
 
 #include <glm/vec3.hpp>
 
@@ -32,34 +35,126 @@ inline constexpr int kMaxLayerSize = 1024;
 enum class HorizontalWrap { Clamp, Repeat };
 
 /// A 2D grid of texels. `Texel` is float (intensity) or glm::vec3 (linear RGB colour).
+///
+/// Copy-on-write. The texels live in a reference-counted buffer that copies of a layer share, so
+/// copying a layer costs O(1), not O(texels), and copying a Document (as the server does after
+/// every op) O(configurations). Every non-const member that can write a texel (`at()`, `texels()`)
+/// first makes the buffer this layer's own: it copies the texels when another layer still shares
+/// them, and does nothing more than a check when none does. Const members never copy. A copy
+/// therefore never sees a later write to the layer it was copied from, nor the other way round.
+///
+/// The check costs a load and a branch per call, so loops take `texels()` once and index the
+/// span (texel (x, y) is at y * width + x); the non-const `at()` is for a texel or two.
+///
+/// Spans and references: ones from the non-const accessors write into this layer's own buffer
+/// only until the layer is next copied from (the copy shares that buffer, and a write through an
+/// old span would show in both), assigned, moved or destroyed; take them again after a copy. Ones
+/// from the const accessors are also invalidated by a non-const call (it may move the layer to
+/// a buffer of its own), as a std::vector's are by a reallocation.
+///
+/// Threads: as for std::vector, a Layer object may be read by several threads at once (const
+/// members, copying from it included), and a non-const member needs the object to itself. What
+/// copy-on-write adds is that *copies* are separate objects: a copy may be read on any thread while
+/// the layer it came from is written on another, because the writer detaches first. That is
+/// race-free:
+///  - The buffer is written in place only when `use_count() == 1`: no other Layer refers to it.
+///    Only a copy made from this very object could add a sharer, and copying from it while one of
+///    its non-const members runs is outside the contract above; so while the owner writes, nothing
+///    can raise the count from 1 (no weak_ptr to the buffer is ever made either). A stale larger
+///    count only costs a needless copy.
+///  - The count can fall to 1 on another thread, when the last other sharer is destroyed or
+///    reassigned there after reading texels. `shared_ptr::use_count()` synchronises with nothing
+///    (the standard: "use_count() == 1 does not imply that accesses through a previously
+///    destroyed shared_ptr have in any sense completed"; libstdc++ and libc++ read the count with a
+///    relaxed atomic load), so seeing 1 alone would not order those reads before our writes. The
+///    release that dropped the count is an acq_rel atomic decrement in both libraries, and
+///    ownTexels() follows the load that saw its value with an acquire fence, which synchronises
+///    with that decrement: the other thread's reads happen before our writes. (ThreadSanitizer does
+///    not model standalone fences, GCC warns as much under -fsanitize=thread; a race it reports on
+///    this path is a false positive.)
+///  - When the count is above 1, the shared texels are only read (by this copy and by the others'
+///    readers); whoever writes first gets a buffer of its own.
 template <typename Texel>
 class Layer {
  public:
   Layer() = default;
   Layer(int width, int height, Texel fill)
-      : width_(width), height_(height), texels_(static_cast<std::size_t>(width) * height, fill) {}
+      : width_(width),
+        height_(height),
+        size_(static_cast<std::size_t>(width) * height),
+        texels_(size_ ? std::make_shared<Texel[]>(size_, fill) : nullptr) {}
+
+  /// Copies share the texels (no allocation).
+  Layer(const Layer&) = default;
+  Layer& operator=(const Layer&) = default;
+  /// A moved-from layer is empty (0 x 0).
+  Layer(Layer&& other) noexcept
+      : width_(std::exchange(other.width_, 0)),
+        height_(std::exchange(other.height_, 0)),
+        size_(std::exchange(other.size_, 0)),
+        texels_(std::move(other.texels_)) {}
+  Layer& operator=(Layer&& other) noexcept {
+    if (this != &other) {
+      width_ = std::exchange(other.width_, 0);
+      height_ = std::exchange(other.height_, 0);
+      size_ = std::exchange(other.size_, 0);
+      texels_ = std::move(other.texels_);
+    }
+    return *this;
+  }
+  ~Layer() = default;
 
   int width() const { return width_; }
   int height() const { return height_; }
-  bool empty() const { return texels_.empty(); }
-  std::size_t size() const { return texels_.size(); }
+  bool empty() const { return size_ == 0; }
+  std::size_t size() const { return size_; }
 
-  Texel& at(int x, int y) { return texels_[index(x, y)]; }
+  /// A writable texel: detaches first (see the class comment), a check on every call.
+  Texel& at(int x, int y) { return ownTexels()[index(x, y)]; }
   const Texel& at(int x, int y) const { return texels_[index(x, y)]; }
-  std::span<Texel> texels() { return texels_; }
-  std::span<const Texel> texels() const { return texels_; }
+  /// All texels, row-major, writable: detaches once, then index freely.
+  std::span<Texel> texels() { return {ownTexels(), size_}; }
+  std::span<const Texel> texels() const { return {texels_.get(), size_}; }
+
+  /// True when both layers read one buffer: they hold the same texels, and neither has been
+  /// written since they were copied one from the other. False when either is empty. A renderer
+  /// can skip re-uploading a layer that still shares storage with a copy of the one it uploaded
+  /// (a copy, not the buffer's address: that keeps the buffer alive, so its address cannot be
+  /// reused by a new one).
+  bool sharesStorageWith(const Layer& other) const {
+    return texels_ != nullptr && texels_ == other.texels_;
+  }
 
   /// True when every texel equals the first: the renderer then needs no texture fetch.
   bool isUniform() const;
 
-  bool operator==(const Layer&) const = default;
+  /// Same size and the same texels, compared element by element, or at once when both share one
+  /// buffer. (So a layer holding NaN equals its copies, where element by element it would not.)
+  bool operator==(const Layer& other) const {
+    return width_ == other.width_ && height_ == other.height_ && size_ == other.size_ &&
+           (texels_ == other.texels_ ||
+            std::equal(texels_.get(), texels_.get() + size_, other.texels_.get()));
+  }
 
  private:
   std::size_t index(int x, int y) const { return static_cast<std::size_t>(y) * width_ + x; }
 
+  /// The texels, made this layer's own first (the class comment says why this is race-free).
+  Texel* ownTexels() {
+    if (texels_.use_count() > 1) {
+      detach();
+    } else {
+      std::atomic_thread_fence(std::memory_order_acquire);
+    }
+    return texels_.get();
+  }
+  /// Replaces the shared buffer by a copy of its own.
+  void detach();
+
   int width_ = 0;
   int height_ = 0;
-  std::vector<Texel> texels_;
+  std::size_t size_ = 0;
+  std::shared_ptr<Texel[]> texels_;
 };
 
 using ColorTexel = glm::vec3;
