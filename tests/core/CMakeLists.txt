@@ -2,6 +2,7 @@ glint_add_gtest(core_tests core
   frame_test.cpp
   curve_test.cpp
   layer_test.cpp
+  document_copy_test.cpp
   blend_test.cpp
   evaluator_test.cpp
   fit_test.cpp
