@@ -92,9 +92,9 @@ THINK_S = (0.0, 0.020)
 WAIT_S = 60.0
 
 PLANS = {
-    "full": {"png": 4000, "import_rounds": 3, "edits": 100, "busy_max_s": 120,
-             "cold_ops": 10000, "cold_rounds": 3, "docs": 100, "heavy": 5, "heavy_ops": 2000,
-             "restart_rounds": 3, "open_close": 1000, "four_edits": 100, "settle_s": 6.0},
+    "full": {"png": 4000, "import_rounds": 5, "edits": 100, "busy_max_s": 120,
+             "cold_ops": 10000, "cold_rounds": 5, "docs": 100, "heavy": 5, "heavy_ops": 2000,
+             "restart_rounds": 5, "open_close": 1000, "four_edits": 100, "settle_s": 6.0},
     "quick": {"png": 1000, "import_rounds": 1, "edits": 30, "busy_max_s": 30,
               "cold_ops": 1000, "cold_rounds": 2, "docs": 10, "heavy": 2, "heavy_ops": 200,
               "restart_rounds": 2, "open_close": 100, "four_edits": 30, "settle_s": 6.0},
@@ -151,22 +151,47 @@ class Binary:
         self.renderer = None
 
 
+def new_ports(s):
+    """Two different free ports (free_port() may hand out the same one twice)."""
+    s.port = U.free_port()
+    s.ws_port = U.free_port()
+    while s.ws_port == s.port:
+        s.ws_port = U.free_port()
+
+
 def server_for(binary, data_from=None):
     """A U.Server of this binary (not started), on a copy of `data_from` when given."""
     U.GLINT = binary.path
     s = U.Server()
+    new_ports(s)
     if data_from:
         shutil.copytree(data_from, s.data)
     return s
 
 
+def could_not_listen(s):
+    return "cannot listen" in s.log_text()
+
+
+def start(s, timeout=120, what="glint serve does not start"):
+    """s.start(), again on new ports when a port was taken meanwhile; Refused otherwise."""
+    for attempt in range(3):
+        try:
+            return s.start(timeout=timeout)
+        except AssertionError as e:
+            if attempt < 2 and could_not_listen(s):
+                new_ports(s)
+                continue
+            raise Refused("%s: %s" % (what, str(e)[:1500]))
+
+
 def started(binary, data_from=None, timeout=120):
     s = server_for(binary, data_from)
     try:
-        s.start(timeout=timeout)
-    except AssertionError as e:
+        start(s, timeout)
+    except Refused:
         s.cleanup()
-        raise Refused("glint serve does not start: %s" % str(e)[:1500])
+        raise
     if binary.renderer is None:
         for line in s.log_text().splitlines():
             if line.startswith("glint serve: renderer "):
@@ -698,10 +723,7 @@ def measure_cold(binary, ctx, rnd):
     s = server_for(binary, dest)
     try:
         t0 = time.monotonic()
-        try:
-            s.start(timeout=120)
-        except AssertionError as e:
-            raise Refused("glint serve does not start on the built data: %s" % str(e)[:1500])
+        start(s, what="glint serve does not start on the built data")
         start_s = time.monotonic() - t0
         _, cold, welcome = run_async(timed_hello(s, facts["id"], facts["edit"], "cold"), 200)
         _, warm, _ = run_async(timed_hello(s, facts["id"], facts["edit"], "warm"), 200)
@@ -716,10 +738,7 @@ def measure_cold(binary, ctx, rnd):
         owner = f.read().strip()
     s = server_for(binary, dest)
     try:
-        try:
-            s.start(timeout=120)
-        except AssertionError as e:
-            raise Refused("glint serve does not start on the built data: %s" % str(e)[:1500])
+        start(s, what="glint serve does not start on the built data")
         _, ref, _ = run_async(timed_hello(s, "default", owner, "reference"), 200)
     finally:
         s.cleanup()
@@ -754,7 +773,7 @@ def build_many(binary, ctx):
     s = started(binary)
     try:
         keep_data(s, binary, "examples", {})
-        s.start(timeout=120)
+        start(s)
         t0 = time.monotonic()
         light, heavy = [], []
         for k in range(plan["docs"] - plan["heavy"]):
@@ -787,7 +806,14 @@ def first_answer(binary, dest, path, token, timeout=120):
     t0 = time.monotonic()
     launch(s)
     last = "no answer"
+    retries = 0
     while time.monotonic() - t0 < timeout:
+        if s.proc.poll() is not None and could_not_listen(s) and retries < 2:
+            retries += 1  # a port taken meanwhile: again on new ports, timed from then
+            new_ports(s)
+            t0 = time.monotonic()
+            launch(s)
+            continue
         if s.proc.poll() is not None:
             s.cleanup()
             raise Refused("glint serve exited with %s during start-up: %s" % (
