@@ -39,6 +39,26 @@ if(GLINT_BUILD_TESTS)
   set_tests_properties(fit_bench_smoke PROPERTIES LABELS core)
 endif()
 
+# Copying a document (4 configurations of 1024 x 1024 layers) as the server does after every op,
+# with Google Benchmark: copy-on-write layers (core/include/glint/core/layer.h). The "before"
+# numbers come from the same file built against an older core (its header says how).
+add_executable(layer_copy_bench layer_copy_bench.cpp)
+target_link_libraries(layer_copy_bench PRIVATE glint_core benchmark::benchmark glint_warnings)
+target_compile_definitions(layer_copy_bench PRIVATE GLINT_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+add_custom_target(bench-layer-copy
+  COMMAND layer_copy_bench --markdown "${PROJECT_SOURCE_DIR}/docs/performance.md"
+          --command "cmake --build ${glint_bench_build_dir} --target bench-layer-copy"
+  DEPENDS layer_copy_bench
+  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+  USES_TERMINAL
+  COMMENT "Layer copy benchmark: copy-on-write documents -> docs/performance.md")
+if(GLINT_BUILD_TESTS)
+  add_test(NAME layer_copy_bench_smoke
+           COMMAND layer_copy_bench --quick
+                   --markdown "${CMAKE_CURRENT_BINARY_DIR}/smoke/layer-copy/performance.md")
+  set_tests_properties(layer_copy_bench_smoke PROPERTIES LABELS core)
+endif()
+
 # Renderer: frame time per feature and LUT size, ratios to a Blinn-Phong baseline, end to end
 # with WebP encoding. Runs on llvmpipe here, on the GPU where EGL finds one.
 add_executable(render_bench render_bench.cpp)
