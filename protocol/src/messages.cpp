@@ -2,6 +2,7 @@
 // a message's problems read exactly like a document's: every one with its pointer.
 #include "glint/protocol/messages.h"
 
+#include <algorithm>
 #include <array>
 #include <string_view>
 #include <utility>
@@ -79,6 +80,42 @@ bool readBounded(ObjectReader& reader, std::string_view key, std::string& out, s
   return true;
 }
 
+/// "author_key": 1 to kMaxAuthorKey characters of A-Z, a-z, 0-9, '_' and '-' (what a welcome
+/// issues, and nothing that needs escaping in a log line or a URL).
+void readAuthorKey(ObjectReader& reader, std::optional<std::string>& out) {
+  const std::optional<Value> member = reader.optionalMember("author_key");
+  if (!member) return;
+  std::string key;
+  if (!read(*member, key)) return;
+  const auto allowed = [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-';
+  };
+  if (key.empty() || key.size() > kMaxAuthorKey) {
+    member->fail("must be between 1 and " + std::to_string(kMaxAuthorKey) + " characters long");
+  } else if (!std::all_of(key.begin(), key.end(), allowed)) {
+    member->fail("must hold only the characters A-Z, a-z, 0-9, _ and -");
+  } else {
+    out = std::move(key);
+  }
+}
+
+/// A display name: 1 to kMaxClientName bytes of valid UTF-8.
+void readDisplayName(ObjectReader& reader, std::string_view key, std::string& out) {
+  const std::optional<Value> member = reader.requiredMember(key);
+  if (!member) return;
+  std::string name;
+  if (!read(*member, name)) return;
+  if (name.empty() || name.size() > kMaxClientName) {
+    member->fail("must be between 1 and " + std::to_string(kMaxClientName) + " characters long");
+  } else if (toValidUtf8(name) != name) {
+    // parseJson admits only UTF-8; this catches JSON built in C++ from raw bytes.
+    member->fail("must be valid UTF-8");
+  } else {
+    out = std::move(name);
+  }
+}
+
 std::int64_t asInt64(std::uint64_t v) {
   return static_cast<std::int64_t>(v);
 }
@@ -91,8 +128,9 @@ using detail::ObjectReader;
 using detail::Problems;
 using detail::Value;
 
-constexpr std::array<std::string_view, 10> kTypes{"hello",  "op",       "undo", "redo", "view",
-                                                  "follow", "presence", "pick", "ping", "weights"};
+constexpr std::array<std::string_view, 11> kTypes{"hello", "op",      "undo",     "redo",
+                                                  "view",  "follow",  "presence", "pick",
+                                                  "ping",  "weights", "set-name"};
 
 std::string typeList() {
   std::string out;
@@ -115,6 +153,12 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
     readBounded(r, "doc", m.doc, 128, true);
     readBounded(r, "token", m.token, 128, true);
     readBounded(r, "name", m.name, kMaxClientName, false);
+    readAuthorKey(r, m.authorKey);
+    return m;
+  }
+  if (type == "set-name") {
+    SetNameMessage m;
+    readDisplayName(r, "name", m.name);
     return m;
   }
   if (type == "op") {
@@ -216,6 +260,14 @@ const char* viewKindName(ViewKind kind) {
 
 nlohmann::json encodeCursor(const Cursor& cursor) {
   return detail::encode(cursor);
+}
+
+Result<Cursor> decodeCursor(const nlohmann::json& json) {
+  Problems problems;
+  Cursor cursor;
+  detail::read(Value(json, problems), cursor);
+  if (!problems.empty()) return problems.take();
+  return cursor;
 }
 
 nlohmann::json encodeCamera(const Camera& camera) {

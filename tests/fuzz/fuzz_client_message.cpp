@@ -47,11 +47,13 @@ const char* qualityName(protocol::FrameQuality q) {
 json encodeMessage(const protocol::ClientMessage& message) {
   struct Encoder {
     json operator()(const protocol::HelloMessage& m) const {
-      return {{"type", "hello"},
-              {"protocol", m.protocol},
-              {"doc", m.doc},
-              {"token", m.token},
-              {"name", m.name}};
+      json out = {{"type", "hello"},
+                  {"protocol", m.protocol},
+                  {"doc", m.doc},
+                  {"token", m.token},
+                  {"name", m.name}};
+      if (m.authorKey) out["author_key"] = *m.authorKey;
+      return out;
     }
     json operator()(const protocol::OpMessage& m) const {
       return {{"type", "op"}, {"seq", m.seq}, {"op", protocol::encodeOp(m.op)}};
@@ -93,6 +95,9 @@ json encodeMessage(const protocol::ClientMessage& message) {
     json operator()(const protocol::WeightsMessage& m) const {
       return {{"type", "weights"}, {"seq", m.seq}, {"light", vec3(m.light)}};
     }
+    json operator()(const protocol::SetNameMessage& m) const {
+      return {{"type", "set-name"}, {"name", m.name}};
+    }
   };
   return std::visit(Encoder{}, message);
 }
@@ -103,7 +108,8 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     const protocol::ClientMessage& other;
     bool operator()(const protocol::HelloMessage& m) const {
       const auto& o = std::get<protocol::HelloMessage>(other);
-      return m.protocol == o.protocol && m.doc == o.doc && m.token == o.token && m.name == o.name;
+      return m.protocol == o.protocol && m.doc == o.doc && m.token == o.token && m.name == o.name &&
+             m.authorKey == o.authorKey;
     }
     bool operator()(const protocol::OpMessage& m) const {
       const auto& o = std::get<protocol::OpMessage>(other);
@@ -133,6 +139,9 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     bool operator()(const protocol::WeightsMessage& m) const {
       const auto& o = std::get<protocol::WeightsMessage>(other);
       return m.seq == o.seq && m.light == o.light;
+    }
+    bool operator()(const protocol::SetNameMessage& m) const {
+      return m.name == std::get<protocol::SetNameMessage>(other).name;
     }
   };
   return std::visit(Compare{b}, a);

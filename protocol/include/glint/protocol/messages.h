@@ -1,7 +1,7 @@
 // The WebSocket messages a client sends the server (docs/protocol.md, "WebSocket"): decoded here,
 // at the edge, into plain structs, with every problem named by its JSON pointer, so the server's
-// session code only ever sees well-typed values. Server-to-client messages are built by the
-// server (they need no decoding here; the browser reads them).
+// session code only ever sees well-typed values. The messages the server sends back are in
+// server_messages.h.
 #pragma once
 
 #include <cstdint>
@@ -26,11 +26,23 @@ inline constexpr std::size_t kMaxToolName = 32;
 inline constexpr int kMinFrameSide = 16;
 inline constexpr int kMaxFrameSide = 2048;
 
+/// Longest author key a hello may carry.
+inline constexpr std::size_t kMaxAuthorKey = 128;
+
 struct HelloMessage {
   int protocol = 0;
   std::string doc;
   std::string token;
   std::string name = "anonymous";
+  /// "author_key": the secret that identifies the client's author across connections (the one
+  /// a welcome's `author.key` issued to it earlier): 1 to kMaxAuthorKey characters, each of
+  /// A-Z, a-z, 0-9, '_' and '-'. Unset: the client has none yet.
+  std::optional<std::string> authorKey;
+};
+
+/// "set-name": the client's new display name, 1 to kMaxClientName bytes of valid UTF-8.
+struct SetNameMessage {
+  std::string name;
 };
 
 /// An op, undo or redo; `seq` is the client's own counter, echoed in ack and reject.
@@ -96,8 +108,9 @@ struct WeightsMessage {
   Vec3 light{0, 0, 1};
 };
 
-using ClientMessage = std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage,
-                                   PresenceMessage, PickMessage, PingMessage, WeightsMessage>;
+using ClientMessage =
+    std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage, PresenceMessage,
+                 PickMessage, PingMessage, WeightsMessage, SetNameMessage>;
 
 /// A decode failure: `code` is "unknown-type" for a type this version does not know, else
 /// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can
@@ -114,6 +127,8 @@ std::variant<ClientMessage, MessageError> decodeClientMessage(const nlohmann::js
 /// Wire names: "model"/"plane", "plane"/"model" cursor areas.
 const char* viewKindName(ViewKind kind);
 nlohmann::json encodeCursor(const Cursor& cursor);
+/// Decodes a Cursor object (the inverse of encodeCursor); pointers relative to it.
+Result<Cursor> decodeCursor(const nlohmann::json& json);
 nlohmann::json encodeCamera(const Camera& camera);
 /// Decodes a Camera object (for REST query/body helpers); pointers relative to it.
 Result<Camera> decodeCamera(const nlohmann::json& json);

@@ -1,0 +1,127 @@
+// Client messages added for author identities and names: set-name, hello's author_key, and the
+// cursor decoder the server messages share (messages.h). The older kinds are tested with the
+// server (tests/server/messages_test.cpp).
+#include "glint/protocol/messages.h"
+
+#include <string>
+#include <variant>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "protocol_test_util.h"
+
+namespace glint::protocol {
+namespace {
+
+using nlohmann::json;
+using test::sameProblems;
+
+template <typename T>
+T messageOf(const json& j) {
+  auto decoded = decodeClientMessage(j);
+  if (const auto* e = std::get_if<MessageError>(&decoded)) {
+    ADD_FAILURE() << j.dump() << ":" << test::show(e->problems);
+    return T{};
+  }
+  if (!std::holds_alternative<T>(std::get<ClientMessage>(decoded))) {
+    ADD_FAILURE() << j.dump() << " decoded as another kind";
+    return T{};
+  }
+  return std::get<T>(std::get<ClientMessage>(decoded));
+}
+
+std::vector<Problem> problemsOf(const json& j) {
+  auto decoded = decodeClientMessage(j);
+  if (!std::holds_alternative<MessageError>(decoded)) {
+    ADD_FAILURE() << "decoded without problems: " << j.dump();
+    return {};
+  }
+  EXPECT_EQ(std::get<MessageError>(decoded).code, "bad-message");
+  return std::get<MessageError>(decoded).problems;
+}
+
+json setName(const json& name) {
+  return {{"type", "set-name"}, {"name", name}};
+}
+
+json hello(const json& authorKey) {
+  return {
+      {"type", "hello"}, {"protocol", 1}, {"doc", "d"}, {"token", "t"}, {"author_key", authorKey}};
+}
+
+TEST(SetName, DecodesNamesOfOneTo64Bytes) {
+  EXPECT_EQ(messageOf<SetNameMessage>(setName("Ann")).name, "Ann");
+  EXPECT_EQ(messageOf<SetNameMessage>(setName("x")).name, "x");
+  EXPECT_EQ(messageOf<SetNameMessage>(setName(std::string(64, 'n'))).name, std::string(64, 'n'));
+  // 32 two-byte characters: 64 bytes.
+  std::string accents;
+  for (int i = 0; i < 32; ++i) accents += "\xc3\xa9";
+  EXPECT_EQ(messageOf<SetNameMessage>(setName(accents)).name, accents);
+}
+
+TEST(SetName, RefusesEmptyLongAndBrokenNames) {
+  const Problem length{"/name", "must be between 1 and 64 characters long"};
+  EXPECT_TRUE(sameProblems(problemsOf(setName("")), {length}));
+  EXPECT_TRUE(sameProblems(problemsOf(setName(std::string(65, 'n'))), {length}));
+  std::string accents;
+  for (int i = 0; i < 32; ++i) accents += "\xc3\xa9";
+  EXPECT_TRUE(sameProblems(problemsOf(setName(accents + "!")), {length}));
+  // JSON built in C++ can hold bytes that parseJson would never let through.
+  EXPECT_TRUE(sameProblems(problemsOf(setName("ann\xc3")), {{"/name", "must be valid UTF-8"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(setName(7)), {{"/name", "must be a string"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(json{{"type", "set-name"}}), {{"/name", "is required"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(json{{"type", "set-name"}, {"name", "a"}, {"seq", 1}}),
+                           {{"/seq", "unknown field"}}));
+}
+
+TEST(SetName, IsAKnownType) {
+  auto decoded = decodeClientMessage(json{{"type", "rename-me"}});
+  ASSERT_TRUE(std::holds_alternative<MessageError>(decoded));
+  const std::string& message = std::get<MessageError>(decoded).problems.at(0).message;
+  EXPECT_NE(message.find("set-name"), std::string::npos) << message;
+}
+
+TEST(HelloAuthorKey, AbsentMeansNone) {
+  const HelloMessage m = messageOf<HelloMessage>(
+      json{{"type", "hello"}, {"protocol", 1}, {"doc", "d"}, {"token", "t"}, {"name", "ann"}});
+  EXPECT_FALSE(m.authorKey);
+  EXPECT_EQ(m.name, "ann");
+}
+
+TEST(HelloAuthorKey, DecodesKeysOfTheAllowedCharacters) {
+  const std::string all = "ABCXYZabcxyz0189_-";
+  EXPECT_EQ(messageOf<HelloMessage>(hello(all)).authorKey, all);
+  EXPECT_EQ(messageOf<HelloMessage>(hello("k")).authorKey, "k");
+  EXPECT_EQ(messageOf<HelloMessage>(hello(std::string(128, 'k'))).authorKey, std::string(128, 'k'));
+}
+
+TEST(HelloAuthorKey, RefusesOtherKeys) {
+  const Problem length{"/author_key", "must be between 1 and 128 characters long"};
+  const Problem characters{"/author_key", "must hold only the characters A-Z, a-z, 0-9, _ and -"};
+  EXPECT_TRUE(sameProblems(problemsOf(hello(std::string(129, 'k'))), {length}));
+  EXPECT_TRUE(sameProblems(problemsOf(hello("")), {length}));
+  for (const char* bad : {"a b", "a/b", "a.b", "a=b", "key+", "\xc3\xa9t\xc3\xa9", "a\nb"})
+    EXPECT_TRUE(sameProblems(problemsOf(hello(bad)), {characters})) << bad;
+  EXPECT_TRUE(sameProblems(problemsOf(hello(12)), {{"/author_key", "must be a string"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(hello(nullptr)), {{"/author_key", "must be a string"}}));
+  // The other fields are judged as before, beside it.
+  json both = hello("ok");
+  both["name"] = std::string(65, 'n');
+  EXPECT_TRUE(sameProblems(problemsOf(both), {{"/name", "must be at most 64 characters long"}}));
+}
+
+TEST(DecodeCursor, IsTheInverseOfEncodeCursor) {
+  const Cursor c{CursorArea::Model, 0.25, -3};
+  Result<Cursor> back = decodeCursor(encodeCursor(c));
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back.value(), c);
+  Result<Cursor> bad = decodeCursor(json::parse(R"({"area": "side", "x": "0", "z": 1})"));
+  EXPECT_TRUE(sameProblems(test::problemsOf(bad), {{"/area", "must be one of: plane, model"},
+                                                   {"/x", "must be a number"},
+                                                   {"/y", "is required"},
+                                                   {"/z", "unknown field"}}));
+}
+
+}  // namespace
+}  // namespace glint::protocol
