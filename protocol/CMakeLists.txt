@@ -8,6 +8,7 @@ add_library(glint_protocol
   src/codec.cpp
   src/document_file.cpp
   src/messages.cpp
+  src/server_messages.cpp
 )
 add_library(glint::protocol ALIAS glint_protocol)
 target_include_directories(glint_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -7,7 +7,10 @@
 // (a WebSocket text frame of the two bytes c3 a9 used to kill the server here: the parse error
 // quoted half a UTF-8 character and dump() threw); on success the message, written back as JSON
 // by the wire format of docs/protocol.md (encodeMessage below), decodes, as a value and through
-// its text, to an equal message, and encodes to the same JSON again.
+// its text, to an equal message, and encodes to the same JSON again. The same JSON is also read
+// as a server message (decodeServerMessage, what a C++ client does with the server's text): a
+// failure carries problems, and a message it accepts encodes to text that decodes to an equal
+// message and encodes to the same text again.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -18,6 +21,7 @@
 #include "fuzz_util.h"
 #include "glint/protocol/codec.h"
 #include "glint/protocol/messages.h"
+#include "glint/protocol/server_messages.h"
 
 using glint::Result;
 using nlohmann::json;
@@ -153,6 +157,29 @@ std::string problemsOf(const std::variant<protocol::ClientMessage, protocol::Mes
   return "";
 }
 
+/// The JSON read as a message of the server's (server_messages.h).
+void checkServerMessage(const json& j) {
+  auto decoded = protocol::decodeServerMessage(j);
+  if (auto* error = std::get_if<protocol::MessageError>(&decoded)) {
+    GLINT_FUZZ_CHECK(!error->problems.empty(), "a server message error without a problem");
+    GLINT_FUZZ_CHECK(error->code == "bad-message" || error->code == "unknown-type",
+                     "unexpected server message error code " + error->code);
+    return;
+  }
+  const protocol::ServerMessage& message = std::get<protocol::ServerMessage>(decoded);
+  const std::string text = protocol::encodeServerMessage(message);
+  Result<json> reparsed = protocol::parseJson(text);
+  GLINT_FUZZ_CHECK(reparsed.ok(), "the server message's text does not parse: " + reparsed.error());
+  auto again = protocol::decodeServerMessage(reparsed.value());
+  GLINT_FUZZ_CHECK(std::holds_alternative<protocol::ServerMessage>(again),
+                   "the encoded server message does not decode:\n" + text + "\n" +
+                       fuzz::show(std::get<protocol::MessageError>(again).problems));
+  const protocol::ServerMessage& second = std::get<protocol::ServerMessage>(again);
+  GLINT_FUZZ_CHECK(second == message, "decode(encode(server message)) != message:\n" + text);
+  GLINT_FUZZ_CHECK(protocol::encodeServerMessage(second) == text,
+                   "encode(decode(encode(server message))) != encode(server message):\n" + text);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -161,6 +188,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::errorReply("error", "bad-json", parsed.problems());
     return 0;
   }
+  checkServerMessage(parsed.value());
   auto decoded = protocol::decodeClientMessage(parsed.value());
   if (auto* error = std::get_if<protocol::MessageError>(&decoded)) {
     GLINT_FUZZ_CHECK(!error->problems.empty(), "a message error without a problem");
