@@ -34,7 +34,7 @@ repository root as the README does. Six measures:
 With `--binary` given twice, every measure runs for both binaries, interleaved round by round
 (the order alternating), and is printed side by side with the ratio (second / first): compare
 binaries only within one run, never across runs, on this shared machine. Heavy setups are
-built once per binary and run and thrown away at its end.
+built once per binary in a run (each round starts on a copy) and deleted at its end.
 
 A measure the server refuses (an error status, a reject, a timeout, a dropped connection) is
 printed, marked failed and the run goes on. The exit status is 0 whatever the servers did, 2
@@ -1092,7 +1092,7 @@ def run_measure(measure, binaries, ctx, results, harness_errors):
             results[measure][b.label] = dict(summarise(got[b.label]), raw=got[b.label])
 
 
-def cell(measure_rows, row, res):
+def cell(row, res):
     _m, key, _title, _target, ok, show = row
     if res is None:
         return "not run", None
@@ -1117,7 +1117,7 @@ def table(binaries, results, plan, measures, after_column):
         for row in rows_of(measure, plan):
             cells, values = [], []
             for b in binaries:
-                text, value = cell(None, row, results[measure].get(b.label))
+                text, value = cell(row, results[measure].get(b.label))
                 cells.append(md(text))
                 values.append(value)
             if len(binaries) == 2:
@@ -1154,8 +1154,8 @@ def details(binaries, results, plan):
     if "isolation" in results:
         def iso(x):
             ph = x["phases"]
-            return ("p50/p95 quiet %s/%s (%d edits), during imports %s/%s (%d edits, %s "
-                    "of %s each), 1 s after the last import (not in the ratio) %s/%s; server "
+            return ("p50/p95 quiet %s/%s (%d edits), during imports %s/%s (%d edits, %s, "
+                    "%s each at the median), 1 s after the last import (not in the ratio) %s/%s; server "
                     "CPU %.0f%% / %.0f%% / %.0f%%, other processes %.0f%% / %.0f%% / %.0f%% of "
                     "a core%s" % (
                         ms(ph["quiet"]["p50"]), ms(ph["quiet"]["p95"]), ph["quiet"]["n"],
