@@ -710,7 +710,7 @@ async def timed_hello(s, doc, token, name):
     try:
         t1 = time.monotonic()
         await c.send({"type": "hello", "protocol": 1, "doc": doc, "token": token, "name": name})
-        msg = await c.wait_type(("welcome", "error"), timeout=120)
+        msg = await c.wait_type(("welcome", "error"), timeout=60)
         if msg["type"] != "welcome":
             raise Refused("hello answered %s" % U.short(U.strip(msg), 300))
         return t1 - t0, msg["_t"] - t1, msg
