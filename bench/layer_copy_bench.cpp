@@ -28,11 +28,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <new>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "bench_report.h"
@@ -445,6 +447,9 @@ int main(int argc, char** argv) {
   if (!markdown.empty()) {
     const std::string body = sectionBody(collector, before.rows.empty() ? nullptr : &before,
                                          command, repetitions, loadAtStart, pinned);
+    const std::filesystem::path parent = std::filesystem::path(markdown).parent_path();
+    std::error_code ignored;  // writeSection reports a folder that cannot be made
+    if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
     if (!bench::writeSection(markdown, "layer-copy-bench", body)) {
       std::fprintf(stderr, "layer_copy_bench: cannot write %s\n", markdown.c_str());
       return 1;
