@@ -2,6 +2,18 @@
 // binary frames with their 28-byte header, ping for latency, and reconnecting with back-off.
 // After a reconnect the server's welcome carries the whole document: the page resyncs from it,
 // so ops it missed while away are never lost.
+//
+// The author: the server issues each new client a secret author key (welcome.author.key); the
+// page keeps it in localStorage under AUTHOR_KEY_STORAGE (one per server origin, since storage
+// is per origin) and sends it back in every hello, so that reconnects, other tabs and later days
+// are the same author: its undo history, its ops. Without localStorage the key lasts as long as
+// the page.
+import { stored, store } from './ui.js';
+
+/** The localStorage key of this origin's author key. */
+export const AUTHOR_KEY_STORAGE = 'glint.authorKey';
+/** What the protocol takes as an author key (hello's author_key). */
+const AUTHOR_KEY = /^[A-Za-z0-9_-]{1,128}$/;
 
 export const FRAME_FORMATS = ['image/webp', 'image/webp', 'image/jpeg', 'image/png'];
 
@@ -32,6 +44,9 @@ export class Connection extends EventTarget {
     this.retryMs = 300;
     this.latencyMs = null;
     this.closedByUs = false;
+    const key = stored(AUTHOR_KEY_STORAGE);
+    this.authorKey = key && AUTHOR_KEY.test(key) ? key : null;
+    this.authorId = null;  // public, from the welcome
   }
 
   setState(state) {
@@ -56,7 +71,15 @@ export class Connection extends EventTarget {
     ws.binaryType = 'arraybuffer';
     this.ws = ws;
     ws.onopen = () => {
-      ws.send(JSON.stringify({ type: 'hello', protocol: 1, doc: this.docId, token: this.token, name: this.name }));
+      const hello = { type: 'hello', protocol: 1, doc: this.docId, token: this.token, name: this.name };
+      // A page that started without a key takes one another tab was issued since; a page with a
+      // key keeps it (changing it would end its undo history halfway through).
+      if (!this.authorKey) {
+        const key = stored(AUTHOR_KEY_STORAGE);
+        if (key && AUTHOR_KEY.test(key)) this.authorKey = key;
+      }
+      if (this.authorKey) hello.author_key = this.authorKey;
+      ws.send(JSON.stringify(hello));
     };
     ws.onmessage = (event) => {
       if (typeof event.data === 'string') this.onText(JSON.parse(event.data));
@@ -103,6 +126,12 @@ export class Connection extends EventTarget {
 
   onText(message) {
     if (message.type === 'welcome') {
+      const author = message.author;
+      if (author && typeof author.key === 'string' && AUTHOR_KEY.test(author.key)) {
+        this.authorKey = author.key;
+        if (stored(AUTHOR_KEY_STORAGE) !== author.key) store(AUTHOR_KEY_STORAGE, author.key);
+      }
+      this.authorId = typeof author?.id === 'string' ? author.id : null;
       this.retryMs = 300;
       this.setState('connected');
       clearInterval(this.pingTimer);
@@ -137,6 +166,12 @@ export class Connection extends EventTarget {
   }
 
   sendOp(op) { return this.request('op', { op }); }
+
+  /** A new display name: for the hellos from now on, and told to everyone now when connected. */
+  setName(name) {
+    this.name = name;
+    if (this.state === 'connected') this.send({ type: 'set-name', name });
+  }
 
   /** Drops the socket as if the network failed (tests and the reconnect button use it). */
   drop() { if (this.ws) this.ws.close(); }

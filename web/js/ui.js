@@ -27,6 +27,66 @@ export function plainError(e) {
   return (e.message || String(e.code || e)) + (e.pointer ? ` (at ${e.pointer})` : '');
 }
 
+/**
+ * What to say when undo (or redo) was refused with `conflict`: the server refuses the newest of
+ * your ops once when someone else changed the same part after it, and the next undo passes over
+ * it to your earlier ops; once every op left conflicts there is nothing more to undo. The other
+ * person's name is the one the server's message gives, when it gives one.
+ */
+export function undoConflictText(e, redo = false) {
+  const msg = e?.message ?? '';
+  const keys = redo ? 'Ctrl+Shift+Z' : 'Ctrl+Z';
+  if (/every op/i.test(msg))
+    return `Nothing more to ${redo ? 'redo' : 'undo'}: each of your edits that is left overlaps a later change by someone else, so they stay.`;
+  if (/which stays because it conflicts/.test(msg))
+    return `Your last ${redo ? 'undone ' : ''}edit lies under one of your own edits that was passed over and stays, so it was not ${redo ? 'redone' : 'undone'}; press ${keys} again to ${redo ? 'redo' : 'undo'} your earlier edits.`;
+  const who = msg.match(/what (.+?) changed at version \d+/)?.[1];
+  const whose = who ? `${who}'s` : "someone else's";
+  return redo
+    ? `The edit you would redo overlaps ${whose} later change, so it was not redone; press ${keys} again to redo your earlier undone edits.`
+    : `Your last edit overlaps ${whose} later change, so it was not undone; press ${keys} again to undo your earlier edits.`;
+}
+
+/** What to say when an undo's ack has `skipped`: the versions of your ops it passed over. */
+export function skippedText(skipped, redo = false) {
+  const n = skipped.length;
+  const which = n === 1 ? `your edit at version ${skipped[0]}` : `${n} of your edits (versions ${skipped.join(', ')})`;
+  return `${redo ? 'Redone' : 'Undone'}: passed over ${which}, which ${n === 1 ? 'overlaps a later change' : 'overlap later changes'} by someone else and ${n === 1 ? 'stays' : 'stay'}.`;
+}
+
+// localStorage, when the browser lets the page have it (a private window or blocked site data
+// may refuse it, even on reading): without it the page works and remembers nothing.
+
+/** The stored string under `key`, or null. */
+export function stored(key) {
+  try { return window.localStorage.getItem(key); } catch { return null; }
+}
+
+/** Stores `value` under `key` (null removes it); false when the browser refused. */
+export function store(key, value) {
+  try {
+    if (value === null) window.localStorage.removeItem(key);
+    else window.localStorage.setItem(key, value);
+    return true;
+  } catch { return false; }
+}
+
+/** Longest display name, in bytes of UTF-8 (docs/protocol.md: set-name and hello's `name`). */
+export const MAX_NAME_BYTES = 64;
+
+/**
+ * A display name as the server takes it: trimmed, at most MAX_NAME_BYTES bytes of UTF-8 (cut at
+ * a character, never inside one); '' when nothing is left.
+ */
+export function cleanName(name) {
+  let out = String(name ?? '');
+  if (typeof out.toWellFormed === 'function') out = out.toWellFormed();  // no lone surrogates
+  out = out.replace(/\s+/g, ' ').trim();
+  const encoder = new TextEncoder();
+  while (encoder.encode(out).length > MAX_NAME_BYTES) out = [...out].slice(0, -1).join('');
+  return out.trim();
+}
+
 export function notify(text, kind = 'error', ms = 6000) {
   const box = document.getElementById('messages');
   const div = document.createElement('div');
