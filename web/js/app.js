@@ -1,5 +1,6 @@
 // The studio: wires the connection, the mirror of the document and the areas together, and owns
-// the state they share (the current light, the camera, the plane's extent, who is here).
+// the state they share (the current light, the camera, the plane's extent, who is here, and which
+// key this person has selected: theirs alone, never the document's nor anyone else's choice).
 // window.glintStudio exposes it to the tests and to anyone scripting the page.
 import { Connection } from './connection.js';
 import { Mirror } from './mirror.js';
@@ -7,7 +8,10 @@ import { FrameView } from './frames.js';
 import { LightWidget } from './light_widget.js';
 import { ShapeArea } from './shape_area.js';
 import { ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
-import { notify, plainError, pressed, requestDraw, setAttr, setText, setValue } from './ui.js';
+import {
+  cleanName, notify, plainError, pressed, requestDraw, setAttr, setText, setValue, skippedText, store, stored,
+  undoConflictText,
+} from './ui.js';
 
 const $ = (id) => document.getElementById(id);
 /** An edit's "saving…" shows only when its ack takes this long: a fast one goes straight to "saved". */
@@ -24,6 +28,7 @@ const AREAS_SHOWING = {
   'edit-control-point': ['shape'],
   'set-key-direction': ['light'],
   'rename-configuration': ['light'],
+  'select-configuration': [], renamed: [],  // the document's saved key; its name
   'set-diffuse': [], 'set-lights': [], 'set-mesh': [], 'set-camera': [], 'set-background': [], 'set-tangent-rotation': [],
 };
 
@@ -42,10 +47,33 @@ function fragmentParams() {
   return out;
 }
 
+/** The localStorage key of this person's display name. */
+const NAME_STORAGE = 'glint-name';
+
+function knownDocs() {
+  try { return JSON.parse(stored('glint-docs') || '{}'); } catch { return {}; }
+}
+
 function rememberDoc(id, tokens) {
-  const known = JSON.parse(localStorage.getItem('glint-docs') || '{}');
+  const known = knownDocs();
   known[id] = { ...(known[id] || {}), ...tokens };
-  localStorage.setItem('glint-docs', JSON.stringify(known));
+  store('glint-docs', JSON.stringify(known));
+}
+
+/** Base64 of a Float32Array's bytes (f32le-base64: the page's arrays are little-endian). */
+function floatsToBase64(floats) {
+  const bytes = new Uint8Array(floats.buffer, floats.byteOffset, floats.byteLength);
+  let text = '';
+  for (let i = 0; i < bytes.length; i += 0x8000) text += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
+  return btoa(text);
+}
+
+/** A mirrored layer as protocol JSON: a fill when every texel is the same, else its texels. */
+function layerJSON(data, channels, size) {
+  let uniform = true;
+  for (let i = channels; i < data.length && uniform; ++i) uniform = data[i] === data[i % channels];
+  if (uniform) return { fill: channels === 1 ? data[0] : Array.from(data.subarray(0, channels)), width: size, height: size };
+  return { width: size, height: size, encoding: 'f32le-base64', data: floatsToBase64(data) };
 }
 
 class Studio {
@@ -53,12 +81,20 @@ class Studio {
     const query = new URLSearchParams(location.search);
     const fragment = fragmentParams();
     this.docId = query.get('doc');
-    this.owner = fragment.owner || localStorage.getItem('glint-owner') || '';
-    if (fragment.owner) localStorage.setItem('glint-owner', fragment.owner);
+    this.owner = fragment.owner || stored('glint-owner') || '';
+    if (fragment.owner) store('glint-owner', fragment.owner);
     this.token = fragment.token || this.owner;
-    this.name = query.get('name') || localStorage.getItem('glint-name') || `artist-${Math.floor(Math.random() * 9000 + 1000)}`;
-    localStorage.setItem('glint-name', this.name);
+    // The display name (display only: undo and ops belong to the author, connection.js): a
+    // ?name= in the link, else the one this person chose last, else a made-up one.
+    this.name = cleanName(query.get('name')) || cleanName(stored(NAME_STORAGE)) || `artist-${Math.floor(Math.random() * 9000 + 1000)}`;
+    store(NAME_STORAGE, this.name);
     this.mirror = new Mirror();
+    // The configuration (key) this person shows and edits: starts on the document's saved key
+    // (welcome.selected), then moves only when they pick another, or to keep pointing at the same
+    // configuration when someone adds or removes one.
+    this.selected = 0;
+    this.selectionStarted = false;
+    this.myCursor = null;  // the last cursor sent in presence
     this.role = 'none';
     this.light = [0.3, 0.4, Math.sqrt(1 - 0.25)];
     this.camera = null;
@@ -124,19 +160,27 @@ class Studio {
       case 'welcome': {
         this.me = m.client;
         this.role = m.role;
+        this.limits = m.limits ?? null;
         document.body.dataset.role = m.role;
         // A viewer's page has no editing tool: hidden (.edit-only) or disabled (.edit-control).
         for (const el of document.querySelectorAll('.edit-control')) el.disabled = m.role !== 'edit';
         this.clients.clear();
-        this.clients.set(m.client, { name: this.name, role: m.role, me: true });
-        for (const c of m.clients) this.clients.set(c.client, { name: c.name, role: c.role, following: c.following });
+        this.clients.set(m.client, { name: this.name, role: m.role, me: true, author: m.author?.id ?? null, config: null });
+        for (const c of m.clients)
+          this.clients.set(c.client, { name: c.name, role: c.role, following: c.following, author: c.author ?? null, config: c.config ?? null });
         if (!this.camera) this.camera = { ...m.document.scene?.camera ?? { yaw: 0, pitch: 0, distance: 3, fovY: 40 } };
+        // A first welcome starts on the document's saved key; after a reconnect this person stays
+        // where they were (as far as the document still has it).
+        if (!this.selectionStarted) this.selected = m.selected ?? m.document.highlight?.selected ?? 0;
+        this.selectionStarted = true;
+        this.selected = this.clampSelection(this.selected, m.document.highlight?.configs?.length ?? 1);
         this.mirror.load(m.document, m.version);
         this.fitExtent();
         this.renderPresence();
         this.sendView(true);
         if (this.following !== null) this.conn.send({ type: 'follow', client: this.following });
         this.requestWeights();
+        this.presence({});  // the others see which key this person is on
         break;
       }
       case 'op':
@@ -146,12 +190,34 @@ class Studio {
         if (this.mirror.apply(m.effect, m.version) === null) this.resync();
         break;
       case 'document':
+        this.selected = this.clampSelection(this.selected, m.document.highlight?.configs?.length ?? 1);
         this.mirror.load(m.document, m.version);
         notify(`The document was replaced (${m.reason}); your undo history for it ended.`, 'info');
         break;
       case 'reject': break;  // answered through the edit's promise
       case 'error': notify(plainError(m)); break;
-      case 'joined': this.clients.set(m.client, { name: m.name, role: m.role }); this.renderPresence(); break;
+      case 'joined':
+        this.clients.set(m.client, { name: m.name, role: m.role, author: m.author ?? null, config: null });
+        this.renderPresence();
+        break;
+      case 'name': {
+        // Someone's new display name (this page's own too: the server's word on it).
+        const c = this.clients.get(m.client);
+        if (!c) break;
+        c.name = m.name;
+        if (m.client === this.me) this.showMyName(m.name);
+        this.renderPresence();
+        this.renderKeyList();
+        this.shape.draw();
+        this.modelView.redraw();
+        break;
+      }
+      case 'renamed':
+        if (this.mirror.doc) this.mirror.doc.name = m.name;
+        if (knownDocs()[this.docId]) rememberDoc(this.docId, { name: m.name });
+        if ($('doc-list').open && document.activeElement !== $('doc-name')) $('doc-name').value = m.name;
+        this.onDocumentChange({ kind: 'renamed' });
+        break;
       case 'left':
         this.clients.delete(m.client);
         if (this.following === m.client) this.follow(null);
@@ -159,7 +225,13 @@ class Studio {
         break;
       case 'presence': {
         const c = this.clients.get(m.client);
-        if (c) { c.cursor = m.cursor; c.tool = m.tool; c.config = m.config; this.shape.draw(); this.modelView.redraw(); }
+        if (!c) break;
+        const moved = c.config !== (m.config ?? null);
+        c.cursor = m.cursor; c.tool = m.tool; c.config = m.config ?? null;
+        this.shape.draw();
+        this.modelView.redraw();
+        // Where they are shows in the people list and the key list; it never moves this page.
+        if (moved) { this.renderPresence(); this.renderKeyList(); }
         break;
       }
       case 'weights':
@@ -198,15 +270,60 @@ class Studio {
   /** For tests and scripts: an op, bypassing the page's role check (the server decides). */
   sendOp(op) { return this.conn.sendOp(op); }
 
+  /**
+   * Undoes (or redoes) this person's last edit. When someone else changed the same part after it,
+   * the server refuses once (`conflict`) and the next undo passes over it to the earlier edits,
+   * its ack listing what it passed over (`skipped`): both are said in plain words.
+   */
   undo(redo = false) {
-    if (!this.canEdit) return;
-    this.conn.request(redo ? 'redo' : 'undo').catch((e) => notify(plainError(e)));
+    if (!this.canEdit) return Promise.resolve(null);
+    return this.conn.request(redo ? 'redo' : 'undo').then(
+      (ack) => {
+        if (Array.isArray(ack.skipped) && ack.skipped.length) notify(skippedText(ack.skipped, redo), 'info', 12000);
+        return ack;
+      },
+      (e) => {
+        if (e?.code === 'conflict') notify(undoConflictText(e, redo), 'error', 12000);
+        else notify(plainError(e));
+        return null;
+      });
   }
 
+  /** The configuration this person has selected (theirs alone), or null before the document. */
+  get selectedConfig() { return this.mirror.config(this.selected); }
+
+  /**
+   * Selects key k for this person only: nothing is sent but presence (the others see where they
+   * are); the document's saved key and everyone else's selection stay as they are.
+   */
   selectConfig(k) {
-    if (!this.mirror.doc || k < 0 || k >= this.mirror.doc.highlight.configs.length) return;
-    if (this.canEdit) this.edit({ kind: 'select-configuration', index: k }).catch(() => {});
-    else { this.mirror.doc.highlight.selected = k; this.onDocumentChange({ kind: 'select-configuration' }); }
+    if (!this.mirror.doc || !Number.isInteger(k) || k < 0 || k >= this.mirror.doc.highlight.configs.length) return;
+    if (k === this.selected) return;
+    this.selected = k;
+    this.onDocumentChange({ kind: 'select' });
+    this.presence({});
+  }
+
+  clampSelection(k, count) { return Math.min(Math.max(0, k | 0), Math.max(0, count - 1)); }
+
+  /**
+   * Keeps this person's selection on the same configuration when one is added or removed (by
+   * anyone): an insertion at or before it shifts it up, a removal before it down; when theirs
+   * was removed it moves to the nearest one left (as the document's saved key does).
+   */
+  followSelection(detail) {
+    const h = this.mirror.doc.highlight;
+    const e = detail.effect;
+    const follow = (k) => {
+      if (detail.kind === 'add-configuration') {
+        const index = e.index === -1 || e.index === undefined ? h.configs.length - 1 : e.index;
+        if (index <= k) k += 1;
+      } else if (k > e.index || k >= h.configs.length) k -= 1;
+      return this.clampSelection(k, h.configs.length);
+    };
+    this.selected = follow(this.selected);
+    // The others' pages move theirs the same way (and say so); until then, show them there.
+    for (const c of this.clients.values()) if (!c.me && Number.isInteger(c.config)) c.config = follow(c.config);
   }
 
   updateSaveStatus() {
@@ -321,17 +438,21 @@ class Studio {
   }
 
   // ---- presence ----
-  /** Tells the others where this pointer is: at most every 50 ms, and the last position always. */
+  /**
+   * Tells the others where this pointer is and which key this person is on: at most every 50 ms,
+   * and the last state always.
+   */
   presence(fields) {
+    // The cursor is kept: a message for a new key (presence({})) still carries it.
+    if ('cursor' in fields) this.myCursor = fields.cursor;
     if (!this.conn || this.conn.state !== 'connected') return;
-    this.presenceNext = fields;
     const wait = 50 - (performance.now() - (this.lastPresence || 0));
     if (wait > 0) {
-      this.presenceTimer ??= setTimeout(() => { this.presenceTimer = null; this.presence(this.presenceNext); }, wait);
+      this.presenceTimer ??= setTimeout(() => { this.presenceTimer = null; this.presence({}); }, wait);
       return;
     }
     this.lastPresence = performance.now();
-    this.conn.send({ type: 'presence', tool: this.shape.tool, config: this.mirror.doc?.highlight.selected ?? 0, ...(fields.cursor ? { cursor: fields.cursor } : {}) });
+    this.conn.send({ type: 'presence', tool: this.shape.tool, config: this.selected, ...(this.myCursor ? { cursor: this.myCursor } : {}) });
   }
 
   cursors(area) {
@@ -349,22 +470,78 @@ class Studio {
     }
   }
 
+  /** Words for where a person is: their selected key's number and name. */
+  keyWords(k) {
+    const cfg = this.mirror.config(k);
+    if (!cfg) return '';
+    return `key ${k + 1}${cfg.name ? ` (${cfg.name})` : ''}`;
+  }
+
+  /**
+   * The people here, this person first: a chip each with their colour, name and the key they
+   * are on (a badge in that key's colour); another's chip follows their view when clicked, one's
+   * own goes to the name field.
+   */
   renderPresence() {
     const box = $('presence');
     box.replaceChildren();
-    for (const [id, c] of this.clients) {
+    const people = [...this.clients].sort(([, a], [, b]) => Number(!!b.me) - Number(!!a.me));
+    for (const [id, c] of people) {
       const b = document.createElement('button');
       b.className = 'avatar' + (c.me ? ' me' : '') + (this.following === id ? ' followed' : '');
-      b.style.background = PALETTE[id % PALETTE.length];
-      b.style.color = '#111';
-      b.textContent = (c.name || '?').slice(0, 2).toUpperCase();
       b.dataset.client = String(id);
-      const what = c.me ? 'you' : this.following === id ? 'click to stop following' : 'click to follow their view';
-      b.title = `${c.name} (${c.role === 'edit' ? 'editor' : 'viewer'}): ${what}`;
+      const dot = document.createElement('span');
+      dot.className = 'dot';
+      dot.style.background = PALETTE[id % PALETTE.length];
+      dot.textContent = (c.name || '?').slice(0, 2).toUpperCase();
+      const who = document.createElement('span');
+      who.className = 'who';
+      who.textContent = c.me ? `${c.name} (you)` : c.name;
+      b.append(dot, who);
+      const k = c.me ? this.selected : c.config;
+      if (Number.isInteger(k) && this.mirror.config(k)) {
+        const badge = document.createElement('span');
+        badge.className = 'on-key';
+        badge.textContent = String(k + 1);
+        badge.style.borderColor = this.configColor(k);
+        b.append(badge);
+        b.dataset.config = String(k);
+      }
+      const where = Number.isInteger(k) && this.mirror.config(k) ? `, on ${this.keyWords(k)}` : '';
+      const what = c.me ? 'you: click to change your name' : this.following === id ? 'click to stop following' : 'click to follow their view';
+      b.title = `${c.name} (${c.role === 'edit' ? 'editor' : 'viewer'}${where}): ${what}`;
       b.setAttribute('aria-label', b.title);
-      if (!c.me) b.addEventListener('click', () => this.follow(this.following === id ? null : id));
+      if (c.me) b.addEventListener('click', () => { $('my-name').focus(); $('my-name').select(); });
+      else b.addEventListener('click', () => this.follow(this.following === id ? null : id));
       box.append(b);
     }
+  }
+
+  /** Shows this person's name in the name field (unless they are typing in it). */
+  showMyName(name) {
+    const me = this.clients.get(this.me);
+    if (me) me.name = name;
+    const field = $('my-name');
+    if (document.activeElement !== field) setValue(field, name);
+  }
+
+  /**
+   * A new display name from the name field: kept in localStorage, told to everyone (set-name) and
+   * sent in later hellos. An empty name puts the field back.
+   */
+  setMyName(raw) {
+    const name = cleanName(raw);
+    if (!name) { setValue($('my-name'), this.name); notify('A name needs at least one letter; your name stays as it was.', 'info'); return; }
+    setValue($('my-name'), name);
+    if (name === this.name) return;
+    this.name = name;
+    store(NAME_STORAGE, name);
+    // A ?name= in the address would bring the old name back on reload: it follows.
+    const url = new URL(location.href);
+    if (url.searchParams.has('name')) { url.searchParams.set('name', name); history.replaceState(history.state, '', url); }
+    this.conn?.setName(name);
+    this.showMyName(name);
+    this.renderPresence();
   }
 
   follow(id) {
@@ -378,10 +555,16 @@ class Studio {
   onDocumentChange(detail) {
     const doc = this.mirror.doc;
     if (!doc) return;
+    if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration') {
+      const before = this.selected;
+      this.followSelection(detail);
+      if (this.selected !== before) this.presence({});
+    }
+    this.selected = this.clampSelection(this.selected, doc.highlight.configs.length);
     setText($('doc-title'), doc.name);
     if (document.title !== `${doc.name} · Glint`) document.title = `${doc.name} · Glint`;
-    const c = this.mirror.selected;
-    setText($('colour-hint'), `${c.name || 'configuration ' + doc.highlight.selected} · ${c.parameterisation}`);
+    const c = this.selectedConfig;
+    setText($('colour-hint'), `${c.name || 'configuration ' + this.selected} · ${c.parameterisation}`);
     setAttr($('param-polar'), 'aria-pressed', String(c.parameterisation === 'polar'));
     setAttr($('param-cartesian'), 'aria-pressed', String(c.parameterisation === 'cartesian'));
     setValue($('control-count'), String(doc.highlight.angles.length));
@@ -392,6 +575,8 @@ class Studio {
     }
     setValue($('diffuse-color'), toHex(doc.scene.diffuse));
     this.renderKeyList();
+    // Who is on which key: the badges name the keys, which may have moved or been renamed.
+    if (['add-configuration', 'remove-configuration', 'rename-configuration', 'load', 'select'].includes(detail.kind)) this.renderPresence();
     // The shape area and plane view grow when a curve outgrows them (never shrink under a hand).
     if (detail.kind === 'set-curves' || detail.kind === 'edit-control-point') {
       const before = this.planeExtent;
@@ -410,25 +595,48 @@ class Studio {
     this.updateSaveStatus();
   }
 
-  /** The key-directions as a list; rebuilt only when a name, a key or the selection changed. */
+  /**
+   * The key-directions as a list: this person's own selection marked, and beside each key the
+   * others who are on it. Rebuilt only when a name, a key or someone's selection changed.
+   */
   renderKeyList() {
-    const h = this.mirror.doc.highlight;
+    const h = this.mirror.doc?.highlight;
+    if (!h) return;
     const items = h.configs.map((cfg, k) => `${cfg.name || 'key ' + k} (${cfg.key.map((v) => v.toFixed(2)).join(', ')})`);
-    const signature = JSON.stringify([h.selected, items]);
+    const here = h.configs.map(() => []);
+    for (const [id, c] of this.clients)
+      if (!c.me && Number.isInteger(c.config) && here[c.config]) here[c.config].push({ id, name: c.name });
+    const signature = JSON.stringify([this.selected, items, here]);
     if (signature === this.keyListSignature) return;
     this.keyListSignature = signature;
     const list = $('key-list');
+    // Rebuilding must not take the keyboard's focus away from the list.
+    const focused = list.contains(document.activeElement) ? [...list.children].indexOf(document.activeElement) : -1;
     list.replaceChildren();
     items.forEach((text, k) => {
       const li = document.createElement('li');
       li.textContent = text;
-      li.className = k === h.selected ? 'selected' : '';
-      li.style.color = k === h.selected ? '' : this.configColor(k);
+      const mine = k === this.selected;
+      li.className = mine ? 'selected' : '';
+      li.style.color = mine ? '' : this.configColor(k);
+      if (mine) li.setAttribute('aria-current', 'true');
+      li.dataset.config = String(k);
+      for (const p of here[k]) {
+        const chip = document.createElement('span');
+        chip.className = 'here';
+        chip.dataset.client = String(p.id);
+        chip.style.borderColor = PALETTE[p.id % PALETTE.length];
+        chip.textContent = p.name;
+        chip.title = `${p.name} is on this key`;
+        li.append(' ', chip);
+      }
       li.tabIndex = 0;
+      li.title = mine ? 'your selected key' : 'select this key (Enter): only your own view moves to it';
       li.addEventListener('click', () => this.selectConfig(k));
-      li.addEventListener('keydown', (e) => { if (e.key === 'Enter') this.selectConfig(k); });
+      li.addEventListener('keydown', (e) => { if (e.key === 'Enter' || e.key === ' ') { e.preventDefault(); this.selectConfig(k); } });
       list.append(li);
     });
+    if (focused >= 0) list.children[Math.min(focused, list.children.length - 1)]?.focus();
   }
 
   // ---- documents (REST) ----
@@ -464,7 +672,7 @@ class Studio {
         const { documents } = await this.api('/api/docs', { token: this.owner });
         for (const d of documents) add(d.id, `${d.name} (v${d.version})`, d.edit_token);
       } else {
-        const known = JSON.parse(localStorage.getItem('glint-docs') || '{}');
+        const known = knownDocs();
         for (const [id, t] of Object.entries(known)) add(id, t.name || id, t.edit_token || t.view_token);
       }
       const { examples } = await this.api('/api/examples', { token: '' });
@@ -516,7 +724,7 @@ class Studio {
     for (const b of colourTools.querySelectorAll('[data-tool]')) b.addEventListener('click', () => this.setColourTool(b.dataset.tool));
     const filter = (kind, id) => () => {
       const amount = Number($(id).value);
-      this.edit({ kind: 'filter', config: this.mirror.doc.highlight.selected, filter: kind, amount }).catch(() => {});
+      this.edit({ kind: 'filter', config: this.selected, filter: kind, amount }).catch(() => {});
     };
     $('apply-gain').addEventListener('click', filter('gain', 'filter-gain'));
     $('apply-gamma').addEventListener('click', filter('gamma', 'filter-gamma'));
@@ -525,7 +733,7 @@ class Studio {
       const file = e.target.files[0];
       if (!file) return;
       try {
-        await this.api(`/api/docs/${encodeURIComponent(this.docId)}/layers/${this.mirror.doc.highlight.selected}/${this.colour.layer}`, { method: 'POST', body: file });
+        await this.api(`/api/docs/${encodeURIComponent(this.docId)}/layers/${this.selected}/${this.colour.layer}`, { method: 'POST', body: file });
         notify(`${file.name} imported into the ${this.colour.layer} layer.`, 'info');
       } catch (err) { notify(`Could not import ${file.name}: ${plainError(err)}`); }
       e.target.value = '';
@@ -533,7 +741,7 @@ class Studio {
     // Changing a stop or the kind re-places the last gradient, if it is still the newest edit.
     for (const id of ['gradient-kind', 'gradient-from', 'gradient-to', 'gradient-mid', 'gradient-mid-pos', 'gradient-mid-on'])
       $(id).addEventListener('change', () => { if (this.colour.lastGradient) this.colour.reviseGradient(this.colour.lastGradient); });
-    const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.mirror.doc.highlight.selected, parameterisation: p }).catch(() => {});
+    const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.selected, parameterisation: p }).catch(() => {});
     $('param-polar').addEventListener('click', param('polar'));
     $('param-cartesian').addEventListener('click', param('cartesian'));
 
@@ -591,14 +799,18 @@ class Studio {
     $('diffuse-color').addEventListener('change', (e) => this.edit({ kind: 'set-diffuse', color: hexToLinear(e.target.value) }).catch(() => {}));
 
     // Keys.
-    $('key-add').addEventListener('click', () => {
-      const n = this.mirror.doc.highlight.configs.length;
-      this.edit({ kind: 'add-configuration', key: this.light, name: `key ${n}`, select: n }).catch(() => {});
-    });
-    $('key-remove').addEventListener('click', () => this.edit({ kind: 'remove-configuration', index: this.mirror.doc.highlight.selected }).catch(() => {}));
-    $('key-jump').addEventListener('click', () => { const c = this.mirror.selected; if (c) this.setLight([...c.key]); });
+    $('key-add').addEventListener('click', () => this.addKey());
+    $('key-remove').addEventListener('click', () => this.edit({ kind: 'remove-configuration', index: this.selected }).catch(() => {}));
+    $('key-jump').addEventListener('click', () => { const c = this.selectedConfig; if (c) this.setLight([...c.key]); });
 
-    // Top bar.
+    // Top bar. The name field: Enter or leaving it changes the name, Escape puts it back.
+    const nameField = $('my-name');
+    setValue(nameField, this.name);
+    nameField.addEventListener('change', () => this.setMyName(nameField.value));
+    nameField.addEventListener('keydown', (e) => {
+      if (e.key === 'Enter') { e.preventDefault(); this.setMyName(nameField.value); nameField.blur(); }
+      if (e.key === 'Escape') { e.preventDefault(); setValue(nameField, this.name); nameField.blur(); }
+    });
     $('undo').addEventListener('click', () => this.undo(false));
     $('redo').addEventListener('click', () => this.undo(true));
     $('share-edit').addEventListener('click', () => this.share('edit'));
@@ -628,6 +840,40 @@ class Studio {
     });
 
     document.addEventListener('keydown', (e) => this.shortcut(e));
+  }
+
+  /**
+   * Adds a key at the current light, a copy of this person's selected configuration (the op
+   * carries it as `source`: without one the server would copy the document's saved key), and
+   * selects the new key for them once it is there. A copy too large for one message (layers of
+   * 1024^2) leaves the copying to the server, which copies the saved key, and says so.
+   */
+  addKey() {
+    const doc = this.mirror.doc;
+    const from = this.selectedConfig;
+    if (!doc || !from) return;
+    const n = doc.highlight.configs.length;
+    const size = doc.highlight.layerSize;
+    const name = `key ${n}`;
+    let op = {
+      kind: 'add-configuration', index: -1,
+      source: {
+        name, key: this.light, parameterisation: from.parameterisation,
+        points: from.points.map((p) => ({ radius: p.radius, tangentLeft: p.tangentLeft, tangentRight: p.tangentRight })),
+        color: layerJSON(from.color, 3, size), intensity: layerJSON(from.intensity, 1, size),
+      },
+    };
+    const limit = this.limits?.max_message_bytes ?? 16 << 20;
+    if (JSON.stringify(op).length + 200 > limit) {
+      op = { kind: 'add-configuration', index: -1, key: this.light, name };
+      notify(`${this.keyWords(this.selected)} is too large to copy in one message: the new key copies the document's saved key instead.`, 'info', 10000);
+    }
+    // The ack's effect is in the mirror by now (its message is handled before this promise
+    // settles); -1 appended it.
+    this.edit(op).then((ack) => {
+      const at = ack?.effect?.index;
+      this.selectConfig(Number.isInteger(at) && at >= 0 ? at : this.mirror.doc.highlight.configs.length - 1);
+    }, () => {});
   }
 
   setShapeTool(tool) {

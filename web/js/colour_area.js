@@ -1,6 +1,7 @@
-// The colour area: the selected configuration's colour or intensity layer, in its
-// parameterisation (polar: angle across, radius up; Cartesian: plane x across, y up), with
-// brushes, an eraser, vectorial gradients, intensity filters and image import (paper section 4).
+// The colour area: the colour or intensity layer of the configuration this page has selected
+// (Studio.selected), in its parameterisation (polar: angle across, radius up; Cartesian: plane x
+// across, y up), with brushes, an eraser, vectorial gradients, intensity filters and image
+// import (paper section 4).
 // Brush strokes and gradients are drawn at once over the layer, before the server's result
 // replaces them. The same brush paints on the result on the plane (space "plane").
 
@@ -61,7 +62,7 @@ export class ColourArea {
 
   /** Starts a stroke in layer space ("layer") or on the plane view ("plane", plane coordinates). */
   down(e, space, canvas = this.canvas, toPoint = (ev) => this.toLayer(ev)) {
-    if (!this.studio.canEdit || !this.studio.mirror.selected) return;
+    if (!this.studio.canEdit || !this.studio.selectedConfig) return;
     canvas.setPointerCapture(e.pointerId);
     const p = toPoint(e);
     this.stroke = { space, points: [p], toPoint, canvas, editHandle: space === 'layer' ? this.handleAt(p) : null };
@@ -78,7 +79,7 @@ export class ColourArea {
     const s = this.stroke;
     this.stroke = null;
     if (!s) return;
-    const config = this.studio.mirror.doc.highlight.selected;
+    const config = this.studio.selected;
     const set = this.settings();
     let op;
     if (s.editHandle) {
@@ -204,7 +205,7 @@ export class ColourArea {
 
   draw() {
     const { ctx, canvas } = this;
-    const c = this.studio.mirror.selected;
+    const c = this.studio.selectedConfig;
     const w = canvas.width;
     ctx.clearRect(0, 0, w, w);
     if (!c) return;

@@ -1,7 +1,8 @@
 // The light widget: the hemisphere of light directions in the local frame (T, B, N), seen from
 // above N (orthographic: a direction (x, y, z) sits at (x, y) in the unit disk). Keys of the
-// configurations are dots (the selected one ringed), the current light a sun. Dragging moves the
-// light; clicking a key selects its configuration; dragging a key (edit mode) moves it.
+// configurations are dots (the one this page has selected ringed), the current light a sun.
+// Dragging moves the light; clicking a key selects its configuration for this page only (others
+// see it in presence); dragging a key (edit mode) moves it.
 
 export class LightWidget {
   constructor(canvas, studio) {
@@ -97,7 +98,7 @@ export class LightWidget {
         const [x, y] = at(key);
         ctx.fillStyle = this.studio.configColor(k);
         ctx.beginPath(); ctx.arc(x, y, 5 + 6 * (weights[k] ?? 0), 0, 2 * Math.PI); ctx.fill();
-        if (k === doc.highlight.selected) { ctx.strokeStyle = '#fff'; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(x, y, 13, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1; }
+        if (k === this.studio.selected) { ctx.strokeStyle = '#fff'; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(x, y, 13, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1; }
         // The name beside the key, on the side with room for it (keys near the rim's right).
         const label = c.name || String(k);
         const width = ctx.measureText(label).width;

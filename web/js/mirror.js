@@ -2,6 +2,10 @@
 // and advanced by each op's `effect` in version order (docs/protocol.md: effects only set data,
 // so the page never fits a curve or rasterises a brush). Layers are decoded into Float32Arrays,
 // row 0 first (layer-space b = 0 at the bottom).
+//
+// `highlight.selected` is the document's saved key (what select-configuration sets, and where a
+// new client starts): which key this page shows and edits is the page's own (Studio.selected),
+// never moved by someone else's choice.
 
 /** Texels per side of a layer tile, the unit of restore-tiles effects (core/layer.h). */
 export const TILE = 16;
@@ -109,7 +113,7 @@ export class Mirror extends EventTarget {
         h.configs.splice(e.index, 1);
         if (h.selected > e.index || h.selected >= h.configs.length) h.selected = Math.max(h.selected - 1, 0);
         break;
-      case 'select-configuration': h.selected = e.index; break;
+      case 'select-configuration': h.selected = e.index; break;  // the saved key, not this page's
       case 'set-key-direction': h.configs[e.config].key = unit(e.key); break;
       case 'set-parameterisation': h.configs[e.config].parameterisation = e.parameterisation; break;
       case 'rename-configuration': h.configs[e.config].name = e.name; break;
@@ -128,5 +132,6 @@ export class Mirror extends EventTarget {
     return true;
   }
 
-  get selected() { return this.doc ? this.doc.highlight.configs[this.doc.highlight.selected] : null; }
+  /** Configuration `k`, or null. */
+  config(k) { return this.doc?.highlight.configs[k] ?? null; }
 }

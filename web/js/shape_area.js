@@ -1,5 +1,6 @@
-// The shape area: the selected configuration's polar curve on its sketching plane, with control
-// points and tangent handles (paper section 4, Figure 4(a), (b)).
+// The shape area: the polar curve of the configuration this page has selected (Studio.selected,
+// its own, not the document's saved key) on its sketching plane, with control points and tangent
+// handles (paper section 4, Figure 4(a), (b)).
 //   sketch      a closed stroke replaces the whole curve (the server fits it);
 //   select-arc  a first stroke selects an arc of the curve, a second one replaces that arc;
 //   edit        drag a point (its radius) or a tangent handle; the wheel scales the curve.
@@ -43,7 +44,7 @@ export class ShapeArea {
     return [w / 2 + (x / E) * (w / 2), w / 2 - (y / E) * (w / 2)];
   }
 
-  config() { return this.studio.mirror.selected; }
+  config() { return this.studio.selectedConfig; }
 
   points() {
     const c = this.config();
@@ -136,7 +137,7 @@ export class ShapeArea {
   up() {
     if (this.drag && this.preview) {
       const { index, point } = this.preview;
-      const config = this.studio.mirror.doc.highlight.selected;
+      const config = this.studio.selected;
       this.drag = null;
       this.studio.edit({ kind: 'edit-control-point', config, index, radius: point.radius, tangentLeft: point.tangentLeft, tangentRight: point.tangentRight })
         .finally(() => { this.preview = null; this.draw(); });
@@ -145,7 +146,7 @@ export class ShapeArea {
     const stroke = this.stroke;
     this.stroke = null;
     if (!stroke || stroke.length < 4) { this.draw(); return; }
-    const config = this.studio.mirror.doc.highlight.selected;
+    const config = this.studio.selected;
     if (this.tool === 'select-arc' && !this.arc) {
       this.arc = arcOf(stroke);
       this.studio.setWarning('now sketch the new shape of the highlighted arc');
@@ -178,7 +179,7 @@ export class ShapeArea {
       const factor = this.wheelFactor;
       this.wheelFactor = 1;
       this.wheelTimer = null;
-      this.studio.edit({ kind: 'scale-curve', config: this.studio.mirror.doc.highlight.selected, factor });
+      this.studio.edit({ kind: 'scale-curve', config: this.studio.selected, factor });
     }, 120);
   }
 
@@ -190,7 +191,7 @@ export class ShapeArea {
       this.broken.delete(i);
       const p = c.points[i];
       const t = (p.tangentLeft + p.tangentRight) / 2;
-      this.studio.edit({ kind: 'edit-control-point', config: this.studio.mirror.doc.highlight.selected, index: i, tangentLeft: t, tangentRight: t });
+      this.studio.edit({ kind: 'edit-control-point', config: this.studio.selected, index: i, tangentLeft: t, tangentRight: t });
     } else {
       this.broken.add(i);
       this.studio.notify('Tangents broken: drag either handle on its own to make a corner.', 'info');
@@ -214,12 +215,13 @@ export class ShapeArea {
     if (!doc) return;
     const h = doc.highlight;
     // Other configurations, faint; the selected one bright.
+    const mine = this.studio.selected;
     h.configs.forEach((c, k) => {
-      if (k === h.selected) return;
+      if (k === mine) return;
       this.path(sampleCurve(h.angles, c.points), this.studio.configColor(k, 0.35), 1);
     });
     const pts = this.points();
-    this.path(sampleCurve(h.angles, pts), this.studio.configColor(h.selected), 2);
+    this.path(sampleCurve(h.angles, pts), this.studio.configColor(mine), 2);
     if (this.arc) this.path(arcSamples(h.angles, pts, this.arc), '#ffffff', 5);
     if (this.tool === 'edit') {
       for (let i = 0; i < pts.length; ++i) {
