@@ -17,7 +17,13 @@ add_test(NAME web_collab_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/collab.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-set_tests_properties(web_studio_test web_collab_test PROPERTIES
+# People (issue 16): each person's own selected key, the author kept across a reload, display
+# names and the document's name, undo's conflict and the skip past it.
+add_test(NAME web_people_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/people.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+set_tests_properties(web_studio_test web_collab_test web_people_test PROPERTIES
                      LABELS web RUN_SERIAL TRUE TIMEOUT 300)
 
 # Screenshots of each area of the studio for docs/studio.md (not a test: run it after a UI change,

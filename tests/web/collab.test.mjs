@@ -48,6 +48,10 @@ async function brush(s, y = 0.5) {
   return nextAck(s, from, { kind: 'brush-stroke' });
 }
 
+// Who made a log entry (GET /api/docs/{id}/ops): its display name, `name` since the author
+// identities of issue 16 made `author` the public author id (before: `author` was the name).
+const whoseEntry = (o) => o.name ?? o.author;
+
 const curvesOf = (doc) => ({ angles: doc.document.highlight.angles, points: doc.document.highlight.configs.map((c) => c.points) });
 
 // ---- two editors -------------------------------------------------------------------------------
@@ -101,9 +105,9 @@ runner.test('two editors: an edit shows in the other; undo undoes only my op', a
   await b.waitVersion(v3);
   const doc3 = await env.server.doc(d.id, d.view_token);
   const log = (await env.server.ops(d.id, d.view_token)).ops;
-  t.log(`ops log: ${log.map((o) => `${o.version}:${o.kind}:${o.op.kind}:${o.author}`).join(' ')}`);
+  t.log(`ops log: ${log.map((o) => `${o.version}:${o.kind}:${o.op.kind}:${whoseEntry(o)}`).join(' ')}`);
   assert(doc3.version === v3, `REST version ${doc3.version} after alice's undo, expected ${v3}`);
-  assert(log.at(-1).kind === 'undo' && log.at(-1).author === 'alice', `the last log entry is not alice's undo: ${JSON.stringify(log.at(-1))}`);
+  assert(log.at(-1).kind === 'undo' && whoseEntry(log.at(-1)) === 'alice', `the last log entry is not alice's undo: ${JSON.stringify(log.at(-1))}`);
   assert(sameJSON(curvesOf(doc3), curvesOf(doc0)), 'alice\'s undo did not restore the curve she replaced');
   assert(layerOf(doc3, 0, 'color') === layerOf(doc2, 0, 'color'), 'alice\'s undo changed bob\'s brush stroke (colour layer)');
   assert(layerOf(doc3, 0, 'color') !== layerOf(doc0, 0, 'color'), 'bob\'s brush stroke is gone after alice\'s undo');
@@ -121,8 +125,8 @@ runner.test('two editors: an edit shows in the other; undo undoes only my op', a
   await a.waitVersion(v3 + 1);
   const doc4 = await env.server.doc(d.id, d.view_token);
   const last = (await env.server.ops(d.id, d.view_token, v3)).ops.at(-1);
-  t.log(`after bob's Ctrl+Z: last log entry ${last.version}:${last.kind}:${last.op.kind}:${last.author}`);
-  assert(last.kind === 'undo' && last.author === 'bob', `Ctrl+Z on bob's page did not undo bob's op: ${JSON.stringify({ kind: last.kind, author: last.author })}`);
+  t.log(`after bob's Ctrl+Z: last log entry ${last.version}:${last.kind}:${last.op.kind}:${whoseEntry(last)}`);
+  assert(last.kind === 'undo' && whoseEntry(last) === 'bob', `Ctrl+Z on bob's page did not undo bob's op: ${JSON.stringify({ kind: last.kind, author: last.author, name: last.name })}`);
   assert(layerOf(doc4, 0, 'color') === layerOf(doc0, 0, 'color'), 'bob\'s undo did not restore the colour layer');
   assert(sameJSON(curvesOf(doc4), curvesOf(doc0)), 'bob\'s undo changed the curve');
   await a.settle('#model-view', v3 + 1);

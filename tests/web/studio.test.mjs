@@ -324,7 +324,7 @@ runner.test('Figure 7 from a blank document, with the mouse alone', async (t) =>
   const trefoil = (size) => (th) => size * (0.62 + 0.38 * Math.cos(3 * th));
   for (let k = 0; k < 3; k++) {
     await s.page.locator(`#key-list li:nth-child(${k + 1})`).click();
-    await s.page.waitForFunction((k) => window.glintStudio.mirror.doc.highlight.selected === k, k, { timeout: 10000 });
+    await s.page.waitForFunction((k) => window.glintStudio.selected === k, k, { timeout: 10000 });
     await chooseTool(s, '#shape-tools', 'sketch');
     const E = await planeExtent(s);
     const size = Math.min(looks[k].size, 0.95 * E / 1.0);
