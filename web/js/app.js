@@ -277,13 +277,17 @@ class Studio {
    */
   undo(redo = false) {
     if (!this.canEdit) return Promise.resolve(null);
+    // A conflict's "press Ctrl+Z again" is stale once the next undo is answered.
+    const settle = () => { this.conflictNotice?.remove(); this.conflictNotice = null; };
     return this.conn.request(redo ? 'redo' : 'undo').then(
       (ack) => {
+        settle();
         if (Array.isArray(ack.skipped) && ack.skipped.length) notify(skippedText(ack.skipped, redo), 'info', 12000);
         return ack;
       },
       (e) => {
-        if (e?.code === 'conflict') notify(undoConflictText(e, redo), 'error', 12000);
+        settle();
+        if (e?.code === 'conflict') this.conflictNotice = notify(undoConflictText(e, redo), 'error', 12000);
         else notify(plainError(e));
         return null;
       });
@@ -496,13 +500,19 @@ class Studio {
       dot.textContent = (c.name || '?').slice(0, 2).toUpperCase();
       const who = document.createElement('span');
       who.className = 'who';
-      who.textContent = c.me ? `${c.name} (you)` : c.name;
+      who.textContent = c.name;
       b.append(dot, who);
+      if (c.me) {
+        const you = document.createElement('span');
+        you.className = 'you';
+        you.textContent = 'you';
+        b.append(you);
+      }
       const k = c.me ? this.selected : c.config;
       if (Number.isInteger(k) && this.mirror.config(k)) {
         const badge = document.createElement('span');
         badge.className = 'on-key';
-        badge.textContent = String(k + 1);
+        badge.textContent = `key ${k + 1}`;
         badge.style.borderColor = this.configColor(k);
         b.append(badge);
         b.dataset.config = String(k);
@@ -621,6 +631,12 @@ class Studio {
       li.style.color = mine ? '' : this.configColor(k);
       if (mine) li.setAttribute('aria-current', 'true');
       li.dataset.config = String(k);
+      if (mine) {
+        const you = document.createElement('span');
+        you.className = 'you';
+        you.textContent = 'you';
+        li.append(' ', you);
+      }
       for (const p of here[k]) {
         const chip = document.createElement('span');
         chip.className = 'here';

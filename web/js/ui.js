@@ -95,6 +95,7 @@ export function notify(text, kind = 'error', ms = 6000) {
   box.appendChild(div);
   while (box.children.length > 4) box.firstChild.remove();
   setTimeout(() => div.remove(), ms);
+  return div;
 }
 
 export function pressed(group, selector, value, attribute) {
