@@ -137,6 +137,15 @@ export class Connection extends EventTarget {
       clearInterval(this.pingTimer);
       this.lastPong = performance.now();
       this.pingTimer = setInterval(() => this.heartbeat(), 2000);
+    } else if (message.type === 'error' && message.pointer === '/author_key' && this.state !== 'connected') {
+      // The server refused the stored author key (its hello gets no welcome, and the close that
+      // follows would be final): forget it and say hello again as a new author.
+      this.authorKey = null;
+      store(AUTHOR_KEY_STORAGE, null);
+      const ws = this.ws;
+      this.ws = null;
+      try { ws?.close(); } catch (e) { /* already closing */ }
+      this.retry();
     } else if (message.type === 'pong') {
       this.latencyMs = performance.now() - message.t;
       this.lastPong = performance.now();
