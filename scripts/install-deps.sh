@@ -14,7 +14,7 @@ packages=(
   # renderer and server (headless EGL, images, frames, REST, WebSocket, storage);
   # openimageio-tools: idiff for golden images, and OpenImageIO's CMake config names its tools
   libegl-dev libgles-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
-  libopenimageio-dev openimageio-tools libwebp-dev zlib1g-dev libtinyobjloader-dev libcpp-httplib-dev libboost-dev libsqlite3-dev libssl-dev
+  libopenimageio-dev openimageio-tools libwebp-dev zlib1g-dev libtinyobjloader-dev libcpp-httplib-dev libboost-dev libsqlite3-dev libssl-dev libzstd-dev
 )
 if [ "${1:-}" = "--test" ]; then
   packages+=(

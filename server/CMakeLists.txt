@@ -1,17 +1,23 @@
 # glint_server: sessions, storage, frames, REST and WebSocket (docs/architecture.md).
 # Depends on protocol and renderer. Each heavy library stays in its own translation unit:
-# SQLite in store.cpp, Boost.Beast in ws_server.cpp, cpp-httplib in rest_server.cpp.
+# SQLite in store.cpp, zstd and zlib in blob_codec.cpp, Boost.Beast in ws_server.cpp, cpp-httplib in
+# rest_server.cpp.
 find_package(SQLite3 REQUIRED)
 find_package(Boost REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
 # libcrypto: SHA-256 of author keys (tokens.cpp) and of stored blobs (the store).
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# The store's blob compression (blob_codec.cpp; docs/storage.md measured zstd against zlib).
+find_package(zstd CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_library(glint_server
   src/tokens.cpp
   src/footprint.cpp
   src/store.cpp
+  src/blob_codec.cpp
+  src/blob_text.cpp
   src/session.cpp
   src/frame_service.cpp
   src/ws_server.cpp
@@ -27,7 +33,7 @@ target_include_directories(glint_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(glint_server
   PUBLIC glint_protocol glint_renderer glint_core nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 OpenSSL::Crypto Boost::headers PkgConfig::HTTPLIB Threads::Threads glint_warnings)
+  PRIVATE SQLite::SQLite3 OpenSSL::Crypto zstd::libzstd_shared ZLIB::ZLIB Boost::headers PkgConfig::HTTPLIB Threads::Threads glint_warnings)
 
 # The OpenAPI description is a hand-written file (a test compares it with the routes that exist),
 # embedded at configure time.
