@@ -74,7 +74,7 @@ bool readBounded(ObjectReader& reader, std::string_view key, std::string& out, s
   if (!member) return !required;
   if (!read(*member, out)) return false;
   if (out.size() > max) {
-    member->fail("must be at most " + std::to_string(max) + " characters long");
+    member->fail("must be at most " + std::to_string(max) + " bytes long (UTF-8)");
     return false;
   }
   return true;
@@ -107,7 +107,8 @@ void readDisplayName(ObjectReader& reader, std::string_view key, std::string& ou
   std::string name;
   if (!read(*member, name)) return;
   if (name.empty() || name.size() > kMaxClientName) {
-    member->fail("must be between 1 and " + std::to_string(kMaxClientName) + " characters long");
+    member->fail("must be between 1 and " + std::to_string(kMaxClientName) +
+                 " bytes long (UTF-8)");
   } else if (toValidUtf8(name) != name) {
     // parseJson admits only UTF-8; this catches JSON built in C++ from raw bytes.
     member->fail("must be valid UTF-8");

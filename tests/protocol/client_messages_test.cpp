@@ -61,7 +61,7 @@ TEST(SetName, DecodesNamesOfOneTo64Bytes) {
 }
 
 TEST(SetName, RefusesEmptyLongAndBrokenNames) {
-  const Problem length{"/name", "must be between 1 and 64 characters long"};
+  const Problem length{"/name", "must be between 1 and 64 bytes long (UTF-8)"};
   EXPECT_TRUE(sameProblems(problemsOf(setName("")), {length}));
   EXPECT_TRUE(sameProblems(problemsOf(setName(std::string(65, 'n'))), {length}));
   std::string accents;
@@ -108,7 +108,7 @@ TEST(HelloAuthorKey, RefusesOtherKeys) {
   // The other fields are judged as before, beside it.
   json both = hello("ok");
   both["name"] = std::string(65, 'n');
-  EXPECT_TRUE(sameProblems(problemsOf(both), {{"/name", "must be at most 64 characters long"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(both), {{"/name", "must be at most 64 bytes long (UTF-8)"}}));
 }
 
 TEST(DecodeCursor, IsTheInverseOfEncodeCursor) {
