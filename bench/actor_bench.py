@@ -159,10 +159,10 @@ def new_ports(s):
         s.ws_port = U.free_port()
 
 
-def server_for(binary, data_from=None):
+def server_for(binary, data_from=None, extra_args=()):
     """A U.Server of this binary (not started), on a copy of `data_from` when given."""
     U.GLINT = binary.path
-    s = U.Server()
+    s = U.Server(extra_args=tuple(extra_args))
     new_ports(s)
     if data_from:
         shutil.copytree(data_from, s.data)
@@ -185,8 +185,16 @@ def start(s, timeout=120, what="glint serve does not start"):
             raise Refused("%s: %s" % (what, str(e)[:1500]))
 
 
-def started(binary, data_from=None, timeout=120):
-    s = server_for(binary, data_from)
+def serve_options(binary):
+    """The options `glint serve --help` of this binary lists."""
+    if not hasattr(binary, "serve_help"):
+        out = subprocess.run([binary.path, "serve", "--help"], capture_output=True, text=True)
+        binary.serve_help = out.stdout + out.stderr
+    return binary.serve_help
+
+
+def started(binary, data_from=None, timeout=120, extra_args=()):
+    s = server_for(binary, data_from, extra_args)
     try:
         start(s, timeout)
     except Refused:
@@ -883,7 +891,12 @@ def open_close(s, ctx, n, times):
 
 def measure_memory(binary, ctx, rnd):
     n, settle = ctx.plan["open_close"], ctx.plan["settle_s"]
-    s = started(binary)
+    # A server that evicts idle documents is told to do it after 1 s (it looks every 5 s), so
+    # that the settle after the loop sees what eviction gives back; one that cannot is as is.
+    evicts = "--evict-after" in serve_options(binary)
+    if evicts:
+        settle = max(settle, 12.0)
+    s = started(binary, extra_args=("--evict-after", "1") if evicts else ())
     try:
         view = tokens(s, EDIT_DOC)["view_token"]
         rest(s, "GET", "/api/docs/%s/render?size=512x512" % EDIT_DOC, token=view,
