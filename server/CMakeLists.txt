@@ -18,6 +18,7 @@ add_library(glint_server
   src/store.cpp
   src/blob_codec.cpp
   src/blob_text.cpp
+  src/document_load.cpp
   src/session.cpp
   src/frame_service.cpp
   src/ws_server.cpp

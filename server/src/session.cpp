@@ -10,6 +10,7 @@
 #include "glint/core/examples.h"
 #include "glint/protocol/codec.h"
 #include "glint/protocol/messages.h"
+#include "glint/server/document_load.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/tokens.h"
 
@@ -598,32 +599,7 @@ std::vector<Problem> Hub::checkOpLimits(const Op& op) const {
 
 Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion,
                            std::uint64_t* snapshotVersion) {
-  std::optional<Snapshot> snap = store_.latestSnapshot(id, untilVersion);
-  if (!snap) return Problem{"", "document " + id + " has no snapshot"};
-  if (snapshotVersion) *snapshotVersion = snap->version;
-  Result<json> parsed = protocol::parseJson(snap->document);
-  if (!parsed) return parsed.problems();
-  Result<Document> doc = protocol::decodeDocument(parsed.value());
-  if (!doc) return prefixed(doc.problems(), "(snapshot " + std::to_string(snap->version) + ")");
-  doc->version = snap->version;
-  for (const LogEntry& e : store_.log(id, snap->version, untilVersion)) {
-    if (e.kind == LogKind::Replace) {
-      Result<json> j = protocol::parseJson(e.op);
-      Result<Document> replaced = j ? protocol::decodeDocument(j.value()) : j.problems();
-      if (!replaced) return Problem{"", "log entry " + std::to_string(e.version) + " unreadable"};
-      doc.value() = std::move(replaced.value());
-      doc->version = e.version;
-      continue;
-    }
-    std::optional<Op> op = decodeStoredOp(e.op);
-    if (!op) return Problem{"", "log entry " + std::to_string(e.version) + " unreadable"};
-    if (Result<AppliedOp> a = applyOp(doc.value(), *op); !a)
-      return Problem{"",
-                     "log entry " + std::to_string(e.version) + " no longer applies: " + a.error()};
-    if (doc->version != e.version)
-      return Problem{"", "log entry " + std::to_string(e.version) + " out of sequence"};
-  }
-  return doc;
+  return loadDocument(store_, id, untilVersion, snapshotVersion);
 }
 
 Result<std::shared_ptr<Session>> Hub::open(const std::string& id) {

@@ -1,15 +1,27 @@
 // SQLite behind store.h. One connection, serialised by a mutex: writes are short transactions
-// and SQLite serialises writers anyway; reads are small (the server keeps live documents in
-// memory and reads the log only to load a document or answer a history query).
+// and SQLite serialises writers anyway. What costs time with large payloads (finding and
+// decoding base64, SHA-256, compression, and the reverse on reads) runs outside the mutex; only
+// the statements run inside it.
+//
+// A write goes in four steps: cut the blobs out of the JSON texts (no lock); ask which of them
+// the database lacks (lock); compress those (no lock); then one transaction (lock) inserts the
+// blobs still missing (compressing any that another thread freed meanwhile), their doc_blobs
+// links and the rows. A read selects the rows and the packed blobs they name (lock), then
+// unpacks, checks each blob against its hash and splices the base64 back (no lock).
 #include "glint/server/store.h"
 
 #include <sqlite3.h>
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <system_error>
+
+#include "glint/server/blob_codec.h"
+#include "glint/server/blob_text.h"
 
 namespace glint::server {
 
@@ -21,6 +33,12 @@ std::int64_t nowMs() {
       .count();
 }
 
+/// The schema. Tables whose rows may be large are rowid tables with a separate unique index on
+/// their key: an index holds only the key, so finding a row never reads another row's payload.
+/// (The first schema keyed ops and snapshots WITHOUT ROWID: the row was its own key, so every
+/// comparison of a B-tree search read the whole row of the cell it compared with, overflow
+/// pages and all, and one small op read hundreds of MB of other documents' layers; see
+/// docs/storage.md.)
 constexpr const char* kSchema = R"sql(
 CREATE TABLE IF NOT EXISTS documents (
   id TEXT PRIMARY KEY,
@@ -32,22 +50,43 @@ CREATE TABLE IF NOT EXISTS documents (
   updated_ms INTEGER NOT NULL
 );
 CREATE TABLE IF NOT EXISTS ops (
+  id INTEGER PRIMARY KEY,
   doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
   version INTEGER NOT NULL,
   author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
   client_seq INTEGER NOT NULL,
   kind TEXT NOT NULL,
+  footprint TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  UNIQUE (doc_id, version)
+);
+CREATE TABLE IF NOT EXISTS op_payloads (
+  op_id INTEGER PRIMARY KEY REFERENCES ops(id) ON DELETE CASCADE,
   op TEXT NOT NULL,
   inverse TEXT NOT NULL,
-  time_ms INTEGER NOT NULL,
-  PRIMARY KEY (doc_id, version)
-) WITHOUT ROWID;
+  effect TEXT NOT NULL
+);
 CREATE TABLE IF NOT EXISTS snapshots (
+  id INTEGER PRIMARY KEY,
   doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
   version INTEGER NOT NULL,
   document TEXT NOT NULL,
-  PRIMARY KEY (doc_id, version)
+  UNIQUE (doc_id, version)
+);
+CREATE TABLE IF NOT EXISTS blobs (
+  id INTEGER PRIMARY KEY,
+  hash BLOB NOT NULL UNIQUE,
+  codec INTEGER NOT NULL,
+  raw_bytes INTEGER NOT NULL,
+  data BLOB NOT NULL
+);
+CREATE TABLE IF NOT EXISTS doc_blobs (
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  blob_id INTEGER NOT NULL,
+  PRIMARY KEY (doc_id, blob_id)
 ) WITHOUT ROWID;
+CREATE INDEX IF NOT EXISTS doc_blobs_by_blob ON doc_blobs (blob_id);
 CREATE TABLE IF NOT EXISTS images (
   id INTEGER PRIMARY KEY,
   doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
@@ -56,7 +95,13 @@ CREATE TABLE IF NOT EXISTS images (
   bytes BLOB NOT NULL,
   time_ms INTEGER NOT NULL
 );
+CREATE INDEX IF NOT EXISTS images_by_doc ON images (doc_id);
+CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 )sql";
+
+/// PRAGMA user_version of kSchema. The first schema (version 0: ops and snapshots WITHOUT
+/// ROWID, op and inverse inline in ops, no blobs) is rebuilt into it by migrateFromFirst.
+constexpr int kSchemaVersion = 2;
 
 /// A prepared statement that finalizes itself.
 class Statement {
@@ -64,6 +109,7 @@ class Statement {
   Statement(sqlite3* db, const char* sql) {
     rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr);
   }
+  Statement(sqlite3* db, const std::string& sql) : Statement(db, sql.c_str()) {}
   ~Statement() { sqlite3_finalize(stmt_); }
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
@@ -77,12 +123,22 @@ class Statement {
     sqlite3_bind_int64(stmt_, i, v);
     return *this;
   }
-  Statement& bindBlob(int i, const std::vector<std::uint8_t>& bytes) {
-    sqlite3_bind_blob(stmt_, i, bytes.data(), static_cast<int>(bytes.size()), SQLITE_TRANSIENT);
+  /// Binds bytes that stay alive and unchanged until the statement is reset or finalized
+  /// (SQLite reads them in place instead of copying a layer's worth).
+  Statement& bindBlob(int i, std::span<const std::uint8_t> bytes) {
+    // A zero-length blob, not NULL, when empty.
+    static const std::uint8_t kNothing = 0;
+    sqlite3_bind_blob64(stmt_, i, bytes.empty() ? &kNothing : bytes.data(), bytes.size(),
+                        SQLITE_STATIC);
     return *this;
   }
   /// SQLITE_ROW, SQLITE_DONE or an error code.
   int step() { return sqlite3_step(stmt_); }
+  /// Ready to step again with new bindings.
+  void reset() {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+  }
   std::string text(int col) const {
     const auto* p = sqlite3_column_text(stmt_, col);
     return p ? std::string(reinterpret_cast<const char*>(p),
@@ -119,6 +175,120 @@ std::optional<LogKind> logKindFromName(const std::string& name) {
     if (name == logKindName(k)) return k;
   return std::nullopt;
 }
+
+std::int64_t clamped(std::uint64_t v) {
+  return static_cast<std::int64_t>(std::min<std::uint64_t>(v, INT64_MAX));
+}
+
+std::span<const std::uint8_t> hashBytes(const blob::Sha256& hash) {
+  return {hash.data(), hash.size()};
+}
+
+/// A blob as the blobs table holds it.
+struct PackedBlob {
+  blob::Codec codec = blob::Codec::Raw;
+  std::uint64_t rawBytes = 0;
+  std::vector<std::uint8_t> data;
+};
+
+PackedBlob pack(std::span<const std::uint8_t> raw) {
+  PackedBlob p{blob::kStoreCodec, raw.size(),
+               blob::compress(raw, blob::kStoreCodec, blob::kStoreLevel)};
+  // Stored as they are when compression does not pay (or failed).
+  if (p.data.empty() || p.data.size() >= raw.size())
+    p = {blob::Codec::Raw, raw.size(), {raw.begin(), raw.end()}};
+  return p;
+}
+
+/// The blobs of the texts of one write, each with its packed form once computed.
+struct BlobBatch {
+  std::vector<blob::CutBlob> blobs;
+  std::vector<std::optional<PackedBlob>> packed;  ///< parallel to blobs
+};
+
+/// Collects the references of the texts of one read, fetches what they name and puts the base64
+/// back.
+class Expander {
+ public:
+  /// Notes the blobs `text` refers to.
+  void collect(const std::string& text) {
+    if (text.find(R"({"$blob":")") == std::string::npos) return;
+    for (const blob::BlobRef& ref : blob::findBlobRefs(text)) wanted_.emplace(ref.hash, Entry{});
+  }
+  bool empty() const { return wanted_.empty(); }
+
+  /// Reads the packed blobs (under the store's lock).
+  void fetchLocked(sqlite3* db) {
+    if (wanted_.empty()) return;
+    Statement s(db, "SELECT codec, raw_bytes, data FROM blobs WHERE hash = ?");
+    for (auto& [hash, entry] : wanted_) {
+      s.bindBlob(1, hashBytes(hash));
+      if (s.step() == SQLITE_ROW) {
+        entry.packed = PackedBlob{static_cast<blob::Codec>(s.integer(0)),
+                                  static_cast<std::uint64_t>(s.integer(1)), s.blob(2)};
+      }
+      s.reset();
+    }
+  }
+
+  /// Unpacks and checks every fetched blob (no lock needed).
+  void unpack() {
+    for (auto& [hash, entry] : wanted_) {
+      if (!entry.packed) {
+        std::fprintf(stderr, "glint: storage: blob %s is missing\n", blob::toHex(hash).c_str());
+        continue;
+      }
+      std::optional<std::vector<std::uint8_t>> raw =
+          blob::decompress(entry.packed->data, entry.packed->codec, entry.packed->rawBytes);
+      if (!raw || blob::sha256(*raw) != hash) {
+        std::fprintf(stderr, "glint: storage: blob %s is corrupt\n", blob::toHex(hash).c_str());
+        continue;
+      }
+      entry.packed.reset();
+      entry.base64 = blob::encodeBase64(*raw);
+      entry.ok = true;
+    }
+  }
+
+  /// `text` with each reference replaced by its base64 string. A reference whose blob is
+  /// missing or corrupt stays, so that decoding the text fails and names the row.
+  std::string expand(std::string text) const {
+    if (wanted_.empty() || text.find(R"({"$blob":")") == std::string::npos) return text;
+    const std::vector<blob::BlobRef> refs = blob::findBlobRefs(text);
+    std::string out;
+    std::size_t size = text.size();
+    for (const blob::BlobRef& ref : refs)
+      if (const Entry* e = find(ref)) size += e->base64.size() + 2 - (ref.end - ref.begin);
+    out.reserve(size);
+    std::size_t copied = 0;
+    for (const blob::BlobRef& ref : refs) {
+      const Entry* e = find(ref);
+      if (!e) continue;
+      out.append(text, copied, ref.begin - copied);
+      out += '"';
+      out += e->base64;
+      out += '"';
+      copied = ref.end;
+    }
+    out.append(text, copied, std::string::npos);
+    return out;
+  }
+
+ private:
+  struct Entry {
+    std::optional<PackedBlob> packed;
+    std::string base64;
+    bool ok = false;
+  };
+  const Entry* find(const blob::BlobRef& ref) const {
+    auto it = wanted_.find(ref.hash);
+    if (it == wanted_.end() || !it->second.ok) return nullptr;
+    // The reference's byte count must be the blob's (base64 of n bytes is 4 ceil(n / 3) long).
+    if (it->second.base64.size() != (ref.bytes + 2) / 3 * 4) return nullptr;
+    return &it->second;
+  }
+  std::map<blob::Sha256, Entry> wanted_;
+};
 
 }  // namespace
 
@@ -166,6 +336,230 @@ struct Store::Impl {
     }
     return true;
   }
+
+  bool hasColumn(const char* table, const char* column) {
+    Statement s(db, std::string("PRAGMA table_info(") + table + ")");
+    while (s.step() == SQLITE_ROW)
+      if (s.text(1) == column) return true;
+    return false;
+  }
+
+  std::int64_t pragma(const char* sql) {
+    Statement s(db, sql);
+    return s.step() == SQLITE_ROW ? s.integer(0) : -1;
+  }
+
+  /// Brings a database of any earlier schema (or none) to kSchema, in one transaction: a crash
+  /// or a failure leaves it as it was, and the next open tries again.
+  Result<bool> migrate() {
+    return transaction("migrate " + path, [&] {
+      const std::int64_t version = pragma("PRAGMA user_version");
+      if (version > kSchemaVersion) return false;  // written by a newer Glint
+      // The first schema had op and inverse inline in ops: move its tables aside, make the new
+      // ones, copy the rows across (cutting their blobs out) and drop the old tables.
+      const bool first = version < kSchemaVersion && hasColumn("ops", "op");
+      if (first && !exec("ALTER TABLE ops RENAME TO ops_v0; "
+                         "ALTER TABLE snapshots RENAME TO snapshots_v0;"))
+        return false;
+      if (!exec(kSchema)) return false;
+      if (first && !migrateFromFirstLocked()) return false;
+      return exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str());
+    });
+  }
+
+  /// Copies ops_v0 and snapshots_v0 (the first schema) into the new tables, then drops them.
+  /// Rows of documents that no longer exist are left behind. Old rows have no effect (the
+  /// loader applies their ops), no footprint, and their author as display name.
+  bool migrateFromFirstLocked() {
+    {
+      Statement rows(db,
+                     "SELECT doc_id, version, author, client_seq, kind, op, inverse, time_ms FROM "
+                     "ops_v0 WHERE doc_id IN (SELECT id FROM documents) ORDER BY doc_id, version");
+      int rc = SQLITE_ROW;
+      while ((rc = rows.step()) == SQLITE_ROW) {
+        LogEntry e;
+        const std::string docId = rows.text(0);
+        e.version = static_cast<std::uint64_t>(rows.integer(1));
+        e.author = e.authorName = rows.text(2);
+        e.clientSeq = rows.integer(3);
+        e.kind = logKindFromName(rows.text(4)).value_or(LogKind::Op);
+        e.timeMs = rows.integer(7);
+        BlobBatch batch;
+        const std::string op = cut(rows.text(5), batch);
+        const std::string inverse = cut(rows.text(6), batch);
+        batch.packed.resize(batch.blobs.size());
+        if (!storeBlobsLocked(docId, batch) || !insertLogRowLocked(docId, e, op, inverse, ""))
+          return false;
+      }
+      if (rc != SQLITE_DONE) return false;
+    }
+    {
+      Statement rows(db,
+                     "SELECT doc_id, version, document FROM snapshots_v0 WHERE doc_id IN (SELECT "
+                     "id FROM documents)");
+      int rc = SQLITE_ROW;
+      while ((rc = rows.step()) == SQLITE_ROW) {
+        const std::string docId = rows.text(0);
+        BlobBatch batch;
+        const std::string document = cut(rows.text(2), batch);
+        batch.packed.resize(batch.blobs.size());
+        if (!storeBlobsLocked(docId, batch) ||
+            !insertSnapshotLocked(docId, static_cast<std::uint64_t>(rows.integer(1)), document,
+                                  false))
+          return false;
+      }
+      if (rc != SQLITE_DONE) return false;
+    }
+    return exec("DROP TABLE ops_v0; DROP TABLE snapshots_v0;");
+  }
+
+  /// Under the lock, in a transaction: one log row, its texts already cut.
+  bool insertLogRowLocked(const std::string& docId, const LogEntry& e, const std::string& op,
+                          const std::string& inverse, const std::string& effect) {
+    Statement row(db,
+                  "INSERT INTO ops (doc_id, version, author, author_name, client_seq, kind, "
+                  "footprint, time_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+    row.bind(1, docId).bind(2, clamped(e.version)).bind(3, e.author);
+    row.bind(4, e.authorName.empty() ? e.author : e.authorName).bind(5, e.clientSeq);
+    row.bind(6, std::string(logKindName(e.kind))).bind(7, e.footprint);
+    row.bind(8, e.timeMs ? e.timeMs : nowMs());
+    if (row.step() != SQLITE_DONE) return false;
+    Statement payload(db,
+                      "INSERT INTO op_payloads (op_id, op, inverse, effect) VALUES (?, ?, ?, ?)");
+    payload.bind(1, sqlite3_last_insert_rowid(db)).bind(2, op).bind(3, inverse).bind(4, effect);
+    return payload.step() == SQLITE_DONE;
+  }
+
+  /// Cuts the blobs out of `text` into `batch`.
+  static std::string cut(const std::string& text, BlobBatch& batch) {
+    return blob::cutBlobs(text, batch.blobs);
+  }
+
+  /// Packs the blobs of `batch` that the database lacks. Takes the lock to ask, and packs
+  /// without it.
+  void packMissing(BlobBatch& batch) {
+    batch.packed.resize(batch.blobs.size());
+    if (batch.blobs.empty()) return;
+    std::vector<bool> missing(batch.blobs.size(), false);
+    {
+      std::lock_guard lock(mutex);
+      Statement s(db, "SELECT 1 FROM blobs WHERE hash = ?");
+      for (std::size_t i = 0; i < batch.blobs.size(); ++i) {
+        s.bindBlob(1, hashBytes(batch.blobs[i].hash));
+        missing[i] = s.step() != SQLITE_ROW;
+        s.reset();
+      }
+    }
+    for (std::size_t i = 0; i < batch.blobs.size(); ++i)
+      if (missing[i]) batch.packed[i] = pack(batch.blobs[i].bytes);
+  }
+
+  /// Inserts the blobs of `batch` that are missing and links all of them to `docId`. In a
+  /// transaction, under the lock.
+  bool storeBlobsLocked(const std::string& docId, BlobBatch& batch) {
+    if (batch.blobs.empty()) return true;
+    Statement find(db, "SELECT id FROM blobs WHERE hash = ?");
+    Statement insert(db, "INSERT INTO blobs (hash, codec, raw_bytes, data) VALUES (?, ?, ?, ?)");
+    Statement link(db, "INSERT OR IGNORE INTO doc_blobs (doc_id, blob_id) VALUES (?, ?)");
+    if (!find.ok() || !insert.ok() || !link.ok()) return false;
+    for (std::size_t i = 0; i < batch.blobs.size(); ++i) {
+      const blob::CutBlob& b = batch.blobs[i];
+      find.bindBlob(1, hashBytes(b.hash));
+      std::int64_t id = 0;
+      const int found = find.step();
+      if (found == SQLITE_ROW) id = find.integer(0);
+      find.reset();
+      if (found != SQLITE_ROW) {
+        if (found != SQLITE_DONE) return false;
+        // Packed earlier, unless another document's deletion freed it since we asked.
+        if (!batch.packed[i]) batch.packed[i] = pack(b.bytes);
+        const PackedBlob& p = *batch.packed[i];
+        insert.bindBlob(1, hashBytes(b.hash));
+        insert.bind(2, static_cast<std::int64_t>(p.codec));
+        insert.bind(3, static_cast<std::int64_t>(p.rawBytes));
+        insert.bindBlob(4, p.data);
+        const int inserted = insert.step();
+        insert.reset();
+        if (inserted != SQLITE_DONE) return false;
+        id = sqlite3_last_insert_rowid(db);
+      }
+      link.bind(1, docId).bind(2, id);
+      const int linked = link.step();
+      link.reset();
+      if (linked != SQLITE_DONE) return false;
+    }
+    return true;
+  }
+
+  /// Under the lock: inserts a snapshot row (its blobs already stored).
+  bool insertSnapshotLocked(const std::string& id, std::uint64_t version,
+                            const std::string& document, bool replace) {
+    Statement s(db, replace ? "INSERT OR REPLACE INTO snapshots (doc_id, version, document) "
+                              "VALUES (?, ?, ?)"
+                            : "INSERT INTO snapshots (doc_id, version, document) VALUES (?, ?, ?)");
+    s.bind(1, id).bind(2, clamped(version)).bind(3, document);
+    return s.step() == SQLITE_DONE;
+  }
+
+  /// The SELECT of a log read. Columns: version, author, author name, client seq, kind,
+  /// footprint, time, op, inverse, effect; the payloads not asked for are ''.
+  static std::string logQuery(LogColumns columns, const char* where) {
+    std::string sql =
+        "SELECT o.version, o.author, o.author_name, o.client_seq, o.kind, o.footprint, "
+        "o.time_ms, ";
+    if (has(columns, LogColumns::Op))
+      sql += "COALESCE(p.op, ''), ";
+    else if (has(columns, LogColumns::Replay))
+      sql += "CASE WHEN COALESCE(p.effect, '') = '' THEN COALESCE(p.op, '') ELSE '' END, ";
+    else
+      sql += "'', ";
+    sql += has(columns, LogColumns::Inverse) ? "COALESCE(p.inverse, ''), " : "'', ";
+    sql += has(columns, LogColumns::Effect) || has(columns, LogColumns::Replay)
+               ? "COALESCE(p.effect, '')"
+               : "''";
+    sql += " FROM ops o ";
+    if (columns != LogColumns::Metadata) sql += "LEFT JOIN op_payloads p ON p.op_id = o.id ";
+    sql += where;
+    return sql;
+  }
+
+  /// Runs a log query (bound by `bind`) and expands the payloads' blobs.
+  template <typename Bind>
+  std::vector<LogEntry> readLog(LogColumns columns, const char* where, Bind bind) {
+    std::vector<LogEntry> out;
+    Expander expander;
+    {
+      std::lock_guard lock(mutex);
+      Statement s(db, logQuery(columns, where));
+      bind(s);
+      while (s.step() == SQLITE_ROW) {
+        LogEntry e;
+        e.version = static_cast<std::uint64_t>(s.integer(0));
+        e.author = s.text(1);
+        e.authorName = s.text(2);
+        e.clientSeq = s.integer(3);
+        e.kind = logKindFromName(s.text(4)).value_or(LogKind::Op);
+        e.footprint = s.text(5);
+        e.timeMs = s.integer(6);
+        e.op = s.text(7);
+        e.inverse = s.text(8);
+        e.effect = s.text(9);
+        expander.collect(e.op);
+        expander.collect(e.inverse);
+        expander.collect(e.effect);
+        out.push_back(std::move(e));
+      }
+      expander.fetchLocked(db);
+    }
+    if (expander.empty()) return out;
+    expander.unpack();
+    for (LogEntry& e : out) {
+      e.op = expander.expand(std::move(e.op));
+      e.inverse = expander.expand(std::move(e.inverse));
+      e.effect = expander.expand(std::move(e.effect));
+    }
+    return out;
+  }
 };
 
 Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -185,9 +579,21 @@ Result<std::unique_ptr<Store>> Store::open(const std::string& dataDir) {
   sqlite3_busy_timeout(impl->db, 5000);
   // WAL: readers never block the writer; synchronous=FULL: a committed transaction survives
   // power loss, not only a process crash, so an ack is a promise.
+  // A new database's page size; an existing one keeps its own (a WAL database cannot change it
+  // without a VACUUM). 8 KiB: a paint tile of incompressible texels is a 2.3 KB row, of which a
+  // 4 KiB page holds one (an import's 4,096 tiles took 26 MB of pages for 18.7 MB of blobs) and
+  // an 8 KiB page three (docs/storage.md).
+  if (!impl->exec("PRAGMA page_size = 8192")) return impl->error("cannot prepare " + impl->path);
   if (!impl->exec("PRAGMA journal_mode=WAL") || !impl->exec("PRAGMA synchronous=FULL") ||
-      !impl->exec("PRAGMA foreign_keys=ON") || !impl->exec(kSchema))
+      !impl->exec("PRAGMA foreign_keys=ON"))
     return impl->error("cannot prepare " + impl->path);
+  if (Result<bool> migrated = impl->migrate(); !migrated) {
+    if (impl->pragma("PRAGMA user_version") > kSchemaVersion)
+      return Problem{"", "storage: " + impl->path + " was written by a newer Glint (schema " +
+                             std::to_string(impl->pragma("PRAGMA user_version")) +
+                             ", this one reads " + std::to_string(kSchemaVersion) + ")"};
+    return migrated.problems();
+  }
   return std::unique_ptr<Store>(new Store(std::move(impl)));
 }
 
@@ -196,6 +602,9 @@ const std::string& Store::path() const {
 }
 
 Result<bool> Store::createDocument(const DocumentRecord& r, const std::string& documentJson) {
+  BlobBatch batch;
+  const std::string document = Impl::cut(documentJson, batch);
+  impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
   return impl_->transaction("create document " + r.id, [&] {
@@ -206,9 +615,8 @@ Result<bool> Store::createDocument(const DocumentRecord& r, const std::string& d
     ins.bind(1, r.id).bind(2, r.name).bind(3, r.editToken).bind(4, r.viewToken);
     ins.bind(5, static_cast<std::int64_t>(r.version)).bind(6, now).bind(7, now);
     if (ins.step() != SQLITE_DONE) return false;
-    Statement snap(db, "INSERT INTO snapshots (doc_id, version, document) VALUES (?, ?, ?)");
-    snap.bind(1, r.id).bind(2, static_cast<std::int64_t>(r.version)).bind(3, documentJson);
-    return snap.step() == SQLITE_DONE;
+    return impl_->storeBlobsLocked(r.id, batch) &&
+           impl_->insertSnapshotLocked(r.id, r.version, document, false);
   });
 }
 
@@ -254,6 +662,14 @@ Result<bool> Store::setTokens(const std::string& id, const std::string& editToke
 Result<bool> Store::deleteDocument(const std::string& id) {
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("delete " + id, [&] {
+    // First the blobs only this document uses (its doc_blobs links still say which), then the
+    // document, whose rows in every other table go with it (ON DELETE CASCADE).
+    Statement blobs(impl_->db,
+                    "DELETE FROM blobs WHERE id IN (SELECT blob_id FROM doc_blobs WHERE doc_id = "
+                    "?1) AND NOT EXISTS (SELECT 1 FROM doc_blobs d WHERE d.blob_id = blobs.id "
+                    "AND d.doc_id <> ?1)");
+    blobs.bind(1, id);
+    if (blobs.step() != SQLITE_DONE) return false;
     Statement s(impl_->db, "DELETE FROM documents WHERE id = ?");
     s.bind(1, id);
     return s.step() == SQLITE_DONE;
@@ -262,66 +678,79 @@ Result<bool> Store::deleteDocument(const std::string& id) {
 
 Result<bool> Store::appendLog(const std::string& id, const std::vector<LogEntry>& entries) {
   if (entries.empty()) return true;
+  struct Cut {
+    std::string op, inverse, effect;
+  };
+  BlobBatch batch;
+  std::vector<Cut> cut;
+  cut.reserve(entries.size());
+  for (const LogEntry& e : entries)
+    cut.push_back(
+        {Impl::cut(e.op, batch), Impl::cut(e.inverse, batch), Impl::cut(e.effect, batch)});
+  impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
   return impl_->transaction("append to the log of " + id, [&] {
-    for (const LogEntry& e : entries) {
-      Statement one(db,
-                    "INSERT INTO ops (doc_id, version, author, client_seq, kind, op, inverse, "
-                    "time_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
-      one.bind(1, id).bind(2, static_cast<std::int64_t>(e.version)).bind(3, e.author);
-      one.bind(4, e.clientSeq).bind(5, std::string(logKindName(e.kind))).bind(6, e.op);
-      one.bind(7, e.inverse).bind(8, e.timeMs ? e.timeMs : nowMs());
-      if (one.step() != SQLITE_DONE) return false;
-    }
+    // The document first: the blobs' links need it.
     Statement up(db, "UPDATE documents SET version = ?, updated_ms = ? WHERE id = ?");
     up.bind(1, static_cast<std::int64_t>(entries.back().version)).bind(2, nowMs()).bind(3, id);
-    return up.step() == SQLITE_DONE && sqlite3_changes(db) == 1;
+    if (up.step() != SQLITE_DONE || sqlite3_changes(db) != 1) return false;
+    if (!impl_->storeBlobsLocked(id, batch)) return false;
+    for (std::size_t i = 0; i < entries.size(); ++i)
+      if (!impl_->insertLogRowLocked(id, entries[i], cut[i].op, cut[i].inverse, cut[i].effect))
+        return false;
+    return true;
   });
 }
 
 Result<bool> Store::writeSnapshot(const std::string& id, const Snapshot& snapshot) {
+  BlobBatch batch;
+  const std::string document = Impl::cut(snapshot.document, batch);
+  impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("snapshot " + id, [&] {
-    Statement s(impl_->db,
-                "INSERT OR REPLACE INTO snapshots (doc_id, version, document) VALUES (?, ?, ?)");
-    s.bind(1, id).bind(2, static_cast<std::int64_t>(snapshot.version)).bind(3, snapshot.document);
-    return s.step() == SQLITE_DONE;
+    return impl_->storeBlobsLocked(id, batch) &&
+           impl_->insertSnapshotLocked(id, snapshot.version, document, true);
   });
 }
 
 std::optional<Snapshot> Store::latestSnapshot(const std::string& id, std::uint64_t maxVersion) {
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db,
-              "SELECT version, document FROM snapshots WHERE doc_id = ? AND version <= ? ORDER BY "
-              "version DESC LIMIT 1");
-  s.bind(1, id).bind(2, static_cast<std::int64_t>(std::min<std::uint64_t>(maxVersion, INT64_MAX)));
-  if (s.step() != SQLITE_ROW) return std::nullopt;
-  return Snapshot{static_cast<std::uint64_t>(s.integer(0)), s.text(1)};
+  Snapshot out;
+  Expander expander;
+  {
+    std::lock_guard lock(impl_->mutex);
+    Statement s(impl_->db,
+                "SELECT version, document FROM snapshots WHERE doc_id = ? AND version <= ? ORDER "
+                "BY version DESC LIMIT 1");
+    s.bind(1, id).bind(2, clamped(maxVersion));
+    if (s.step() != SQLITE_ROW) return std::nullopt;
+    out = Snapshot{static_cast<std::uint64_t>(s.integer(0)), s.text(1)};
+    expander.collect(out.document);
+    expander.fetchLocked(impl_->db);
+  }
+  if (expander.empty()) return out;
+  expander.unpack();
+  out.document = expander.expand(std::move(out.document));
+  return out;
 }
 
 std::vector<LogEntry> Store::log(const std::string& id, std::uint64_t since, std::uint64_t until,
-                                 std::size_t limit) {
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db,
-              "SELECT version, author, client_seq, kind, op, inverse, time_ms FROM ops WHERE "
-              "doc_id = ? AND version > ? AND version <= ? ORDER BY version LIMIT ?");
-  s.bind(1, id).bind(2, static_cast<std::int64_t>(std::min<std::uint64_t>(since, INT64_MAX)));
-  s.bind(3, static_cast<std::int64_t>(std::min<std::uint64_t>(until, INT64_MAX)));
-  s.bind(4, static_cast<std::int64_t>(std::min<std::size_t>(limit, INT64_MAX)));
-  std::vector<LogEntry> out;
-  while (s.step() == SQLITE_ROW) {
-    LogEntry e;
-    e.version = static_cast<std::uint64_t>(s.integer(0));
-    e.author = s.text(1);
-    e.clientSeq = s.integer(2);
-    e.kind = logKindFromName(s.text(3)).value_or(LogKind::Op);
-    e.op = s.text(4);
-    e.inverse = s.text(5);
-    e.timeMs = s.integer(6);
-    out.push_back(std::move(e));
-  }
-  return out;
+                                 std::size_t limit, LogColumns columns) {
+  return impl_->readLog(columns,
+                        "WHERE o.doc_id = ? AND o.version > ? AND o.version <= ? ORDER BY "
+                        "o.version LIMIT ?",
+                        [&](Statement& s) {
+                          s.bind(1, id).bind(2, clamped(since)).bind(3, clamped(until));
+                          s.bind(4, clamped(limit));
+                        });
+}
+
+std::optional<LogEntry> Store::logEntry(const std::string& id, std::uint64_t version) {
+  std::vector<LogEntry> one =
+      impl_->readLog(LogColumns::All, "WHERE o.doc_id = ? AND o.version = ?",
+                     [&](Statement& s) { s.bind(1, id).bind(2, clamped(version)); });
+  if (one.empty()) return std::nullopt;
+  return std::move(one.front());
 }
 
 Result<std::int64_t> Store::putImage(const StoredImage& image) {
@@ -363,6 +792,26 @@ std::string Store::integrityCheck() {
   std::string out;
   while (s.step() == SQLITE_ROW) out += (out.empty() ? "" : "\n") + s.text(0);
   return out;
+}
+
+BlobStats Store::blobStats() {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT COUNT(*), COALESCE(SUM(raw_bytes), 0), COALESCE(SUM(LENGTH(data)), 0) FROM "
+              "blobs");
+  if (s.step() != SQLITE_ROW) return {};
+  return {static_cast<std::uint64_t>(s.integer(0)), static_cast<std::uint64_t>(s.integer(1)),
+          static_cast<std::uint64_t>(s.integer(2))};
+}
+
+std::uint64_t Store::usedBytes() {
+  std::lock_guard lock(impl_->mutex);
+  auto pragma = [&](const char* sql) -> std::int64_t {
+    Statement s(impl_->db, sql);
+    return s.step() == SQLITE_ROW ? s.integer(0) : 0;
+  };
+  const std::int64_t pages = pragma("PRAGMA page_count") - pragma("PRAGMA freelist_count");
+  return static_cast<std::uint64_t>(std::max<std::int64_t>(pages, 0) * pragma("PRAGMA page_size"));
 }
 
 }  // namespace glint::server

@@ -6,12 +6,15 @@
 glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/footprint_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/store_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/blob_store_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/session_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/recording_sink.h
 )
-find_package(SQLite3 REQUIRED)  # the frame service test injects a failing commit
+# The frame service test injects a failing commit; the blob store test writes a first-schema
+# database.
+find_package(SQLite3 REQUIRED)
 target_link_libraries(server_unit_tests PRIVATE glint_server glint_renderer glint_protocol
                       glint_core nlohmann_json::nlohmann_json SQLite::SQLite3)
