@@ -287,7 +287,14 @@ TEST(BlobCodec, DISABLED_MeasureCodecs) {
   for (const auto& [name, blobs] : sets) {
     std::size_t raw = 0;
     for (const auto& b : blobs) raw += b.size();
-    std::printf("\n%s: %zu blob(s), %.2f MB\n", name.c_str(), blobs.size(), mb(raw));
+    double hash = 1e9;
+    for (int run = 0; run < 5; ++run) {
+      auto t0 = Clock::now();
+      for (const auto& b : blobs) (void)blob::sha256(b);
+      hash = std::min(hash, std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    std::printf("\n%s: %zu blob(s), %.2f MB, SHA-256 at %.0f MB/s\n", name.c_str(), blobs.size(),
+                mb(raw), mb(raw) / hash);
     for (const Choice& c : choices) {
       double pack = 1e9, unpack = 1e9;
       std::size_t stored = 0;
@@ -406,10 +413,11 @@ TEST(BlobStore, AnImportGrowsTheDatabaseByAtMostFourTimesTheLayersCompressedSize
   ASSERT_TRUE(store->createDocument(record("a"), dump(doc)).ok());
   const std::uint64_t before = store->usedBytes();
 
-  LogEntry row = applyAndLog(doc, op);
+  const std::vector<LogEntry> rows = {applyAndLog(doc, op)};
+  const LogEntry& row = rows.front();
   const std::string snapshot = dump(doc);
   auto t0 = Clock::now();
-  ASSERT_TRUE(store->appendLog("a", {row}).ok());
+  ASSERT_TRUE(store->appendLog("a", rows).ok());
   auto t1 = Clock::now();
   ASSERT_TRUE(store->writeSnapshot("a", {doc.version, snapshot}).ok());
   auto t2 = Clock::now();

@@ -19,7 +19,13 @@ DocumentRecord record(const std::string& id) {
 }
 
 LogEntry entry(std::uint64_t version, const std::string& op) {
-  return {version, "ann", static_cast<std::int64_t>(version), LogKind::Op, op, "{}", 0};
+  LogEntry e;
+  e.version = version;
+  e.author = "ann";
+  e.clientSeq = static_cast<std::int64_t>(version);
+  e.op = op;
+  e.inverse = "{}";
+  return e;
 }
 
 TEST(Store, KeepsDocumentsLogsAndSnapshotsAcrossReopening) {
