@@ -30,16 +30,18 @@ std::vector<std::string> splitList(const std::string& text) {
 int runServe(const std::vector<std::string>& argv) {
   auto args = Args::parse(argv,
                           {"--host", "--port", "--ws-port", "--data", "--web", "--origin",
-                           "--public-ws-url", "--ops-per-second", "--max-clients"},
+                           "--public-ws-url", "--ops-per-second", "--max-clients", "--evict-after"},
                           {"--help"});
   if (!args) return usage(args.problems()[0].pointer, args.problems()[0].message);
   if (args->flag("--help")) {
     std::cout << "usage: glint serve [--host 127.0.0.1] [--port 8080] [--ws-port 8081]\n"
                  "         [--data ./glint-data] [--web DIR] [--origin URL[,URL...]]\n"
                  "         [--public-ws-url URL] [--ops-per-second N] [--max-clients N]\n"
+                 "         [--evict-after SECONDS]\n"
                  "REST and the studio on --port, the WebSocket on --ws-port (path /ws); see\n"
                  "docs/protocol.md and docs/deploy.md. Loopback by default: put a reverse proxy\n"
-                 "(docker/) in front for anything public.\n";
+                 "(docker/) in front for anything public. A document nobody has open leaves\n"
+                 "memory after --evict-after seconds (default 60).\n";
     return 0;
   }
   if (!args->positionals().empty())
@@ -66,6 +68,11 @@ int runServe(const std::vector<std::string>& argv) {
     auto clients = args->integer("--max-clients", 1, 256);
     if (!clients) return usage("--max-clients", clients.problems()[0].message);
     options.limits.maxClientsPerDocument = static_cast<int>(clients.value());
+  }
+  if (args->has("--evict-after")) {
+    auto seconds = args->integer("--evict-after", 0, 86400);
+    if (!seconds) return usage("--evict-after", seconds.problems()[0].message);
+    options.evictAfter = std::chrono::seconds(seconds.value());
   }
   if (auto v = args->value("--web")) {
     if (!std::filesystem::is_directory(*v)) return usage("--web", "not a folder: " + *v);

@@ -153,6 +153,7 @@ void FrameService::attach(std::int64_t client, const std::string& docId,
 void FrameService::detach(std::int64_t client) {
   std::lock_guard lock(mutex_);
   clients_.erase(client);
+  picks_.erase(client);  // a pick under way still answers; its reply finds the sink gone
   for (auto& [id, c] : clients_)
     if (c.following == client) {
       c.following.reset();
@@ -239,6 +240,13 @@ void FrameService::documentPending(const std::string& docId, std::shared_ptr<con
   wake_.notify_all();
 }
 
+void FrameService::forgetDocument(const std::string& docId) {
+  std::lock_guard lock(mutex_);
+  docs_.erase(docId);
+  pending_.erase(docId);
+  std::erase_if(held_, [&](const HeldFrame& h) { return h.docId == docId; });
+}
+
 void FrameService::wake() {
   std::lock_guard lock(mutex_);
   dirty_ = true;
@@ -246,20 +254,57 @@ void FrameService::wake() {
 }
 
 void FrameService::pick(std::int64_t client, int x, int y, std::function<void(json)> reply) {
-  std::shared_ptr<const Document> doc;
-  protocol::ViewMessage view;
+  std::shared_ptr<PendingPick> slot;
+  std::function<void(json)> replaced;
   {
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     auto it = clients_.find(sourceOf(client));
     if (it == clients_.end() || !it->second.view) {
+      lock.unlock();
       reply({{"hit", false}, {"reason", "send a view message first"}});
       return;
     }
-    view = *it->second.view;
-    doc = docs_[it->second.docId];
+    // One pick per client waits for the render thread; a newer one takes its place (newest
+    // wins), and the one it replaced is answered at once.
+    std::shared_ptr<PendingPick>& waiting = picks_[client];
+    std::lock_guard pickLock(waiting ? waiting->mutex : pickMutexForNew_);
+    if (waiting && !waiting->taken) {
+      replaced = std::move(waiting->reply);
+      waiting->x = x;
+      waiting->y = y;
+      waiting->reply = std::move(reply);
+      waiting->doc = docs_[it->second.docId];
+      waiting->view = *it->second.view;
+    } else {
+      waiting = std::make_shared<PendingPick>();
+      waiting->x = x;
+      waiting->y = y;
+      waiting->reply = std::move(reply);
+      waiting->doc = docs_[it->second.docId];
+      waiting->view = *it->second.view;
+      slot = waiting;
+    }
   }
-  render_.submit([doc, view, x, y, reply = std::move(reply)](renderer::Renderer& r) {
-    reply(pickAt(r, *doc, view, x, y));
+  if (replaced) {
+    replaced({{"hit", false}, {"reason", "a newer pick of this client replaced it"}});
+    return;
+  }
+  render_.submit([slot](renderer::Renderer& r) {
+    PendingPick pick;
+    {
+      std::lock_guard lock(slot->mutex);
+      slot->taken = true;
+      pick.x = slot->x;
+      pick.y = slot->y;
+      pick.reply = std::move(slot->reply);
+      pick.doc = std::move(slot->doc);
+      pick.view = slot->view;
+    }
+    if (!pick.doc) {
+      pick.reply({{"hit", false}, {"reason", "no document to pick on"}});
+      return true;
+    }
+    pick.reply(pickAt(r, *pick.doc, pick.view, pick.x, pick.y));
     return true;
   });
 }

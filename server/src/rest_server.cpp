@@ -96,6 +96,12 @@ std::string tokenOf(const Request& req) {
   return req.get_param_value("token");
 }
 
+/// Who a REST write is by: the token's public id (every script with one token is one author,
+/// and nobody can write as another token), shown with the body's `author` name or "rest".
+Author restAuthor(const Request& req, const std::string& name) {
+  return Author{publicIdOf(tokenOf(req), "t-"), name.empty() ? "rest" : name};
+}
+
 std::optional<json> bodyJson(const Request& req, Response& res, const Limits& limits) {
   if (req.body.empty()) {
     sendError(res, 400, "bad-json", "the request needs a JSON body");
@@ -573,7 +579,7 @@ void replaceDoc(Context& ctx, const Request& req, Response& res) {
   Result<Document> decoded = protocol::decodeDocument((*body)["document"]);
   if (!decoded)
     return sendProblems(res, 400, "bad-message", prefixed(decoded.problems(), "/document"));
-  OpOutcome out = session->replace(std::move(decoded.value()), author->empty() ? "rest" : *author);
+  OpOutcome out = session->replace(std::move(decoded.value()), restAuthor(req, *author));
   if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
   sendJson(res, 200, {{"id", session->id()}, {"version", out.version}});
 }
@@ -670,7 +676,7 @@ void postOps(Context& ctx, const Request& req, Response& res) {
       return sendProblems(res, 400, "invalid-op",
                           prefixed(limits, body->contains("op") ? std::string("/op")
                                                                 : "/ops/" + std::to_string(i)));
-  Session::BatchOutcome out = session->applyBatch(author->empty() ? "rest" : *author, ops);
+  Session::BatchOutcome out = session->applyBatch(restAuthor(req, *author), ops);
   if (!out.ok) {
     // A single op's pointers say "/ops/0"; the request said "op".
     if (body->contains("op"))
@@ -707,11 +713,13 @@ void listOps(Context& ctx, const Request& req, Response& res) {
   auto limit = unsignedParam(req, "limit", res, 1000);
   if (!limit) return;
   json ops = json::array();
-  for (const LogEntry& e : ctx.hub.store().log(session->id(), *since, UINT64_MAX,
-                                               std::min<std::uint64_t>(*limit, 10000))) {
+  for (const LogEntry& e :
+       ctx.hub.store().log(session->id(), *since, UINT64_MAX,
+                           std::min<std::uint64_t>(*limit, 10000), LogColumns::Op)) {
     Result<json> op = protocol::parseJson(e.op);
     ops.push_back({{"version", e.version},
                    {"author", e.author},
+                   {"name", e.authorName},
                    {"seq", e.clientSeq},
                    {"kind", logKindName(e.kind)},
                    {"op", op ? op.value() : json(nullptr)},
@@ -862,7 +870,7 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
     stored.format = std::string(renderer::imageFileTypeName(*type));
   Result<std::int64_t> imageId = ctx.hub.store().putImage(stored);
   if (!imageId) return sendProblems(res, 500, "storage", imageId.problems());
-  Session::BatchOutcome out = session->applyBatch("rest", {Op(std::move(op.value()))});
+  Session::BatchOutcome out = session->applyBatch(restAuthor(req, ""), {Op(std::move(op.value()))});
   if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
   sendJson(res, 200,
            {{"version", out.versions.back()},
@@ -893,7 +901,7 @@ void uploadMesh(Context& ctx, const Request& req, Response& res) {
           .get();
   if (!added) return sendProblems(res, 500, "render", added.problems());
   ctx.hub.registerMesh(name);
-  Session::BatchOutcome out = session->applyBatch("rest", {Op(SetMeshOp{name})});
+  Session::BatchOutcome out = session->applyBatch(restAuthor(req, ""), {Op(SetMeshOp{name})});
   if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
   json warnings = mesh->warnings;
   sendJson(res, 200,

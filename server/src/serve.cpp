@@ -1,4 +1,5 @@
 #include "glint/server/serve.h"
+#include "glint/server/task_runner.h"
 
 #include <malloc.h>
 #include <signal.h>
@@ -92,7 +93,13 @@ int runServer(const ServeOptions& options) {
   const renderer::GlInfo info =
       render.value()->submit([](renderer::Renderer& r) { return r.info(); }).get();
   auto frames = std::make_unique<FrameService>(*render.value());
-  auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value());
+  // Document actors run on one thread per core, loads on their own threads (mostly waiting for
+  // the disk), so that neither ever runs on a thread that serves sockets.
+  const int cores = static_cast<int>(std::max(2u, std::thread::hardware_concurrency()));
+  auto actors = std::make_unique<ComputePool>(cores, "actor");
+  auto loaders = std::make_unique<ComputePool>(4, "loader");
+  auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value(),
+                                   actors.get(), loaders.get());
   // Uploaded meshes (OBJ files in the store) are known by name at once, but read, parsed and sent
   // to the GPU only when a draw first needs one: a start costs nothing per stored mesh.
   for (const std::int64_t id : store.value()->imageIdsOfFormat("obj"))
@@ -146,6 +153,7 @@ int runServer(const ServeOptions& options) {
     const timespec every{5, 0};
     signal = sigtimedwait(&stopSignals, nullptr, &every);
     if (signal == SIGINT || signal == SIGTERM) break;
+    hub->evictIdle(options.evictAfter);
     malloc_trim(0);
   }
   std::cout << "glint serve: stopping (" << (signal == SIGINT ? "SIGINT" : "SIGTERM") << ")\n"
@@ -154,6 +162,9 @@ int runServer(const ServeOptions& options) {
   ws.value()->stop();
   // Sessions hold the connections' sinks; they go before the WebSocket server that owns the
   // connections' I/O, then the frame service, then the render thread.
+  // Actors finish their queued commands (the pools drain before they join), then the hub goes.
+  actors.reset();
+  loaders.reset();
   hub.reset();
   ws.value().reset();
   frames.reset();

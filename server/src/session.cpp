@@ -10,9 +10,11 @@
 #include "glint/core/examples.h"
 #include "glint/protocol/codec.h"
 #include "glint/protocol/messages.h"
+#include "glint/protocol/server_messages.h"
 #include "glint/server/document_load.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/tokens.h"
+#include "unexpected.h"
 
 namespace glint::server {
 
@@ -23,12 +25,16 @@ using nlohmann::json;
 /// A whole document is written to the store every this many versions, so that loading one
 /// replays at most this many ops.
 constexpr std::uint64_t kSnapshotEvery = 200;
-/// Undo depth per user, the memory all undo and redo lists of a document may hold (a whole-layer
-/// op on 1024^2 layers keeps 12 MB for its inverse), and how much of the log is read back to
-/// rebuild them.
+/// Undo depth per author; the memory the inverses held by all undo and redo lists of a document
+/// may take (past it the oldest go back to the store, their entries stay: a whole-layer op on
+/// 1024^2 layers keeps 12 MB); how much of the log's metadata rebuilds the lists on load.
 constexpr std::size_t kMaxUndoDepth = 200;
-constexpr std::size_t kMaxUndoBytes = 256u << 20;
+constexpr std::size_t kMaxUndoBytes = 64u << 20;
 constexpr std::size_t kUndoTailEntries = 2000;
+/// Ops committed together at most (one transaction, one fsync), and mailbox rounds an actor
+/// runs before it gives its pool thread to other documents.
+constexpr std::size_t kMaxGroupedOps = 64;
+constexpr int kDrainRounds = 16;
 
 std::int64_t nowMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -43,12 +49,65 @@ OpOutcome failure(std::string code, std::vector<Problem> problems) {
   return out;
 }
 
+/// The reject message of a refused op, undo or redo (docs/protocol.md).
+protocol::RejectMessage rejectOf(std::int64_t seq, const OpOutcome& out) {
+  const Problem p = out.problems.empty() ? Problem{"", out.code} : out.problems.front();
+  return {seq, out.code, p.message, p.pointer};
+}
+
+protocol::ClientRole clientRoleOf(Role role) {
+  return role == Role::Edit ? protocol::ClientRole::Edit : protocol::ClientRole::View;
+}
+
 std::optional<Op> decodeStoredOp(const std::string& text) {
   Result<json> parsed = protocol::parseJson(text);
   if (!parsed) return std::nullopt;
   Result<Op> op = protocol::decodeOp(parsed.value());
   if (!op) return std::nullopt;
   return std::move(op.value());
+}
+
+/// A footprint as the log keeps it (the `footprint` column), with the version an undo or redo
+/// consumed: {"parts", "configs": [[config, parts]], "layers": [[config, 0|1, [tile]]],
+/// "undoes"}.
+std::string footprintText(const Footprint& f, std::optional<std::uint64_t> undoes) {
+  json configs = json::array();
+  for (const Footprint::ConfigField& c : f.configFields) configs.push_back({c.config, c.parts});
+  json layers = json::array();
+  for (const Footprint::LayerTiles& l : f.layers)
+    layers.push_back({l.config, l.layer == LayerKind::Color ? 0 : 1, l.tiles});
+  json out = {{"parts", f.parts}, {"configs", std::move(configs)}, {"layers", std::move(layers)}};
+  if (undoes) out["undoes"] = *undoes;
+  return protocol::dumpJson(out);
+}
+
+struct StoredFootprint {
+  std::optional<Footprint> footprint;  ///< unset: the row has none (written before they were)
+  std::optional<std::uint64_t> undoes;
+};
+
+StoredFootprint readFootprint(const std::string& text) {
+  StoredFootprint out;
+  if (text.empty()) return out;
+  Result<json> parsed = protocol::parseJson(text);
+  if (!parsed || !parsed.value().is_object()) return out;
+  const json& j = parsed.value();
+  try {
+    if (j.contains("undoes")) out.undoes = j.at("undoes").get<std::uint64_t>();
+    if (!j.contains("parts")) return out;
+    Footprint f;
+    f.parts = j.at("parts").get<std::uint32_t>();
+    for (const json& c : j.at("configs"))
+      f.configFields.push_back({c.at(0).get<int>(), c.at(1).get<std::uint32_t>()});
+    for (const json& l : j.at("layers"))
+      f.layers.push_back({l.at(0).get<int>(),
+                          l.at(1).get<int>() == 0 ? LayerKind::Color : LayerKind::Intensity,
+                          l.at(2).get<std::vector<std::uint32_t>>()});
+    out.footprint = std::move(f);
+  } catch (const json::exception&) {
+    out.footprint.reset();  // unreadable: treated as a row without one
+  }
+  return out;
 }
 
 /// Bytes an op's payload holds (its pixels, tiles, points), roughly.
@@ -124,105 +183,44 @@ bool opChangesPixels(const Op& op) {
          !std::holds_alternative<SelectConfigurationOp>(op);
 }
 
-// ---- Session ----------------------------------------------------------------------------------
+// ---- Session: what any thread may ask ---------------------------------------------------------
 
 Session::Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail,
-                 Store& store, FrameService* frames, Limits limits,
+                 Store& store, FrameService* frames, TaskRunner& runner, Limits limits,
                  std::optional<std::uint64_t> lastSnapshotVersion)
-    : record_(std::move(record)),
-      doc_(std::move(doc)),
-      snapshot_(std::make_shared<const Document>(doc_)),
+    : id_(record.id),
       store_(store),
       frames_(frames),
-      lastSnapshotVersion_(lastSnapshotVersion.value_or(doc_.version)),
-      limits_(limits) {
+      runner_(runner),
+      limits_(limits),
+      record_(std::move(record)),
+      snapshot_(std::make_shared<const Document>(doc)),
+      doc_(std::move(doc)),
+      lastSnapshotVersion_(lastSnapshotVersion.value_or(doc_.version)) {
   rebuildUndo(tail);
 }
 
-void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
-  // Replays the bookkeeping (not the document) of the log's end: ops push onto their author's
-  // undo list, undos move the top to the redo list, redos move it back; a replace ends them all.
-  for (const LogEntry& e : tail) {
-    if (e.kind == LogKind::Replace) {
-      clearUndoLocked();
-      continue;
-    }
-    std::optional<Op> op = decodeStoredOp(e.op);
-    std::optional<Op> inverse = decodeStoredOp(e.inverse);
-    if (!op || !inverse) continue;
-    touches_.push_back({e.version, e.author, footprintOf(*op, *inverse)});
-    auto& done = done_[e.author];
-    auto& undone = undone_[e.author];
-    auto pop = [&](std::vector<UndoEntry>& list) {
-      if (list.empty()) return;
-      undoBytes_ -= list.back().bytes;
-      list.pop_back();
-    };
-    if (e.kind == LogKind::Op) {
-      for (const UndoEntry& u : undone) undoBytes_ -= u.bytes;
-      undone.clear();
-      pushUndoLocked(done, e.version, *op, std::move(*inverse));
-    } else if (e.kind == LogKind::Undo) {
-      pop(done);
-      pushUndoLocked(undone, e.version, *op, std::move(*inverse));
-    } else if (e.kind == LogKind::Redo) {
-      pop(undone);
-      pushUndoLocked(done, e.version, *op, std::move(*inverse));
-    }
-  }
-}
-
-void Session::pushUndoLocked(std::vector<UndoEntry>& list, std::uint64_t version, const Op& op,
-                             Op inverse) {
-  UndoEntry entry{version, footprintOf(op, inverse), std::move(inverse), 0};
-  entry.bytes = payloadBytes(entry.inverse);
-  undoBytes_ += entry.bytes;
-  list.push_back(std::move(entry));
-  if (list.size() > kMaxUndoDepth) {
-    undoBytes_ -= list.front().bytes;
-    list.erase(list.begin());
-  }
-  while (undoBytes_ > kMaxUndoBytes) {
-    // The oldest entry of any list goes first (each list is ordered by version).
-    std::vector<UndoEntry>* oldest = nullptr;
-    for (auto* lists : {&done_, &undone_})
-      for (auto& [author, l] : *lists)
-        if (!l.empty() && (!oldest || l.front().version < oldest->front().version)) oldest = &l;
-    if (!oldest || (oldest == &list && list.size() == 1)) break;  // keep the newest entry
-    undoBytes_ -= oldest->front().bytes;
-    oldest->erase(oldest->begin());
-  }
-}
-
-void Session::clearRedoLocked(const std::string& author) {
-  auto& undone = undone_[author];
-  for (const UndoEntry& u : undone) undoBytes_ -= u.bytes;
-  undone.clear();
-}
-
-void Session::clearUndoLocked() {
-  done_.clear();
-  undone_.clear();
-  touches_.clear();
-  undoBytes_ = 0;
-}
-
 DocumentRecord Session::record() const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(stateMutex_);
   DocumentRecord r = record_;
-  r.version = doc_.version;
+  r.version = snapshot_->version;
   return r;
 }
 
 Grant Session::grantFor(const std::string& token, const std::string& owner) const {
-  std::lock_guard lock(mutex_);
+  std::string edit, view;
+  {
+    std::lock_guard lock(stateMutex_);
+    edit = record_.editToken;
+    view = record_.viewToken;
+  }
   // Every comparison runs, whichever matches, so timing says nothing about which token it was.
-  const bool edit = constantTimeEqual(token, record_.editToken);
+  const bool isEdit = constantTimeEqual(token, edit);
   const bool isOwner = constantTimeEqual(token, owner);
-  const bool view = constantTimeEqual(token, record_.viewToken);
+  const bool isView = constantTimeEqual(token, view);
   if (isOwner) return Grant::Owner;
-  if (edit) return Grant::Edit;
-  if (view) return Grant::View;
+  if (isEdit) return Grant::Edit;
+  if (isView) return Grant::View;
   return Grant::None;
 }
 
@@ -230,349 +228,697 @@ Role Session::roleFor(const std::string& token, const std::string& owner) const 
   return roleOf(grantFor(token, owner));
 }
 
-Result<std::string> Session::rotateToken(Grant which) {
-  if (which != Grant::Edit && which != Grant::View)
-    return Problem{"/token", "only a document's edit or view token can be replaced"};
-  std::lock_guard lock(mutex_);
-  const std::string fresh = randomToken();
-  const std::string edit = which == Grant::Edit ? fresh : record_.editToken;
-  const std::string view = which == Grant::View ? fresh : record_.viewToken;
-  if (Result<bool> stored = store_.setTokens(record_.id, edit, view); !stored)
-    return stored.problems();
-  record_.editToken = edit;
-  record_.viewToken = view;
-  for (auto& [id, c] : clients_)
-    if (c.grant == which)
-      c.sink->close(
-          kTokenRevokedCloseCode,
-          std::string("the ") + (which == Grant::Edit ? "edit" : "view") + " link was revoked");
-  return fresh;
-}
-
 std::shared_ptr<const Document> Session::snapshot() const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(stateMutex_);
   return snapshot_;
 }
 
-Result<std::string> Session::join(std::int64_t clientId, const std::string& name, Role role,
-                                  std::shared_ptr<ClientSink> sink, int maxClients,
-                                  const json& welcomeExtra, Grant grant) {
-  std::lock_guard lock(mutex_);
-  if (static_cast<int>(clients_.size()) >= maxClients)
-    return Problem{"", "this document already has " + std::to_string(clients_.size()) +
-                           " clients, the most it takes"};
-  json others = json::array();
-  for (const auto& [id, c] : clients_) {
-    json entry = {{"client", id}, {"name", c.name}, {"role", roleName(c.role)}};
-    if (c.following) entry["following"] = *c.following;
-    others.push_back(std::move(entry));
+void Session::setSnapshot(std::shared_ptr<const Document> doc) {
+  std::lock_guard lock(stateMutex_);
+  snapshot_ = std::move(doc);
+}
+
+std::chrono::steady_clock::time_point Session::lastActive() const {
+  std::lock_guard lock(mailboxMutex_);
+  return lastActive_;
+}
+
+bool Session::quiet() const {
+  std::lock_guard lock(mailboxMutex_);
+  return mailbox_.empty() && !scheduled_;
+}
+
+// ---- the mailbox ------------------------------------------------------------------------------
+
+void Session::post(std::function<void()> command) {
+  {
+    std::lock_guard lock(mailboxMutex_);
+    mailbox_.push_back(std::move(command));
+    if (scheduled_) return;
+    scheduled_ = true;
   }
-  clients_[clientId] = ClientEntry{clientId, name, role, sink, std::nullopt, grant};
-  broadcastLocked(
-      protocol::dumpJson(
-          json{{"type", "joined"}, {"client", clientId}, {"name", name}, {"role", roleName(role)}}),
-      clientId);
-  if (frames_) frames_->attach(clientId, record_.id, snapshot_, sink);
-  json welcome = {{"type", "welcome"},
-                  {"protocol", protocol::kProtocolVersion},
-                  {"client", clientId},
-                  {"role", roleName(role)},
-                  {"document", protocol::encodeDocument(doc_)},
-                  {"version", doc_.version},
-                  {"clients", std::move(others)}};
-  welcome.update(welcomeExtra);
-  return protocol::dumpJson(welcome);
+  runner_.post([self = shared_from_this()] { self->drain(); });
+}
+
+void Session::drain() {
+  // Rounds of what the mailbox holds: ops of one round are committed together. After
+  // kDrainRounds the actor yields its thread to other documents and queues itself again.
+  for (int round = 0;; ++round) {
+    std::vector<std::function<void()>> commands;
+    {
+      std::lock_guard lock(mailboxMutex_);
+      lastActive_ = std::chrono::steady_clock::now();
+      if (mailbox_.empty()) {
+        scheduled_ = false;
+        return;
+      }
+      if (round == kDrainRounds) break;
+      commands.swap(mailbox_);
+    }
+    for (auto& command : commands) {
+      try {
+        command();
+      } catch (...) {
+        logUnexpected("a document actor's command");
+      }
+    }
+    try {
+      flush();
+    } catch (...) {
+      logUnexpected("a document actor's commit");
+      staged_.clear();
+    }
+  }
+  runner_.post([self = shared_from_this()] { self->drain(); });
+}
+
+// ---- commands ---------------------------------------------------------------------------------
+
+void Session::postJoin(JoinRequest request, std::function<void(Result<bool>)> done) {
+  post([this, request = std::move(request), done = std::move(done)] {
+    flush();
+    if (static_cast<int>(clients_.size()) >= request.maxClients)
+      return done(Problem{"", "this document already has " + std::to_string(clients_.size()) +
+                                  " clients, the most it takes"});
+    protocol::WelcomeMessage welcome;
+    welcome.client = request.clientId;
+    welcome.role = clientRoleOf(request.role);
+    welcome.document = doc_;
+    welcome.version = doc_.version;
+    welcome.selected = doc_.highlight.selected;
+    for (const auto& [id, c] : clients_)
+      welcome.clients.push_back(
+          {id, c.author.name, clientRoleOf(c.role), c.following, c.author.id, c.selected});
+    welcome.limits = request.limits;
+    welcome.author = request.identity;
+    // The welcome goes first: every op after it reaches this client after it.
+    request.sink->sendText(
+        std::make_shared<const std::string>(protocol::encodeServerMessage(welcome)));
+    broadcast(protocol::JoinedMessage{request.clientId, request.author.name,
+                                      clientRoleOf(request.role), request.author.id},
+              request.clientId);
+    clients_[request.clientId] =
+        ClientEntry{request.clientId, request.author, request.role, request.sink,
+                    std::nullopt,     request.grant,  std::nullopt};
+    clientCount_ = clients_.size();
+    if (frames_) frames_->attach(request.clientId, id_, snapshot(), request.sink);
+    done(true);
+  });
+}
+
+void Session::postLeave(std::int64_t clientId) {
+  post([this, clientId] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    const ClientEntry gone = std::move(it->second);
+    clients_.erase(it);
+    clientCount_ = clients_.size();
+    for (auto& [id, c] : clients_)
+      if (c.following == clientId) c.following.reset();
+    if (frames_) frames_->detach(clientId);
+    broadcast(protocol::LeftMessage{clientId, gone.author.name, clientRoleOf(gone.role)}, -1);
+  });
+}
+
+void Session::postOp(std::int64_t clientId, std::int64_t seq, Op op) {
+  post([this, clientId, seq, op = std::move(op)] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;  // it left before its op's turn: nobody to answer
+    const ClientEntry& c = it->second;
+    stageOp(clientId, seq, c.author, c.role, op, nullptr);
+  });
+}
+
+void Session::postUndo(std::int64_t clientId, std::int64_t seq, bool redo) {
+  post([this, clientId, seq, redo] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    const ClientEntry c = it->second;
+    stageUndo(clientId, seq, c.author, c.role, redo, nullptr);
+  });
+}
+
+void Session::postPresence(std::int64_t clientId, protocol::PeerPresenceMessage presence) {
+  post([this, clientId, presence = std::move(presence)]() mutable {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    it->second.selected = presence.config;
+    presence.client = clientId;
+    presence.name = it->second.author.name;
+    broadcast(presence, clientId);
+  });
+}
+
+void Session::postFollow(std::int64_t clientId, std::optional<std::int64_t> target) {
+  post([this, clientId, target] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    if (target && clients_.count(*target) == 0)
+      return sendTo(clientId, protocol::ErrorMessage{"not-found", "no such client in this document",
+                                                     "/client", std::nullopt});
+    it->second.following = target;
+    if (frames_) frames_->follow(clientId, target);
+  });
+}
+
+void Session::postSetName(std::int64_t clientId, std::string name) {
+  post([this, clientId, name = std::move(name)] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    it->second.author.name = name;
+    broadcast(protocol::NameMessage{clientId, name}, -1);
+  });
+}
+
+void Session::postCloseAll(int code, std::string reason) {
+  post([this, code, reason = std::move(reason)] {
+    for (auto& [id, c] : clients_) c.sink->close(code, reason);
+  });
+}
+
+// ---- commands that wait ------------------------------------------------------------------------
+
+OpOutcome Session::apply(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
+                         const Op& op) {
+  return call([&] {
+    OpOutcome out;
+    stageOp(clientId, seq, author, role, op, [&out](const OpOutcome& o) { out = o; });
+    flush();
+    return out;
+  });
+}
+
+OpOutcome Session::undo(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
+                        bool redo) {
+  return call([&] {
+    OpOutcome out;
+    stageUndo(clientId, seq, author, role, redo, [&out](const OpOutcome& o) { out = o; });
+    flush();
+    return out;
+  });
+}
+
+Result<bool> Session::join(std::int64_t clientId, const Author& author, Role role,
+                           std::shared_ptr<ClientSink> sink, int maxClients, Grant grant) {
+  std::promise<Result<bool>> joined;
+  std::future<Result<bool>> result = joined.get_future();
+  postJoin({clientId, author, role, grant, std::move(sink), maxClients, {}, std::nullopt},
+           [&joined](Result<bool> r) { joined.set_value(std::move(r)); });
+  return result.get();
 }
 
 void Session::leave(std::int64_t clientId) {
-  std::lock_guard lock(mutex_);
-  auto it = clients_.find(clientId);
-  if (it == clients_.end()) return;
-  const std::string name = it->second.name;
-  clients_.erase(it);
-  for (auto& [id, c] : clients_)
-    if (c.following == clientId) c.following.reset();
-  if (frames_) frames_->detach(clientId);
-  broadcastLocked(protocol::dumpJson(json{{"type", "left"}, {"client", clientId}, {"name", name}}),
-                  -1);
+  postLeave(clientId);
+  call([] {});  // it has run once a later command has
 }
 
-void Session::closeAll(int code, const std::string& reason) {
-  std::lock_guard lock(mutex_);
-  for (auto& [id, c] : clients_) c.sink->close(code, reason);
+bool Session::hasClient(std::int64_t clientId) {
+  return call([&] { return clients_.count(clientId) > 0; });
 }
 
-bool Session::hasClient(std::int64_t clientId) const {
-  std::lock_guard lock(mutex_);
-  return clients_.count(clientId) > 0;
+Session::BatchOutcome Session::applyBatch(const Author& author, const std::vector<Op>& ops) {
+  return call([&] {
+    BatchOutcome out;
+    flush();
+    const std::uint64_t before = doc_.version;
+    auto rollBack = [&] {
+      for (auto it = staged_.rbegin(); it != staged_.rend(); ++it)
+        applyOp(doc_, std::get<Staged>(*it).inverse);
+      staged_.clear();
+      doc_.version = before;
+    };
+    for (std::size_t i = 0; i < ops.size(); ++i) {
+      const std::string at = "/ops/" + std::to_string(i);
+      if (std::vector<Problem> over = budgetOf(ops[i]); !over.empty()) {
+        rollBack();
+        out.code = "too-large";
+        out.problems = prefixed(over, at);
+        return out;
+      }
+      Result<AppliedOp> applied = applyToDocument(ops[i]);
+      if (!applied) {
+        rollBack();
+        out.code = "invalid-op";
+        out.problems = prefixed(applied.problems(), at);
+        return out;
+      }
+      Staged s;
+      s.author = author;
+      s.op = ops[i];
+      s.effect = effectOf(doc_, ops[i], applied->inverse);
+      s.inverse = std::move(applied->inverse);
+      s.fit = std::move(applied->fit);
+      s.version = doc_.version;
+      s.done = [&out](const OpOutcome& o) {
+        if (!o.ok) {
+          out.code = o.code;
+          out.problems = o.problems;
+          return;
+        }
+        out.versions.push_back(o.version);
+        out.fits.push_back(o.fit);
+      };
+      staged_.push_back(std::move(s));
+    }
+    flush();
+    out.ok = out.code.empty();
+    if (!out.ok) {
+      out.versions.clear();
+      out.fits.clear();
+    }
+    return out;
+  });
 }
 
-std::size_t Session::clientCount() const {
-  std::lock_guard lock(mutex_);
-  return clients_.size();
+OpOutcome Session::replace(Document doc, const Author& author) {
+  if (std::vector<Problem> over = checkDocumentBudget(doc, limits_); !over.empty())
+    return failure("too-large", prefixed(over, "/document"));
+  return call([&] {
+    flush();
+    doc.version = doc_.version + 1;
+    const std::string encoded = protocol::dumpJson(protocol::encodeDocument(doc));
+    LogEntry entry;
+    entry.version = doc.version;
+    entry.author = author.id;
+    entry.authorName = author.name;
+    entry.kind = LogKind::Replace;
+    entry.op = encoded;
+    entry.timeMs = nowMs();
+    if (Result<bool> committed = store_.appendLog(id_, {entry}); !committed)
+      return failure("storage", committed.problems());
+    if (store_.writeSnapshot(id_, {doc.version, encoded})) lastSnapshotVersion_ = doc.version;
+    doc_ = std::move(doc);
+    clearUndo();
+    setSnapshot(std::make_shared<const Document>(doc_));
+    broadcast(protocol::DocumentMessage{doc_, doc_.version, "replaced by " + author.name}, -1);
+    if (frames_) frames_->documentChanged(id_, snapshot(), true);
+    OpOutcome out;
+    out.ok = true;
+    out.version = doc_.version;
+    return out;
+  });
 }
 
-void Session::setFollowing(std::int64_t clientId, std::optional<std::int64_t> target) {
-  std::lock_guard lock(mutex_);
-  auto it = clients_.find(clientId);
-  if (it != clients_.end()) it->second.following = target;
+Result<bool> Session::rename(const std::string& name) {
+  return call([&]() -> Result<bool> {
+    flush();
+    Result<bool> done = store_.renameDocument(id_, name);
+    if (!done) return done;
+    {
+      std::lock_guard lock(stateMutex_);
+      record_.name = name;
+    }
+    broadcast(protocol::RenamedMessage{name}, -1);
+    return done;
+  });
 }
 
-void Session::presence(std::int64_t clientId, const json& fields) {
-  std::lock_guard lock(mutex_);
-  auto it = clients_.find(clientId);
-  if (it == clients_.end()) return;
-  json message = fields;
-  message["type"] = "presence";
-  message["client"] = clientId;
-  message["name"] = it->second.name;
-  broadcastLocked(protocol::dumpJson(message), clientId);
+Result<std::string> Session::rotateToken(Grant which) {
+  if (which != Grant::Edit && which != Grant::View)
+    return Problem{"/token", "only a document's edit or view token can be replaced"};
+  return call([&]() -> Result<std::string> {
+    const std::string fresh = randomToken();
+    DocumentRecord r = record();
+    const std::string edit = which == Grant::Edit ? fresh : r.editToken;
+    const std::string view = which == Grant::View ? fresh : r.viewToken;
+    if (Result<bool> stored = store_.setTokens(id_, edit, view); !stored) return stored.problems();
+    {
+      std::lock_guard lock(stateMutex_);
+      record_.editToken = edit;
+      record_.viewToken = view;
+    }
+    for (auto& [id, c] : clients_)
+      if (c.grant == which)
+        c.sink->close(
+            kTokenRevokedCloseCode,
+            std::string("the ") + (which == Grant::Edit ? "edit" : "view") + " link was revoked");
+    return fresh;
+  });
 }
 
-void Session::broadcastLocked(const std::string& message, std::int64_t except) {
-  auto shared = std::make_shared<const std::string>(message);
-  for (auto& [id, c] : clients_)
-    if (id != except) c.sink->sendText(shared);
-}
+// ---- the actor's own work ----------------------------------------------------------------------
 
-std::vector<Problem> Session::budgetLocked(const Op& op) const {
+std::vector<Problem> Session::budgetOf(const Op& op) const {
   // The one op that grows a document's memory.
   if (!std::holds_alternative<AddConfigurationOp>(op)) return {};
   return checkDocumentBudget(doc_, limits_, 1);
 }
 
-Result<AppliedOp> Session::applyLocked(const Op& op) {
+Result<AppliedOp> Session::applyToDocument(const Op& op) {
   // Undo and redo come here directly: an undone removal must fit the budget too.
-  if (std::vector<Problem> over = budgetLocked(op); !over.empty()) return over;
+  if (std::vector<Problem> over = budgetOf(op); !over.empty()) return over;
   return applyOp(doc_, op);
 }
 
-void Session::publishLocked(std::int64_t clientId, std::int64_t seq, const std::string& author,
-                            const Op& op, const Op& inverse, const Op& effect,
-                            std::uint64_t version, bool isUndo,
-                            const std::optional<FitReport>& fit) {
-  touches_.push_back({version, author, footprintOf(op, inverse)});
-  if (touches_.size() > kUndoTailEntries) touches_.erase(touches_.begin());
-  // The copy made for rendering ahead is this very document (nothing changed doc_ since).
-  snapshot_ = pending_ ? std::move(pending_) : std::make_shared<const Document>(doc_);
-  pending_.reset();
-  json broadcast = {
-      {"type", "op"},       {"author", clientId},           {"name", author},
-      {"version", version}, {"op", protocol::encodeOp(op)}, {"effect", protocol::encodeOp(effect)},
-      {"undo", isUndo}};
-  if (auto sender = clients_.find(clientId); sender != clients_.end()) {
-    json ack = {
-        {"type", "ack"}, {"seq", seq}, {"version", version}, {"effect", broadcast["effect"]}};
-    if (fit) ack["fit"] = protocol::encodeFitReport(*fit);
-    sender->second.sink->sendText(std::make_shared<const std::string>(protocol::dumpJson(ack)));
+void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
+                      const Op& op, std::function<void(const OpOutcome&)> done) {
+  auto refuse = [&](OpOutcome outcome) {
+    staged_.push_back(Refusal{clientId, seq, std::move(outcome), std::move(done)});
+  };
+  if (role != Role::Edit)
+    return refuse(
+        failure("read-only", {{"", "this client may view the document but not edit it"}}));
+  if (std::vector<Problem> over = budgetOf(op); !over.empty())
+    return refuse(failure("too-large", prefixed(over, "/op")));
+  Result<AppliedOp> applied = applyToDocument(op);
+  if (!applied) return refuse(failure("invalid-op", prefixed(applied.problems(), "/op")));
+  Staged s;
+  s.clientId = clientId;
+  s.seq = seq;
+  s.author = author;
+  s.op = op;
+  s.effect = effectOf(doc_, op, applied->inverse);
+  s.inverse = std::move(applied->inverse);
+  s.fit = std::move(applied->fit);
+  s.version = doc_.version;
+  s.done = std::move(done);
+  staged_.push_back(std::move(s));
+  if (staged_.size() >= kMaxGroupedOps) flush();
+}
+
+std::optional<std::string> Session::conflictOf(const std::vector<UndoEntry>& list,
+                                               std::size_t index,
+                                               const std::string& authorId) const {
+  const UndoEntry& entry = list[index];
+  for (const Touch& t : touches_) {
+    if (t.version <= entry.version || t.authorId == authorId) continue;
+    if (t.footprint.overlaps(entry.footprint))
+      return "touched what " + t.authorName + " changed at version " + std::to_string(t.version);
   }
-  broadcastLocked(protocol::dumpJson(broadcast), clientId);
-  if (frames_) frames_->documentChanged(record_.id, snapshot_, opChangesPixels(op));
-  maybeSnapshotLocked();
+  // Your own ops that undo passed over stay applied: an older op under one of them must stay.
+  for (std::size_t j = index + 1; j < list.size(); ++j)
+    if (list[j].conflicted && list[j].footprint.overlaps(entry.footprint))
+      return "touched what your op at version " + std::to_string(list[j].version) +
+             " changed, which stays because it conflicts";
+  return std::nullopt;
 }
 
-void Session::renderAheadLocked(const Op& op) {
-  if (!frames_ || !opChangesPixels(op)) return;
-  pending_ = std::make_shared<const Document>(doc_);
-  frames_->documentPending(record_.id, pending_);
+void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
+                        bool redo, std::function<void(const OpOutcome&)> done) {
+  flush();  // the lists must be those of every op before this one
+  auto refuse = [&](OpOutcome outcome) {
+    staged_.push_back(Refusal{clientId, seq, std::move(outcome), std::move(done)});
+  };
+  const char* verb = redo ? "redo" : "undo";
+  if (role != Role::Edit)
+    return refuse(
+        failure("read-only", {{"", "this client may view the document but not edit it"}}));
+  std::vector<UndoEntry>& from = redo ? undone_[author.id] : done_[author.id];
+  if (from.empty())
+    return refuse(failure(redo ? "nothing-to-redo" : "nothing-to-undo",
+                          {{"", std::string("you have no op to ") + verb}}));
+  // From the newest: an op someone else has overwritten since is refused once (`conflict`) and
+  // marked; later undos pass over marked ops (listed in the ack's `skipped`) to the newest one
+  // that still applies, so the rest of the history stays reachable.
+  std::vector<std::uint64_t> skipped;
+  std::optional<std::size_t> target;
+  for (std::size_t i = from.size(); i-- > 0;) {
+    std::optional<std::string> conflict = conflictOf(from, i, author.id);
+    if (!conflict) {
+      target = i;
+      break;
+    }
+    if (!from[i].conflicted && i + 1 == from.size()) {
+      from[i].conflicted = true;
+      return refuse(
+          failure("conflict", {{"", std::string("cannot ") + verb + ": your op at version " +
+                                        std::to_string(from[i].version) + " " + *conflict + "; " +
+                                        verb + " again to pass over it to your earlier ops"}}));
+    }
+    from[i].conflicted = true;
+    skipped.push_back(from[i].version);
+  }
+  if (!target)
+    return refuse(
+        failure("conflict",
+                {{"", std::string("cannot ") + verb + ": every op of yours left (" +
+                          std::to_string(from.size()) + ") touches what others changed since"}}));
+  UndoEntry& entry = from[*target];
+  if (!entry.inverse) {
+    // Not in memory (loaded from the log's metadata, or let go for the budget): its row has it.
+    std::optional<LogEntry> row = store_.logEntry(id_, entry.version);
+    std::optional<Op> inverse = row ? decodeStoredOp(row->inverse) : std::nullopt;
+    if (!inverse)
+      return refuse(
+          failure("storage", {{"", "the log row of version " + std::to_string(entry.version) +
+                                       " could not be read back"}}));
+    entry.inverse = std::move(inverse);
+  }
+  Result<AppliedOp> applied = applyToDocument(*entry.inverse);
+  if (!applied) return refuse(failure("conflict", prefixed(applied.problems(), "/op")));
+  Staged s;
+  s.clientId = clientId;
+  s.seq = seq;
+  s.author = author;
+  s.kind = redo ? LogKind::Redo : LogKind::Undo;
+  s.op = *entry.inverse;
+  s.effect = effectOf(doc_, s.op, applied->inverse);
+  s.inverse = std::move(applied->inverse);
+  s.version = doc_.version;
+  s.undoes = entry.version;
+  s.skipped = std::move(skipped);
+  s.done = std::move(done);
+  staged_.push_back(std::move(s));
+  flush();
 }
 
-void Session::cancelRenderAheadLocked() {
-  if (!pending_) return;
-  pending_.reset();
-  if (frames_) frames_->documentChanged(record_.id, snapshot_, true);
+void Session::flush() {
+  if (staged_.empty()) return;
+  std::vector<Reply> replies;
+  replies.swap(staged_);
+  std::vector<LogEntry> entries;
+  bool pixels = false;
+  for (const Reply& r : replies) {
+    const auto* s = std::get_if<Staged>(&r);
+    if (!s) continue;
+    LogEntry e;
+    e.version = s->version;
+    e.author = s->author.id;
+    e.authorName = s->author.name;
+    e.clientSeq = s->seq;
+    e.kind = s->kind;
+    e.op = protocol::dumpJson(protocol::encodeOp(s->op));
+    e.inverse = protocol::dumpJson(protocol::encodeOp(s->inverse));
+    e.timeMs = nowMs();
+    e.footprint = footprintText(
+        footprintOf(s->op, s->inverse),
+        s->kind == LogKind::Op ? std::nullopt : std::optional<std::uint64_t>(s->undoes));
+    e.effect = protocol::dumpJson(protocol::encodeOp(s->effect));
+    entries.push_back(std::move(e));
+    pixels = pixels || opChangesPixels(s->op);
+  }
+  std::shared_ptr<const Document> committed;
+  Result<bool> stored = true;
+  if (!entries.empty()) {
+    // Drawing starts before the commit; its frames wait for documentChanged (frame_service.h).
+    committed = std::make_shared<const Document>(doc_);
+    if (frames_ && pixels) frames_->documentPending(id_, committed);
+    stored = store_.appendLog(id_, entries);
+    if (!stored) {
+      // Not durable, so none of it happened: restore the document exactly, newest first.
+      for (auto it = replies.rbegin(); it != replies.rend(); ++it)
+        if (const auto* s = std::get_if<Staged>(&*it)) applyOp(doc_, s->inverse);
+      doc_.version = entries.front().version - 1;
+      if (frames_ && pixels) frames_->documentChanged(id_, snapshot(), true);
+    } else {
+      setSnapshot(committed);
+    }
+  }
+  for (Reply& r : replies) {
+    if (auto* refusal = std::get_if<Refusal>(&r)) {
+      if (refusal->clientId >= 0)
+        sendTo(refusal->clientId, rejectOf(refusal->seq, refusal->outcome));
+      if (refusal->done) refusal->done(refusal->outcome);
+      continue;
+    }
+    Staged& s = std::get<Staged>(r);
+    if (!stored) {
+      OpOutcome out = failure("storage", stored.problems());
+      if (s.clientId >= 0) sendTo(s.clientId, rejectOf(s.seq, out));
+      if (s.done) s.done(out);
+      continue;
+    }
+    // Undo bookkeeping, in version order.
+    const std::string& who = s.author.id;
+    if (s.kind == LogKind::Op) {
+      clearRedo(who);
+      pushUndo(done_[who], s.version, footprintOf(s.op, s.inverse), s.inverse);
+    } else {
+      auto& from = s.kind == LogKind::Redo ? undone_[who] : done_[who];
+      auto& to = s.kind == LogKind::Redo ? done_[who] : undone_[who];
+      for (auto it = from.begin(); it != from.end(); ++it)
+        if (it->version == s.undoes) {
+          undoBytes_ -= it->bytes;
+          from.erase(it);
+          break;
+        }
+      pushUndo(to, s.version, footprintOf(s.op, s.inverse), s.inverse);
+    }
+    recordTouch(s.kind, s.version, s.undoes, s.author, footprintOf(s.op, s.inverse));
+    publish(s);
+    if (s.done) {
+      OpOutcome out;
+      out.ok = true;
+      out.version = s.version;
+      out.fit = s.fit;
+      out.effect = s.effect;
+      out.skipped = s.skipped;
+      s.done(out);
+    }
+  }
+  if (stored && committed) {
+    if (frames_) frames_->documentChanged(id_, committed, pixels);
+    maybeSnapshot();
+  }
 }
 
-void Session::maybeSnapshotLocked() {
+void Session::publish(const Staged& s) {
+  const bool fromClient = s.clientId >= 0 && clients_.count(s.clientId) > 0;
+  if (fromClient) {
+    protocol::AckMessage ack{s.seq, s.version, s.effect, s.fit, std::nullopt};
+    if (!s.skipped.empty()) ack.skipped = s.skipped;
+    sendTo(s.clientId, ack);
+  }
+  broadcast(protocol::PeerOpMessage{fromClient ? s.clientId : -1, s.author.name, s.author.id,
+                                    s.version, s.op, s.effect, s.kind != LogKind::Op},
+            s.clientId);
+}
+
+void Session::sendTo(std::int64_t clientId, const protocol::ServerMessage& message) {
+  if (auto it = clients_.find(clientId); it != clients_.end())
+    it->second.sink->sendText(
+        std::make_shared<const std::string>(protocol::encodeServerMessage(message)));
+}
+
+void Session::broadcast(const protocol::ServerMessage& message, std::int64_t except) {
+  // Encoded once for all (and not at all when nobody is there to hear it).
+  if (clients_.empty() || (clients_.size() == 1 && clients_.count(except))) return;
+  auto shared = std::make_shared<const std::string>(protocol::encodeServerMessage(message));
+  for (auto& [id, c] : clients_)
+    if (id != except) c.sink->sendText(shared);
+}
+
+void Session::maybeSnapshot() {
   if (doc_.version - lastSnapshotVersion_ < kSnapshotEvery) return;
   // A failed snapshot loses nothing (the log has every op); the next op tries again.
-  if (store_.writeSnapshot(record_.id,
-                           {doc_.version, protocol::dumpJson(protocol::encodeDocument(doc_))}))
+  if (store_.writeSnapshot(id_, {doc_.version, protocol::dumpJson(protocol::encodeDocument(doc_))}))
     lastSnapshotVersion_ = doc_.version;
 }
 
-OpOutcome Session::apply(std::int64_t clientId, const std::string& author, std::int64_t seq,
-                         Role role, const Op& op) {
-  if (role != Role::Edit)
-    return failure("read-only", {{"", "this client may view the document but not edit it"}});
-  std::lock_guard lock(mutex_);
-  const std::uint64_t before = doc_.version;
-  if (std::vector<Problem> over = budgetLocked(op); !over.empty())
-    return failure("too-large", prefixed(over, "/op"));
-  Result<AppliedOp> applied = applyLocked(op);
-  if (!applied) return failure("invalid-op", prefixed(applied.problems(), "/op"));
-  renderAheadLocked(op);
-  LogEntry entry{doc_.version,
-                 author,
-                 seq,
-                 LogKind::Op,
-                 protocol::dumpJson(protocol::encodeOp(op)),
-                 protocol::dumpJson(protocol::encodeOp(applied->inverse)),
-                 nowMs()};
-  if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
-    // Not durable, so it never happened: restore the document exactly and say why.
-    applyOp(doc_, applied->inverse);
-    doc_.version = before;
-    cancelRenderAheadLocked();
-    return failure("storage", committed.problems());
-  }
-  clearRedoLocked(author);
-  pushUndoLocked(done_[author], doc_.version, op, applied->inverse);
-  Op effect = effectOf(doc_, op, applied->inverse);
-  publishLocked(clientId, seq, author, op, applied->inverse, effect, doc_.version, false,
-                applied->fit);
-  OpOutcome out;
-  out.ok = true;
-  out.version = doc_.version;
-  out.fit = applied->fit;
-  out.effect = std::move(effect);
-  return out;
-}
-
-Session::BatchOutcome Session::applyBatch(const std::string& author, const std::vector<Op>& ops) {
-  BatchOutcome out;
-  std::lock_guard lock(mutex_);
-  const std::uint64_t before = doc_.version;
-  std::vector<Op> inverses;
-  std::vector<Op> effects;  // each read from the document right after its op
-  std::vector<LogEntry> entries;
-  auto rollBack = [&] {
-    for (auto it = inverses.rbegin(); it != inverses.rend(); ++it) applyOp(doc_, *it);
-    doc_.version = before;
-  };
-  for (std::size_t i = 0; i < ops.size(); ++i) {
-    if (std::vector<Problem> over = budgetLocked(ops[i]); !over.empty()) {
-      rollBack();
-      out.code = "too-large";
-      out.problems = prefixed(over, "/ops/" + std::to_string(i));
-      return out;
+void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
+  // Replays the bookkeeping (not the document) of the log's end from its metadata: ops push
+  // onto their author's undo list, undos move the entry they consumed to the redo list, redos
+  // move it back; a replace ends them all. Inverses stay in the store until an undo needs one;
+  // only rows written before footprints were stored are read whole.
+  for (const LogEntry& e : tail) {
+    if (e.kind == LogKind::Replace) {
+      clearUndo();
+      continue;
     }
-    Result<AppliedOp> applied = applyLocked(ops[i]);
-    if (!applied) {
-      rollBack();
-      out.code = "invalid-op";
-      out.problems = prefixed(applied.problems(), "/ops/" + std::to_string(i));
-      return out;
+    StoredFootprint stored = readFootprint(e.footprint);
+    if (!stored.footprint) {
+      std::optional<LogEntry> row = store_.logEntry(id_, e.version);
+      std::optional<Op> op = row ? decodeStoredOp(row->op) : std::nullopt;
+      std::optional<Op> inverse = row ? decodeStoredOp(row->inverse) : std::nullopt;
+      if (!op || !inverse) continue;
+      stored.footprint = footprintOf(*op, *inverse);
     }
-    entries.push_back({doc_.version, author, -1, LogKind::Op,
-                       protocol::dumpJson(protocol::encodeOp(ops[i])),
-                       protocol::dumpJson(protocol::encodeOp(applied->inverse)), nowMs()});
-    out.versions.push_back(doc_.version);
-    out.fits.push_back(applied->fit);
-    effects.push_back(effectOf(doc_, ops[i], applied->inverse));
-    inverses.push_back(std::move(applied->inverse));
+    std::optional<std::uint64_t> undoes = stored.undoes;
+    auto& done = done_[e.author];
+    auto& undone = undone_[e.author];
+    auto pop = [&](std::vector<UndoEntry>& list) {
+      if (list.empty()) return;
+      auto it = std::prev(list.end());
+      if (undoes)  // rows from before undo could pass over conflicted ops consumed the newest
+        it = std::find_if(list.begin(), list.end(),
+                          [&](const UndoEntry& u) { return u.version == *undoes; });
+      if (it == list.end()) return;
+      if (!undoes) undoes = it->version;
+      undoBytes_ -= it->bytes;
+      list.erase(it);
+    };
+    if (e.kind == LogKind::Op) {
+      clearRedo(e.author);
+      pushUndo(done, e.version, *stored.footprint, std::nullopt);
+    } else if (e.kind == LogKind::Undo) {
+      pop(done);
+      pushUndo(undone, e.version, *stored.footprint, std::nullopt);
+    } else if (e.kind == LogKind::Redo) {
+      pop(undone);
+      pushUndo(done, e.version, *stored.footprint, std::nullopt);
+    }
+    recordTouch(e.kind, e.version, undoes.value_or(0),
+                Author{e.author, e.authorName.empty() ? e.author : e.authorName},
+                std::move(*stored.footprint));
   }
-  if (Result<bool> committed = store_.appendLog(record_.id, entries); !committed) {
-    rollBack();
-    out.versions.clear();
-    out.fits.clear();
-    out.code = "storage";
-    out.problems = committed.problems();
-    return out;
-  }
-  // Publish each op as if it had come alone, with the document as it was after it: the snapshot
-  // of the last one serves for all (clients apply the ops themselves).
-  for (std::size_t i = 0; i < ops.size(); ++i) {
-    clearRedoLocked(author);
-    pushUndoLocked(done_[author], out.versions[i], ops[i], inverses[i]);
-    publishLocked(-1, -1, author, ops[i], inverses[i], effects[i], out.versions[i], false,
-                  out.fits[i]);
-  }
-  out.ok = true;
-  return out;
 }
 
-OpOutcome Session::undo(std::int64_t clientId, const std::string& author, std::int64_t seq,
-                        Role role, bool redo) {
-  if (role != Role::Edit)
-    return failure("read-only", {{"", "this client may view the document but not edit it"}});
-  std::lock_guard lock(mutex_);
-  auto& from = redo ? undone_[author] : done_[author];
-  auto& to = redo ? done_[author] : undone_[author];
-  if (from.empty())
-    return failure(redo ? "nothing-to-redo" : "nothing-to-undo",
-                   {{"", std::string("you have no op to ") + (redo ? "redo" : "undo")}});
-  const UndoEntry& last = from.back();
-  // Refuse when someone else changed the same part since: applying the saved inverse would
-  // silently throw their work away.
-  for (const Touch& t : touches_) {
-    if (t.version <= last.version || t.author == author) continue;
-    if (t.footprint.overlaps(last.footprint))
-      return failure("conflict", {{"", std::string("cannot ") + (redo ? "redo" : "undo") +
-                                           ": your op at version " + std::to_string(last.version) +
-                                           " touched what " + t.author + " changed at version " +
-                                           std::to_string(t.version)}});
+void Session::recordTouch(LogKind kind, std::uint64_t version, std::uint64_t undoes,
+                          const Author& author, Footprint footprint) {
+  // An undo that was allowed found its op's part as that op left it (nobody else had touched
+  // it since), and leaves it as it was before: the op's touch goes, and the undo adds none, so
+  // whoever that op had overwritten can undo again.
+  if (kind == LogKind::Undo) {
+    std::erase_if(touches_, [&](const Touch& t) { return t.version == undoes; });
+    return;
   }
-  const std::uint64_t before = doc_.version;
-  Result<AppliedOp> applied = applyLocked(last.inverse);
-  if (!applied) return failure("conflict", prefixed(applied.problems(), "/op"));
-  renderAheadLocked(last.inverse);
-  LogEntry entry{doc_.version,
-                 author,
-                 seq,
-                 redo ? LogKind::Redo : LogKind::Undo,
-                 protocol::dumpJson(protocol::encodeOp(last.inverse)),
-                 protocol::dumpJson(protocol::encodeOp(applied->inverse)),
-                 nowMs()};
-  if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed) {
-    applyOp(doc_, applied->inverse);
-    doc_.version = before;
-    cancelRenderAheadLocked();
-    return failure("storage", committed.problems());
-  }
-  const Op inverse = last.inverse;
-  undoBytes_ -= last.bytes;
-  from.pop_back();
-  pushUndoLocked(to, doc_.version, inverse, applied->inverse);
-  Op effect = effectOf(doc_, inverse, applied->inverse);
-  publishLocked(clientId, seq, author, inverse, applied->inverse, effect, doc_.version, true,
-                std::nullopt);
-  OpOutcome out;
-  out.ok = true;
-  out.version = doc_.version;
-  out.effect = std::move(effect);
-  return out;
+  touches_.push_back({version, author.id, author.name, std::move(footprint)});
+  if (touches_.size() > kUndoTailEntries) touches_.erase(touches_.begin());
 }
 
-OpOutcome Session::replace(Document doc, const std::string& author) {
-  if (std::vector<Problem> over = checkDocumentBudget(doc, limits_); !over.empty())
-    return failure("too-large", prefixed(over, "/document"));
-  std::lock_guard lock(mutex_);
-  doc.version = doc_.version + 1;
-  const std::string encoded = protocol::dumpJson(protocol::encodeDocument(doc));
-  LogEntry entry{doc.version, author, -1, LogKind::Replace, encoded, "", nowMs()};
-  if (Result<bool> committed = store_.appendLog(record_.id, {entry}); !committed)
-    return failure("storage", committed.problems());
-  if (store_.writeSnapshot(record_.id, {doc.version, encoded})) lastSnapshotVersion_ = doc.version;
-  doc_ = std::move(doc);
-  clearUndoLocked();
-  snapshot_ = std::make_shared<const Document>(doc_);
-  broadcastLocked(protocol::dumpJson(json{{"type", "document"},
-                                          {"document", protocol::encodeDocument(doc_)},
-                                          {"version", doc_.version},
-                                          {"reason", "replaced by " + author}}),
-                  -1);
-  if (frames_) frames_->documentChanged(record_.id, snapshot_, true);
-  OpOutcome out;
-  out.ok = true;
-  out.version = doc_.version;
-  return out;
+void Session::pushUndo(std::vector<UndoEntry>& list, std::uint64_t version, Footprint footprint,
+                       std::optional<Op> inverse) {
+  UndoEntry entry{version, std::move(footprint), std::move(inverse), 0, false};
+  entry.bytes = entry.inverse ? payloadBytes(*entry.inverse) : 0;
+  undoBytes_ += entry.bytes;
+  list.push_back(std::move(entry));
+  if (list.size() > kMaxUndoDepth) {
+    undoBytes_ -= list.front().bytes;
+    list.erase(list.begin());
+  }
+  // Over the memory budget the oldest inverses held in memory go back to the store (the
+  // entries stay: an undo reads its inverse from the log row), never the newest one.
+  while (undoBytes_ > kMaxUndoBytes) {
+    UndoEntry* oldest = nullptr;
+    for (auto* lists : {&done_, &undone_})
+      for (auto& [author, l] : *lists)
+        for (UndoEntry& u : l)
+          if (u.inverse && (!oldest || u.version < oldest->version)) {
+            oldest = &u;
+            break;  // each list is ordered by version: its first held entry is its oldest
+          }
+    if (!oldest || oldest == &list.back()) break;
+    undoBytes_ -= oldest->bytes;
+    oldest->bytes = 0;
+    oldest->inverse.reset();
+  }
 }
 
-Result<bool> Session::rename(const std::string& name) {
-  std::lock_guard lock(mutex_);
-  Result<bool> done = store_.renameDocument(record_.id, name);
-  if (done) record_.name = name;
-  return done;
+void Session::clearRedo(const std::string& authorId) {
+  auto& undone = undone_[authorId];
+  for (const UndoEntry& u : undone) undoBytes_ -= u.bytes;
+  undone.clear();
+}
+
+void Session::clearUndo() {
+  done_.clear();
+  undone_.clear();
+  touches_.clear();
+  undoBytes_ = 0;
 }
 
 // ---- Hub --------------------------------------------------------------------------------------
 
-Hub::Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken)
-    : store_(store), frames_(frames), limits_(limits), owner_(std::move(ownerToken)) {}
+Hub::Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken,
+         TaskRunner* actors, TaskRunner* loaders)
+    : store_(store),
+      frames_(frames),
+      limits_(limits),
+      owner_(std::move(ownerToken)),
+      actors_(actors ? *actors : inline_),
+      loaders_(loaders ? *loaders : inline_) {}
 
 std::int64_t Hub::nextClientId() {
-  std::lock_guard lock(mutex_);
   return nextClient_++;
 }
 
@@ -602,9 +948,7 @@ Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion,
   return loadDocument(store_, id, untilVersion, snapshotVersion);
 }
 
-Result<std::shared_ptr<Session>> Hub::open(const std::string& id) {
-  std::lock_guard lock(mutex_);
-  if (auto it = sessions_.find(id); it != sessions_.end()) return it->second;
+Hub::Loaded Hub::loadSession(const std::string& id) {
   std::optional<DocumentRecord> record = store_.findDocument(id);
   if (!record) return Problem{"", "not-found"};
   std::uint64_t snapshotVersion = 0;
@@ -612,11 +956,95 @@ Result<std::shared_ptr<Session>> Hub::open(const std::string& id) {
   if (!doc) return doc.problems();
   const std::uint64_t version = doc->version;
   std::vector<LogEntry> tail =
-      store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version);
-  auto session = std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, frames_,
-                                           limits_, snapshotVersion);
-  sessions_[id] = session;
-  return session;
+      store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version, SIZE_MAX,
+                 LogColumns::Metadata);
+  return std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, frames_, actors_,
+                                   limits_, snapshotVersion);
+}
+
+std::pair<std::shared_future<Hub::Loaded>, std::shared_ptr<std::promise<Hub::Loaded>>> Hub::slotFor(
+    const std::string& id) {
+  std::lock_guard lock(mutex_);
+  if (auto it = sessions_.find(id); it != sessions_.end()) return {it->second.loaded, nullptr};
+  auto promise = std::make_shared<std::promise<Loaded>>();
+  std::shared_future<Loaded> loaded = promise->get_future().share();
+  sessions_[id] = Slot{loaded};
+  return {loaded, promise};
+}
+
+void Hub::finishLoad(const std::string& id, const std::shared_ptr<std::promise<Loaded>>& promise) {
+  // Outside every lock: a heavy load delays only those who wait for this document.
+  Loaded loaded = Problem{"", "not-found"};
+  try {
+    loaded = loadSession(id);
+  } catch (...) {
+    loaded = Problem{"", "loading the document failed: " + logUnexpected("a document load")};
+  }
+  if (!loaded) {
+    // Failed loads are not kept: the next open tries again.
+    std::lock_guard lock(mutex_);
+    sessions_.erase(id);
+  }
+  promise->set_value(std::move(loaded));
+}
+
+Result<std::shared_ptr<Session>> Hub::open(const std::string& id) {
+  for (;;) {
+    auto [loaded, promise] = slotFor(id);
+    if (promise) finishLoad(id, promise);
+    Loaded session = loaded.get();
+    if (!session) return session;
+    // Taken from its slot, it is held: eviction (under the same lock) leaves a held session
+    // alone. One evicted in between is loaded again.
+    std::lock_guard lock(mutex_);
+    if (!session.value()->evicted_) return session;
+  }
+}
+
+void Hub::openAsync(const std::string& id, std::function<void(Loaded)> done) {
+  {
+    std::unique_lock lock(mutex_);
+    if (auto it = sessions_.find(id);
+        it != sessions_.end() &&
+        it->second.loaded.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      Loaded session = it->second.loaded.get();
+      lock.unlock();
+      return done(std::move(session));
+    }
+  }
+  loaders_.post([this, id, done = std::move(done)] { done(open(id)); });
+}
+
+int Hub::evictIdle(std::chrono::steady_clock::duration idleFor) {
+  const auto now = std::chrono::steady_clock::now();
+  std::vector<std::shared_ptr<Session>> evicted;
+  {
+    std::lock_guard lock(mutex_);
+    for (auto it = sessions_.begin(); it != sessions_.end();) {
+      if (it->second.loaded.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+        ++it;
+        continue;
+      }
+      const Loaded& loaded = it->second.loaded.get();
+      // use_count 1: only the slot's result holds it (no connection, no request, no command).
+      if (!loaded || loaded.value().use_count() != 1 || loaded.value()->clientCount() != 0 ||
+          !loaded.value()->quiet() || now - loaded.value()->lastActive() < idleFor) {
+        ++it;
+        continue;
+      }
+      loaded.value()->evicted_ = true;
+      evicted.push_back(loaded.value());
+      it = sessions_.erase(it);
+    }
+    if (frames_)
+      for (const auto& s : evicted) frames_->forgetDocument(s->id());
+  }
+  return static_cast<int>(evicted.size());
+}
+
+std::size_t Hub::liveCount() const {
+  std::lock_guard lock(mutex_);
+  return sessions_.size();
 }
 
 Result<DocumentRecord> Hub::create(const std::string& name, Document doc,
@@ -642,12 +1070,17 @@ Result<bool> Hub::remove(const std::string& id) {
   {
     std::lock_guard lock(mutex_);
     if (auto it = sessions_.find(id); it != sessions_.end()) {
-      session = it->second;
+      if (it->second.loaded.wait_for(std::chrono::seconds(0)) == std::future_status::ready &&
+          it->second.loaded.get()) {
+        session = it->second.loaded.get().value();
+        session->evicted_ = true;
+      }
       sessions_.erase(it);
     }
+    if (frames_) frames_->forgetDocument(id);
   }
   Result<bool> removed = store_.deleteDocument(id);
-  if (session) session->closeAll(4004, "the document was deleted");
+  if (session) session->postCloseAll(kDocumentDeletedCloseCode, "the document was deleted");
   return removed;
 }
 

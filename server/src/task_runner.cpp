@@ -38,8 +38,7 @@ std::size_t ComputePool::queued() const {
 
 void ComputePool::run() {
   // Linux's nice is per thread: only this thread is lowered.
-  if (nice_ != 0)
-    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), nice_);
+  if (nice_ != 0) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), nice_);
   for (;;) {
     std::function<void()> task;
     {

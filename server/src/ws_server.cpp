@@ -5,6 +5,9 @@
 // replaces an older one.
 #include "glint/server/ws_server.h"
 
+#include <linux/sockios.h>
+#include <sys/ioctl.h>
+
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -13,6 +16,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <thread>
 
 #include <boost/asio/dispatch.hpp>
@@ -31,6 +35,7 @@
 #include "glint/protocol/messages.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/session.h"
+#include "glint/server/tokens.h"
 #include "unexpected.h"
 
 namespace glint::server {
@@ -55,6 +60,14 @@ constexpr std::size_t kFairQueuedTextBytes = 4u << 20;
 /// How long a too-slow client's last write may take before its connection is cut without a
 /// close frame.
 constexpr auto kSlowCloseTimeout = std::chrono::seconds(10);
+/// Frames of a message: at most kMaxFrameBytes, and none smaller than kMinFrameBytes unless it
+/// ends the message; room kept in the send buffer for a close frame; how often a writer waiting
+/// for room looks again; the send buffer asked for (Linux caps it at net.core.wmem_max).
+constexpr std::size_t kMaxFrameBytes = 256u << 10;
+constexpr std::size_t kMinFrameBytes = 4u << 10;
+constexpr std::size_t kCloseReserve = 1u << 10;
+constexpr auto kSendPoll = std::chrono::milliseconds(5);
+constexpr int kSendBufferBytes = 4 << 20;
 constexpr auto kHelloTimeout = std::chrono::seconds(10);
 constexpr auto kPresenceInterval = std::chrono::milliseconds(50);  // at most 20 per second
 /// Messages of any kind per second per connection (with a burst as large), past which the
@@ -97,10 +110,6 @@ bool isEdit(const json& message) {
     return false;
   const std::string& type = message["type"].get_ref<const std::string&>();
   return type == "op" || type == "undo" || type == "redo";
-}
-
-json errorJson(const std::string& type, const std::string& code, const Problem& p) {
-  return {{"type", type}, {"code", code}, {"message", p.message}, {"pointer", p.pointer}};
 }
 
 }  // namespace
@@ -183,6 +192,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
         presenceTimer_(ws_.get_executor()),
         readTimer_(ws_.get_executor()),
         slowTimer_(ws_.get_executor()),
+        sendTimer_(ws_.get_executor()),
         opLimit_(shared.hub.limits().opsPerSecond, shared.hub.limits().opsBurst),
         messageLimit_(kMessagesPerSecond, kMessagesPerSecond) {}
   ~Connection() override { releaseBudgets(); }
@@ -292,7 +302,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       self->helloTimer_.expires_after(kHelloTimeout);
       self->helloTimer_.async_wait([weak = std::weak_ptr<Connection>(self)](beast::error_code e) {
         auto c = weak.lock();
-        if (e || !c || c->session_) return;
+        if (e || !c || c->session_ || c->joining_) return;
         c->sendError("hello-first", {"", "no hello within 10 seconds"});
         c->closeAfterWrites(1008, "no hello");
       });
@@ -318,6 +328,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       handleTextSafely(text);
     }
     if (closing_) return;
+    if (joining_) return;  // onJoined reads on
     // Past kMessagesPerSecond the next read waits: the client's messages queue in its own
     // socket (TCP pushes back), none is dropped, and each still gets its answer.
     const double wait = messageLimit_.takeDebt();
@@ -344,10 +355,11 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     releaseBudgets();
     texts_.clear();
     slowTimer_.cancel();
+    sendTimer_.cancel();
     helloTimer_.cancel();
     presenceTimer_.cancel();
     readTimer_.cancel();
-    if (session_) session_->leave(clientId_);
+    if (session_) session_->postLeave(clientId_);
     session_.reset();
   }
 
@@ -397,7 +409,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   }
 
   void handle(protocol::HelloMessage& m) {
-    if (session_) return sendError("bad-message", {"/type", "hello was already sent"});
+    if (session_ || joining_) return sendError("bad-message", {"/type", "hello was already sent"});
     if (m.protocol != protocol::kProtocolVersion) {
       sendError(
           "protocol-version",
@@ -405,7 +417,22 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
                             "; this server speaks " + std::to_string(protocol::kProtocolVersion)});
       return closeAfterWrites(4002, "protocol version");
     }
-    Result<std::shared_ptr<Session>> session = shared_.hub.open(m.doc);
+    // Reading pauses until the document answers: the client's next messages wait in its socket
+    // and are read once it has joined. Loading a document never holds this thread.
+    joining_ = true;
+    helloTimer_.cancel();
+    // While nothing reads, these callbacks are what keeps the connection alive.
+    const std::string docId = m.doc;  // m moves into the callback below
+    shared_.hub.openAsync(docId, [self = shared_from_this(),
+                                  hello = std::move(m)](Result<std::shared_ptr<Session>> s) {
+      net::post(self->ws_.get_executor(), [self, hello, s = std::move(s)]() mutable {
+        self->onDocumentOpen(hello, std::move(s));
+      });
+    });
+  }
+
+  void onDocumentOpen(const protocol::HelloMessage& m, Result<std::shared_ptr<Session>> session) {
+    if (closed_) return;
     if (!session) {
       const bool notFound = session.error() == "not-found";
       sendError(notFound ? "not-found" : "storage",
@@ -418,30 +445,47 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       sendError("unauthorized", {"/token", "this token opens nothing here"});
       return closeAfterWrites(1008, "unauthorized");
     }
+    // The author: the key the client kept from an earlier welcome, or a new one. Undo and
+    // authorship follow the key's public id; the name is display only.
+    const std::string key = m.authorKey ? *m.authorKey : randomToken();
+    Author author{publicIdOf(key), m.name};
     const std::int64_t id = shared_.hub.nextClientId();
     const Limits& limits = shared_.hub.limits();
-    json extra = {{"limits",
-                   {{"max_message_bytes", limits.maxMessageBytes},
-                    {"max_stroke_points", limits.maxStrokePoints},
-                    {"max_clients", limits.maxClientsPerDocument},
-                    {"ops_per_second", limits.opsPerSecond},
-                    {"ops_burst", limits.opsBurst},
-                    {"max_frame_side", limits.maxFrameSide}}}};
-    Result<std::string> welcome = session.value()->join(id, m.name, role, shared_from_this(),
-                                                        limits.maxClientsPerDocument, extra, grant);
-    if (!welcome) {
-      sendError("too-many-clients", welcome.problems().front());
+    const protocol::ServerLimits served{
+        limits.maxMessageBytes, limits.maxStrokePoints, limits.maxClientsPerDocument,
+        limits.opsPerSecond,    limits.opsBurst,        limits.maxFrameSide};
+    std::shared_ptr<Session> joined = session.value();
+    joined->postJoin({id, author, role, grant, shared_from_this(), limits.maxClientsPerDocument,
+                      served, protocol::AuthorIdentity{author.id, key}},
+                     [self = shared_from_this(), joined, id, role, author](Result<bool> result) {
+                       net::post(self->ws_.get_executor(),
+                                 [self, joined, id, role, author, result] {
+                                   self->onJoined(joined, id, role, author, result);
+                                 });
+                     });
+  }
+
+  /// The document answered the hello (its welcome, sent by the document, is queued already).
+  void onJoined(const std::shared_ptr<Session>& session, std::int64_t id, Role role,
+                const Author& author, const Result<bool>& result) {
+    joining_ = false;
+    if (!result) {
+      sendError("too-many-clients", result.problems().front());
       return closeAfterWrites(4003, "document full");
+    }
+    if (closed_) {
+      session->postLeave(id);  // it closed while joining
+      return;
     }
     helloTimer_.cancel();
     shared_.lobby.leave(ticket_);
     if (!joined_) ++shared_.joined;
     joined_ = true;
-    session_ = session.value();
+    session_ = session;
     clientId_ = id;
     role_ = role;
-    name_ = m.name;
-    queueText(std::make_shared<const std::string>(std::move(welcome.value())));
+    author_ = author;
+    if (!closing_) doRead();
   }
 
   /// Edits share their gatekeeping: a session, the rate, the stroke size.
@@ -461,18 +505,18 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     if (!admitEdit(m.seq)) return;
     if (std::vector<Problem> limits = shared_.hub.checkOpLimits(m.op); !limits.empty())
       return sendReject(m.seq, "invalid-op", prefixed(limits, "/op"));
-    OpOutcome out = session_->apply(clientId_, name_, m.seq, role_, m.op);
-    answer(m.seq, out);
+    session_->postOp(clientId_, m.seq, std::move(m.op));
   }
 
   void handle(protocol::UndoMessage& m) {
     if (!admitEdit(m.seq)) return;
-    answer(m.seq, session_->undo(clientId_, name_, m.seq, role_, m.redo));
+    session_->postUndo(clientId_, m.seq, m.redo);
   }
 
-  /// The session sent the ack itself (in version order); a refusal is this connection's to send.
-  void answer(std::int64_t seq, const OpOutcome& out) {
-    if (!out.ok) sendReject(seq, out.code, out.problems);
+  void handle(protocol::SetNameMessage& m) {
+    if (!requireSession()) return;
+    author_.name = m.name;
+    session_->postSetName(clientId_, std::move(m.name));
   }
 
   void handle(protocol::ViewMessage& m) {
@@ -492,18 +536,16 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
 
   void handle(protocol::FollowMessage& m) {
     if (!requireSession()) return;
-    if (m.client && !session_->hasClient(*m.client))
-      return sendError("not-found", {"/client", "no such client in this document"});
-    shared_.frames.follow(clientId_, m.client);
-    session_->setFollowing(clientId_, m.client);
+    session_->postFollow(clientId_, m.client);
   }
 
   void handle(protocol::PresenceMessage& m) {
     if (!requireSession()) return;
-    json fields = {{"tool", m.tool}};
-    fields["cursor"] = m.cursor ? protocol::encodeCursor(*m.cursor) : json(nullptr);
-    fields["config"] = m.config ? json(*m.config) : json(nullptr);
-    pendingPresence_ = std::move(fields);
+    protocol::PeerPresenceMessage presence;
+    presence.tool = m.tool;
+    presence.cursor = m.cursor;
+    presence.config = m.config;
+    pendingPresence_ = std::move(presence);
     const Clock::time_point now = Clock::now();
     if (now - lastPresence_ >= kPresenceInterval) return flushPresence();
     if (presenceArmed_) return;  // the timer sends the newest one
@@ -518,7 +560,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   void flushPresence() {
     if (!pendingPresence_ || !session_) return;
     lastPresence_ = Clock::now();
-    session_->presence(clientId_, *pendingPresence_);
+    session_->postPresence(clientId_, std::move(*pendingPresence_));
     pendingPresence_.reset();
   }
 
@@ -543,14 +585,9 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     for (const Configuration& c : doc->highlight.configs) keys.push_back(c.key);
     const KeyBlender blender(keys);
     const BlendWeights w = blender.weights(glm::normalize(m.light));
-    json weights = json::array();
-    for (int k = 0; k < w.count; ++k) weights.push_back(w[k]);
-    queueText(
-        std::make_shared<const std::string>(protocol::dumpJson(json{{"type", "weights"},
-                                                                    {"seq", m.seq},
-                                                                    {"version", doc->version},
-                                                                    {"weights", std::move(weights)},
-                                                                    {"dominant", w.dominant()}})));
+    protocol::WeightsResultMessage reply{m.seq, doc->version, {}, w.dominant()};
+    for (int k = 0; k < w.count; ++k) reply.weights.push_back(w[k]);
+    send(reply);
   }
 
   void handle(protocol::PingMessage& m) {
@@ -558,20 +595,20 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     const auto ms = std::chrono::duration<double, std::milli>(
                         std::chrono::system_clock::now().time_since_epoch())
                         .count();
-    queueText(std::make_shared<const std::string>(
-        protocol::dumpJson(json{{"type", "pong"}, {"t", m.t}, {"server_ms", ms}})));
+    send(protocol::PongMessage{m.t, ms});
   }
 
   void sendError(const std::string& code, const Problem& p,
                  std::optional<std::int64_t> seq = std::nullopt) {
-    json e = errorJson("error", code, p);
-    if (seq) e["seq"] = *seq;
-    queueText(std::make_shared<const std::string>(protocol::dumpJson(e)));
+    send(protocol::ErrorMessage{code, p.message, p.pointer, seq});
   }
   void sendReject(std::int64_t seq, const std::string& code, const std::vector<Problem>& ps) {
-    json r = errorJson("reject", code, ps.empty() ? Problem{"", code} : ps.front());
-    r["seq"] = seq;
-    queueText(std::make_shared<const std::string>(protocol::dumpJson(r)));
+    const Problem p = ps.empty() ? Problem{"", code} : ps.front();
+    send(protocol::RejectMessage{seq, code, p.message, p.pointer});
+  }
+  /// Encodes a server message (protocol/server_messages.h) and queues it.
+  void send(const protocol::ServerMessage& message) {
+    queueText(std::make_shared<const std::string>(protocol::encodeServerMessage(message)));
   }
 
   // ---- writing (strand only) ----
@@ -602,8 +639,9 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     draining_ = true;
     while (!texts_.empty()) popText();
     for (auto& f : pendingFrames_) f.reset();
-    texts_.push_back(std::make_shared<const std::string>(protocol::dumpJson(errorJson(
-        "error", "too-slow", {"", "this client did not read its socket; it is closed"}))));
+    texts_.push_back(
+        std::make_shared<const std::string>(protocol::encodeServerMessage(protocol::ErrorMessage{
+            "too-slow", "this client did not read its socket; it is closed", "", std::nullopt})));
     queuedTextBytes_ += texts_.back()->size();
     shared_.queuedBytes += texts_.back()->size();
     closeCode_ = 4008;
@@ -616,6 +654,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       beast::get_lowest_layer(self->ws_).socket().close(ignored);
       self->finish();
     });
+    sendTimer_.cancel();  // a writer waiting for room goes on at once
     pump();
   }
 
@@ -626,51 +665,111 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
     pump();
   }
 
-  void pump() {
-    if (writing_ || closed_) return;
-    if (!texts_.empty()) {
-      writing_ = true;
-      std::shared_ptr<const std::string> text = texts_.front();
-      popText();
-      ws_.text(true);
-      ws_.async_write(net::buffer(*text),
-                      [self = shared_from_this(), text](beast::error_code ec, std::size_t) {
-                        self->onWrite(ec, -1);
-                      });
-      return;
-    }
-    if (closeCode_) {
-      closing_ = true;
-      writing_ = true;
-      ws_.async_close(
-          websocket::close_reason(static_cast<websocket::close_code>(*closeCode_), closeReason_),
-          [self = shared_from_this()](beast::error_code) {
-            self->writing_ = false;
-            self->finish();
-          });
-      closeCode_.reset();
-      return;
-    }
-    for (int view = 0; view < 2; ++view) {
-      if (!pendingFrames_[view]) continue;
-      writing_ = true;
-      writingFrame_ = *pendingFrames_[view];
-      pendingFrames_[view].reset();
-      setFrameNumber(writingFrame_, ++frameNumber_);
-      ws_.binary(true);
-      ws_.async_write(net::buffer(writingFrame_),
-                      [self = shared_from_this(), view](beast::error_code ec, std::size_t) {
-                        self->onWrite(ec, view);
-                      });
-      return;
-    }
+  // Every message goes out in frames small enough to fit in the socket's send buffer at once
+  // (the message's first frame is text or binary, the rest continuations): a write never waits
+  // for a client that does not read, so a close frame can always follow the last one written,
+  // and a client too slow to read is told why (4008) instead of losing its stream mid-message.
+
+  /// Bytes the kernel holds for this socket that the peer has not acknowledged (SIOCOUTQ).
+  std::size_t unsentBytes() {
+    int unsent = 0;
+    ::ioctl(beast::get_lowest_layer(ws_).socket().native_handle(), SIOCOUTQ, &unsent);
+    return unsent > 0 ? static_cast<std::size_t>(unsent) : 0;
+  }
+  /// Payload bytes the socket's send buffer takes (Linux reports twice that for bookkeeping).
+  std::size_t sendBufferBytes() {
+    net::socket_base::send_buffer_size size;
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().get_option(size, ignored);
+    return static_cast<std::size_t>(std::max(0, size.value())) / 2;
   }
 
-  void onWrite(beast::error_code ec, int frameView) {
+  void pump() {
+    if (writing_ || closed_) return;
+    if (draining_ && outgoing_) {
+      // Too slow: a message half sent is cut short by the close frame (RFC 6455 5.4 allows a
+      // control frame between a message's frames; the close reason says why); one not begun
+      // is dropped and the too-slow error goes first.
+      const bool begun = outgoingSent_ > 0;
+      outgoing_.reset();
+      outgoingText_.reset();
+      if (begun && closeCode_) return startClose();
+    }
+    if (!outgoing_) {
+      if (!texts_.empty()) {
+        outgoingText_ = texts_.front();
+        popText();
+        outgoing_ = std::span<const std::uint8_t>(
+            reinterpret_cast<const std::uint8_t*>(outgoingText_->data()), outgoingText_->size());
+        outgoingView_ = -1;
+      } else if (closeCode_) {
+        return startClose();
+      } else {
+        for (int view = 0; view < 2 && !outgoing_; ++view) {
+          if (!pendingFrames_[view]) continue;
+          writingFrame_ = *pendingFrames_[view];
+          pendingFrames_[view].reset();
+          setFrameNumber(writingFrame_, ++frameNumber_);
+          outgoing_ = std::span<const std::uint8_t>(writingFrame_);
+          outgoingView_ = view;
+        }
+        if (!outgoing_) return;
+      }
+      outgoingSent_ = 0;
+      ws_.binary(outgoingView_ >= 0);
+    }
+    // Room in the send buffer, keeping kCloseReserve for the too-slow error and close frame.
+    const std::size_t capacity = sendBufferBytes();
+    const std::size_t used = unsentBytes() + (draining_ ? 0 : kCloseReserve);
+    const std::size_t room = capacity > used ? capacity - used : 0;
+    const std::size_t left = outgoing_->size() - outgoingSent_;
+    // A message that fits in half the buffer starts only once it fits whole, so a client that
+    // falls behind does so between messages and still gets the too-slow error; a longer one
+    // goes as room comes.
+    const bool whole = outgoingSent_ == 0 && outgoing_->size() <= capacity / 2;
+    if (room < (whole ? left : std::min(left, kMinFrameBytes))) {
+      // The client is behind: look again shortly (the message waits, whole, in this process).
+      writing_ = true;
+      sendTimer_.expires_after(kSendPoll);
+      sendTimer_.async_wait([self = shared_from_this()](beast::error_code) {
+        self->writing_ = false;  // cancelled (too slow, or closed) or time to look again
+        if (!self->closed_) self->pump();
+      });
+      return;
+    }
+    // A message that fits goes as one frame (what most clients expect); a longer one in frames
+    // of at most kMaxFrameBytes, each as room comes.
+    const std::size_t chunk = whole ? left : std::min({left, room, kMaxFrameBytes});
+    const bool fin = outgoingSent_ + chunk == outgoing_->size();
+    writing_ = true;
+    ws_.async_write_some(fin, net::buffer(outgoing_->data() + outgoingSent_, chunk),
+                         [self = shared_from_this(), chunk, fin](
+                             beast::error_code ec, std::size_t) { self->onWrite(ec, chunk, fin); });
+  }
+
+  void startClose() {
+    closing_ = true;
+    writing_ = true;
+    ws_.async_close(
+        websocket::close_reason(static_cast<websocket::close_code>(*closeCode_), closeReason_),
+        [self = shared_from_this()](beast::error_code) {
+          self->writing_ = false;
+          self->finish();
+        });
+    closeCode_.reset();
+  }
+
+  void onWrite(beast::error_code ec, std::size_t chunk, bool fin) {
     writing_ = false;
-    if (frameView >= 0) {
-      frameWaiting_[frameView] = pendingFrames_[frameView] != nullptr;
-      shared_.frames.wake();
+    outgoingSent_ += chunk;
+    if (fin) {
+      const int view = outgoingView_;
+      outgoing_.reset();
+      outgoingText_.reset();
+      if (view >= 0) {
+        frameWaiting_[view] = pendingFrames_[view] != nullptr;
+        shared_.frames.wake();
+      }
     }
     if (ec) {
       closing_ = true;
@@ -697,13 +796,21 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   std::shared_ptr<Session> session_;
   std::int64_t clientId_ = 0;
   Role role_ = Role::None;
-  std::string name_;
+  Author author_;
+  bool joining_ = false;  ///< hello is being answered; reading waits
 
   std::deque<std::shared_ptr<const std::string>> texts_;
   std::size_t queuedTextBytes_ = 0;
   std::array<std::shared_ptr<const std::vector<std::uint8_t>>, 2> pendingFrames_;
   std::array<std::atomic<bool>, 2> frameWaiting_{};
   std::vector<std::uint8_t> writingFrame_;
+  /// The message being written, frame by frame: its bytes (a text or writingFrame_), how many
+  /// went, and its view (-1: text).
+  std::optional<std::span<const std::uint8_t>> outgoing_;
+  std::shared_ptr<const std::string> outgoingText_;
+  std::size_t outgoingSent_ = 0;
+  int outgoingView_ = -1;
+  net::steady_timer sendTimer_;  ///< waits for room in the send buffer
   std::uint32_t frameNumber_ = 0;
   bool writing_ = false;
   bool closing_ = false;
@@ -711,7 +818,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
   std::optional<int> closeCode_;
   std::string closeReason_;
 
-  std::optional<json> pendingPresence_;
+  std::optional<protocol::PeerPresenceMessage> pendingPresence_;
   Clock::time_point lastPresence_{};
   bool presenceArmed_ = false;
 };
@@ -733,6 +840,9 @@ struct WsServer::Impl {
       } else {
         beast::error_code ignored;
         s.set_option(tcp::no_delay(true), ignored);
+        // A fixed send buffer (the kernel's autotuning grows one only for writers that fill
+        // it, and these never do: see Connection::pump).
+        s.set_option(net::socket_base::send_buffer_size(kSendBufferBytes), ignored);
         std::make_shared<Connection>(std::move(s), *shared)->start();
       }
       accept();

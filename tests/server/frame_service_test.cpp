@@ -113,6 +113,35 @@ TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
   EXPECT_EQ(frames.stats().dropped, 0u);
 }
 
+TEST_F(FrameServiceTest, ABurstOfPicksQueuesOneRenderPerClientAndTheNewestIsAnswered) {
+  FrameService frames(*render_);
+  auto sink = std::make_shared<RecordingSink>();
+  streaming(frames, sink);
+  ASSERT_FALSE(HasFailure()) << "no first frame";
+  // Each pick draws a G-buffer (milliseconds); 50 sent at once leave at most one waiting.
+  constexpr int kPicks = 50;
+  std::mutex mutex;
+  std::vector<std::pair<int, json>> answers;
+  for (int i = 0; i < kPicks; ++i)
+    frames.pick(1, 24, 24, [&, i](json result) {
+      std::lock_guard lock(mutex);
+      answers.push_back({i, std::move(result)});
+    });
+  ASSERT_TRUE(waitFor([&] {
+    std::lock_guard lock(mutex);
+    return answers.size() == kPicks;
+  })) << "every pick is answered";
+  int drawn = 0;
+  bool newestDrawn = false;
+  for (const auto& [i, result] : answers) {
+    const bool replaced = !result.value("hit", false) && result.contains("reason");
+    if (!replaced) ++drawn;
+    if (!replaced && i == kPicks - 1) newestDrawn = true;
+  }
+  EXPECT_TRUE(newestDrawn);
+  EXPECT_LE(drawn, 3) << "picks were queued on the render thread one per request";
+}
+
 TEST_F(FrameServiceTest, HeldFramesOfAFailedCommitAreDroppedAndTheVersionIsDrawnAgain) {
   FrameService frames(*render_);
   auto sink = std::make_shared<RecordingSink>();
@@ -151,8 +180,8 @@ TEST_F(FrameServiceTest, AFailedCommitIsNeverSeenAndItsVersionIsDrawnAgain) {
     std::shared_ptr<Session> session = hub.open("doc").value();
     auto ann = std::make_shared<RecordingSink>();
     auto bob = std::make_shared<RecordingSink>();
-    ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8, json::object()).ok());
-    ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8, json::object()).ok());
+    ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8).ok());
+    ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8).ok());
     frames.setView(1, smallModelView());
     frames.setView(2, smallModelView());
     const std::uint64_t before = session->snapshot()->version;

@@ -769,8 +769,15 @@ def read_ws_frames(sock, timeout=10.0, stop_on_close=True, until=None):
                 n = struct.unpack(">Q", bytes(buf[2:10]))[0]
                 pos = 10
             need(pos + n)
-            out.append((opcode, bytes(buf[pos:pos + n])))
+            fin = buf[0] & 0x80
+            if opcode == 0 and out:  # a continuation: the rest of the message before it
+                out[-1] = (out[-1][0], out[-1][1] + bytes(buf[pos:pos + n]))
+            else:
+                out.append((opcode, bytes(buf[pos:pos + n])))
             del buf[:pos + n]
+            if not fin and opcode != 8:
+                continue
+            opcode = out[-1][0] if opcode == 0 else opcode  # the whole message's
             if opcode == 8 and stop_on_close:
                 break
             if until is not None and until(opcode, out[-1][1]):

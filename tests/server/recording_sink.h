@@ -4,16 +4,32 @@
 
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include "glint/server/session.h"
 
 namespace glint::server {
+
+/// An empty folder for the running test's store: TEMP/glint-PREFIX-TESTNAME-PID.
+inline std::string freshTestDir(const std::string& prefix) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() /
+       ("glint-" + prefix + "-" +
+        std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+        std::to_string(::getpid())))
+          .string();
+  std::filesystem::remove_all(dir);
+  return dir;
+}
 
 struct SentFrame {
   int view = 0;

@@ -22,12 +22,7 @@ using FakeSink = RecordingSink;
 class SessionTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = (std::filesystem::temp_directory_path() /
-           ("glint-session-" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
-            std::to_string(::getpid())))
-              .string();
-    std::filesystem::remove_all(dir);
+    dir = freshTestDir("session");
     store = std::move(Store::open(dir).value());
     hub = std::make_unique<Hub>(*store, nullptr, Limits{}, "owner-token-owner-token-owner-tok");
     Result<DocumentRecord> made = hub->create("doc", makeDefaultDocument(), "doc");
@@ -61,8 +56,8 @@ TEST_F(SessionTest, TokensGiveRoles) {
 TEST_F(SessionTest, OpsAreAckedWithConsecutiveVersionsAndBroadcastToTheOthers) {
   auto ann = std::make_shared<FakeSink>();
   auto bob = std::make_shared<FakeSink>();
-  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8, json::object()).ok());
-  ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8, json::object()).ok());
+  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8).ok());
   for (int i = 0; i < 5; ++i) {
     OpOutcome out = session->apply(1, "ann", i, Role::Edit, SetDiffuseOp{{0.1 * i, 0, 0}});
     ASSERT_TRUE(out.ok);
@@ -160,15 +155,11 @@ TEST_F(SessionTest, ReloadingFromTheStoreRestoresTheDocumentAndTheUndoLists) {
 }
 
 TEST_F(SessionTest, ADocumentTakesAtMostItsClientLimit) {
-  ASSERT_TRUE(
-      session->join(1, "a", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
-  ASSERT_TRUE(
-      session->join(2, "b", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
-  EXPECT_FALSE(
-      session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+  ASSERT_TRUE(session->join(1, "a", Role::View, std::make_shared<FakeSink>(), 2).ok());
+  ASSERT_TRUE(session->join(2, "b", Role::View, std::make_shared<FakeSink>(), 2).ok());
+  EXPECT_FALSE(session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2).ok());
   session->leave(1);
-  EXPECT_TRUE(
-      session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2, json::object()).ok());
+  EXPECT_TRUE(session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2).ok());
 }
 
 TEST_F(SessionTest, SnapshotsCountVersionsSinceTheLastOneOnDiskNotSinceLoad) {

@@ -81,7 +81,8 @@ class Crash(U.ServerCase):
         self.assertGreater(total_acks, 50, "too few acks before the kill to mean anything")
 
         def author_of(o):
-            return [c for c in clients if o["author"] in (c["name"], c["id"])]
+            # The log names the author by id (undo keys on it) and by display name.
+            return [c for c in clients if o.get("name") == c["name"]]
 
         for c in clients:
             for seq, version in c["acks"]:

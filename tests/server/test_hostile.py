@@ -408,7 +408,12 @@ class Connections(U.ServerCase):
     def test_a_client_that_does_not_read_is_told_too_slow(self):
         U.run_async(self._slow(), timeout=120)
 
-    async def _slow(self):
+    def test_a_client_that_reads_only_much_later_still_finds_the_close(self):
+        # Past the 10 s in which a write in flight used to end or be cut: the close frame must
+        # already be in the socket's buffers, behind the last frame written.
+        U.run_async(self._slow(read_after_s=15), timeout=150)
+
+    async def _slow(self, read_after_s=0):
         s = self.server
         scratch = s.new_doc("default", name="slow")
         # A raw WebSocket client with a small receive buffer that stops reading after welcome.
@@ -438,6 +443,8 @@ class Connections(U.ServerCase):
             if i % 50 == 49:
                 await editor.wait_reply(editor.seq, 30)
         await editor.wait_reply(editor.seq, 60)
+        if read_after_s:
+            await asyncio.sleep(read_after_s)
         # The server dropped what waited for it at once: its memory is not held.
         # Now read everything the slow client was sent: it ends with too-slow and close 4008.
         sock.settimeout(20)

@@ -8,10 +8,12 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/store_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/blob_store_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/session_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/actor_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/recording_sink.h
+  ${CMAKE_CURRENT_LIST_DIR}/manual_runner.h
 )
 # The frame service test injects a failing commit; the blob store test writes a first-schema
 # database.

@@ -99,9 +99,14 @@ class FrameService {
   void documentChanged(const std::string& docId, std::shared_ptr<const Document> doc, bool pixels);
   /// The document as applied by an op whose commit is under way: drawn now, its frames held.
   void documentPending(const std::string& docId, std::shared_ptr<const Document> doc);
+  /// The document left memory (evicted or deleted): its documents and held frames go. Its
+  /// clients have detached already.
+  void forgetDocument(const std::string& docId);
   /// A sink's frame slot became free: frames held back for it may go now.
   void wake();
-  /// Pick at a pixel of the client's model view; `reply` runs on the render thread.
+  /// Pick at a pixel of the client's model view; `reply` runs on the render thread. At most one
+  /// pick per client waits: a newer one replaces it (the replaced one is answered
+  /// {"hit": false, "reason": ...} at once), so a client cannot queue work on the render thread.
   void pick(std::int64_t client, int x, int y, std::function<void(nlohmann::json)> reply);
 
   struct Stats {
@@ -160,6 +165,18 @@ class FrameService {
   std::map<std::string, std::shared_ptr<const Document>> docs_;     ///< committed
   std::map<std::string, std::shared_ptr<const Document>> pending_;  ///< committing (drawn)
   std::vector<HeldFrame> held_;
+  /// A client's pick waiting for the render thread; the job takes it when it runs (`taken`), and
+  /// until then a newer pick of that client replaces its contents.
+  struct PendingPick {
+    std::mutex mutex;
+    bool taken = false;
+    int x = 0, y = 0;
+    std::function<void(nlohmann::json)> reply;
+    std::shared_ptr<const Document> doc;
+    protocol::ViewMessage view;
+  };
+  std::map<std::int64_t, std::shared_ptr<PendingPick>> picks_;  ///< the newest of each client
+  std::mutex pickMutexForNew_;  ///< locked in place of a slot that does not exist yet
   Stats stats_;
   std::thread thread_;
 };

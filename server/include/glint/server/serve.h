@@ -3,6 +3,7 @@
 // runs until SIGINT or SIGTERM.
 #pragma once
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,8 @@ struct ServeOptions {
   std::vector<std::string> origins;
   std::string publicWsUrl;
   Limits limits;
+  /// A document with no client and no work leaves memory after this long.
+  std::chrono::seconds evictAfter{60};
 };
 
 /// Runs the server; returns the process exit code (0 after a clean stop, 1 when it cannot start).

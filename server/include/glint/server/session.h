@@ -1,17 +1,32 @@
-// Live documents: one authoritative Document per Session, and the Hub that loads, creates and
-// finds them.
+// Live documents: each one an actor (Session) that owns its Document, and the Hub, the registry
+// that loads, creates, finds and evicts them.
 //
-// Ownership and threads: a Session's state (document, undo lists, clients) is owned by its
-// mutex; every change happens inside it, so ops get consecutive versions and every client
-// receives them in version order. Messages are decoded at the edge (the WebSocket connection,
-// the REST handler) and only typed values reach a Session. An op is committed to the Store
-// before anyone hears of it: the sender's ack and the broadcast are queued after the commit.
+// The actor. A Session's state (the document, the undo lists, the clients) belongs to its
+// mailbox: every command (a client joining, an op, an undo, a REST batch, a rename) is queued
+// with `post` from any thread and runs later on a thread of the actor pool (TaskRunner), one at a
+// time and in the order posted, never on an I/O thread. Commands answer by events: what a
+// client must hear (welcome, ack, reject, op, joined, ...) goes to its ClientSink, which queues
+// on its own connection and never blocks; REST handlers, which must answer their request, wait
+// for a reply with `call`. So no socket waits for a fit, a commit or an fsync, and one document's
+// work never delays another's beyond sharing the pool's threads.
 //
-// Clients are reached through ClientSink, which the WebSocket layer implements; sending never
-// blocks (the sink queues on its own connection's strand). No socket or GL type appears here.
+// Group commit. Ops that wait in the mailbox together are applied one by one (each validated,
+// applied, its inverse and effect kept), then committed in one transaction (one fsync), then
+// published: the senders' acks and everyone's op messages, in version order. A failed commit
+// restores the document exactly (the inverses in reverse) and rejects them all with `storage`;
+// nothing unacknowledged is ever visible. Other commands first commit what is waiting.
+//
+// Identity. Undo, redo and authorship are keyed by the author id (publicIdOf of the author key a
+// client holds, or of the REST token), never by the display name, which anyone may choose.
+//
+// No socket or GL type appears here.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -26,8 +41,10 @@
 #include "glint/core/fit.h"
 #include "glint/core/ops.h"
 #include "glint/core/result.h"
+#include "glint/protocol/server_messages.h"
 #include "glint/server/footprint.h"
 #include "glint/server/store.h"
+#include "glint/server/task_runner.h"
 
 namespace glint::server {
 
@@ -68,6 +85,18 @@ struct Limits {
   std::int64_t maxLayerTexels = std::int64_t{4} << 20;
 };
 
+/// Who made a change: `id` keys undo, redo and authorship (an author key's public id, or a REST
+/// token's); `name` is for display only.
+struct Author {
+  std::string id;
+  std::string name;
+  Author() = default;
+  Author(std::string id, std::string name) : id(std::move(id)), name(std::move(name)) {}
+  /// Tests and tools where the id is also the name.
+  Author(const char* idAndName) : id(idAndName), name(idAndName) {}
+  Author(const std::string& idAndName) : id(idAndName), name(idAndName) {}
+};
+
 /// What a Session tells a client. Implementations queue and return at once; they may be called
 /// from any thread.
 class ClientSink {
@@ -85,63 +114,107 @@ class ClientSink {
 /// How an op, undo or redo went.
 struct OpOutcome {
   bool ok = false;
-  std::uint64_t version = 0;      ///< after the op (ok)
-  std::optional<FitReport> fit;   ///< sketch-fit
-  std::optional<Op> effect;       ///< what the op set, as data (core's effectOf), when ok
-  std::string code;               ///< error code (docs/protocol.md), when !ok
-  std::vector<Problem> problems;  ///< when !ok
+  std::uint64_t version = 0;           ///< after the op (ok)
+  std::optional<FitReport> fit;        ///< sketch-fit
+  std::optional<Op> effect;            ///< what the op set, as data (core's effectOf), when ok
+  std::vector<std::uint64_t> skipped;  ///< undo/redo: versions of the author's ops passed over
+  std::string code;                    ///< error code (docs/protocol.md), when !ok
+  std::vector<Problem> problems;       ///< when !ok
 };
 
 struct ClientEntry {
   std::int64_t id = 0;
-  std::string name;
+  Author author;
   Role role = Role::View;
   std::shared_ptr<ClientSink> sink;
   std::optional<std::int64_t> following;
   Grant grant = Grant::None;  ///< the token it joined with (None: not known, e.g. tests)
+  /// The configuration this client has selected (its presence): its own, never the document's.
+  std::optional<int> selected;
 };
 
 /// The close code of a connection whose token was revoked (docs/protocol.md).
 inline constexpr int kTokenRevokedCloseCode = 4005;
+/// The close code of the clients of a document that was deleted.
+inline constexpr int kDocumentDeletedCloseCode = 4004;
 
-class Session {
+/// An InlineRunner runs each task at once on the caller's thread: the default of a Hub built
+/// without runners (tests, tools), where every command completes before post returns.
+class InlineRunner final : public TaskRunner {
+ public:
+  void post(std::function<void()> task) override { task(); }
+};
+
+class Session : public std::enable_shared_from_this<Session> {
  public:
   /// A session for a document loaded from the store: `doc` is at record.version; `tail` is the
-  /// end of its log (used to rebuild each user's undo and redo lists).
-  /// `lastSnapshotVersion` is the version of the newest snapshot in the store (snapshots are
-  /// written every kSnapshotEvery versions after it; `doc`'s version when not given).
+  /// end of its log (used to rebuild each author's undo and redo lists). `lastSnapshotVersion`
+  /// is the version of the newest snapshot in the store (snapshots are written every
+  /// kSnapshotEvery versions after it; `doc`'s version when not given). The actor's commands run
+  /// on `runner`.
   Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail, Store& store,
-          FrameService* frames, Limits limits = {},
+          FrameService* frames, TaskRunner& runner, Limits limits = {},
           std::optional<std::uint64_t> lastSnapshotVersion = std::nullopt);
 
-  const std::string& id() const { return record_.id; }
+  // ---- any thread, answered at once (short lock, never behind the actor's work) ----
+
+  const std::string& id() const { return id_; }
   /// The record (name, tokens, version), as of now.
   DocumentRecord record() const;
   /// The role a token grants (constant-time comparisons); `owner` is the server's owner token.
   Role roleFor(const std::string& token, const std::string& owner) const;
   /// Which token it is (the same comparisons).
   Grant grantFor(const std::string& token, const std::string& owner) const;
-  /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
-  /// replaces it in the store, and every client that joined with the old one is closed with
-  /// kTokenRevokedCloseCode. Returns the new token.
-  Result<std::string> rotateToken(Grant which);
-
-  /// The document as of now, shared and immutable (renderers and REST read it without a lock).
+  /// The document as of the last commit, shared and immutable (renderers and REST read it
+  /// without waiting for the actor).
   std::shared_ptr<const Document> snapshot() const;
+  /// Clients joined now.
+  std::size_t clientCount() const { return clientCount_.load(); }
+  /// When the last client left or the last command ran (eviction).
+  std::chrono::steady_clock::time_point lastActive() const;
+  /// True when no command waits or runs.
+  bool quiet() const;
 
-  /// Adds a client; returns the welcome message (JSON text, with `welcomeExtra`'s fields added)
-  /// or a problem when the document already has `maxClients`. The others get "joined".
-  Result<std::string> join(std::int64_t clientId, const std::string& name, Role role,
-                           std::shared_ptr<ClientSink> sink, int maxClients,
-                           const nlohmann::json& welcomeExtra, Grant grant = Grant::None);
-  void leave(std::int64_t clientId);
+  // ---- commands: queued to the actor, answered through the client's sink ----
+
+  struct JoinRequest {
+    std::int64_t clientId = 0;
+    Author author;
+    Role role = Role::View;
+    Grant grant = Grant::None;
+    std::shared_ptr<ClientSink> sink;
+    int maxClients = 8;
+    /// What the welcome tells this client beside the document: the limits it is held to and
+    /// the author identity issued to it (the key only to this client).
+    protocol::ServerLimits limits;
+    std::optional<protocol::AuthorIdentity> identity;
+  };
+  /// Adds a client: it gets `welcome` (with the document as committed) before any later op;
+  /// the others get `joined`. `done` (any thread) hears whether it joined, with the problem
+  /// when the document already has maxClients.
+  void postJoin(JoinRequest request, std::function<void(Result<bool>)> done);
+  void postLeave(std::int64_t clientId);
+  /// An op of a joined client: its ack or reject (by seq) goes to its sink, in order.
+  void postOp(std::int64_t clientId, std::int64_t seq, Op op);
+  /// Undoes or redoes the client's author's last op.
+  void postUndo(std::int64_t clientId, std::int64_t seq, bool redo);
+  /// Relays a presence update (already bounded in rate by the caller) to the others, and keeps
+  /// the client's selected configuration.
+  /// `presence` as the client sent it (tool, cursor, config); client and name are filled in.
+  void postPresence(std::int64_t clientId, protocol::PeerPresenceMessage presence);
+  /// Whom a client follows (unset: nobody); a target not in this document answers `not-found`.
+  void postFollow(std::int64_t clientId, std::optional<std::int64_t> target);
+  /// A client's new display name: everyone gets `name`.
+  void postSetName(std::int64_t clientId, std::string name);
   /// Closes every client (the document was deleted).
-  void closeAll(int code, const std::string& reason);
+  void postCloseAll(int code, std::string reason);
 
-  /// Applies one op for `author` (a client's name; clientId -1 for REST), commits it, then sends
-  /// the client its ack and everyone else the op. A viewer's op is rejected with "read-only";
-  /// rejections are the caller's to send.
-  OpOutcome apply(std::int64_t clientId, const std::string& author, std::int64_t seq, Role role,
+  // ---- commands that wait for their answer (REST handlers, tests; never an I/O thread) ----
+
+  /// Applies one op for `author`, commits it, then sends everyone the op. A viewer's op is
+  /// rejected with "read-only". `clientId` is the sender when it is a client here (it gets the
+  /// ack), -1 otherwise.
+  OpOutcome apply(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
                   const Op& op);
   /// Several ops, all committed in one transaction or none applied (REST batches).
   struct BatchOutcome {
@@ -151,97 +224,200 @@ class Session {
     std::string code;
     std::vector<Problem> problems;  ///< pointers start at "/ops/i"
   };
-  BatchOutcome applyBatch(const std::string& author, const std::vector<Op>& ops);
-  /// Undoes (or redoes) `author`'s last op (undo).
-  OpOutcome undo(std::int64_t clientId, const std::string& author, std::int64_t seq, Role role,
+  BatchOutcome applyBatch(const Author& author, const std::vector<Op>& ops);
+  /// Undoes (or redoes) `author`'s last op.
+  OpOutcome undo(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
                  bool redo);
   /// Replaces the whole document (REST PUT): a new version; undo lists end; clients get
   /// "document".
-  OpOutcome replace(Document doc, const std::string& author);
+  OpOutcome replace(Document doc, const Author& author);
+  /// Renames the document; its clients get `renamed`.
   Result<bool> rename(const std::string& name);
+  /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
+  /// replaces it in the store, and every client that joined with the old one is closed with
+  /// kTokenRevokedCloseCode. Returns the new token.
+  Result<std::string> rotateToken(Grant which);
+  /// Blocking join for tests: as postJoin.
+  Result<bool> join(std::int64_t clientId, const Author& author, Role role,
+                    std::shared_ptr<ClientSink> sink, int maxClients, Grant grant = Grant::None);
+  void leave(std::int64_t clientId);
+  bool hasClient(std::int64_t clientId);
 
-  /// Relays a presence update (already bounded in rate by the caller) to the others.
-  void presence(std::int64_t clientId, const nlohmann::json& fields);
-  /// Records whom a client follows (for the clients list); frames are the FrameService's.
-  void setFollowing(std::int64_t clientId, std::optional<std::int64_t> target);
-  bool hasClient(std::int64_t clientId) const;
-  std::size_t clientCount() const;
+  /// Runs `task` on the actor and waits for its result. Never call it from the actor's own
+  /// commands (it would wait for itself).
+  template <typename F>
+  auto call(F task) -> decltype(task()) {
+    using R = decltype(task());
+    auto promise = std::make_shared<std::promise<R>>();
+    std::future<R> result = promise->get_future();
+    post([promise, task = std::move(task)]() mutable {
+      try {
+        if constexpr (std::is_void_v<R>) {
+          task();
+          promise->set_value();
+        } else {
+          promise->set_value(task());
+        }
+      } catch (...) {
+        promise->set_exception(std::current_exception());
+      }
+    });
+    return result.get();
+  }
 
  private:
   struct UndoEntry {
     std::uint64_t version = 0;
-    Footprint footprint;    ///< what the applied op touched
-    Op inverse;             ///< what undoes it
-    std::size_t bytes = 0;  ///< payload size of `inverse`, for the memory budget
+    Footprint footprint;  ///< what the applied op touched
+    /// What undoes it: held in memory while the budget allows, else read back from the log
+    /// row of `version` when an undo needs it (a document loads its undo lists from the log's
+    /// metadata and footprints alone).
+    std::optional<Op> inverse;
+    std::size_t bytes = 0;  ///< payload size of `inverse` in memory, for the memory budget
+    /// An undo found it overwritten by someone else (`conflict`): later undos pass over it.
+    bool conflicted = false;
   };
   struct Touch {
     std::uint64_t version = 0;
-    std::string author;
+    std::string authorId;
+    std::string authorName;
     Footprint footprint;
   };
+  /// An edit applied to doc_ and waiting for the group's commit.
+  struct Staged {
+    std::int64_t clientId = -1;
+    std::int64_t seq = -1;
+    Author author;
+    LogKind kind = LogKind::Op;
+    Op op;
+    Op inverse;
+    Op effect;
+    std::optional<FitReport> fit;
+    std::vector<std::uint64_t> skipped;
+    std::uint64_t version = 0;
+    /// Undo and redo: the version of the list entry they consume (moved to the other list once
+    /// committed).
+    std::uint64_t undoes = 0;
+    /// Hears the outcome once the group is committed or refused (REST, tests).
+    std::function<void(const OpOutcome&)> done;
+  };
+  /// A refusal that waits for the staged edits before it, so each client hears its answers in
+  /// the order it sent the requests.
+  struct Refusal {
+    std::int64_t clientId = -1;
+    std::int64_t seq = -1;
+    OpOutcome outcome;
+    std::function<void(const OpOutcome&)> done;
+  };
+  using Reply = std::variant<Staged, Refusal>;
 
-  /// Applies `op` to doc_ and builds its log entry; on failure doc_ is unchanged.
-  Result<AppliedOp> applyLocked(const Op& op);
+  /// Queues a command; the actor runs the mailbox on the runner.
+  void post(std::function<void()> command);
+  void drain();
+
+  // ---- on the actor only ----
+  /// Validates and applies `op` for the author; stages it for the group's commit, or queues
+  /// the refusal.
+  void stageOp(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
+               const Op& op, std::function<void(const OpOutcome&)> done);
+  void stageUndo(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
+                 bool redo, std::function<void(const OpOutcome&)> done);
+  /// Commits what is staged in one transaction, then publishes it (or restores and refuses).
+  void flush();
+  /// Applies `op` to doc_; on failure doc_ is unchanged.
+  Result<AppliedOp> applyToDocument(const Op& op);
   /// Problems when `op` would take doc_ past its size budget (checkDocumentBudget).
-  std::vector<Problem> budgetLocked(const Op& op) const;
-  /// After a commit: undo bookkeeping, snapshot, broadcast, frames.
-  /// Also sends the sender (when it is a client here) its ack, under the same lock, so that no
-  /// op of a higher version can reach it first.
-  void publishLocked(std::int64_t clientId, std::int64_t seq, const std::string& author,
-                     const Op& op, const Op& inverse, const Op& effect, std::uint64_t version,
-                     bool isUndo, const std::optional<FitReport>& fit);
-  /// Right after an op is applied and before its commit: hands the frame service the new
-  /// document so that drawing overlaps the commit (its frames wait for the commit).
-  void renderAheadLocked(const Op& op);
-  /// The commit failed and doc_ is restored: the frame service forgets the pending document.
-  void cancelRenderAheadLocked();
-  void broadcastLocked(const std::string& text, std::int64_t except);
-  void maybeSnapshotLocked();
+  std::vector<Problem> budgetOf(const Op& op) const;
+  void publish(const Staged& staged);
+  /// Encodes a server message once (protocol/server_messages.h) for a client or for all but
+  /// `except` (-1: everyone).
+  void sendTo(std::int64_t clientId, const protocol::ServerMessage& message);
+  void broadcast(const protocol::ServerMessage& message, std::int64_t except);
+  void maybeSnapshot();
   void rebuildUndo(const std::vector<LogEntry>& tail);
   /// Pushes onto an undo or redo list, then keeps every list within its depth and all of them
   /// together within kMaxUndoBytes by dropping the oldest entries first.
-  void pushUndoLocked(std::vector<UndoEntry>& list, std::uint64_t version, const Op& op,
-                      Op inverse);
-  void clearUndoLocked();
-  void clearRedoLocked(const std::string& author);
+  void pushUndo(std::vector<UndoEntry>& list, std::uint64_t version, Footprint footprint,
+                std::optional<Op> inverse);
+  /// Keeps the footprint of a committed change for later undos' conflict checks (an undo
+  /// removes its op's instead).
+  void recordTouch(LogKind kind, std::uint64_t version, std::uint64_t undoes, const Author& author,
+                   Footprint footprint);
+  void clearUndo();
+  void clearRedo(const std::string& authorId);
+  /// The first later change by someone else (or by the author's own conflicted ops) that
+  /// overlaps `entry`, if any.
+  /// `list[index]` is the entry; the conflicted entries above it stay applied, so they count.
+  /// Returns what overwrote it, said for the author.
+  std::optional<std::string> conflictOf(const std::vector<UndoEntry>& list, std::size_t index,
+                                        const std::string& authorId) const;
+  void setSnapshot(std::shared_ptr<const Document> doc);
 
-  mutable std::mutex mutex_;
-  DocumentRecord record_;
-  Document doc_;
-  std::shared_ptr<const Document> snapshot_;
-  /// doc_ as applied by the op being committed (renderAheadLocked); null otherwise.
-  std::shared_ptr<const Document> pending_;
+  const std::string id_;
   Store& store_;
   FrameService* frames_;
+  TaskRunner& runner_;
+  const Limits limits_;
+
+  // The mailbox.
+  mutable std::mutex mailboxMutex_;
+  std::vector<std::function<void()>> mailbox_;
+  bool scheduled_ = false;
+  bool running_ = false;
+  std::chrono::steady_clock::time_point lastActive_ = std::chrono::steady_clock::now();
+  std::atomic<std::size_t> clientCount_{0};
+
+  // Read from any thread under stateMutex_; written by the actor.
+  mutable std::mutex stateMutex_;
+  DocumentRecord record_;
+  std::shared_ptr<const Document> snapshot_;
+
+  // The actor's own.
+  Document doc_;
+  std::vector<Reply> staged_;
   std::map<std::int64_t, ClientEntry> clients_;
-  std::map<std::string, std::vector<UndoEntry>> done_, undone_;
+  std::map<std::string, std::vector<UndoEntry>> done_, undone_;  ///< by author id
   std::size_t undoBytes_ = 0;
   std::vector<Touch> touches_;  ///< footprints of recent ops, oldest first
   std::uint64_t lastSnapshotVersion_ = 0;
-  Limits limits_;
+
+  friend class Hub;
+  bool evicted_ = false;  ///< guarded by the Hub's mutex
 };
 
 /// All documents: the ones in memory and the store behind them.
 class Hub {
  public:
-  Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken);
+  /// Actors run on `actors`, loads on `loaders`; without them everything runs inline on the
+  /// caller's thread (tests, tools).
+  Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken,
+      TaskRunner* actors = nullptr, TaskRunner* loaders = nullptr);
 
   const Limits& limits() const { return limits_; }
   const std::string& ownerToken() const { return owner_; }
   Store& store() { return store_; }
 
-  /// The live session of a document, loaded from the store on first use; a problem with pointer
-  /// "" and message "not-found" when there is no such document.
+  /// The live session of a document, loaded from the store on first use (the caller waits;
+  /// concurrent openers of one id wait for the same load, and nobody else waits at all); a
+  /// problem with pointer "" and message "not-found" when there is no such document.
   Result<std::shared_ptr<Session>> open(const std::string& id);
+  /// As open, without waiting: `done` runs when the session is there (at once when it is live,
+  /// else on a loader thread).
+  void openAsync(const std::string& id, std::function<void(Result<std::shared_ptr<Session>>)> done);
   /// Creates a document (new id and tokens unless `id` is given).
   Result<DocumentRecord> create(const std::string& name, Document doc,
                                 std::optional<std::string> id = std::nullopt);
-  /// Deletes a document and closes its clients.
+  /// Deletes a document and closes its clients; its session leaves memory at once.
   Result<bool> remove(const std::string& id);
   /// On an empty store: creates the examples under their ids. Returns how many were created.
   Result<int> seedExamples();
   /// The document as it was at `version`: the newest snapshot at or below it plus the log.
   Result<Document> documentAt(const std::string& id, std::uint64_t version);
+  /// Sessions with no client and nothing to do for at least `idleFor` leave memory (their
+  /// frame-service state too). Returns how many went.
+  int evictIdle(std::chrono::steady_clock::duration idleFor);
+  /// Sessions in memory now.
+  std::size_t liveCount() const;
 
   std::int64_t nextClientId();
 
@@ -253,18 +429,30 @@ class Hub {
   std::vector<Problem> checkOpLimits(const Op& op) const;
 
  private:
+  using Loaded = Result<std::shared_ptr<Session>>;
+  struct Slot {
+    std::shared_future<Loaded> loaded;
+  };
   /// The document at `untilVersion` (its newest snapshot at or below, plus the log); the
   /// snapshot's version goes to `snapshotVersion` when given.
   Result<Document> load(const std::string& id, std::uint64_t untilVersion,
                         std::uint64_t* snapshotVersion = nullptr);
+  Loaded loadSession(const std::string& id);
+  /// The slot of `id` and whether this caller must run its load.
+  std::pair<std::shared_future<Loaded>, std::shared_ptr<std::promise<Loaded>>> slotFor(
+      const std::string& id);
+  void finishLoad(const std::string& id, const std::shared_ptr<std::promise<Loaded>>& promise);
 
   Store& store_;
   FrameService* frames_;
   Limits limits_;
   std::string owner_;
-  std::mutex mutex_;
-  std::map<std::string, std::shared_ptr<Session>> sessions_;
-  std::int64_t nextClient_ = 1;
+  InlineRunner inline_;
+  TaskRunner& actors_;
+  TaskRunner& loaders_;
+  mutable std::mutex mutex_;
+  std::map<std::string, Slot> sessions_;
+  std::atomic<std::int64_t> nextClient_{1};
   mutable std::mutex meshMutex_;
   std::set<std::string> meshes_{"sphere", "torus", "vase", "plane"};
 };
