@@ -192,9 +192,9 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
         presenceTimer_(ws_.get_executor()),
         readTimer_(ws_.get_executor()),
         slowTimer_(ws_.get_executor()),
-        sendTimer_(ws_.get_executor()),
         opLimit_(shared.hub.limits().opsPerSecond, shared.hub.limits().opsBurst),
-        messageLimit_(kMessagesPerSecond, kMessagesPerSecond) {}
+        messageLimit_(kMessagesPerSecond, kMessagesPerSecond),
+        sendTimer_(ws_.get_executor()) {}
   ~Connection() override { releaseBudgets(); }
 
   void start() {

@@ -191,7 +191,10 @@ TEST_F(ActorTest, AnOlderOpUnderAPassedOverOneIsPassedOverToo) {
 
 TEST_F(ActorTest, SelectionIsEachClientsOwnAndCostsNoVersion) {
   auto ann = joinAs(1, {"a-ann", "Ann"});
-  session->postOp(1, 1, AddConfigurationOp{-1, {0.6, 0, 0.8}, "side"});
+  AddConfigurationOp side;
+  side.key = {0.6, 0, 0.8};
+  side.name = "side";
+  session->postOp(1, 1, side);
   actors.runAll();
   ASSERT_EQ(ann->ofType("ack").size(), 1u);
   const std::uint64_t version = session->snapshot()->version;

@@ -91,7 +91,8 @@ struct Author {
   std::string id;
   std::string name;
   Author() = default;
-  Author(std::string id, std::string name) : id(std::move(id)), name(std::move(name)) {}
+  Author(std::string authorId, std::string displayName)
+      : id(std::move(authorId)), name(std::move(displayName)) {}
   /// Tests and tools where the id is also the name.
   Author(const char* idAndName) : id(idAndName), name(idAndName) {}
   Author(const std::string& idAndName) : id(idAndName), name(idAndName) {}
