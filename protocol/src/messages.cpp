@@ -107,8 +107,7 @@ void readDisplayName(ObjectReader& reader, std::string_view key, std::string& ou
   std::string name;
   if (!read(*member, name)) return;
   if (name.empty() || name.size() > kMaxClientName) {
-    member->fail("must be between 1 and " + std::to_string(kMaxClientName) +
-                 " bytes long (UTF-8)");
+    member->fail("must be between 1 and " + std::to_string(kMaxClientName) + " bytes long (UTF-8)");
   } else if (toValidUtf8(name) != name) {
     // parseJson admits only UTF-8; this catches JSON built in C++ from raw bytes.
     member->fail("must be valid UTF-8");
