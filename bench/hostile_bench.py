@@ -122,17 +122,7 @@ def describe(e, elapsed=None, limit=None):
     return "%s%s" % (type(e).__name__, ": " + text if text else "")
 
 
-def proc_status(pid):
-    """(VmRSS, VmHWM) in kB, or None when the process is gone."""
-    try:
-        with open("/proc/%d/status" % pid) as f:
-            got = {}
-            for line in f:
-                if line.startswith(("VmRSS:", "VmHWM:")):
-                    got[line.split(":")[0]] = int(line.split()[1])
-        return got.get("VmRSS"), got.get("VmHWM")
-    except (OSError, ValueError):
-        return None
+proc_status = B.proc_status  # (VmRSS, VmHWM) in kB, or None when the process is gone
 
 
 def open_files_limit(pid):
