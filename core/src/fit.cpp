@@ -17,6 +17,21 @@ constexpr int kCoverageBins = 720;
 // Samples closer to the centre than this have no meaningful angle.
 constexpr double kCentreRadius = 1e-6;
 
+// Stray points (fit.h): each point is compared with its 2 kStrayHalfWindow neighbours along the
+// stroke, and dropped when its radius lies more than kStrayThreshold local scales from theirs.
+constexpr int kStrayHalfWindow = 4;
+constexpr double kStrayThreshold = 6.0;
+// Strokes shorter than this are too coarse to tell a stray point from a corner.
+constexpr std::size_t kStrayMinPoints = 12;
+// The report lists at most this many dropped indices (FitReport::droppedPoints).
+constexpr std::size_t kMaxReportedDrops = 64;
+// Jitter (fit.h): an angular reversal counts as a fold only when it goes back by more than
+// kFoldJitters times the measured jitter over the radius, capped at kMaxFoldTolerance.
+constexpr double kFoldJitters = 10.0;
+constexpr double kMaxFoldTolerance = 0.5;
+// Median absolute deviation to standard deviation, for Gaussian noise.
+constexpr double kMadToSigma = 1.4826;
+
 struct PolarSample {
   double theta;
   double radius;
@@ -106,25 +121,127 @@ std::vector<Vec2> resampleByArcLength(std::span<const Vec2> stroke, bool closed,
   return out;
 }
 
-AngularCoverage coverageOfSamples(std::span<const Vec2> pts, bool closed) {
-  std::vector<int> hits(kCoverageBins, 0);
-  const std::size_t segments = closed ? pts.size() : pts.size() - 1;
+double medianOf(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+// What the stroke says about itself (fit.h, "Stray points" and "Star shape"): the points whose
+// radius is far from the median radius of their stroke neighbours, measured in the
+// neighbourhood's own scale, and the hand's jitter from how far the other points are from it.
+struct StrokeAnalysis {
+  std::vector<int> stray;  // ascending
+  double jitter = 0;
+};
+
+// The median of 8 neighbours of Gaussian noise sigma is itself off by sigma sqrt(pi / 16): a
+// point's deviation from it has a standard deviation of sigma sqrt(1 + pi / 16).
+const double kDeviationToSigma = 1.0 / std::sqrt(1.0 + kPi / (4.0 * kStrayHalfWindow));
+
+StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
+  const std::size_t n = stroke.size();
+  StrokeAnalysis out;
+  if (n < kStrayMinPoints) return out;
+  std::vector<double> radius(n), step(n, 0);
+  for (std::size_t i = 0; i < n; ++i) radius[i] = glm::length(stroke[i]);
+  // step[i]: from point i to point i + 1 (the closing segment last, when closed).
+  std::vector<double> moving;
+  for (std::size_t i = 0; i + 1 < n || (closed && i < n); ++i) {
+    step[i] = glm::distance(stroke[i], stroke[(i + 1) % n]);
+    if (step[i] > 0) moving.push_back(step[i]);
+  }
+  // A pause (repeated points) has steps of 0: the stroke's median moving step is the floor.
+  const double floor = moving.empty() ? 0 : medianOf(moving);
+  const auto h = static_cast<std::ptrdiff_t>(kStrayHalfWindow);
+  const auto size = static_cast<std::ptrdiff_t>(n);
+  std::vector<double> radii, steps, deviations, kept;
+  for (std::ptrdiff_t i = 0; i < size; ++i) {
+    // The window: h points each side, wrapping when closed, shifted inward at an open end.
+    const std::ptrdiff_t first =
+        closed ? i - h : std::clamp<std::ptrdiff_t>(i - h, 0, size - 1 - 2 * h);
+    radii.clear();
+    steps.clear();
+    for (std::ptrdiff_t k = first; k <= first + 2 * h; ++k) {
+      const auto j = static_cast<std::size_t>((k % size + size) % size);
+      if (k < first + 2 * h) steps.push_back(step[j]);
+      if (static_cast<std::ptrdiff_t>(j) != i) radii.push_back(radius[j]);
+    }
+    const double centre = medianOf(radii);
+    deviations.clear();
+    for (double r : radii) deviations.push_back(std::abs(r - centre));
+    const double scale = std::max({kMadToSigma * medianOf(deviations), medianOf(steps), floor});
+    const double deviation = std::abs(radius[static_cast<std::size_t>(i)] - centre);
+    if (deviation > kStrayThreshold * scale)
+      out.stray.push_back(static_cast<int>(i));
+    else
+      kept.push_back(deviation);
+  }
+  if (!kept.empty()) out.jitter = kMadToSigma * kDeviationToSigma * medianOf(kept);
+  return out;
+}
+
+// Adds the bins whose centre lies in the half-open sweep [start, start + sweep) (unwrapped
+// angles; a sweep over 2 pi counts its bins more than once).
+void addSweep(std::vector<int>& hits, double start, double sweep) {
   const double binWidth = kTwoPi / kCoverageBins;
-  for (std::size_t i = 0; i < segments; ++i) {
-    const Vec2 a = pts[i], b = pts[(i + 1) % pts.size()];
-    if (glm::length(a) < kCentreRadius || glm::length(b) < kCentreRadius) continue;
-    const double ta = wrapAngle(std::atan2(a.y, a.x));
-    const double delta = angleDelta(ta, std::atan2(b.y, b.x));
-    // Bins whose centre lies in the half-open sweep [start, start + |delta|).
-    const double start = delta >= 0 ? ta : wrapAngle(ta + delta);
-    const double sweep = std::abs(delta);
-    const int first = static_cast<int>(std::ceil(start / binWidth - 0.5));
-    for (int bin = first;; ++bin) {
-      const double centre = (bin + 0.5) * binWidth;
-      if (centre >= start + sweep) break;
-      ++hits[((bin % kCoverageBins) + kCoverageBins) % kCoverageBins];
+  start = wrapAngle(start);
+  const int first = static_cast<int>(std::ceil(start / binWidth - 0.5));
+  for (int bin = first;; ++bin) {
+    const double centre = (bin + 0.5) * binWidth;
+    if (centre >= start + sweep) break;
+    ++hits[((bin % kCoverageBins) + kCoverageBins) % kCoverageBins];
+  }
+}
+
+// Angular coverage of the polyline, after its reversals of angle smaller than the jitter allows
+// are ignored (fit.h, "Star shape"): the unwrapped angle is followed with hysteresis, and each
+// sweep between two accepted reversals covers its bins once.
+AngularCoverage coverageOf(std::span<const Vec2> pts, bool closed, double jitter) {
+  std::vector<int> hits(kCoverageBins, 0);
+  // Unwrapped angle of each point off the centre, and how far back it may go as jitter.
+  double unwrapped = 0, previous = 0;
+  bool started = false;
+  bool moving = false;  // a direction has been taken
+  int direction = 0;
+  double pivot = 0, extreme = 0, low = 0, high = 0;
+  const std::size_t count = closed ? pts.size() + 1 : pts.size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const Vec2 p = pts[i % pts.size()];
+    const double r = glm::length(p);
+    if (r < kCentreRadius) continue;
+    const double a = std::atan2(p.y, p.x);
+    const double tolerance = std::min(kFoldJitters * jitter / r, kMaxFoldTolerance);
+    if (!started) {
+      started = true;
+      unwrapped = pivot = low = high = wrapAngle(a);
+      previous = a;
+      continue;
+    }
+    unwrapped += angleDelta(previous, a);
+    previous = a;
+    if (!moving) {
+      low = std::min(low, unwrapped);
+      high = std::max(high, unwrapped);
+      if (high - low > tolerance) {
+        moving = true;
+        direction = unwrapped == high ? 1 : -1;
+        pivot = direction > 0 ? low : high;
+        extreme = unwrapped;
+      }
+      continue;
+    }
+    if (direction * (unwrapped - extreme) >= 0) {
+      extreme = unwrapped;
+    } else if (direction * (extreme - unwrapped) > tolerance) {
+      addSweep(hits, std::min(pivot, extreme), std::abs(extreme - pivot));
+      pivot = extreme;
+      extreme = unwrapped;
+      direction = -direction;
     }
   }
+  if (moving) addSweep(hits, std::min(pivot, extreme), std::abs(extreme - pivot));
   AngularCoverage c;
   for (int h : hits) {
     if (h == 1) c.once += 1;
@@ -135,6 +252,10 @@ AngularCoverage coverageOfSamples(std::span<const Vec2> pts, bool closed) {
   c.atLeastOnce /= kCoverageBins;
   c.moreThanOnce /= kCoverageBins;
   return c;
+}
+
+std::string countOf(int count, const char* one, const char* many) {
+  return std::to_string(count) + " " + (count == 1 ? one : many);
 }
 
 std::string percent(double share) {
@@ -169,9 +290,13 @@ const char* toString(FitLinearSolver solver) {
   return "?";
 }
 
-AngularCoverage angularCoverage(std::span<const Vec2> stroke, bool closed) {
+AngularCoverage angularCoverage(std::span<const Vec2> stroke, bool closed, double jitter) {
   if (stroke.size() < 2) return {};
-  return coverageOfSamples(stroke, closed);
+  return coverageOf(stroke, closed, std::isfinite(jitter) ? std::max(jitter, 0.0) : 0.0);
+}
+
+double strokeJitter(std::span<const Vec2> stroke, bool closed) {
+  return analyseStroke(stroke, closed).jitter;
 }
 
 Result<FitResult> fitCurve(std::span<const Vec2> stroke, const FitOptions& options) {
@@ -212,26 +337,55 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   if (!std::isfinite(totalLength))
     return Problem{"/points", "the stroke is too long to measure (coordinates too large)"};
 
-  const std::vector<Vec2> resampledStroke =
-      resampleByArcLength(stroke, closed, options.maxSamples, totalLength);
-
   FitReport report;
   report.inputPoints = static_cast<int>(stroke.size());
-  const AngularCoverage coverage = coverageOfSamples(resampledStroke, closed);
+
+  // Stray points leave before anything is measured or resampled (fit.h, "Stray points").
+  StrokeAnalysis analysis;
+  if (options.cleanStroke) analysis = analyseStroke(stroke, closed);
+  const std::vector<int>& stray = analysis.stray;
+  std::vector<Vec2> kept;
+  if (!stray.empty()) {
+    kept.reserve(stroke.size() - stray.size());
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < stroke.size(); ++i) {
+      if (next < stray.size() && static_cast<std::size_t>(stray[next]) == i) {
+        ++next;
+        continue;
+      }
+      kept.push_back(stroke[i]);
+    }
+    const std::size_t keptSegments = closed ? kept.size() : kept.size() - 1;
+    totalLength = 0;
+    for (std::size_t i = 0; i < keptSegments; ++i)
+      totalLength += glm::distance(kept[i], kept[(i + 1) % kept.size()]);
+    report.dropped = static_cast<int>(stray.size());
+    report.droppedPoints.assign(
+        stray.begin(),
+        stray.begin() + static_cast<std::ptrdiff_t>(std::min(stray.size(), kMaxReportedDrops)));
+  }
+  const std::span<const Vec2> clean = stray.empty() ? stroke : std::span<const Vec2>(kept);
+
+  report.jitter = analysis.jitter;
+  const AngularCoverage coverage = coverageOf(clean, closed, report.jitter);
   report.starShaped = coverage.once;
   report.coverage = coverage.atLeastOnce;
   report.overlap = coverage.moreThanOnce;
 
+  const std::vector<Vec2> resampledStroke =
+      resampleByArcLength(clean, closed, options.maxSamples, totalLength);
+
   std::vector<PolarSample> samples;
   samples.reserve(resampledStroke.size());
-  bool clamped = false;
+  int insideMinimum = 0, beyondMaximum = 0;
   for (const Vec2& p : resampledStroke) {
     const double r = glm::length(p);
     if (r < kCentreRadius) continue;
     const double theta = wrapAngle(std::atan2(p.y, p.x));
     if (arc && !arc->contains(theta)) continue;
-    if (r > kMaxCurveRadius) clamped = true;
-    samples.push_back({theta, std::min(r, kMaxCurveRadius)});
+    insideMinimum += r < kMinCurveRadius;
+    beyondMaximum += r > kMaxCurveRadius;
+    samples.push_back({theta, std::clamp(r, kMinCurveRadius, kMaxCurveRadius)});
   }
   if (samples.empty()) {
     if (arc) return Problem{"/points", "no point of the stroke lies inside the selected arc"};
@@ -358,9 +512,40 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   if (!arc && coverage.atLeastOnce < 0.9)
     report.notes.push_back("the stroke covers " + percent(coverage.atLeastOnce) +
                            " of the angles; the rest was filled smoothly");
-  if (clamped)
-    report.notes.push_back("points beyond radius " + std::to_string(kMaxCurveRadius).substr(0, 3) +
-                           " were clamped to it");
+  // Every clamp is said: samples held at a radius limit, and control points the bounds stopped.
+  int atMinimum = 0, atMaximum = 0, atSlope = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!free[i]) continue;
+    const ControlPoint& p = result.curve.points[i];
+    // Ceres stops at a bound to within round-off.
+    atMinimum += p.radius <= kMinCurveRadius * (1 + 1e-9);
+    atMaximum += p.radius >= kMaxCurveRadius * (1 - 1e-9);
+    atSlope += std::max(std::abs(p.tangentLeft), std::abs(p.tangentRight)) >=
+               kMaxCurveTangent * (1 - 1e-9);
+  }
+  const auto clampNote = [&](const char* limit, int strokePoints, const char* where, int controls) {
+    if (strokePoints == 0 && controls == 0) return;
+    std::string note = std::string("held at the ") + limit + ":";
+    if (strokePoints > 0)
+      note += " " +
+              percent(static_cast<double>(strokePoints) / static_cast<double>(samples.size())) +
+              " of the stroke lies " + where;
+    if (strokePoints > 0 && controls > 0) note += ";";
+    if (controls > 0) note += " " + countOf(controls, "control point", "control points") + " at it";
+    report.notes.push_back(std::move(note));
+  };
+  clampNote("minimum radius 0.001", insideMinimum, "closer to the centre", atMinimum);
+  clampNote("maximum radius 2", beyondMaximum, "beyond it", atMaximum);
+  clampNote("maximum slope 50 (d rho / d theta)", 0, "", atSlope);
+  if (report.dropped > 0) {
+    std::string note = "dropped " + countOf(report.dropped, "stray point", "stray points") +
+                       " far from " + (report.dropped == 1 ? "its" : "their") +
+                       " neighbours (point" + (report.dropped == 1 ? " " : "s ");
+    for (std::size_t k = 0; k < std::min<std::size_t>(stray.size(), 5); ++k)
+      note += (k ? ", " : "") + std::to_string(stray[k]);
+    note += stray.size() > 5 ? ", ...)" : ")";
+    report.notes.push_back(std::move(note));
+  }
   result.report = std::move(report);
   return result;
 }

@@ -6,6 +6,7 @@ glint_add_gtest(core_tests core
   blend_test.cpp
   evaluator_test.cpp
   fit_test.cpp
+  fit_robust_test.cpp
   ops_test.cpp
   validate_test.cpp
   examples_test.cpp

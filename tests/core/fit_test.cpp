@@ -69,15 +69,24 @@ TEST(Fit, RobustLossIgnoresStrayPoints) {
   auto pts = polarStroke(400, [](double) { return 0.25; });
   // A slip of the pen: one point jumps out to radius 0.9 at angle pi/2 (control point 4 of 16).
   pts[100] = {0.0, 0.9};
-  auto fit = fitCurve(pts, FitOptions{.controlPoints = 16});
+  // Without stray-point detection, arc-length resampling turns the stray point into a spike
+  // holding a third of the samples; the Cauchy loss still keeps it to the control points around
+  // it, and the rest of the curve stays put.
+  FitOptions lossOnly{.controlPoints = 16};
+  lossOnly.cleanStroke = false;
+  auto fit = fitCurve(pts, lossOnly);
   ASSERT_TRUE(fit.ok());
-  // Arc-length resampling turns the stray point into a spike holding a third of the samples;
-  // it still drags only the control points around it, and the rest of the curve stays put.
   int moved = 0;
   for (const ControlPoint& p : fit->curve.points) moved += std::abs(p.radius - 0.25) > 0.02;
   EXPECT_LE(moved, 3);
   for (int i : {0, 1, 2, 7, 8, 10, 12, 14})
     EXPECT_NEAR(fit->curve.points[i].radius, 0.25, 0.005) << i;
+  EXPECT_EQ(fit->report.dropped, 0);
+  // By default the point is dropped before resampling, and nothing moves.
+  auto dropped = fitCurve(pts, FitOptions{.controlPoints = 16});
+  ASSERT_TRUE(dropped.ok());
+  EXPECT_EQ(dropped->report.droppedPoints, std::vector<int>{100});
+  for (const ControlPoint& p : dropped->curve.points) EXPECT_NEAR(p.radius, 0.25, 2e-4);
 }
 
 TEST(Fit, TangentContinuityTermTamesNoiseAtSixtyPoints) {

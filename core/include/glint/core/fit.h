@@ -1,16 +1,56 @@
 // Fitting a polar curve to a sketched stroke (paper section 3, Figure 4(a)-(b); DESIGN.md
 // "Fitting").
 //
-// The stroke is a polyline in sketching-plane coordinates. It is resampled uniformly by arc
-// length to at most `maxSamples` points (a million-point stroke costs one linear pass), closed
-// when `closed` is set, and each sample becomes (theta_j, r_j). Unknowns: (rho_i, tl_i, tr_i) per
-// control point. Least squares (Ceres) over
+// Stray points. A slip of the pen (one point, or a burst of two or three, far off the line) is
+// found per input point, before anything is resampled, against the stroke's own local scale: for
+// point i, the 2h = 8 points around it along the stroke (wrapping when closed, the window shifted
+// inward at an open end) give the median radius m_i of its neighbours, and point i is stray when
+//   |r_i - m_i| > 6 max(1.4826 MAD_i, median step_i, median step)
+// where MAD_i is the median of |r_j - m_i| over the neighbours (1.4826 MAD is the standard
+// deviation for Gaussian noise: Hampel's identifier, Hampel 1974; Pearson 2002, "Outliers in
+// process modeling and identification", IEEE TCST 10(1)), median step_i is the median length of
+// the window's 8 segments and the last term is the whole stroke's median moving step (a pause of
+// repeated points has none). The radius is what the polar fit sees, and the scale is what the
+// stroke itself shows: its jitter (MAD) and how far the pen moves between points. A point that
+// the pen reached by drawing is never further from its neighbours' median than a few steps (the
+// tip of a hairpin is 2.5 steps out, 1.7 scales), so corners and tips stay; a glitch to radius
+// 0.8 on a 600-point circle of radius 0.3 is 160 steps out. The median of 8 survives 3 strays in
+// a window, so a burst of up to 3 points is found whole. Strokes under 12 points are too coarse
+// to judge and keep every point. Stray points are dropped (FitReport::dropped, droppedPoints, a
+// note) and the stroke is joined across them. FitOptions::cleanStroke = false takes the stroke as
+// drawn: nothing dropped, no jitter measured (so every angular reversal counts as a fold).
+// Dropping before resampling matters: resampling by arc length gives an out-and-back spike of
+// length 2 (0.8 - 0.3) a third of a 600-point circle's samples, more than any robust loss can
+// reject, while a dropped point has no samples at all.
+//
+// Jitter. The same pass measures the hand's jitter: sigma = 1.4826 median_i |r_i - m_i| /
+// sqrt(1 + pi / 16) over the points kept (the median of 8 Gaussian neighbours is itself off by
+// sigma sqrt(pi / 16)); on a smooth stroke the curvature adds next to nothing, since a radius
+// that changes monotonically along the window has its median between its two neighbours.
+//
+// Star shape. The coverage of the angles (FitReport::starShaped, coverage, overlap) follows the
+// unwrapped polar angle of the kept points with hysteresis (a zigzag filter): a reversal of
+// direction counts only once the angle has gone back by more than
+//   tol_j = min(10 sigma / r_j, 0.5 rad)
+// (jitter sigma across the stroke at radius r_j turns the angle by about sigma / r_j), and each
+// sweep between two counted reversals covers its angles once. Hand jitter (sigma <= 0.005 in
+// the property tests) then never reads as a fold, while a stroke that really goes back over 0.5
+// rad or more (a C, a Z, a spiral) still covers those angles twice and is said to be not
+// star-shaped. With sigma = 0 (a clean stroke) every reversal counts, as before.
+//
+// The fit. The kept stroke is resampled uniformly by arc length to at most `maxSamples` points (a
+// million-point stroke costs a few linear passes), closed when `closed` is set, and each sample
+// becomes (theta_j, r_j), r_j clamped to [kMinCurveRadius, kMaxCurveRadius]. Unknowns:
+// (rho_i, tl_i, tr_i) per control point. Least squares (Ceres) over
 //   sum_j  loss( d(theta_j) - r_j )                                     data, robust (Cauchy)
 // + sum_i  (lambda_c (tl_i - tr_i))^2                                   tangent continuity
 // + sum_i  (lambda_s (rho_{i-1} - 2 rho_i + rho_{i+1}) / h^2)^2           smoothness, fills gaps
 // with kMinCurveRadius <= rho_i <= kMaxCurveRadius and |t| <= kMaxCurveTangent. The data term
 // is linear in the unknowns, so the solve takes a few Gauss-Newton iterations. Without the
-// continuity term a 60-point fit follows the sketch's noise (measured in bench/fit_bench).
+// continuity term a 60-point fit follows the sketch's noise (measured in bench/fit_bench). The
+// Cauchy loss stays as the second line against what the stray test leaves (points off by less
+// than 6 scales). Every clamp leaves a note: samples held at the minimum or maximum radius, and
+// control points the radius or slope bounds stopped.
 //
 // Partial re-fit (the paper's selection stroke): only control points whose angle lies in the arc
 // [arcBegin, arcEnd] (counter-clockwise, wrapping) move; the rest are held constant, and only
@@ -51,6 +91,7 @@ struct FitOptions {
   double continuityWeight = 0.1;   ///< lambda_c
   double smoothnessWeight = 1e-4;  ///< lambda_s (bench/: 1e-3 rounded corners and capped accuracy)
   double lossScale = 0.02;         ///< Cauchy loss scale, in plane units
+  bool cleanStroke = true;         ///< drop stray points, tolerate the measured jitter (see above)
   FitLinearSolver solver = FitLinearSolver::SparseNormalCholesky;
   int maxIterations = 50;
   bool operator==(const FitOptions&) const = default;
@@ -67,7 +108,11 @@ struct FitReport {
   int samples = 0;     ///< samples used
   int inputPoints = 0;
   bool converged = false;
-  /// Human-readable notes: "not star-shaped about the centre: ...", "clamped radius", ...
+  int dropped = 0;                 ///< input points dropped as stray (far from their neighbours)
+  std::vector<int> droppedPoints;  ///< their indices in the stroke, ascending (the first 64)
+  double jitter = 0;               ///< the stroke's measured hand jitter, plane units
+  /// Human-readable notes: "not star-shaped about the centre: ...", "held at the minimum
+  /// radius 0.001: ...", "dropped 1 stray point far from its neighbours (point 37)", ...
   std::vector<std::string> notes;
 };
 
@@ -92,7 +137,13 @@ struct AngularCoverage {
   double atLeastOnce = 0;
   double moreThanOnce = 0;
 };
-AngularCoverage angularCoverage(std::span<const Vec2> stroke, bool closed);
+/// With `jitter` (plane units, as strokeJitter measures it), angular reversals smaller than the
+/// jitter allows at their radius are not counted as folds.
+AngularCoverage angularCoverage(std::span<const Vec2> stroke, bool closed, double jitter = 0);
+
+/// The stroke's hand jitter (FitReport::jitter, see above): the robust standard deviation of a
+/// point's radius about the median radius of its 8 stroke neighbours; 0 under 12 points.
+double strokeJitter(std::span<const Vec2> stroke, bool closed);
 
 const char* toString(FitLinearSolver solver);
 
