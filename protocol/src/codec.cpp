@@ -162,6 +162,9 @@ nlohmann::json encodeFitReport(const FitReport& report) {
           {"samples", report.samples},
           {"input_points", report.inputPoints},
           {"converged", report.converged},
+          {"dropped", report.dropped},
+          {"dropped_points", report.droppedPoints},
+          {"jitter", report.jitter},
           {"notes", report.notes}};
 }
 

@@ -154,6 +154,10 @@ void describe(Io& io, Like<FitReport> auto& r) {
   io.required("samples", r.samples, kNonNegativeInt);
   io.required("input_points", r.inputPoints, kNonNegativeInt);
   io.required("converged", r.converged);
+  // Newer than the rest: a report written before stray points were looked for has none of them.
+  io.optional("dropped", r.dropped, kNonNegativeInt);
+  io.optional("dropped_points", r.droppedPoints, kMaxListed, kNonNegativeInt);
+  io.optional("jitter", r.jitter);
   io.required("notes", r.notes, kMaxListed);
 }
 

@@ -523,11 +523,15 @@ TEST(EncodeFitReport, UsesTheCliFieldNames) {
   report.samples = 2000;
   report.inputPoints = 150;
   report.converged = true;
+  report.dropped = 1;
+  report.droppedPoints = {37};
+  report.jitter = 0.003;
   report.notes = {"not star-shaped about the centre"};
   EXPECT_EQ(encodeFitReport(report), json::parse(R"({
       "rms": 0.01, "max": 0.05, "star_shaped": 0.9, "coverage": 1.0, "overlap": 0.1,
       "iterations": 7, "solve_ms": 3.5, "samples": 2000, "input_points": 150,
-      "converged": true, "notes": ["not star-shaped about the centre"]})"));
+      "converged": true, "dropped": 1, "dropped_points": [37], "jitter": 0.003,
+      "notes": ["not star-shaped about the centre"]})"));
 }
 
 }  // namespace

@@ -42,6 +42,9 @@ FitReport sampleFit() {
   r.samples = 96;
   r.inputPoints = 40;
   r.converged = true;
+  r.dropped = 2;
+  r.droppedPoints = {4, 17};
+  r.jitter = 0.0025;
   r.notes = {"clamped radius", "arc only"};
   return r;
 }
@@ -276,7 +279,8 @@ TEST(ServerMessagesWire, AckWithAFitReportWritesItAsEncodeFitReport) {
   EXPECT_EQ(json::parse(text).at("fit").dump(),
             json::parse(R"({"rms": 0.0125, "max": 0.03, "star_shaped": 1.0, "coverage": 0.875,
                             "overlap": 0.0, "iterations": 12, "solve_ms": 3.5, "samples": 96,
-                            "input_points": 40, "converged": true,
+                            "input_points": 40, "converged": true, "dropped": 2,
+                            "dropped_points": [4, 17], "jitter": 0.0025,
                             "notes": ["clamped radius", "arc only"]})")
                 .dump());
 }
@@ -395,6 +399,32 @@ TEST(DecodeServerMessage, ReadsWhatTheServerWroteBeforeTheStructs) {
   const ServerMessage left =
       decoded(json::parse(R"({"type": "left", "client": 3.0, "name": "ann"})"));
   EXPECT_TRUE(left == ServerMessage(LeftMessage{3, "ann", std::nullopt}));
+}
+
+TEST(DecodeServerMessage, AFitReportWithoutStrayPointsReads) {
+  // Reports written before the fit looked for stray points (issue 11) have no dropped,
+  // dropped_points or jitter: they read as none dropped and no jitter measured.
+  json fit = encodeFitReport(sampleFit());
+  for (const char* key : {"dropped", "dropped_points", "jitter"}) fit.erase(key);
+  const json ack = {{"type", "ack"},
+                    {"seq", 1},
+                    {"version", 2},
+                    {"effect", encodeOp(sampleCurves())},
+                    {"fit", fit}};
+  const ServerMessage m = decoded(ack);
+  const auto* a = std::get_if<AckMessage>(&m);
+  ASSERT_TRUE(a && a->fit);
+  EXPECT_EQ(a->fit->dropped, 0);
+  EXPECT_TRUE(a->fit->droppedPoints.empty());
+  EXPECT_EQ(a->fit->jitter, 0.0);
+  EXPECT_EQ(a->fit->rms, 0.0125);
+  // Present, they are checked like the rest.
+  fit["dropped_points"] = json::parse("[3, -1]");
+  json bad = ack;
+  bad["fit"] = fit;
+  EXPECT_TRUE(
+      sameProblems(errorOf(bad).problems,
+                   {{"/fit/dropped_points/1", "must be an integer between 0 and 2147483647"}}));
 }
 
 TEST(DecodeServerMessage, TypeProblems) {

@@ -91,8 +91,8 @@ nlohmann::json encodeCurve(const PolarCurve& curve);
 Result<PolarCurve> decodeCurve(const nlohmann::json& json);
 
 /// {"rms", "max", "star_shaped", "coverage", "overlap", "iterations", "solve_ms", "samples",
-///  "input_points", "converged", "notes"}: the report's fields in snake_case, as the CLI's
-/// output specification names them.
+///  "input_points", "converged", "dropped", "dropped_points", "jitter", "notes"}: the report's
+/// fields in snake_case, as the CLI's output specification names them.
 nlohmann::json encodeFitReport(const FitReport& report);
 
 /// A stroke given as a JSON array of [x, y] pairs, at most kMaxStrokePoints of them.
