@@ -5,8 +5,9 @@
 // against the TRUE shape (not the fit's own residual against its samples, which rewards following
 // noise), the median Ceres solve time and the median full fitCurve time (resampling and problem
 // construction included). Then the knobs that trade accuracy for time (continuityWeight,
-// smoothnessWeight, maxSamples), the reference evaluator's throughput, and the GPU memory of the
-// examples.
+// smoothnessWeight, maxSamples), what stray points and hand jitter cost with and without the
+// fit's stray-point detection (FitOptions::cleanStroke), the reference evaluator's
+// throughput, and the GPU memory of the examples.
 //
 // It writes its own section of docs/performance.md (between the core-bench markers, so other
 // benchmarks own theirs) and docs/fit-accuracy-time.svg. The targets' verdicts are computed from
@@ -230,6 +231,38 @@ double rmsAgainstTruth(const glint::PolarCurve& curve, const std::function<doubl
   return std::sqrt(sumSq / kTruthAngles);
 }
 
+double maxAgainstTruth(const glint::PolarCurve& curve, const std::function<double(double)>& truth) {
+  double worst = 0;
+  for (int i = 0; i < kTruthAngles; ++i) {
+    const double t = kTwoPi * (i + 0.5) / kTruthAngles;
+    worst = std::max(
+        worst, std::abs(glint::evaluateCurve(curve.angles, curve.points, t).radius - truth(t)));
+  }
+  return worst;
+}
+
+// Stray points and jitter (issue 11): the circle of radius 0.3 drawn with 600 points, Gaussian
+// jitter sigma per coordinate (seeded), and `glitches` points (indices 37 + 71 k) moved out to
+// radius 0.8 along their own angle, a slip of the pen each.
+constexpr double kStrayCircleRadius = 0.3;
+constexpr int kStrayCirclePoints = 600;
+constexpr double kGlitchRadius = 0.8;
+const std::vector<int> kGlitchCounts = {0, 1, 8};
+const std::vector<double> kJitters = {0, 0.001, 0.002, 0.003, 0.005};
+
+std::vector<Vec2> glitchyCircle(int glitches, double sigma) {
+  std::mt19937 rng(kSketchSeed + static_cast<unsigned>(sigma * 1e6));
+  std::normal_distribution<double> jitter(0.0, 1.0);
+  std::vector<Vec2> pts =
+      polarPolyline(kStrayCirclePoints, [](double) { return kStrayCircleRadius; });
+  for (Vec2& p : pts) p += Vec2(sigma * jitter(rng), sigma * jitter(rng));
+  for (int k = 0; k < glitches; ++k) {
+    Vec2& p = pts[static_cast<std::size_t>(37 + 71 * k)];
+    p *= kGlitchRadius / glm::length(p);
+  }
+  return pts;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Fitting measurements.
 
@@ -247,6 +280,10 @@ struct FitCell {
   double fitP75 = std::nan("");
   int iterations = 0;
   bool converged = false;
+  double maxTruth = std::nan("");  // largest |d(theta) - r_true(theta)|
+  int dropped = 0;                 // FitReport::dropped
+  double overlap = std::nan("");   // FitReport::overlap
+  bool foldNote = false;           // the report says "not star-shaped"
 };
 
 // One cell to measure. The repetitions of all cells run round-robin (every cell once per round)
@@ -276,9 +313,14 @@ std::vector<double> runFitJobs(std::vector<FitJob>& jobs, int repetitions) {
     }
     cell.ok = true;
     cell.rmsTruth = rmsAgainstTruth(fit->curve, job.shape->truth);
+    cell.maxTruth = maxAgainstTruth(fit->curve, job.shape->truth);
     cell.rmsSamples = fit->report.rms;
     cell.iterations = fit->report.iterations;
     cell.converged = fit->report.converged;
+    cell.dropped = fit->report.dropped;
+    cell.overlap = fit->report.overlap;
+    for (const std::string& note : fit->report.notes)
+      cell.foldNote = cell.foldNote || note.rfind("not star-shaped", 0) == 0;
     job.repetitions = repetitions;
     if (warmMs > kSlowFitMs && repetitions > kSlowRepetitions) {
       job.repetitions = kSlowRepetitions;
@@ -324,6 +366,14 @@ struct KnobRow {
   std::string knob;  // "continuityWeight = 0", "maxSamples = 500", ...
   FitCell cell;
   bool isDefault = false;
+};
+
+// One stroke of the stray-point table, fitted with the detection on (the default) and off.
+struct StrayRow {
+  int glitches = 0;
+  double sigma = 0;
+  double overlapAtZeroJitter = 0;  // angularCoverage(stroke, closed, 0).moreThanOnce
+  FitCell on, off;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -731,6 +781,7 @@ struct Results {
   std::vector<KnobRow> continuity;
   std::vector<KnobRow> smoothness;
   std::vector<KnobRow> samples;
+  std::vector<StrayRow> stray;
   std::vector<double> rounds;  // seconds per round of fits
   int evaluatorInputs = 0;
   std::vector<EvalRow> evaluator;
@@ -977,6 +1028,68 @@ std::string markdownSection(const Results& r) {
     << kDefaultControlPoints << ":\n\n";
   knobTable(r.samples);
 
+  // Stray points and jitter.
+  o << "### Stray points and hand jitter\n\n";
+  o << "A circle of radius " << kStrayCircleRadius << " drawn with " << kStrayCirclePoints
+    << " points, Gaussian jitter sigma per coordinate (seeded), and 0, 1 or 8 points (indices 37 "
+       "+ 71 k) moved out to radius "
+    << kGlitchRadius
+    << " along their own angle: the measured cases of issue 11. Each stroke is fitted with the "
+       "defaults (N = "
+    << kDefaultControlPoints
+    << "), with the stroke's analysis on (`FitOptions::cleanStroke`, the default: stray points "
+       "dropped, coverage tolerant of the measured jitter) and off (the stroke as drawn: "
+       "arc-length resampling and the Cauchy loss alone, every angular reversal a fold; the "
+       "curve the fit gave before the analysis existed). *max vs truth* is the largest `|d(theta) "
+       "- 0.3|`; *dropped* the "
+       "points the fit dropped; *fold?* whether the report says \"not star-shaped\" (*overlap at "
+       "jitter 0* is the share of angles the stroke covers more than once when every reversal "
+       "counts). Times as above, all with "
+    << glint::toString(defaultSolver) << ".\n\n";
+  o << "| glitches | sigma | overlap at jitter 0 | analysis | RMS vs truth | max vs truth | "
+       "dropped | fold? | it. | fit ms (p25 to p75) | CPU ms |\n"
+       "|---:|---:|---:|---|---:|---:|---:|---|---:|---:|---:|\n";
+  for (const StrayRow& row : r.stray) {
+    for (const FitCell* c : {&row.on, &row.off}) {
+      o << "| " << row.glitches << " | " << format("%g", row.sigma) << " | "
+        << format("%.0f%%", row.overlapAtZeroJitter * 100) << " | " << (c == &row.on ? "on" : "off")
+        << " | ";
+      if (!c->ok) {
+        o << "failed: " << c->error << " | | | | | | |\n";
+        continue;
+      }
+      o << sci(c->rmsTruth) << " | " << sci(c->maxTruth) << " | " << c->dropped << " | "
+        << (c->foldNote ? "yes" : "no") << " | " << iterationsText(*c) << " | " << ms(c->fitMs)
+        << " (" << ms(c->fitP25) << " to " << ms(c->fitP75) << ") | " << ms(c->cpuMs) << " |\n";
+    }
+  }
+  o << "\n";
+  {
+    // Read from the table: the worst error with and without detection over the glitchy strokes,
+    // and the price in time on the clean ones.
+    double worstOn = 0, worstOff = 0, cleanOn = 0, cleanOff = 0;
+    bool anyFold = false, anyFoldOff = false;
+    for (const StrayRow& row : r.stray) {
+      if (!row.on.ok || !row.off.ok) continue;
+      anyFold = anyFold || row.on.foldNote;
+      anyFoldOff = anyFoldOff || row.off.foldNote;
+      if (row.glitches > 0) {
+        worstOn = std::max(worstOn, row.on.maxTruth);
+        worstOff = std::max(worstOff, row.off.maxTruth);
+      } else {
+        cleanOn = std::max(cleanOn, row.on.cpuMs / row.off.cpuMs);
+        cleanOff = std::max(cleanOff, row.on.maxTruth);
+      }
+    }
+    o << "With glitches, the largest error against the circle is " << sci(worstOn)
+      << " with the analysis and " << sci(worstOff) << " without; without glitches the fits with "
+      << "the analysis stay within " << sci(cleanOff) << " of the circle, at up to "
+      << format("%.2f", cleanOn) << " times the CPU time of the fit without it. "
+      << (anyFold ? "Some stroke is called not star-shaped with the analysis: a false warning. "
+                  : "With the analysis no stroke is called not star-shaped")
+      << (anyFoldOff ? "; without it, the jittery ones are.\n\n" : ".\n\n");
+  }
+
   // Evaluator.
   o << "### Reference evaluator\n\n";
   o << "`HighlightEvaluator::highlight()` (the hot path, no pick info) over a precomputed array "
@@ -1163,6 +1276,27 @@ int main(int argc, char** argv) {
   knobJobs(r.continuity, continuityOptions);
   knobJobs(r.smoothness, smoothnessOptions);
   knobJobs(r.samples, sampleOptions);
+  // Stray points and jitter: one shape per stroke (a deque: jobs point at them).
+  std::deque<Shape> strayShapes;
+  const std::vector<int> glitchCounts = args.quick ? std::vector<int>{0, 8} : kGlitchCounts;
+  const std::vector<double> jitters = args.quick ? std::vector<double>{0, 0.005} : kJitters;
+  for (int g : glitchCounts)
+    for (double sigma : jitters) {
+      std::vector<Vec2> stroke = glitchyCircle(g, sigma);
+      const double overlap = glint::angularCoverage(stroke, true).moreThanOnce;
+      strayShapes.push_back({"circle-" + std::to_string(g) + "-" + format("%g", sigma),
+                             "Circle with glitches", "", [](double) { return kStrayCircleRadius; },
+                             std::move(stroke)});
+      r.stray.push_back({g, sigma, overlap, FitCell{}, FitCell{}});
+    }
+  for (std::size_t i = 0; i < r.stray.size(); ++i)
+    for (bool drop : {true, false}) {
+      FitJob job;
+      job.shape = &strayShapes[i];
+      job.options.cleanStroke = drop;
+      job.cell = drop ? &r.stray[i].on : &r.stray[i].off;
+      jobs.push_back(std::move(job));
+    }
   std::printf("  %zu fit cells, %d repetitions each, round-robin\n", jobs.size(), args.repetitions);
   r.rounds = runFitJobs(jobs, args.repetitions);
   for (const FitJob& job : jobs) {
