@@ -103,6 +103,10 @@ Vec3 directionFromStereographic(Vec2 p) {
 
 KeyBlender::KeyBlender(std::span<const Vec3> keys) {
   count_ = std::min(static_cast<int>(keys.size()), kMaxConfigurations);
+  for (int k = 0; k < kMaxConfigurations; ++k) {
+    groupOf_[k] = k;
+    share_[k] = 1;
+  }
   if (count_ <= 1) {
     mode_ = BlendMode::Single;
     return;
@@ -131,16 +135,29 @@ KeyBlender::KeyBlender(std::span<const Vec3> keys) {
     }
   }
 
-  projected_.resize(count_);
-  for (int k = 0; k < count_; ++k) projected_[k] = stereographicFromDirection(lifted[k]);
-
-  // Keys that coincide (validation rejects them; stay well defined anyway) blend as their first.
+  // Groups of keys closer than kKeyMergeAngle (single linkage; coincident keys, which validation
+  // rejects, are one group too): each blends as one key at its mean, named by its first key.
+  for (int k = 0; k < count_; ++k)
+    for (int j = 0; j < k; ++j)
+      if (angleBetween(lifted[j], lifted[k]) < kKeyMergeAngle) {
+        const int from = std::max(groupOf_[j], groupOf_[k]),
+                  to = std::min(groupOf_[j], groupOf_[k]);
+        for (int m = 0; m <= k; ++m)
+          if (groupOf_[m] == from) groupOf_[m] = to;
+      }
   std::vector<int> unique;
+  std::array<Vec3, kMaxConfigurations> sum{};
+  std::array<int, kMaxConfigurations> size{};
   for (int k = 0; k < count_; ++k) {
-    bool duplicate = false;
-    for (int u : unique)
-      if (glm::distance(projected_[u], projected_[k]) < kSameKeyTolerance) duplicate = true;
-    if (!duplicate) unique.push_back(k);
+    if (groupOf_[k] == k) unique.push_back(k);
+    sum[groupOf_[k]] += lifted[k];
+    ++size[groupOf_[k]];
+  }
+  projected_.resize(count_);
+  for (int k = 0; k < count_; ++k) {
+    share_[k] = 1.0 / size[groupOf_[k]];
+    merged_ = merged_ || size[groupOf_[k]] > 1;
+    projected_[k] = stereographicFromDirection(groupOf_[k] == k ? sum[k] : lifted[k]);
   }
   if (unique.size() == 1) {
     mode_ = BlendMode::Single;
@@ -181,7 +198,7 @@ BlendWeights KeyBlender::generalWeights(Vec3 localLight) const {
   w.count = count_;
   if (count_ == 0) return w;
   switch (mode_) {
-    case BlendMode::Single:  // all keys coincide: the first takes the weight
+    case BlendMode::Single:  // all keys in one group: its first takes it (then shared)
     case BlendMode::Canonical:
       w.values[0] = 1;
       return w;

@@ -31,7 +31,7 @@ class Checker {
   bool numberAbove(double value, double lo, double hi) const;
   bool integer(long long value, long long lo, long long hi) const;
   bool color(Rgb c) const;                ///< finite, each channel in [0, kMaxTexelValue]
-  bool direction(Vec3 d) const;           ///< finite and of non-zero length
+  bool direction(Vec3 d) const;           ///< a direction: directionProblem (types.h)
   bool name(const std::string& s) const;  ///< at most kMaxNameLength bytes of valid UTF-8
   bool utf8(const std::string& s) const;
   bool configIndex(const Document& doc, int index) const;
@@ -50,7 +50,12 @@ void checkCamera(const Checker& c, const Camera& camera);
 void checkMesh(const Checker& c, const std::string& mesh);
 void checkControlPoint(const Checker& c, const ControlPoint& p);
 void checkAngles(const Checker& c, const std::vector<double>& angles);
-/// Key-direction: finite, non-zero, not below the horizon.
+/// A key as set-key-direction and add-configuration store it: unit length (divided by its largest
+/// component first, types.h); a key already unit to 1e-12 is kept bit for bit, so that re-applying
+/// a saved key (an inverse) restores it exactly. Keys are checked as stored, so that an op that
+/// validates leaves a document that validates.
+Vec3 storedKey(Vec3 key);
+/// Key-direction: a direction (types.h), not below the horizon.
 void checkKey(const Checker& c, Vec3 key);
 /// `key` differs from every other configuration's key (excluding `self`).
 void checkKeyDistinct(const Checker& c, const Highlight& h, Vec3 key, int self);

@@ -44,13 +44,6 @@ Configuration& configOf(Document& doc, int index) {
   return doc.highlight.configs[index];
 }
 
-// Keys are stored unit length. A key that already is (to 1e-12) is kept bit for bit, so that
-// re-applying a saved key (an inverse) restores it exactly instead of re-normalising it by an ulp.
-Vec3 unitKey(Vec3 key) {
-  const double len = glm::length(key);
-  return std::abs(len - 1.0) <= 1e-12 ? key : key / len;
-}
-
 // ---- validation, one function per op kind --------------------------------------------------
 
 struct Validator {
@@ -348,7 +341,7 @@ struct Applier {
       added.key = op.key;
       added.name = op.name;
     }
-    added.key = unitKey(added.key);
+    added.key = checks::storedKey(added.key);
     h.configs.insert(h.configs.begin() + index, std::move(added));
     if (op.select)
       h.selected = *op.select;
@@ -375,7 +368,7 @@ struct Applier {
   Result<AppliedOp> operator()(const SetKeyDirectionOp& op) const {
     Configuration& c = configOf(doc, op.config);
     SetKeyDirectionOp inverse{op.config, c.key};
-    c.key = unitKey(op.key);
+    c.key = checks::storedKey(op.key);
     return AppliedOp{inverse, {}};
   }
   Result<AppliedOp> operator()(const SetParameterisationOp& op) const {

@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 
 #include "checks.h"
+#include "glint/core/blend.h"
 
 namespace glint {
 
@@ -68,12 +69,8 @@ bool Checker::color(Rgb c) const {
 }
 
 bool Checker::direction(Vec3 d) const {
-  if (!isFinite(d)) {
-    fail("must be finite numbers");
-    return false;
-  }
-  if (!(glm::length(d) > 1e-12)) {
-    fail("must not be the zero vector");
+  if (const char* problem = directionProblem(d)) {
+    fail(problem);
     return false;
   }
   return true;
@@ -182,20 +179,26 @@ void checkAngles(const Checker& c, const std::vector<double>& angles) {
   }
 }
 
+Vec3 storedKey(Vec3 key) {
+  if (directionProblem(key)) return key;
+  return std::abs(lengthOf(key) - 1.0) <= 1e-12 ? key : safeNormalize(key, Vec3(0, 0, 1));
+}
+
 void checkKey(const Checker& c, Vec3 key) {
   if (!c.direction(key)) return;
-  if (glm::normalize(key).z < -1e-9)
+  if (storedKey(key).z < -1e-9)
     c.fail("must not point below the horizon (z >= 0 in the local frame T, B, N)");
 }
 
 void checkKeyDistinct(const Checker& c, const Highlight& h, Vec3 key, int self) {
-  if (!isFinite(key) || !(glm::length(key) > 1e-12)) return;
+  if (directionProblem(key)) return;
   for (std::size_t k = 0; k < h.configs.size(); ++k) {
     if (static_cast<int>(k) == self) continue;
     const Vec3 other = h.configs[k].key;
-    if (!isFinite(other) || !(glm::length(other) > 1e-12)) continue;
-    if (glm::dot(glm::normalize(key), glm::normalize(other)) > 1.0 - 1e-9) {
-      c.fail("equals the key-direction of configuration " + std::to_string(k));
+    if (directionProblem(other)) continue;
+    if (angleBetween(storedKey(key), storedKey(other)) < kMinKeySeparation) {
+      c.fail("equals the key-direction of configuration " + std::to_string(k) +
+             " (keys must be at least " + num(kMinKeySeparation) + " rad apart)");
       return;
     }
   }

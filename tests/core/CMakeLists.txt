@@ -4,6 +4,7 @@ glint_add_gtest(core_tests core
   layer_test.cpp
   document_copy_test.cpp
   blend_test.cpp
+  direction_test.cpp
   evaluator_test.cpp
   fit_test.cpp
   fit_robust_test.cpp

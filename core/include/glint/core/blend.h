@@ -16,6 +16,14 @@
 //                        interpolate along it. Lights below the horizon (l.z < 0) use their
 //                        projection onto the horizon; straight down (-N) uses N.
 //
+// Near-coincident keys. Validation keeps keys kMinKeySeparation apart; barycentric weights on a
+// triangle with an edge that short would swing from one key to the other over a few 1e-5 rad of
+// light, which float32 (the shaders) cannot follow. So keys closer than kKeyMergeAngle (single
+// linkage: a chain of such keys is one group) blend as one key at their group's normalised mean
+// direction, and the group's weight is shared equally among its keys. The weights stay continuous
+// in the light, vary no faster than the distance between groups allows, and equal 1 at a key for
+// every key that has no neighbour within kKeyMergeAngle (1 / size of its group otherwise).
+//
 // Why not the "spherical barycentric" of DESIGN.md literally: normalised cone coefficients on
 // geodesic triangles cannot tell inside from outside consistently once keys sit on the horizon
 // (the canonical T and B do), and mixing straight-edge point location with curved edges breaks
@@ -29,6 +37,14 @@
 #include "glint/core/types.h"
 
 namespace glint {
+
+/// Validation's minimum angle between two keys (radians; validate.h). A little under the
+/// `1 - cos < 1e-9` rule it replaces (4.47e-5 rad), so that every document that validated still
+/// does.
+inline constexpr double kMinKeySeparation = 4e-5;
+/// Keys closer than this angle (radians, about 0.057 degrees) blend as one (see above): at this
+/// separation a float32 light direction (error ~1e-7 rad) moves a weight by ~1e-4.
+inline constexpr double kKeyMergeAngle = 1e-3;
 
 /// Blend weights, one per configuration, in document order.
 struct BlendWeights {
@@ -66,6 +82,12 @@ class KeyBlender {
   const std::vector<Vec2>& projectedKeys() const { return projected_; }
   /// Canonical mode: the local axis (0 T, 1 B, 2 N) of key k.
   int canonicalAxis(int k) const { return canonicalAxisOfKey_[k]; }
+  /// Keys merged with a neighbour closer than kKeyMergeAngle: key k receives groupOf(k)'s weight
+  /// times shareOf(k). groupOf(k) is the group's first key, which alone appears in triangles()
+  /// and hullEdges(), at the group's mean (projectedKeys()). Without merges: k and 1.
+  int groupOf(int k) const { return groupOf_[k]; }
+  double shareOf(int k) const { return share_[k]; }
+  bool merged() const { return merged_; }
 
  private:
   BlendWeights generalWeights(Vec3 localLight) const;
@@ -79,6 +101,9 @@ class KeyBlender {
   std::vector<std::array<int, 3>> triangles_;
   std::vector<std::array<int, 2>> hullEdges_;  // boundary of the triangulation (or the arc)
   std::vector<int> arcOrder_;                  // Arc: keys sorted along the line
+  std::array<int, kMaxConfigurations> groupOf_{};
+  std::array<double, kMaxConfigurations> share_{};
+  bool merged_ = false;
 };
 
 // The single and canonical cases are inline: they are the evaluator's hot path.
@@ -98,7 +123,12 @@ inline BlendWeights KeyBlender::weights(Vec3 localLight) const {
     w.values[0] = 1;
     return w;
   }
-  return generalWeights(localLight);
+  if (!merged_) return generalWeights(localLight);
+  const BlendWeights grouped = generalWeights(localLight);
+  BlendWeights w;
+  w.count = grouped.count;
+  for (int k = 0; k < w.count; ++k) w.values[k] = grouped.values[groupOf_[k]] * share_[k];
+  return w;
 }
 
 /// Stereographic projection from -N of a unit direction in the local frame, after lifting

@@ -9,13 +9,14 @@
 //
 // Degenerate cases, all without NaN:
 //   * N of zero length: N = +Z (the caller should not shade such a point; it is still finite).
-//   * T of zero length, or (nearly) parallel to N: T comes from N alone by the branchless
+//   * T of zero length, or within 1e-6 rad of N: T comes from N alone by the branchless
 //     orthonormal basis of Duff et al., "Building an Orthonormal Basis, Revisited" (JCGT 2017),
 //     and `tangentFromFallback` is set.
 //   * R along T (|T x R| < kPlaneFrameEpsilon): X = normalize(B x R) instead. Since
 //     |T x R|^2 = 1 - (T.R)^2 >= (N.R)^2 = (N.L)^2, this can only happen when N.L is near 0,
-//     i.e. light on the horizon, where the highlight has faded to zero (see evaluator.h). So the
-//     frame's unavoidable seam (hairy-ball theorem) lies where nothing is lit.
+//     i.e. light on the horizon, where the horizon fade (evaluator.h) is at most
+//     smoothstep(0, 0.02, 1e-5) = 7.5e-7. So the frame's unavoidable seam (hairy-ball theorem)
+//     lies where the highlight is at most 7.5e-7 of its full value.
 #pragma once
 
 #include "glint/core/types.h"
@@ -42,12 +43,17 @@ Vec3 tangentFromNormal(Vec3 n);
 inline LocalFrame makeLocalFrame(Vec3 normal, Vec3 tangent) {
   LocalFrame f;
   f.normal = safeNormalize(normal, Vec3(0, 0, 1));
+  // A tangent of any finite, non-zero length keeps its direction (types.h): one so short or long
+  // that its squared length under- or overflows is first divided by its largest component.
+  const double rawLength2 = glm::dot(tangent, tangent);
+  const Vec3 t = rawLength2 > 1e-300 && rawLength2 < 1e300 ? tangent : scaledByLargest(tangent);
   // Gram-Schmidt: remove the normal's component from the mesh tangent.
-  const Vec3 projected = tangent - glm::dot(tangent, f.normal) * f.normal;
-  const double tangentLength2 = glm::dot(tangent, tangent);
+  const Vec3 projected = t - glm::dot(t, f.normal) * f.normal;
+  const double tangentLength2 = glm::dot(t, t);
   const double projectedLength2 = glm::dot(projected, projected);
-  // A tangent within ~0.06 degrees of the normal (or zero, or not finite) has no usable direction.
-  if (projectedLength2 > 1e-12 * tangentLength2 && projectedLength2 > 1e-300 &&
+  // A tangent within 1e-6 rad of the normal (|T x N| < 1e-6 |T|, about 5.7e-5 degrees), zero or
+  // not finite has no usable direction.
+  if (projectedLength2 > 1e-12 * tangentLength2 && projectedLength2 > 0 &&
       projectedLength2 < 1e300) {
     f.tangent = projected * (1.0 / std::sqrt(projectedLength2));
   } else {

@@ -36,16 +36,40 @@ inline bool isFinite(Vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+// ---- directions -----------------------------------------------------------------------------
+//
+// The one rule for what a direction may be (a key, a light, a view, a normal, a tangent), applied
+// alike by validation, every op, eval, render, pick and weights: three finite components, not all
+// zero. Its length does not matter: any such vector names the direction v / |v|, however short
+// (down to the smallest denormal, 5e-324) or long (up to the largest double, 1.8e308), because
+// every normalisation divides by the largest component first, so |v|^2 never under- or overflows.
+// Only the zero vector (and a non-finite one) has no direction.
+
+/// Why `v` is not a direction ("must be finite numbers", "must not be the zero vector"), or
+/// nullptr when it is one. The message follows the field's name or JSON pointer.
+const char* directionProblem(Vec3 v);
+
+/// `v` divided by its largest absolute component (so that component is +-1 and |v|^2 is in
+/// [1, 3]); `v` itself when it is zero or not finite.
+Vec3 scaledByLargest(Vec3 v);
+
 Vec3 safeNormalizeSlow(Vec3 v, Vec3 fallback);
 
-/// `v / |v|`, or `fallback` when v is zero or not finite. Never returns NaN; vectors so short or
-/// long that |v|^2 under- or overflows are rescaled first.
+/// `v / |v|`, or `fallback` when v is zero or not finite (directionProblem(v) != nullptr). Never
+/// returns NaN; vectors so short or long that |v|^2 under- or overflows are rescaled first.
 inline Vec3 safeNormalize(Vec3 v, Vec3 fallback) {
   const double len2 = glm::dot(v, v);
   // NaN fails both comparisons.
   if (len2 > 1e-300 && len2 < 1e300) return v * (1.0 / std::sqrt(len2));
   return safeNormalizeSlow(v, fallback);
 }
+
+/// |v| without under- or overflow (inf only for a non-finite v).
+double lengthOf(Vec3 v);
+
+/// The angle between two directions in [0, pi], accurate for nearly equal or opposite ones
+/// (atan2 of |a x b| and a.b on the unit vectors); 0 when either is not a direction.
+double angleBetween(Vec3 a, Vec3 b);
 
 /// Cubic smoothstep from 0 at `edge0` to 1 at `edge1` (clamped), as GLSL's smoothstep.
 inline double smoothstep(double edge0, double edge1, double x) {
