@@ -43,6 +43,18 @@ uniform vec3 uDiffuse;
 uniform vec3 uBackground;
 uniform bool uEncodeSrgb;  // write sRGB-encoded values (8-bit frames) or linear (float targets)
 
+// types.h scaledByLargest and safeNormalize: v divided by its largest component first, so that
+// |v|^2 neither under- nor overflows (float32 squares overflow from 1.8e19 and underflow below
+// 1e-19); the zero vector (no direction) gives +Z, as core's fallbacks do.
+vec3 scaledByLargest(vec3 v) {
+  float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
+  return m > 0.0 ? v / m : v;
+}
+vec3 safeNormalize(vec3 v) {
+  v = scaledByLargest(v);
+  return v == vec3(0.0) ? vec3(0.0, 0.0, 1.0) : normalize(v);
+}
+
 #if GLINT_HAS_HIGHLIGHT || GLINT_VIEW_PREPASS
 // >= every d(theta) of every configuration: farther views are outside (gpu_data.h).
 uniform float uMaxCurveRadius;
@@ -57,7 +69,7 @@ bool mayHighlight(vec3 n, vec3 light, vec3 view, float bound, out float nDotL, o
   r = vec3(0.0);
   pz = 0.0;
   if (nDotL <= 0.0) return false;
-  r = normalize(2.0 * nDotL * n - light);
+  r = safeNormalize(2.0 * nDotL * n - light);
   pz = dot(view, r);
   if (pz <= 0.0) return false;
   return 1.0 - pz * pz < bound * bound;
@@ -99,13 +111,17 @@ uniform int uTriangleCount;
 uniform ivec3 uTriangles[32];
 uniform int uHullEdgeCount;
 uniform ivec2 uHullEdges[32];
+// Keys closer than kKeyMergeAngle blend as one (blend.h): key k receives the weight of key
+// uKeyGroup[k] (its group's first key, the one the triangles name) times uKeyShare[k].
+uniform int uKeyGroup[GLINT_CONFIGS];
+uniform float uKeyShare[GLINT_CONFIGS];
 #endif
 
 float weights[GLINT_CONFIGS];
 
 // blend.h: liftAboveHorizon + stereographicFromDirection
 vec2 stereographic(vec3 d) {
-  d = normalize(d);
+  d = safeNormalize(d);
   if (d.z < 0.0) {
     vec2 h = d.xy;
     float len = length(h);
@@ -119,17 +135,14 @@ float orient(vec2 a, vec2 b, vec2 c) {
   return u.x * v.y - u.y * v.x;
 }
 
-// KeyBlender::weights
-void computeWeights(vec3 localLight) {
-#if GLINT_BLEND_SINGLE
-  weights[0] = 1.0;
-#elif GLINT_BLEND_CANONICAL
-  vec3 l = normalize(localLight);
-  vec3 sq = l * l;
-  float inv = 1.0 / (sq.x + sq.y + sq.z);
-  for (int k = 0; k < 3; ++k) weights[k] = sq[uCanonicalAxis[k]] * inv;
-#else
+#if GLINT_BLEND_GENERAL
+// KeyBlender::generalWeights: the weights of the groups' first keys (0 for the others).
+void groupWeights(vec3 localLight) {
   for (int k = 0; k < GLINT_CONFIGS; ++k) weights[k] = 0.0;
+  if (uHullEdgeCount == 0) {  // every key in one group
+    weights[0] = 1.0;
+    return;
+  }
   vec2 p = stereographic(localLight);
   for (int t = 0; t < uTriangleCount; ++t) {
     ivec3 tri = uTriangles[t];
@@ -165,6 +178,22 @@ void computeWeights(vec3 localLight) {
   }
   weights[bestEdge.x] = 1.0 - bestT;
   weights[bestEdge.y] += bestT;
+}
+#endif
+
+// KeyBlender::weights
+void computeWeights(vec3 localLight) {
+#if GLINT_BLEND_SINGLE
+  weights[0] = 1.0;
+#elif GLINT_BLEND_CANONICAL
+  vec3 l = safeNormalize(localLight);
+  vec3 sq = l * l;
+  float inv = 1.0 / (sq.x + sq.y + sq.z);
+  for (int k = 0; k < 3; ++k) weights[k] = sq[uCanonicalAxis[k]] * inv;
+#else
+  groupWeights(localLight);
+  float grouped[GLINT_CONFIGS] = weights;
+  for (int k = 0; k < GLINT_CONFIGS; ++k) weights[k] = grouped[uKeyGroup[k]] * uKeyShare[k];
 #endif
 }
 
@@ -270,7 +299,7 @@ vec3 highlightOnPlane(float r, float theta) {
 #if !GLINT_VIEW_PLANE
 // HighlightEvaluator::highlight for world-space N, T, L, V.
 vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
-  vec3 n = normalize(normal);
+  vec3 n = safeNormalize(normal);
   float nDotL, pz;
   vec3 r;
   // A view outside every configuration's curve (gpu_data.h's bound, with 0.1% margin for float
@@ -281,10 +310,11 @@ vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
   // Duff et al.'s basis for a degenerate tangent.
   tangent = tangent * uTangentRotation.x + cross(n, tangent) * uTangentRotation.y +
             n * (dot(n, tangent) * (1.0 - uTangentRotation.x));
+  tangent = scaledByLargest(tangent);
   vec3 projected = tangent - dot(tangent, n) * n;
   vec3 t;
   if (dot(projected, projected) > 1e-12 * dot(tangent, tangent) && dot(projected, projected) > 0.0) {
-    t = normalize(projected);
+    t = safeNormalize(projected);
   } else {
     float sign = n.z >= 0.0 ? 1.0 : -1.0;
     float a = -1.0 / (sign + n.z);
@@ -296,7 +326,7 @@ vec3 highlight(vec3 normal, vec3 tangent, vec3 light, vec3 view) {
   vec3 txr = cross(t, r);
   float len2 = dot(txr, txr);
   vec3 x = len2 >= kPlaneFrameEpsilon * kPlaneFrameEpsilon ? txr * inversesqrt(len2)
-                                                           : normalize(cross(bt, r));
+                                                           : safeNormalize(cross(bt, r));
   vec3 y = cross(r, x);
   // planeCoordinates
   float px = dot(view, x), py = dot(view, y);
@@ -320,7 +350,7 @@ void main() {
 #if GLINT_VIEW_GBUFFER
   outNormal = vec4(vNormal, 1.0);
   outTangent = vec4(vTangent, 1.0);
-  outView = vec4(normalize(uEye - vPosition), 1.0);
+  outView = vec4(safeNormalize(uEye - vPosition), 1.0);
   outPosition = vec4(vPosition, 1.0);
 #elif GLINT_VIEW_PLANE
   float radius = length(vPlane);
@@ -332,8 +362,8 @@ void main() {
   float theta = radius > 0.0 ? angleOf(vPlane) : 0.0;
   outColor = vec4(encode(highlightOnPlane(radius, theta)), 1.0);
 #else
-  vec3 n = normalize(vNormal);
-  vec3 v = normalize(uEye - vPosition);
+  vec3 n = safeNormalize(vNormal);
+  vec3 v = safeNormalize(uEye - vPosition);
   vec3 color = vec3(0.0);
 #if GLINT_VIEW_PREPASS
   int marked = 0;
@@ -342,7 +372,7 @@ void main() {
     vec3 l = uLightDirection[i];
 #if GLINT_VIEW_BASELINE
     // Blinn-Phong, the benchmark's yardstick: same mesh, same lights, no highlight model.
-    vec3 hv = normalize(l + v);
+    vec3 hv = safeNormalize(l + v);
     float spec = pow(max(dot(n, hv), 0.0), 64.0) * step(0.0, dot(n, l));
     color += uLightColor[i] * (uDiffuse * max(dot(n, l), 0.0) + vec3(spec));
 #elif GLINT_VIEW_PREPASS

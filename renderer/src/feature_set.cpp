@@ -56,7 +56,9 @@ FeatureSet featuresOf(const Document& doc, const RenderKnobs& knobs) {
   }
   switch (KeyBlender(keys).mode()) {
     case BlendMode::Single:
-      f.blend = BlendCode::Single;
+      // Several keys closer than kKeyMergeAngle share one weight (blend.h): the general code
+      // shares it out.
+      f.blend = h.configs.size() > 1 ? BlendCode::General : BlendCode::Single;
       break;
     case BlendMode::Canonical:
       f.blend = BlendCode::Canonical;
@@ -126,10 +128,8 @@ std::vector<FeatureSet> enumerateFeatureSets() {
                   f.intensityTextured = textured & 2;
                   f.uniformAngles = uniform;
                   f.lightCount = lights;
-                  // The diffuse switch is a structural axis of the prepass only (in the model
-                  // view it removes one term and is covered by the render tests).
+                  // The diffuse switch is a structural axis of the model view and its prepass.
                   for (bool diffuse : {true, false}) {
-                    if (!diffuse && view != ViewCode::Prepass) continue;
                     f.diffuse = diffuse;
                     const FeatureSet c = canonical(f);
                     if (isValid(c) && std::find(out.begin(), out.end(), c) == out.end())

@@ -75,6 +75,10 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize) {
   for (Vec2 p : blender.projectedKeys()) g.keyProjected.push_back(glm::vec2(p));
   g.triangles = blender.triangles();
   g.hullEdges = blender.hullEdges();
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    g.keyGroup.push_back(blender.groupOf(static_cast<int>(k)));
+    g.keyShare.push_back(static_cast<float>(blender.shareOf(static_cast<int>(k))));
+  }
   return g;
 }
 

@@ -56,6 +56,10 @@ std::vector<UniformValue> documentUniforms(const GpuHighlight& packed, const Fea
       out.push_back({indexed("uKeyProjected", k),
                      "vec2",
                      {packed.keyProjected[k].x, packed.keyProjected[k].y}});
+    for (std::size_t k = 0; k < packed.keyGroup.size(); ++k) {
+      out.push_back({indexed("uKeyGroup", k), "int", {static_cast<double>(packed.keyGroup[k])}});
+      out.push_back({indexed("uKeyShare", k), "float", {packed.keyShare[k]}});
+    }
     const std::size_t tris = std::min<std::size_t>(packed.triangles.size(), kMaxBlendTriangles);
     const std::size_t edges = std::min<std::size_t>(packed.hullEdges.size(), kMaxBlendTriangles);
     out.push_back({"uTriangleCount", "int", {static_cast<double>(tris)}});

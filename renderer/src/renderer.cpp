@@ -319,7 +319,8 @@ struct Renderer::Impl {
     }
     uniform1i(p, "uEncodeSrgb", r.srgb8 ? 1 : 0);
     uniform1f(p, "uPlaneExtent", r.planeExtent);
-    uniform3f(p, "uLocalLight", r.localLight);
+    // Normalised here in double (types.h): float32 cannot hold 1e20^2, nor 1e300 at all.
+    uniform3f(p, "uLocalLight", safeNormalize(r.localLight, Vec3(0, 0, 1)));
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, curveBuffer);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, lutBuffer);
     glActiveTexture(GL_TEXTURE2);
@@ -345,6 +346,10 @@ struct Renderer::Impl {
     if (!haveDocument) return Problem{"", "no document set"};
     if (r.width < 1 || r.height < 1 || r.width > kMaxFrameSide || r.height > kMaxFrameSide)
       return Problem{"/size", "must be between 1x1 and 8192x8192"};
+    if (r.light)
+      if (const char* problem = directionProblem(*r.light)) return Problem{"/light", problem};
+    if (const char* problem = directionProblem(r.localLight))
+      return Problem{"/localLight", problem};
     if (r.curve == CurveCode::Lut && (r.lutSize < 4 || r.lutSize > 65536))
       return Problem{"/lut", "must be between 4 and 65536 samples"};
     const int lutSize = r.curve == CurveCode::Lut ? r.lutSize : 0;

@@ -2,11 +2,14 @@
 // evaluator pixel by pixel, hard cases stay finite, and only changes are uploaded.
 #include <cmath>
 #include <memory>
+#include <random>
 
 #include <gtest/gtest.h>
 
 #include "glint/core/evaluator.h"
 #include "glint/core/examples.h"
+#include "glint/core/validate.h"
+#include "glint/renderer/feature_set.h"
 #include "glint/renderer/renderer.h"
 
 namespace glint::renderer {
@@ -333,29 +336,40 @@ TEST_F(RenderTest, MaskedModelViewCompilesItsPrepassOnce) {
   EXPECT_EQ(renderer_->programCount(), single + 1);
 }
 
-TEST_F(RenderTest, PlaneViewShowsTheHighlightOnThePlane) {
-  const Document doc = example("fig7-trefoil");
-  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+// The plane view, pixel by pixel against sampleOnPlane, away from the curve's outline; returns
+// the largest difference of the green channel.
+double planeViewError(Renderer& renderer, const Document& doc, Vec3 localLight, int* checked,
+                      int side = 64) {
+  EXPECT_TRUE(renderer.setDocument(doc).ok());
   RenderRequest r;
   r.view = ViewCode::Plane;
-  r.width = r.height = 96;
+  r.width = r.height = side;
   r.srgb8 = false;
-  r.localLight = {0, 0, 1};
-  auto f = renderer_->render(r);
-  ASSERT_TRUE(f.ok()) << f.error();
+  r.localLight = localLight;
+  auto f = renderer.render(r);
+  EXPECT_TRUE(f.ok()) << f.error();
+  if (!f.ok()) return INFINITY;
   const HighlightEvaluator evaluator(doc.highlight);
-  int checked = 0;
+  double worst = 0;
+  *checked = 0;
   for (int y = 0; y < r.height; ++y)
     for (int x = 0; x < r.width; ++x) {
       // Pixel centre in plane units; row 0 is the top, so y grows downwards on screen.
       const Vec2 p((x + 0.5) / r.width * 2 - 1, 1 - (y + 0.5) / r.height * 2);
       if (glm::length(p) > 0.98) continue;
-      const HighlightSample s = evaluator.sampleOnPlane(r.localLight, p);
-      if (std::abs(s.s - 1) < 0.02) continue;  // the outline
+      const HighlightSample s = evaluator.sampleOnPlane(localLight, p);
+      if (std::abs(s.s - 1) < 0.03) continue;  // the outline
       const std::size_t i = (static_cast<std::size_t>(y) * r.width + x) * 4;
-      EXPECT_NEAR(f->rgbaF[i + 1], s.highlight.g, 2e-3) << x << "," << y;
-      ++checked;
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(f->rgbaF[i + c] - s.highlight[c]));
+      ++*checked;
     }
+  return worst;
+}
+
+TEST_F(RenderTest, PlaneViewShowsTheHighlightOnThePlane) {
+  int checked = 0;
+  EXPECT_LE(planeViewError(*renderer_, example("fig7-trefoil"), {0, 0, 1}, &checked, 96), 2e-3);
   EXPECT_GT(checked, 5000);
 }
 
@@ -383,6 +397,155 @@ TEST_F(RenderTest, OnlyChangesAreUploaded) {
   doc.scene.lights[0].direction = {1, 1, 1};
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
   EXPECT_EQ(renderer_->uploads().curve, before.curve + 1);
+}
+
+// Issue 11: a local light of 1e20,0,1e20 (or 1e300, 1e-30) drew no highlight, because the shader
+// normalised it in float32.
+TEST_F(RenderTest, PlaneViewTakesLocalLightsOfAnyLength) {
+  const Document doc = example("fig7-trefoil");
+  for (double scale : {1.0, 1e20, 1e300, 1e-30, 5e-324}) {
+    int checked = 0;
+    const double error = planeViewError(*renderer_, doc, Vec3(scale, 0, scale), &checked);
+    std::printf("plane view, local light %g,0,%g: max error %.2e over %d pixels\n", scale, scale,
+                error, checked);
+    EXPECT_GT(checked, 1500);
+    EXPECT_LE(error, 2e-3) << scale;
+  }
+  RenderRequest zero;
+  zero.view = ViewCode::Plane;
+  zero.localLight = Vec3(0);
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  auto f = renderer_->render(zero);
+  ASSERT_FALSE(f.ok());
+  EXPECT_EQ(f.problems()[0].pointer, "/localLight");
+}
+
+// Issue 11: keys as close as validation allows made the blend ill-conditioned; at the tie between
+// them GPU and reference differed by 0.47 in linear colour. Near-coincident keys now blend as
+// one (blend.h, kKeyMergeAngle), so both agree within the usual tolerance, on the plane and on
+// the model.
+TEST_F(RenderTest, KeysAtTheMinimumSeparationMatchTheReference) {
+  Document doc = example("fig10-colours");
+  ASSERT_GE(doc.highlight.configs.size(), 3u);
+  const double half = kMinKeySeparation * 1.01 / 2;
+  doc.highlight.configs[0].key = Vec3(std::sin(half), 0, std::cos(half));
+  doc.highlight.configs[1].key = Vec3(-std::sin(half), 0, std::cos(half));
+  ASSERT_TRUE(validateDocument(doc).empty()) << validateDocument(doc)[0].toString();
+  for (Vec3 light : {Vec3(0, 0, 1), Vec3(1e-7, 0, 1), Vec3(0.3, 0.2, 1)}) {
+    int checked = 0;
+    const double error = planeViewError(*renderer_, doc, light, &checked);
+    std::printf("close keys, plane view, light %g %g %g: max error %.2e\n", light.x, light.y,
+                light.z, error);
+    EXPECT_GT(checked, 500);
+    EXPECT_LE(error, 2e-3);
+  }
+  RenderRequest r;
+  r.width = r.height = 128;
+  r.light = glm::normalize(Vec3(0.05, 0.02, 1.0));
+  const Comparison c = compareWithReference(*renderer_, doc, r, {});
+  std::printf("close keys, model view: %d covered, %d lit, %d outliers, max error %.2e\n",
+              c.covered, c.lit, c.outliers, c.maxError);
+  EXPECT_GT(c.lit, 30);
+  EXPECT_LE(c.outliers, c.covered / 100);
+}
+
+// Every feature axis, combined at random (seeded): configuration counts 1 to 16 with random
+// keys (canonical for some 3s), random Cartesian masks, diffuse on and off, textured or uniform
+// colour and intensity, uniform or not angles, 1 to kMaxLights lights, exact or LUT curves. Each
+// document is checked to compile the feature set it was built for, then rendered and compared
+// with the reference pixel by pixel.
+TEST_F(RenderTest, SeededFeatureCombinationsMatchTheReference) {
+  std::mt19937 rng(1108);
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  for (int trial = 0; trial < 24; ++trial) {
+    Document doc = example("default");
+    const int configs = trial < 16 ? trial + 1 : 1 + static_cast<int>(rng() % 16);
+    const bool canonicalKeys = configs == 3 && (trial == 2 || rng() % 2 == 0);
+    const bool uniformAngles = rng() % 2 == 0;
+    const int n = 12;
+    std::vector<double> angles;
+    for (int i = 0; i < n; ++i)
+      angles.push_back(uniformAngles || i == 0 ? kTwoPi * i / n
+                                               : kTwoPi * (i + 0.3 * std::sin(1.7 * i)) / n);
+    const int size = 16;
+    Highlight& h = doc.highlight;
+    h.angles = angles;
+    h.layerSize = size;
+    h.configs.clear();
+    h.selected = 0;
+    std::uint32_t mask = 0;
+    bool colorTextured = false, intensityTextured = false;
+    for (int k = 0; k < configs; ++k) {
+      Vec3 key;
+      if (canonicalKeys) {
+        key = Vec3(k == 1, k == 2, k == 0);
+      } else {
+        // Spread over the upper hemisphere; retried until it is clear of the others.
+        for (bool clear = false; !clear;) {
+          key = glm::normalize(Vec3(uniform(-1, 1), uniform(-1, 1), uniform(0.05, 1)));
+          clear = true;
+          for (const Configuration& c : h.configs) clear = clear && angleBetween(c.key, key) > 0.05;
+        }
+      }
+      Configuration c = makeConfiguration("c" + std::to_string(k), key, n, uniform(0.25, 0.6), size,
+                                          Rgb(uniform(0.2, 1), uniform(0.2, 1), uniform(0.2, 1)),
+                                          uniform(0.3, 1));
+      for (ControlPoint& p : c.points) p.radius = uniform(0.25, 0.6);
+      if (rng() % 2) {
+        c.parameterisation = Parameterisation::Cartesian;
+        mask |= 1u << k;
+      }
+      if (rng() % 3 == 0) {
+        colorTextured = true;
+        for (int y = 0; y < size; ++y)
+          for (int x = 0; x < size; ++x)
+            c.color.at(x, y) = glm::vec3(0.2f + 0.8f * x / size, 0.5f, 0.2f + 0.8f * y / size);
+      }
+      if (rng() % 3 == 0) {
+        intensityTextured = true;
+        for (int y = 0; y < size; ++y)
+          for (int x = 0; x < size; ++x) c.intensity.at(x, y) = 0.3f + 0.7f * ((x + y) % 5) / 4.f;
+      }
+      h.configs.push_back(std::move(c));
+    }
+    const bool diffuse = rng() % 2 == 0;
+    doc.scene.diffuse = diffuse ? Rgb(0.3, 0.25, 0.2) : Rgb(0);
+    const int lights = 1 + static_cast<int>(rng() % kMaxLights);
+    doc.scene.lights.clear();
+    for (int i = 0; i < lights; ++i)
+      doc.scene.lights.push_back(
+          {glm::normalize(Vec3(uniform(-0.6, 0.6), uniform(-0.6, 0.6), 1)), Rgb(1.0 / lights)});
+    const bool lut = rng() % 4 == 0;
+    ASSERT_TRUE(validateDocument(doc).empty()) << validateDocument(doc)[0].toString();
+
+    const FeatureSet f =
+        featuresOf(doc, {ViewCode::Model, lut ? CurveCode::Lut : CurveCode::Exact});
+    SCOPED_TRACE(cacheKey(f));
+    EXPECT_EQ(f.configCount, configs == 1 ? 1 : configs);
+    EXPECT_EQ(f.blend, configs == 1    ? BlendCode::Single
+                       : canonicalKeys ? BlendCode::Canonical
+                                       : BlendCode::General);
+    EXPECT_EQ(f.cartesianMask, configs == 1 ? (mask & 1u) : mask);
+    EXPECT_EQ(f.diffuse, diffuse);
+    EXPECT_EQ(f.colorTextured, colorTextured);
+    EXPECT_EQ(f.intensityTextured, intensityTextured);
+    EXPECT_EQ(f.lightCount, lights);
+    EXPECT_EQ(f.uniformAngles, uniformAngles);
+
+    RenderRequest r;  // the document's own lights
+    r.width = r.height = 64;
+    if (lut) {
+      r.curve = CurveCode::Lut;
+      r.lutSize = 256;
+    }
+    const Comparison c = compareWithReference(*renderer_, doc, r, EvaluatorOptions{lut ? 256 : 0});
+    std::printf("%s: %d covered, %d lit, %d outliers, max error %.2e\n", cacheKey(f).c_str(),
+                c.covered, c.lit, c.outliers, c.maxError);
+    EXPECT_GT(c.covered, 500);
+    EXPECT_LE(c.outliers, c.covered / 50) << c.outliers << " of " << c.covered;
+  }
 }
 
 TEST_F(RenderTest, BadRequestsAreErrors) {

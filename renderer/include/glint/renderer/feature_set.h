@@ -70,8 +70,9 @@ bool isValid(const FeatureSet& f);
 
 /// Every valid, canonical feature set over the structural axes (views, blend codes, curve codes,
 /// 1, 2, 3 and 16 configurations, Cartesian masks none / first / first three, each layer
-/// textured or not, uniform angles or not, 1 and 8 lights), each once: what the variant tests
-/// compile and key.
+/// textured or not, diffuse on and off, uniform angles or not, 1 and 8 lights), each once: what
+/// the variant tests compile and key. The render tests also compare a seeded sample of documents
+/// combining every axis (each count 1 to 16, random masks, 1 to 8 lights) with the reference.
 std::vector<FeatureSet> enumerateFeatureSets();
 
 /// A stable text key, e.g. "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1".

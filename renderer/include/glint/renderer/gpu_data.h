@@ -48,6 +48,10 @@ struct GpuHighlight {
   std::vector<glm::vec2> keyProjected;
   std::vector<std::array<int, 3>> triangles;
   std::vector<std::array<int, 2>> hullEdges;
+  /// General blend: key k receives the weight of key keyGroup[k] times keyShare[k] (keys closer
+  /// than kKeyMergeAngle blend as one, blend.h); k and 1 for a key without neighbours.
+  std::vector<int> keyGroup;
+  std::vector<float> keyShare;
 };
 
 /// Most triangles and hull edges the shader's uniform arrays hold (16 keys need at most 29).

@@ -47,11 +47,15 @@ struct RenderRequest {
   /// Replaces the document's lights by one light from this world direction (with the colour of
   /// the document's first light), as a client dragging the light does.
   std::optional<Vec3> light;
-  /// Plane view: the light in the local frame (T, B, N) that chooses the blend.
+  /// Plane view: the light in the local frame (T, B, N) that chooses the blend; any direction
+  /// (types.h: finite, not zero, of any length), normalised in double before it is uploaded.
   Vec3 localLight{0, 0, 1};
   /// Plane view: the half-width of the square shown, in plane units (1 = the unit disk fills it).
+  /// Pixel (i, j) of a W x H frame (row 0 on top) shows the plane point
+  /// (x, y) = extent * ((i + 0.5) / W * 2 - 1, 1 - (j + 0.5) / H * 2) (docs/model.md).
   double planeExtent = 1.0;
-  /// true: 8-bit sRGB-encoded RGBA (frames); false: linear float RGBA (tests, EXR).
+  /// true: 8-bit sRGB-encoded RGBA (frames); false: linear float RGBA (tests; EXR files store it
+  /// as half float channels).
   bool srgb8 = true;
   /// Model view only; the pixels do not depend on it, the time does.
   HighlightPasses passes = HighlightPasses::Auto;
