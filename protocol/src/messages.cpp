@@ -138,6 +138,10 @@ std::string typeList() {
   return out;
 }
 
+void checkDirection(Problems& problems, const std::string& pointer, Vec3 direction) {
+  if (const char* problem = directionProblem(direction)) problems.add(pointer, problem);
+}
+
 /// Reads the fields of a message of type `type` (known to be one of kTypes).
 ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& problems,
                          std::optional<std::int64_t>& seq) {
@@ -184,6 +188,10 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
   if (type == "view") {
     ViewMessage m;
     describe(r, m);
+    // Directions follow core's one rule (types.h), checked here for every path that decodes a
+    // view: WebSocket views, REST picks and renders.
+    if (problems.empty() && m.light) checkDirection(problems, "/light", *m.light);
+    if (problems.empty()) checkDirection(problems, "/localLight", m.localLight);
     return m;
   }
   if (type == "follow") {
@@ -211,7 +219,7 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
   if (type == "weights") {
     WeightsMessage m;
     m.seq = readSeq();
-    r.required("light", m.light);
+    if (r.required("light", m.light)) checkDirection(problems, "/light", m.light);
     return m;
   }
   PingMessage m;

@@ -123,5 +123,29 @@ TEST(DecodeCursor, IsTheInverseOfEncodeCursor) {
                                                    {"/z", "unknown field"}}));
 }
 
+// Directions follow core's one rule (types.h) in every message that carries one: the WebSocket
+// view and weights, and REST picks, which decode their body as a view (issue 11: a pick answered
+// for a zero light that render refused; weights of [1e300, 0, 1e300] were [1, 0, 0]).
+TEST(Directions, ViewsPicksAndWeightsTakeAnyLengthButNotZero) {
+  for (const json& light : {json{1e300, 0, 1e300}, json{5e-324, 0, 0}, json{0, 0, 1e-200}}) {
+    EXPECT_EQ(messageOf<ViewMessage>(json{{"type", "view"}, {"views", {"model"}}, {"light", light}})
+                  .light,
+              Vec3(light[0].get<double>(), light[1].get<double>(), light[2].get<double>()));
+    messageOf<ViewMessage>(json{{"type", "view"}, {"views", {"plane"}}, {"localLight", light}});
+    messageOf<WeightsMessage>(json{{"type", "weights"}, {"seq", 1}, {"light", light}});
+  }
+  const json zero{0, 0, 0};
+  for (const auto& [message, pointer] :
+       {std::pair{json{{"type", "view"}, {"views", {"model"}}, {"light", zero}}, "/light"},
+        std::pair{json{{"type", "view"}, {"views", {"plane"}}, {"localLight", zero}},
+                  "/localLight"},
+        std::pair{json{{"type", "weights"}, {"seq", 1}, {"light", zero}}, "/light"}}) {
+    const std::vector<Problem> problems = problemsOf(message);
+    ASSERT_EQ(problems.size(), 1u) << message.dump();
+    EXPECT_EQ(problems[0].pointer, pointer);
+    EXPECT_NE(problems[0].message.find("zero vector"), std::string::npos);
+  }
+}
+
 }  // namespace
 }  // namespace glint::protocol
