@@ -65,8 +65,8 @@ Result<std::vector<double>> parseNumbers(const std::string& text, std::size_t co
     const double v = std::strtod(part.c_str(), &end);
     if (part.empty() || end != part.c_str() + part.size())
       return Problem{"", "'" + part + "' is not a number"};
-    if (!std::isfinite(v) || errno == ERANGE)
-      return Problem{"", "'" + part + "' is not a finite number"};
+    // strtod sets ERANGE on underflow too ("5e-324", a denormal; "1e-400", 0): those are finite.
+    if (!std::isfinite(v)) return Problem{"", "'" + part + "' is not a finite number"};
     out.push_back(v);
     if (comma == std::string::npos) break;
     start = comma + 1;

@@ -156,7 +156,7 @@ int runEval(const std::vector<std::string>& argv) {
         std::pair{"--light", &in.light}, std::pair{"--view", &in.view}}) {
     auto v = args->vec3(name);
     if (!v) return fail("eval", v.problems()[0]);
-    if (!(glm::length(v.value()) > 0)) return fail("eval", {name, "must not be the zero vector"});
+    if (const char* problem = directionProblem(v.value())) return fail("eval", {name, problem});
     *target = v.value();
   }
   int code = 0;

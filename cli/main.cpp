@@ -22,7 +22,9 @@ commands:
         print the recipe of a built-in example (the files in examples/)
   render DOC.json -o OUT.png|.webp|.jpg|.exr [--light x,y,z] [--camera yaw,pitch,dist]
       [--size WxH] [--view model|plane] [--local-light x,y,z] [--lut K] [--obj MESH.obj]
-        a still through the headless OpenGL renderer (EXR: linear float)
+        a still through the headless OpenGL renderer (EXR: linear, half float)
+  render DOC.json --features [--view model|plane] [--light x,y,z] [--lut K]
+        print the feature set and #defines the document's shader program is compiled with
   render --info
         print the OpenGL vendor, renderer and version the renderer gets
   apply DOC.json OPS.json

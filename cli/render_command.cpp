@@ -5,6 +5,7 @@
 
 #include "args.h"
 #include "commands.h"
+#include "glint/renderer/feature_set.h"
 #include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
 #include "glint/renderer/renderer.h"
@@ -36,7 +37,7 @@ Result<std::pair<int, int>> parseSize(const std::string& text) {
 int runRender(const std::vector<std::string>& argv) {
   auto args = Args::parse(
       argv, {"--light", "--camera", "--size", "--view", "-o", "--lut", "--local-light", "--obj"},
-      {"--info"});
+      {"--info", "--features"});
   if (!args) return fail(args.problems()[0]);
   if (args->flag("--info") && args->positionals().empty()) {
     auto r = renderer::Renderer::create();
@@ -48,10 +49,14 @@ int runRender(const std::vector<std::string>& argv) {
     return 0;
   }
   if (args->positionals().size() != 1) return fail({"DOC.json", "one document is required"});
+  const bool featuresOnly = args->flag("--features");
   const auto out = args->value("-o");
-  if (!out) return fail({"-o", "is required (out.png, out.webp, out.jpg or out.exr)"});
-  const auto type = renderer::imageFileTypeFromPath(*out);
-  if (!type) return fail({"-o", "must end in .png, .webp, .jpg or .exr"});
+  std::optional<renderer::ImageFileType> type;
+  if (!featuresOnly) {
+    if (!out) return fail({"-o", "is required (out.png, out.webp, out.jpg or out.exr)"});
+    type = renderer::imageFileTypeFromPath(*out);
+    if (!type) return fail({"-o", "must end in .png, .webp, .jpg or .exr"});
+  }
 
   renderer::RenderRequest request;
   if (args->has("--size")) {
@@ -63,12 +68,13 @@ int runRender(const std::vector<std::string>& argv) {
   if (args->has("--light")) {
     auto l = args->vec3("--light");
     if (!l) return fail(l.problems()[0]);
-    if (!(glm::length(l.value()) > 0)) return fail({"--light", "must not be the zero vector"});
+    if (const char* problem = directionProblem(l.value())) return fail({"--light", problem});
     request.light = l.value();
   }
   if (args->has("--local-light")) {
     auto l = args->vec3("--local-light");
     if (!l) return fail(l.problems()[0]);
+    if (const char* problem = directionProblem(l.value())) return fail({"--local-light", problem});
     request.localLight = l.value();
   }
   if (const auto view = args->value("--view")) {
@@ -101,6 +107,24 @@ int runRender(const std::vector<std::string>& argv) {
     request.camera = camera;
   }
 
+  if (featuresOnly) {
+    // The feature set and #defines the document's program is compiled with for this view (and,
+    // for the model view, its prepass); needs no GL context.
+    renderer::FeatureSet f =
+        renderer::featuresOf(*doc, renderer::RenderKnobs{request.view, request.curve});
+    if (request.light) f.lightCount = 1;
+    f = renderer::canonical(f);
+    std::vector<renderer::FeatureSet> sets{f};
+    if (request.view == renderer::ViewCode::Model) {
+      renderer::FeatureSet pre = f;
+      pre.view = renderer::ViewCode::Prepass;
+      sets.push_back(renderer::canonical(pre));
+    }
+    for (const renderer::FeatureSet& s : sets)
+      std::cout << renderer::cacheKey(s) << "\n" << renderer::shaderDefines(s) << "\n";
+    return 0;
+  }
+
   // Read the mesh before starting the GL context, so a bad file fails fast.
   std::optional<renderer::Mesh> obj;
   if (const auto path = args->value("--obj")) {
@@ -121,7 +145,7 @@ int runRender(const std::vector<std::string>& argv) {
   }
   if (auto ok = r.setDocument(*doc); !ok) return fail(ok.problems()[0]);
 
-  // EXR keeps linear float values; the others get 8-bit sRGB.
+  // EXR keeps linear values (half float channels); the others get 8-bit sRGB.
   request.srgb8 = *type != renderer::ImageFileType::Exr;
   auto frame = r.render(request);
   if (!frame) return fail(frame.problems()[0]);

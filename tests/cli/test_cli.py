@@ -153,6 +153,61 @@ class Cli(CliCase):
             self.assertEqual(proc.returncode, 2, args)
             self.assertIn(needle, proc.stderr)
 
+    def eval_weights(self, doc, light, tangent="1,0,0"):
+        out = json.loads(run("eval", doc, "--normal", "0,0,1", "--tangent", tangent,
+                             "--light", light, "--view", "0,-1,1", check=0).stdout)
+        return out["weights"]
+
+    def test_eval_directions_of_any_length(self):
+        # Issue 11: one rule for directions (finite, not zero), whatever their length.
+        doc = self.example("fig7-trefoil")
+        for light, unit in (("1e300,0,1e300", "1,0,1"), ("5e-324,0,5e-324", "1,0,1"),
+                            ("0,1e-200,1e-200", "0,1,1"), ("1.7e308,0,1.7e308", "1,0,1")):
+            got, want = self.eval_weights(doc, light), self.eval_weights(doc, unit)
+            for g, w in zip(got, want):
+                self.assertAlmostEqual(g, w, places=12, msg=light)
+        for tangent in ("1e-200,0,0", "1e300,0,0", "5e-324,0,0"):
+            self.assertEqual(self.eval_weights(doc, "0,1,1", tangent),
+                             self.eval_weights(doc, "0,1,1"), tangent)
+        proc = run("eval", doc, "--normal", "0,0,1", "--tangent", "1,0,0", "--light", "0,0,0",
+                   "--view", "0,0,1")
+        self.assertEqual(proc.returncode, 2)
+        self.assertIn("--light", proc.stderr)
+        self.assertIn("zero vector", proc.stderr)
+
+    def test_huge_key_direction_keeps_the_document_valid(self):
+        # Issue 11: [1e300, 0, 1e300] was accepted and stored as [0, 0, 0]; check then refused it.
+        for key in ([1e300, 0, 1e300], [5e-324, 0, 5e-324], [1.7e308, 0, 1.7e308]):
+            ops = self.write("ops.json", [{"kind": "set-key-direction", "config": 1, "key": key}])
+            proc = run("apply", self.example("fig7-trefoil"), ops, check=0)
+            doc = json.loads(proc.stdout)
+            stored = doc["highlight"]["configs"][1]["key"]
+            self.assertAlmostEqual(stored[0], math.sqrt(0.5), places=15, msg=key)
+            self.assertEqual(stored[1], 0.0)
+            self.assertAlmostEqual(stored[2], math.sqrt(0.5), places=15, msg=key)
+            proc = run("check", self.write("after.json", doc))
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            # The key weighs 1 at its own direction, at any length.
+            weights = self.eval_weights(self.write("after.json", doc),
+                                        ",".join(repr(k) for k in key))
+            self.assertAlmostEqual(weights[1], 1.0, places=12)
+        proc = run("apply", self.example("fig7-trefoil"),
+                   self.write("zero.json", [{"kind": "set-key-direction", "config": 1,
+                                             "key": [0, 0, 0]}]))
+        self.assertNotEqual(proc.returncode, 0)
+        self.assertIn("zero vector", proc.stderr)
+
+    def test_render_features_prints_the_feature_set(self):
+        proc = run("render", self.example("fig7-trefoil"), "--features", check=0)
+        lines = proc.stdout.split("\n")
+        self.assertTrue(lines[0].startswith("model/canonical/exact/c3/"), lines[0])
+        self.assertIn("#define GLINT_CONFIGS 3", proc.stdout)
+        self.assertIn("#define GLINT_BLEND_CANONICAL 1", proc.stdout)
+        self.assertIn("prepass/", proc.stdout)
+        proc = run("render", self.example("fig7-trefoil"), "--features", "--view", "plane",
+                   check=0)
+        self.assertTrue(proc.stdout.startswith("plane/canonical/"), proc.stdout)
+
     # ---- check ---------------------------------------------------------------------------------
 
     def test_check_examples(self):
