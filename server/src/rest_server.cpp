@@ -388,7 +388,7 @@ std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response&
   }
   if (req.has_param("light")) {
     auto l = numberList(req.get_param_value("light"), 3, 3);
-    if (!l || std::hypot((*l)[0], (*l)[1], (*l)[2]) < 1e-9) {
+    if (!l || directionProblem(Vec3((*l)[0], (*l)[1], (*l)[2]))) {
       sendError(res, 400, "bad-message", "must be x,y,z: three finite numbers, not all 0",
                 "/light");
       return std::nullopt;

@@ -525,10 +525,7 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
       std::vector<Problem> problems = validateOp(Document{}, SetCameraOp{*m.camera});
       if (!problems.empty()) return sendError("bad-message", problems.front());
     }
-    if (m.light && glm::length(*m.light) < 1e-9)
-      return sendError("bad-message", {"/light", "must not be the zero vector"});
-    if (glm::length(m.localLight) < 1e-9)
-      return sendError("bad-message", {"/localLight", "must not be the zero vector"});
+    // light and localLight are directions by decodeClientMessage (core's rule, types.h).
     if (!(m.planeExtent >= 0.01 && m.planeExtent <= 4))
       return sendError("bad-message", {"/planeExtent", "must be between 0.01 and 4"});
     shared_.frames.setView(clientId_, m);
@@ -578,13 +575,11 @@ class Connection : public ClientSink, public std::enable_shared_from_this<Connec
 
   void handle(protocol::WeightsMessage& m) {
     if (!requireSession(m.seq)) return;
-    if (glm::length(m.light) < 1e-9)
-      return sendError("bad-message", {"/light", "must not be the zero vector"}, m.seq);
     std::shared_ptr<const Document> doc = session_->snapshot();
     std::vector<Vec3> keys;
     for (const Configuration& c : doc->highlight.configs) keys.push_back(c.key);
     const KeyBlender blender(keys);
-    const BlendWeights w = blender.weights(glm::normalize(m.light));
+    const BlendWeights w = blender.weights(m.light);  // normalised as core does (types.h)
     protocol::WeightsResultMessage reply{m.seq, doc->version, {}, w.dominant()};
     for (int k = 0; k < w.count; ++k) reply.weights.push_back(w[k]);
     send(reply);
