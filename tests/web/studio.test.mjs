@@ -89,6 +89,35 @@ runner.test('sketch a closed shape: curve, version and 3D view change', async (t
   if (mirror) assert(JSON.stringify(mirror) === JSON.stringify(radii(rest1)), 'the page\'s mirror of the curve differs from the REST document');
 });
 
+runner.test('a trembling stroke with a slip of the pen: the stray point is dropped and said, no star-shape warning', async (t) => {
+  // Issue 11: one point of a jittery circle jumps out to radius 0.8 and back. The fit drops it
+  // (no spike), the readout says so, and the jitter is not called a fold.
+  const { s } = await openEditor(t, 'default');
+  await chooseTool(s, '#shape-tools', 'sketch');
+  const E = await planeExtent(s);
+  let seed = 7;
+  const jitter = () => { seed = (seed * 16807) % 2147483647; return 0.006 * (seed / 2147483647 - 0.5); };
+  const plane = polarStroke(() => 0.3, 0, 2 * Math.PI, 160).map(([x, y]) => [x + jitter(), y + jitter()]);
+  plane[50] = [(plane[50][0] * 0.8) / 0.3, (plane[50][1] * 0.8) / 0.3];
+  plane.push(plane[0]);
+  const from = s.sent.length;
+  await s.stroke('#shape-canvas', plane.map(planeToFrac(E)), { steps: 1 });
+  const { op, ack } = await nextAck(s, from, { kind: 'sketch-fit' });
+  t.log(`sent ${op.points.length} points; fit ${JSON.stringify(ack.fit)}`);
+  const slip = op.points.findIndex(([x, y]) => Math.hypot(x, y) > 0.6);
+  assert(slip >= 0, 'the slip of the pen did not reach the op');
+  assert(JSON.stringify(ack.fit?.dropped_points) === JSON.stringify([slip]),
+    `the fit dropped ${JSON.stringify(ack.fit?.dropped_points)}, not the slip at ${slip}`);
+  assert(ack.fit.max < 0.02, `the fit is ${ack.fit.max} off its samples: the slip made a spike`);
+  await s.page.waitForFunction(() => document.querySelector('#fit-residual')?.textContent.includes('1 stray point dropped'), null, { timeout: 5000 })
+    .catch(async () => { throw new Error(`the readout says "${await s.page.locator('#fit-residual').textContent()}", not that a stray point was dropped`); });
+  const title = await s.page.locator('#fit-residual').getAttribute('title');
+  assert(title?.includes(`point ${slip}`), `the readout's notes "${title}" do not name point ${slip}`);
+  const warning = await s.page.locator('#stroke-warning').textContent();
+  assert(!warning.includes('not star-shaped'), `a trembling stroke is still called "${warning}"`);
+  await s.shot('stray-point-dropped');
+});
+
 runner.test('select an arc, re-sketch it: only that arc changes', async (t) => {
   const { d, s } = await openEditor(t, 'default');
   const before = await env.server.doc(d.id, d.view_token);

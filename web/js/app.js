@@ -911,7 +911,15 @@ class Studio {
   }
   setWarning(text) { $('stroke-warning').textContent = text; }
   setResidual(fit) {
-    $('fit-residual').textContent = `fit: rms ${fit.rms.toFixed(4)}, max ${fit.max.toFixed(4)}${fit.star_shaped ? '' : ' · the stroke was not star-shaped'}`;
+    // The fit's own verdicts (core/fit.h): stray points it dropped and a real fold. The live
+    // star-shape guess made while drawing goes when the fit finds only hand jitter.
+    const notes = fit.notes ?? [];
+    const folded = notes.some((n) => n.startsWith('not star-shaped'));
+    const dropped = fit.dropped > 0 ? ` · ${fit.dropped} stray point${fit.dropped === 1 ? '' : 's'} dropped` : '';
+    const readout = $('fit-residual');
+    readout.textContent = `fit: rms ${fit.rms.toFixed(4)}, max ${fit.max.toFixed(4)}${dropped}${folded ? ' · the stroke was not star-shaped' : ''}`;
+    readout.title = notes.join('\n');
+    if (!folded && $('stroke-warning').textContent.startsWith('not star-shaped')) this.setWarning('');
   }
   notify(text, kind) { notify(text, kind); }
 
