@@ -343,6 +343,8 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   // Stray points leave before anything is measured or resampled (fit.h, "Stray points").
   StrokeAnalysis analysis;
   if (options.cleanStroke) analysis = analyseStroke(stroke, closed);
+  // A stroke is never dropped down to fewer points than a fit needs.
+  if (analysis.stray.size() + 3 > stroke.size()) analysis.stray.clear();
   const std::vector<int>& stray = analysis.stray;
   std::vector<Vec2> kept;
   if (!stray.empty()) {
