@@ -1,7 +1,7 @@
 # glint_server: sessions, storage, frames, REST and WebSocket (docs/architecture.md).
 # Depends on protocol and renderer. Each heavy library stays in its own translation unit:
-# SQLite in store.cpp, zstd and zlib in blob_codec.cpp, Boost.Beast in ws_server.cpp, cpp-httplib in
-# rest_server.cpp.
+# SQLite in store.cpp, zstd and zlib in blob_codec.cpp, Boost.Beast in ws_server.cpp (and the
+# private ws_connection.h it shares with its test), cpp-httplib in rest_server.cpp.
 find_package(SQLite3 REQUIRED)
 find_package(Boost REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

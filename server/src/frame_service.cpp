@@ -6,8 +6,6 @@
 #include <cstring>
 #include <future>
 
-#include <nlohmann/json.hpp>
-
 #include "glint/core/evaluator.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/render_thread.h"
@@ -18,7 +16,6 @@ namespace glint::server {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using nlohmann::json;
 
 std::uint64_t wallMicros() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
@@ -30,10 +27,6 @@ template <typename T>
 void putLe(std::uint8_t* out, T value) {
   for (std::size_t i = 0; i < sizeof(T); ++i)
     out[i] = static_cast<std::uint8_t>(static_cast<std::uint64_t>(value) >> (8 * i));
-}
-
-json vec3(Vec3 v) {
-  return json::array({v.x, v.y, v.z});
 }
 
 }  // namespace
@@ -70,18 +63,26 @@ renderer::RenderRequest renderRequestFor(const protocol::ViewMessage& view,
   return r;
 }
 
-json pickAt(renderer::Renderer& renderer, const Document& doc, const protocol::ViewMessage& view,
-            int x, int y) {
-  if (x < 0 || y < 0 || x >= view.width || y >= view.height)
-    return {{"hit", false}, {"reason", "outside the view"}};
-  if (Result<bool> set = renderer.setDocument(doc); !set)
-    return {{"hit", false}, {"reason", set.error()}};
+protocol::PickResultMessage pickAt(renderer::Renderer& renderer, const Document& doc,
+                                   const protocol::ViewMessage& view, int x, int y) {
+  protocol::PickResultMessage result;
+  if (x < 0 || y < 0 || x >= view.width || y >= view.height) {
+    result.reason = "outside the view";
+    return result;
+  }
+  if (Result<bool> set = renderer.setDocument(doc); !set) {
+    result.reason = set.error();
+    return result;
+  }
   renderer::RenderRequest request = renderRequestFor(view, protocol::ViewKind::Model);
   request.view = renderer::ViewCode::GBuffer;
   Result<renderer::GBuffer> g = renderer.renderGBuffer(request);
-  if (!g) return {{"hit", false}, {"reason", g.error()}};
+  if (!g) {
+    result.reason = g.error();
+    return result;
+  }
   const std::size_t i = (static_cast<std::size_t>(y) * g->width + x) * 4;
-  if (g->normal[i + 3] < 0.5f) return {{"hit", false}};
+  if (g->normal[i + 3] < 0.5f) return result;
   auto at = [&](const std::vector<float>& v) { return Vec3(v[i], v[i + 1], v[i + 2]); };
   Vec3 light =
       view.light ? *view.light
@@ -90,19 +91,36 @@ json pickAt(renderer::Renderer& renderer, const Document& doc, const protocol::V
   in = withTangentRotation(doc.scene, in);
   const HighlightEvaluator evaluator(doc.highlight);
   const HighlightSample s = evaluator.sample(in);
-  json weights = json::array();
-  for (int k = 0; k < s.weights.count; ++k) weights.push_back(s.weights[k]);
-  return {{"hit", true},
-          {"position", vec3(at(g->position))},
-          {"normal", vec3(s.frame.normal)},
-          {"tangent", vec3(s.frame.tangent)},
-          {"dominant", s.dominant},
-          {"weights", weights},
-          {"plane", json::array({s.plane.x, s.plane.y})},
-          {"inside", s.inside},
-          {"color", vec3(s.color)},
-          {"intensity", s.intensity},
-          {"highlight", vec3(s.highlight)}};
+  protocol::PickHit& hit = result.hit.emplace();
+  hit.position = at(g->position);
+  hit.normal = s.frame.normal;
+  hit.tangent = s.frame.tangent;
+  hit.dominant = s.dominant;
+  for (int k = 0; k < s.weights.count; ++k) hit.weights.push_back(s.weights[k]);
+  hit.plane = Vec2(s.plane.x, s.plane.y);
+  hit.inside = s.inside;
+  hit.color = s.color;
+  hit.intensity = s.intensity;
+  hit.highlight = s.highlight;
+  return result;
+}
+
+std::future<Result<renderer::Frame>> RenderThreadQueue::draw(std::shared_ptr<const Document> doc,
+                                                             renderer::RenderRequest request) {
+  return render_.submit([doc = std::move(doc), request = std::move(request)](
+                            renderer::Renderer& r) -> Result<renderer::Frame> {
+    if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
+    return r.render(request);
+  });
+}
+
+void RenderThreadQueue::pickLater(std::function<void(const Picker&)> job) {
+  render_.submit([job = std::move(job)](renderer::Renderer& r) {
+    job([&r](const Document& doc, const protocol::ViewMessage& view, int x, int y) {
+      return pickAt(r, doc, view, x, y);
+    });
+    return true;
+  });
 }
 
 // ---- the scheduler ------------------------------------------------------------------------------
@@ -127,9 +145,9 @@ struct FrameService::Job {
   std::uint64_t version = 0;
 };
 
-FrameService::FrameService(renderer::RenderThread& render, FrameOptions options)
+FrameService::FrameService(RenderQueue& render, FrameOptions options, Threading threading)
     : render_(render), options_(options) {
-  thread_ = std::thread([this] { run(); });
+  if (threading == Threading::OwnThread) thread_ = std::thread([this] { run(); });
 }
 
 FrameService::~FrameService() {
@@ -138,7 +156,27 @@ FrameService::~FrameService() {
     stopping_ = true;
   }
   wake_.notify_all();
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
+}
+
+void FrameService::onDocumentEvent(const std::string& docId, const DocumentEvent& event) {
+  std::visit(
+      [&](const auto& e) {
+        using E = std::decay_t<decltype(e)>;
+        if constexpr (std::is_same_v<E, events::ClientJoined>)
+          attach(e.client, docId, e.doc, e.sink);
+        else if constexpr (std::is_same_v<E, events::ClientLeft>)
+          detach(e.client);
+        else if constexpr (std::is_same_v<E, events::FollowChanged>)
+          follow(e.client, e.target);
+        else if constexpr (std::is_same_v<E, events::DocumentPending>)
+          documentPending(docId, e.doc);
+        else if constexpr (std::is_same_v<E, events::DocumentCommitted>)
+          documentChanged(docId, e.doc, e.pixels);
+        else
+          forgetDocument(docId);
+      },
+      event);
 }
 
 void FrameService::attach(std::int64_t client, const std::string& docId,
@@ -253,15 +291,26 @@ void FrameService::wake() {
   wake_.notify_all();
 }
 
-void FrameService::pick(std::int64_t client, int x, int y, std::function<void(json)> reply) {
+namespace {
+
+protocol::PickResultMessage noPick(std::string reason) {
+  protocol::PickResultMessage result;
+  result.reason = std::move(reason);
+  return result;
+}
+
+}  // namespace
+
+void FrameService::pick(std::int64_t client, int x, int y,
+                        std::function<void(protocol::PickResultMessage)> reply) {
   std::shared_ptr<PendingPick> slot;
-  std::function<void(json)> replaced;
+  std::function<void(protocol::PickResultMessage)> replaced;
   {
     std::unique_lock lock(mutex_);
     auto it = clients_.find(sourceOf(client));
     if (it == clients_.end() || !it->second.view) {
       lock.unlock();
-      reply({{"hit", false}, {"reason", "send a view message first"}});
+      reply(noPick("send a view message first"));
       return;
     }
     // One pick per client waits for the render thread; a newer one takes its place (newest
@@ -286,10 +335,10 @@ void FrameService::pick(std::int64_t client, int x, int y, std::function<void(js
     }
   }
   if (replaced) {
-    replaced({{"hit", false}, {"reason", "a newer pick of this client replaced it"}});
+    replaced(noPick("a newer pick of this client replaced it"));
     return;
   }
-  render_.submit([slot](renderer::Renderer& r) {
+  render_.pickLater([slot](const RenderQueue::Picker& pickAtPixel) {
     PendingPick pick;
     {
       std::lock_guard lock(slot->mutex);
@@ -300,12 +349,8 @@ void FrameService::pick(std::int64_t client, int x, int y, std::function<void(js
       pick.doc = std::move(slot->doc);
       pick.view = slot->view;
     }
-    if (!pick.doc) {
-      pick.reply({{"hit", false}, {"reason", "no document to pick on"}});
-      return true;
-    }
-    pick.reply(pickAt(r, *pick.doc, pick.view, pick.x, pick.y));
-    return true;
+    if (!pick.doc) return pick.reply(noPick("no document to pick on"));
+    pick.reply(pickAtPixel(*pick.doc, pick.view, pick.x, pick.y));
   });
 }
 
@@ -431,20 +476,37 @@ void FrameService::run() {
 }
 
 bool FrameService::serveOnce() {
+  std::vector<Job> jobs;
   {
-    std::vector<Job> jobs;
-    {
-      std::unique_lock lock(mutex_);
-      Clock::time_point nextWake = Clock::now() + std::chrono::hours(1);
-      for (;;) {
-        if (stopping_) return false;
-        dirty_ = false;
-        jobs = collectJobsLocked(Clock::now(), nextWake);
-        if (!jobs.empty()) break;
-        wake_.wait_until(lock, nextWake, [&] { return stopping_ || dirty_; });
-        nextWake = Clock::now() + std::chrono::hours(1);
-      }
+    std::unique_lock lock(mutex_);
+    Clock::time_point nextWake = Clock::now() + std::chrono::hours(1);
+    for (;;) {
+      if (stopping_) return false;
+      dirty_ = false;
+      jobs = collectJobsLocked(Clock::now(), nextWake);
+      if (!jobs.empty()) break;
+      wake_.wait_until(lock, nextWake, [&] { return stopping_ || dirty_; });
+      nextWake = Clock::now() + std::chrono::hours(1);
     }
+  }
+  serveJobs(jobs);
+  return true;
+}
+
+int FrameService::serveDue(Clock::time_point now) {
+  std::vector<Job> jobs;
+  {
+    std::lock_guard lock(mutex_);
+    Clock::time_point nextWake = now + std::chrono::hours(1);
+    dirty_ = false;
+    jobs = collectJobsLocked(now, nextWake);
+  }
+  serveJobs(jobs);
+  return static_cast<int>(jobs.size());
+}
+
+void FrameService::serveJobs(std::vector<Job>& jobs) {
+  {
     // Shortest first: the render thread and this one serve jobs in order, and serving the
     // smallest picture first (a plane view of a few hundred pixels beside a 1280 x 1024 model
     // view) gives the least mean wait over all frames; the big one waits for a draw of a few
@@ -458,11 +520,7 @@ bool FrameService::serveOnce() {
     // Queue every draw at once: the render thread draws job i+1 while this thread encodes job i.
     for (Job& job : jobs) {
       if (job.exactOnly) continue;
-      job.frame = render_.submit(
-          [doc = job.doc, request = job.request](renderer::Renderer& r) -> Result<renderer::Frame> {
-            if (Result<bool> set = r.setDocument(*doc); !set) return set.problems();
-            return r.render(request);
-          });
+      job.frame = render_.draw(job.doc, job.request);
     }
     for (Job& job : jobs) {
       bool lossless = job.lossless || job.exactOnly;
@@ -537,7 +595,6 @@ bool FrameService::serveOnce() {
       }
     }
   }
-  return true;
 }
 
 }  // namespace glint::server

@@ -36,6 +36,7 @@
 #include "glint/protocol/base64.h"
 #include "glint/protocol/codec.h"
 #include "glint/protocol/messages.h"
+#include "glint/protocol/server_messages.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
@@ -285,7 +286,6 @@ void sendStillsBusy(Response& res) {
 
 struct Context {
   Hub& hub;
-  FrameService& frames;
   renderer::RenderThread& render;
   RestServerOptions options;
   /// Uploads decoded at once (an image may need 16 bytes a pixel while it is resized, a mesh
@@ -827,11 +827,16 @@ void pickPoint(Context& ctx, const Request& req, Response& res) {
   std::shared_ptr<const Document> doc = session->snapshot();
   StillSlot slot(ctx.stills, tokenOf(req));
   if (!slot) return sendStillsBusy(res);
-  json result = ctx.render
-                    .submitStill([doc, view, x = xy[0], y = xy[1]](
-                                     renderer::Renderer& r) { return pickAt(r, *doc, view, x, y); },
-                                 tokenOf(req))
-                    .get();
+  const protocol::PickResultMessage picked =
+      ctx.render
+          .submitStill([doc, view, x = xy[0],
+                        y = xy[1]](renderer::Renderer& r) { return pickAt(r, *doc, view, x, y); },
+                       tokenOf(req))
+          .get();
+  // The WebSocket's pick answer without its envelope (type and seq).
+  json result = json::parse(protocol::encodeServerMessage(picked));
+  result.erase("type");
+  result.erase("seq");
   sendJson(res, 200, result);
 }
 
@@ -1014,10 +1019,9 @@ RestServer::~RestServer() {
   stop();
 }
 
-Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, FrameService& frames,
-                                                      renderer::RenderThread& render,
+Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, renderer::RenderThread& render,
                                                       RestServerOptions options) {
-  auto impl = std::unique_ptr<Impl>(new Impl{Context{hub, frames, render, options}, {}, {}, 0});
+  auto impl = std::unique_ptr<Impl>(new Impl{Context{hub, render, options}, {}, {}, 0});
   httplib::Server& s = impl->server;
   const std::size_t maxBody = hub.limits().maxRestBodyBytes;
   const int threads = std::max(4, options.threads);

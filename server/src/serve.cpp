@@ -92,7 +92,8 @@ int runServer(const ServeOptions& options) {
   if (!render) return failed("renderer", render.problems());
   const renderer::GlInfo info =
       render.value()->submit([](renderer::Renderer& r) { return r.info(); }).get();
-  auto frames = std::make_unique<FrameService>(*render.value());
+  auto renderQueue = std::make_unique<RenderThreadQueue>(*render.value());
+  auto frames = std::make_unique<FrameService>(*renderQueue);
   // Document actors run on one thread per core, loads on their own threads (mostly waiting for
   // the disk), so that neither ever runs on a thread that serves sockets.
   const int cores = static_cast<int>(std::max(2u, std::thread::hardware_concurrency()));
@@ -130,8 +131,7 @@ int runServer(const ServeOptions& options) {
   restOptions.wsPort = ws.value()->port();
   restOptions.publicWsUrl = options.publicWsUrl;
   restOptions.webDir = options.webDir;
-  Result<std::unique_ptr<RestServer>> rest =
-      RestServer::start(*hub, *frames, *render.value(), restOptions);
+  Result<std::unique_ptr<RestServer>> rest = RestServer::start(*hub, *render.value(), restOptions);
   if (!rest) return failed("REST", rest.problems());
 
   const std::string url = "http://" + options.host + ":" + std::to_string(rest.value()->port());

@@ -186,11 +186,11 @@ bool opChangesPixels(const Op& op) {
 // ---- Session: what any thread may ask ---------------------------------------------------------
 
 Session::Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail,
-                 Store& store, FrameService* frames, TaskRunner& runner, Limits limits,
+                 Store& store, DocumentListener* listener, TaskRunner& runner, Limits limits,
                  std::optional<std::uint64_t> lastSnapshotVersion)
     : id_(record.id),
       store_(store),
-      frames_(frames),
+      listener_(listener),
       runner_(runner),
       limits_(limits),
       record_(std::move(record)),
@@ -321,7 +321,7 @@ void Session::postJoin(JoinRequest request, std::function<void(Result<bool>)> do
         ClientEntry{request.clientId, request.author, request.role, request.sink,
                     std::nullopt,     request.grant,  std::nullopt};
     clientCount_ = clients_.size();
-    if (frames_) frames_->attach(request.clientId, id_, snapshot(), request.sink);
+    notify(events::ClientJoined{request.clientId, request.sink, snapshot()});
     done(true);
   });
 }
@@ -335,7 +335,7 @@ void Session::postLeave(std::int64_t clientId) {
     clientCount_ = clients_.size();
     for (auto& [id, c] : clients_)
       if (c.following == clientId) c.following.reset();
-    if (frames_) frames_->detach(clientId);
+    notify(events::ClientLeft{clientId});
     broadcast(protocol::LeftMessage{clientId, gone.author.name, clientRoleOf(gone.role)}, -1);
   });
 }
@@ -377,7 +377,7 @@ void Session::postFollow(std::int64_t clientId, std::optional<std::int64_t> targ
       return sendTo(clientId, protocol::ErrorMessage{"not-found", "no such client in this document",
                                                      "/client", std::nullopt});
     it->second.following = target;
-    if (frames_) frames_->follow(clientId, target);
+    notify(events::FollowChanged{clientId, target});
   });
 }
 
@@ -511,7 +511,7 @@ OpOutcome Session::replace(Document doc, const Author& author) {
     clearUndo();
     setSnapshot(std::make_shared<const Document>(doc_));
     broadcast(protocol::DocumentMessage{doc_, doc_.version, "replaced by " + author.name}, -1);
-    if (frames_) frames_->documentChanged(id_, snapshot(), true);
+    notify(events::DocumentCommitted{snapshot(), true});
     OpOutcome out;
     out.ok = true;
     out.version = doc_.version;
@@ -710,16 +710,16 @@ void Session::flush() {
   std::shared_ptr<const Document> committed;
   Result<bool> stored = true;
   if (!entries.empty()) {
-    // Drawing starts before the commit; its frames wait for documentChanged (frame_service.h).
+    // Drawing starts before the commit; its frames wait for DocumentCommitted (frame_service.h).
     committed = std::make_shared<const Document>(doc_);
-    if (frames_ && pixels) frames_->documentPending(id_, committed);
+    if (pixels) notify(events::DocumentPending{committed});
     stored = store_.appendLog(id_, entries);
     if (!stored) {
       // Not durable, so none of it happened: restore the document exactly, newest first.
       for (auto it = replies.rbegin(); it != replies.rend(); ++it)
         if (const auto* s = std::get_if<Staged>(&*it)) applyOp(doc_, s->inverse);
       doc_.version = entries.front().version - 1;
-      if (frames_ && pixels) frames_->documentChanged(id_, snapshot(), true);
+      if (pixels) notify(events::DocumentCommitted{snapshot(), true});
     } else {
       setSnapshot(committed);
     }
@@ -767,9 +767,13 @@ void Session::flush() {
     }
   }
   if (stored && committed) {
-    if (frames_) frames_->documentChanged(id_, committed, pixels);
+    notify(events::DocumentCommitted{committed, pixels});
     maybeSnapshot();
   }
+}
+
+void Session::notify(const DocumentEvent& event) const {
+  if (listener_) listener_->onDocumentEvent(id_, event);
 }
 
 void Session::publish(const Staged& s) {
@@ -909,10 +913,10 @@ void Session::clearUndo() {
 
 // ---- Hub --------------------------------------------------------------------------------------
 
-Hub::Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken,
+Hub::Hub(Store& store, DocumentListener* listener, Limits limits, std::string ownerToken,
          TaskRunner* actors, TaskRunner* loaders)
     : store_(store),
-      frames_(frames),
+      listener_(listener),
       limits_(limits),
       owner_(std::move(ownerToken)),
       actors_(actors ? *actors : inline_),
@@ -958,8 +962,8 @@ Hub::Loaded Hub::loadSession(const std::string& id) {
   std::vector<LogEntry> tail =
       store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version, SIZE_MAX,
                  LogColumns::Metadata);
-  return std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, frames_, actors_,
-                                   limits_, snapshotVersion);
+  return std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, listener_,
+                                   actors_, limits_, snapshotVersion);
 }
 
 std::pair<std::shared_future<Hub::Loaded>, std::shared_ptr<std::promise<Hub::Loaded>>> Hub::slotFor(
@@ -1036,8 +1040,9 @@ int Hub::evictIdle(std::chrono::steady_clock::duration idleFor) {
       evicted.push_back(loaded.value());
       it = sessions_.erase(it);
     }
-    if (frames_)
-      for (const auto& s : evicted) frames_->forgetDocument(s->id());
+    if (listener_)
+      for (const auto& s : evicted)
+        listener_->onDocumentEvent(s->id(), events::DocumentForgotten{});
   }
   return static_cast<int>(evicted.size());
 }
@@ -1077,7 +1082,7 @@ Result<bool> Hub::remove(const std::string& id) {
       }
       sessions_.erase(it);
     }
-    if (frames_) frames_->forgetDocument(id);
+    if (listener_) listener_->onDocumentEvent(id, events::DocumentForgotten{});
   }
   Result<bool> removed = store_.deleteDocument(id);
   if (session) session->postCloseAll(kDocumentDeletedCloseCode, "the document was deleted");

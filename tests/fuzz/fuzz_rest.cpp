@@ -75,6 +75,7 @@ struct World {
   std::filesystem::path dataDir;
   std::unique_ptr<server::Store> store;
   std::unique_ptr<glint::renderer::RenderThread> render;
+  std::unique_ptr<server::RenderThreadQueue> renderQueue;
   std::unique_ptr<server::FrameService> frames;
   std::unique_ptr<server::Hub> hub;
   std::unique_ptr<server::RestServer> rest;
@@ -160,7 +161,8 @@ void startWorld() {
   auto render = glint::renderer::RenderThread::start();
   if (!render) setupFailed("RenderThread::start", render.problems());
   world->render = std::move(render.value());
-  world->frames = std::make_unique<server::FrameService>(*world->render);
+  world->renderQueue = std::make_unique<server::RenderThreadQueue>(*world->render);
+  world->frames = std::make_unique<server::FrameService>(*world->renderQueue);
   world->owner = server::randomToken();
   world->hub = std::make_unique<server::Hub>(*world->store, world->frames.get(), server::Limits{},
                                              world->owner);
@@ -184,7 +186,7 @@ void startWorld() {
   options.port = 0;
   options.threads = 4;
   options.webDir = std::string(GLINT_SOURCE_DIR) + "/web";
-  auto rest = server::RestServer::start(*world->hub, *world->frames, *world->render, options);
+  auto rest = server::RestServer::start(*world->hub, *world->render, options);
   if (!rest) setupFailed("RestServer::start", rest.problems());
   world->rest = std::move(rest.value());
   // Sorted by path, then method: tests/fuzz/make_seeds.py numbers server/openapi.json's routes

@@ -1,6 +1,8 @@
-// The frame service with a real render thread (llvmpipe or a GPU) and recording sinks: frames of
-// an op that is still being committed wait for the commit, and those of an op whose commit fails
-// are never sent (docs/protocol.md: no client sees an op the server has not acknowledged).
+// The frame service with a real render thread (llvmpipe or a GPU) and recording sinks: the frames
+// it sends are the renderer's pictures of the version they name, a held frame goes out exactly
+// once its commit is announced, and a session whose commit fails never shows its op
+// (docs/protocol.md: no client sees an op the server has not acknowledged). The scheduler's
+// decisions without GL: frame_scheduler_test.cpp.
 #include "glint/server/frame_service.h"
 
 #include <gtest/gtest.h>
@@ -12,8 +14,6 @@
 #include <mutex>
 #include <thread>
 
-#include <nlohmann/json.hpp>
-
 #include "glint/core/examples.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/render_thread.h"
@@ -22,8 +22,6 @@
 
 namespace glint::server {
 namespace {
-
-using nlohmann::json;
 
 template <typename Pred>
 bool waitFor(Pred pred, std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
@@ -49,8 +47,12 @@ class FrameServiceTest : public ::testing::Test {
     auto started = renderer::RenderThread::start();
     ASSERT_TRUE(started.ok()) << started.error();
     render_ = std::move(started.value());
+    queue_ = std::make_unique<RenderThreadQueue>(*render_);
   }
-  static void TearDownTestSuite() { render_.reset(); }
+  static void TearDownTestSuite() {
+    queue_.reset();
+    render_.reset();
+  }
 
   // The picture the renderer draws of `doc` through `view`, as a lossless frame decodes.
   static std::vector<std::uint8_t> pixelsOf(const Document& doc,
@@ -76,7 +78,7 @@ class FrameServiceTest : public ::testing::Test {
   static std::shared_ptr<const Document> streaming(FrameService& frames,
                                                    const std::shared_ptr<RecordingSink>& sink) {
     auto doc = std::make_shared<const Document>(makeDefaultDocument());
-    frames.attach(1, "d", doc, sink);
+    frames.onDocumentEvent("d", events::ClientJoined{1, sink, doc});
     frames.setView(1, smallModelView());
     EXPECT_TRUE(waitFor([&] { return !sink->framesOf(doc->version).empty(); }));
     return doc;
@@ -90,20 +92,22 @@ class FrameServiceTest : public ::testing::Test {
   }
 
   static std::unique_ptr<renderer::RenderThread> render_;
+  static std::unique_ptr<RenderThreadQueue> queue_;
 };
 std::unique_ptr<renderer::RenderThread> FrameServiceTest::render_;
+std::unique_ptr<RenderThreadQueue> FrameServiceTest::queue_;
 
 TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
-  FrameService frames(*render_);
+  FrameService frames(*queue_);
   auto sink = std::make_shared<RecordingSink>();
   const auto doc0 = streaming(frames, sink);
   ASSERT_FALSE(HasFailure()) << "no first frame";
   auto doc1 = std::make_shared<const Document>(nextVersion(*doc0, {0.8, 0.1, 0.1}));
-  frames.documentPending("d", doc1);
+  frames.onDocumentEvent("d", events::DocumentPending{doc1});
   // Drawn and encoded, but held: the commit is still running.
   ASSERT_TRUE(waitFor([&] { return frames.stats().held == 1; }));
   EXPECT_TRUE(sink->framesOf(doc1->version).empty());
-  frames.documentChanged("d", doc1, true);  // committed
+  frames.onDocumentEvent("d", events::DocumentCommitted{doc1, true});
   const std::vector<SentFrame> sent = sink->framesOf(doc1->version);
   ASSERT_EQ(sent.size(), 1u) << "the held frame goes as soon as the commit is announced";
   EXPECT_EQ(decoded(sent[0]), pixelsOf(*doc1, smallModelView()));
@@ -111,56 +115,6 @@ TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_EQ(sink->framesOf(doc1->version).size(), 1u);
   EXPECT_EQ(frames.stats().dropped, 0u);
-}
-
-TEST_F(FrameServiceTest, ABurstOfPicksQueuesOneRenderPerClientAndTheNewestIsAnswered) {
-  FrameService frames(*render_);
-  auto sink = std::make_shared<RecordingSink>();
-  streaming(frames, sink);
-  ASSERT_FALSE(HasFailure()) << "no first frame";
-  // Each pick draws a G-buffer (milliseconds); 50 sent at once leave at most one waiting.
-  constexpr int kPicks = 50;
-  std::mutex mutex;
-  std::vector<std::pair<int, json>> answers;
-  for (int i = 0; i < kPicks; ++i)
-    frames.pick(1, 24, 24, [&, i](json result) {
-      std::lock_guard lock(mutex);
-      answers.push_back({i, std::move(result)});
-    });
-  ASSERT_TRUE(waitFor([&] {
-    std::lock_guard lock(mutex);
-    return answers.size() == kPicks;
-  })) << "every pick is answered";
-  int drawn = 0;
-  bool newestDrawn = false;
-  for (const auto& [i, result] : answers) {
-    const bool replaced = !result.value("hit", false) && result.contains("reason");
-    if (!replaced) ++drawn;
-    if (!replaced && i == kPicks - 1) newestDrawn = true;
-  }
-  EXPECT_TRUE(newestDrawn);
-  EXPECT_LE(drawn, 3) << "picks were queued on the render thread one per request";
-}
-
-TEST_F(FrameServiceTest, HeldFramesOfAFailedCommitAreDroppedAndTheVersionIsDrawnAgain) {
-  FrameService frames(*render_);
-  auto sink = std::make_shared<RecordingSink>();
-  const auto doc0 = streaming(frames, sink);
-  ASSERT_FALSE(HasFailure()) << "no first frame";
-  const Document failed = nextVersion(*doc0, {0.8, 0.1, 0.1});
-  frames.documentPending("d", std::make_shared<const Document>(failed));
-  ASSERT_TRUE(waitFor([&] { return frames.stats().held == 1; }));
-  frames.documentChanged("d", doc0, true);  // the commit failed: back to version 0
-  EXPECT_EQ(frames.stats().dropped, 1u);
-  // The same version number, another document: drawn afresh, not the held picture.
-  auto doc1 = std::make_shared<const Document>(nextVersion(*doc0, {0.1, 0.1, 0.8}));
-  frames.documentChanged("d", doc1, true);
-  ASSERT_TRUE(waitFor([&] { return !sink->framesOf(doc1->version).empty(); }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const std::vector<SentFrame> sent = sink->framesOf(doc1->version);
-  ASSERT_EQ(sent.size(), 1u);
-  EXPECT_EQ(decoded(sent[0]), pixelsOf(*doc1, smallModelView()));
-  EXPECT_NE(decoded(sent[0]), pixelsOf(failed, smallModelView()));
 }
 
 // A session whose commit fails (a trigger in the database refuses the insert, as a full disk or
@@ -174,7 +128,7 @@ TEST_F(FrameServiceTest, AFailedCommitIsNeverSeenAndItsVersionIsDrawnAgain) {
   std::filesystem::remove_all(dir);
   {
     std::unique_ptr<Store> store = std::move(Store::open(dir).value());
-    FrameService frames(*render_);
+    FrameService frames(*queue_);
     Hub hub(*store, &frames, Limits{}, "owner-token-owner-token-owner-tok");
     ASSERT_TRUE(hub.create("doc", makeDefaultDocument(), "doc").ok());
     std::shared_ptr<Session> session = hub.open("doc").value();

@@ -2,6 +2,7 @@
 // document version from their header) and the close code a client would receive.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -49,7 +50,7 @@ class RecordingSink : public ClientSink {
     std::lock_guard lock(mutex);
     frames.push_back({view, version, *frame});
   }
-  bool frameSlotFree(int) const override { return true; }
+  bool frameSlotFree(int) const override { return !slotBusy; }
   void close(int code, std::string) override {
     std::lock_guard lock(mutex);
     closed = code;
@@ -74,6 +75,8 @@ class RecordingSink : public ClientSink {
   std::vector<nlohmann::json> texts;
   std::vector<SentFrame> frames;
   int closed = 0;
+  /// True: a frame still waits to be sent (the scheduler draws nothing only for this sink).
+  std::atomic<bool> slotBusy{false};
 };
 
 }  // namespace glint::server

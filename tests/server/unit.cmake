@@ -1,7 +1,8 @@
 # C++ unit tests of the server's parts that need no sockets: footprints, tokens, the store,
 # sessions with per-user undo (a fake sink), client messages, frame headers, exports, the
-# OpenAPI description against the route table, and the frame service on a real render thread
-# (held frames of ops being committed, a failed commit injected with an SQLite trigger).
+# OpenAPI description against the route table, the frame scheduler with a fake render queue (no
+# GL, no threads), and the frame service on a real render thread (its pictures, a failed commit
+# injected with an SQLite trigger).
 # Label server.
 glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/footprint_test.cpp
@@ -12,11 +13,18 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/frame_scheduler_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/recording_sink.h
   ${CMAKE_CURRENT_LIST_DIR}/manual_runner.h
+  ${CMAKE_CURRENT_LIST_DIR}/painting_queue.h
+  ${CMAKE_CURRENT_LIST_DIR}/ws_connection_test.cpp
 )
 # The frame service test injects a failing commit; the blob store test writes a first-schema
 # database.
 find_package(SQLite3 REQUIRED)
 target_link_libraries(server_unit_tests PRIVATE glint_server glint_renderer glint_protocol
                       glint_core nlohmann_json::nlohmann_json SQLite::SQLite3)
+# The connection test runs ws_connection.h (private to the server) over Beast's test::stream.
+find_package(Boost REQUIRED)
+target_include_directories(server_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(server_unit_tests PRIVATE Boost::headers)

@@ -16,7 +16,6 @@ class RenderThread;
 namespace glint::server {
 
 class Hub;
-class FrameService;
 
 struct RestServerOptions {
   std::string host = "127.0.0.1";
@@ -41,8 +40,7 @@ const std::string& openApiDocument();
 
 class RestServer {
  public:
-  static Result<std::unique_ptr<RestServer>> start(Hub& hub, FrameService& frames,
-                                                   renderer::RenderThread& render,
+  static Result<std::unique_ptr<RestServer>> start(Hub& hub, renderer::RenderThread& render,
                                                    RestServerOptions options);
   ~RestServer();
   RestServer(const RestServer&) = delete;

@@ -42,13 +42,12 @@
 #include "glint/core/ops.h"
 #include "glint/core/result.h"
 #include "glint/protocol/server_messages.h"
+#include "glint/server/document_events.h"
 #include "glint/server/footprint.h"
 #include "glint/server/store.h"
 #include "glint/server/task_runner.h"
 
 namespace glint::server {
-
-class FrameService;
 
 enum class Role { None, View, Edit };
 const char* roleName(Role role);
@@ -154,7 +153,7 @@ class Session : public std::enable_shared_from_this<Session> {
   /// kSnapshotEvery versions after it; `doc`'s version when not given). The actor's commands run
   /// on `runner`.
   Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail, Store& store,
-          FrameService* frames, TaskRunner& runner, Limits limits = {},
+          DocumentListener* listener, TaskRunner& runner, Limits limits = {},
           std::optional<std::uint64_t> lastSnapshotVersion = std::nullopt);
 
   // ---- any thread, answered at once (short lock, never behind the actor's work) ----
@@ -330,6 +329,8 @@ class Session : public std::enable_shared_from_this<Session> {
   /// Problems when `op` would take doc_ past its size budget (checkDocumentBudget).
   std::vector<Problem> budgetOf(const Op& op) const;
   void publish(const Staged& staged);
+  /// Tells the listener (if any) an event of this document.
+  void notify(const DocumentEvent& event) const;
   /// Encodes a server message once (protocol/server_messages.h) for a client or for all but
   /// `except` (-1: everyone).
   void sendTo(std::int64_t clientId, const protocol::ServerMessage& message);
@@ -356,7 +357,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   const std::string id_;
   Store& store_;
-  FrameService* frames_;
+  DocumentListener* listener_;  ///< the frame service (may be null)
   TaskRunner& runner_;
   const Limits limits_;
 
@@ -390,8 +391,9 @@ class Session : public std::enable_shared_from_this<Session> {
 class Hub {
  public:
   /// Actors run on `actors`, loads on `loaders`; without them everything runs inline on the
-  /// caller's thread (tests, tools).
-  Hub(Store& store, FrameService* frames, Limits limits, std::string ownerToken,
+  /// caller's thread (tests, tools). Every session publishes its events (document_events.h) to
+  /// `listener`.
+  Hub(Store& store, DocumentListener* listener, Limits limits, std::string ownerToken,
       TaskRunner* actors = nullptr, TaskRunner* loaders = nullptr);
 
   const Limits& limits() const { return limits_; }
@@ -445,7 +447,7 @@ class Hub {
   void finishLoad(const std::string& id, const std::shared_ptr<std::promise<Loaded>>& promise);
 
   Store& store_;
-  FrameService* frames_;
+  DocumentListener* listener_;
   Limits limits_;
   std::string owner_;
   InlineRunner inline_;
