@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numeric>
 
 #include <ceres/ceres.h>
@@ -29,12 +30,15 @@ constexpr std::size_t kMaxReportedDrops = 64;
 // kFoldJitters times the measured jitter over the radius, capped at kMaxFoldTolerance.
 constexpr double kFoldJitters = 10.0;
 constexpr double kMaxFoldTolerance = 0.5;
+// Angular weights (fit.h): a stretch of stroke that only moves radially still counts this much.
+constexpr double kMinAngularWeight = 0.02;
 // Median absolute deviation to standard deviation, for Gaussian noise.
 constexpr double kMadToSigma = 1.4826;
 
 struct PolarSample {
   double theta;
   double radius;
+  double weight = 1;  // the data term's weight (fit.h, "Angular weights")
 };
 
 // d(theta_j) - r_j for one sample; the parameter blocks are the segment's two control points,
@@ -144,19 +148,20 @@ StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
   const std::size_t n = stroke.size();
   StrokeAnalysis out;
   if (n < kStrayMinPoints) return out;
-  std::vector<double> radius(n), step(n, 0);
+  std::vector<double> radius(n), radialStep(n, 0);
   for (std::size_t i = 0; i < n; ++i) radius[i] = glm::length(stroke[i]);
-  // step[i]: from point i to point i + 1 (the closing segment last, when closed).
+  // radialStep[i]: how far the radius moves from point i to point i + 1 (the closing segment
+  // last, when closed); moving: the lengths of the steps that move at all.
   std::vector<double> moving;
   for (std::size_t i = 0; i + 1 < n || (closed && i < n); ++i) {
-    step[i] = glm::distance(stroke[i], stroke[(i + 1) % n]);
-    if (step[i] > 0) moving.push_back(step[i]);
+    radialStep[i] = std::abs(radius[(i + 1) % n] - radius[i]);
+    const double step = glm::distance(stroke[i], stroke[(i + 1) % n]);
+    if (step > 0) moving.push_back(step);
   }
-  // A pause (repeated points) has steps of 0: the stroke's median moving step is the floor.
-  const double floor = moving.empty() ? 0 : medianOf(moving);
   const auto h = static_cast<std::ptrdiff_t>(kStrayHalfWindow);
   const auto size = static_cast<std::ptrdiff_t>(n);
-  std::vector<double> radii, steps, deviations, kept;
+  // Each point's deviation from its neighbours' median radius, and the window's own scale.
+  std::vector<double> deviation(n), localScale(n), radii, steps, spread;
   for (std::ptrdiff_t i = 0; i < size; ++i) {
     // The window: h points each side, wrapping when closed, shifted inward at an open end.
     const std::ptrdiff_t first =
@@ -165,18 +170,28 @@ StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
     steps.clear();
     for (std::ptrdiff_t k = first; k <= first + 2 * h; ++k) {
       const auto j = static_cast<std::size_t>((k % size + size) % size);
-      if (k < first + 2 * h) steps.push_back(step[j]);
+      if (k < first + 2 * h) steps.push_back(radialStep[j]);
       if (static_cast<std::ptrdiff_t>(j) != i) radii.push_back(radius[j]);
     }
     const double centre = medianOf(radii);
-    deviations.clear();
-    for (double r : radii) deviations.push_back(std::abs(r - centre));
-    const double scale = std::max({kMadToSigma * medianOf(deviations), medianOf(steps), floor});
-    const double deviation = std::abs(radius[static_cast<std::size_t>(i)] - centre);
-    if (deviation > kStrayThreshold * scale)
+    spread.clear();
+    for (double r : radii) spread.push_back(std::abs(r - centre));
+    const auto at = static_cast<std::size_t>(i);
+    deviation[at] = std::abs(radius[at] - centre);
+    localScale[at] = std::max(kMadToSigma * medianOf(spread), medianOf(steps));
+  }
+  // The stroke's jitter, and a floor under every window's scale: the jitter (a window of 8 can
+  // look calmer than the hand is) and half the median moving step (a clean stroke has neither
+  // jitter nor spread, and round-off must not read as a slip).
+  std::vector<double> all = deviation;
+  const double jitter = kMadToSigma * kDeviationToSigma * medianOf(all);
+  const double floor = std::max(jitter, 0.5 * (moving.empty() ? 0 : medianOf(moving)));
+  std::vector<double> kept;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (deviation[i] > kStrayThreshold * std::max(localScale[i], floor))
       out.stray.push_back(static_cast<int>(i));
     else
-      kept.push_back(deviation);
+      kept.push_back(deviation[i]);
   }
   if (!kept.empty()) out.jitter = kMadToSigma * kDeviationToSigma * medianOf(kept);
   return out;
@@ -380,14 +395,34 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   std::vector<PolarSample> samples;
   samples.reserve(resampledStroke.size());
   int insideMinimum = 0, beyondMaximum = 0;
-  for (const Vec2& p : resampledStroke) {
+  const std::size_t resampled = resampledStroke.size();
+  for (std::size_t k = 0; k < resampled; ++k) {
+    const Vec2 p = resampledStroke[k];
     const double r = glm::length(p);
     if (r < kCentreRadius) continue;
     const double theta = wrapAngle(std::atan2(p.y, p.x));
     if (arc && !arc->contains(theta)) continue;
     insideMinimum += r < kMinCurveRadius;
     beyondMaximum += r > kMaxCurveRadius;
-    samples.push_back({theta, std::clamp(r, kMinCurveRadius, kMaxCurveRadius)});
+    double weight = 1;
+    if (options.cleanStroke) {
+      // The share of the sample's stretch of stroke that turns about the centre (fit.h).
+      const Vec2 a = resampledStroke[k > 0 ? k - 1 : (closed ? resampled - 1 : k)];
+      const Vec2 b = resampledStroke[k + 1 < resampled ? k + 1 : (closed ? 0 : k)];
+      const double along = glm::distance(a, b);
+      if (along > 0 && glm::length(a) >= kCentreRadius && glm::length(b) >= kCentreRadius)
+        weight =
+            std::clamp(r * std::abs(angleDelta(std::atan2(a.y, a.x), std::atan2(b.y, b.x))) / along,
+                       kMinAngularWeight, 1.0);
+    }
+    samples.push_back({theta, std::clamp(r, kMinCurveRadius, kMaxCurveRadius), weight});
+  }
+  {
+    // Mean weight 1: the regularisers keep their strength against the data.
+    double sum = 0;
+    for (const PolarSample& s : samples) sum += s.weight;
+    if (sum > 0)
+      for (PolarSample& s : samples) s.weight *= static_cast<double>(samples.size()) / sum;
   }
   if (samples.empty()) {
     if (arc) return Problem{"/points", "no point of the stroke lies inside the selected arc"};
@@ -428,15 +463,25 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
     }
   }
 
-  ceres::Problem problem;
+  // The data losses are this function's (declared before the problem, so they outlive it).
+  const auto cauchy = std::make_unique<ceres::CauchyLoss>(options.lossScale);
+  std::vector<std::unique_ptr<ceres::LossFunction>> scaledLosses;
+  ceres::Problem::Options problemOptions;
+  problemOptions.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problemOptions);
   const bool uniform = anglesAreUniform(angles);
   // Cauchy's loss: stray points pull little, and a linear model keeps it well conditioned.
-  // One loss object shared by all data residuals; the problem owns (and deletes) it once.
-  ceres::LossFunction* loss = new ceres::CauchyLoss(options.lossScale);
+  // Weighted samples get it scaled by their weight.
   for (const PolarSample& s : samples) {
     const CurveSegment seg = locateSegment(angles, s.theta, uniform);
     auto* cost = new ceres::AutoDiffCostFunction<SampleResidual, 1, 3, 3>(
         new SampleResidual{seg.t, seg.length, s.radius});
+    ceres::LossFunction* loss = cauchy.get();
+    if (s.weight != 1) {
+      scaledLosses.push_back(std::make_unique<ceres::ScaledLoss>(cauchy.get(), s.weight,
+                                                                 ceres::DO_NOT_TAKE_OWNERSHIP));
+      loss = scaledLosses.back().get();
+    }
     problem.AddResidualBlock(cost, loss, params[seg.index].data(),
                              params[(seg.index + 1) % n].data());
   }

@@ -255,6 +255,33 @@ TEST(FitProperty, StrayPointsAreDroppedAndChangeTheCurveByNoMoreThanTheNoise) {
   }
 }
 
+TEST(FitProperty, SlipsTooSmallToDropChangeTheCurveByNoMoreThanTheNoise) {
+  // Eight points lifted by 2 to 20 jitters: the larger ones are dropped, the smaller ones are
+  // not, and neither moves the curve by more than 2.5 jitters (before: up to 17 jitters, arc-length
+  // resampling giving each out-and-back its share of samples). Strokes of at least 8 points per
+  // control point: with fewer (300 points for 60), the fit follows single points, and a slip just
+  // under the threshold moves it by up to 7 jitters (9 before).
+  for (unsigned seed = 300; seed < 300 + kRandomStrokes; ++seed) {
+    std::mt19937 rng(seed);
+    RandomStroke r = randomStroke(seed, 0);
+    if (r.sigma == 0) r = randomStroke(seed + 1000, 0);
+    if (r.sigma == 0) continue;
+    const std::vector<Vec2> clean = r.stroke.points;
+    const int n = static_cast<int>(clean.size());
+    if (n < 8 * FitOptions{}.controlPoints) continue;
+    std::uniform_real_distribution<double> lift(2 * r.sigma, 20 * r.sigma);
+    for (int k = 0; k < 8; ++k) {
+      Vec2& p = r.stroke.points[(k * n) / 8 + 5];
+      p *= (glm::length(p) + lift(rng)) / glm::length(p);
+    }
+    auto fit = fitCurve(r.stroke.points, FitOptions{});
+    auto reference = fitCurve(clean, FitOptions{});
+    ASSERT_TRUE(fit.ok() && reference.ok()) << seed;
+    EXPECT_LE(maxDifference(fit->curve, reference->curve), 2.5 * r.sigma)
+        << "seed " << seed << ", sigma " << r.sigma << ": " << describe(fit->report);
+  }
+}
+
 TEST(FitProperty, BurstsOfStrayPointsAreDropped) {
   // Two or three consecutive points far out, as a pen that skips for a moment.
   for (unsigned seed = 100; seed < 100 + kRandomStrokes / 2; ++seed) {

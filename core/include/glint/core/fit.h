@@ -5,28 +5,30 @@
 // found per input point, before anything is resampled, against the stroke's own local scale: for
 // point i, the 2h = 8 points around it along the stroke (wrapping when closed, the window shifted
 // inward at an open end) give the median radius m_i of its neighbours, and point i is stray when
-//   |r_i - m_i| > 6 max(1.4826 MAD_i, median step_i, median step)
+//   |r_i - m_i| > 6 max(1.4826 MAD_i, median |dr|_i, sigma, step / 2)
 // where MAD_i is the median of |r_j - m_i| over the neighbours (1.4826 MAD is the standard
-// deviation for Gaussian noise: Hampel's identifier, Hampel 1974; Pearson 2002, "Outliers in
-// process modeling and identification", IEEE TCST 10(1)), median step_i is the median length of
-// the window's 8 segments and the last term is the whole stroke's median moving step (a pause of
-// repeated points has none). The radius is what the polar fit sees, and the scale is what the
-// stroke itself shows: its jitter (MAD) and how far the pen moves between points. A point that
-// the pen reached by drawing is never further from its neighbours' median than a few steps (the
-// tip of a hairpin is 2.5 steps out, 1.7 scales), so corners and tips stay; a glitch to radius
-// 0.8 on a 600-point circle of radius 0.3 is 160 steps out. The median of 8 survives 3 strays in
-// a window, so a burst of up to 3 points is found whole. Strokes under 12 points are too coarse
-// to judge and keep every point. Stray points are dropped (FitReport::dropped, droppedPoints, a
-// note) and the stroke is joined across them. FitOptions::cleanStroke = false takes the stroke as
-// drawn: nothing dropped, no jitter measured (so every angular reversal counts as a fold).
-// Dropping before resampling matters: resampling by arc length gives an out-and-back spike of
-// length 2 (0.8 - 0.3) a third of a 600-point circle's samples, more than any robust loss can
-// reject, while a dropped point has no samples at all.
+// deviation for Gaussian noise: Hampel's identifier, Hampel 1974, JASA 69(346); Pearson 2002,
+// "Outliers in process modeling and identification", IEEE TCST 10(1)), median |dr|_i the median
+// radial step |r_{j+1} - r_j| of the window's 8 segments, sigma the stroke's jitter (below: a
+// window of 8 can look calmer than the hand is) and step the stroke's median moving step (a
+// clean stroke has neither jitter nor spread, and round-off must not read as a slip). The radius
+// is what the polar fit sees, and the scale is what the stroke itself shows: how much its radius
+// trembles and how fast it changes between points. A point the pen reached by drawing is never
+// further from its neighbours' median than a few radial steps (the tip of a hairpin on a radial
+// arm is 2.5 steps out, 1.7 scales), so corners and tips stay; a glitch to radius 0.8 on a
+// 600-point circle of radius 0.3 is 0.5 out where the scale is 0.0016. The median of 8 survives 3
+// strays in a window, so a burst of up to 3 points is found whole. Strokes under 12 points are
+// too coarse to judge and keep every point. Stray points are dropped (FitReport::dropped,
+// droppedPoints, a note) and the stroke is joined across them. Dropping before resampling
+// matters: resampling by arc length gives an out-and-back spike of length 2 (0.8 - 0.3) a third
+// of a 600-point circle's samples, more than any robust loss can reject, while a dropped point
+// has no samples at all.
 //
-// Jitter. The same pass measures the hand's jitter: sigma = 1.4826 median_i |r_i - m_i| /
-// sqrt(1 + pi / 16) over the points kept (the median of 8 Gaussian neighbours is itself off by
-// sigma sqrt(pi / 16)); on a smooth stroke the curvature adds next to nothing, since a radius
-// that changes monotonically along the window has its median between its two neighbours.
+// Jitter. sigma = 1.4826 median_i |r_i - m_i| / sqrt(1 + pi / 16) (the median of 8 Gaussian
+// neighbours is itself off by sigma sqrt(pi / 16)), over every point for the floor above and over
+// the kept points for FitReport::jitter; on a smooth stroke the curvature adds next to nothing,
+// since a radius that changes monotonically along the window has its median between its two
+// neighbours.
 //
 // Star shape. The coverage of the angles (FitReport::starShaped, coverage, overlap) follows the
 // unwrapped polar angle of the kept points with hysteresis (a zigzag filter): a reversal of
@@ -42,15 +44,25 @@
 // million-point stroke costs a few linear passes), closed when `closed` is set, and each sample
 // becomes (theta_j, r_j), r_j clamped to [kMinCurveRadius, kMaxCurveRadius]. Unknowns:
 // (rho_i, tl_i, tr_i) per control point. Least squares (Ceres) over
-//   sum_j  loss( d(theta_j) - r_j )                                     data, robust (Cauchy)
+//   sum_j  w_j loss( d(theta_j) - r_j )                                 data, robust (Cauchy)
 // + sum_i  (lambda_c (tl_i - tr_i))^2                                   tangent continuity
 // + sum_i  (lambda_s (rho_{i-1} - 2 rho_i + rho_{i+1}) / h^2)^2           smoothness, fills gaps
 // with kMinCurveRadius <= rho_i <= kMaxCurveRadius and |t| <= kMaxCurveTangent. The data term
 // is linear in the unknowns, so the solve takes a few Gauss-Newton iterations. Without the
-// continuity term a 60-point fit follows the sketch's noise (measured in bench/fit_bench). The
-// Cauchy loss stays as the second line against what the stray test leaves (points off by less
-// than 6 scales). Every clamp leaves a note: samples held at the minimum or maximum radius, and
-// control points the radius or slope bounds stopped.
+// continuity term a 60-point fit follows the sketch's noise (measured in bench/fit_bench).
+//
+// Angular weights. The curve is a function of the angle, so a sample counts for the angle its
+// stretch of stroke sweeps, not for its arc length: w_j = r_j |theta_{j+1} - theta_{j-1}| /
+// |p_{j+1} - p_{j-1}| (1 where the stroke goes round the centre, 0 where it runs straight out),
+// at least 0.02 and scaled to a mean of 1 (so the regularisers keep their strength), applied as
+// a ceres::ScaledLoss around the Cauchy loss. An out-and-back too small to be dropped then
+// weighs almost nothing: 8 slips of 2 to 20 jitters move a curve by at most 2.5 jitters (17
+// without) on strokes of at least 8 points per control point. The Cauchy loss stays as the last
+// line. Every clamp leaves a note: samples held at the minimum or maximum radius, and control
+// points the radius or slope bounds stopped.
+//
+// FitOptions::cleanStroke = false takes the stroke as drawn: nothing dropped, no jitter measured
+// (every angular reversal counts as a fold) and every sample of weight 1, as before all of this.
 //
 // Partial re-fit (the paper's selection stroke): only control points whose angle lies in the arc
 // [arcBegin, arcEnd] (counter-clockwise, wrapping) move; the rest are held constant, and only
@@ -91,7 +103,7 @@ struct FitOptions {
   double continuityWeight = 0.1;   ///< lambda_c
   double smoothnessWeight = 1e-4;  ///< lambda_s (bench/: 1e-3 rounded corners and capped accuracy)
   double lossScale = 0.02;         ///< Cauchy loss scale, in plane units
-  bool cleanStroke = true;         ///< drop stray points, tolerate the measured jitter (see above)
+  bool cleanStroke = true;         ///< drop stray points, tolerate jitter, weigh by angle (above)
   FitLinearSolver solver = FitLinearSolver::SparseNormalCholesky;
   int maxIterations = 50;
   bool operator==(const FitOptions&) const = default;
@@ -142,7 +154,8 @@ struct AngularCoverage {
 AngularCoverage angularCoverage(std::span<const Vec2> stroke, bool closed, double jitter = 0);
 
 /// The stroke's hand jitter (FitReport::jitter, see above): the robust standard deviation of a
-/// point's radius about the median radius of its 8 stroke neighbours; 0 under 12 points.
+/// point's radius about the median radius of its 8 stroke neighbours, stray points left out; 0
+/// under 12 points.
 double strokeJitter(std::span<const Vec2> stroke, bool closed);
 
 const char* toString(FitLinearSolver solver);
