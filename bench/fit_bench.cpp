@@ -1068,11 +1068,12 @@ std::string markdownSection(const Results& r) {
     // Read from the table: the worst error with and without detection over the glitchy strokes,
     // and the price in time on the clean ones.
     double worstOn = 0, worstOff = 0, cleanOn = 0, cleanOff = 0;
-    bool anyFold = false, anyFoldOff = false;
+    bool anyFold = false;
+    int jittery = 0, foldedOff = 0;
     for (const StrayRow& row : r.stray) {
       if (!row.on.ok || !row.off.ok) continue;
       anyFold = anyFold || row.on.foldNote;
-      anyFoldOff = anyFoldOff || row.off.foldNote;
+      if (row.sigma > 0) ++jittery, foldedOff += row.off.foldNote;
       if (row.glitches > 0) {
         worstOn = std::max(worstOn, row.on.maxTruth);
         worstOff = std::max(worstOff, row.off.maxTruth);
@@ -1087,7 +1088,7 @@ std::string markdownSection(const Results& r) {
       << format("%.2f", cleanOn) << " times the CPU time of the fit without it. "
       << (anyFold ? "Some stroke is called not star-shaped with the analysis: a false warning. "
                   : "With the analysis no stroke is called not star-shaped")
-      << (anyFoldOff ? "; without it, the jittery ones are.\n\n" : ".\n\n");
+      << "; without it, " << foldedOff << " of the " << jittery << " jittery strokes are.\n\n";
   }
 
   // Evaluator.
