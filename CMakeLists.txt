@@ -19,6 +19,7 @@ option(GLINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(GLINT_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GLINT_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(GLINT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; implies GLINT_SANITIZE)" OFF)
+option(GLINT_TSAN "Build with ThreadSanitizer (CI runs the server's unit tests under it)" OFF)
 
 include(cmake/GlintWarnings.cmake)
 include(cmake/GlintDependencies.cmake)
@@ -47,6 +48,14 @@ if(GLINT_FUZZ)
     message(FATAL_ERROR "GLINT_FUZZ: ${CMAKE_CXX_COMPILER} cannot link -fsanitize=fuzzer "
                         "(Debian 12: apt install libclang-rt-14-dev)")
   endif()
+endif()
+if(GLINT_TSAN)
+  if(GLINT_SANITIZE OR GLINT_FUZZ)
+    message(FATAL_ERROR "GLINT_TSAN cannot be combined with GLINT_SANITIZE or GLINT_FUZZ "
+                        "(ThreadSanitizer and AddressSanitizer exclude each other)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 if(GLINT_SANITIZE OR GLINT_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

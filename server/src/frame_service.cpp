@@ -316,7 +316,11 @@ void FrameService::pick(std::int64_t client, int x, int y,
     // One pick per client waits for the render thread; a newer one takes its place (newest
     // wins), and the one it replaced is answered at once.
     std::shared_ptr<PendingPick>& waiting = picks_[client];
-    std::lock_guard pickLock(waiting ? waiting->mutex : pickMutexForNew_);
+    // The slot locked here must outlive the lock: a slot the render thread has taken is
+    // replaced below, and this may be its last owner (ThreadSanitizer found it freed under the
+    // lock).
+    const std::shared_ptr<PendingPick> locked = waiting;
+    std::lock_guard pickLock(locked ? locked->mutex : pickMutexForNew_);
     if (waiting && !waiting->taken) {
       replaced = std::move(waiting->reply);
       waiting->x = x;

@@ -1040,7 +1040,7 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, renderer::Render
   s.set_keep_alive_max_count(1);
   s.set_payload_max_length(maxBody);
   const Limits limits = hub.limits();
-  s.set_pre_routing_handler([maxBody, limits](const Request& req, Response& res) {
+  s.set_pre_routing_handler([limits](const Request& req, Response& res) {
     auto refuse = [&](int status, const std::string& code, const std::string& message) {
       res.set_header("Connection", "close");
       sendError(res, status, code, message);

@@ -453,7 +453,7 @@ class Connection : public ClientSink,
         return sendReject(*error->seq, error->code, error->problems);
       return sendError(error->code, error->problems.front(), error->seq);
     }
-    std::visit([this](auto& m) { handle(m); }, std::get<protocol::ClientMessage>(decoded));
+    std::visit([this](auto& m) { this->handle(m); }, std::get<protocol::ClientMessage>(decoded));
   }
 
   /// False (and says why) before hello; `seq` is echoed by requests that have one.
