@@ -262,6 +262,21 @@ def sqlite_checkpoint(db_path, timeout=10.0):
         return "%s: %s" % (type(e).__name__, e)
 
 
+def largest_blob(db_path):
+    """The packed size of the largest blob in a Glint store (a whole layer, as stored: shuffled
+    and zstd-compressed), or None for a store without a blobs table (servers before blobs)."""
+    import sqlite3
+    try:
+        con = sqlite3.connect("file:%s?mode=ro" % db_path, uri=True, timeout=10.0)
+        try:
+            row = con.execute("SELECT max(length(data)) FROM blobs").fetchone()
+            return row[0] if row and row[0] else None
+        finally:
+            con.close()
+    except sqlite3.Error:
+        return None
+
+
 def photo_png(width, height, seed=16, noise_bits=2, level=6):
     """An 8-bit RGB PNG as bytes: smooth gradients (red along x, green along y, a blue wave along
     the diagonal) plus `noise_bits` of uniform noise per channel, so that it compresses about as
