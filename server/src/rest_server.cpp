@@ -294,6 +294,9 @@ struct Context {
   std::counting_semaphore<> imports{2};
   StillsInFlight stills{};
   LowPriorityWorker stillEncoder{};
+  /// Decoding and resizing an imported image (a 4000x4000 PNG is seconds of CPU) runs at nice
+  /// 10 too, so that it yields the cores to other documents' live work.
+  LowPriorityWorker importDecoder{};
 };
 
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
@@ -858,30 +861,49 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
   ImportSlot slot(ctx.imports);
   if (!slot) return sendBusy(res);
   const int side = ctx.hub.limits().maxImageSide;
-  renderer::ReadLimits limits{side, side, static_cast<std::int64_t>(side) * side, 16};
-  Result<renderer::ImageRgbaF> image = renderer::readImageFromMemory(bytes, limits);
-  if (!image) return sendProblems(res, 415, "bad-image", image.problems());
+  const renderer::ReadLimits limits{side, side, static_cast<std::int64_t>(side) * side, 16};
   // The op carries the layer's size, not the file's: a 2048x2048 image into a 128x128 layer is
   // 128x128 in the op, the log and every broadcast.
   const int layerSide = session->snapshot()->highlight.layerSize;
-  Result<renderer::ImageRgbaF> sized = renderer::resizeImage(image.value(), layerSide, layerSide);
-  if (!sized) return sendProblems(res, 415, "bad-image", sized.problems());
-  Result<SetLayerOp> op = layerFromImage(
-      sized.value(), config, layerName == "color" ? LayerKind::Color : LayerKind::Intensity);
-  if (!op) return sendProblems(res, 400, "bad-image", op.problems());
+  const LayerKind kind = layerName == "color" ? LayerKind::Color : LayerKind::Intensity;
+  struct Decoded {
+    int width = 0, height = 0;  ///< the file's
+    int status = 200;
+    std::vector<Problem> problems;
+    std::optional<SetLayerOp> op;
+  };
+  Decoded decoded = ctx.importDecoder
+                        .run([&]() {
+                          Decoded d;
+                          Result<renderer::ImageRgbaF> image =
+                              renderer::readImageFromMemory(bytes, limits);
+                          if (!image) return Decoded{0, 0, 415, image.problems(), std::nullopt};
+                          d.width = image->width;
+                          d.height = image->height;
+                          Result<renderer::ImageRgbaF> sized =
+                              renderer::resizeImage(image.value(), layerSide, layerSide);
+                          if (!sized) return Decoded{0, 0, 415, sized.problems(), std::nullopt};
+                          Result<SetLayerOp> op = layerFromImage(sized.value(), config, kind);
+                          if (!op) return Decoded{0, 0, 400, op.problems(), std::nullopt};
+                          d.op = std::move(op.value());
+                          return d;
+                        })
+                        .get();
+  if (!decoded.op) return sendProblems(res, decoded.status, "bad-image", decoded.problems);
   StoredImage stored{0, session->id(), layerName, "",
                      std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
   if (auto type = renderer::sniffImageFileType(bytes))
     stored.format = std::string(renderer::imageFileTypeName(*type));
   Result<std::int64_t> imageId = ctx.hub.store().putImage(stored);
   if (!imageId) return sendProblems(res, 500, "storage", imageId.problems());
-  Session::BatchOutcome out = session->applyBatch(restAuthor(req, ""), {Op(std::move(op.value()))});
+  Session::BatchOutcome out =
+      session->applyBatch(restAuthor(req, ""), {Op(std::move(*decoded.op))});
   if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
   sendJson(res, 200,
            {{"version", out.versions.back()},
             {"image", imageId.value()},
-            {"width", image->width},
-            {"height", image->height}});
+            {"width", decoded.width},
+            {"height", decoded.height}});
 }
 
 void uploadMesh(Context& ctx, const Request& req, Response& res) {
