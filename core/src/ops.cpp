@@ -464,6 +464,12 @@ Result<AppliedOp> applyOp(Document& doc, const Op& op, const FitOptions& fitOpti
 namespace glint {
 
 Op effectOf(const Document& after, const Op& op, const Op& inverse) {
+  // A set-layer at the layer's own size sets every texel to its pixels exactly (no resampling):
+  // the op is its own effect, and its log row keeps one blob for both (docs/storage.md) instead
+  // of the same texels again cut into tiles.
+  if (const auto* set = std::get_if<SetLayerOp>(&op);
+      set && set->width == after.highlight.layerSize && set->height == after.highlight.layerSize)
+    return op;
   if (const auto* tiles = std::get_if<RestoreTilesOp>(&inverse)) {
     std::vector<std::pair<int, int>> which;
     which.reserve(tiles->tiles.size());

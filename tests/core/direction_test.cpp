@@ -130,8 +130,9 @@ TEST(Direction, TheEvaluatorSeesOnlyTheDirection) {
     ASSERT_TRUE(test::finite(a.highlight));
     ASSERT_LE(weightDistance(a.weights, b.weights), 1e-9);
     ASSERT_EQ(a.frame.tangentFromFallback, b.frame.tangentFromFallback);
-    if (std::abs(a.s - 1) > 1e-6 && a.plane.radius > 1e-6)  // away from the outline and R
+    if (std::abs(a.s - 1) > 1e-6 && a.plane.radius > 1e-6) {  // away from the outline and R
       ASSERT_LE(test::maxAbs(a.highlight - b.highlight), 1e-6) << i;
+    }
   }
 }
 

@@ -28,3 +28,6 @@ target_link_libraries(server_unit_tests PRIVATE glint_server glint_renderer glin
 find_package(Boost REQUIRED)
 target_include_directories(server_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_link_libraries(server_unit_tests PRIVATE Boost::headers)
+# Beast's test::stream, like Asio's scheduler in ws_server.cpp, trips GCC 12's -Wnull-dereference.
+set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/ws_connection_test.cpp
+                            PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)

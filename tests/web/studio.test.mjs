@@ -307,6 +307,34 @@ runner.test('brush stroke and gradient change the plane view there', async (t) =
 // trefoil at each (larger toward the tangent keys), green, blue and red colour gradients from the
 // centre out, intensity falling off to the outline; halfway between the normal and bitangent keys
 // the green and red blend to yellow on the sketching plane.
+// An import is a set-layer at the layer's size, whose effect (issue 16) is the op itself, not
+// its texels cut into tiles: the studio's mirror must take it as it took restore-tiles.
+runner.test('an image imported over REST reaches the open studio: its mirror holds the layer the server holds', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  const v0 = await s.version();
+  const png = fs.readFileSync(path.join(args.source, 'docs/images/studio-colour.png'));
+  const r = await fetch(`${env.server.base}/api/docs/${d.id}/layers/0/color`, {
+    method: 'POST', headers: { Authorization: `Bearer ${d.edit_token}`, 'Content-Type': 'image/png' }, body: png });
+  const answer = await r.json();
+  assert(r.status === 200, `the import answered ${r.status}: ${JSON.stringify(answer)}`);
+  t.log(`imported ${png.length} bytes as version ${answer.version} (from ${v0})`);
+  await s.page.waitForFunction((v) => Number(document.querySelector('#save-status')?.dataset.version) >= v,
+    answer.version, { timeout: 30000 });
+  const rest = await env.server.doc(d.id, d.view_token);
+  const layer = rest.document.highlight.configs[0].color;
+  assert(layer.data, `the REST document's colour layer is not texels: ${JSON.stringify(layer).slice(0, 200)}`);
+  const expected = Array.from(new Float32Array(Uint8Array.from(Buffer.from(layer.data, 'base64')).buffer));
+  const mirror = await s.page.evaluate(() => Array.from(window.glintStudio.mirror.doc.highlight.configs[0].color));
+  assert(mirror.length === expected.length, `the mirror's layer has ${mirror.length} values, the server's ${expected.length}`);
+  let worst = 0;
+  for (let i = 0; i < mirror.length; ++i) worst = Math.max(worst, Math.abs(mirror[i] - expected[i]));
+  t.log(`mirror against the REST layer: ${mirror.length} values, largest difference ${worst}`);
+  assert(worst === 0, `the studio's mirror differs from the server's layer by up to ${worst}`);
+  const welcomes = s.receivedOfType('welcome').length;
+  assert(welcomes === 1, `the studio reconnected to apply the import (${welcomes} welcomes): it could not apply its effect`);
+  await s.shot('imported');
+});
+
 runner.test('Figure 7 from a blank document, with the mouse alone', async (t) => {
   const s = await Studio.open(t, env.browser, env.server, { doc: '', token: '', label: 'artist', viewport: VIEWPORT, waitConnected: false });
   await s.page.goto(`${env.server.base}/#owner=${env.server.owner}`);

@@ -22,7 +22,7 @@ const SAVING_SHOWN_AFTER_MS = 250;
  * not listed redraws all three.
  */
 const AREAS_SHOWING = {
-  'restore-tiles': ['colour'],
+  'restore-tiles': ['colour'], 'set-layer': ['colour'],
   'set-parameterisation': ['colour'],
   'set-curves': ['shape'],
   'edit-control-point': ['shape'],
@@ -595,7 +595,7 @@ class Studio {
       if (max > 0.92 * before) { this.fitExtent(); if (this.planeExtent !== before) this.sendView(); }
     }
     if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
-    if (detail.kind === 'restore-tiles') this.colour.tilesChanged(detail.effect);
+    if (detail.kind === 'restore-tiles' || detail.kind === 'set-layer') this.colour.tilesChanged(detail.effect);
     // Only the areas that show what changed are drawn again (a brush stroke leaves the shape
     // area and the light widget as they were).
     const areas = AREAS_SHOWING[detail.kind] ?? ['shape', 'colour', 'light'];

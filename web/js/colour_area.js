@@ -164,11 +164,15 @@ export class ColourArea {
   /** Redraws at the next animation frame; several requests before it draw once. */
   requestDraw() { requestDraw(this); }
 
-  /** An effect changed texels (restore-tiles): the cached picture of that layer is stale there. */
+  /**
+   * An effect changed texels (restore-tiles: some tiles; set-layer: all of them): the cached
+   * picture of that layer is stale there.
+   */
   tilesChanged(effect) {
     const cache = this.layerCache;
     const c = this.studio.mirror.doc?.highlight.configs[effect.config];
     if (!cache || !c || (effect.layer === 'color' ? c.color : c.intensity) !== cache.data) return;
+    if (effect.kind === 'set-layer') return void cache.dirty.push([0, 0, cache.n, cache.n]);
     for (const t of effect.tiles) cache.dirty.push([t.x * TILE, t.y * TILE, TILE, TILE]);
   }
 

@@ -101,6 +101,15 @@ export class Mirror extends EventTarget {
         }
         break;
       }
+      case 'set-layer': {
+        // As an effect a set-layer is at the layer's own size (core's effectOf): every texel.
+        const n = h.layerSize;
+        if (e.width !== n || e.height !== n) return null;  // not an effect: resync
+        const c = h.configs[e.config];
+        const target = e.layer === 'color' ? c.color : c.intensity;
+        target.set(decodeFloats(e.data).subarray(0, target.length));
+        break;
+      }
       case 'add-configuration': {
         const index = e.index === -1 || e.index === undefined ? h.configs.length : e.index;
         h.configs.splice(index, 0, decodeConfig(e.source, h.layerSize));
