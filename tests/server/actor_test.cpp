@@ -57,14 +57,6 @@ class ActorTest : public ::testing::Test {
     return sink;
   }
 
-  static BrushStrokeOp brushAt(double x, double y) {
-    BrushStrokeOp op;
-    op.points = {{x, y}};
-    op.radius = 0.03;
-    op.color = {1, 0, 0};
-    return op;
-  }
-
   ManualRunner actors, loaders;
   std::string dir;
   std::unique_ptr<Store> store;

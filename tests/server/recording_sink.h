@@ -1,5 +1,6 @@
-// A ClientSink for tests without sockets: records the JSON texts, the binary frames (with the
-// document version from their header) and the close code a client would receive.
+// A ClientSink for tests without sockets (with the small helpers the server tests share): records
+// the JSON texts, the binary frames (with the document version from their header) and the close
+// code a client would receive.
 #pragma once
 
 #include <atomic>
@@ -30,6 +31,15 @@ inline std::string freshTestDir(const std::string& prefix) {
           .string();
   std::filesystem::remove_all(dir);
   return dir;
+}
+
+/// A one-dab red brush stroke at (x, y) on the colour layer of configuration 0.
+inline BrushStrokeOp brushAt(double x, double y) {
+  BrushStrokeOp op;
+  op.points = {{x, y}};
+  op.radius = 0.03;
+  op.color = {1, 0, 0};
+  return op;
 }
 
 struct SentFrame {

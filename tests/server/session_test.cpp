@@ -30,14 +30,6 @@ class SessionTest : public ::testing::Test {
     session = hub->open("doc").value();
   }
 
-  static BrushStrokeOp brushAt(double x, double y) {
-    BrushStrokeOp op;
-    op.points = {{x, y}};
-    op.radius = 0.03;
-    op.color = {1, 0, 0};
-    return op;
-  }
-
   std::string dir;
   std::unique_ptr<Store> store;
   std::unique_ptr<Hub> hub;
