@@ -23,7 +23,9 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -31,6 +33,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include "area_shrink.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/image.h"
 
@@ -96,6 +99,11 @@ std::string withDetail(std::string what, std::string detail) {
 std::vector<Problem> about(const std::string& subject, std::vector<Problem> problems) {
   for (Problem& p : problems) p.message = subject + ": " + p.message;
   return problems;
+}
+
+Result<ImageRgbaF> imageOf(Result<ImageAtSize> read) {
+  if (!read) return read.problems();
+  return std::move(read->image);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -266,10 +274,54 @@ std::string takeError(OIIO::ImageInput& in) {
   return error;
 }
 
-// Opens with the given plugin (and proxy, for memory), checks the header, reads subimage 0.
-Result<ImageRgbaF> readOiio(ImageFileType type, const std::string& openName,
-                            OIIO::Filesystem::IOProxy* proxy, const std::string& subject,
-                            const ReadLimits& limits) {
+// Where decoded rows go, top to bottom: straight into a full-size image, or (`shrinkTo`) through
+// an AreaShrink, so that the file's full size never exists in float.
+class RowTarget {
+ public:
+  RowTarget(int width, int height, std::optional<std::pair<int, int>> shrinkTo) : width_(width) {
+    if (shrinkTo) {
+      shrink_.emplace(width, height, shrinkTo->first, shrinkTo->second);
+      scratch_.resize(static_cast<std::size_t>(width) * 4);
+    } else {
+      image_ = ImageRgbaF{width, height,
+                          std::vector<float>(static_cast<std::size_t>(width) * height * 4)};
+    }
+  }
+  /// Where row y's width RGBA texels are to be written.
+  float* row(int y) {
+    return shrink_ ? scratch_.data() : &image_.pixels[static_cast<std::size_t>(y) * width_ * 4];
+  }
+  /// Row y is written.
+  void done() {
+    if (shrink_) shrink_->addRow(scratch_.data());
+  }
+  ImageRgbaF finish() { return shrink_ ? shrink_->finish() : std::move(image_); }
+
+ private:
+  int width_;
+  std::optional<detail::AreaShrink> shrink_;
+  std::vector<float> scratch_;
+  ImageRgbaF image_;
+};
+
+// A shrink target when the size asked for is no larger than the file's along both axes.
+std::optional<std::pair<int, int>> shrinkTarget(int width, int height,
+                                                std::optional<std::pair<int, int>> size) {
+  if (size && size->first >= 1 && size->second >= 1 && size->first <= width &&
+      size->second <= height)
+    return size;
+  return std::nullopt;
+}
+
+// Opens with the given plugin (and proxy, for memory), checks the header, reads subimage 0 a
+// strip of rows at a time (about 1 MiB of the file's samples; a tiled file in one piece), each
+// row converted to linear RGBA as it arrives. With `shrinkTo` (no larger than the file along
+// either axis) the rows are area-averaged to that size on the way (area_shrink.h).
+Result<ImageAtSize> readOiio(ImageFileType type, const std::string& openName,
+                             OIIO::Filesystem::IOProxy* proxy, const std::string& subject,
+                             const ReadLimits& limits,
+                             std::optional<std::pair<int, int>> shrinkTo = std::nullopt,
+                             const std::function<void()>& betweenStrips = {}) {
   const std::string kind(imageFileTypeName(type));
   try {
     OIIO::ImageSpec config;
@@ -307,64 +359,74 @@ Result<ImageRgbaF> readOiio(ImageFileType type, const std::string& openName,
     if (alpha < 0 && channels == 2) alpha = 1;  // grey + alpha
     const bool integer = !spec.format.is_floating_point();
     const bool srgb = integer && !isLinearColorSpace(spec.get_string_attribute("oiio:ColorSpace"));
-    const std::size_t count = static_cast<std::size_t>(w) * h;
+    // 8-bit files are read as 8-bit (their codes go through the exact srgb8ToLinear table);
+    // everything else as float in [0, 1] (integers) or as stored (float files).
+    const bool bytes = spec.format == OIIO::TypeDesc::UINT8;
+    const OIIO::TypeDesc readAs = bytes ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+    const std::size_t rowSamples = static_cast<std::size_t>(w) * channels;
+    const std::size_t sampleBytes = bytes ? 1 : sizeof(float);
+    const bool tiled = spec.tile_width > 0;
+    const int stripRows = tiled ? h
+                                : static_cast<int>(std::clamp<std::size_t>(
+                                      (std::size_t{1} << 20) / (rowSamples * sampleBytes), 1,
+                                      static_cast<std::size_t>(h)));
+    std::vector<std::uint8_t> strip(static_cast<std::size_t>(stripRows) * rowSamples * sampleBytes);
 
-    ImageRgbaF image;
-    image.width = w;
-    image.height = h;
-    if (spec.format == OIIO::TypeDesc::UINT8) {
-      std::vector<std::uint8_t> buffer(count * channels);
+    RowTarget target(w, h, shrinkTarget(w, h, shrinkTo));
+    for (int y0 = 0; y0 < h; y0 += stripRows) {
+      if (betweenStrips) betweenStrips();
+      const int y1 = std::min(h, y0 + stripRows);
       // A truncated JPEG decodes with a warning ("Premature end of JPEG file") and grey rows;
       // OpenImageIO records the warning as an error but reports success: take it as failure.
-      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, buffer.data()) ||
-          in->has_error())
+      const bool read =
+          tiled ? in->read_image(0, 0, 0, channels, readAs, strip.data())
+                : in->read_scanlines(0, 0, y0, y1, 0, 0, channels, readAs, strip.data());
+      if (!read || in->has_error())
         return Problem{
             "", withDetail(subject + ": corrupt or truncated " + kind + " data", takeError(*in))};
-      image.pixels.resize(count * 4);
-      auto unit = [](std::uint8_t v) { return v / 255.0f; };
-      if (srgb)
-        toRgba(buffer.data(), channels, alpha, count, image.pixels.data(), srgb8ToLinear, unit);
-      else
-        toRgba(buffer.data(), channels, alpha, count, image.pixels.data(), unit, unit);
-    } else if (channels == 4 && (alpha == 3 || alpha < 0)) {
-      // RGBA or RGB + something: straight into the result, without a second full-size buffer.
-      image.pixels.assign(count * 4, 0.0f);
-      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, image.pixels.data()) ||
-          in->has_error())
-        return Problem{
-            "", withDetail(subject + ": corrupt or truncated " + kind + " data", takeError(*in))};
-      auto same = [](float v) { return v; };
-      if (srgb || alpha < 0)
-        toRgba(image.pixels.data(), 4, alpha, count, image.pixels.data(),
-               srgb ? srgbToLinear : static_cast<float (*)(float)>(same), same);
-    } else {
-      std::vector<float> buffer(count * channels);
-      // A truncated JPEG decodes with a warning ("Premature end of JPEG file") and grey rows;
-      // OpenImageIO records the warning as an error but reports success: take it as failure.
-      if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, buffer.data()) ||
-          in->has_error())
-        return Problem{
-            "", withDetail(subject + ": corrupt or truncated " + kind + " data", takeError(*in))};
-      image.pixels.resize(count * 4);
-      auto same = [](float v) { return v; };
-      if (srgb)
-        toRgba(buffer.data(), channels, alpha, count, image.pixels.data(), srgbToLinear, same);
-      else
-        toRgba(buffer.data(), channels, alpha, count, image.pixels.data(), same, same);
+      for (int y = y0; y < y1; ++y) {
+        const std::size_t at = static_cast<std::size_t>(y - y0) * rowSamples;
+        if (bytes) {
+          const std::uint8_t* src = strip.data() + at;
+          auto unit = [](std::uint8_t v) { return v / 255.0f; };
+          if (srgb)
+            toRgba(src, channels, alpha, w, target.row(y), srgb8ToLinear, unit);
+          else
+            toRgba(src, channels, alpha, w, target.row(y), unit, unit);
+        } else {
+          const float* src = reinterpret_cast<const float*>(strip.data()) + at;
+          auto same = [](float v) { return v; };
+          if (srgb)
+            toRgba(src, channels, alpha, w, target.row(y), srgbToLinear, same);
+          else
+            toRgba(src, channels, alpha, w, target.row(y), same, same);
+        }
+        target.done();
+      }
     }
     if (!in->close() || in->has_error())
       return Problem{"", withDetail(subject + ": corrupt " + kind + " data", takeError(*in))};
-    return image;
+    return ImageAtSize{target.finish(), w, h};
   } catch (const std::exception& e) {
     return Problem{"", withDetail(subject + ": cannot read " + kind + " data", e.what())};
   }
 }
 
-Result<ImageRgbaF> readWebp(std::span<const std::uint8_t> bytes, const std::string& subject,
-                            const ReadLimits& limits) {
+Result<ImageAtSize> readWebp(std::span<const std::uint8_t> bytes, const std::string& subject,
+                             const ReadLimits& limits, std::optional<std::pair<int, int>> shrinkTo,
+                             const std::function<void()>& betweenStrips) {
   Result<ImageRgba8> decoded = decodeWebp(bytes, limits);
   if (!decoded) return about(subject, decoded.problems());
-  return toLinear(decoded.value());
+  const ImageRgba8& image = decoded.value();
+  RowTarget target(image.width, image.height, shrinkTarget(image.width, image.height, shrinkTo));
+  auto unit = [](std::uint8_t v) { return v / 255.0f; };
+  for (int y = 0; y < image.height; ++y) {
+    if (betweenStrips && y % 64 == 0) betweenStrips();
+    toRgba(&image.pixels[static_cast<std::size_t>(y) * image.width * 4], 4, 3,
+           static_cast<std::size_t>(image.width), target.row(y), srgb8ToLinear, unit);
+    target.done();
+  }
+  return ImageAtSize{target.finish(), image.width, image.height};
 }
 
 std::uint32_t bigEndian32(const std::uint8_t* p) {
@@ -551,9 +613,11 @@ Result<std::vector<std::uint8_t>> readFileBytes(const std::string& path, std::si
   return bytes;
 }
 
-Result<ImageRgbaF> readBytes(ImageFileType type, std::span<const std::uint8_t> bytes,
-                             const std::string& subject, const ReadLimits& limits) {
-  if (type == ImageFileType::Webp) return readWebp(bytes, subject, limits);
+Result<ImageAtSize> readBytes(ImageFileType type, std::span<const std::uint8_t> bytes,
+                              const std::string& subject, const ReadLimits& limits,
+                              std::optional<std::pair<int, int>> shrinkTo = std::nullopt,
+                              const std::function<void()>& betweenStrips = {}) {
+  if (type == ImageFileType::Webp) return readWebp(bytes, subject, limits, shrinkTo, betweenStrips);
   if (type == ImageFileType::Png) {
     if (const std::optional<std::string> error = pngStructureError(bytes))
       return Problem{"", subject + ": " + *error};
@@ -567,7 +631,7 @@ Result<ImageRgbaF> readBytes(ImageFileType type, std::span<const std::uint8_t> b
     if (const std::optional<std::string> error = exrHeaderError(bytes, limits))
       return Problem{"", subject + ": " + *error};
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
-  return readOiio(type, oiioName(type), &proxy, subject, limits);
+  return readOiio(type, oiioName(type), &proxy, subject, limits, shrinkTo, betweenStrips);
 }
 
 }  // namespace
@@ -680,12 +744,12 @@ Result<ImageRgbaF> readImage(const std::string& path, const ReadLimits& limits) 
     return Problem{"", subject + ": not a PNG, JPEG, WebP or OpenEXR file" +
                            std::string(head->empty() ? " (it is empty)" : "")};
   if (*type == ImageFileType::Jpeg || *type == ImageFileType::Exr)
-    return readOiio(*type, path, nullptr, subject, limits);
+    return imageOf(readOiio(*type, path, nullptr, subject, limits));
   // WebP and PNG are checked as a whole first (decodeWebp, pngStructureError): read into memory.
   // A RIFF size is 32 bits, so no WebP is larger than 4 GiB + 8 bytes; the same bound serves PNG.
   Result<std::vector<std::uint8_t>> bytes = readFileBytes(path, std::size_t{0xffffffffu} + 9);
   if (!bytes) return bytes.problems();
-  return readBytes(*type, bytes.value(), subject, limits);
+  return imageOf(readBytes(*type, bytes.value(), subject, limits));
 }
 
 Result<ImageRgbaF> readImageFromMemory(std::span<const std::uint8_t> bytes,
@@ -695,7 +759,26 @@ Result<ImageRgbaF> readImageFromMemory(std::span<const std::uint8_t> bytes,
   if (!type)
     return Problem{"", subject + ": not a PNG, JPEG, WebP or OpenEXR image" +
                            std::string(bytes.empty() ? " (no bytes)" : "")};
-  return readBytes(*type, bytes, subject, limits);
+  return imageOf(readBytes(*type, bytes, subject, limits));
+}
+
+Result<ImageAtSize> readImageFromMemoryAt(std::span<const std::uint8_t> bytes, int width,
+                                          int height, const ReadLimits& limits,
+                                          const std::function<void()>& betweenStrips) {
+  if (width < 1 || height < 1) return Problem{"", "the target size must be at least 1x1"};
+  const std::string subject = "image data";
+  const std::optional<ImageFileType> type = sniffImageFileType(bytes);
+  if (!type)
+    return Problem{"", subject + ": not a PNG, JPEG, WebP or OpenEXR image" +
+                           std::string(bytes.empty() ? " (no bytes)" : "")};
+  Result<ImageAtSize> read =
+      readBytes(*type, bytes, subject, limits, std::pair{width, height}, betweenStrips);
+  if (!read || (read->image.width == width && read->image.height == height)) return read;
+  // Smaller than asked along some axis: read at the file's size (above), grown here.
+  Result<ImageRgbaF> grown = resizeImage(read->image, width, height);
+  if (!grown) return grown.problems();
+  read->image = std::move(grown.value());
+  return read;
 }
 
 }  // namespace glint::renderer

@@ -672,6 +672,58 @@ TEST(ResizeImage, ShrinkingAveragesAndNeverLeavesTheSourceRange) {
   EXPECT_FALSE(resizeImage(board, 0, 8).ok());
 }
 
+// Shrinking by a ratio that is not whole: each texel is the mean of the area it covers, a
+// straddling texel counted by the fraction it covers (3 -> 2: the middle one half in each).
+TEST(ResizeImage, ShrinkingWeighsEachSourceTexelByTheAreaItCovers) {
+  const ImageRgbaF row{3, 1, {0, 0, 0, 1, 0.3f, 0.6f, 0.9f, 1, 0.9f, 0.3f, 0.6f, 1}};
+  Result<ImageRgbaF> two = resizeImage(row, 2, 1);
+  ASSERT_TRUE(two.ok()) << two.error();
+  const std::vector<float> expected{
+      (0 + 0.5f * 0.3f) / 1.5f,    (0 + 0.5f * 0.6f) / 1.5f,    (0 + 0.5f * 0.9f) / 1.5f,    1,
+      (0.5f * 0.3f + 0.9f) / 1.5f, (0.5f * 0.6f + 0.3f) / 1.5f, (0.5f * 0.9f + 0.6f) / 1.5f, 1};
+  for (std::size_t i = 0; i < expected.size(); ++i)
+    EXPECT_NEAR(two->pixels[i], expected[i], 1e-6f) << i;
+  // Both axes at once, by different ratios: the mean of everything is kept exactly.
+  const ImageRgbaF img = linearImage(301, 203);
+  Result<ImageRgbaF> small = resizeImage(img, 64, 50);
+  ASSERT_TRUE(small.ok());
+  for (int c = 0; c < 4; ++c) {
+    double before = 0, after = 0;
+    for (std::size_t i = c; i < img.pixels.size(); i += 4) before += img.pixels[i];
+    for (std::size_t i = c; i < small->pixels.size(); i += 4) after += small->pixels[i];
+    EXPECT_NEAR(after / (64 * 50), before / (301 * 203), 1e-5) << c;
+  }
+}
+
+// An upload read at its layer's size is the file read whole and then resized, texel for texel,
+// for PNG, JPEG and WebP, shrinking or growing, and reports the file's own size.
+TEST(ReadImageAt, IsTheWholeFileResized) {
+  const ImageRgba8 picture = noisyImage(301, 203, 5);
+  const std::vector<std::pair<ImageFileType, ImageRgba8>> files{
+      {ImageFileType::Png, picture},
+      {ImageFileType::Jpeg, opaque(picture)},
+      {ImageFileType::Webp, picture}};
+  for (const auto& [type, image] : files) {
+    const std::vector<std::uint8_t> bytes = encodeImage(type, image).value();
+    const ImageRgbaF whole = readImageFromMemory(bytes).value();
+    for (const auto& [w, h] : std::vector<std::pair<int, int>>{{64, 50}, {301, 203}, {400, 90}}) {
+      int strips = 0;
+      Result<ImageAtSize> at = readImageFromMemoryAt(bytes, w, h, {}, [&] { ++strips; });
+      ASSERT_TRUE(at.ok()) << at.error();
+      EXPECT_EQ(at->fileWidth, 301);
+      EXPECT_EQ(at->fileHeight, 203);
+      EXPECT_EQ(at->image.pixels, resizeImage(whole, w, h).value().pixels)
+          << imageFileTypeName(type) << " at " << w << " x " << h;
+      EXPECT_GE(strips, 1);
+    }
+  }
+  // Bad bytes are refused as readImageFromMemory refuses them.
+  std::vector<std::uint8_t> cut = encodeImage(ImageFileType::Png, picture).value();
+  cut.resize(cut.size() / 2);
+  EXPECT_FALSE(readImageFromMemoryAt(cut, 64, 64).ok());
+  EXPECT_FALSE(readImageFromMemoryAt(encodeImage(ImageFileType::Png, picture).value(), 0, 8).ok());
+}
+
 TEST(HostileData, ExrAttributeClaimingMoreThanTheDataIsRefusedBeforeOpenExrAllocates) {
   // OpenEXR allocates a string attribute's declared size before reading it: this 40-byte header
   // claimed 1.9 GB (tests/fuzz/regressions/fuzz_image/exr-attribute-claims-2gb).

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -104,13 +105,28 @@ Result<std::vector<std::uint8_t>> encodeImage(ImageFileType type, const ImageRgb
 /// exactly (8-bit codes match srgb8ToLinear); float files (EXR) stay as they are. Grey is
 /// replicated to RGB; a missing alpha is 1. Only the first subimage and MIP level are read.
 Result<ImageRgbaF> readImage(const std::string& path, const ReadLimits& limits = {});
-/// `image` at width x height (image_resize.cpp, OpenImageIO): the mean of the covered pixels when
-/// shrinking, bilinear when growing, so no value leaves the source's range. An upload is resized
-/// to its layer's size before it becomes an op, stored or sent.
+/// `image` at width x height (image_resize.cpp): when it shrinks along both axes, each texel is
+/// the exact mean of the source area it covers (partial texels by their covered fraction);
+/// otherwise bilinear (OpenImageIO). No value leaves the source's range.
 Result<ImageRgbaF> resizeImage(const ImageRgbaF& image, int width, int height);
 
-/// The same from bytes in memory (an upload); the bytes must outlive the call only.
+/// readImage from bytes in memory (an upload); the bytes must outlive the call only.
 Result<ImageRgbaF> readImageFromMemory(std::span<const std::uint8_t> bytes,
                                        const ReadLimits& limits = {});
+/// readImageFromMemory, then resizeImage to width x height (the same texels, up to the order of
+/// float additions), in one pass when it shrinks: the file is decoded a strip of rows at a time
+/// and each row is area-averaged as it arrives, so its full size never exists in float (a
+/// 4000 x 4000 photograph would be 256 MB of it). An upload becomes its layer's size this way,
+/// before it becomes an op, is stored or sent. The limits apply to the file's own size.
+/// `betweenStrips`, when given, runs before each strip (about 1 MiB of the file's samples): the
+/// server's import waits there while frames are drawn.
+struct ImageAtSize {
+  ImageRgbaF image;   ///< at the size asked for
+  int fileWidth = 0;  ///< the file's own size
+  int fileHeight = 0;
+};
+Result<ImageAtSize> readImageFromMemoryAt(std::span<const std::uint8_t> bytes, int width,
+                                          int height, const ReadLimits& limits = {},
+                                          const std::function<void()>& betweenStrips = {});
 
 }  // namespace glint::renderer
