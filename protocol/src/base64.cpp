@@ -38,16 +38,18 @@ std::string describeCharacter(char c, std::size_t offset) {
 }  // namespace
 
 std::string encodeBase64(std::span<const std::uint8_t> bytes) {
-  std::string out;
+  const std::size_t whole = bytes.size() / 3;
+  std::string out(whole * 4, '\0');
   out.reserve((bytes.size() + 2) / 3 * 4);
+  char* q = out.data();
   std::size_t i = 0;
-  for (; i + 3 <= bytes.size(); i += 3) {
+  for (; i + 3 <= bytes.size(); i += 3, q += 4) {
     const std::uint32_t n = (std::uint32_t{bytes[i]} << 16) | (std::uint32_t{bytes[i + 1]} << 8) |
                             std::uint32_t{bytes[i + 2]};
-    out += kAlphabet[(n >> 18) & 63];
-    out += kAlphabet[(n >> 12) & 63];
-    out += kAlphabet[(n >> 6) & 63];
-    out += kAlphabet[n & 63];
+    q[0] = kAlphabet[(n >> 18) & 63];
+    q[1] = kAlphabet[(n >> 12) & 63];
+    q[2] = kAlphabet[(n >> 6) & 63];
+    q[3] = kAlphabet[n & 63];
   }
   const std::size_t rest = bytes.size() - i;
   if (rest == 1) {
@@ -102,6 +104,9 @@ Result<std::vector<std::uint8_t>> decodeBase64(std::string_view text) {
 }
 
 std::string encodeFloats(std::span<const float> values) {
+  if constexpr (std::endian::native == std::endian::little)
+    return encodeBase64(
+        {reinterpret_cast<const std::uint8_t*>(values.data()), values.size_bytes()});
   std::vector<std::uint8_t> bytes;
   bytes.reserve(values.size() * 4);
   for (const float v : values) {

@@ -233,8 +233,68 @@ std::string toValidUtf8(std::string_view text) {
   return out;
 }
 
+namespace {
+
+// nlohmann's serializer looks at every byte of every string for escapes and UTF-8, about 10 ns a
+// byte: the 16.8 MB of base64 of a 1024 x 1024 colour layer took some 200 ms, twice per op
+// message (op and effect). A string this long made only of printable ASCII that needs no
+// escape (base64 is) is copied as it is; every other value, and the containers around none, go
+// through nlohmann, so the text is byte for byte what dump() writes.
+constexpr std::size_t kVerbatimChars = 4096;
+
+bool isVerbatim(const std::string& s) {
+  if (s.size() < kVerbatimChars) return false;
+  unsigned bad = 0;
+  for (const char c : s) {
+    const auto b = static_cast<unsigned char>(c);
+    bad |= static_cast<unsigned>(b < 0x20 || b > 0x7e || b == '"' || b == '\\');
+  }
+  return bad == 0;
+}
+
+bool holdsLongString(const json& v) {
+  if (v.is_string()) return v.get_ref<const std::string&>().size() >= kVerbatimChars;
+  if (!v.is_structured()) return false;
+  for (const json& x : v)
+    if (holdsLongString(x)) return true;
+  return false;
+}
+
+void dumpPlain(const json& v, std::string& out) {
+  out += v.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+void dumpInto(const json& v, std::string& out) {
+  if (!holdsLongString(v)) return dumpPlain(v, out);
+  if (v.is_string()) {
+    const auto& s = v.get_ref<const std::string&>();
+    if (!isVerbatim(s)) return dumpPlain(v, out);
+    out += '"';
+    out += s;
+    out += '"';
+    return;
+  }
+  const bool object = v.is_object();
+  out += object ? '{' : '[';
+  bool first = true;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    if (!first) out += ',';
+    first = false;
+    if (object) {
+      dumpPlain(json(it.key()), out);
+      out += ':';
+    }
+    dumpInto(*it, out);
+  }
+  out += object ? '}' : ']';
+}
+
+}  // namespace
+
 std::string dumpJson(const nlohmann::json& value) {
-  return value.dump(-1, ' ', false, json::error_handler_t::replace);
+  std::string out;
+  dumpInto(value, out);
+  return out;
 }
 
 Result<nlohmann::json> parseJson(std::string_view text, std::size_t maxValues,

@@ -93,6 +93,28 @@ TEST(DumpJson, NeverThrowsAndReplacesInvalidUtf8) {
   EXPECT_EQ(dumpJson(json{{"a", 1}, {"b", "é"}}), R"({"a":1,"b":"é"})");
 }
 
+// Long strings that need no escape (base64 texels) are copied as they are; the text is still
+// byte for byte nlohmann's own, around them and for long strings that do need escapes.
+TEST(DumpJson, LongStringsGiveNlohmannsTextExactly) {
+  std::string base64;
+  for (int i = 0; i < 20000; ++i) base64 += "ABCDabcd0123+/="[i % 15];
+  std::string escaped = base64;
+  escaped[100] = '"';
+  escaped[5000] = '\\';
+  escaped[9000] = '\n';
+  std::string unicode = base64 + "é";
+  const json j = {{"op", {{"kind", "set-layer"}, {"pixels", base64}, {"width", 1024}}},
+                  {"effect", json::array({base64, 1.5, nullptr, escaped})},
+                  {"name", "short é \"quoted\""},
+                  {"other", unicode},
+                  {"nested", {{"a", {{"b", json::array({base64})}}}}}};
+  EXPECT_EQ(dumpJson(j), j.dump());
+  EXPECT_EQ(dumpJson(json(base64)), json(base64).dump());
+  // A long string that is not UTF-8 is repaired, as before.
+  std::string broken = base64 + "\xc3";
+  EXPECT_EQ(dumpJson(json{{"s", broken}}), "{\"s\":\"" + base64 + "\xef\xbf\xbd\"}");
+}
+
 TEST(ParseJson, NumberOverflowIsAnErrorWithPosition) {
   EXPECT_EQ(parseProblem("[1,\n 1e400]").message,
             "invalid JSON at line 2, column 6: number overflow parsing '1e400'");
