@@ -145,8 +145,9 @@ struct FrameService::Job {
   std::uint64_t version = 0;
 };
 
-FrameService::FrameService(RenderQueue& render, FrameOptions options, Threading threading)
-    : render_(render), options_(options) {
+FrameService::FrameService(RenderQueue& render, FrameOptions options, Threading threading,
+                           ForegroundGate* foreground)
+    : render_(render), options_(options), foreground_(foreground) {
   if (threading == Threading::OwnThread) thread_ = std::thread([this] { run(); });
 }
 
@@ -510,6 +511,8 @@ int FrameService::serveDue(Clock::time_point now) {
 }
 
 void FrameService::serveJobs(std::vector<Job>& jobs) {
+  std::optional<ForegroundGate::Scope> foreground;
+  if (foreground_ && !jobs.empty()) foreground.emplace(foreground_);
   {
     // Shortest first: the render thread and this one serve jobs in order, and serving the
     // smallest picture first (a plane view of a few hundred pixels beside a 1280 x 1024 model

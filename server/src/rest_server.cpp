@@ -10,7 +10,6 @@
 #include "glint/server/rest_server.h"
 
 #include <httplib.h>
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <charconv>
@@ -44,6 +43,7 @@
 #include "glint/server/exports.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/session.h"
+#include "glint/server/task_runner.h"
 #include "glint/server/tokens.h"
 #include "unexpected.h"
 
@@ -192,11 +192,13 @@ std::optional<std::vector<double>> numberList(const std::string& text, std::size
   return out;
 }
 
-/// One thread at a lower CPU priority (nice 10) that runs jobs in order: the encodes of REST
-/// stills, so that they yield the cores to the live frames' draws and encodes.
+/// One thread at background priority (task_runner.h) that runs jobs in order, each after
+/// yielding to the frames being drawn: the encodes of REST stills and the decodes of imports, so
+/// that they leave the cores to the live frames' draws and encodes.
 class LowPriorityWorker {
  public:
-  LowPriorityWorker() : thread_([this] { loop(); }) {}
+  explicit LowPriorityWorker(const ForegroundGate* yieldTo)
+      : yieldTo_(yieldTo), thread_([this] { loop(); }) {}
   ~LowPriorityWorker() {
     {
       std::lock_guard lock(mutex_);
@@ -222,8 +224,7 @@ class LowPriorityWorker {
 
  private:
   void loop() {
-    // Linux keeps a nice value per thread; raising it needs no privilege.
-    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+    setThisThreadPriority(ThreadPriority::Background);
     for (;;) {
       std::function<void()> job;
       {
@@ -233,15 +234,17 @@ class LowPriorityWorker {
         job = std::move(jobs_.front());
         jobs_.pop_front();
       }
+      if (yieldTo_) yieldTo_->yield();
       job();  // a packaged task: its exception goes to the caller's future
     }
   }
 
+  const ForegroundGate* yieldTo_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<std::function<void()>> jobs_;
   bool stopping_ = false;
-  std::thread thread_;
+  std::thread thread_;  // last: starts once the rest exists
 };
 
 /// REST renders and picks each token has queued or running at once (kStillsPerToken): the
@@ -293,10 +296,11 @@ struct Context {
   /// workers receive one.
   std::counting_semaphore<> imports{2};
   StillsInFlight stills{};
-  LowPriorityWorker stillEncoder{};
-  /// Decoding and resizing an imported image (a 4000x4000 PNG is seconds of CPU) runs at nice
-  /// 10 too, so that it yields the cores to other documents' live work.
-  LowPriorityWorker importDecoder{};
+  LowPriorityWorker stillEncoder{options.foreground};
+  /// Decoding and resizing an imported image (a 4000 x 4000 PNG is half a second of CPU) runs
+  /// in the background too, and pauses between strips while frames are drawn.
+  LowPriorityWorker importDecoder{options.foreground};
+  LowPriorityWorker importStore{options.foreground};
 };
 
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
@@ -872,29 +876,39 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
     std::vector<Problem> problems;
     std::optional<SetLayerOp> op;
   };
-  Decoded decoded = ctx.importDecoder
-                        .run([&]() {
-                          Decoded d;
-                          Result<renderer::ImageRgbaF> image =
-                              renderer::readImageFromMemory(bytes, limits);
-                          if (!image) return Decoded{0, 0, 415, image.problems(), std::nullopt};
-                          d.width = image->width;
-                          d.height = image->height;
-                          Result<renderer::ImageRgbaF> sized =
-                              renderer::resizeImage(image.value(), layerSide, layerSide);
-                          if (!sized) return Decoded{0, 0, 415, sized.problems(), std::nullopt};
-                          Result<SetLayerOp> op = layerFromImage(sized.value(), config, kind);
-                          if (!op) return Decoded{0, 0, 400, op.problems(), std::nullopt};
-                          d.op = std::move(op.value());
-                          return d;
-                        })
-                        .get();
-  if (!decoded.op) return sendProblems(res, decoded.status, "bad-image", decoded.problems);
-  StoredImage stored{0, session->id(), layerName, "",
-                     std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
-  if (auto type = renderer::sniffImageFileType(bytes))
-    stored.format = std::string(renderer::imageFileTypeName(*type));
-  Result<std::int64_t> imageId = ctx.hub.store().putImage(stored);
+  // The decode and the keeping of the file as sent run side by side (a 4000 x 4000 PNG: about
+  // 0.5 s and 0.15 s); a file that turns out unreadable is deleted again.
+  std::future<Decoded> decoding = ctx.importDecoder.run([&]() {
+    Decoded d;
+    const ForegroundGate* foreground = ctx.options.foreground;
+    Result<renderer::ImageAtSize> sized =
+        renderer::readImageFromMemoryAt(bytes, layerSide, layerSide, limits, [foreground] {
+          if (foreground) foreground->yield();
+        });
+    if (!sized) return Decoded{0, 0, 415, sized.problems(), std::nullopt};
+    d.width = sized->fileWidth;
+    d.height = sized->fileHeight;
+    Result<SetLayerOp> op = layerFromImage(sized->image, config, kind);
+    if (!op) return Decoded{0, 0, 400, op.problems(), std::nullopt};
+    d.op = std::move(op.value());
+    return d;
+  });
+  // Meanwhile the file as sent goes to the store, a part at a time, also in the background.
+  std::future<Result<std::int64_t>> keeping = ctx.importStore.run([&] {
+    const std::optional<renderer::ImageFileType> type = renderer::sniffImageFileType(bytes);
+    const ForegroundGate* foreground = ctx.options.foreground;
+    return ctx.hub.store().putImage(session->id(), layerName,
+                                    type ? std::string(renderer::imageFileTypeName(*type)) : "",
+                                    bytes, [foreground] {
+                                      if (foreground) foreground->yield();
+                                    });
+  });
+  Result<std::int64_t> imageId = keeping.get();
+  Decoded decoded = decoding.get();
+  if (!decoded.op) {
+    if (imageId) (void)ctx.hub.store().deleteImage(imageId.value());
+    return sendProblems(res, decoded.status, "bad-image", decoded.problems);
+  }
   if (!imageId) return sendProblems(res, 500, "storage", imageId.problems());
   Session::BatchOutcome out =
       session->applyBatch(restAuthor(req, ""), {Op(std::move(*decoded.op))});
@@ -917,9 +931,9 @@ void uploadMesh(Context& ctx, const Request& req, Response& res) {
   Result<renderer::Mesh> mesh = renderer::parseObj(
       req.body, "upload", renderer::ObjLimits{limits.maxObjTriangles, limits.maxObjVertices});
   if (!mesh) return sendProblems(res, 415, "bad-mesh", mesh.problems());
-  StoredImage stored{0, session->id(), "mesh", "obj",
-                     std::vector<std::uint8_t>(req.body.begin(), req.body.end())};
-  Result<std::int64_t> id = ctx.hub.store().putImage(stored);
+  Result<std::int64_t> id = ctx.hub.store().putImage(
+      session->id(), "mesh", "obj",
+      {reinterpret_cast<const std::uint8_t*>(req.body.data()), req.body.size()});
   if (!id) return sendProblems(res, 500, "storage", id.problems());
   const std::string name = "obj-" + std::to_string(id.value());
   Result<bool> added =

@@ -84,7 +84,13 @@ int runServer(const ServeOptions& options) {
   // malloc_trim could not return; with one arena per core it returns all of it.
   mallopt(M_ARENA_MAX, static_cast<int>(std::max(2u, std::thread::hardware_concurrency())));
 
-  Result<std::unique_ptr<Store>> store = Store::open(options.dataDir);
+  // Frames first: background work (imports, the actors' heavy lane, stills' encodes, the
+  // store's checkpoints) yields to the frame service's rounds of draws and encodes
+  // (task_runner.h).
+  auto foreground = std::make_unique<ForegroundGate>();
+  StoreOptions storeOptions;
+  storeOptions.beforeCheckpoint = [gate = foreground.get()] { gate->yield(); };
+  Result<std::unique_ptr<Store>> store = Store::open(options.dataDir, storeOptions);
   if (!store) return failed("storage", store.problems());
   Result<std::string> owner = ownerToken(options.dataDir);
   if (!owner) return failed("owner token", owner.problems());
@@ -93,14 +99,18 @@ int runServer(const ServeOptions& options) {
   const renderer::GlInfo info =
       render.value()->submit([](renderer::Renderer& r) { return r.info(); }).get();
   auto renderQueue = std::make_unique<RenderThreadQueue>(*render.value());
-  auto frames = std::make_unique<FrameService>(*renderQueue);
-  // Document actors run on one thread per core, loads on their own threads (mostly waiting for
-  // the disk), so that neither ever runs on a thread that serves sockets.
+  auto frames = std::make_unique<FrameService>(
+      *renderQueue, FrameOptions{}, FrameService::Threading::OwnThread, foreground.get());
+  // Document actors run on one thread per core (their heavy commands on as many in the
+  // background: session.h, "Lanes"), loads on their own threads (mostly waiting for the disk), so
+  // that none ever runs on a thread that serves sockets.
   const int cores = static_cast<int>(std::max(2u, std::thread::hardware_concurrency()));
   auto actors = std::make_unique<ComputePool>(cores, "actor");
+  auto heavyActors = std::make_unique<ComputePool>(cores, "actor-heavy", ThreadPriority::Background,
+                                                   foreground.get());
   auto loaders = std::make_unique<ComputePool>(4, "loader");
   auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value(),
-                                   actors.get(), loaders.get());
+                                   actors.get(), loaders.get(), heavyActors.get());
   // Uploaded meshes (OBJ files in the store) are known by name at once, but read, parsed and sent
   // to the GPU only when a draw first needs one: a start costs nothing per stored mesh.
   for (const std::int64_t id : store.value()->imageIdsOfFormat("obj"))
@@ -131,6 +141,7 @@ int runServer(const ServeOptions& options) {
   restOptions.wsPort = ws.value()->port();
   restOptions.publicWsUrl = options.publicWsUrl;
   restOptions.webDir = options.webDir;
+  restOptions.foreground = foreground.get();
   Result<std::unique_ptr<RestServer>> rest = RestServer::start(*hub, *render.value(), restOptions);
   if (!rest) return failed("REST", rest.problems());
 
@@ -162,9 +173,12 @@ int runServer(const ServeOptions& options) {
   ws.value()->stop();
   // Sessions hold the connections' sinks; they go before the WebSocket server that owns the
   // connections' I/O, then the frame service, then the render thread.
-  // Actors finish their queued commands (the pools drain before they join), then the hub goes.
-  actors.reset();
-  loaders.reset();
+  // Actors finish their queued commands (each pool runs what is queued when it stops), then the
+  // hub goes. An actor that moves to the other lane's pool after that one stopped is dropped
+  // there with its unanswered commands (no client is connected to hear them).
+  actors->stop();
+  heavyActors->stop();
+  loaders->stop();
   hub.reset();
   ws.value().reset();
   frames.reset();

@@ -187,11 +187,12 @@ bool opChangesPixels(const Op& op) {
 
 Session::Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail,
                  Store& store, DocumentListener* listener, TaskRunner& runner, Limits limits,
-                 std::optional<std::uint64_t> lastSnapshotVersion)
+                 std::optional<std::uint64_t> lastSnapshotVersion, TaskRunner* heavyRunner)
     : id_(record.id),
       store_(store),
       listener_(listener),
       runner_(runner),
+      heavyRunner_(heavyRunner ? *heavyRunner : runner),
       limits_(limits),
       record_(std::move(record)),
       snapshot_(std::make_shared<const Document>(doc)),
@@ -250,21 +251,28 @@ bool Session::quiet() const {
 
 // ---- the mailbox ------------------------------------------------------------------------------
 
-void Session::post(std::function<void()> command) {
+void Session::post(Lane lane, std::function<void()> command) {
   {
     std::lock_guard lock(mailboxMutex_);
-    mailbox_.push_back(std::move(command));
+    mailbox_.push_back({lane, std::move(command)});
     if (scheduled_) return;
     scheduled_ = true;
   }
-  runner_.post([self = shared_from_this()] { self->drain(); });
+  schedule(lane);
 }
 
-void Session::drain() {
-  // Rounds of what the mailbox holds: ops of one round are committed together. After
-  // kDrainRounds the actor yields its thread to other documents and queues itself again.
+void Session::schedule(Lane lane) {
+  (lane == Lane::Heavy ? heavyRunner_ : runner_).post([self = shared_from_this(), lane] {
+    self->drain(lane);
+  });
+}
+
+void Session::drain(Lane lane) {
+  // Rounds of what the mailbox holds at its front for this lane: ops of one round are committed
+  // together. After kDrainRounds the actor yields its thread to other documents and queues itself
+  // again; when the next command is the other lane's, the actor moves to that lane's pool.
   for (int round = 0;; ++round) {
-    std::vector<std::function<void()>> commands;
+    std::vector<Command> commands;
     {
       std::lock_guard lock(mailboxMutex_);
       lastActive_ = std::chrono::steady_clock::now();
@@ -273,11 +281,18 @@ void Session::drain() {
         return;
       }
       if (round == kDrainRounds) break;
-      commands.swap(mailbox_);
+      while (!mailbox_.empty() && mailbox_.front().lane == lane) {
+        commands.push_back(std::move(mailbox_.front()));
+        mailbox_.pop_front();
+      }
     }
-    for (auto& command : commands) {
+    if (commands.empty()) {
+      schedule(lane == Lane::Heavy ? Lane::Normal : Lane::Heavy);
+      return;
+    }
+    for (Command& command : commands) {
       try {
-        command();
+        command.run();
       } catch (...) {
         logUnexpected("a document actor's command");
       }
@@ -289,7 +304,7 @@ void Session::drain() {
       staged_.clear();
     }
   }
-  runner_.post([self = shared_from_this()] { self->drain(); });
+  schedule(lane);
 }
 
 // ---- commands ---------------------------------------------------------------------------------
@@ -341,7 +356,8 @@ void Session::postLeave(std::int64_t clientId) {
 }
 
 void Session::postOp(std::int64_t clientId, std::int64_t seq, Op op) {
-  post([this, clientId, seq, op = std::move(op)] {
+  const Lane lane = payloadBytes(op) >= kHeavyPayloadBytes ? Lane::Heavy : Lane::Normal;
+  post(lane, [this, clientId, seq, op = std::move(op)] {
     auto it = clients_.find(clientId);
     if (it == clients_.end()) return;  // it left before its op's turn: nobody to answer
     const ClientEntry& c = it->second;
@@ -437,57 +453,61 @@ bool Session::hasClient(std::int64_t clientId) {
 }
 
 Session::BatchOutcome Session::applyBatch(const Author& author, const std::vector<Op>& ops) {
-  return call([&] {
-    BatchOutcome out;
-    flush();
-    const std::uint64_t before = doc_.version;
-    auto rollBack = [&] {
-      for (auto it = staged_.rbegin(); it != staged_.rend(); ++it)
-        applyOp(doc_, std::get<Staged>(*it).inverse);
-      staged_.clear();
-      doc_.version = before;
-    };
-    for (std::size_t i = 0; i < ops.size(); ++i) {
-      const std::string at = "/ops/" + std::to_string(i);
-      if (std::vector<Problem> over = budgetOf(ops[i]); !over.empty()) {
-        rollBack();
-        out.code = "too-large";
-        out.problems = prefixed(over, at);
-        return out;
-      }
-      Result<AppliedOp> applied = applyToDocument(ops[i]);
-      if (!applied) {
-        rollBack();
-        out.code = "invalid-op";
-        out.problems = prefixed(applied.problems(), at);
-        return out;
-      }
-      Staged s;
-      s.author = author;
-      s.op = ops[i];
-      s.effect = effectOf(doc_, ops[i], applied->inverse);
-      s.inverse = std::move(applied->inverse);
-      s.fit = std::move(applied->fit);
-      s.version = doc_.version;
-      s.done = [&out](const OpOutcome& o) {
-        if (!o.ok) {
-          out.code = o.code;
-          out.problems = o.problems;
-          return;
+  std::size_t payload = 0;
+  for (const Op& op : ops) payload += payloadBytes(op);
+  return call(
+      [&] {
+        BatchOutcome out;
+        flush();
+        const std::uint64_t before = doc_.version;
+        auto rollBack = [&] {
+          for (auto it = staged_.rbegin(); it != staged_.rend(); ++it)
+            applyOp(doc_, std::get<Staged>(*it).inverse);
+          staged_.clear();
+          doc_.version = before;
+        };
+        for (std::size_t i = 0; i < ops.size(); ++i) {
+          const std::string at = "/ops/" + std::to_string(i);
+          if (std::vector<Problem> over = budgetOf(ops[i]); !over.empty()) {
+            rollBack();
+            out.code = "too-large";
+            out.problems = prefixed(over, at);
+            return out;
+          }
+          Result<AppliedOp> applied = applyToDocument(ops[i]);
+          if (!applied) {
+            rollBack();
+            out.code = "invalid-op";
+            out.problems = prefixed(applied.problems(), at);
+            return out;
+          }
+          Staged s;
+          s.author = author;
+          s.op = ops[i];
+          s.effect = effectOf(doc_, ops[i], applied->inverse);
+          s.inverse = std::move(applied->inverse);
+          s.fit = std::move(applied->fit);
+          s.version = doc_.version;
+          s.done = [&out](const OpOutcome& o) {
+            if (!o.ok) {
+              out.code = o.code;
+              out.problems = o.problems;
+              return;
+            }
+            out.versions.push_back(o.version);
+            out.fits.push_back(o.fit);
+          };
+          staged_.push_back(std::move(s));
         }
-        out.versions.push_back(o.version);
-        out.fits.push_back(o.fit);
-      };
-      staged_.push_back(std::move(s));
-    }
-    flush();
-    out.ok = out.code.empty();
-    if (!out.ok) {
-      out.versions.clear();
-      out.fits.clear();
-    }
-    return out;
-  });
+        flush();
+        out.ok = out.code.empty();
+        if (!out.ok) {
+          out.versions.clear();
+          out.fits.clear();
+        }
+        return out;
+      },
+      payload >= kHeavyPayloadBytes ? Lane::Heavy : Lane::Normal);
 }
 
 OpOutcome Session::replace(Document doc, const Author& author) {
@@ -703,7 +723,8 @@ void Session::flush() {
     e.footprint = footprintText(
         footprintOf(s->op, s->inverse),
         s->kind == LogKind::Op ? std::nullopt : std::optional<std::uint64_t>(s->undoes));
-    e.effect = protocol::dumpJson(protocol::encodeOp(s->effect));
+    // An op that is its own effect (an import's set-layer, the plain ops) is encoded once.
+    e.effect = s->effect == s->op ? e.op : protocol::dumpJson(protocol::encodeOp(s->effect));
     entries.push_back(std::move(e));
     pixels = pixels || opChangesPixels(s->op);
   }
@@ -914,13 +935,14 @@ void Session::clearUndo() {
 // ---- Hub --------------------------------------------------------------------------------------
 
 Hub::Hub(Store& store, DocumentListener* listener, Limits limits, std::string ownerToken,
-         TaskRunner* actors, TaskRunner* loaders)
+         TaskRunner* actors, TaskRunner* loaders, TaskRunner* heavyActors)
     : store_(store),
       listener_(listener),
       limits_(limits),
       owner_(std::move(ownerToken)),
       actors_(actors ? *actors : inline_),
-      loaders_(loaders ? *loaders : inline_) {}
+      loaders_(loaders ? *loaders : inline_),
+      heavyActors_(heavyActors ? *heavyActors : actors_) {}
 
 std::int64_t Hub::nextClientId() {
   return nextClient_++;
@@ -963,7 +985,7 @@ Hub::Loaded Hub::loadSession(const std::string& id) {
       store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version, SIZE_MAX,
                  LogColumns::Metadata);
   return std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, listener_,
-                                   actors_, limits_, snapshotVersion);
+                                   actors_, limits_, snapshotVersion, &heavyActors_);
 }
 
 std::pair<std::shared_future<Hub::Loaded>, std::shared_ptr<std::promise<Hub::Loaded>>> Hub::slotFor(

@@ -12,16 +12,21 @@
 
 #include <sqlite3.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <system_error>
+#include <thread>
 
 #include "glint/server/blob_codec.h"
 #include "glint/server/blob_text.h"
+#include "glint/server/task_runner.h"
 
 namespace glint::server {
 
@@ -93,15 +98,29 @@ CREATE TABLE IF NOT EXISTS images (
   name TEXT NOT NULL,
   format TEXT NOT NULL,
   bytes BLOB NOT NULL,
-  time_ms INTEGER NOT NULL
+  time_ms INTEGER NOT NULL,
+  parts INTEGER NOT NULL DEFAULT 0
+);
+CREATE TABLE IF NOT EXISTS image_parts (
+  id INTEGER PRIMARY KEY,
+  image_id INTEGER NOT NULL REFERENCES images(id) ON DELETE CASCADE,
+  part INTEGER NOT NULL,
+  bytes BLOB NOT NULL,
+  UNIQUE (image_id, part)
 );
 CREATE INDEX IF NOT EXISTS images_by_doc ON images (doc_id);
 CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 )sql";
 
 /// PRAGMA user_version of kSchema. The first schema (version 0: ops and snapshots WITHOUT
-/// ROWID, op and inverse inline in ops, no blobs) is rebuilt into it by migrateFromFirst.
-constexpr int kSchemaVersion = 2;
+/// ROWID, op and inverse inline in ops, no blobs) is rebuilt into it by migrateFromFirst;
+/// version 2 lacks images.parts and image_parts, which version 3 adds (its rows keep their
+/// bytes inline, parts 0).
+constexpr int kSchemaVersion = 3;
+
+/// A file larger than this is kept in parts of this size, one transaction each
+/// (Store::putImage).
+constexpr std::size_t kImagePartBytes = std::size_t{1} << 20;
 
 /// A prepared statement that finalizes itself.
 class Statement {
@@ -306,12 +325,116 @@ const char* logKindName(LogKind kind) {
   return "op";
 }
 
+/// WAL pages after a commit from which the checkpointer is nudged (SQLite's automatic
+/// checkpoint threshold; 8 MiB of 8 KiB pages), and from which it no longer waits for a pause
+/// (64 MiB).
+constexpr int kCheckpointPages = 1000;
+constexpr int kForcedCheckpointPages = 8192;
+/// The pause in commits a checkpoint waits for.
+constexpr std::chrono::milliseconds kCheckpointPause{300};
+
+/// Copies the WAL into the database file on a thread of its own, over a connection of its own.
+/// SQLite's automatic checkpoint runs inside whichever commit pushes the WAL past 1,000 pages:
+/// an import (an 18 MB file and a 9 MB layer) made that commit copy the whole WAL into the
+/// database and fsync it, under the store's mutex, while a small op of another document waited
+/// behind it. A PASSIVE checkpoint on another connection waits for no reader and no writer, and
+/// no writer waits for it (SQLite's WAL documentation, "Checkpointing"). It still takes the disk:
+/// a commit's fsync queued behind a checkpoint's writes took 20 ms instead of 3. So it runs in
+/// the background (task_runner.h, and the idle I/O class), after a pause of kCheckpointPause in
+/// commits, or at once when the WAL has passed kForcedCheckpointPages.
+class Checkpointer {
+ public:
+  Checkpointer(sqlite3* db, std::function<void()> before)
+      : db_(db), before_(std::move(before)), thread_([this] { loop(); }) {}
+  ~Checkpointer() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
+    sqlite3_close(db_);
+  }
+  Checkpointer(const Checkpointer&) = delete;
+  Checkpointer& operator=(const Checkpointer&) = delete;
+
+  /// A commit left `pages` in the WAL. Cheap; called inside commits (the WAL hook).
+  void committed(int pages) {
+    {
+      std::lock_guard lock(mutex_);
+      pages_ = pages;
+      lastCommit_ = std::chrono::steady_clock::now();
+    }
+    if (pages >= kCheckpointPages) wake_.notify_one();
+  }
+
+ private:
+  void loop() {
+    setThisThreadPriority(ThreadPriority::Background);
+    syscall(SYS_ioprio_set, 1 /* IOPRIO_WHO_PROCESS */, 0, 3 << 13 /* IOPRIO_CLASS_IDLE */);
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return stopping_ || pages_ >= kCheckpointPages; });
+      // Wait for a pause in commits, unless the WAL is already large.
+      while (!stopping_ && pages_ < kForcedCheckpointPages &&
+             std::chrono::steady_clock::now() < lastCommit_ + kCheckpointPause)
+        wake_.wait_until(lock, lastCommit_ + kCheckpointPause);
+      if (stopping_) return;
+      pages_ = 0;
+      lock.unlock();
+      if (before_) before_();
+      // SQLITE_BUSY (another checkpoint runs) and errors leave the pages in the WAL, where every
+      // reader still finds them; the next commit past the threshold tries again.
+      sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
+      lock.lock();
+    }
+  }
+
+  sqlite3* db_;
+  std::function<void()> before_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  int pages_ = 0;
+  std::chrono::steady_clock::time_point lastCommit_{};
+  bool stopping_ = false;
+  std::thread thread_;  // last: starts once the rest exists
+};
+
+/// A mutex that serves its waiters in the order they came. std::mutex lets the thread that
+/// unlocks take it back at once: a file written a part per transaction (putImage) kept another
+/// document's waiting commit out for 60 ms, part after part.
+class FairMutex {
+ public:
+  void lock() {
+    std::unique_lock lock(mutex_);
+    const std::uint64_t ticket = next_++;
+    turn_.wait(lock, [&] { return serving_ == ticket; });
+  }
+  void unlock() {
+    {
+      std::lock_guard lock(mutex_);
+      ++serving_;
+    }
+    turn_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable turn_;
+  std::uint64_t next_ = 0;
+  std::uint64_t serving_ = 0;
+};
+
 struct Store::Impl {
   sqlite3* db = nullptr;
   std::string path;
-  std::mutex mutex;
+  FairMutex mutex;
+  std::unique_ptr<Checkpointer> checkpointer;  // none: only checkpointNow() checkpoints
 
-  ~Impl() { sqlite3_close(db); }
+  ~Impl() {
+    checkpointer.reset();
+    sqlite3_close(db);
+  }
 
   Problem error(const std::string& what) const {
     return Problem{"", "storage: " + what + ": " + sqlite3_errmsg(db)};
@@ -362,6 +485,11 @@ struct Store::Impl {
                          "ALTER TABLE snapshots RENAME TO snapshots_v0;"))
         return false;
       if (!exec(kSchema)) return false;
+      if (!hasColumn("images", "parts") &&
+          !exec("ALTER TABLE images ADD COLUMN parts INTEGER NOT NULL DEFAULT 0"))
+        return false;
+      // A file whose parts were still being written when the server stopped (parts -1).
+      if (!exec("DELETE FROM images WHERE parts < 0")) return false;
       if (first && !migrateFromFirstLocked()) return false;
       return exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str());
     });
@@ -565,7 +693,7 @@ struct Store::Impl {
 Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Store::~Store() = default;
 
-Result<std::unique_ptr<Store>> Store::open(const std::string& dataDir) {
+Result<std::unique_ptr<Store>> Store::open(const std::string& dataDir, StoreOptions options) {
   std::error_code ec;
   std::filesystem::create_directories(dataDir, ec);
   if (ec) return Problem{"", "cannot create the data folder " + dataDir + ": " + ec.message()};
@@ -594,7 +722,42 @@ Result<std::unique_ptr<Store>> Store::open(const std::string& dataDir) {
                              ", this one reads " + std::to_string(kSchemaVersion) + ")"};
     return migrated.problems();
   }
+  // Commits never checkpoint (Checkpointer); the WAL file is cut back to 64 MiB when it restarts.
+  if (!impl->exec("PRAGMA journal_size_limit = 67108864"))
+    return impl->error("cannot prepare " + impl->path);
+  if (options.backgroundCheckpoints) {
+    sqlite3* second = nullptr;
+    if (sqlite3_open_v2(impl->path.c_str(), &second, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX,
+                        nullptr) != SQLITE_OK) {
+      sqlite3_close(second);
+      return impl->error("cannot open a second connection to " + impl->path);
+    }
+    sqlite3_busy_timeout(second, 5000);
+    // A connection knows the database is in WAL mode only once it has read it; until then its
+    // checkpoints do nothing.
+    if (sqlite3_exec(second, "SELECT count(*) FROM sqlite_schema", nullptr, nullptr, nullptr) !=
+        SQLITE_OK) {
+      sqlite3_close(second);
+      return impl->error("cannot read " + impl->path + " over a second connection");
+    }
+    impl->checkpointer = std::make_unique<Checkpointer>(second, options.beforeCheckpoint);
+  }
+  sqlite3_wal_hook(
+      impl->db,
+      [](void* checkpointer, sqlite3*, const char*, int pages) {
+        if (checkpointer) static_cast<Checkpointer*>(checkpointer)->committed(pages);
+        return SQLITE_OK;
+      },
+      impl->checkpointer.get());
   return std::unique_ptr<Store>(new Store(std::move(impl)));
+}
+
+Result<bool> Store::checkpointNow() {
+  std::lock_guard lock(impl_->mutex);
+  if (sqlite3_wal_checkpoint_v2(impl_->db, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr) !=
+      SQLITE_OK)
+    return impl_->error("checkpoint");
+  return true;
 }
 
 const std::string& Store::path() const {
@@ -684,9 +847,12 @@ Result<bool> Store::appendLog(const std::string& id, const std::vector<LogEntry>
   BlobBatch batch;
   std::vector<Cut> cut;
   cut.reserve(entries.size());
-  for (const LogEntry& e : entries)
-    cut.push_back(
-        {Impl::cut(e.op, batch), Impl::cut(e.inverse, batch), Impl::cut(e.effect, batch)});
+  for (const LogEntry& e : entries) {
+    Cut c{Impl::cut(e.op, batch), Impl::cut(e.inverse, batch), ""};
+    // The effect is often the op itself (an import's set-layer): its blobs are found once.
+    c.effect = e.effect == e.op ? c.op : Impl::cut(e.effect, batch);
+    cut.push_back(std::move(c));
+  }
   impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
@@ -753,33 +919,89 @@ std::optional<LogEntry> Store::logEntry(const std::string& id, std::uint64_t ver
   return std::move(one.front());
 }
 
-Result<std::int64_t> Store::putImage(const StoredImage& image) {
-  std::lock_guard lock(impl_->mutex);
+Result<std::int64_t> Store::putImage(const std::string& docId, const std::string& name,
+                                     const std::string& format, std::span<const std::uint8_t> bytes,
+                                     const std::function<void()>& betweenParts) {
+  const bool parted = bytes.size() > kImagePartBytes;
   std::int64_t id = 0;
-  Result<bool> done = impl_->transaction("store image", [&] {
-    Statement s(impl_->db,
-                "INSERT INTO images (doc_id, name, format, bytes, time_ms) VALUES (?, ?, ?, ?, ?)");
-    s.bind(1, image.docId).bind(2, image.name).bind(3, image.format).bindBlob(4, image.bytes);
-    s.bind(5, nowMs());
-    if (s.step() != SQLITE_DONE) return false;
-    id = sqlite3_last_insert_rowid(impl_->db);
-    return true;
-  });
-  if (!done) return done.problems();
+  {
+    std::lock_guard lock(impl_->mutex);
+    Result<bool> done = impl_->transaction("store image", [&] {
+      Statement s(impl_->db,
+                  "INSERT INTO images (doc_id, name, format, bytes, time_ms, parts) VALUES (?, ?, "
+                  "?, ?, ?, ?)");
+      s.bind(1, docId).bind(2, name).bind(3, format);
+      s.bindBlob(4, parted ? std::span<const std::uint8_t>() : bytes);
+      s.bind(5, nowMs()).bind(6, parted ? -1 : 0);
+      if (s.step() != SQLITE_DONE) return false;
+      id = sqlite3_last_insert_rowid(impl_->db);
+      return true;
+    });
+    if (!done) return done.problems();
+  }
+  if (!parted) return id;
+  // One transaction per part, the lock taken for each: another document's commit waits for one
+  // part at most, never for the whole file (an 18 MB upload held every commit for 150 ms). The
+  // row says -1 parts until the last one is in, and a file left so by a stop is deleted on open.
+  const std::size_t count = (bytes.size() + kImagePartBytes - 1) / kImagePartBytes;
+  for (std::size_t part = 0; part <= count; ++part) {
+    if (betweenParts) betweenParts();
+    std::unique_lock lock(impl_->mutex);
+    Result<bool> done = impl_->transaction("store image " + std::to_string(id), [&] {
+      if (part == count) {
+        Statement s(impl_->db, "UPDATE images SET parts = ? WHERE id = ? AND parts = -1");
+        s.bind(1, static_cast<std::int64_t>(count)).bind(2, id);
+        return s.step() == SQLITE_DONE && sqlite3_changes(impl_->db) == 1;
+      }
+      const std::size_t at = part * kImagePartBytes;
+      Statement s(impl_->db, "INSERT INTO image_parts (image_id, part, bytes) VALUES (?, ?, ?)");
+      s.bind(1, id).bind(2, static_cast<std::int64_t>(part));
+      s.bindBlob(3, bytes.subspan(at, std::min(kImagePartBytes, bytes.size() - at)));
+      return s.step() == SQLITE_DONE;
+    });
+    lock.unlock();
+    if (!done) {
+      (void)deleteImage(id);
+      return done.problems();
+    }
+  }
   return id;
+}
+
+Result<bool> Store::deleteImage(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->transaction("delete image " + std::to_string(id), [&] {
+    Statement s(impl_->db, "DELETE FROM images WHERE id = ?");
+    s.bind(1, id);
+    return s.step() == SQLITE_DONE;
+  });
 }
 
 std::optional<StoredImage> Store::image(std::int64_t id) {
   std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, "SELECT id, doc_id, name, format, bytes FROM images WHERE id = ?");
+  Statement s(
+      impl_->db,
+      "SELECT id, doc_id, name, format, bytes, parts FROM images WHERE id = ? AND parts >= 0");
   s.bind(1, id);
   if (s.step() != SQLITE_ROW) return std::nullopt;
-  return StoredImage{s.integer(0), s.text(1), s.text(2), s.text(3), s.blob(4)};
+  StoredImage out{s.integer(0), s.text(1), s.text(2), s.text(3), s.blob(4)};
+  const std::int64_t parts = s.integer(5);
+  if (parts == 0) return out;
+  Statement p(impl_->db, "SELECT part, bytes FROM image_parts WHERE image_id = ? ORDER BY part");
+  p.bind(1, id);
+  std::int64_t expected = 0;
+  while (p.step() == SQLITE_ROW) {
+    if (p.integer(0) != expected++) return std::nullopt;  // a part missing: not this file
+    const std::vector<std::uint8_t> bytes = p.blob(1);
+    out.bytes.insert(out.bytes.end(), bytes.begin(), bytes.end());
+  }
+  if (expected != parts) return std::nullopt;
+  return out;
 }
 
 std::vector<std::int64_t> Store::imageIdsOfFormat(const std::string& format) {
   std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, "SELECT id FROM images WHERE format = ? ORDER BY id");
+  Statement s(impl_->db, "SELECT id FROM images WHERE format = ? AND parts >= 0 ORDER BY id");
   s.bind(1, format);
   std::vector<std::int64_t> out;
   while (s.step() == SQLITE_ROW) out.push_back(s.integer(0));

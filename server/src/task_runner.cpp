@@ -1,5 +1,6 @@
 #include "glint/server/task_runner.h"
 
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -8,18 +9,55 @@
 
 namespace glint::server {
 
-ComputePool::ComputePool(int threads, std::string name, int niceIncrement)
-    : name_(std::move(name)), nice_(niceIncrement) {
+void setThisThreadPriority(ThreadPriority priority) {
+  if (priority == ThreadPriority::Normal) return;
+  sched_param param{};
+  param.sched_priority = 0;
+  if (sched_setscheduler(0, SCHED_IDLE, &param) != 0)
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
+}
+
+ForegroundGate::Scope::Scope(ForegroundGate* gate) : gate_(gate) {
+  std::lock_guard lock(gate_->mutex_);
+  ++gate_->active_;
+}
+
+ForegroundGate::Scope::~Scope() {
+  {
+    std::lock_guard lock(gate_->mutex_);
+    if (--gate_->active_ > 0) return;
+  }
+  gate_->idle_.notify_all();
+}
+
+bool ForegroundGate::busy() const {
+  std::lock_guard lock(mutex_);
+  return active_ > 0;
+}
+
+void ForegroundGate::yield(std::chrono::milliseconds most) const {
+  std::unique_lock lock(mutex_);
+  idle_.wait_for(lock, most, [this] { return active_ == 0; });
+}
+
+ComputePool::ComputePool(int threads, std::string name, ThreadPriority priority,
+                         const ForegroundGate* yieldTo)
+    : name_(std::move(name)), priority_(priority), yieldTo_(yieldTo) {
   for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { run(); });
 }
 
 ComputePool::~ComputePool() {
+  stop();
+}
+
+void ComputePool::stop() {
   {
     std::lock_guard lock(mutex_);
     stopping_ = true;
   }
   wake_.notify_all();
-  for (std::thread& t : threads_) t.join();
+  for (std::thread& t : threads_)
+    if (t.joinable()) t.join();
 }
 
 void ComputePool::post(std::function<void()> task) {
@@ -37,8 +75,7 @@ std::size_t ComputePool::queued() const {
 }
 
 void ComputePool::run() {
-  // Linux's nice is per thread: only this thread is lowered.
-  if (nice_ != 0) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), nice_);
+  setThisThreadPriority(priority_);
   for (;;) {
     std::function<void()> task;
     {
@@ -48,6 +85,7 @@ void ComputePool::run() {
       task = std::move(tasks_.front());
       tasks_.pop_front();
     }
+    if (yieldTo_) yieldTo_->yield();
     try {
       task();
     } catch (...) {

@@ -231,6 +231,59 @@ TEST_F(ActorTest, ANameChangeReachesEveryoneAndAttributesLaterOps) {
   EXPECT_EQ(store->log("doc").back().author, "a-ann");
 }
 
+// Lanes (session.h): a whole-layer op runs on the heavy pool (nice 10 in the server), the same
+// actor's small ops stay in order behind it and then run on the normal pool again; another
+// document's small ops never wait for it.
+TEST_F(ActorTest, AHeavyOpRunsOnTheHeavyLaneInOrder) {
+  ManualRunner heavy;
+  Hub laned(*store, nullptr, Limits{}, kOwner, &actors, &loaders, &heavy);
+  Document bigDoc = makeDefaultDocument();
+  bigDoc.highlight.layerSize = 1024;
+  for (Configuration& c : bigDoc.highlight.configs) {
+    const Configuration sized = makeConfiguration(c.name, c.key, 1, 0.3, 1024, {1, 1, 1}, 1);
+    c.color = sized.color;
+    c.intensity = sized.intensity;
+  }
+  ASSERT_TRUE(laned.create("big", bigDoc, "big").ok());
+  ASSERT_TRUE(laned.create("small", makeDefaultDocument(), "small").ok());
+  std::shared_ptr<Session> big, small;
+  laned.openAsync("big", [&](Result<std::shared_ptr<Session>> s) { big = s.value(); });
+  laned.openAsync("small", [&](Result<std::shared_ptr<Session>> s) { small = s.value(); });
+  loaders.runAll();
+  ASSERT_TRUE(big && small);
+  auto ann = std::make_shared<RecordingSink>();
+  auto bob = std::make_shared<RecordingSink>();
+  big->postJoin({1, {"a-ann", "Ann"}, Role::Edit, Grant::Edit, ann, 8, {}, std::nullopt},
+                [](Result<bool>) {});
+  small->postJoin({2, {"a-bob", "Bob"}, Role::Edit, Grant::Edit, bob, 8, {}, std::nullopt},
+                  [](Result<bool>) {});
+  actors.runAll();
+
+  const int side = big->snapshot()->highlight.layerSize;
+  SetLayerOp layer{0, LayerKind::Color, side, side,
+                   std::vector<float>(static_cast<std::size_t>(side) * side * 3, 0.25f)};
+  ASSERT_GE(layer.pixels.size() * sizeof(float), kHeavyPayloadBytes);
+  big->postOp(1, 1, layer);
+  big->postOp(1, 2, SetDiffuseOp{{0.1, 0.2, 0.3}});
+  small->postOp(2, 1, SetDiffuseOp{{0.3, 0.2, 0.1}});
+  // The normal pool runs the small document's op; the big one's actor waits on the heavy pool.
+  EXPECT_GT(actors.runAll(), 0);
+  EXPECT_EQ(small->snapshot()->version, 1u);
+  EXPECT_EQ(big->snapshot()->version, 0u);
+  EXPECT_EQ(heavy.pending(), 1u);
+  // The heavy pool commits the layer alone, then hands the actor back for the small op.
+  EXPECT_EQ(heavy.runAll(), 1);
+  EXPECT_EQ(big->snapshot()->version, 1u);
+  EXPECT_EQ(actors.pending(), 1u);
+  actors.runAll();
+  EXPECT_EQ(big->snapshot()->version, 2u);
+  const std::vector<json> acks = ann->ofType("ack");
+  ASSERT_EQ(acks.size(), 2u);
+  EXPECT_EQ(acks[0]["seq"], 1);
+  EXPECT_EQ(acks[1]["seq"], 2);
+  EXPECT_EQ(heavy.pending(), 0u);
+}
+
 TEST_F(ActorTest, ConcurrentOpenersShareOneLoad) {
   ASSERT_TRUE(hub->create("other", makeDefaultDocument(), "other").ok());
   std::vector<std::shared_ptr<Session>> got;

@@ -10,9 +10,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "glint/core/examples.h"
@@ -296,6 +298,53 @@ TEST_F(FrameSchedulerTest, AForgottenDocumentDropsItsHeldFrames) {
   frames.onDocumentEvent("d", events::DocumentForgotten{});
   frames.onDocumentEvent("d", events::DocumentCommitted{documentAt(1, {0.9, 0.1, 0.1}), true});
   EXPECT_TRUE(sink->framesOf(1).empty()) << "the held frame went with the document";
+}
+
+}  // namespace
+}  // namespace glint::server
+
+namespace glint::server {
+namespace {
+
+// Frames first (task_runner.h): the service holds the gate while it draws and encodes a round,
+// and only then; background work that yields meanwhile waits for the round to end.
+TEST(ForegroundGateTest, FramesHoldTheGateWhileTheyAreDrawn) {
+  ForegroundGate gate;
+  PaintingQueue queue;
+  FrameService frames(queue, {}, FrameService::Threading::Manual, &gate);
+  int busyDraws = 0;
+  queue.duringDraw = [&] { busyDraws += gate.busy() ? 1 : 0; };
+  auto sink = std::make_shared<RecordingSink>();
+  frames.onDocumentEvent("d", events::ClientJoined{1, sink, documentAt(0, {0.2, 0.4, 0.6})});
+  frames.setView(1, modelView());
+  EXPECT_FALSE(gate.busy());
+  EXPECT_EQ(frames.serveDue(Clock::now()), 1);
+  EXPECT_EQ(busyDraws, 1);
+  EXPECT_FALSE(gate.busy()) << "the round is over";
+}
+
+TEST(ForegroundGateTest, YieldWaitsForTheForegroundButNotForever) {
+  ForegroundGate gate;
+  const auto t0 = Clock::now();
+  gate.yield();
+  EXPECT_LT(Clock::now() - t0, std::chrono::milliseconds(40)) << "nothing in the foreground";
+  std::atomic<bool> yielded{false};
+  std::optional<ForegroundGate::Scope> frame;
+  frame.emplace(&gate);
+  std::thread background([&] {
+    gate.yield(std::chrono::milliseconds(60000));
+    yielded = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(yielded) << "it went on while a frame was being drawn";
+  frame.reset();
+  background.join();
+  EXPECT_TRUE(yielded);
+  // A foreground that never ends delays background work by `most` only.
+  ForegroundGate::Scope forever(&gate);
+  const auto t1 = Clock::now();
+  gate.yield(std::chrono::milliseconds(30));
+  EXPECT_GE(Clock::now() - t1, std::chrono::milliseconds(30));
 }
 
 }  // namespace

@@ -18,6 +18,7 @@ class PaintingQueue final : public RenderQueue {
   std::future<Result<renderer::Frame>> draw(std::shared_ptr<const Document> doc,
                                             renderer::RenderRequest request) override {
     ++draws;
+    if (duringDraw) duringDraw();
     renderer::Frame frame;
     frame.width = request.width;
     frame.height = request.height;
@@ -29,6 +30,8 @@ class PaintingQueue final : public RenderQueue {
     promise.set_value(std::move(frame));
     return promise.get_future();
   }
+  /// Runs inside each draw (a test looks at what is true while frames are drawn).
+  std::function<void()> duringDraw;
   void pickLater(std::function<void(const Picker&)> job) override {
     picks.push_back(std::move(job));
   }

@@ -1,8 +1,11 @@
 #include "glint/server/store.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
+#include <chrono>
 #include <filesystem>
+#include <thread>
 
 namespace glint::server {
 namespace {
@@ -72,13 +75,86 @@ TEST(Store, DeletingADocumentTakesItsLogAndImages) {
   ASSERT_TRUE(store.ok());
   ASSERT_TRUE(store.value()->createDocument(record("a"), "{}").ok());
   ASSERT_TRUE(store.value()->appendLog("a", {entry(1, "one")}).ok());
-  Result<std::int64_t> image = store.value()->putImage({0, "a", "color", "png", {1, 2, 3}});
+  const std::vector<std::uint8_t> bytes{1, 2, 3};
+  Result<std::int64_t> image = store.value()->putImage("a", "color", "png", bytes);
   ASSERT_TRUE(image.ok());
-  EXPECT_EQ(store.value()->image(image.value())->bytes, (std::vector<std::uint8_t>{1, 2, 3}));
+  EXPECT_EQ(store.value()->image(image.value())->bytes, bytes);
+  Result<std::int64_t> unread = store.value()->putImage("a", "color", "png", bytes);
+  ASSERT_TRUE(unread.ok());
+  ASSERT_TRUE(store.value()->deleteImage(unread.value()).ok());
+  EXPECT_FALSE(store.value()->image(unread.value()));
   ASSERT_TRUE(store.value()->deleteDocument("a").ok());
   EXPECT_FALSE(store.value()->findDocument("a"));
   EXPECT_TRUE(store.value()->log("a").empty());
   EXPECT_FALSE(store.value()->image(image.value()));
+}
+
+// A file larger than a part (1 MiB) is written a part per transaction and read back whole; one
+// whose parts were never finished (a stop between them) is not there, and is gone after a reopen.
+TEST(Store, ALargeFileIsKeptInPartsAndReadBackWhole) {
+  const std::string dir = freshDir("parts");
+  std::vector<std::uint8_t> file((5u << 20) + 12345);
+  for (std::size_t i = 0; i < file.size(); ++i) file[i] = static_cast<std::uint8_t>(i * 131 + 7);
+  std::int64_t id = 0;
+  {
+    auto store = Store::open(dir);
+    ASSERT_TRUE(store.ok());
+    ASSERT_TRUE(store.value()->createDocument(record("a"), "{}").ok());
+    Result<std::int64_t> put = store.value()->putImage("a", "mesh", "obj", file);
+    ASSERT_TRUE(put.ok()) << put.error();
+    id = put.value();
+    std::optional<StoredImage> back = store.value()->image(id);
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->bytes, file);
+    EXPECT_EQ(store.value()->imageIdsOfFormat("obj"), std::vector<std::int64_t>{id});
+  }
+  {
+    // As a stop between two parts leaves it: the row says -1 parts.
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((std::filesystem::path(dir) / "glint.db").c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "UPDATE images SET parts = -1", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto store = Store::open(dir);
+  ASSERT_TRUE(store.ok());
+  EXPECT_FALSE(store.value()->image(id));
+  EXPECT_TRUE(store.value()->imageIdsOfFormat("obj").empty());
+  EXPECT_EQ(store.value()->integrityCheck(), "ok");
+}
+
+// Commits leave the WAL to the checkpointer: SQLite's own automatic checkpoint ran inside the
+// commit that pushed the WAL past 1,000 pages, under the store's lock, so that a small op of
+// another document waited while an import's 18 MB were copied into the database and synced.
+// With checkpoints off, a 24 MB file stays in the WAL until checkpointNow.
+TEST(Store, ACommitNeverCheckpoints) {
+  const std::string dir = freshDir("checkpoint");
+  auto store =
+      Store::open(dir, StoreOptions{.backgroundCheckpoints = false, .beforeCheckpoint = {}});
+  ASSERT_TRUE(store.ok());
+  ASSERT_TRUE(store.value()->createDocument(record("a"), "{}").ok());
+  const std::filesystem::path db = std::filesystem::path(dir) / "glint.db";
+  const auto before = std::filesystem::file_size(db);
+  const std::vector<std::uint8_t> file(24u << 20, 7);
+  ASSERT_TRUE(store.value()->putImage("a", "color", "png", file).ok());
+  ASSERT_TRUE(store.value()->appendLog("a", {entry(1, "one")}).ok());
+  EXPECT_LT(std::filesystem::file_size(db), before + (1u << 20)) << "a commit checkpointed";
+  ASSERT_TRUE(store.value()->checkpointNow().ok());
+  EXPECT_GE(std::filesystem::file_size(db), before + file.size());
+}
+
+// The server's store checkpoints in the background: the file reaches the database by itself.
+TEST(Store, TheWalIsCheckpointedInTheBackground) {
+  const std::string dir = freshDir("background");
+  auto store = Store::open(dir);
+  ASSERT_TRUE(store.ok());
+  ASSERT_TRUE(store.value()->createDocument(record("a"), "{}").ok());
+  const std::filesystem::path db = std::filesystem::path(dir) / "glint.db";
+  const std::vector<std::uint8_t> file(24u << 20, 7);
+  ASSERT_TRUE(store.value()->putImage("a", "color", "png", file).ok());
+  for (int i = 0; i < 600 && std::filesystem::file_size(db) < file.size(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_GE(std::filesystem::file_size(db), file.size());
 }
 
 }  // namespace

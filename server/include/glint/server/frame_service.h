@@ -43,6 +43,7 @@
 #include "glint/protocol/server_messages.h"
 #include "glint/renderer/renderer.h"
 #include "glint/server/document_events.h"
+#include "glint/server/task_runner.h"
 
 namespace glint::renderer {
 class RenderThread;
@@ -121,8 +122,10 @@ class FrameService final : public DocumentListener {
   /// OwnThread: a thread of the service schedules and encodes (the server). Manual: nothing
   /// runs until serveDue is called (tests of the scheduler, with no threads and no sleeps).
   enum class Threading { OwnThread, Manual };
+  /// With `foreground`, each round of draws and encodes holds it, so that background work
+  /// yields to frames (task_runner.h).
   FrameService(RenderQueue& render, FrameOptions options = {},
-               Threading threading = Threading::OwnThread);
+               Threading threading = Threading::OwnThread, ForegroundGate* foreground = nullptr);
   ~FrameService() override;
   FrameService(const FrameService&) = delete;
   FrameService& operator=(const FrameService&) = delete;
@@ -205,6 +208,7 @@ class FrameService final : public DocumentListener {
 
   RenderQueue& render_;
   FrameOptions options_;
+  ForegroundGate* foreground_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   bool stopping_ = false;

@@ -16,6 +16,7 @@ class RenderThread;
 namespace glint::server {
 
 class Hub;
+class ForegroundGate;
 
 struct RestServerOptions {
   std::string host = "127.0.0.1";
@@ -26,6 +27,9 @@ struct RestServerOptions {
   int threads = 32;         ///< workers; half-sent requests hold one each until the timeout
   int readTimeoutSeconds = 5;
   int writeTimeoutSeconds = 10;
+  /// What background work (imports' decodes, stills' encodes) yields to: the frame service's
+  /// rounds (task_runner.h). None: it never waits.
+  const ForegroundGate* foreground = nullptr;
 };
 
 /// One route: its method and its path in OpenAPI form ("/api/docs/{id}").

@@ -16,6 +16,14 @@
 // restores the document exactly (the inverses in reverse) and rejects them all with `storage`;
 // nothing unacknowledged is ever visible. Other commands first commit what is waiting.
 //
+// Lanes. A command whose payload is large (an import's whole layer, a configuration added with
+// its layers: kHeavyPayloadBytes) runs on the actor's heavy lane, a pool of background threads
+// that yield to frames (task_runner.h), so that encoding, hashing and packing its megabytes
+// leaves the cores to other documents' small ops and frames. It is the same actor: one mailbox, its
+// commands in the order posted, never two at once; a drain runs the commands at the front of the
+// mailbox that belong to its lane and hands the actor over to the other lane's pool when the next
+// one does not.
+//
 // Identity. Undo, redo and authorship are keyed by the author id (publicIdOf of the author key a
 // client holds, or of the REST token), never by the display name, which anyone may choose.
 //
@@ -25,6 +33,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <future>
 #include <map>
@@ -111,6 +120,11 @@ class ClientSink {
   virtual void close(int code, std::string reason) = 0;
 };
 
+/// Which of an actor's pools runs a command (Lanes, above).
+enum class Lane { Normal, Heavy };
+/// A command whose ops hold at least this many bytes of payload runs on the heavy lane.
+inline constexpr std::size_t kHeavyPayloadBytes = std::size_t{1} << 20;
+
 /// How an op, undo or redo went.
 struct OpOutcome {
   bool ok = false;
@@ -152,9 +166,11 @@ class Session : public std::enable_shared_from_this<Session> {
   /// is the version of the newest snapshot in the store (snapshots are written every
   /// kSnapshotEvery versions after it; `doc`'s version when not given). The actor's commands run
   /// on `runner`.
+  /// Heavy commands (kHeavyPayloadBytes) run on `heavyRunner` when given (session.h, "Lanes").
   Session(DocumentRecord record, Document doc, const std::vector<LogEntry>& tail, Store& store,
           DocumentListener* listener, TaskRunner& runner, Limits limits = {},
-          std::optional<std::uint64_t> lastSnapshotVersion = std::nullopt);
+          std::optional<std::uint64_t> lastSnapshotVersion = std::nullopt,
+          TaskRunner* heavyRunner = nullptr);
 
   // ---- any thread, answered at once (short lock, never behind the actor's work) ----
 
@@ -246,11 +262,11 @@ class Session : public std::enable_shared_from_this<Session> {
   /// Runs `task` on the actor and waits for its result. Never call it from the actor's own
   /// commands (it would wait for itself).
   template <typename F>
-  auto call(F task) -> decltype(task()) {
+  auto call(F task, Lane lane = Lane::Normal) -> decltype(task()) {
     using R = decltype(task());
     auto promise = std::make_shared<std::promise<R>>();
     std::future<R> result = promise->get_future();
-    post([promise, task = std::move(task)]() mutable {
+    post(lane, [promise, task = std::move(task)]() mutable {
       try {
         if constexpr (std::is_void_v<R>) {
           task();
@@ -311,9 +327,11 @@ class Session : public std::enable_shared_from_this<Session> {
   };
   using Reply = std::variant<Staged, Refusal>;
 
-  /// Queues a command; the actor runs the mailbox on the runner.
-  void post(std::function<void()> command);
-  void drain();
+  /// Queues a command; the actor runs the mailbox on its lane's runner.
+  void post(Lane lane, std::function<void()> command);
+  void post(std::function<void()> command) { post(Lane::Normal, std::move(command)); }
+  void schedule(Lane lane);
+  void drain(Lane lane);
 
   // ---- on the actor only ----
   /// Validates and applies `op` for the author; stages it for the group's commit, or queues
@@ -359,11 +377,16 @@ class Session : public std::enable_shared_from_this<Session> {
   Store& store_;
   DocumentListener* listener_;  ///< the frame service (may be null)
   TaskRunner& runner_;
+  TaskRunner& heavyRunner_;
   const Limits limits_;
 
   // The mailbox.
+  struct Command {
+    Lane lane = Lane::Normal;
+    std::function<void()> run;
+  };
   mutable std::mutex mailboxMutex_;
-  std::vector<std::function<void()>> mailbox_;
+  std::deque<Command> mailbox_;
   bool scheduled_ = false;
   bool running_ = false;
   std::chrono::steady_clock::time_point lastActive_ = std::chrono::steady_clock::now();
@@ -390,11 +413,12 @@ class Session : public std::enable_shared_from_this<Session> {
 /// All documents: the ones in memory and the store behind them.
 class Hub {
  public:
-  /// Actors run on `actors`, loads on `loaders`; without them everything runs inline on the
-  /// caller's thread (tests, tools). Every session publishes its events (document_events.h) to
-  /// `listener`.
+  /// Actors run on `actors` (their heavy lane on `heavyActors`, else on `actors` too), loads on
+  /// `loaders`; without them everything runs inline on the caller's thread (tests, tools). Every
+  /// session publishes its events (document_events.h) to `listener`.
   Hub(Store& store, DocumentListener* listener, Limits limits, std::string ownerToken,
-      TaskRunner* actors = nullptr, TaskRunner* loaders = nullptr);
+      TaskRunner* actors = nullptr, TaskRunner* loaders = nullptr,
+      TaskRunner* heavyActors = nullptr);
 
   const Limits& limits() const { return limits_; }
   const std::string& ownerToken() const { return owner_; }
@@ -453,6 +477,7 @@ class Hub {
   InlineRunner inline_;
   TaskRunner& actors_;
   TaskRunner& loaders_;
+  TaskRunner& heavyActors_;
   mutable std::mutex mutex_;
   std::map<std::string, Slot> sessions_;
   std::atomic<std::int64_t> nextClient_{1};

@@ -21,8 +21,10 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -104,10 +106,18 @@ struct StoredImage {
   std::vector<std::uint8_t> bytes;
 };
 
+struct StoreOptions {
+  /// Copy the WAL into the database on a background thread once it passes 1,000 pages (the
+  /// server). Off: only checkpointNow() and the last close do (tests). No commit checkpoints.
+  bool backgroundCheckpoints = true;
+  /// Runs on the checkpointer's thread before each checkpoint (the server yields to frames).
+  std::function<void()> beforeCheckpoint;
+};
+
 class Store {
  public:
   /// Opens (creating when needed) DATA_DIR/glint.db; the folder is created with mode 0700.
-  static Result<std::unique_ptr<Store>> open(const std::string& dataDir);
+  static Result<std::unique_ptr<Store>> open(const std::string& dataDir, StoreOptions options = {});
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
@@ -139,11 +149,19 @@ class Store {
   /// One whole log row (every payload), or nullopt when there is none at that version.
   std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version);
 
-  Result<std::int64_t> putImage(const StoredImage& image);
+  /// Keeps a file as sent (an upload); its id. A file over 1 MiB is written a part of 1 MiB per
+  /// transaction, so that other commits wait for one part at most; `betweenParts` runs before
+  /// each (the server's imports yield to frames there).
+  Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
+                                const std::string& format, std::span<const std::uint8_t> bytes,
+                                const std::function<void()>& betweenParts = {});
+  Result<bool> deleteImage(std::int64_t id);
   std::optional<StoredImage> image(std::int64_t id);
   /// The ids of the stored files of a format ("obj"), without their bytes.
   std::vector<std::int64_t> imageIdsOfFormat(const std::string& format);
 
+  /// Copies the WAL's committed pages into the database file now (a PASSIVE checkpoint).
+  Result<bool> checkpointNow();
   /// SQLite's PRAGMA integrity_check: "ok" when the database is sound.
   std::string integrityCheck();
   /// What the blobs table holds.

@@ -9,6 +9,7 @@
 // while different documents run side by side.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -26,17 +27,67 @@ class TaskRunner {
   virtual void post(std::function<void()> task) = 0;
 };
 
-/// A fixed pool of threads, each at the given nice increment (0: as the process).
+/// How a thread competes for the cores.
+enum class ThreadPriority {
+  Normal,
+  /// Linux's SCHED_IDLE (sched(7)): the thread runs on a core no other thread wants, and any
+  /// other thread that wakes takes the core from it at once (nice 10 only lowers its share: a
+  /// frame's draw still waited a scheduler slice behind it). Nice 19 where the policy is refused.
+  /// For work nobody watches while it runs: an import's decode, the actors' heavy lane, REST
+  /// stills' encodes.
+  Background,
+};
+
+/// Puts the calling thread at `priority` (Linux keeps it per thread; an unprivileged thread can
+/// lower itself, never raise itself again).
+void setThisThreadPriority(ThreadPriority priority);
+
+/// Frames first. While the frame service draws and encodes (it holds a Scope), background work
+/// that reaches a yield point waits, up to `most` at a time so that it always gets on. Priorities
+/// alone do not do it: with two cores, a draw beside an import's decode took about 25% longer
+/// even with the decode at SCHED_IDLE (both threads stream through memory and caches), which
+/// moved another document's op-to-frame p95 by about 30% (docs/performance.md).
+class ForegroundGate {
+ public:
+  class Scope {
+   public:
+    explicit Scope(ForegroundGate* gate);
+    ~Scope();
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
+
+   private:
+    ForegroundGate* gate_;
+  };
+  /// Marks foreground work in progress while the Scope lives (nested and concurrent ones count).
+  [[nodiscard]] Scope enter() { return Scope(this); }
+  /// Returns once no foreground work is in progress, or after `most`.
+  void yield(std::chrono::milliseconds most = std::chrono::milliseconds(50)) const;
+  /// Whether foreground work is in progress now.
+  bool busy() const;
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::condition_variable idle_;
+  int active_ = 0;
+};
+
+/// A fixed pool of threads at one priority.
 class ComputePool final : public TaskRunner {
  public:
-  /// `name` names the threads in logs ("actor", "loader").
-  ComputePool(int threads, std::string name, int niceIncrement = 0);
-  /// Runs what is queued, then joins the threads.
+  /// `name` names the threads in logs ("actor", "loader"). With `yieldTo`, each thread yields to
+  /// the foreground before each task.
+  ComputePool(int threads, std::string name, ThreadPriority priority = ThreadPriority::Normal,
+              const ForegroundGate* yieldTo = nullptr);
+  /// stop().
   ~ComputePool() override;
   ComputePool(const ComputePool&) = delete;
   ComputePool& operator=(const ComputePool&) = delete;
 
   void post(std::function<void()> task) override;
+  /// Runs what is queued, then joins the threads; tasks posted from then on are dropped (the
+  /// pool stays safe to post to until it is destroyed). Call it from outside the pool.
+  void stop();
   /// Tasks queued and not started.
   std::size_t queued() const;
 
@@ -44,7 +95,8 @@ class ComputePool final : public TaskRunner {
   void run();
 
   const std::string name_;
-  const int nice_;
+  const ThreadPriority priority_;
+  const ForegroundGate* yieldTo_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<std::function<void()>> tasks_;
