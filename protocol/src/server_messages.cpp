@@ -7,7 +7,9 @@
 #include <climits>
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -408,6 +410,40 @@ std::string encodeServerMessage(const ServerMessage& message) {
         return out;
       },
       message));
+}
+
+namespace {
+
+template <typename M>
+std::string encodeWithTexts(
+    const M& message,
+    std::initializer_list<std::pair<std::string_view, std::string_view>> members) {
+  nlohmann::json out = detail::encode(message);
+  out["type"] = std::string(M::kType);
+  for (const auto& [key, text] : members) out.erase(std::string(key));
+  std::string text = dumpJson(out);  // an object with "type" at least: "{...}"
+  text.pop_back();
+  std::size_t size = text.size() + 1;
+  for (const auto& [key, value] : members) size += key.size() + value.size() + 4;
+  text.reserve(size);
+  for (const auto& [key, value] : members) {
+    text += ",\"";
+    text += key;
+    text += "\":";
+    text += value;
+  }
+  text += '}';
+  return text;
+}
+
+}  // namespace
+
+std::string encodeServerMessage(const AckMessage& message, const OpTexts& texts) {
+  return encodeWithTexts(message, {{"effect", texts.effect}});
+}
+
+std::string encodeServerMessage(const PeerOpMessage& message, const OpTexts& texts) {
+  return encodeWithTexts(message, {{"op", texts.op}, {"effect", texts.effect}});
 }
 
 std::variant<ServerMessage, MessageError> decodeServerMessage(const nlohmann::json& json) {

@@ -707,10 +707,12 @@ void Session::flush() {
   std::vector<Reply> replies;
   replies.swap(staged_);
   std::vector<LogEntry> entries;
+  std::vector<std::size_t> entryOf(replies.size());  // the log row of each staged reply
   bool pixels = false;
-  for (const Reply& r : replies) {
-    const auto* s = std::get_if<Staged>(&r);
+  for (std::size_t i = 0; i < replies.size(); ++i) {
+    const auto* s = std::get_if<Staged>(&replies[i]);
     if (!s) continue;
+    entryOf[i] = entries.size();
     LogEntry e;
     e.version = s->version;
     e.author = s->author.id;
@@ -745,7 +747,8 @@ void Session::flush() {
       setSnapshot(committed);
     }
   }
-  for (Reply& r : replies) {
+  for (std::size_t i = 0; i < replies.size(); ++i) {
+    Reply& r = replies[i];
     if (auto* refusal = std::get_if<Refusal>(&r)) {
       if (refusal->clientId >= 0)
         sendTo(refusal->clientId, rejectOf(refusal->seq, refusal->outcome));
@@ -776,7 +779,8 @@ void Session::flush() {
       pushUndo(to, s.version, footprintOf(s.op, s.inverse), s.inverse);
     }
     recordTouch(s.kind, s.version, s.undoes, s.author, footprintOf(s.op, s.inverse));
-    publish(s);
+    const LogEntry& row = entries[entryOf[i]];
+    publish(s, {row.op, row.effect});
     if (s.done) {
       OpOutcome out;
       out.ok = true;
@@ -797,16 +801,24 @@ void Session::notify(const DocumentEvent& event) const {
   if (listener_) listener_->onDocumentEvent(id_, event);
 }
 
-void Session::publish(const Staged& s) {
+void Session::publish(const Staged& s, const protocol::OpTexts& texts) {
+  // The op and effect go out as the log row's texts (encoded once, in flush); the messages'
+  // own op fields stay empty.
   const bool fromClient = s.clientId >= 0 && clients_.count(s.clientId) > 0;
   if (fromClient) {
-    protocol::AckMessage ack{s.seq, s.version, s.effect, s.fit, std::nullopt};
+    protocol::AckMessage ack{s.seq, s.version, {}, s.fit, std::nullopt};
     if (!s.skipped.empty()) ack.skipped = s.skipped;
-    sendTo(s.clientId, ack);
+    clients_.at(s.clientId)
+        .sink->sendText(
+            std::make_shared<const std::string>(protocol::encodeServerMessage(ack, texts)));
   }
-  broadcast(protocol::PeerOpMessage{fromClient ? s.clientId : -1, s.author.name, s.author.id,
-                                    s.version, s.op, s.effect, s.kind != LogKind::Op},
-            s.clientId);
+  if (clients_.empty() || (clients_.size() == 1 && clients_.count(s.clientId))) return;
+  const protocol::PeerOpMessage peer{
+      fromClient ? s.clientId : -1, s.author.name, s.author.id, s.version, {}, {},
+      s.kind != LogKind::Op};
+  auto shared = std::make_shared<const std::string>(protocol::encodeServerMessage(peer, texts));
+  for (auto& [id, c] : clients_)
+    if (id != s.clientId) c.sink->sendText(shared);
 }
 
 void Session::sendTo(std::int64_t clientId, const protocol::ServerMessage& message) {

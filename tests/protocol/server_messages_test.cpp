@@ -304,6 +304,28 @@ TEST(ServerMessagesWire, OpAsToday) {
             wire(expected));
 }
 
+// With the op and effect already encoded (the session's log row), the texts are spliced in: the
+// same JSON as encoding the messages whole.
+TEST(ServerMessagesWire, OpTextsAreSplicedIntoTheSameJson) {
+  const std::string op = dumpJson(encodeOp(sampleSketch()));
+  const std::string effect = dumpJson(encodeOp(sampleCurves()));
+  const PeerOpMessage whole{5, "ann \"q\"", "a-1", 4, sampleSketch(), sampleCurves(), true};
+  PeerOpMessage header = whole;
+  header.op = {};
+  header.effect = {};
+  EXPECT_EQ(json::parse(encodeServerMessage(header, {op, effect})),
+            json::parse(encodeServerMessage(whole)));
+  const AckMessage ack{3, 9, sampleCurves(), sampleFit(), std::vector<std::uint64_t>{5}};
+  AckMessage ackHeader = ack;
+  ackHeader.effect = {};
+  EXPECT_EQ(json::parse(encodeServerMessage(ackHeader, {op, effect})),
+            json::parse(encodeServerMessage(ack)));
+  // And it decodes as the message it stands for.
+  const auto decoded = decodeServerMessage(json::parse(encodeServerMessage(header, {op, effect})));
+  ASSERT_TRUE(std::holds_alternative<ServerMessage>(decoded));
+  EXPECT_EQ(std::get<PeerOpMessage>(std::get<ServerMessage>(decoded)), whole);
+}
+
 TEST(ServerMessagesWire, RejectAndErrorAsToday) {
   EXPECT_EQ(
       encodeServerMessage(

@@ -7,15 +7,21 @@
   version; a newcomer starts on the saved one.
 - A conflicting undo is said once; the next undo passes over it to the author's older ops.
 - A cold document loading does not hold up a hello to another document.
+- Another document's edits go on while a 4000 x 4000 image is imported, and the import arrives
+  whole; idle documents leave memory (--evict-after) and their memory returns.
 """
 import asyncio
+import json
+import math
 import os
 import sys
+import threading
 import time
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import glint_server_util as U  # noqa: E402
+from glint_server_util import Server  # noqa: E402
 
 
 async def hello(server, doc, token, name, key=None, label=None):
@@ -41,6 +47,19 @@ async def request(client, message):
 def brush(x, y, color=(1, 0, 0)):
     return {"kind": "brush-stroke", "config": 0, "layer": "color", "points": [[x, y]],
             "radius": 0.03, "color": list(color)}
+
+
+def layer_doc(name, side):
+    """One configuration with fill layers of side x side texels (the JSON is tiny)."""
+    n = 24
+    return {"v": 1, "name": name, "highlight": {
+        "angles": [2 * math.pi * k / n for k in range(n)], "layerSize": side,
+        "configs": [{"name": "c0", "key": [0, 0, 1], "points": [{"radius": 0.3}] * n,
+                     "color": {"fill": [1, 1, 1]}, "intensity": {"fill": 1}}]}}
+
+
+def srgb_to_linear(v):
+    return v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4
 
 
 class Identity(U.SharedServerCase):
@@ -170,6 +189,7 @@ class Identity(U.SharedServerCase):
 
 
 class Registry(U.ServerCase):
+    server_args = ("--ops-per-second", "1000")  # B edits as fast as it is answered
     def test_a_cold_heavy_load_does_not_hold_up_another_documents_hello(self):
         server = self.start_server()
         try:
@@ -189,6 +209,94 @@ class Registry(U.ServerCase):
                              "for another document's load: %s" % order)
         finally:
             server.cleanup()
+
+    def test_another_documents_edits_go_on_while_a_big_image_is_imported(self):
+        server = self.start_server()
+        try:
+            a = server.json("POST", "/api/docs", {"document": layer_doc("import", 1024)},
+                            expect=201)[1]
+            b = server.new_doc("default")
+            png = U.png_bytes(4000, 4000, (200, 100, 50))
+            answer = {}
+
+            def upload():
+                answer["reply"] = server.request(
+                    "POST", "/api/docs/%s/layers/0/color" % a["id"], png, token=a["edit_token"],
+                    headers={"Content-Type": "image/png"}, timeout=120)
+
+            acks_during = U.run_async(self._edit_while(server, b, upload, answer))
+            status, body = answer["reply"][0], answer["reply"][2]
+            self.assertEqual(status, 200, U.short(body))
+            reply = json.loads(body)
+            self.assertEqual((reply["width"], reply["height"]), (4000, 4000))
+            # Edits of B were answered while the import was under way, not after it.
+            self.assertGreaterEqual(acks_during, 3, "B's edits waited for A's import")
+            # The layer is the file's colour, linearised (sRGB 200, 100, 50), all over.
+            layer = server.document(a["id"], a["edit_token"])["document"]["highlight"][
+                "configs"][0]["color"]
+            texels = U.decode_layer(layer, 3, 1024)
+            self.assertEqual(len(texels), 1024 * 1024 * 3)
+            expected = [srgb_to_linear(c / 255) for c in (200, 100, 50)]
+            for i in (0, 1024 * 512 + 511, 1024 * 1024 - 1):
+                for c, want in enumerate(expected):
+                    self.assertAlmostEqual(texels[3 * i + c], want, places=5)
+            self.assertServerAlive(server)
+        finally:
+            server.cleanup()
+
+    async def _edit_while(self, server, doc, upload, answer):
+        c = await hello(server, doc["id"], doc["edit_token"], "editor-b")
+        try:
+            thread = threading.Thread(target=upload, daemon=True)
+            thread.start()
+            during, i = 0, 0
+            while thread.is_alive() and i < 2000:
+                reply = await request(c, {"type": "op", "op": brush(0.1 + 0.8 * (i % 9) / 9,
+                                                                    0.5)})
+                self.assertEqual(reply["type"], "ack", U.short(reply))
+                if thread.is_alive():
+                    during += 1
+                i += 1
+            await asyncio.to_thread(thread.join, 120)
+            self.assertIn("reply", answer, "the import never answered")
+            return during
+        finally:
+            await c.close()
+
+    def test_idle_documents_leave_memory(self):
+        server = Server(extra_args=self.server_args + ("--evict-after", "1"))
+        server.start()
+        try:
+            docs = [server.json("POST", "/api/docs", {"document": layer_doc("big-%d" % i, 1024)},
+                                expect=201)[1] for i in range(24)]
+            U.run_async(self._open_and_close(server, docs[:2]))  # warm-up
+            time.sleep(7)  # evicted (1 s idle, checked every 5 s), heap given back
+            start = server.rss_kb()
+            peak = U.run_async(self._open_and_close(server, docs))
+            # 1024 x 1024 layers: 16 MB a document while it is open.
+            self.assertGreater(peak - start, 24 * 8 * 1024, "the documents never took memory")
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and server.rss_kb() > start + 0.1 * (peak - start):
+                time.sleep(0.5)
+            self.assertLessEqual(server.rss_kb(), start + 0.1 * (peak - start),
+                                 "closed documents kept their memory: %d KB at the start, %d KB "
+                                 "with them open, %d KB 30 s after" % (start, peak,
+                                                                        server.rss_kb()))
+            # An evicted document comes back whole.
+            c = U.run_async(hello(server, docs[3]["id"], docs[3]["view_token"], "again"))
+            self.assertEqual(c.welcome["document"]["highlight"]["layerSize"], 1024)
+            U.run_async(c.close())
+        finally:
+            server.cleanup()
+
+    async def _open_and_close(self, server, docs):
+        """Opens every document at once, then closes them; the server's VmRSS while they were
+        all open."""
+        clients = [await hello(server, d["id"], d["view_token"], "opener") for d in docs]
+        open_kb = server.rss_kb()
+        for c in clients:
+            await c.close()
+        return open_kb
 
     async def _two_hellos(self, server, heavy, light):
         order = []

@@ -265,6 +265,20 @@ using ServerMessage =
 /// are not valid UTF-8 are repaired by dumpJson), so it can run where nothing could answer.
 std::string encodeServerMessage(const ServerMessage& message);
 
+/// Op texts already at hand: dumpJson(encodeOp(op)) of a message's "op" and "effect", as a log
+/// row holds them.
+struct OpTexts {
+  std::string_view op;
+  std::string_view effect;
+};
+/// encodeServerMessage of an ack or op message whose op and effect are given as text: they are
+/// spliced in, not encoded again (an import's op is 17 MB of base64, once in the log row, once
+/// as the op and once as the effect of every client's message). The message's own `op` and
+/// `effect` are ignored (leave them default). The text is the same JSON, members in another
+/// order.
+std::string encodeServerMessage(const AckMessage& message, const OpTexts& texts);
+std::string encodeServerMessage(const PeerOpMessage& message, const OpTexts& texts);
+
 /// Decodes one server message (already parsed JSON), as strictly as decodeClientMessage decodes
 /// a client's: every problem named by its absolute JSON pointer, unknown fields included;
 /// documents are validated as decodeDocument does. MessageError's `code` is "unknown-type" for a

@@ -346,7 +346,7 @@ class Session : public std::enable_shared_from_this<Session> {
   Result<AppliedOp> applyToDocument(const Op& op);
   /// Problems when `op` would take doc_ past its size budget (checkDocumentBudget).
   std::vector<Problem> budgetOf(const Op& op) const;
-  void publish(const Staged& staged);
+  void publish(const Staged& staged, const protocol::OpTexts& texts);
   /// Tells the listener (if any) an event of this document.
   void notify(const DocumentEvent& event) const;
   /// Encodes a server message once (protocol/server_messages.h) for a client or for all but
