@@ -97,11 +97,21 @@ runner.test('a trembling stroke with a slip of the pen: the stray point is dropp
   const E = await planeExtent(s);
   let seed = 7;
   const jitter = () => { seed = (seed * 16807) % 2147483647; return 0.006 * (seed / 2147483647 - 0.5); };
-  const plane = polarStroke(() => 0.3, 0, 2 * Math.PI, 160).map(([x, y]) => [x + jitter(), y + jitter()]);
-  plane[50] = [(plane[50][0] * 0.8) / 0.3, (plane[50][1] * 0.8) / 0.3];
+  // 480 points: consecutive points a hundredth of a radian apart, so the jitter turns the angle
+  // back between points again and again (the studio's live check once called that a fold).
+  const plane = polarStroke(() => 0.3, 0, 2 * Math.PI, 480).map(([x, y]) => [x + jitter(), y + jitter()]);
+  plane[150] = [(plane[150][0] * 0.8) / 0.3, (plane[150][1] * 0.8) / 0.3];
   plane.push(plane[0]);
+  await s.page.evaluate(() => {
+    // Every text the warning line shows while the stroke is drawn.
+    window.__warnings = [];
+    const line = document.querySelector('#stroke-warning');
+    new MutationObserver(() => window.__warnings.push(line.textContent)).observe(line, { childList: true, characterData: true, subtree: true });
+  });
   const from = s.sent.length;
   await s.stroke('#shape-canvas', plane.map(planeToFrac(E)), { steps: 1 });
+  const shown = await s.page.evaluate(() => window.__warnings);
+  assert(!shown.some((w) => w.includes('not star-shaped')), `while drawing a trembling circle the studio said "${shown.find((w) => w.includes('not star-shaped'))}"`);
   const { op, ack } = await nextAck(s, from, { kind: 'sketch-fit' });
   t.log(`sent ${op.points.length} points; fit ${JSON.stringify(ack.fit)}`);
   const slip = op.points.findIndex(([x, y]) => Math.hypot(x, y) > 0.6);
@@ -116,6 +126,20 @@ runner.test('a trembling stroke with a slip of the pen: the stray point is dropp
   const warning = await s.page.locator('#stroke-warning').textContent();
   assert(!warning.includes('not star-shaped'), `a trembling stroke is still called "${warning}"`);
   await s.shot('stray-point-dropped');
+});
+
+runner.test('a stroke that turns back on itself is called not star-shaped while it is drawn', async (t) => {
+  const { s } = await openEditor(t, 'default');
+  await chooseTool(s, '#shape-tools', 'sketch');
+  const E = await planeExtent(s);
+  // A C: three radians round at radius 0.3, then back a radian and a half at 0.2.
+  const plane = polarStroke(() => 0.3, 0, 3, 90).concat(polarStroke(() => 0.2, 3, 1.5, 45));
+  await s.stroke('#shape-canvas', plane.map(planeToFrac(E)), { steps: 1 });
+  await s.page.waitForFunction(() => document.querySelector('#fit-residual')?.textContent.includes('not star-shaped'), null, { timeout: 5000 })
+    .catch(async () => { throw new Error(`the readout says "${await s.page.locator('#fit-residual').textContent()}" after a C-shaped stroke`); });
+  const warning = await s.page.locator('#stroke-warning').textContent();
+  assert(warning.includes('not star-shaped'), `a C-shaped stroke left the warning "${warning}"`);
+  await s.shot('folded-stroke');
 });
 
 runner.test('select an arc, re-sketch it: only that arc changes', async (t) => {

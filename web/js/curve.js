@@ -1,6 +1,8 @@
 // The periodic polar Hermite curve of core/polar_curve.h, for drawing only: the studio never
 // fits or shades (the server does), it only draws the curve the document holds. Same formula:
 // d(theta) = h00 rho_i + h10 h tr_i + h01 rho_{i+1} + h11 h tl_{i+1}, clamped at 1e-3.
+// And the warning shown while a stroke is drawn: starShaped follows core/fit.h's rule, so that
+// it agrees with the fit report that comes after the stroke.
 
 const TWO_PI = 2 * Math.PI;
 
@@ -48,24 +50,63 @@ export function sampleCurve(angles, points, count = 360) {
   return out;
 }
 
-/** Whether a stroke is star-shaped about the centre: its polar angle never turns back. */
+/**
+ * The stroke's hand jitter in plane units, as core's strokeJitter measures it (core/fit.h,
+ * "Jitter"): the robust spread of each point's radius about the median radius of its 8
+ * neighbours along the stroke. 0 for strokes under 12 points.
+ */
+export function strokeJitter(stroke) {
+  const n = stroke.length;
+  if (n < 12) return 0;
+  const r = stroke.map(([x, y]) => Math.hypot(x, y));
+  const deviations = [];
+  const around = [];
+  for (let i = 0; i < n; ++i) {
+    // The 8 points around i, the window shifted inward at an end.
+    const lo = Math.max(0, Math.min(i - 4, n - 9));
+    around.length = 0;
+    for (let j = lo; j < lo + 9; ++j) if (j !== i) around.push(r[j]);
+    around.sort((a, b) => a - b);
+    deviations.push(Math.abs(r[i] - (around[3] + around[4]) / 2));
+  }
+  deviations.sort((a, b) => a - b);
+  return (1.4826 * deviations[Math.floor(n / 2)]) / Math.sqrt(1 + Math.PI / 16);
+}
+
+/**
+ * Whether a stroke is star-shaped about the centre: its polar angle never turns back, by the
+ * rule of core/fit.h ("Star shape"): a reversal counts only once the angle has gone back by more
+ * than min(10 sigma / r, 0.5 rad) from the furthest it reached, sigma the stroke's jitter, so a
+ * trembling hand is not a fold while a C or a Z still is. At least 0.02 rad: pointer positions
+ * are whole pixels. A stroke under 12 points is not judged (its jitter cannot be measured yet).
+ */
 export function starShaped(stroke) {
-  if (stroke.length < 3) return true;
+  if (stroke.length < 12) return true;
+  const sigma = strokeJitter(stroke);
   let direction = 0;
   let previous = Math.atan2(stroke[0][1], stroke[0][0]);
+  let unwrapped = 0;
+  let extreme = 0;
   for (let k = 1; k < stroke.length; ++k) {
     const [x, y] = stroke[k];
-    if (Math.hypot(x, y) < 1e-4) return false;
+    const r = Math.hypot(x, y);
+    if (r < 1e-4) return false;
     const a = Math.atan2(y, x);
     let step = a - previous;
     if (step > Math.PI) step -= TWO_PI;
     if (step < -Math.PI) step += TWO_PI;
-    if (Math.abs(step) > 1e-3) {
-      const sign = Math.sign(step);
-      if (direction !== 0 && sign !== direction && Math.abs(step) > 0.02) return false;
-      direction = direction || sign;
-    }
     previous = a;
+    unwrapped += step;
+    const tolerance = Math.max(0.02, Math.min((10 * sigma) / r, 0.5));
+    if (direction === 0) {
+      if (Math.abs(unwrapped) > tolerance) {
+        direction = Math.sign(unwrapped);
+        extreme = unwrapped;
+      }
+      continue;
+    }
+    if ((unwrapped - extreme) * direction > 0) extreme = unwrapped;
+    else if ((extreme - unwrapped) * direction > tolerance) return false;
   }
   return true;
 }
