@@ -28,16 +28,15 @@
 #include "glint/server/exports.h"
 #include "glint/server/store.h"
 
+#include "test_dirs.h"
+
 namespace glint::server {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
 std::string freshDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("glint-blobs-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir.string();
+  return freshTestDir("blobs-" + name);
 }
 
 std::unique_ptr<Store> openStore(const std::string& dir) {

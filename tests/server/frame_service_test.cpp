@@ -122,10 +122,7 @@ TEST_F(FrameServiceTest, FramesOfAVersionBeingCommittedWaitForTheCommit) {
 // hears of it or sees a picture of it, and the next op, which gets the same version number, is
 // drawn from scratch.
 TEST_F(FrameServiceTest, AFailedCommitIsNeverSeenAndItsVersionIsDrawnAgain) {
-  const std::string dir =
-      (std::filesystem::temp_directory_path() / ("glint-frames-" + std::to_string(::getpid())))
-          .string();
-  std::filesystem::remove_all(dir);
+  const std::string dir = freshTestDir("frames");
   {
     std::unique_ptr<Store> store = std::move(Store::open(dir).value());
     FrameService frames(*queue_);

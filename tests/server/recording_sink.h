@@ -18,20 +18,9 @@
 #include <nlohmann/json.hpp>
 
 #include "glint/server/session.h"
+#include "test_dirs.h"
 
 namespace glint::server {
-
-/// An empty folder for the running test's store: TEMP/glint-PREFIX-TESTNAME-PID.
-inline std::string freshTestDir(const std::string& prefix) {
-  const std::string dir =
-      (std::filesystem::temp_directory_path() /
-       ("glint-" + prefix + "-" +
-        std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
-        std::to_string(::getpid())))
-          .string();
-  std::filesystem::remove_all(dir);
-  return dir;
-}
 
 /// A one-dab red brush stroke at (x, y) on the colour layer of configuration 0.
 inline BrushStrokeOp brushAt(double x, double y) {

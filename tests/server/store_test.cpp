@@ -7,14 +7,13 @@
 #include <filesystem>
 #include <thread>
 
+#include "test_dirs.h"
+
 namespace glint::server {
 namespace {
 
 std::string freshDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("glint-store-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir.string();
+  return freshTestDir("store-" + name);
 }
 
 DocumentRecord record(const std::string& id) {

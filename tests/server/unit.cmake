@@ -15,6 +15,7 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_scheduler_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/recording_sink.h
+  ${CMAKE_CURRENT_LIST_DIR}/test_dirs.h
   ${CMAKE_CURRENT_LIST_DIR}/manual_runner.h
   ${CMAKE_CURRENT_LIST_DIR}/painting_queue.h
   ${CMAKE_CURRENT_LIST_DIR}/ws_connection_test.cpp
