@@ -274,6 +274,26 @@ std::string takeError(OIIO::ImageInput& in) {
   return error;
 }
 
+// OpenImageIO 2.4's IOMemReader checks where a read ends, not where it starts: an OpenEXR line
+// offset table that points before the file (a negative seek) made it copy from before the
+// buffer (fuzz_image found it; ASan: heap-buffer-overflow in IOMemReader::pread). A read that
+// starts outside the bytes reads nothing, which the decoder reports as damage.
+class BoundedMemReader final : public OIIO::Filesystem::IOMemReader {
+ public:
+  using IOMemReader::IOMemReader;
+  std::size_t read(void* buf, std::size_t size) override {
+    const std::size_t n = pread(buf, size, m_pos);
+    m_pos += static_cast<std::int64_t>(n);
+    return n;
+  }
+  std::size_t pread(void* buf, std::size_t size, std::int64_t offset) override {
+    if (offset < 0 || static_cast<std::uint64_t>(offset) >= m_buf.size()) return 0;
+    size = std::min(size, m_buf.size() - static_cast<std::size_t>(offset));
+    if (size > 0) std::memcpy(buf, m_buf.data() + offset, size);
+    return size;
+  }
+};
+
 // Where decoded rows go, top to bottom: straight into a full-size image, or (`shrinkTo`) through
 // an AreaShrink, so that the file's full size never exists in float.
 class RowTarget {
@@ -630,7 +650,7 @@ Result<ImageAtSize> readBytes(ImageFileType type, std::span<const std::uint8_t> 
   if (type == ImageFileType::Exr)
     if (const std::optional<std::string> error = exrHeaderError(bytes, limits))
       return Problem{"", subject + ": " + *error};
-  OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+  BoundedMemReader proxy(bytes.data(), bytes.size());
   return readOiio(type, oiioName(type), &proxy, subject, limits, shrinkTo, betweenStrips);
 }
 
