@@ -1,15 +1,16 @@
 // libFuzzer target: the image importer, as `POST /api/docs/{id}/layers/{config}/{layer}` runs it
 // on an uploaded file (server/src/rest_server.cpp, uploadLayer).
 //
-// Feeds: the input as file bytes to renderer::readImageFromMemory with the limits the REST route
-// uses (the server's maxImageSide on both sides, 16 channels: OpenImageIO and libwebp behind
-// it), then, as the route does, renderer::resizeImage to the layer's size, server::layerFromImage
-// for the colour and the intensity layer, and core::applyOp of that set-layer op on a small
-// document.
+// Feeds: the input as file bytes to renderer::readImageFromMemoryAt at the layer's size with the
+// limits the REST route uses (the server's maxImageSide on both sides, 16 channels: OpenImageIO
+// and libwebp behind it), as the route does, and to readImageFromMemory then resizeImage, which
+// it must equal; then server::layerFromImage for the colour and the intensity layer, and
+// core::applyOp of that set-layer op on a small document.
 // Checks: nothing crashes, leaks or trips ASan/UBSan; a decoded image is within the limits and
 // has width * height * 4 pixels; the resized one has the layer's size and no value outside the
-// range of the source's (image.h's promise: box filter when shrinking, bilinear when growing);
-// layerFromImage accepts it; an op that applies leaves a document that validates. A custom
+// range of the source's (image.h's promise: the area mean when shrinking, bilinear when growing);
+// reading at the layer's size gives the same bits and the file's own size; layerFromImage
+// accepts it; an op that applies leaves a document that validates. A custom
 // mutator recomputes the CRCs of a PNG's chunks after each mutation, so mutated PNGs get past the
 // CRC check of image_io.cpp into libpng.
 #include <zlib.h>
@@ -130,6 +131,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                    "resized to " + std::to_string(small.width) + " x " +
                        std::to_string(small.height) + ", not the layer's size");
   checkWithinRange(im, small);
+  glint::Result<renderer::ImageAtSize> at =
+      renderer::readImageFromMemoryAt(bytes, layerSide, layerSide, limits);
+  GLINT_FUZZ_CHECK(at.ok(), "read whole but not at the layer's size: " + at.error());
+  GLINT_FUZZ_CHECK(at->fileWidth == im.width && at->fileHeight == im.height,
+                   "reading at a size reported another file size");
+  GLINT_FUZZ_CHECK(at->image.pixels.size() == small.pixels.size() &&
+                       std::memcmp(at->image.pixels.data(), small.pixels.data(),
+                                   small.pixels.size() * sizeof(float)) == 0,
+                   "reading at the layer's size differs from reading whole and resizing");
 
   for (glint::LayerKind kind : {glint::LayerKind::Color, glint::LayerKind::Intensity}) {
     glint::Result<glint::SetLayerOp> op = glint::server::layerFromImage(small, 0, kind);
