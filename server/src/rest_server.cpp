@@ -15,8 +15,6 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
 #include <functional>
 #include <future>
 #include <map>
@@ -192,61 +190,6 @@ std::optional<std::vector<double>> numberList(const std::string& text, std::size
   return out;
 }
 
-/// One thread at background priority (task_runner.h) that runs jobs in order, each after
-/// yielding to the frames being drawn: the encodes of REST stills and the decodes of imports, so
-/// that they leave the cores to the live frames' draws and encodes.
-class LowPriorityWorker {
- public:
-  explicit LowPriorityWorker(const ForegroundGate* yieldTo)
-      : yieldTo_(yieldTo), thread_([this] { loop(); }) {}
-  ~LowPriorityWorker() {
-    {
-      std::lock_guard lock(mutex_);
-      stopping_ = true;
-    }
-    wake_.notify_all();
-    thread_.join();
-  }
-  LowPriorityWorker(const LowPriorityWorker&) = delete;
-  LowPriorityWorker& operator=(const LowPriorityWorker&) = delete;
-
-  template <typename F>
-  auto run(F job) -> std::future<std::invoke_result_t<F>> {
-    auto task = std::make_shared<std::packaged_task<std::invoke_result_t<F>()>>(std::move(job));
-    auto result = task->get_future();
-    {
-      std::lock_guard lock(mutex_);
-      jobs_.push_back([task] { (*task)(); });
-    }
-    wake_.notify_one();
-    return result;
-  }
-
- private:
-  void loop() {
-    setThisThreadPriority(ThreadPriority::Background);
-    for (;;) {
-      std::function<void()> job;
-      {
-        std::unique_lock lock(mutex_);
-        wake_.wait(lock, [&] { return stopping_ || !jobs_.empty(); });
-        if (jobs_.empty()) return;
-        job = std::move(jobs_.front());
-        jobs_.pop_front();
-      }
-      if (yieldTo_) yieldTo_->yield();
-      job();  // a packaged task: its exception goes to the caller's future
-    }
-  }
-
-  const ForegroundGate* yieldTo_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::deque<std::function<void()>> jobs_;
-  bool stopping_ = false;
-  std::thread thread_;  // last: starts once the rest exists
-};
-
 /// REST renders and picks each token has queued or running at once (kStillsPerToken): the
 /// rest are refused with 429 at once, so one token cannot fill the render thread's still lane.
 constexpr int kStillsPerToken = 2;
@@ -296,11 +239,13 @@ struct Context {
   /// workers receive one.
   std::counting_semaphore<> imports{2};
   StillsInFlight stills{};
-  LowPriorityWorker stillEncoder{options.foreground};
-  /// Decoding and resizing an imported image (a 4000 x 4000 PNG is half a second of CPU) runs
-  /// in the background too, and pauses between strips while frames are drawn.
-  LowPriorityWorker importDecoder{options.foreground};
-  LowPriorityWorker importStore{options.foreground};
+  /// One background thread each (task_runner.h: it leaves the cores to live frames and yields to
+  /// their rounds before each job): the encodes of REST stills; the decodes of imports (a
+  /// 4000 x 4000 PNG is half a second of CPU, paused between strips while frames are drawn);
+  /// the keeping of imported files (a part at a time, likewise).
+  ComputePool stillEncoder{1, "stills", ThreadPriority::Background, options.foreground};
+  ComputePool importDecoder{1, "import", ThreadPriority::Background, options.foreground};
+  ComputePool importStore{1, "import-store", ThreadPriority::Background, options.foreground};
 };
 
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
@@ -793,15 +738,13 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   // Encoded on the stills' own low-priority thread: on cores that also draw live frames, a
   // flood of large PNG encodes yields to them.
   Result<std::vector<std::uint8_t>> encoded =
-      ctx.stillEncoder
-          .run([&]() -> Result<std::vector<std::uint8_t>> {
-            if (request.srgb8)
-              return renderer::encodeImage(
-                  type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)});
-            return renderer::encodeImage(
-                type, renderer::ImageRgbaF{frame->width, frame->height, std::move(frame->rgbaF)});
-          })
-          .get();
+      submit(ctx.stillEncoder, [&]() -> Result<std::vector<std::uint8_t>> {
+        if (request.srgb8)
+          return renderer::encodeImage(
+              type, renderer::ImageRgba8{frame->width, frame->height, std::move(frame->rgba8)});
+        return renderer::encodeImage(
+            type, renderer::ImageRgbaF{frame->width, frame->height, std::move(frame->rgbaF)});
+      }).get();
   if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
   res.set_header("X-Glint-Version", std::to_string(doc->version));
   res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
@@ -878,13 +821,10 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
   };
   // The decode and the keeping of the file as sent run side by side (a 4000 x 4000 PNG: about
   // 0.5 s and 0.15 s); a file that turns out unreadable is deleted again.
-  std::future<Decoded> decoding = ctx.importDecoder.run([&]() {
+  std::future<Decoded> decoding = submit(ctx.importDecoder, [&]() {
     Decoded d;
-    const ForegroundGate* foreground = ctx.options.foreground;
-    Result<renderer::ImageAtSize> sized =
-        renderer::readImageFromMemoryAt(bytes, layerSide, layerSide, limits, [foreground] {
-          if (foreground) foreground->yield();
-        });
+    Result<renderer::ImageAtSize> sized = renderer::readImageFromMemoryAt(
+        bytes, layerSide, layerSide, limits, ForegroundGate::yielder(ctx.options.foreground));
     if (!sized) return Decoded{0, 0, 415, sized.problems(), std::nullopt};
     d.width = sized->fileWidth;
     d.height = sized->fileHeight;
@@ -894,14 +834,11 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
     return d;
   });
   // Meanwhile the file as sent goes to the store, a part at a time, also in the background.
-  std::future<Result<std::int64_t>> keeping = ctx.importStore.run([&] {
+  std::future<Result<std::int64_t>> keeping = submit(ctx.importStore, [&] {
     const std::optional<renderer::ImageFileType> type = renderer::sniffImageFileType(bytes);
-    const ForegroundGate* foreground = ctx.options.foreground;
     return ctx.hub.store().putImage(session->id(), layerName,
                                     type ? std::string(renderer::imageFileTypeName(*type)) : "",
-                                    bytes, [foreground] {
-                                      if (foreground) foreground->yield();
-                                    });
+                                    bytes, ForegroundGate::yielder(ctx.options.foreground));
   });
   Result<std::int64_t> imageId = keeping.get();
   Decoded decoded = decoding.get();

@@ -89,7 +89,7 @@ int runServer(const ServeOptions& options) {
   // (task_runner.h).
   auto foreground = std::make_unique<ForegroundGate>();
   StoreOptions storeOptions;
-  storeOptions.beforeCheckpoint = [gate = foreground.get()] { gate->yield(); };
+  storeOptions.beforeCheckpoint = ForegroundGate::yielder(foreground.get());
   Result<std::unique_ptr<Store>> store = Store::open(options.dataDir, storeOptions);
   if (!store) return failed("storage", store.problems());
   Result<std::string> owner = ownerToken(options.dataDir);

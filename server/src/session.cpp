@@ -356,7 +356,7 @@ void Session::postLeave(std::int64_t clientId) {
 }
 
 void Session::postOp(std::int64_t clientId, std::int64_t seq, Op op) {
-  const Lane lane = payloadBytes(op) >= kHeavyPayloadBytes ? Lane::Heavy : Lane::Normal;
+  const Lane lane = laneFor(payloadBytes(op));
   post(lane, [this, clientId, seq, op = std::move(op)] {
     auto it = clients_.find(clientId);
     if (it == clients_.end()) return;  // it left before its op's turn: nobody to answer
@@ -507,7 +507,7 @@ Session::BatchOutcome Session::applyBatch(const Author& author, const std::vecto
         }
         return out;
       },
-      payload >= kHeavyPayloadBytes ? Lane::Heavy : Lane::Normal);
+      laneFor(payload));
 }
 
 OpOutcome Session::replace(Document doc, const Author& author) {
@@ -808,29 +808,31 @@ void Session::publish(const Staged& s, const protocol::OpTexts& texts) {
   if (fromClient) {
     protocol::AckMessage ack{s.seq, s.version, {}, s.fit, std::nullopt};
     if (!s.skipped.empty()) ack.skipped = s.skipped;
-    clients_.at(s.clientId)
-        .sink->sendText(
-            std::make_shared<const std::string>(protocol::encodeServerMessage(ack, texts)));
+    sendEncoded(s.clientId, [&] { return protocol::encodeServerMessage(ack, texts); });
   }
-  if (clients_.empty() || (clients_.size() == 1 && clients_.count(s.clientId))) return;
   const protocol::PeerOpMessage peer{
       fromClient ? s.clientId : -1, s.author.name, s.author.id, s.version, {}, {},
       s.kind != LogKind::Op};
-  auto shared = std::make_shared<const std::string>(protocol::encodeServerMessage(peer, texts));
-  for (auto& [id, c] : clients_)
-    if (id != s.clientId) c.sink->sendText(shared);
+  broadcastEncoded([&] { return protocol::encodeServerMessage(peer, texts); }, s.clientId);
 }
 
 void Session::sendTo(std::int64_t clientId, const protocol::ServerMessage& message) {
-  if (auto it = clients_.find(clientId); it != clients_.end())
-    it->second.sink->sendText(
-        std::make_shared<const std::string>(protocol::encodeServerMessage(message)));
+  sendEncoded(clientId, [&] { return protocol::encodeServerMessage(message); });
 }
 
 void Session::broadcast(const protocol::ServerMessage& message, std::int64_t except) {
+  broadcastEncoded([&] { return protocol::encodeServerMessage(message); }, except);
+}
+
+void Session::sendEncoded(std::int64_t clientId, const std::function<std::string()>& encode) {
+  if (auto it = clients_.find(clientId); it != clients_.end())
+    it->second.sink->sendText(std::make_shared<const std::string>(encode()));
+}
+
+void Session::broadcastEncoded(const std::function<std::string()>& encode, std::int64_t except) {
   // Encoded once for all (and not at all when nobody is there to hear it).
   if (clients_.empty() || (clients_.size() == 1 && clients_.count(except))) return;
-  auto shared = std::make_shared<const std::string>(protocol::encodeServerMessage(message));
+  auto shared = std::make_shared<const std::string>(encode());
   for (auto& [id, c] : clients_)
     if (id != except) c.sink->sendText(shared);
 }

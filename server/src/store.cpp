@@ -944,20 +944,19 @@ Result<std::int64_t> Store::putImage(const std::string& docId, const std::string
   // part at most, never for the whole file (an 18 MB upload held every commit for 150 ms). The
   // row says -1 parts until the last one is in, and a file left so by a stop is deleted on open.
   const std::size_t count = (bytes.size() + kImagePartBytes - 1) / kImagePartBytes;
-  for (std::size_t part = 0; part <= count; ++part) {
+  for (std::size_t part = 0; part < count; ++part) {
     if (betweenParts) betweenParts();
     std::unique_lock lock(impl_->mutex);
     Result<bool> done = impl_->transaction("store image " + std::to_string(id), [&] {
-      if (part == count) {
-        Statement s(impl_->db, "UPDATE images SET parts = ? WHERE id = ? AND parts = -1");
-        s.bind(1, static_cast<std::int64_t>(count)).bind(2, id);
-        return s.step() == SQLITE_DONE && sqlite3_changes(impl_->db) == 1;
-      }
       const std::size_t at = part * kImagePartBytes;
       Statement s(impl_->db, "INSERT INTO image_parts (image_id, part, bytes) VALUES (?, ?, ?)");
       s.bind(1, id).bind(2, static_cast<std::int64_t>(part));
       s.bindBlob(3, bytes.subspan(at, std::min(kImagePartBytes, bytes.size() - at)));
-      return s.step() == SQLITE_DONE;
+      if (s.step() != SQLITE_DONE) return false;
+      if (part + 1 < count) return true;
+      Statement whole(impl_->db, "UPDATE images SET parts = ? WHERE id = ? AND parts = -1");
+      whole.bind(1, static_cast<std::int64_t>(count)).bind(2, id);
+      return whole.step() == SQLITE_DONE && sqlite3_changes(impl_->db) == 1;
     });
     lock.unlock();
     if (!done) {

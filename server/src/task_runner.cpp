@@ -35,6 +35,11 @@ bool ForegroundGate::busy() const {
   return active_ > 0;
 }
 
+std::function<void()> ForegroundGate::yielder(const ForegroundGate* gate) {
+  if (!gate) return {};
+  return [gate] { gate->yield(); };
+}
+
 void ForegroundGate::yield(std::chrono::milliseconds most) const {
   std::unique_lock lock(mutex_);
   idle_.wait_for(lock, most, [this] { return active_ == 0; });

@@ -124,6 +124,9 @@ class ClientSink {
 enum class Lane { Normal, Heavy };
 /// A command whose ops hold at least this many bytes of payload runs on the heavy lane.
 inline constexpr std::size_t kHeavyPayloadBytes = std::size_t{1} << 20;
+inline Lane laneFor(std::size_t payloadBytes) {
+  return payloadBytes >= kHeavyPayloadBytes ? Lane::Heavy : Lane::Normal;
+}
 
 /// How an op, undo or redo went.
 struct OpOutcome {
@@ -353,6 +356,9 @@ class Session : public std::enable_shared_from_this<Session> {
   /// `except` (-1: everyone).
   void sendTo(std::int64_t clientId, const protocol::ServerMessage& message);
   void broadcast(const protocol::ServerMessage& message, std::int64_t except);
+  /// The same with the encoding given: run only when someone is there to hear it.
+  void sendEncoded(std::int64_t clientId, const std::function<std::string()>& encode);
+  void broadcastEncoded(const std::function<std::string()>& encode, std::int64_t except);
   void maybeSnapshot();
   void rebuildUndo(const std::vector<LogEntry>& tail);
   /// Pushes onto an undo or redo list, then keeps every list within its depth and all of them

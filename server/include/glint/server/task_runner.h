@@ -13,9 +13,11 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <future>
 #include <mutex>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace glint::server {
@@ -65,12 +67,25 @@ class ForegroundGate {
   void yield(std::chrono::milliseconds most = std::chrono::milliseconds(50)) const;
   /// Whether foreground work is in progress now.
   bool busy() const;
+  /// A hook that yields to `gate` (an empty one when there is no gate): what the image reader
+  /// runs between strips and the store between a file's parts.
+  static std::function<void()> yielder(const ForegroundGate* gate);
 
  private:
   mutable std::mutex mutex_;
   mutable std::condition_variable idle_;
   int active_ = 0;
 };
+
+/// Posts `job` to `runner`; its result, or its exception, arrives in the future (a broken
+/// promise when the runner dropped it, stopped).
+template <typename F>
+auto submit(TaskRunner& runner, F job) -> std::future<std::invoke_result_t<F>> {
+  auto task = std::make_shared<std::packaged_task<std::invoke_result_t<F>()>>(std::move(job));
+  std::future<std::invoke_result_t<F>> result = task->get_future();
+  runner.post([task] { (*task)(); });
+  return result;
+}
 
 /// A fixed pool of threads at one priority.
 class ComputePool final : public TaskRunner {
