@@ -30,6 +30,7 @@ services:
       - "8088:8088"
     volumes:
       - ./nginx.conf:/etc/nginx/nginx.conf:ro
+      - ./nginx.d:/etc/nginx/nginx.d:ro   # the snippets nginx.conf includes
     restart: unless-stopped
 
 volumes:

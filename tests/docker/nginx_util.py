@@ -1,9 +1,11 @@
-"""docker/nginx.conf for the tests in tests/docker/: parsed into a tree, rewritten into a copy
-that runs on this machine (upstream host 127.0.0.1, pid, logs and temporary folders in a
+"""docker/nginx.conf and docker/cluster/nginx.conf for the tests in tests/docker/: read with their
+`include nginx.d/...;` snippets put in place (read_conf), parsed into a tree, rewritten into a
+copy that runs on this machine (upstream host 127.0.0.1, pid, logs and temporary folders in a
 temporary folder, a free listen port), and run in the foreground.
 
-Used by test_docker_files.py (fake upstreams) and test_nginx_slow_clients.py (a real
-`glint serve`). The tests never install nginx: without it, they skip with NO_NGINX.
+Used by test_docker_files.py (fake upstreams), test_nginx_slow_clients.py (a real
+`glint serve`) and test_nginx_cluster.py (three fake nodes). The tests never install nginx:
+without it, they skip with NO_NGINX.
 """
 import os
 import re
@@ -15,6 +17,28 @@ import time
 
 NGINX = shutil.which("nginx")
 NO_NGINX = "nginx is not installed (apt-get install nginx-light): nginx.conf not run"
+
+
+# ---- the file, its snippets in place -------------------------------------------------------
+
+
+def read_conf(path, root):
+    """The file's text with each `include NAME;` line replaced by NAME's text (recursively).
+    nginx resolves a relative include against the folder of the nginx.conf it was given,
+    /etc/nginx in the containers, where both compose files mount docker/nginx.d as
+    /etc/nginx/nginx.d whichever nginx.conf they mount; so NAME is looked up under `root`
+    (docker/), and the tests check those mounts. The copies the tests run are this text."""
+    with open(path) as f:
+        text = f.read()
+
+    def one(m):
+        indent, name = m.group(1), m.group(2)
+        if any(c in name for c in "*?["):
+            raise ValueError("%s: include %s: globs are not inlined" % (path, name))
+        inner = read_conf(os.path.join(root, name), root).rstrip("\n").split("\n")
+        lines = ["# ---- %s" % name] + inner + ["# ---- end of %s" % name]
+        return "\n".join(indent + line if line.strip() else "" for line in lines)
+    return re.sub(r"(?m)^([ \t]*)include\s+([^;\s]+)\s*;[ \t]*$", one, text)
 
 
 # ---- the file as a tree --------------------------------------------------------------------
@@ -85,13 +109,19 @@ def nginx_copy(conf, tmp, service, ports=None, listen=None, daemon=False):
         port = int(m.group(2))
         return "%s127.0.0.1:%d" % (m.group(1), (ports or {}).get(port, port))
     text = re.sub(r"(\bserver\s+)%s:(\d+)" % re.escape(service), upstream, conf)
+    if listen is not None:
+        text = re.sub(r"(?m)^(\s*listen\s+)[^;]+;", r"\g<1>%s;" % listen, text)
+    return nginx_local(text, tmp, daemon)
+
+
+def nginx_local(text, tmp, daemon=False):
+    """text with its pid, logs and temporary folders inside tmp (so that nginx runs as this
+    user), optionally in the foreground as one process."""
     text = re.sub(r"(?m)^(\s*pid\s+)[^;]+;", r"\g<1>%s/nginx.pid;" % tmp, text)
     text = re.sub(r"(?m)^(\s*error_log\s+)\S+", r"\g<1>%s/error.log" % tmp, text)
     text = re.sub(r"(?m)^(\s*access_log\s+)(?!off\b)\S+", r"\g<1>%s/access.log" % tmp, text)
     temp = "".join("    %s_temp_path %s/%s;\n" % (kind, tmp, kind) for kind in nginx_temp_kinds())
     text = re.sub(r"(?m)^http\s*\{\n", lambda m: m.group(0) + temp, text, count=1)
-    if listen is not None:
-        text = re.sub(r"(?m)^(\s*listen\s+)[^;]+;", r"\g<1>%s;" % listen, text)
     if daemon:
         text = "daemon off;\nmaster_process off;\n" + text
     return text

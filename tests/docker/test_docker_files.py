@@ -33,7 +33,7 @@ import unittest
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from nginx_util import (NGINX, NO_NGINX, Nginx, directives, find, nginx_copy,  # noqa: E402
-                        nginx_parse, seconds, server_block)
+                        nginx_parse, read_conf, seconds, server_block)
 
 SOURCE = None
 
@@ -41,6 +41,11 @@ SOURCE = None
 def read(rel):
     with open(os.path.join(SOURCE, rel)) as f:
         return f.read()
+
+
+def read_nginx_conf():
+    """docker/nginx.conf with the nginx.d/ snippets it includes in place (nginx_util.read_conf)."""
+    return read_conf(os.path.join(SOURCE, "docker", "nginx.conf"), os.path.join(SOURCE, "docker"))
 
 
 # ---- Dockerfile ----------------------------------------------------------------------------
@@ -171,7 +176,7 @@ class DockerFiles(unittest.TestCase):
         cls.instructions = dockerfile_instructions(cls.dockerfile)
         cls.compose = read("docker/compose.yaml")
         cls.services = compose_services(cls.compose)
-        cls.conf = read("docker/nginx.conf")
+        cls.conf = read_nginx_conf()
         cls.tree = nginx_parse(cls.conf)
 
     def runs(self):
@@ -267,6 +272,13 @@ class DockerFiles(unittest.TestCase):
                   if v.split(":")[0] == "./nginx.conf"]
         self.assertEqual(len(mounts), 1, self.services)
         self.assertEqual(mounts[0].split(":")[1], "/etc/nginx/nginx.conf")
+        # The snippets nginx.conf includes (relative to its folder, /etc/nginx), beside it.
+        snippets = [v for lines in self.services.values()
+                    for v in (yaml_key(lines, "volumes") or []) if v.split(":")[0] == "./nginx.d"]
+        self.assertEqual([v.split(":")[1] for v in snippets], ["/etc/nginx/nginx.d"])
+        for name in re.findall(r"(?m)^\s*include\s+([^;\s]+)\s*;", read("docker/nginx.conf")):
+            self.assertTrue(name.startswith("nginx.d/"), name)
+            self.assertTrue(os.path.isfile(os.path.join(SOURCE, "docker", name)), name)
 
     def test_compose_publishes_one_port(self):
         published = {name: yaml_key(lines, "ports") for name, lines in self.services.items()
@@ -369,7 +381,7 @@ class NginxSyntax(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "nginx.conf")
             with open(path, "w") as f:
-                f.write(nginx_copy(read("docker/nginx.conf"), tmp, "glint"))
+                f.write(nginx_copy(read_nginx_conf(), tmp, "glint"))
             proc = subprocess.run([NGINX, "-t", "-p", tmp, "-e", os.path.join(tmp, "startup.log"),
                                    "-c", path], capture_output=True, text=True, timeout=60)
             self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
@@ -483,7 +495,7 @@ class NginxProxy(unittest.TestCase):
         threading.Thread(target=cls.rest.serve_forever, daemon=True).start()
         cls.ws = FakeWebSocket()
         cls.ws.start()
-        conf = read("docker/nginx.conf")
+        conf = read_nginx_conf()
         flags = image_serve_flags()
         ports = {int(flags["--port"][0]): cls.rest.server_address[1],
                  int(flags["--ws-port"][0]): cls.ws.port}

@@ -295,8 +295,9 @@ class NginxSlowClients(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        with open(os.path.join(U.SOURCE, "docker", "nginx.conf")) as f:
-            cls.conf = f.read()
+        # With its nginx.d/ snippets in place, as nginx reads it in the container.
+        cls.conf = N.read_conf(os.path.join(U.SOURCE, "docker", "nginx.conf"),
+                               os.path.join(U.SOURCE, "docker"))
         cls.tree = N.nginx_parse(cls.conf)
         http_block = N.find(cls.tree, "http")[0][2]
 
