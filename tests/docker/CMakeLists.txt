@@ -12,3 +12,11 @@ add_test(NAME nginx_slow_clients_test
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_nginx_slow_clients.py
           --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(nginx_slow_clients_test PROPERTIES LABELS server TIMEOUT 240 RUN_SERIAL TRUE)
+# docker/cluster/ without a Docker engine: compose.yaml against nginx.conf and docs/deploy.md's
+# flags; `nginx -t`; then its nginx in front of three fake nodes: a document's WebSocket and REST
+# reach one node, a dead node's documents move (and no other), a POST is never sent to a second
+# node. About 15 s. The running parts skip without nginx, the compose checks without PyYAML.
+add_test(NAME nginx_cluster_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_nginx_cluster.py
+          --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(nginx_cluster_test PROPERTIES LABELS cluster TIMEOUT 120)
