@@ -15,11 +15,16 @@ packages=(
   # openimageio-tools: idiff for golden images, and OpenImageIO's CMake config names its tools
   libegl-dev libgles-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libopenimageio-dev openimageio-tools libwebp-dev zlib1g-dev libtinyobjloader-dev libcpp-httplib-dev libboost-dev libsqlite3-dev libssl-dev libzstd-dev
+  # the PostgreSQL store of a cluster (libpq)
+  libpq-dev
 )
 if [ "${1:-}" = "--test" ]; then
   packages+=(
     # server tests and benchmark: third-party clients (Debian's Python sees python3-websockets)
     python3-websockets curl
+    # the cluster tests: a throwaway PostgreSQL server (run as an unprivileged user) behind the
+    # store suite and three nodes (tests/cluster)
+    postgresql-15
     # docker/nginx.conf is syntax-checked and exercised by tests/docker with a real nginx
     nginx-light
     # the studio's tests drive Debian's Chromium with playwright-core (npm, tests/web)

@@ -36,7 +36,7 @@ if [ -f "$root/build-tsan/CMakeCache.txt" ] &&
   ! grep -q '^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++' "$root/build-tsan/CMakeCache.txt"; then
   rm -rf "$root/build-tsan"
 fi
-GLINT_TARGETS="server_unit_tests" "$root/scripts/build.sh" "$root/build-tsan" \
+GLINT_TARGETS="server_unit_tests store_tests" "$root/scripts/build.sh" "$root/build-tsan" \
   -DCMAKE_CXX_COMPILER=clang++ -DGLINT_TSAN=ON -DGLINT_BUILD_BENCH=OFF \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG"
 echo "== server unit tests under ThreadSanitizer"
@@ -46,4 +46,12 @@ echo "== server unit tests under ThreadSanitizer"
 # is suppressed.
 TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
   "$root/build-tsan/tests/server/server_unit_tests" \
-  --gtest_filter='-FrameServiceTest.*:BlobStore.AnImportGrowsTheDatabaseByAtMostFourTimesTheLayersCompressedSize'
+  --gtest_filter='-FrameServiceTest.*'
+echo "== the store suite on both engines under ThreadSanitizer (a throwaway PostgreSQL)"
+pg_dir="$root/build-tsan/postgres"
+/usr/bin/python3 "$root/tests/cluster/postgres_server.py" start --dir "$pg_dir" \
+  --url-file "$pg_dir.url"
+trap '/usr/bin/python3 "$root/tests/cluster/postgres_server.py" stop --dir "$pg_dir"' EXIT
+TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" GLINT_TEST_POSTGRES_FILE="$pg_dir.url" \
+  "$root/build-tsan/tests/server/store_tests" \
+  --gtest_filter='-BlobStoreSuite.AnImportGrowsTheDatabaseByAtMostFourTimesTheLayersCompressedSize/*'

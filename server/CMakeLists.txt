@@ -1,8 +1,10 @@
 # glint_server: sessions, storage, frames, REST and WebSocket (docs/architecture.md).
 # Depends on protocol and renderer. Each heavy library stays in its own translation unit:
-# SQLite in store.cpp, zstd and zlib in blob_codec.cpp, Boost.Beast in ws_server.cpp (and the
+# SQLite in store_sqlite.cpp, libpq in store_postgres.cpp, zstd and zlib in blob_codec.cpp, Boost.Beast in ws_server.cpp (and the
 # private ws_connection.h it shares with its test), cpp-httplib in rest_server.cpp.
 find_package(SQLite3 REQUIRED)
+# libpq: the PostgreSQL store of a cluster (store_postgres.cpp).
+find_package(PostgreSQL REQUIRED)
 find_package(Boost REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
@@ -15,7 +17,9 @@ find_package(ZLIB REQUIRED)
 add_library(glint_server
   src/tokens.cpp
   src/footprint.cpp
-  src/store.cpp
+  src/store_common.cpp
+  src/store_sqlite.cpp
+  src/store_postgres.cpp
   src/blob_codec.cpp
   src/blob_text.cpp
   src/document_load.cpp
@@ -34,7 +38,7 @@ target_include_directories(glint_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(glint_server
   PUBLIC glint_protocol glint_renderer glint_core nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 OpenSSL::Crypto zstd::libzstd_shared ZLIB::ZLIB Boost::headers PkgConfig::HTTPLIB Threads::Threads glint_warnings)
+  PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL OpenSSL::Crypto zstd::libzstd_shared ZLIB::ZLIB Boost::headers PkgConfig::HTTPLIB Threads::Threads glint_warnings)
 
 # The OpenAPI description is a hand-written file (a test compares it with the routes that exist),
 # embedded at configure time.

@@ -149,7 +149,7 @@ int runServer(const ServeOptions& options) {
   std::cout << "glint serve: " << url << "/ (WebSocket ws://" << options.host << ":"
             << ws.value()->port() << "/ws)\n"
             << "glint serve: renderer " << info.renderer << " (" << info.vendor << ")\n"
-            << "glint serve: data in " << store.value()->path() << "; "
+            << "glint serve: data in " << store.value()->location() << "; "
             << (seeded.value() > 0 ? std::to_string(seeded.value()) + " examples created"
                                    : std::string("documents restored"))
             << "\n"

@@ -29,6 +29,7 @@
 #include "glint/server/store.h"
 
 #include "test_dirs.h"
+#include "test_stores.h"
 
 namespace glint::server {
 namespace {
@@ -44,6 +45,9 @@ std::unique_ptr<Store> openStore(const std::string& dir) {
   EXPECT_TRUE(store.ok()) << store.error();
   return store ? std::move(store.value()) : nullptr;
 }
+
+using BlobStoreSuite = StoreTest;
+using LoadDocumentSuite = StoreTest;
 
 DocumentRecord record(const std::string& id, std::uint64_t version = 0) {
   return {id, "name " + id, "edit-" + id, "view-" + id, version, 0, 0};
@@ -320,7 +324,7 @@ TEST(BlobCodec, DISABLED_MeasureCodecs) {
 
 // ---- blobs in the store -------------------------------------------------------------------
 
-TEST(BlobStore, RoundTripsEveryFloatBitForBit) {
+TEST_P(BlobStoreSuite, RoundTripsEveryFloatBitForBit) {
   // Signed zeros, denormals, the extremes, infinities and NaNs with payloads: the store keeps
   // bytes, whatever they mean.
   std::vector<float> values = noiseFloats(3000, 4);
@@ -335,11 +339,12 @@ TEST(BlobStore, RoundTripsEveryFloatBitForBit) {
                            std::bit_cast<float>(0x7fc00001u),
                            std::bit_cast<float>(0xffbfffffu)};
   for (std::size_t i = 0; i < std::size(special); ++i) values[i * 97] = special[i];
-  const std::string dir = freshDir("round-trip");
+  const std::string dir = freshLocation("round-trip");
   const std::string op = payloadJson("set-layer", values);
   const std::string snapshot = R"({"layers":[")" + protocol::encodeFloats(values) + R"("]})";
   {
-    auto store = openStore(dir);
+    auto store = openAt(dir);
+    ASSERT_TRUE(store);
     ASSERT_TRUE(store->createDocument(record("a"), snapshot).ok());
     LogEntry e = logRow(1, SetDiffuseOp{}, SetDiffuseOp{}, SetDiffuseOp{});
     e.op = op;
@@ -347,7 +352,8 @@ TEST(BlobStore, RoundTripsEveryFloatBitForBit) {
     ASSERT_TRUE(store->appendLog("a", {e}).ok());
     EXPECT_EQ(store->blobStats().blobs, 1u);
   }
-  auto store = openStore(dir);
+  auto store = openAt(dir);
+  ASSERT_TRUE(store);
   const std::vector<LogEntry> log = store->log("a");
   ASSERT_EQ(log.size(), 1u);
   EXPECT_EQ(log[0].op, op);
@@ -361,8 +367,9 @@ TEST(BlobStore, RoundTripsEveryFloatBitForBit) {
   EXPECT_EQ(store->integrityCheck(), "ok");
 }
 
-TEST(BlobStore, TheSameLayerWrittenTwiceIsOneBlob) {
-  auto store = openStore(freshDir("dedup"));
+TEST_P(BlobStoreSuite, TheSameLayerWrittenTwiceIsOneBlob) {
+  auto store = openFresh("dedup");
+  ASSERT_TRUE(store);
   const std::vector<float> values = noiseFloats(128 * 128 * 3, 5);
   const std::string op = payloadJson("set-layer", values);
   ASSERT_TRUE(store->createDocument(record("a"), op).ok());
@@ -375,12 +382,14 @@ TEST(BlobStore, TheSameLayerWrittenTwiceIsOneBlob) {
   EXPECT_EQ(stats.blobs, 1u);
   EXPECT_EQ(stats.rawBytes, values.size() * sizeof(float));
   EXPECT_LT(stats.storedBytes, stats.rawBytes);
-  // Each row holds a reference, not the texels.
-  EXPECT_LT(store->usedBytes(), 64u * 4096 + stats.storedBytes);
+  // Each row holds a reference, not the texels (SQLite's pages; PostgreSQL's tables start at a
+  // page per table and index).
+  if (GetParam() == Backend::Sqlite) EXPECT_LT(store->usedBytes(), 64u * 4096 + stats.storedBytes);
 }
 
-TEST(BlobStore, DeletingADocumentFreesTheBlobsNoOtherDocumentUses) {
-  auto store = openStore(freshDir("delete"));
+TEST_P(BlobStoreSuite, DeletingADocumentFreesTheBlobsNoOtherDocumentUses) {
+  auto store = openFresh("delete");
+  ASSERT_TRUE(store);
   const std::string shared = payloadJson("set-layer", noiseFloats(4096, 6));
   const std::string own = payloadJson("set-layer", noiseFloats(4096, 7));
   ASSERT_TRUE(store->createDocument(record("a"), shared).ok());
@@ -402,13 +411,14 @@ TEST(BlobStore, DeletingADocumentFreesTheBlobsNoOtherDocumentUses) {
   EXPECT_EQ(store->blobStats().blobs, 1u);
 }
 
-TEST(BlobStore, AnImportGrowsTheDatabaseByAtMostFourTimesTheLayersCompressedSize) {
+TEST_P(BlobStoreSuite, AnImportGrowsTheDatabaseByAtMostFourTimesTheLayersCompressedSize) {
   // The issue's case: a 4000x4000 picture imported into a 1024x1024 colour layer. The op, its
   // inverse (the old tiles), its effect (the new tiles) and the snapshot after it share blobs.
   constexpr int kSide = 1024;
   Document doc = documentWithLayers(kSide);
   const SetLayerOp op = importedLayer(4000, kSide);
-  auto store = openStore(freshDir("import"));
+  auto store = openFresh("import");
+  ASSERT_TRUE(store);
   ASSERT_TRUE(store->createDocument(record("a"), dump(doc)).ok());
   const std::uint64_t before = store->usedBytes();
 
@@ -448,10 +458,11 @@ TEST(BlobStore, AnImportGrowsTheDatabaseByAtMostFourTimesTheLayersCompressedSize
             << " ms\n";
 }
 
-TEST(BlobStore, ReadsLogMetadataWithoutReadingPayloads) {
-  const std::string dir = freshDir("metadata");
+TEST_P(BlobStoreSuite, ReadsLogMetadataWithoutReadingPayloads) {
+  const std::string dir = freshLocation("metadata");
   {
-    auto store = openStore(dir);
+    auto store = openAt(dir);
+    ASSERT_TRUE(store);
     ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
     std::vector<LogEntry> rows;
     for (std::uint64_t v = 1; v <= 3; ++v) {
@@ -465,12 +476,15 @@ TEST(BlobStore, ReadsLogMetadataWithoutReadingPayloads) {
     }
     ASSERT_TRUE(store->appendLog("a", rows).ok());
   }
-  auto store = openStore(dir);  // a cold page cache of its own
+  auto store = openAt(dir);  // a cold page cache of its own
+  ASSERT_TRUE(store);
   const std::uint64_t start = bytesRead();
   const std::vector<LogEntry> meta = store->log("a", 0, UINT64_MAX, SIZE_MAX, LogColumns::Metadata);
   const std::uint64_t read = bytesRead() - start;
   ASSERT_EQ(meta.size(), 3u);
-  EXPECT_LT(read, 256u << 10) << "reading the metadata of 3 rows read " << read << " bytes";
+  // This process reads SQLite's file itself (PostgreSQL's server reads its own).
+  if (GetParam() == Backend::Sqlite)
+    EXPECT_LT(read, 256u << 10) << "reading the metadata of 3 rows read " << read << " bytes";
   EXPECT_EQ(meta[1].version, 2u);
   EXPECT_EQ(meta[1].kind, LogKind::Undo);
   EXPECT_EQ(meta[1].author, "id-ann");
@@ -498,8 +512,9 @@ TEST(BlobStore, ReadsLogMetadataWithoutReadingPayloads) {
   EXPECT_FALSE(replay[0].effect.empty());
 }
 
-TEST(BlobStore, WritersOnSeveralThreadsShareBlobsSafely) {
-  auto store = openStore(freshDir("threads"));
+TEST_P(BlobStoreSuite, WritersOnSeveralThreadsShareBlobsSafely) {
+  auto store = openFresh("threads");
+  ASSERT_TRUE(store);
   const std::string shared = payloadJson("set-layer", noiseFloats(20000, 8));
   constexpr int kThreads = 4;
   constexpr int kOps = 20;
@@ -642,7 +657,7 @@ TEST(BlobStore, MigratesADatabaseOfTheFirstSchema) {
     }
     EXPECT_EQ(store->integrityCheck(), "ok");
   }
-  EXPECT_EQ(queryInt(dbPath, "PRAGMA user_version"), 3);
+  EXPECT_EQ(queryInt(dbPath, "PRAGMA user_version"), 4);
   EXPECT_EQ(queryInt(dbPath, "SELECT parts FROM images WHERE id = 1"), 0);
   EXPECT_EQ(queryInt(dbPath, "SELECT COUNT(*) FROM sqlite_schema WHERE name LIKE '%_v0'"), 0);
   // An op on one document no longer reads another's layers (the first schema's B-trees
@@ -667,8 +682,9 @@ std::vector<Vec2> wobblyCircle(double radius, int count, std::uint64_t seed) {
   return out;
 }
 
-TEST(LoadDocument, AppliesTheStoredEffectsAndNeverFitsAgain) {
-  auto store = openStore(freshDir("load-effects"));
+TEST_P(LoadDocumentSuite, AppliesTheStoredEffectsAndNeverFitsAgain) {
+  auto store = openFresh("load-effects");
+  ASSERT_TRUE(store);
   Document doc = makeDefaultDocument();
   ASSERT_TRUE(store->createDocument(record("a"), dump(doc)).ok());
   // Fitted with options a server of another build might have used: one Gauss-Newton step and
@@ -715,8 +731,9 @@ TEST(LoadDocument, AppliesTheStoredEffectsAndNeverFitsAgain) {
   EXPECT_NE(refused.error().find("log entry 4"), std::string::npos) << refused.error();
 }
 
-TEST(LoadDocument, ReadsTheNewestSnapshotAndTheLogAfterIt) {
-  auto store = openStore(freshDir("load-tail"));
+TEST_P(LoadDocumentSuite, ReadsTheNewestSnapshotAndTheLogAfterIt) {
+  auto store = openFresh("load-tail");
+  ASSERT_TRUE(store);
   Document doc = documentWithLayers(256);
   ASSERT_TRUE(store->createDocument(record("a"), dump(doc)).ok());
   std::vector<LogEntry> rows;
@@ -745,6 +762,9 @@ TEST(LoadDocument, ReadsTheNewestSnapshotAndTheLogAfterIt) {
   ASSERT_FALSE(gap.ok());
   EXPECT_NE(gap.error().find("log entry 40 out of sequence"), std::string::npos) << gap.error();
 }
+
+GLINT_ON_BOTH_STORES(BlobStoreSuite);
+GLINT_ON_BOTH_STORES(LoadDocumentSuite);
 
 }  // namespace
 }  // namespace glint::server

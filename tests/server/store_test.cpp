@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "test_dirs.h"
+#include "test_stores.h"
 
 namespace glint::server {
 namespace {
@@ -30,8 +31,10 @@ LogEntry entry(std::uint64_t version, const std::string& op) {
   return e;
 }
 
-TEST(Store, KeepsDocumentsLogsAndSnapshotsAcrossReopening) {
-  const std::string dir = freshDir("reopen");
+using StoreSuite = StoreTest;
+
+TEST_P(StoreSuite, KeepsDocumentsLogsAndSnapshotsAcrossReopening) {
+  const std::string dir = freshLocation("reopen");
   {
     auto store = Store::open(dir);
     ASSERT_TRUE(store.ok()) << store.error();
@@ -56,8 +59,8 @@ TEST(Store, KeepsDocumentsLogsAndSnapshotsAcrossReopening) {
   EXPECT_EQ(store.value()->integrityCheck(), "ok");
 }
 
-TEST(Store, ABatchWithATakenVersionCommitsNothing) {
-  auto store = Store::open(freshDir("batch"));
+TEST_P(StoreSuite, ABatchWithATakenVersionCommitsNothing) {
+  auto store = Store::open(freshLocation("batch"));
   ASSERT_TRUE(store.ok());
   ASSERT_TRUE(store.value()->createDocument(record("a"), "{}").ok());
   ASSERT_TRUE(store.value()->appendLog("a", {entry(1, "one")}).ok());
@@ -69,8 +72,8 @@ TEST(Store, ABatchWithATakenVersionCommitsNothing) {
   EXPECT_FALSE(store.value()->appendLog("nobody", {entry(1, "x")}).ok());
 }
 
-TEST(Store, DeletingADocumentTakesItsLogAndImages) {
-  auto store = Store::open(freshDir("delete"));
+TEST_P(StoreSuite, DeletingADocumentTakesItsLogAndImages) {
+  auto store = Store::open(freshLocation("delete"));
   ASSERT_TRUE(store.ok());
   ASSERT_TRUE(store.value()->createDocument(record("a"), "{}").ok());
   ASSERT_TRUE(store.value()->appendLog("a", {entry(1, "one")}).ok());
@@ -88,9 +91,25 @@ TEST(Store, DeletingADocumentTakesItsLogAndImages) {
   EXPECT_FALSE(store.value()->image(image.value()));
 }
 
-// A file larger than a part (1 MiB) is written a part per transaction and read back whole; one
-// whose parts were never finished (a stop between them) is not there, and is gone after a reopen.
-TEST(Store, ALargeFileIsKeptInPartsAndReadBackWhole) {
+// A file larger than a part (1 MiB) is written a part per transaction and read back whole.
+TEST_P(StoreSuite, ALargeFileIsKeptInPartsAndReadBackWhole) {
+  std::vector<std::uint8_t> file((5u << 20) + 12345);
+  for (std::size_t i = 0; i < file.size(); ++i) file[i] = static_cast<std::uint8_t>(i * 131 + 7);
+  auto store = openFresh("parts");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+  Result<std::int64_t> put = store->putImage("a", "mesh", "obj", file);
+  ASSERT_TRUE(put.ok()) << put.error();
+  std::optional<StoredImage> back = store->image(put.value());
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->bytes, file);
+  EXPECT_EQ(store->imageIdsOfFormat("obj"), std::vector<std::int64_t>{put.value()});
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
+// A file whose parts were never finished (a stop between them) is not there, and is gone after
+// a reopen.
+TEST(SqliteStore, AFileLeftUnfinishedIsGoneAfterAReopen) {
   const std::string dir = freshDir("parts");
   std::vector<std::uint8_t> file((5u << 20) + 12345);
   for (std::size_t i = 0; i < file.size(); ++i) file[i] = static_cast<std::uint8_t>(i * 131 + 7);
@@ -155,6 +174,156 @@ TEST(Store, TheWalIsCheckpointedInTheBackground) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_GE(std::filesystem::file_size(db), file.size());
 }
+
+// ---- leases and fences (store.h, "Ownership") ----
+
+// The first holder gets epoch 1; a second holder is told who holds it and until when; the
+// holder renews at the same epoch.
+TEST_P(StoreSuite, ALeaseHasOneHolderAtATime) {
+  auto store = openFresh("lease-one");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+  Result<LeaseState> first = store->acquireLease("a", "node-1/x", "http://one", 10'000);
+  ASSERT_TRUE(first.ok()) << first.error();
+  EXPECT_TRUE(first->held);
+  EXPECT_EQ(first->epoch, 1u);
+  Result<LeaseState> second = store->acquireLease("a", "node-2/y", "http://two", 10'000);
+  ASSERT_TRUE(second.ok());
+  EXPECT_FALSE(second->held);
+  EXPECT_EQ(second->holder, "node-1/x");
+  EXPECT_EQ(second->url, "http://one");
+  EXPECT_GT(second->expiresInMs, 5'000);
+  EXPECT_LE(second->expiresInMs, 10'000);
+  Result<LeaseState> again = store->acquireLease("a", "node-1/x", "http://one", 10'000);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->held);
+  EXPECT_EQ(again->epoch, 1u);
+  EXPECT_TRUE(store->renewLease("a", {"node-1/x", 1}, 10'000).value());
+  EXPECT_FALSE(store->renewLease("a", {"node-2/y", 1}, 10'000).value());
+  Result<LeaseState> none = store->acquireLease("nobody", "node-1/x", "http://one", 10'000);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error(), "not-found");
+}
+
+// An expired lease goes to the next holder at the next epoch; from then on the old holder's
+// writes and renewals are refused, whatever they carry, and its writes leave nothing behind.
+TEST_P(StoreSuite, AStaleHolderCanNeverWriteAgain) {
+  auto store = openFresh("lease-fence");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+  Result<LeaseState> old = store->acquireLease("a", "node-1/x", "http://one", 150);
+  ASSERT_TRUE(old.ok() && old->held);
+  const Fence oldFence{"node-1/x", old->epoch};
+  ASSERT_TRUE(store->appendLog("a", {entry(1, "one")}, oldFence).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  Result<LeaseState> taken = store->acquireLease("a", "node-2/y", "http://two", 10'000);
+  ASSERT_TRUE(taken.ok());
+  ASSERT_TRUE(taken->held);
+  EXPECT_EQ(taken->epoch, old->epoch + 1);
+  const Fence newFence{"node-2/y", taken->epoch};
+
+  Result<bool> stale = store->appendLog("a", {entry(2, "stale")}, oldFence);
+  ASSERT_FALSE(stale.ok());
+  EXPECT_TRUE(wasFenced(stale.problems())) << stale.error();
+  EXPECT_FALSE(store->writeSnapshot("a", {1, "stale snapshot"}, oldFence).ok());
+  EXPECT_FALSE(store->renewLease("a", oldFence, 10'000).value());
+  // The old holder cannot take it back while the new one holds it.
+  EXPECT_FALSE(store->acquireLease("a", "node-1/x", "http://one", 10'000)->held);
+  // An epoch from the future, or the right epoch under another name, passes no better.
+  EXPECT_FALSE(store->appendLog("a", {entry(2, "x")}, {"node-2/y", taken->epoch + 1}).ok());
+  EXPECT_FALSE(store->appendLog("a", {entry(2, "x")}, {"node-1/x", taken->epoch}).ok());
+
+  ASSERT_TRUE(store->appendLog("a", {entry(2, "two")}, newFence).ok());
+  const std::vector<LogEntry> log = store->log("a");
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log[1].op, "two");
+  EXPECT_EQ(store->findDocument("a")->version, 2u);
+  EXPECT_EQ(store->latestSnapshot("a")->version, 0u);
+}
+
+// A released lease is taken at once, at the next epoch; its old holder's fence no longer passes.
+TEST_P(StoreSuite, AReleasedLeaseIsTakenWithoutWaiting) {
+  auto store = openFresh("lease-release");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+  Result<LeaseState> first = store->acquireLease("a", "node-1/x", "http://one", 60'000);
+  ASSERT_TRUE(first.ok() && first->held);
+  ASSERT_TRUE(store->releaseLease("a", {"node-1/x", first->epoch}).ok());
+  EXPECT_LE(store->lease("a")->expiresInMs, 0);
+  Result<LeaseState> second = store->acquireLease("a", "node-2/y", "http://two", 60'000);
+  ASSERT_TRUE(second.ok());
+  EXPECT_TRUE(second->held);
+  EXPECT_EQ(second->epoch, first->epoch + 1);
+  EXPECT_FALSE(store->appendLog("a", {entry(1, "x")}, {"node-1/x", first->epoch}).ok());
+  // Deleting the document takes its lease too.
+  ASSERT_TRUE(store->deleteDocument("a").ok());
+  EXPECT_FALSE(store->lease("a"));
+}
+
+// Two stores on one database (two nodes): many rounds of a takeover racing the old holder's
+// commits; every commit the old holder got a yes for is in the log, the versions are
+// consecutive, and no commit after the takeover was accepted from the old holder.
+TEST_P(StoreSuite, ATakeoverRacingACommitLosesNoAcknowledgedWrite) {
+  const std::string location = freshLocation("lease-race");
+  auto one = openAt(location);
+  ASSERT_TRUE(one);
+  auto two = openAt(location);
+  ASSERT_TRUE(two);
+  ASSERT_TRUE(one->createDocument(record("a"), "{}").ok());
+  std::uint64_t version = 0;
+  for (int round = 0; round < 20; ++round) {
+    Store& holder = round % 2 ? *two : *one;
+    Store& taker = round % 2 ? *one : *two;
+    const std::string holderName = round % 2 ? "two" : "one";
+    const std::string takerName = round % 2 ? "one" : "two";
+    Result<LeaseState> held = holder.acquireLease("a", holderName, "", 40);
+    ASSERT_TRUE(held.ok() && held->held) << round;
+    std::atomic<bool> stop{false};
+    std::atomic<std::uint64_t> acked{version};
+    std::thread writer([&] {
+      const Fence fence{holderName, held->epoch};
+      for (std::uint64_t v = version + 1; !stop; ++v) {
+        if (!holder.appendLog("a", {entry(v, "v" + std::to_string(v))}, fence).ok()) break;
+        acked = v;
+        // A breath between commits: SQLite's lock is not fair between connections, and a
+        // writer that takes it back at once would starve the taker's busy handler.
+        std::this_thread::sleep_for(std::chrono::microseconds(300));
+      }
+    });
+    bool tookIt = false;
+    std::string problem;
+    while (!tookIt && problem.empty()) {
+      Result<LeaseState> taken = taker.acquireLease("a", takerName, "", 60'000);
+      if (!taken.ok()) problem = taken.error();
+      tookIt = taken.ok() && taken->held;
+      if (!tookIt) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (!tookIt) {
+      stop = true;
+      writer.join();
+      FAIL() << "round " << round << ": " << problem;
+    }
+    const std::uint64_t atTakeover = taker.findDocument("a")->version;
+    stop = true;
+    writer.join();
+    EXPECT_EQ(acked.load(), atTakeover) << "round " << round;
+    version = atTakeover;
+    ASSERT_TRUE(taker.releaseLease("a", {takerName, taker.lease("a")->epoch}).ok());
+  }
+  const std::vector<LogEntry> log = one->log("a", 0, UINT64_MAX, SIZE_MAX, LogColumns::Metadata);
+  ASSERT_EQ(log.size(), version);
+  for (std::size_t i = 0; i < log.size(); ++i) EXPECT_EQ(log[i].version, i + 1);
+  EXPECT_GT(version, 20u);
+}
+
+TEST_P(StoreSuite, ASettingIsWrittenOnceAndReadByEveryone) {
+  auto store = openFresh("settings");
+  ASSERT_TRUE(store);
+  EXPECT_EQ(store->setting("owner-token", "first").value(), "first");
+  EXPECT_EQ(store->setting("owner-token", "second").value(), "first");
+}
+
+GLINT_ON_BOTH_STORES(StoreSuite);
 
 }  // namespace
 }  // namespace glint::server

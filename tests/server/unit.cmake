@@ -6,8 +6,6 @@
 # Label server.
 glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/footprint_test.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/store_test.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/blob_store_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/session_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/actor_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
@@ -20,8 +18,7 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/painting_queue.h
   ${CMAKE_CURRENT_LIST_DIR}/ws_connection_test.cpp
 )
-# The frame service test injects a failing commit; the blob store test writes a first-schema
-# database.
+# The frame service test injects a failing commit with an SQLite trigger.
 find_package(SQLite3 REQUIRED)
 target_link_libraries(server_unit_tests PRIVATE glint_server glint_renderer glint_protocol
                       glint_core nlohmann_json::nlohmann_json SQLite::SQLite3)
@@ -32,3 +29,22 @@ target_link_libraries(server_unit_tests PRIVATE Boost::headers)
 # Beast's test::stream, like Asio's scheduler in ws_server.cpp, trips GCC 12's -Wnull-dereference.
 set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/ws_connection_test.cpp
                             PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
+
+# The store suite (store.h): each TEST_P runs on SQLite (label server) and on PostgreSQL (label
+# cluster: a throwaway server from the postgres fixture, tests/cluster). The SQLite-only tests
+# (its WAL, its checkpoints, the migration of its first schema) run with label server.
+find_package(PostgreSQL REQUIRED)
+add_executable(store_tests
+  ${CMAKE_CURRENT_LIST_DIR}/store_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/blob_store_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_stores.h
+  ${CMAKE_CURRENT_LIST_DIR}/test_dirs.h
+)
+target_link_libraries(store_tests PRIVATE GTest::gtest GTest::gtest_main glint_warnings
+                      glint_server glint_renderer glint_protocol glint_core
+                      nlohmann_json::nlohmann_json SQLite::SQLite3 PostgreSQL::PostgreSQL)
+gtest_discover_tests(store_tests TEST_FILTER "-*/Postgres" DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS server)
+gtest_discover_tests(store_tests TEST_FILTER "*/Postgres" DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS cluster FIXTURES_REQUIRED postgres
+                     ENVIRONMENT "GLINT_TEST_POSTGRES_FILE=${GLINT_TEST_POSTGRES_FILE}")

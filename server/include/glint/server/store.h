@@ -1,5 +1,7 @@
-// Durable storage of documents: one SQLite database in WAL mode under the data folder
-// (docs/storage.md has the schema, the blob format and the measurements behind them).
+// Durable storage of documents behind one interface, with two engines: SQLite in WAL mode under
+// the data folder (the default, store_sqlite.cpp) and PostgreSQL, shared by the nodes of a cluster
+// (store_postgres.cpp). docs/storage.md has the schema, the blob format and the measurements
+// behind them; docs/cluster.md the leases.
 //
 // Tables: documents (id, name, tokens, current version); ops (the log: one row per version with
 // its metadata: author id and display name, the client's sequence number, kind, the session's
@@ -9,15 +11,25 @@
 // (large texel payloads cut out of all of those, stored once by SHA-256 and compressed:
 // blob_text.h, blob_codec.h); doc_blobs (which document uses which blob, so that deleting a
 // document frees the blobs no other one uses); images (the files uploaded into layers, kept as
-// sent).
+// sent); leases (which server process owns which document, and since which epoch); settings
+// (values every process of a cluster shares).
 //
 // The API speaks protocol JSON text: what a caller writes is what it reads back, byte for byte;
 // the blobs are cut out on the way in and put back on the way out, inside the Store.
 //
-// Every write is one transaction with synchronous=FULL: when a call returns success the change
-// is on disk and survives a crash (kill -9, power loss), so the server may acknowledge it. The
-// Store is safe to use from several threads (one connection behind a mutex; hashing,
-// compression and base64 run outside it). SQLite's header stays in store.cpp.
+// Every write is one transaction, durable when the call returns (SQLite: synchronous=FULL;
+// PostgreSQL: its WAL flushed at commit), so the server may acknowledge it. A Store is safe to
+// use from several threads (hashing, compression and base64 run outside its lock). The engines'
+// headers stay in their own translation units.
+//
+// Ownership (a cluster: several processes on one PostgreSQL). A process holds a document through
+// a lease: a row naming the holder, an epoch, and an expiry on the database's clock. Taking a
+// lease that another holder let expire raises the epoch. Writes of a document's log and
+// snapshots carry the writer's Fence (holder and epoch), and the transaction refuses them unless
+// the lease row still names that holder at that epoch; the row is locked for the transaction, so
+// a takeover waits for a commit in progress and then sees it. A process that was paused past its
+// lease (SIGSTOP, a long GC, a network split) and wakes up after another took over can therefore
+// never write again (the fencing tokens of Kleppmann's "How to do distributed locking", 2016).
 #pragma once
 
 #include <cstdint>
@@ -107,75 +119,134 @@ struct StoredImage {
 };
 
 struct StoreOptions {
-  /// Copy the WAL into the database on a background thread once it passes 1,000 pages (the
-  /// server). Off: only checkpointNow() and the last close do (tests). No commit checkpoints.
+  /// SQLite: copy the WAL into the database on a background thread once it passes 1,000 pages
+  /// (the server). Off: only checkpointNow() and the last close do (tests). No commit
+  /// checkpoints. PostgreSQL checkpoints on its own.
   bool backgroundCheckpoints = true;
   /// Runs on the checkpointer's thread before each checkpoint (the server yields to frames).
   std::function<void()> beforeCheckpoint;
 };
 
+/// The writer of a document's log, for the lease check (see the header's "Ownership"). Epoch 0:
+/// no check (a single process that owns every document of its store).
+struct Fence {
+  std::string holder;
+  std::uint64_t epoch = 0;
+  bool checked() const { return epoch != 0; }
+};
+
+/// The pointer of the problem a fenced write answers (the lease is another holder's now).
+inline constexpr const char* kFencedPointer = "/lease";
+/// True when `problems` say the write was refused by its fence.
+bool wasFenced(const std::vector<Problem>& problems);
+
+/// What asking for a lease found.
+struct LeaseState {
+  bool held = false;             ///< true: the caller holds it now, at `epoch`
+  std::uint64_t epoch = 0;       ///< the lease's epoch (the caller's when held)
+  std::string holder;            ///< who holds it ("" when nobody ever did)
+  std::string url;               ///< where the holder is reached (its advertised URL)
+  std::int64_t expiresInMs = 0;  ///< until it expires, on the database's clock (<= 0: expired)
+};
+
 class Store {
  public:
-  /// Opens (creating when needed) DATA_DIR/glint.db; the folder is created with mode 0700.
-  static Result<std::unique_ptr<Store>> open(const std::string& dataDir, StoreOptions options = {});
-  ~Store();
+  /// Opens the store at `location`: a postgresql:// (or postgres://) URL, whose schema is
+  /// brought up to date in one transaction; anything else is a data folder, in which
+  /// glint.db is opened (created when needed; the folder gets mode 0700).
+  static Result<std::unique_ptr<Store>> open(const std::string& location,
+                                             StoreOptions options = {});
+  /// True when `location` names a PostgreSQL database rather than a folder.
+  static bool isDatabaseUrl(const std::string& location);
+
+  virtual ~Store() = default;
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
   /// Inserts a document with its first snapshot (at record.version).
-  Result<bool> createDocument(const DocumentRecord& record, const std::string& documentJson);
-  std::vector<DocumentRecord> listDocuments();
-  std::optional<DocumentRecord> findDocument(const std::string& id);
-  Result<bool> renameDocument(const std::string& id, const std::string& name);
+  virtual Result<bool> createDocument(const DocumentRecord& record,
+                                      const std::string& documentJson) = 0;
+  virtual std::vector<DocumentRecord> listDocuments() = 0;
+  virtual std::optional<DocumentRecord> findDocument(const std::string& id) = 0;
+  virtual Result<bool> renameDocument(const std::string& id, const std::string& name) = 0;
   /// Replaces a document's capability tokens (a share link revoked).
-  Result<bool> setTokens(const std::string& id, const std::string& editToken,
-                         const std::string& viewToken);
-  /// Deletes the document with its log, snapshots and images, and the blobs no other document
-  /// uses.
-  Result<bool> deleteDocument(const std::string& id);
+  virtual Result<bool> setTokens(const std::string& id, const std::string& editToken,
+                                 const std::string& viewToken) = 0;
+  /// Deletes the document with its log, snapshots, images and lease, and the blobs no other
+  /// document uses.
+  virtual Result<bool> deleteDocument(const std::string& id) = 0;
 
   /// Appends log entries (consecutive versions) and sets the document's version to the last
-  /// one's, all in one transaction: all are durable, or none is.
-  Result<bool> appendLog(const std::string& id, const std::vector<LogEntry>& entries);
-  Result<bool> writeSnapshot(const std::string& id, const Snapshot& snapshot);
+  /// one's, all in one transaction: all are durable, or none is. A checked fence that is no
+  /// longer the lease's answers a problem at kFencedPointer and writes nothing.
+  virtual Result<bool> appendLog(const std::string& id, const std::vector<LogEntry>& entries,
+                                 const Fence& fence = {}) = 0;
+  virtual Result<bool> writeSnapshot(const std::string& id, const Snapshot& snapshot,
+                                     const Fence& fence = {}) = 0;
   /// The newest snapshot at or below `maxVersion`.
-  std::optional<Snapshot> latestSnapshot(const std::string& id,
-                                         std::uint64_t maxVersion = UINT64_MAX);
+  virtual std::optional<Snapshot> latestSnapshot(const std::string& id,
+                                                 std::uint64_t maxVersion = UINT64_MAX) = 0;
   /// Log entries with since < version <= until, oldest first, at most `limit`, with the
   /// payloads `columns` asks for (each costs reading and expanding its blobs).
-  std::vector<LogEntry> log(const std::string& id, std::uint64_t since = 0,
-                            std::uint64_t until = UINT64_MAX, std::size_t limit = SIZE_MAX,
-                            LogColumns columns = LogColumns::All);
+  virtual std::vector<LogEntry> log(const std::string& id, std::uint64_t since = 0,
+                                    std::uint64_t until = UINT64_MAX, std::size_t limit = SIZE_MAX,
+                                    LogColumns columns = LogColumns::All) = 0;
   /// One whole log row (every payload), or nullopt when there is none at that version.
-  std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version);
+  virtual std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) = 0;
 
   /// Keeps a file as sent (an upload); its id. A file over 1 MiB is written a part of 1 MiB per
   /// transaction, so that other commits wait for one part at most; `betweenParts` runs before
   /// each (the server's imports yield to frames there).
-  Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
-                                const std::string& format, std::span<const std::uint8_t> bytes,
-                                const std::function<void()>& betweenParts = {});
-  Result<bool> deleteImage(std::int64_t id);
-  std::optional<StoredImage> image(std::int64_t id);
+  virtual Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
+                                        const std::string& format,
+                                        std::span<const std::uint8_t> bytes,
+                                        const std::function<void()>& betweenParts = {}) = 0;
+  virtual Result<bool> deleteImage(std::int64_t id) = 0;
+  virtual std::optional<StoredImage> image(std::int64_t id) = 0;
   /// The ids of the stored files of a format ("obj"), without their bytes.
-  std::vector<std::int64_t> imageIdsOfFormat(const std::string& format);
+  virtual std::vector<std::int64_t> imageIdsOfFormat(const std::string& format) = 0;
 
-  /// Copies the WAL's committed pages into the database file now (a PASSIVE checkpoint).
-  Result<bool> checkpointNow();
-  /// SQLite's PRAGMA integrity_check: "ok" when the database is sound.
-  std::string integrityCheck();
+  // ---- leases (see "Ownership" above) ----
+
+  /// Takes the lease of document `id` for `holder` for `ttlMs` from now, when nobody holds it,
+  /// its holder let it expire, or `holder` holds it already (then it is renewed at the same
+  /// epoch). A new holder gets the epoch after the last one. Otherwise `held` is false and the
+  /// state names the live holder. A problem: no such document, or the database failed.
+  virtual Result<LeaseState> acquireLease(const std::string& id, const std::string& holder,
+                                          const std::string& url, std::int64_t ttlMs) = 0;
+  /// Extends a held lease by `ttlMs` from now; false when `fence` no longer holds it (another
+  /// holder took it).
+  virtual Result<bool> renewLease(const std::string& id, const Fence& fence,
+                                  std::int64_t ttlMs) = 0;
+  /// Lets a held lease expire now (a clean stop, an eviction), so that the next node need not
+  /// wait for it. Its epoch stays.
+  virtual Result<bool> releaseLease(const std::string& id, const Fence& fence) = 0;
+  /// The lease of `id` as it is now (held is always false here).
+  virtual std::optional<LeaseState> lease(const std::string& id) = 0;
+
+  /// The value of a setting the store keeps for every process that opens it (the cluster's
+  /// owner token); `initial` is written first when there is none yet, by whichever process
+  /// asks first.
+  virtual Result<std::string> setting(const std::string& key, const std::string& initial) = 0;
+
+  // ---- upkeep and inspection ----
+
+  /// SQLite: copies the WAL's committed pages into the database file now (a PASSIVE
+  /// checkpoint). PostgreSQL: nothing to do.
+  virtual Result<bool> checkpointNow() = 0;
+  /// "ok" when the database is sound (SQLite's PRAGMA integrity_check; PostgreSQL: every log row
+  /// has its payload and every link its blob).
+  virtual std::string integrityCheck() = 0;
   /// What the blobs table holds.
-  BlobStats blobStats();
-  /// Bytes of the database in use (pages in use times the page size, the WAL's included).
-  std::uint64_t usedBytes();
-  /// The database file's path.
-  const std::string& path() const;
+  virtual BlobStats blobStats() = 0;
+  /// Bytes the database holds (SQLite: pages in use, the WAL's included; PostgreSQL: the
+  /// tables' and indexes' sizes).
+  virtual std::uint64_t usedBytes() = 0;
+  /// Where it is: the database file's path, or the URL without its password.
+  virtual const std::string& location() const = 0;
 
-  struct Impl;
-
- private:
-  explicit Store(std::unique_ptr<Impl> impl);
-  std::unique_ptr<Impl> impl_;
+ protected:
+  Store() = default;
 };
 
 }  // namespace glint::server

@@ -1,7 +1,7 @@
-// SQLite behind store.h. One connection, serialised by a mutex: writes are short transactions
-// and SQLite serialises writers anyway. What costs time with large payloads (finding and
-// decoding base64, SHA-256, compression, and the reverse on reads) runs outside the mutex; only
-// the statements run inside it.
+// SQLite behind store.h: the default engine, one file under the data folder. One connection,
+// serialised by a mutex: writes are short transactions and SQLite serialises writers anyway. What
+// costs time with large payloads (finding and decoding base64, SHA-256, compression, and the
+// reverse on reads) runs outside the mutex; only the statements run inside it.
 //
 // A write goes in four steps: cut the blobs out of the JSON texts (no lock); ask which of them
 // the database lacks (lock); compress those (no lock); then one transaction (lock) inserts the
@@ -24,19 +24,14 @@
 #include <system_error>
 #include <thread>
 
-#include "glint/server/blob_codec.h"
-#include "glint/server/blob_text.h"
 #include "glint/server/task_runner.h"
+#include "store_common.h"
 
 namespace glint::server {
 
 namespace {
 
-std::int64_t nowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+using namespace store_detail;
 
 /// The schema. Tables whose rows may be large are rowid tables with a separate unique index on
 /// their key: an index holds only the key, so finding a row never reads another row's payload.
@@ -108,6 +103,17 @@ CREATE TABLE IF NOT EXISTS image_parts (
   bytes BLOB NOT NULL,
   UNIQUE (image_id, part)
 );
+CREATE TABLE IF NOT EXISTS leases (
+  doc_id TEXT PRIMARY KEY REFERENCES documents(id) ON DELETE CASCADE,
+  holder TEXT NOT NULL,
+  url TEXT NOT NULL,
+  epoch INTEGER NOT NULL,
+  expires_ms INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS settings (
+  key TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
 CREATE INDEX IF NOT EXISTS images_by_doc ON images (doc_id);
 CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 )sql";
@@ -115,8 +121,19 @@ CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 /// PRAGMA user_version of kSchema. The first schema (version 0: ops and snapshots WITHOUT
 /// ROWID, op and inverse inline in ops, no blobs) is rebuilt into it by migrateFromFirst;
 /// version 2 lacks images.parts and image_parts, which version 3 adds (its rows keep their
-/// bytes inline, parts 0).
-constexpr int kSchemaVersion = 3;
+/// bytes inline, parts 0); version 4 adds leases and settings.
+constexpr int kSchemaVersion = 4;
+
+/// Takes a lease (Store::acquireLease): ?1 document, ?2 holder, ?3 URL, ?4 now, ?5 expiry (ms
+/// since the epoch). Inserts it, or takes it over when it is the holder's own or has expired;
+/// the epoch goes up when the holder changes (SET reads the row as it was). Returns the epoch
+/// when taken, no row when another holder's lease still runs.
+constexpr const char* kAcquireLeaseSql =
+    "INSERT INTO leases (doc_id, holder, url, epoch, expires_ms) VALUES (?1, ?2, ?3, 1, ?5) "
+    "ON CONFLICT (doc_id) DO UPDATE SET "
+    "epoch = CASE WHEN leases.holder = excluded.holder THEN leases.epoch ELSE leases.epoch + 1 "
+    "END, holder = excluded.holder, url = excluded.url, expires_ms = excluded.expires_ms "
+    "WHERE leases.holder = excluded.holder OR leases.expires_ms <= ?4 RETURNING epoch";
 
 /// A file larger than this is kept in parts of this size, one transaction each
 /// (Store::putImage).
@@ -189,141 +206,7 @@ DocumentRecord readRecord(const Statement& s) {
   return r;
 }
 
-std::optional<LogKind> logKindFromName(const std::string& name) {
-  for (LogKind k : {LogKind::Op, LogKind::Undo, LogKind::Redo, LogKind::Replace})
-    if (name == logKindName(k)) return k;
-  return std::nullopt;
-}
-
-std::int64_t clamped(std::uint64_t v) {
-  return static_cast<std::int64_t>(std::min<std::uint64_t>(v, INT64_MAX));
-}
-
-std::span<const std::uint8_t> hashBytes(const blob::Sha256& hash) {
-  return {hash.data(), hash.size()};
-}
-
-/// A blob as the blobs table holds it.
-struct PackedBlob {
-  blob::Codec codec = blob::Codec::Raw;
-  std::uint64_t rawBytes = 0;
-  std::vector<std::uint8_t> data;
-};
-
-PackedBlob pack(std::span<const std::uint8_t> raw) {
-  PackedBlob p{blob::kStoreCodec, raw.size(),
-               blob::compress(raw, blob::kStoreCodec, blob::kStoreLevel)};
-  // Stored as they are when compression does not pay (or failed).
-  if (p.data.empty() || p.data.size() >= raw.size())
-    p = {blob::Codec::Raw, raw.size(), {raw.begin(), raw.end()}};
-  return p;
-}
-
-/// The blobs of the texts of one write, each with its packed form once computed.
-struct BlobBatch {
-  std::vector<blob::CutBlob> blobs;
-  std::vector<std::optional<PackedBlob>> packed;  ///< parallel to blobs
-};
-
-/// Collects the references of the texts of one read, fetches what they name and puts the base64
-/// back.
-class Expander {
- public:
-  /// Notes the blobs `text` refers to.
-  void collect(const std::string& text) {
-    if (text.find(R"({"$blob":")") == std::string::npos) return;
-    for (const blob::BlobRef& ref : blob::findBlobRefs(text)) wanted_.emplace(ref.hash, Entry{});
-  }
-  bool empty() const { return wanted_.empty(); }
-
-  /// Reads the packed blobs (under the store's lock).
-  void fetchLocked(sqlite3* db) {
-    if (wanted_.empty()) return;
-    Statement s(db, "SELECT codec, raw_bytes, data FROM blobs WHERE hash = ?");
-    for (auto& [hash, entry] : wanted_) {
-      s.bindBlob(1, hashBytes(hash));
-      if (s.step() == SQLITE_ROW) {
-        entry.packed = PackedBlob{static_cast<blob::Codec>(s.integer(0)),
-                                  static_cast<std::uint64_t>(s.integer(1)), s.blob(2)};
-      }
-      s.reset();
-    }
-  }
-
-  /// Unpacks and checks every fetched blob (no lock needed).
-  void unpack() {
-    for (auto& [hash, entry] : wanted_) {
-      if (!entry.packed) {
-        std::fprintf(stderr, "glint: storage: blob %s is missing\n", blob::toHex(hash).c_str());
-        continue;
-      }
-      std::optional<std::vector<std::uint8_t>> raw =
-          blob::decompress(entry.packed->data, entry.packed->codec, entry.packed->rawBytes);
-      if (!raw || blob::sha256(*raw) != hash) {
-        std::fprintf(stderr, "glint: storage: blob %s is corrupt\n", blob::toHex(hash).c_str());
-        continue;
-      }
-      entry.packed.reset();
-      entry.base64 = blob::encodeBase64(*raw);
-      entry.ok = true;
-    }
-  }
-
-  /// `text` with each reference replaced by its base64 string. A reference whose blob is
-  /// missing or corrupt stays, so that decoding the text fails and names the row.
-  std::string expand(std::string text) const {
-    if (wanted_.empty() || text.find(R"({"$blob":")") == std::string::npos) return text;
-    const std::vector<blob::BlobRef> refs = blob::findBlobRefs(text);
-    std::string out;
-    std::size_t size = text.size();
-    for (const blob::BlobRef& ref : refs)
-      if (const Entry* e = find(ref)) size += e->base64.size() + 2 - (ref.end - ref.begin);
-    out.reserve(size);
-    std::size_t copied = 0;
-    for (const blob::BlobRef& ref : refs) {
-      const Entry* e = find(ref);
-      if (!e) continue;
-      out.append(text, copied, ref.begin - copied);
-      out += '"';
-      out += e->base64;
-      out += '"';
-      copied = ref.end;
-    }
-    out.append(text, copied, std::string::npos);
-    return out;
-  }
-
- private:
-  struct Entry {
-    std::optional<PackedBlob> packed;
-    std::string base64;
-    bool ok = false;
-  };
-  const Entry* find(const blob::BlobRef& ref) const {
-    auto it = wanted_.find(ref.hash);
-    if (it == wanted_.end() || !it->second.ok) return nullptr;
-    // The reference's byte count must be the blob's (base64 of n bytes is 4 ceil(n / 3) long).
-    if (it->second.base64.size() != (ref.bytes + 2) / 3 * 4) return nullptr;
-    return &it->second;
-  }
-  std::map<blob::Sha256, Entry> wanted_;
-};
-
 }  // namespace
-
-const char* logKindName(LogKind kind) {
-  switch (kind) {
-    case LogKind::Op:
-      return "op";
-    case LogKind::Undo:
-      return "undo";
-    case LogKind::Redo:
-      return "redo";
-    case LogKind::Replace:
-      return "replace";
-  }
-  return "op";
-}
 
 /// WAL pages after a commit from which the checkpointer is nudged (SQLite's automatic
 /// checkpoint threshold; 8 MiB of 8 KiB pages), and from which it no longer waits for a pause
@@ -425,13 +308,13 @@ class FairMutex {
   std::uint64_t serving_ = 0;
 };
 
-struct Store::Impl {
+struct SqliteDb {
   sqlite3* db = nullptr;
   std::string path;
   FairMutex mutex;
   std::unique_ptr<Checkpointer> checkpointer;  // none: only checkpointNow() checkpoints
 
-  ~Impl() {
+  ~SqliteDb() {
     checkpointer.reset();
     sqlite3_close(db);
   }
@@ -443,12 +326,17 @@ struct Store::Impl {
     return sqlite3_exec(db, sql, nullptr, nullptr, nullptr) == SQLITE_OK;
   }
 
+  /// Set by a transaction's body that refuses for a reason of its own (a fence), not SQLite's.
+  std::optional<Problem> refusal;
+
   /// Runs `body` in a transaction; rolls back when it returns false.
   template <typename F>
   Result<bool> transaction(const std::string& what, F body) {
     if (!exec("BEGIN IMMEDIATE")) return error(what);
+    refusal.reset();
     if (!body()) {
-      Problem p = error(what);
+      Problem p = refusal ? *refusal : error(what);
+      refusal.reset();
       exec("ROLLBACK");
       return p;
     }
@@ -513,8 +401,8 @@ struct Store::Impl {
         e.kind = logKindFromName(rows.text(4)).value_or(LogKind::Op);
         e.timeMs = rows.integer(7);
         BlobBatch batch;
-        const std::string op = cut(rows.text(5), batch);
-        const std::string inverse = cut(rows.text(6), batch);
+        const std::string op = batch.cut(rows.text(5));
+        const std::string inverse = batch.cut(rows.text(6));
         batch.packed.resize(batch.blobs.size());
         if (!storeBlobsLocked(docId, batch) || !insertLogRowLocked(docId, e, op, inverse, ""))
           return false;
@@ -529,7 +417,7 @@ struct Store::Impl {
       while ((rc = rows.step()) == SQLITE_ROW) {
         const std::string docId = rows.text(0);
         BlobBatch batch;
-        const std::string document = cut(rows.text(2), batch);
+        const std::string document = batch.cut(rows.text(2));
         batch.packed.resize(batch.blobs.size());
         if (!storeBlobsLocked(docId, batch) ||
             !insertSnapshotLocked(docId, static_cast<std::uint64_t>(rows.integer(1)), document,
@@ -558,11 +446,6 @@ struct Store::Impl {
     return payload.step() == SQLITE_DONE;
   }
 
-  /// Cuts the blobs out of `text` into `batch`.
-  static std::string cut(const std::string& text, BlobBatch& batch) {
-    return blob::cutBlobs(text, batch.blobs);
-  }
-
   /// Packs the blobs of `batch` that the database lacks. Takes the lock to ask, and packs
   /// without it.
   void packMissing(BlobBatch& batch) {
@@ -578,8 +461,7 @@ struct Store::Impl {
         s.reset();
       }
     }
-    for (std::size_t i = 0; i < batch.blobs.size(); ++i)
-      if (missing[i]) batch.packed[i] = pack(batch.blobs[i].bytes);
+    batch.packWhere(missing);
   }
 
   /// Inserts the blobs of `batch` that are missing and links all of them to `docId`. In a
@@ -617,6 +499,30 @@ struct Store::Impl {
       if (linked != SQLITE_DONE) return false;
     }
     return true;
+  }
+
+  /// Supplies the packed blobs `expander` wants (under the lock).
+  void fetchBlobsLocked(Expander& expander) {
+    if (expander.empty()) return;
+    Statement s(db, "SELECT codec, raw_bytes, data FROM blobs WHERE hash = ?");
+    for (const blob::Sha256& hash : expander.wanted()) {
+      s.bindBlob(1, hashBytes(hash));
+      if (s.step() == SQLITE_ROW)
+        expander.supply(hash, PackedBlob{static_cast<blob::Codec>(s.integer(0)),
+                                         static_cast<std::uint64_t>(s.integer(1)), s.blob(2)});
+      s.reset();
+    }
+  }
+
+  /// In a transaction, under the lock: true when `fence` is unchecked or still holds the lease
+  /// of `id`; else notes the refusal.
+  bool fencePassesLocked(const std::string& id, const Fence& fence) {
+    if (!fence.checked()) return true;
+    Statement s(db, "SELECT 1 FROM leases WHERE doc_id = ? AND holder = ? AND epoch = ?");
+    s.bind(1, id).bind(2, fence.holder).bind(3, clamped(fence.epoch));
+    if (s.step() == SQLITE_ROW) return true;
+    refusal = fencedProblem(id, fence);
+    return false;
   }
 
   /// Under the lock: inserts a snapshot row (its blobs already stored).
@@ -677,7 +583,7 @@ struct Store::Impl {
         expander.collect(e.effect);
         out.push_back(std::move(e));
       }
-      expander.fetchLocked(db);
+      fetchBlobsLocked(expander);
     }
     if (expander.empty()) return out;
     expander.unpack();
@@ -690,15 +596,57 @@ struct Store::Impl {
   }
 };
 
-Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-Store::~Store() = default;
+class SqliteStore final : public Store {
+ public:
+  explicit SqliteStore(std::unique_ptr<SqliteDb> impl) : impl_(std::move(impl)) {}
 
-Result<std::unique_ptr<Store>> Store::open(const std::string& dataDir, StoreOptions options) {
+  Result<bool> createDocument(const DocumentRecord& record,
+                              const std::string& documentJson) override;
+  std::vector<DocumentRecord> listDocuments() override;
+  std::optional<DocumentRecord> findDocument(const std::string& id) override;
+  Result<bool> renameDocument(const std::string& id, const std::string& name) override;
+  Result<bool> setTokens(const std::string& id, const std::string& editToken,
+                         const std::string& viewToken) override;
+  Result<bool> deleteDocument(const std::string& id) override;
+  Result<bool> appendLog(const std::string& id, const std::vector<LogEntry>& entries,
+                         const Fence& fence) override;
+  Result<bool> writeSnapshot(const std::string& id, const Snapshot& snapshot,
+                             const Fence& fence) override;
+  std::optional<Snapshot> latestSnapshot(const std::string& id, std::uint64_t maxVersion) override;
+  std::vector<LogEntry> log(const std::string& id, std::uint64_t since, std::uint64_t until,
+                            std::size_t limit, LogColumns columns) override;
+  std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) override;
+  Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
+                                const std::string& format, std::span<const std::uint8_t> bytes,
+                                const std::function<void()>& betweenParts) override;
+  Result<bool> deleteImage(std::int64_t id) override;
+  std::optional<StoredImage> image(std::int64_t id) override;
+  std::vector<std::int64_t> imageIdsOfFormat(const std::string& format) override;
+  Result<LeaseState> acquireLease(const std::string& id, const std::string& holder,
+                                  const std::string& url, std::int64_t ttlMs) override;
+  Result<bool> renewLease(const std::string& id, const Fence& fence, std::int64_t ttlMs) override;
+  Result<bool> releaseLease(const std::string& id, const Fence& fence) override;
+  std::optional<LeaseState> lease(const std::string& id) override;
+  Result<std::string> setting(const std::string& key, const std::string& initial) override;
+  Result<bool> checkpointNow() override;
+  std::string integrityCheck() override;
+  BlobStats blobStats() override;
+  std::uint64_t usedBytes() override;
+  const std::string& location() const override { return impl_->path; }
+
+ private:
+  std::optional<LeaseState> leaseLocked(const std::string& id);
+  std::unique_ptr<SqliteDb> impl_;
+};
+
+namespace store_detail {
+
+Result<std::unique_ptr<Store>> openSqliteStore(const std::string& dataDir, StoreOptions options) {
   std::error_code ec;
   std::filesystem::create_directories(dataDir, ec);
   if (ec) return Problem{"", "cannot create the data folder " + dataDir + ": " + ec.message()};
   ::chmod(dataDir.c_str(), 0700);
-  auto impl = std::make_unique<Impl>();
+  auto impl = std::make_unique<SqliteDb>();
   impl->path = (std::filesystem::path(dataDir) / "glint.db").string();
   if (sqlite3_open_v2(impl->path.c_str(), &impl->db,
                       SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
@@ -749,10 +697,12 @@ Result<std::unique_ptr<Store>> Store::open(const std::string& dataDir, StoreOpti
         return SQLITE_OK;
       },
       impl->checkpointer.get());
-  return std::unique_ptr<Store>(new Store(std::move(impl)));
+  return std::unique_ptr<Store>(new SqliteStore(std::move(impl)));
 }
 
-Result<bool> Store::checkpointNow() {
+}  // namespace store_detail
+
+Result<bool> SqliteStore::checkpointNow() {
   std::lock_guard lock(impl_->mutex);
   if (sqlite3_wal_checkpoint_v2(impl_->db, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr) !=
       SQLITE_OK)
@@ -760,13 +710,9 @@ Result<bool> Store::checkpointNow() {
   return true;
 }
 
-const std::string& Store::path() const {
-  return impl_->path;
-}
-
-Result<bool> Store::createDocument(const DocumentRecord& r, const std::string& documentJson) {
+Result<bool> SqliteStore::createDocument(const DocumentRecord& r, const std::string& documentJson) {
   BlobBatch batch;
-  const std::string document = Impl::cut(documentJson, batch);
+  const std::string document = batch.cut(documentJson);
   impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
@@ -783,7 +729,7 @@ Result<bool> Store::createDocument(const DocumentRecord& r, const std::string& d
   });
 }
 
-std::vector<DocumentRecord> Store::listDocuments() {
+std::vector<DocumentRecord> SqliteStore::listDocuments() {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db,
               "SELECT id, name, edit_token, view_token, version, created_ms, updated_ms FROM "
@@ -793,7 +739,7 @@ std::vector<DocumentRecord> Store::listDocuments() {
   return out;
 }
 
-std::optional<DocumentRecord> Store::findDocument(const std::string& id) {
+std::optional<DocumentRecord> SqliteStore::findDocument(const std::string& id) {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db,
               "SELECT id, name, edit_token, view_token, version, created_ms, updated_ms FROM "
@@ -803,7 +749,7 @@ std::optional<DocumentRecord> Store::findDocument(const std::string& id) {
   return readRecord(s);
 }
 
-Result<bool> Store::renameDocument(const std::string& id, const std::string& name) {
+Result<bool> SqliteStore::renameDocument(const std::string& id, const std::string& name) {
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("rename " + id, [&] {
     Statement s(impl_->db, "UPDATE documents SET name = ?, updated_ms = ? WHERE id = ?");
@@ -812,8 +758,8 @@ Result<bool> Store::renameDocument(const std::string& id, const std::string& nam
   });
 }
 
-Result<bool> Store::setTokens(const std::string& id, const std::string& editToken,
-                              const std::string& viewToken) {
+Result<bool> SqliteStore::setTokens(const std::string& id, const std::string& editToken,
+                                    const std::string& viewToken) {
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("new tokens for " + id, [&] {
     Statement s(impl_->db, "UPDATE documents SET edit_token = ?, view_token = ? WHERE id = ?");
@@ -822,7 +768,7 @@ Result<bool> Store::setTokens(const std::string& id, const std::string& editToke
   });
 }
 
-Result<bool> Store::deleteDocument(const std::string& id) {
+Result<bool> SqliteStore::deleteDocument(const std::string& id) {
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("delete " + id, [&] {
     // First the blobs only this document uses (its doc_blobs links still say which), then the
@@ -839,7 +785,8 @@ Result<bool> Store::deleteDocument(const std::string& id) {
   });
 }
 
-Result<bool> Store::appendLog(const std::string& id, const std::vector<LogEntry>& entries) {
+Result<bool> SqliteStore::appendLog(const std::string& id, const std::vector<LogEntry>& entries,
+                                    const Fence& fence) {
   if (entries.empty()) return true;
   struct Cut {
     std::string op, inverse, effect;
@@ -848,15 +795,16 @@ Result<bool> Store::appendLog(const std::string& id, const std::vector<LogEntry>
   std::vector<Cut> cut;
   cut.reserve(entries.size());
   for (const LogEntry& e : entries) {
-    Cut c{Impl::cut(e.op, batch), Impl::cut(e.inverse, batch), ""};
+    Cut c{batch.cut(e.op), batch.cut(e.inverse), ""};
     // The effect is often the op itself (an import's set-layer): its blobs are found once.
-    c.effect = e.effect == e.op ? c.op : Impl::cut(e.effect, batch);
+    c.effect = e.effect == e.op ? c.op : batch.cut(e.effect);
     cut.push_back(std::move(c));
   }
   impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
   return impl_->transaction("append to the log of " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
     // The document first: the blobs' links need it.
     Statement up(db, "UPDATE documents SET version = ?, updated_ms = ? WHERE id = ?");
     up.bind(1, static_cast<std::int64_t>(entries.back().version)).bind(2, nowMs()).bind(3, id);
@@ -869,18 +817,20 @@ Result<bool> Store::appendLog(const std::string& id, const std::vector<LogEntry>
   });
 }
 
-Result<bool> Store::writeSnapshot(const std::string& id, const Snapshot& snapshot) {
+Result<bool> SqliteStore::writeSnapshot(const std::string& id, const Snapshot& snapshot,
+                                        const Fence& fence) {
   BlobBatch batch;
-  const std::string document = Impl::cut(snapshot.document, batch);
+  const std::string document = batch.cut(snapshot.document);
   impl_->packMissing(batch);
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("snapshot " + id, [&] {
-    return impl_->storeBlobsLocked(id, batch) &&
+    return impl_->fencePassesLocked(id, fence) && impl_->storeBlobsLocked(id, batch) &&
            impl_->insertSnapshotLocked(id, snapshot.version, document, true);
   });
 }
 
-std::optional<Snapshot> Store::latestSnapshot(const std::string& id, std::uint64_t maxVersion) {
+std::optional<Snapshot> SqliteStore::latestSnapshot(const std::string& id,
+                                                    std::uint64_t maxVersion) {
   Snapshot out;
   Expander expander;
   {
@@ -892,7 +842,7 @@ std::optional<Snapshot> Store::latestSnapshot(const std::string& id, std::uint64
     if (s.step() != SQLITE_ROW) return std::nullopt;
     out = Snapshot{static_cast<std::uint64_t>(s.integer(0)), s.text(1)};
     expander.collect(out.document);
-    expander.fetchLocked(impl_->db);
+    impl_->fetchBlobsLocked(expander);
   }
   if (expander.empty()) return out;
   expander.unpack();
@@ -900,8 +850,8 @@ std::optional<Snapshot> Store::latestSnapshot(const std::string& id, std::uint64
   return out;
 }
 
-std::vector<LogEntry> Store::log(const std::string& id, std::uint64_t since, std::uint64_t until,
-                                 std::size_t limit, LogColumns columns) {
+std::vector<LogEntry> SqliteStore::log(const std::string& id, std::uint64_t since,
+                                       std::uint64_t until, std::size_t limit, LogColumns columns) {
   return impl_->readLog(columns,
                         "WHERE o.doc_id = ? AND o.version > ? AND o.version <= ? ORDER BY "
                         "o.version LIMIT ?",
@@ -911,7 +861,7 @@ std::vector<LogEntry> Store::log(const std::string& id, std::uint64_t since, std
                         });
 }
 
-std::optional<LogEntry> Store::logEntry(const std::string& id, std::uint64_t version) {
+std::optional<LogEntry> SqliteStore::logEntry(const std::string& id, std::uint64_t version) {
   std::vector<LogEntry> one =
       impl_->readLog(LogColumns::All, "WHERE o.doc_id = ? AND o.version = ?",
                      [&](Statement& s) { s.bind(1, id).bind(2, clamped(version)); });
@@ -919,9 +869,10 @@ std::optional<LogEntry> Store::logEntry(const std::string& id, std::uint64_t ver
   return std::move(one.front());
 }
 
-Result<std::int64_t> Store::putImage(const std::string& docId, const std::string& name,
-                                     const std::string& format, std::span<const std::uint8_t> bytes,
-                                     const std::function<void()>& betweenParts) {
+Result<std::int64_t> SqliteStore::putImage(const std::string& docId, const std::string& name,
+                                           const std::string& format,
+                                           std::span<const std::uint8_t> bytes,
+                                           const std::function<void()>& betweenParts) {
   const bool parted = bytes.size() > kImagePartBytes;
   std::int64_t id = 0;
   {
@@ -967,7 +918,7 @@ Result<std::int64_t> Store::putImage(const std::string& docId, const std::string
   return id;
 }
 
-Result<bool> Store::deleteImage(std::int64_t id) {
+Result<bool> SqliteStore::deleteImage(std::int64_t id) {
   std::lock_guard lock(impl_->mutex);
   return impl_->transaction("delete image " + std::to_string(id), [&] {
     Statement s(impl_->db, "DELETE FROM images WHERE id = ?");
@@ -976,7 +927,7 @@ Result<bool> Store::deleteImage(std::int64_t id) {
   });
 }
 
-std::optional<StoredImage> Store::image(std::int64_t id) {
+std::optional<StoredImage> SqliteStore::image(std::int64_t id) {
   std::lock_guard lock(impl_->mutex);
   Statement s(
       impl_->db,
@@ -998,7 +949,7 @@ std::optional<StoredImage> Store::image(std::int64_t id) {
   return out;
 }
 
-std::vector<std::int64_t> Store::imageIdsOfFormat(const std::string& format) {
+std::vector<std::int64_t> SqliteStore::imageIdsOfFormat(const std::string& format) {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db, "SELECT id FROM images WHERE format = ? AND parts >= 0 ORDER BY id");
   s.bind(1, format);
@@ -1007,7 +958,90 @@ std::vector<std::int64_t> Store::imageIdsOfFormat(const std::string& format) {
   return out;
 }
 
-std::string Store::integrityCheck() {
+Result<LeaseState> SqliteStore::acquireLease(const std::string& id, const std::string& holder,
+                                             const std::string& url, std::int64_t ttlMs) {
+  std::lock_guard lock(impl_->mutex);
+  std::optional<LeaseState> taken;
+  bool missing = false;
+  Result<bool> done = impl_->transaction("lease " + id, [&] {
+    Statement exists(impl_->db, "SELECT 1 FROM documents WHERE id = ?");
+    exists.bind(1, id);
+    const int found = exists.step();
+    if (found == SQLITE_DONE) missing = true;
+    if (found != SQLITE_ROW) return false;
+    const std::int64_t now = nowMs();
+    Statement s(impl_->db, kAcquireLeaseSql);
+    s.bind(1, id).bind(2, holder).bind(3, url).bind(4, now).bind(5, now + ttlMs);
+    const int rc = s.step();
+    if (rc == SQLITE_ROW)
+      taken = LeaseState{true, static_cast<std::uint64_t>(s.integer(0)), holder, url, ttlMs};
+    return rc == SQLITE_ROW || rc == SQLITE_DONE;
+  });
+  if (missing) return Problem{"", "not-found"};
+  if (!done) return done.problems();
+  if (taken) return *taken;
+  std::optional<LeaseState> other = leaseLocked(id);
+  if (!other) return impl_->error("lease " + id);
+  return *other;
+}
+
+std::optional<LeaseState> SqliteStore::leaseLocked(const std::string& id) {
+  Statement s(impl_->db, "SELECT holder, url, epoch, expires_ms FROM leases WHERE doc_id = ?");
+  s.bind(1, id);
+  if (s.step() != SQLITE_ROW) return std::nullopt;
+  return LeaseState{false, static_cast<std::uint64_t>(s.integer(2)), s.text(0), s.text(1),
+                    s.integer(3) - nowMs()};
+}
+
+std::optional<LeaseState> SqliteStore::lease(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  return leaseLocked(id);
+}
+
+Result<bool> SqliteStore::renewLease(const std::string& id, const Fence& fence,
+                                     std::int64_t ttlMs) {
+  std::lock_guard lock(impl_->mutex);
+  bool renewed = false;
+  Result<bool> done = impl_->transaction("renew the lease of " + id, [&] {
+    Statement s(impl_->db,
+                "UPDATE leases SET expires_ms = ? WHERE doc_id = ? AND holder = ? AND epoch = ?");
+    s.bind(1, nowMs() + ttlMs).bind(2, id).bind(3, fence.holder).bind(4, clamped(fence.epoch));
+    if (s.step() != SQLITE_DONE) return false;
+    renewed = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return renewed;
+}
+
+Result<bool> SqliteStore::releaseLease(const std::string& id, const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->transaction("release the lease of " + id, [&] {
+    Statement s(impl_->db,
+                "UPDATE leases SET expires_ms = 0 WHERE doc_id = ? AND holder = ? AND epoch = ?");
+    s.bind(1, id).bind(2, fence.holder).bind(3, clamped(fence.epoch));
+    return s.step() == SQLITE_DONE;
+  });
+}
+
+Result<std::string> SqliteStore::setting(const std::string& key, const std::string& initial) {
+  std::lock_guard lock(impl_->mutex);
+  std::string value;
+  Result<bool> done = impl_->transaction("setting " + key, [&] {
+    Statement put(impl_->db, "INSERT OR IGNORE INTO settings (key, value) VALUES (?, ?)");
+    put.bind(1, key).bind(2, initial);
+    if (put.step() != SQLITE_DONE) return false;
+    Statement get(impl_->db, "SELECT value FROM settings WHERE key = ?");
+    get.bind(1, key);
+    if (get.step() != SQLITE_ROW) return false;
+    value = get.text(0);
+    return true;
+  });
+  if (!done) return done.problems();
+  return value;
+}
+
+std::string SqliteStore::integrityCheck() {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db, "PRAGMA integrity_check");
   std::string out;
@@ -1015,7 +1049,7 @@ std::string Store::integrityCheck() {
   return out;
 }
 
-BlobStats Store::blobStats() {
+BlobStats SqliteStore::blobStats() {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db,
               "SELECT COUNT(*), COALESCE(SUM(raw_bytes), 0), COALESCE(SUM(LENGTH(data)), 0) FROM "
@@ -1025,7 +1059,7 @@ BlobStats Store::blobStats() {
           static_cast<std::uint64_t>(s.integer(2))};
 }
 
-std::uint64_t Store::usedBytes() {
+std::uint64_t SqliteStore::usedBytes() {
   std::lock_guard lock(impl_->mutex);
   auto pragma = [&](const char* sql) -> std::int64_t {
     Statement s(impl_->db, sql);
