@@ -20,3 +20,11 @@ add_test(NAME nginx_cluster_test
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_nginx_cluster.py
           --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(nginx_cluster_test PROPERTIES LABELS cluster TIMEOUT 120)
+# docker/k8s/ on paper: every manifest parses and is a real kind; the StatefulSet, its Services,
+# probes, gateway and Ingresses agree on names and ports; glint's flags are docs/deploy.md's; the
+# Ingresses hash on the variable the controller's ConfigMap defines, by docker/cluster's paths.
+# Under a second; skips without PyYAML (`nginx -t` of the gateway, without nginx).
+add_test(NAME k8s_manifests_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_k8s_manifests.py
+          --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(k8s_manifests_test PROPERTIES LABELS cluster TIMEOUT 60)
