@@ -264,7 +264,7 @@ class ClusterFiles(unittest.TestCase):
         single_api = find(single_server, "location", "/api/")[0][2]
         nodes = self.front_location("/nodes/")
         ws_like = [self.front_location("/ws/"), self.front_location("=", "/ws"),
-                   find(nodes, "location", "~", "^/nodes/(?<glint_node>[^/]+)/ws/")[0][2]]
+                   find(nodes, "location", "~", "^/nodes/(?<glint_node>[^/]+)/ws(/|$)")[0][2]]
         api_like = [self.front_location("/api/"),
                     find(nodes, "location", "~", "^/nodes/(?<glint_node>[^/]+)/api/")[0][2]]
         for loc in ws_like:
@@ -700,10 +700,11 @@ class ClusterRouting(unittest.TestCase):
             seen = c.rest_node("POST", "/nodes/%s/api/docs/%s/ops" % (node, self.ids[0]), b"{}")
             self.assertEqual((seen["node"], seen["method"]), (node, "POST"))
             self.assertEqual(c.rest_node("GET", "/nodes/%s/index.html" % node)["node"], node)
-            # Whatever node the ring gives the document: the URL's node.
+            # Whatever node the ring gives the document: the URL's node; the old path too.
             self.assertEqual(c.ws_node("/nodes/%s/ws/%s" % (node, self.ids[0])), node)
+            self.assertEqual(c.ws_node("/nodes/%s/ws" % node), node)
         upgrades = [u["line"] for u in c.nodes["node-2"].upgrades]
-        self.assertEqual(upgrades, ["GET /ws/%s HTTP/1.1" % self.ids[0]])
+        self.assertEqual(upgrades, ["GET /ws/%s HTTP/1.1" % self.ids[0], "GET /ws HTTP/1.1"])
         for path in ("/nodes/node-9/api/config", "/nodes/", "/nodes/node-2"):
             status, _, _ = c.request("GET", path)
             self.assertEqual(status, 404, path)
