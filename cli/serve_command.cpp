@@ -28,20 +28,25 @@ std::vector<std::string> splitList(const std::string& text) {
 }  // namespace
 
 int runServe(const std::vector<std::string>& argv) {
-  auto args = Args::parse(argv,
-                          {"--host", "--port", "--ws-port", "--data", "--web", "--origin",
-                           "--public-ws-url", "--ops-per-second", "--max-clients", "--evict-after"},
-                          {"--help"});
+  auto args =
+      Args::parse(argv,
+                  {"--host", "--port", "--ws-port", "--data", "--web", "--origin",
+                   "--public-ws-url", "--ops-per-second", "--max-clients", "--evict-after",
+                   "--store", "--node-id", "--advertise-url", "--advertise-ws-url", "--lease-ms"},
+                  {"--help"});
   if (!args) return usage(args.problems()[0].pointer, args.problems()[0].message);
   if (args->flag("--help")) {
     std::cout << "usage: glint serve [--host 127.0.0.1] [--port 8080] [--ws-port 8081]\n"
                  "         [--data ./glint-data] [--web DIR] [--origin URL[,URL...]]\n"
                  "         [--public-ws-url URL] [--ops-per-second N] [--max-clients N]\n"
-                 "         [--evict-after SECONDS]\n"
+                 "         [--evict-after SECONDS] [--store DIR|postgresql://...]\n"
+                 "         [--node-id NAME] [--advertise-url URL] [--advertise-ws-url URL]\n"
+                 "         [--lease-ms 3000]\n"
                  "REST and the studio on --port, the WebSocket on --ws-port (path /ws); see\n"
                  "docs/protocol.md and docs/deploy.md. Loopback by default: put a reverse proxy\n"
                  "(docker/) in front for anything public. A document nobody has open leaves\n"
-                 "memory after --evict-after seconds (default 60).\n";
+                 "memory after --evict-after seconds (default 60). --store postgresql://...\n"
+                 "makes this server a node of a cluster sharing that database (docs/deploy.md).\n";
     return 0;
   }
   if (!args->positionals().empty())
@@ -73,6 +78,30 @@ int runServe(const std::vector<std::string>& argv) {
     auto seconds = args->integer("--evict-after", 0, 86400);
     if (!seconds) return usage("--evict-after", seconds.problems()[0].message);
     options.evictAfter = std::chrono::seconds(seconds.value());
+  }
+  if (auto v = args->value("--store")) options.store = *v;
+  if (auto v = args->value("--node-id")) {
+    const bool plain = !v->empty() && v->size() <= 64 &&
+                       v->find_first_not_of(
+                           "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                           "0123456789-_.") == std::string::npos;
+    if (!plain) return usage("--node-id", "1 to 64 letters, digits, '-', '_' or '.'");
+    options.nodeId = *v;
+  }
+  for (const auto& [name, target] : {std::pair{"--advertise-url", &options.advertiseUrl},
+                                     {"--advertise-ws-url", &options.advertiseWsUrl}}) {
+    auto v = args->value(name);
+    if (!v) continue;
+    const bool web = v->starts_with("http://") || v->starts_with("https://") ||
+                     v->starts_with("ws://") || v->starts_with("wss://");
+    if (!web || v->find(' ') != std::string::npos)
+      return usage(name, "an http(s):// or ws(s):// URL without spaces");
+    *target = v->ends_with('/') ? v->substr(0, v->size() - 1) : *v;
+  }
+  if (args->has("--lease-ms")) {
+    auto ms = args->integer("--lease-ms", 500, 600000);
+    if (!ms) return usage("--lease-ms", ms.problems()[0].message);
+    options.lease = std::chrono::milliseconds(ms.value());
   }
   if (auto v = args->value("--web")) {
     if (!std::filesystem::is_directory(*v)) return usage("--web", "not a folder: " + *v);

@@ -241,6 +241,7 @@ void describe(Io& io, Like<ErrorMessage> auto& m) {
   io.required("message", m.message);
   io.required("pointer", m.pointer);
   io.optional("seq", m.seq, kSeq);
+  io.optional("location", m.location);
 }
 
 template <typename Io>

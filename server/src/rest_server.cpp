@@ -272,14 +272,28 @@ void sendBusy(Response& res) {
 
 /// Opens the document of the route's first capture for a client holding at least `needed`;
 /// writes the error and returns null otherwise.
+/// In a cluster a read is answered here whoever owns the document; an edit only by its owner:
+/// another live owner's URL comes back as a 307 (the same method and body, there).
 std::shared_ptr<Session> openFor(Context& ctx, const Request& req, Response& res, Role needed) {
   const std::string id = req.matches[1];
-  Result<std::shared_ptr<Session>> session = ctx.hub.open(id);
+  Result<std::shared_ptr<Session>> session =
+      needed == Role::Edit ? ctx.hub.open(id) : ctx.hub.openForReading(id);
   if (!session) {
-    if (session.error() == "not-found")
+    if (session.error() == "not-found") {
       sendError(res, 404, "not-found", "no document with id " + id);
-    else
+    } else if (session.error() == kMoved) {
+      std::optional<OwnerAddress> owner = ctx.hub.ownerOf(id);
+      if (owner && !owner->restUrl.empty()) {
+        res.set_header("Location", owner->restUrl + req.target);
+        sendError(res, 307, kMoved,
+                  "another server owns this document: send it to " + owner->restUrl);
+      } else {
+        res.set_header("Retry-After", "1");
+        sendError(res, 503, kMoved, "the document is changing servers; try again in a second");
+      }
+    } else {
       sendProblems(res, 500, "storage", session.problems());
+    }
     return nullptr;
   }
   const std::string token = tokenOf(req);

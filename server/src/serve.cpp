@@ -5,7 +5,10 @@
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -20,22 +23,34 @@
 #include "glint/server/store.h"
 #include "glint/server/tokens.h"
 #include "glint/server/ws_server.h"
+#include "unexpected.h"
 
 namespace glint::server {
 
 namespace {
 
-/// The owner token lives in DATA/owner-token (mode 0600), created on first start.
-Result<std::string> ownerToken(const std::string& dataDir) {
-  const std::filesystem::path path = std::filesystem::path(dataDir) / "owner-token";
-  if (std::ifstream in(path); in) {
-    std::string token;
-    std::getline(in, token);
-    if (token.size() >= 32) return token;
-    return Problem{"", path.string() + " holds no token; delete it to make a new one"};
-  }
-  const std::string token = randomToken();
-  const std::filesystem::path temporary = path.string() + ".tmp";
+/// DATA/owner-token (mode 0600): the owner token of one node, and a copy of a cluster's.
+std::filesystem::path ownerTokenPath(const std::string& dataDir) {
+  return std::filesystem::path(dataDir) / "owner-token";
+}
+
+/// The token in DATA/owner-token, nullopt when there is no file; a problem when it holds none.
+Result<std::optional<std::string>> readOwnerToken(const std::string& dataDir) {
+  const std::filesystem::path path = ownerTokenPath(dataDir);
+  std::ifstream in(path);
+  if (!in) return std::optional<std::string>();
+  std::string token;
+  std::getline(in, token);
+  if (token.size() >= 32) return std::optional<std::string>(token);
+  return Problem{"", path.string() + " holds no token; delete it to make a new one"};
+}
+
+Result<bool> writeOwnerToken(const std::string& dataDir, const std::string& token) {
+  std::error_code ec;
+  std::filesystem::create_directories(dataDir, ec);
+  const std::filesystem::path path = ownerTokenPath(dataDir);
+  // Its own temporary file: the nodes of a cluster on one folder write the same token at once.
+  const std::filesystem::path temporary = path.string() + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(temporary, std::ios::trunc);
     if (!out) return Problem{"", "cannot write " + temporary.string()};
@@ -43,9 +58,33 @@ Result<std::string> ownerToken(const std::string& dataDir) {
     out << token << "\n";
     if (!out.flush()) return Problem{"", "cannot write " + temporary.string()};
   }
-  std::error_code ec;
   std::filesystem::rename(temporary, path, ec);
   if (ec) return Problem{"", "cannot create " + path.string() + ": " + ec.message()};
+  return true;
+}
+
+/// One node's owner token: DATA/owner-token, created on first start. A cluster's nodes share
+/// one, kept in the database: the first node to start writes its file's token there (or a new
+/// one), and every node keeps a copy in its data folder. A node whose file holds another token
+/// refuses to start rather than answer to two owners.
+Result<std::string> ownerToken(const std::string& dataDir, Store* cluster) {
+  Result<std::optional<std::string>> file = readOwnerToken(dataDir);
+  if (!file) return file.problems();
+  if (!cluster) {
+    if (file.value()) return *file.value();
+  } else {
+    Result<std::string> shared =
+        cluster->setting("owner-token", file.value().value_or(randomToken()));
+    if (!shared) return shared.problems();
+    if (file.value() && *file.value() != shared.value())
+      return Problem{"", ownerTokenPath(dataDir).string() +
+                             " is not this cluster's owner token (the database keeps it): remove "
+                             "the file, or put the cluster's token in it"};
+    if (file.value()) return shared.value();
+    file.value() = shared.value();
+  }
+  const std::string token = file.value().value_or(randomToken());
+  if (Result<bool> written = writeOwnerToken(dataDir, token); !written) return written.problems();
   return token;
 }
 
@@ -60,6 +99,12 @@ Result<renderer::Mesh> loadStoredMesh(Store& store, const std::string& name, con
   if (!file || file->format != "obj") return Problem{"", "no stored mesh '" + name + "'"};
   return renderer::parseObj(std::string(file->bytes.begin(), file->bytes.end()), name,
                             renderer::ObjLimits{limits.maxObjTriangles, limits.maxObjVertices});
+}
+
+std::string hostName() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0 || !name[0]) return "node";
+  return name;
 }
 
 int failed(const std::string& what, const std::vector<Problem>& problems) {
@@ -90,9 +135,11 @@ int runServer(const ServeOptions& options) {
   auto foreground = std::make_unique<ForegroundGate>();
   StoreOptions storeOptions;
   storeOptions.beforeCheckpoint = ForegroundGate::yielder(foreground.get());
-  Result<std::unique_ptr<Store>> store = Store::open(options.dataDir, storeOptions);
+  const std::string location = options.store.empty() ? options.dataDir : options.store;
+  const bool cluster = Store::isDatabaseUrl(location);
+  Result<std::unique_ptr<Store>> store = Store::open(location, storeOptions);
   if (!store) return failed("storage", store.problems());
-  Result<std::string> owner = ownerToken(options.dataDir);
+  Result<std::string> owner = ownerToken(options.dataDir, cluster ? store.value().get() : nullptr);
   if (!owner) return failed("owner token", owner.problems());
   Result<std::unique_ptr<renderer::RenderThread>> render = renderer::RenderThread::start();
   if (!render) return failed("renderer", render.problems());
@@ -108,9 +155,26 @@ int runServer(const ServeOptions& options) {
   auto actors = std::make_unique<ComputePool>(cores, "actor");
   auto heavyActors = std::make_unique<ComputePool>(cores, "actor-heavy", ThreadPriority::Background,
                                                    foreground.get());
-  auto loaders = std::make_unique<ComputePool>(4, "loader");
+  // In a cluster a load may wait up to a lease for a dead owner's lease to run out (Hub::claim):
+  // enough loaders that the documents of a dead node, asked for at once, wait side by side.
+  auto loaders = std::make_unique<ComputePool>(cluster ? 32 : 4, "loader");
   auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value(),
                                    actors.get(), loaders.get(), heavyActors.get());
+  const std::string nodeId = options.nodeId.empty() ? hostName() : options.nodeId;
+  if (cluster) {
+    Ownership ownership;
+    // The incarnation: a restarted node is another holder, fenced from its former self.
+    ownership.holder = nodeId + "/" + randomToken().substr(0, 8);
+    ownership.restUrl = options.advertiseUrl.empty()
+                            ? "http://" + options.host + ":" + std::to_string(options.port)
+                            : options.advertiseUrl;
+    ownership.wsUrl = !options.advertiseWsUrl.empty() ? options.advertiseWsUrl
+                      : !options.advertiseUrl.empty()
+                          ? "ws" + options.advertiseUrl.substr(4)  // http → ws, https → wss
+                          : "ws://" + options.host + ":" + std::to_string(options.wsPort);
+    ownership.lease = options.lease;
+    hub->shareStore(ownership);
+  }
   // Uploaded meshes (OBJ files in the store) are known by name at once, but read, parsed and sent
   // to the GPU only when a draw first needs one: a start costs nothing per stored mesh.
   for (const std::int64_t id : store.value()->imageIdsOfFormat("obj"))
@@ -145,10 +209,29 @@ int runServer(const ServeOptions& options) {
   Result<std::unique_ptr<RestServer>> rest = RestServer::start(*hub, *render.value(), restOptions);
   if (!rest) return failed("REST", rest.problems());
 
+  // The leases of the documents this node holds are renewed every third of a lease; a renewal
+  // that finds one taken over lets that document go (its clients reconnect to the new owner).
+  std::atomic<bool> stopping{false};
+  std::thread leaseKeeper;
+  if (cluster)
+    leaseKeeper = std::thread([&] {
+      while (!stopping) {
+        try {
+          hub->renewLeases();
+        } catch (...) {
+          logUnexpected("the lease keeper");
+        }
+        for (auto until = std::chrono::steady_clock::now() + options.lease / 3;
+             !stopping && std::chrono::steady_clock::now() < until;)
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    });
+
   const std::string url = "http://" + options.host + ":" + std::to_string(rest.value()->port());
   std::cout << "glint serve: " << url << "/ (WebSocket ws://" << options.host << ":"
             << ws.value()->port() << "/ws)\n"
             << "glint serve: renderer " << info.renderer << " (" << info.vendor << ")\n"
+            << (cluster ? "glint serve: node " + nodeId + " of a cluster; " : std::string())
             << "glint serve: data in " << store.value()->location() << "; "
             << (seeded.value() > 0 ? std::to_string(seeded.value()) + " examples created"
                                    : std::string("documents restored"))
@@ -179,6 +262,10 @@ int runServer(const ServeOptions& options) {
   actors->stop();
   heavyActors->stop();
   loaders->stop();
+  // Every commit is done: the next owners may take the documents at once.
+  stopping = true;
+  if (leaseKeeper.joinable()) leaseKeeper.join();
+  hub->releaseLeases();
   hub.reset();
   ws.value().reset();
   frames.reset();

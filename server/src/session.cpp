@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 #include <type_traits>
 #include <utility>
 
@@ -524,9 +525,14 @@ OpOutcome Session::replace(Document doc, const Author& author) {
     entry.kind = LogKind::Replace;
     entry.op = encoded;
     entry.timeMs = nowMs();
-    if (Result<bool> committed = store_.appendLog(id_, {entry}); !committed)
-      return failure("storage", committed.problems());
-    if (store_.writeSnapshot(id_, {doc.version, encoded})) lastSnapshotVersion_ = doc.version;
+    if (lost_) return failure(kMoved, {{"", "this document moved to another server"}});
+    if (Result<bool> committed = store_.appendLog(id_, {entry}, fence_); !committed) {
+      const bool fenced = wasFenced(committed.problems());
+      if (fenced) loseOwnership();
+      return failure(fenced ? kMoved : "storage", committed.problems());
+    }
+    if (store_.writeSnapshot(id_, {doc.version, encoded}, fence_))
+      lastSnapshotVersion_ = doc.version;
     doc_ = std::move(doc);
     clearUndo();
     setSnapshot(std::make_shared<const Document>(doc_));
@@ -595,6 +601,7 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
   auto refuse = [&](OpOutcome outcome) {
     staged_.push_back(Refusal{clientId, seq, std::move(outcome), std::move(done)});
   };
+  if (lost_) return refuse(failure(kMoved, {{"", "this document moved to another server"}}));
   if (role != Role::Edit)
     return refuse(
         failure("read-only", {{"", "this client may view the document but not edit it"}}));
@@ -640,6 +647,7 @@ void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& a
     staged_.push_back(Refusal{clientId, seq, std::move(outcome), std::move(done)});
   };
   const char* verb = redo ? "redo" : "undo";
+  if (lost_) return refuse(failure(kMoved, {{"", "this document moved to another server"}}));
   if (role != Role::Edit)
     return refuse(
         failure("read-only", {{"", "this client may view the document but not edit it"}}));
@@ -736,7 +744,7 @@ void Session::flush() {
     // Drawing starts before the commit; its frames wait for DocumentCommitted (frame_service.h).
     committed = std::make_shared<const Document>(doc_);
     if (pixels) notify(events::DocumentPending{committed});
-    stored = store_.appendLog(id_, entries);
+    stored = store_.appendLog(id_, entries, fence_);
     if (!stored) {
       // Not durable, so none of it happened: restore the document exactly, newest first.
       for (auto it = replies.rbegin(); it != replies.rend(); ++it)
@@ -757,7 +765,7 @@ void Session::flush() {
     }
     Staged& s = std::get<Staged>(r);
     if (!stored) {
-      OpOutcome out = failure("storage", stored.problems());
+      OpOutcome out = failure(wasFenced(stored.problems()) ? kMoved : "storage", stored.problems());
       if (s.clientId >= 0) sendTo(s.clientId, rejectOf(s.seq, out));
       if (s.done) s.done(out);
       continue;
@@ -791,6 +799,7 @@ void Session::flush() {
       s.done(out);
     }
   }
+  if (!stored && wasFenced(stored.problems())) loseOwnership();
   if (stored && committed) {
     notify(events::DocumentCommitted{committed, pixels});
     maybeSnapshot();
@@ -840,8 +849,26 @@ void Session::broadcastEncoded(const std::function<std::string()>& encode, std::
 void Session::maybeSnapshot() {
   if (doc_.version - lastSnapshotVersion_ < kSnapshotEvery) return;
   // A failed snapshot loses nothing (the log has every op); the next op tries again.
-  if (store_.writeSnapshot(id_, {doc_.version, protocol::dumpJson(protocol::encodeDocument(doc_))}))
+  if (store_.writeSnapshot(id_, {doc_.version, protocol::dumpJson(protocol::encodeDocument(doc_))},
+                           fence_))
     lastSnapshotVersion_ = doc_.version;
+}
+
+void Session::loseOwnership() {
+  if (lost_) return;
+  lost_ = true;
+  // Where the document went, when its new owner is known already: the clients' reconnects go
+  // there (through the proxy they land there anyway; a client without one follows this).
+  std::optional<std::string> location;
+  if (std::optional<LeaseState> lease = store_.lease(id_); lease && lease->holder != fence_.holder)
+    if (const std::size_t space = lease->url.find(' '); space != std::string::npos)
+      location = lease->url.substr(space + 1) + "/ws/" + id_;
+  broadcast(protocol::ErrorMessage{kMoved, "this document moved to another server; reconnect", "",
+                                   std::nullopt, location},
+            -1);
+  for (auto& [clientId, c] : clients_)
+    c.sink->close(kDocumentMovedCloseCode, "the document moved to another server");
+  if (onLost_) onLost_();
 }
 
 void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
@@ -988,9 +1015,115 @@ Result<Document> Hub::load(const std::string& id, std::uint64_t untilVersion,
   return loadDocument(store_, id, untilVersion, snapshotVersion);
 }
 
-Hub::Loaded Hub::loadSession(const std::string& id) {
+void Hub::shareStore(Ownership ownership) {
+  ownership_ = std::move(ownership);
+  lastRenewal_ = std::chrono::steady_clock::now();
+}
+
+Result<Fence> Hub::claim(const std::string& id) {
+  using namespace std::chrono;
+  const Ownership& me = *ownership_;
+  const std::int64_t leaseMs = me.lease.count();
+  // Past this, a holder that keeps its lease is taken to be alive, however its renewals look.
+  const auto giveUp = steady_clock::now() + me.lease + milliseconds(500);
+  std::optional<steady_clock::time_point> seenExpiry;
+  for (;;) {
+    Result<LeaseState> lease =
+        store_.acquireLease(id, me.holder, me.restUrl + " " + me.wsUrl, leaseMs);
+    if (!lease) return lease.problems();
+    if (lease->held) return Fence{me.holder, lease->epoch};
+    // Another holder's lease still runs. One that dies stops renewing, and its lease runs out
+    // within a lease; one that renews it meanwhile (its expiry moves on) is alive: it keeps the
+    // document, and the client is sent there.
+    const auto now = steady_clock::now();
+    const auto expiry = now + milliseconds(lease->expiresInMs);
+    if (seenExpiry && expiry > *seenExpiry + milliseconds(100)) return Problem{"", kMoved};
+    if (!seenExpiry || expiry > *seenExpiry) seenExpiry = expiry;
+    if (now > giveUp) return Problem{"", kMoved};
+    std::this_thread::sleep_for(
+        milliseconds(std::clamp<std::int64_t>(lease->expiresInMs + 5, 5, 200)));
+  }
+}
+
+std::optional<OwnerAddress> Hub::ownerOf(const std::string& id) {
+  std::optional<LeaseState> lease = store_.lease(id);
+  if (!lease || lease->expiresInMs <= 0) return std::nullopt;
+  OwnerAddress out{lease->holder, lease->url, ""};
+  if (const std::size_t space = lease->url.find(' '); space != std::string::npos) {
+    out.restUrl = lease->url.substr(0, space);
+    out.wsUrl = lease->url.substr(space + 1);
+  }
+  return out;
+}
+
+std::vector<std::shared_ptr<Session>> Hub::liveSessions() const {
+  std::vector<std::shared_ptr<Session>> out;
+  std::lock_guard lock(mutex_);
+  for (const auto& [id, slot] : sessions_)
+    if (slot.loaded.wait_for(std::chrono::seconds(0)) == std::future_status::ready &&
+        slot.loaded.get())
+      out.push_back(slot.loaded.get().value());
+  return out;
+}
+
+void Hub::forgetLost(const std::string& id, const Session* session) {
+  std::lock_guard lock(mutex_);
+  auto it = sessions_.find(id);
+  if (it == sessions_.end() ||
+      it->second.loaded.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return;
+  const Loaded& loaded = it->second.loaded.get();
+  if (!loaded || loaded.value().get() != session) return;
+  loaded.value()->evicted_ = true;
+  sessions_.erase(it);
+  if (listener_) listener_->onDocumentEvent(id, events::DocumentForgotten{});
+}
+
+int Hub::renewLeases() {
+  if (!ownership_) return 0;
+  const auto now = std::chrono::steady_clock::now();
+  std::vector<std::shared_ptr<Session>> live = liveSessions();
+  std::vector<std::string> ids;
+  for (const auto& session : live) ids.push_back(session->id());
+  Result<std::vector<std::pair<std::string, std::uint64_t>>> held =
+      store_.renewLeases(ownership_->holder, ids, ownership_->lease.count());
+  std::set<std::string> kept;
+  if (held) {
+    lastRenewal_ = now;
+    for (const auto& [id, epoch] : held.value()) kept.insert(id + "#" + std::to_string(epoch));
+  } else if (now - lastRenewal_ < ownership_->lease) {
+    return 0;  // the store did not answer; the leases still run: try again next time
+  }
+  // Taken over (or deleted) meanwhile, or the store unreachable for longer than a lease (the
+  // leases may have been taken since): the actor refuses from now on and closes its clients.
+  int lost = 0;
+  for (const auto& session : live) {
+    if (kept.contains(session->id() + "#" + std::to_string(session->fence_.epoch))) continue;
+    ++lost;
+    session->post([session] { session->loseOwnership(); });
+  }
+  return lost;
+}
+
+void Hub::releaseLeases() {
+  if (!ownership_) return;
+  for (const auto& session : liveSessions())
+    (void)store_.releaseLease(session->id(), session->fence_);
+}
+
+Hub::Loaded Hub::loadSession(const std::string& id, bool replica) {
   std::optional<DocumentRecord> record = store_.findDocument(id);
   if (!record) return Problem{"", "not-found"};
+  // In a cluster the lease comes first: what is loaded after it is all the previous owner
+  // committed (its commits hold the lease row until they end).
+  Fence fence;
+  if (ownership_ && !replica) {
+    Result<Fence> claimed = claim(id);
+    if (!claimed) return claimed.problems();
+    fence = claimed.value();
+    record = store_.findDocument(id);
+    if (!record) return Problem{"", "not-found"};
+  }
   std::uint64_t snapshotVersion = 0;
   Result<Document> doc = load(id, UINT64_MAX, &snapshotVersion);
   if (!doc) return doc.problems();
@@ -998,8 +1131,31 @@ Hub::Loaded Hub::loadSession(const std::string& id) {
   std::vector<LogEntry> tail =
       store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version, SIZE_MAX,
                  LogColumns::Metadata);
-  return std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, listener_,
-                                   actors_, limits_, snapshotVersion, &heavyActors_);
+  auto session = std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, listener_,
+                                           actors_, limits_, snapshotVersion, &heavyActors_);
+  session->fence_ = fence;
+  if (replica)
+    session->lost_ = true;  // it refuses every edit with kMoved
+  else
+    session->onLost_ = [this, id, raw = session.get()] { forgetLost(id, raw); };
+  return session;
+}
+
+Result<std::shared_ptr<Session>> Hub::openForReading(const std::string& id) {
+  if (!ownership_) return open(id);
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = sessions_.find(id);
+        it != sessions_.end() &&
+        it->second.loaded.wait_for(std::chrono::seconds(0)) == std::future_status::ready &&
+        it->second.loaded.get())
+      return it->second.loaded.get();
+  }
+  try {
+    return loadSession(id, true);
+  } catch (...) {
+    return Problem{"", "loading the document failed: " + logUnexpected("a document read")};
+  }
 }
 
 std::pair<std::shared_future<Hub::Loaded>, std::shared_ptr<std::promise<Hub::Loaded>>> Hub::slotFor(
@@ -1080,6 +1236,9 @@ int Hub::evictIdle(std::chrono::steady_clock::duration idleFor) {
       for (const auto& s : evicted)
         listener_->onDocumentEvent(s->id(), events::DocumentForgotten{});
   }
+  // The next node to be asked for them need not wait for the leases to run out.
+  if (ownership_)
+    for (const auto& s : evicted) (void)store_.releaseLease(s->id(), s->fence_);
   return static_cast<int>(evicted.size());
 }
 
@@ -1136,6 +1295,8 @@ Result<int> Hub::seedExamples() {
     doc->version = 0;
     const std::string name = doc->name;
     Result<DocumentRecord> made = create(name, std::move(doc.value()), id);
+    // The nodes of a cluster start together on an empty database: another made it first.
+    if (!made && store_.findDocument(id)) continue;
     if (!made) return made.problems();
     ++created;
   }

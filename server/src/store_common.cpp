@@ -25,6 +25,15 @@ bool wasFenced(const std::vector<Problem>& problems) {
   return false;
 }
 
+Result<bool> Store::renewLease(const std::string& id, const Fence& fence, std::int64_t ttlMs) {
+  Result<std::vector<std::pair<std::string, std::uint64_t>>> held =
+      renewLeases(fence.holder, {id}, ttlMs);
+  if (!held) return held.problems();
+  for (const auto& [doc, epoch] : held.value())
+    if (doc == id && epoch == fence.epoch) return true;
+  return false;
+}
+
 bool Store::isDatabaseUrl(const std::string& location) {
   return location.starts_with("postgresql://") || location.starts_with("postgres://");
 }

@@ -109,6 +109,37 @@ CREATE TABLE image_parts (
   UNIQUE (image_id, part)
 );
 ALTER TABLE image_parts ALTER COLUMN bytes SET STORAGE EXTERNAL;
+-- A document write's first statement (PostgresStore::write): the writer's fence, then the
+-- document's version. The lease row is locked until the commit, so a takeover waits for this
+-- write and then sees it. Its own SQLSTATEs: GL001 fenced, GL003 no such document.
+CREATE FUNCTION glint_begin_write(doc TEXT, new_version BIGINT, now_ms BIGINT, writer TEXT,
+                                  writer_epoch BIGINT) RETURNS void LANGUAGE plpgsql AS $$
+BEGIN
+  IF writer_epoch <> 0 THEN
+    PERFORM 1 FROM leases WHERE doc_id = doc AND holder = writer AND epoch = writer_epoch
+      FOR SHARE;
+    IF NOT FOUND THEN
+      RAISE EXCEPTION 'fenced' USING ERRCODE = 'GL001';
+    END IF;
+  END IF;
+  IF new_version >= 0 THEN
+    UPDATE documents SET version = new_version, updated_ms = now_ms WHERE id = doc;
+    IF NOT FOUND THEN
+      RAISE EXCEPTION 'no document %', doc USING ERRCODE = 'GL003';
+    END IF;
+  END IF;
+END $$;
+-- Locks the blobs a write links (FOR SHARE: no deletion frees them before the commit); GL002 when
+-- one of them is not there (a deletion freed it after the writer asked which were missing).
+CREATE FUNCTION glint_lock_blobs(hashes BYTEA[]) RETURNS void LANGUAGE plpgsql AS $$
+DECLARE
+  present BIGINT;
+BEGIN
+  SELECT count(*) INTO present FROM (SELECT 1 FROM blobs WHERE hash = ANY(hashes) FOR SHARE) s;
+  IF present <> cardinality(hashes) THEN
+    RAISE EXCEPTION 'a blob went' USING ERRCODE = 'GL002';
+  END IF;
+END $$;
 CREATE TABLE settings (
   key TEXT PRIMARY KEY,
   value TEXT NOT NULL
@@ -135,6 +166,10 @@ constexpr std::int64_t kMigrationLock = 0x676c696e74;
 /// Connections a store opens.
 constexpr int kConnections = 4;
 
+/// A write with more blobs than this asks which the database lacks before it packs them (an
+/// import's thousands of tiles: its inverse's are there already); fewer are packed whatever.
+constexpr std::size_t kAskAboveBlobs = 16;
+
 /// A file larger than this is kept in parts (as with SQLite).
 constexpr std::size_t kImagePartBytes = std::size_t{1} << 20;
 
@@ -151,6 +186,7 @@ class PgResult {
   PgResult(const PgResult&) = delete;
   PgResult& operator=(const PgResult&) = delete;
 
+  PGresult* get() const { return r_; }
   bool ok() const {
     const ExecStatusType s = PQresultStatus(r_);
     return s == PGRES_COMMAND_OK || s == PGRES_TUPLES_OK;
@@ -281,9 +317,50 @@ class Connection {
   bool exec(const char* sql) { return run(sql).ok(); }
   /// Runs several statements separated by semicolons, without parameters (a migration).
   PgResult script(const char* sql) { return PgResult(PQexec(conn_, sql)); }
+  /// One statement of a pipeline.
+  struct Statement {
+    std::string sql;
+    Params params;
+  };
+  /// Sends `statements` at once in libpq's pipeline mode and reads their results, in order: one
+  /// round trip for all of them. After a statement fails the server skips the rest
+  /// (PGRES_PIPELINE_ABORTED) up to the pipeline's end. Fewer results than statements: the
+  /// connection failed (it is reset before its next use).
+  std::vector<PgResult> pipeline(const std::vector<Statement>& statements) {
+    std::vector<PgResult> out;
+    if (PQenterPipelineMode(conn_) != 1) {
+      broken_ = true;
+      return out;
+    }
+    bool sent = true;
+    for (const Statement& st : statements) {
+      const std::vector<const char*> values = st.params.pointers();
+      const std::vector<int> lengths = st.params.lengths();
+      if (PQsendQueryParams(conn_, st.sql.c_str(), st.params.count(), nullptr, values.data(),
+                            lengths.data(), st.params.formats().data(), 0) != 1) {
+        sent = false;
+        break;
+      }
+    }
+    if (sent && PQpipelineSync(conn_) == 1) {
+      for (std::size_t i = 0; i < statements.size(); ++i) {
+        PGresult* r = PQgetResult(conn_);
+        if (!r) break;
+        out.emplace_back(r);
+        while (PGresult* rest = PQgetResult(conn_)) PQclear(rest);  // up to the command's end
+      }
+      if (out.size() == statements.size()) PQclear(PQgetResult(conn_));  // PGRES_PIPELINE_SYNC
+    }
+    if (out.size() != statements.size() || PQexitPipelineMode(conn_) != 1) {
+      out.clear();
+      broken_ = true;
+    }
+    return out;
+  }
   /// Resets a connection that broke; true when it is usable.
   bool healthy() {
-    if (PQstatus(conn_) == CONNECTION_OK) return true;
+    if (PQstatus(conn_) == CONNECTION_OK && !broken_) return true;
+    broken_ = false;
     PQreset(conn_);
     return PQstatus(conn_) == CONNECTION_OK;
   }
@@ -295,6 +372,7 @@ class Connection {
 
  private:
   PGconn* conn_;
+  bool broken_ = false;  ///< a pipeline failed halfway: reset before the next use
 };
 
 /// The URL as shown: its password, if any, left out.
@@ -317,21 +395,19 @@ class PostgresStore final : public Store {
   Result<bool> createDocument(const DocumentRecord& r, const std::string& documentJson) override {
     BlobBatch batch;
     const std::string document = batch.cut(documentJson);
-    return transaction("create document " + r.id, batch, [&](Connection& c) -> bool {
-      const std::int64_t now = nowMs();
-      PgResult ins = c.run(
-          "INSERT INTO documents (id, name, edit_token, view_token, version, created_ms, "
-          "updated_ms) VALUES ($1, $2, $3, $4, $5, $6, $6)",
-          Params()
-              .text(r.id)
-              .text(r.name)
-              .text(r.editToken)
-              .text(r.viewToken)
-              .integer(clamped(r.version))
-              .integer(now));
-      if (!ins.ok()) return fail(ins);
-      return storeBlobs(c, r.id, batch) && insertSnapshot(c, r.id, r.version, document, false);
-    });
+    const std::int64_t now = nowMs();
+    return write("create document " + r.id, r.id, {}, -1, batch,
+                 {{"INSERT INTO snapshots (doc_id, version, document) VALUES ($1, $2, $3)",
+                   Params().text(r.id).integer(clamped(r.version)).text(document)}},
+                 {{"INSERT INTO documents (id, name, edit_token, view_token, version, "
+                   "created_ms, updated_ms) VALUES ($1, $2, $3, $4, $5, $6, $6)",
+                   Params()
+                       .text(r.id)
+                       .text(r.name)
+                       .text(r.editToken)
+                       .text(r.viewToken)
+                       .integer(clamped(r.version))
+                       .integer(now)}});
   }
 
   std::vector<DocumentRecord> listDocuments() override {
@@ -369,7 +445,7 @@ class PostgresStore final : public Store {
     return transaction("delete " + id, [&](Connection& c) {
       // As with SQLite: first the blobs only this document uses, then the document, whose rows
       // in every other table go with it (ON DELETE CASCADE). The blobs another writer is
-      // linking right now are locked by it (storeBlobs) and wait for it.
+      // linking right now are locked by it (glint_lock_blobs) and wait for it.
       return check(c.run(
                  "DELETE FROM blobs WHERE id IN (SELECT blob_id FROM doc_blobs WHERE doc_id = $1) "
                  "AND NOT EXISTS (SELECT 1 FROM doc_blobs d WHERE d.blob_id = blobs.id AND "
@@ -393,46 +469,38 @@ class PostgresStore final : public Store {
       one.effect = e.effect == e.op ? one.op : batch.cut(e.effect);
       cut.push_back(std::move(one));
     }
-    return transaction("append to the log of " + id, batch, [&](Connection& c) -> bool {
-      if (!fencePasses(c, id, fence)) return false;
-      PgResult up =
-          c.run("UPDATE documents SET version = $1, updated_ms = $2 WHERE id = $3",
-                Params().integer(clamped(entries.back().version)).integer(nowMs()).text(id));
-      if (!up.ok()) return fail(up);
-      if (up.affected() != "1") return refuse(Problem{"", "no document " + id});
-      if (!storeBlobs(c, id, batch)) return false;
-      for (std::size_t i = 0; i < entries.size(); ++i) {
-        const LogEntry& e = entries[i];
-        PgResult row = c.run(
-            "WITH o AS (INSERT INTO ops (doc_id, version, author, author_name, client_seq, kind, "
-            "footprint, time_ms) VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id) "
-            "INSERT INTO op_payloads (op_id, op, inverse, effect) SELECT id, $9, $10, $11 FROM o",
-            Params()
-                .text(id)
-                .integer(clamped(e.version))
-                .text(e.author)
-                .text(e.authorName.empty() ? e.author : e.authorName)
-                .integer(e.clientSeq)
-                .text(logKindName(e.kind))
-                .text(e.footprint)
-                .integer(e.timeMs ? e.timeMs : nowMs())
-                .text(cut[i].op)
-                .text(cut[i].inverse)
-                .text(cut[i].effect));
-        if (!row.ok()) return fail(row);
-      }
-      return true;
-    });
+    std::vector<Connection::Statement> rows;
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const LogEntry& e = entries[i];
+      rows.push_back(
+          {"WITH o AS (INSERT INTO ops (doc_id, version, author, author_name, client_seq, kind, "
+           "footprint, time_ms) VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id) "
+           "INSERT INTO op_payloads (op_id, op, inverse, effect) SELECT id, $9, $10, $11 FROM o",
+           Params()
+               .text(id)
+               .integer(clamped(e.version))
+               .text(e.author)
+               .text(e.authorName.empty() ? e.author : e.authorName)
+               .integer(e.clientSeq)
+               .text(logKindName(e.kind))
+               .text(e.footprint)
+               .integer(e.timeMs ? e.timeMs : nowMs())
+               .text(cut[i].op)
+               .text(cut[i].inverse)
+               .text(cut[i].effect)});
+    }
+    return write("append to the log of " + id, id, fence,
+                 static_cast<std::int64_t>(clamped(entries.back().version)), batch, rows);
   }
 
   Result<bool> writeSnapshot(const std::string& id, const Snapshot& snapshot,
                              const Fence& fence) override {
     BlobBatch batch;
     const std::string document = batch.cut(snapshot.document);
-    return transaction("snapshot " + id, batch, [&](Connection& c) {
-      return fencePasses(c, id, fence) && storeBlobs(c, id, batch) &&
-             insertSnapshot(c, id, snapshot.version, document, true);
-    });
+    return write("snapshot " + id, id, fence, -1, batch,
+                 {{"INSERT INTO snapshots (doc_id, version, document) VALUES ($1, $2, $3) ON "
+                   "CONFLICT (doc_id, version) DO UPDATE SET document = excluded.document",
+                   Params().text(id).integer(clamped(snapshot.version)).text(document)}});
   }
 
   std::optional<Snapshot> latestSnapshot(const std::string& id, std::uint64_t maxVersion) override {
@@ -597,20 +665,35 @@ class PostgresStore final : public Store {
     return *state;
   }
 
-  Result<bool> renewLease(const std::string& id, const Fence& fence, std::int64_t ttlMs) override {
-    bool renewed = false;
-    Result<bool> done = transaction("renew the lease of " + id, [&](Connection& c) -> bool {
+  Result<std::vector<std::pair<std::string, std::uint64_t>>> renewLeases(
+      const std::string& holder, const std::vector<std::string>& ids, std::int64_t ttlMs) override {
+    std::vector<std::pair<std::string, std::uint64_t>> held;
+    if (ids.empty()) return held;
+    Result<bool> done = transaction("renew leases", [&](Connection& c) -> bool {
+      // A renewal lost in a crash of the database only shortens the lease (the next holder is
+      // fenced from the old one all the same), so it need not wait for the WAL's flush.
+      if (!check(c.run("SET LOCAL synchronous_commit = off"))) return false;
+      std::string list = "{";
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        list += i ? ",\"" : "\"";
+        for (char ch : ids[i]) {
+          if (ch == '"' || ch == '\\') list += '\\';
+          list += ch;
+        }
+        list += '"';
+      }
+      list += "}";
       const std::string sql = std::string("UPDATE leases SET expires_ms = ") + kDbNowMs +
-                              " + $1 WHERE doc_id = $2 AND holder = $3 AND epoch = $4";
-      PgResult r =
-          c.run(sql.c_str(),
-                Params().integer(ttlMs).text(id).text(fence.holder).integer(clamped(fence.epoch)));
+                              " + $1 WHERE holder = $2 AND doc_id = ANY($3::text[]) RETURNING "
+                              "doc_id, epoch";
+      PgResult r = c.run(sql.c_str(), Params().integer(ttlMs).text(holder).text(list));
       if (!r.ok()) return fail(r);
-      renewed = r.affected() == "1";
+      for (int i = 0; i < r.rows(); ++i)
+        held.emplace_back(r.text(i, 0), static_cast<std::uint64_t>(r.integer(i, 1)));
       return true;
     });
     if (!done) return done.problems();
-    return renewed;
+    return held;
   }
 
   Result<bool> releaseLease(const std::string& id, const Fence& fence) override {
@@ -753,14 +836,6 @@ class PostgresStore final : public Store {
     if (p.pointer != kFencedPointer) p.message = "storage: " + what + ": " + p.message;
     return p;
   }
-  /// As transaction, for a write whose texts' blobs are in `batch`: first packs, outside any
-  /// transaction, the blobs the database lacks.
-  template <typename F>
-  Result<bool> transaction(const std::string& what, BlobBatch& batch, F body) {
-    packMissing(batch);
-    return transaction(what, body);
-  }
-
   void packMissing(BlobBatch& batch) {
     batch.packed.resize(batch.blobs.size());
     if (batch.blobs.empty()) return;
@@ -785,69 +860,87 @@ class PostgresStore final : public Store {
     batch.packWhere(missing);
   }
 
-  /// In a transaction: inserts the blobs of `batch` that are missing and links all of them to
-  /// `docId`, in three statements whatever their number. The blobs already there are locked
-  /// (FOR SHARE) so that no deletion frees them before this commits; one freed since
-  /// packMissing asked is packed now.
-  bool storeBlobs(Connection& c, const std::string& docId, BlobBatch& batch) {
-    if (batch.blobs.empty()) return true;
-    std::vector<std::optional<std::span<const std::uint8_t>>> hashes;
-    for (const blob::CutBlob& b : batch.blobs) hashes.emplace_back(hashBytes(b.hash));
-    PgResult present = c.run("SELECT hash FROM blobs WHERE hash = ANY($1::bytea[]) FOR SHARE",
-                             Params().byteaArray(hashes), true);
-    if (!present.ok()) return fail(present);
-    std::map<blob::Sha256, bool> there;
-    for (int i = 0; i < present.rows(); ++i) {
-      const std::vector<std::uint8_t> bytes = present.bytes(i, 0);
-      blob::Sha256 h{};
-      if (bytes.size() != h.size()) continue;
-      std::copy(bytes.begin(), bytes.end(), h.begin());
-      there[h] = true;
-    }
-    std::vector<std::optional<std::span<const std::uint8_t>>> newHashes, newData;
-    std::vector<std::int64_t> codecs, rawBytes;
-    for (std::size_t i = 0; i < batch.blobs.size(); ++i) {
-      const blob::CutBlob& b = batch.blobs[i];
-      if (there.contains(b.hash)) continue;
-      if (!batch.packed[i]) batch.packed[i] = pack(b.bytes);
-      newHashes.emplace_back(hashBytes(b.hash));
-      newData.emplace_back(std::span<const std::uint8_t>(batch.packed[i]->data));
-      codecs.push_back(static_cast<std::int64_t>(batch.packed[i]->codec));
-      rawBytes.push_back(static_cast<std::int64_t>(batch.packed[i]->rawBytes));
-    }
-    if (!newHashes.empty() &&
-        !check(c.run(
-            "INSERT INTO blobs (hash, codec, raw_bytes, data) SELECT * FROM "
-            "unnest($1::bytea[], $2::int[], $3::bigint[], $4::bytea[]) ON CONFLICT (hash) "
-            "DO NOTHING",
-            Params().byteaArray(newHashes).integerArray(codecs).integerArray(rawBytes).byteaArray(
-                newData))))
-      return false;
-    return check(
-        c.run("INSERT INTO doc_blobs (doc_id, blob_id) SELECT $1, id FROM blobs WHERE hash = "
-              "ANY($2::bytea[]) ON CONFLICT DO NOTHING",
-              Params().text(docId).byteaArray(hashes)));
-  }
+  /// A write of document `id` in one round trip (Connection::pipeline) and its commit: BEGIN;
+  /// glint_begin_write (the fence, then the version unless `version` < 0); the blobs the
+  /// database lacked when asked, inserted; every blob of the batch locked (glint_lock_blobs) and
+  /// linked to the document; `rows`; COMMIT. Any failure rolls it all back. A blob that a
+  /// deletion freed between the asking and the write (GL002) makes it go again with every blob
+  /// packed.
+  Result<bool> write(const std::string& what, const std::string& id, const Fence& fence,
+                     std::int64_t version, BlobBatch& batch,
+                     const std::vector<Connection::Statement>& rows,
+                     const std::vector<Connection::Statement>& first = {}) {
+    lastProblem().reset();
+    // A few blobs are packed whatever the database holds: asking would cost a round trip.
+    if (batch.blobs.size() <= kAskAboveBlobs)
+      batch.packWhere(std::vector<bool>(batch.blobs.size(), true));
+    else
+      packMissing(batch);
+    for (int attempt = 0;; ++attempt) {
+      std::vector<Connection::Statement> statements;
+      statements.push_back({"BEGIN", {}});
+      statements.insert(statements.end(), first.begin(), first.end());
+      statements.push_back(
+          {"SELECT glint_begin_write($1, $2, $3, $4, $5)", Params()
+                                                               .text(id)
+                                                               .integer(version)
+                                                               .integer(nowMs())
+                                                               .text(fence.holder)
+                                                               .integer(clamped(fence.epoch))});
+      std::vector<std::optional<std::span<const std::uint8_t>>> hashes, newHashes, newData;
+      std::vector<std::int64_t> codecs, rawBytes;
+      for (std::size_t i = 0; i < batch.blobs.size(); ++i) {
+        hashes.emplace_back(hashBytes(batch.blobs[i].hash));
+        if (!batch.packed[i]) continue;
+        newHashes.emplace_back(hashBytes(batch.blobs[i].hash));
+        newData.emplace_back(std::span<const std::uint8_t>(batch.packed[i]->data));
+        codecs.push_back(static_cast<std::int64_t>(batch.packed[i]->codec));
+        rawBytes.push_back(static_cast<std::int64_t>(batch.packed[i]->rawBytes));
+      }
+      if (!newHashes.empty())
+        statements.push_back(
+            {"INSERT INTO blobs (hash, codec, raw_bytes, data) SELECT * FROM unnest($1::bytea[], "
+             "$2::int[], $3::bigint[], $4::bytea[]) ON CONFLICT (hash) DO NOTHING",
+             Params().byteaArray(newHashes).integerArray(codecs).integerArray(rawBytes).byteaArray(
+                 newData)});
+      if (!hashes.empty()) {
+        statements.push_back({"SELECT glint_lock_blobs($1::bytea[])", Params().byteaArray(hashes)});
+        statements.push_back(
+            {"INSERT INTO doc_blobs (doc_id, blob_id) SELECT $1, id FROM blobs "
+             "WHERE hash = ANY($2::bytea[]) ON CONFLICT DO NOTHING",
+             Params().text(id).byteaArray(hashes)});
+      }
+      statements.insert(statements.end(), rows.begin(), rows.end());
+      statements.push_back({"COMMIT", {}});
 
-  bool insertSnapshot(Connection& c, const std::string& id, std::uint64_t version,
-                      const std::string& document, bool replace) {
-    return check(c.run(replace ? "INSERT INTO snapshots (doc_id, version, document) VALUES ($1, "
-                                 "$2, $3) ON CONFLICT (doc_id, version) DO UPDATE SET document = "
-                                 "excluded.document"
-                               : "INSERT INTO snapshots (doc_id, version, document) VALUES ($1, "
-                                 "$2, $3)",
-                       Params().text(id).integer(clamped(version)).text(document)));
-  }
-
-  /// In a transaction: true when `fence` is unchecked or still holds the lease of `id`, whose
-  /// row is then locked until the commit (a takeover waits for this write and then sees it).
-  bool fencePasses(Connection& c, const std::string& id, const Fence& fence) {
-    if (!fence.checked()) return true;
-    PgResult r =
-        c.run("SELECT 1 FROM leases WHERE doc_id = $1 AND holder = $2 AND epoch = $3 FOR SHARE",
-              Params().text(id).text(fence.holder).integer(clamped(fence.epoch)));
-    if (!r.ok()) return fail(r);
-    return r.rows() == 1 || refuse(fencedProblem(id, fence));
+      std::optional<Problem> problem;
+      std::string state;
+      withConnection([&](Connection& c) {
+        std::vector<PgResult> results = c.pipeline(statements);
+        if (results.size() != statements.size()) {
+          problem = Problem{"", "storage: " + what + ": " + c.error()};
+          return;
+        }
+        for (const PgResult& r : results)
+          if (!r.ok() && PQresultStatus(r.get()) != PGRES_PIPELINE_ABORTED) {
+            state = r.state();
+            problem = Problem{"", "storage: " + what + ": " + r.error()};
+            break;
+          }
+        if (problem) c.exec("ROLLBACK");  // the transaction block failed: end it
+      });
+      if (!problem) {
+        if (lastProblem())  // the connection was broken: nothing was sent
+          return Problem{"", "storage: " + what + ": " + lastProblem()->message};
+        return true;
+      }
+      if (state == "GL001") return fencedProblem(id, fence);
+      if (state == "GL002" && attempt == 0) {
+        batch.packWhere(std::vector<bool>(batch.blobs.size(), true));
+        continue;
+      }
+      return *problem;
+    }
   }
 
   std::optional<LeaseState> leaseOn(Connection& c, const std::string& id) {

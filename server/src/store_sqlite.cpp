@@ -624,7 +624,8 @@ class SqliteStore final : public Store {
   std::vector<std::int64_t> imageIdsOfFormat(const std::string& format) override;
   Result<LeaseState> acquireLease(const std::string& id, const std::string& holder,
                                   const std::string& url, std::int64_t ttlMs) override;
-  Result<bool> renewLease(const std::string& id, const Fence& fence, std::int64_t ttlMs) override;
+  Result<std::vector<std::pair<std::string, std::uint64_t>>> renewLeases(
+      const std::string& holder, const std::vector<std::string>& ids, std::int64_t ttlMs) override;
   Result<bool> releaseLease(const std::string& id, const Fence& fence) override;
   std::optional<LeaseState> lease(const std::string& id) override;
   Result<std::string> setting(const std::string& key, const std::string& initial) override;
@@ -998,20 +999,28 @@ std::optional<LeaseState> SqliteStore::lease(const std::string& id) {
   return leaseLocked(id);
 }
 
-Result<bool> SqliteStore::renewLease(const std::string& id, const Fence& fence,
-                                     std::int64_t ttlMs) {
+Result<std::vector<std::pair<std::string, std::uint64_t>>> SqliteStore::renewLeases(
+    const std::string& holder, const std::vector<std::string>& ids, std::int64_t ttlMs) {
   std::lock_guard lock(impl_->mutex);
-  bool renewed = false;
-  Result<bool> done = impl_->transaction("renew the lease of " + id, [&] {
+  std::vector<std::pair<std::string, std::uint64_t>> held;
+  Result<bool> done = impl_->transaction("renew leases", [&] {
     Statement s(impl_->db,
-                "UPDATE leases SET expires_ms = ? WHERE doc_id = ? AND holder = ? AND epoch = ?");
-    s.bind(1, nowMs() + ttlMs).bind(2, id).bind(3, fence.holder).bind(4, clamped(fence.epoch));
-    if (s.step() != SQLITE_DONE) return false;
-    renewed = sqlite3_changes(impl_->db) == 1;
+                "UPDATE leases SET expires_ms = ? WHERE doc_id = ? AND holder = ? RETURNING epoch");
+    const std::int64_t until = nowMs() + ttlMs;
+    for (const std::string& id : ids) {
+      s.bind(1, until).bind(2, id).bind(3, holder);
+      int rc = s.step();
+      if (rc == SQLITE_ROW) {
+        held.emplace_back(id, static_cast<std::uint64_t>(s.integer(0)));
+        rc = s.step();
+      }
+      s.reset();
+      if (rc != SQLITE_DONE) return false;
+    }
     return true;
   });
   if (!done) return done.problems();
-  return renewed;
+  return held;
 }
 
 Result<bool> SqliteStore::releaseLease(const std::string& id, const Fence& fence) {

@@ -12,8 +12,10 @@
 #include <linux/sockios.h>
 #include <sys/ioctl.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <deque>
 #include <list>
@@ -335,7 +337,24 @@ class Connection : public ClientSink,
 
   void onHandshakeRequest() {
     http::request<http::empty_body> req = parser_->release();
-    if (req.target() != "/ws") return refuse(http::status::not_found, "the WebSocket is at /ws");
+    // /ws/{doc} names the document in the URL, so that a proxy can route on it (a cluster);
+    // the hello must then name the same one. /ws leaves it to the hello.
+    std::string_view target(req.target().data(), req.target().size());
+    target = target.substr(0, target.find('?'));
+    if (target.starts_with("/ws/")) {
+      urlDoc_ = std::string(target.substr(4));
+      const bool plain =
+          !urlDoc_->empty() && urlDoc_->size() <= 128 &&
+          std::all_of(urlDoc_->begin(), urlDoc_->end(), [](char c) {
+            return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_';
+          });
+      if (!plain)
+        return refuse(
+            http::status::not_found,
+            "the WebSocket is at /ws or /ws/ID (a document id: letters, digits, - and _)");
+    } else if (target != "/ws") {
+      return refuse(http::status::not_found, "the WebSocket is at /ws or /ws/ID");
+    }
     if (!websocket::is_upgrade(req))
       return refuse(http::status::bad_request, "expected a WebSocket upgrade");
     const auto origin = req[http::field::origin];
@@ -465,6 +484,9 @@ class Connection : public ClientSink,
 
   void handle(protocol::HelloMessage& m) {
     if (session_ || joining_) return sendError("bad-message", {"/type", "hello was already sent"});
+    if (urlDoc_ && m.doc != *urlDoc_)
+      return sendError("bad-message",
+                       {"/doc", "must be the document the URL names (" + *urlDoc_ + ")"});
     if (m.protocol != protocol::kProtocolVersion) {
       sendError(
           "protocol-version",
@@ -489,6 +511,16 @@ class Connection : public ClientSink,
   void onDocumentOpen(const protocol::HelloMessage& m, Result<std::shared_ptr<Session>> session) {
     if (closed_) return;
     if (!session) {
+      if (session.error() == kMoved) {
+        // Another live server owns it (a cluster): the client goes there.
+        protocol::ErrorMessage moved{kMoved, "another server holds this document; connect there",
+                                     "/doc", std::nullopt, std::nullopt};
+        if (std::optional<OwnerAddress> owner = shared_.hub.ownerOf(m.doc);
+            owner && !owner->wsUrl.empty())
+          moved.location = owner->wsUrl + "/ws/" + m.doc;
+        send(moved);
+        return closeAfterWrites(kDocumentMovedCloseCode, "the document is on another server");
+      }
       const bool notFound = session.error() == "not-found";
       sendError(notFound ? "not-found" : "storage",
                 {"/doc", notFound ? "no document with this id" : session.error()});
@@ -822,12 +854,13 @@ class Connection : public ClientSink,
   std::optional<http::request_parser<http::empty_body>> parser_;
   net::steady_timer helloTimer_;
   net::steady_timer presenceTimer_;
-  net::steady_timer readTimer_;  ///< paces reads past kMessagesPerSecond
-  net::steady_timer slowTimer_;  ///< cuts a too-slow client whose last write never ends
-  std::uint64_t ticket_ = 0;     ///< its place in the lobby until hello
-  bool upgraded_ = false;        ///< the WebSocket handshake is done
-  bool joined_ = false;          ///< hello was answered with welcome
-  bool draining_ = false;        ///< too slow: nothing more is queued
+  net::steady_timer readTimer_;        ///< paces reads past kMessagesPerSecond
+  net::steady_timer slowTimer_;        ///< cuts a too-slow client whose last write never ends
+  std::uint64_t ticket_ = 0;           ///< its place in the lobby until hello
+  bool upgraded_ = false;              ///< the WebSocket handshake is done
+  std::optional<std::string> urlDoc_;  ///< the document /ws/{doc} named
+  bool joined_ = false;                ///< hello was answered with welcome
+  bool draining_ = false;              ///< too slow: nothing more is queued
   RateLimit opLimit_;
   RateLimit messageLimit_;
 

@@ -8,6 +8,7 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/footprint_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/session_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/actor_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ownership_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/messages_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rest_routes_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_service_test.cpp

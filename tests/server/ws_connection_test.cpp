@@ -59,12 +59,12 @@ class WsConnectionTest : public ::testing::Test {
   }
 
   /// A client: a connection on the server's io_context, and the client's end, upgraded.
-  std::unique_ptr<websocket::stream<beast::test::stream>> connect() {
+  std::unique_ptr<websocket::stream<beast::test::stream>> connect(const char* path = "/ws") {
     beast::test::stream server(ioc);
     auto client = std::make_unique<websocket::stream<beast::test::stream>>(ioc);
     client->next_layer().connect(server);
     std::make_shared<Connection<beast::test::stream>>(std::move(server), *shared)->start();
-    client->handshake("localhost", "/ws");
+    client->handshake("localhost", path);
     return client;
   }
   static void sendJson(websocket::stream<beast::test::stream>& ws, const json& message) {
@@ -180,6 +180,32 @@ TEST_F(WsConnectionTest, ATokenThatOpensNothingIsToldSoAndClosed) {
   ws->read(buffer, ec);
   EXPECT_EQ(ec, websocket::error::closed);
   EXPECT_EQ(ws->reason().code, 1008);
+}
+
+// The URL may name the document (a proxy in front of a cluster routes on it); the hello must then
+// name the same one. Other paths are refused at the upgrade.
+TEST_F(WsConnectionTest, TheUrlMayNameTheDocumentAndTheHelloMustAgree) {
+  auto ann = connect("/ws/doc");
+  EXPECT_EQ(hello(*ann, "Ann")["role"], "edit");
+  auto eve = connect("/ws/other");
+  sendJson(*eve, {{"type", "hello"},
+                  {"protocol", protocol::kProtocolVersion},
+                  {"doc", "doc"},
+                  {"token", record.editToken},
+                  {"name", "Eve"}});
+  const json m = receive(*eve);
+  EXPECT_EQ(m["code"], "bad-message");
+  EXPECT_EQ(m["pointer"], "/doc");
+  for (const char* path : {"/ws/", "/ws/a/b", "/ws/%2e%2e", "/wsdoc", "/api/ws"}) {
+    beast::test::stream server(ioc);
+    websocket::stream<beast::test::stream> client(ioc);
+    client.next_layer().connect(server);
+    std::make_shared<Connection<beast::test::stream>>(std::move(server), *shared)->start();
+    beast::error_code ec;
+    websocket::response_type res;
+    client.handshake(res, "localhost", path, ec);
+    EXPECT_EQ(ec, websocket::error::upgrade_declined) << path << ": " << ec.message();
+  }
 }
 
 }  // namespace

@@ -136,6 +136,9 @@ struct ErrorMessage {
   /// "seq": when the message answered carried a readable one (pick, weights, an oversized
   /// message whose seq came first).
   std::optional<std::int64_t> seq;
+  /// "location": code "moved" only, where the document is served now (its WebSocket URL) when
+  /// known.
+  std::optional<std::string> location;
   bool operator==(const ErrorMessage&) const = default;
 };
 

@@ -16,6 +16,17 @@ struct ServeOptions {
   int port = 8080;
   int wsPort = 8081;
   std::string dataDir = "./glint-data";
+  /// Where documents live: "" (the data folder's SQLite database) or a postgresql:// URL, which
+  /// makes this server a node of a cluster that shares the database (docs/deploy.md).
+  std::string store;
+  /// A cluster node's name in the leases ("": the host name).
+  std::string nodeId;
+  /// Where clients reach this node, through the proxy ("": http://HOST:PORT); the WebSocket's
+  /// base ("": the same with ws://, or ws://HOST:WS-PORT without an advertised URL).
+  std::string advertiseUrl;
+  std::string advertiseWsUrl;
+  /// A document's lease in a cluster.
+  std::chrono::milliseconds lease{3000};
   std::string webDir;  ///< static files; empty: the source tree's web/ when it exists
   std::vector<std::string> origins;
   std::string publicWsUrl;

@@ -154,6 +154,34 @@ struct ClientEntry {
 inline constexpr int kTokenRevokedCloseCode = 4005;
 /// The close code of the clients of a document that was deleted.
 inline constexpr int kDocumentDeletedCloseCode = 4004;
+/// The close code of the clients of a document that another server took over (its lease was
+/// lost): they reconnect, and land on the new owner.
+inline constexpr int kDocumentMovedCloseCode = 4011;
+/// The problem Hub::open answers for a document another live server owns (Hub::ownerOf says
+/// where), and the code of the error or reject a client hears.
+inline constexpr const char* kMoved = "moved";
+
+/// How this process shares its store with other processes: a cluster on one PostgreSQL
+/// (docs/cluster.md). Each document is owned by one process at a time through its lease
+/// (store.h, "Ownership").
+struct Ownership {
+  /// The name this process's leases carry: unique per process (the node id and a random
+  /// incarnation), so that a restarted node is fenced from its former self.
+  std::string holder;
+  /// Where clients reach this process: its REST base URL and its WebSocket base URL (the
+  /// document's socket is WS_URL/ws/ID).
+  std::string restUrl;
+  std::string wsUrl;
+  /// How long a lease runs without renewal; renewed every third of it.
+  std::chrono::milliseconds lease{3000};
+};
+
+/// Where the owner of a document is reached, as its lease names it.
+struct OwnerAddress {
+  std::string holder;
+  std::string restUrl;  ///< "" when unknown
+  std::string wsUrl;
+};
 
 /// An InlineRunner runs each task at once on the caller's thread: the default of a Hub built
 /// without runners (tests, tools), where every command completes before post returns.
@@ -412,6 +440,16 @@ class Session : public std::enable_shared_from_this<Session> {
   std::vector<Touch> touches_;  ///< footprints of recent ops, oldest first
   std::uint64_t lastSnapshotVersion_ = 0;
 
+  // Ownership (a cluster; unchecked otherwise): the fence every log and snapshot write carries,
+  // set by the Hub before the session is shared. Once a write is fenced (or a renewal finds
+  // the lease taken) the session is lost: every edit is refused with kMoved, its clients are
+  // closed with kDocumentMovedCloseCode, and the Hub forgets it.
+  Fence fence_;
+  bool lost_ = false;             ///< the actor's own
+  std::function<void()> onLost_;  ///< set by the Hub before the session is shared
+  /// On the actor: refuses from now on, tells the clients where the document went, closes them.
+  void loseOwnership();
+
   friend class Hub;
   bool evicted_ = false;  ///< guarded by the Hub's mutex
 };
@@ -437,6 +475,10 @@ class Hub {
   /// As open, without waiting: `done` runs when the session is there (at once when it is live,
   /// else on a loader thread).
   void openAsync(const std::string& id, std::function<void(Result<std::shared_ptr<Session>>)> done);
+  /// As open for a request that only reads: in a cluster, the live session when this process
+  /// owns the document, else a copy read from the store that takes no lease and is not kept
+  /// (any node answers reads; edits go to the owner).
+  Result<std::shared_ptr<Session>> openForReading(const std::string& id);
   /// Creates a document (new id and tokens unless `id` is given).
   Result<DocumentRecord> create(const std::string& name, Document doc,
                                 std::optional<std::string> id = std::nullopt);
@@ -451,6 +493,25 @@ class Hub {
   int evictIdle(std::chrono::steady_clock::duration idleFor);
   /// Sessions in memory now.
   std::size_t liveCount() const;
+
+  // ---- ownership (a cluster: docs/cluster.md) ----
+
+  /// Shares the store with other processes: from now on a document is loaded only once this
+  /// process holds its lease (waiting up to one lease for a holder that stopped renewing), every
+  /// write carries the lease's fence, and a document another live process holds answers
+  /// kMoved. Call before the first open; the leases are renewed by renewLeases.
+  void shareStore(Ownership ownership);
+  bool sharesStore() const { return ownership_.has_value(); }
+  /// Renews the leases of the documents in memory; those taken over meanwhile are lost (their
+  /// clients closed with kDocumentMovedCloseCode) and forgotten. When the store cannot be
+  /// reached for longer than a lease, every document is let go the same way. Returns how many
+  /// were lost. Called every third of a lease (serve.cpp).
+  int renewLeases();
+  /// Lets every lease this process holds expire now (a clean stop), so that the next owner need
+  /// not wait.
+  void releaseLeases();
+  /// Where the owner of `id` is reached (its lease), if anyone holds it.
+  std::optional<OwnerAddress> ownerOf(const std::string& id);
 
   std::int64_t nextClientId();
 
@@ -470,7 +531,16 @@ class Hub {
   /// snapshot's version goes to `snapshotVersion` when given.
   Result<Document> load(const std::string& id, std::uint64_t untilVersion,
                         std::uint64_t* snapshotVersion = nullptr);
-  Loaded loadSession(const std::string& id);
+  /// A session of `id` from the store; a replica (a read on a server that does not own it) takes
+  /// no lease and refuses every edit with kMoved.
+  Loaded loadSession(const std::string& id, bool replica = false);
+  /// Takes the lease of `id` for this process (shareStore), waiting while another holder's
+  /// lease runs out; kMoved when that holder renews it meanwhile (it is alive).
+  Result<Fence> claim(const std::string& id);
+  /// Forgets a lost session (Session::loseOwnership), if it is still the one in memory.
+  void forgetLost(const std::string& id, const Session* session);
+  /// The ready, loaded sessions in memory now.
+  std::vector<std::shared_ptr<Session>> liveSessions() const;
   /// The slot of `id` and whether this caller must run its load.
   std::pair<std::shared_future<Loaded>, std::shared_ptr<std::promise<Loaded>>> slotFor(
       const std::string& id);
@@ -489,6 +559,9 @@ class Hub {
   std::atomic<std::int64_t> nextClient_{1};
   mutable std::mutex meshMutex_;
   std::set<std::string> meshes_{"sphere", "torus", "vase", "plane"};
+  std::optional<Ownership> ownership_;
+  /// When renewLeases last reached the store (steady clock).
+  std::chrono::steady_clock::time_point lastRenewal_ = std::chrono::steady_clock::now();
 };
 
 /// The budget of a document's size: its layers' texels (Limits::maxLayerTexels), with `extra`

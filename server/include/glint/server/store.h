@@ -38,6 +38,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "glint/core/result.h"
@@ -214,10 +215,13 @@ class Store {
   /// state names the live holder. A problem: no such document, or the database failed.
   virtual Result<LeaseState> acquireLease(const std::string& id, const std::string& holder,
                                           const std::string& url, std::int64_t ttlMs) = 0;
-  /// Extends a held lease by `ttlMs` from now; false when `fence` no longer holds it (another
-  /// holder took it).
-  virtual Result<bool> renewLease(const std::string& id, const Fence& fence,
-                                  std::int64_t ttlMs) = 0;
+  /// Extends the leases of `ids` that `holder` still holds by `ttlMs` from now, in one
+  /// transaction; answers those it holds, with their epochs (a document missing from the answer
+  /// was taken over, or deleted).
+  virtual Result<std::vector<std::pair<std::string, std::uint64_t>>> renewLeases(
+      const std::string& holder, const std::vector<std::string>& ids, std::int64_t ttlMs) = 0;
+  /// renewLeases for one lease: false when `fence` no longer holds it.
+  Result<bool> renewLease(const std::string& id, const Fence& fence, std::int64_t ttlMs);
   /// Lets a held lease expire now (a clean stop, an eviction), so that the next node need not
   /// wait for it. Its epoch stays.
   virtual Result<bool> releaseLease(const std::string& id, const Fence& fence) = 0;
