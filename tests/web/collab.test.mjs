@@ -343,4 +343,36 @@ runner.test('server goes away: the page shows it, reconnects and catches up', as
   await s.shot('edit-after-reconnect');
 });
 
+// A follow names a client id, and a client id lasts one connection (in a cluster, one server): after
+// a reconnect, the follower's or the followed person's, the page finds the person again by their
+// author id and follows them under their new client id.
+runner.test('following survives reconnects of either side', async (t) => {
+  const d = await env.server.newDoc('default', 'following');
+  const a = await open(t, d, d.edit_token, 'alice');
+  const b = await open(t, d, d.edit_token, 'bob');
+  const studio = (s) => s.page.evaluate(() => ({ me: window.glintStudio.me, following: window.glintStudio.following }));
+  await waitUntil(async () => (await b.page.locator('#presence [data-client]').count()) >= 2, { what: 'bob to see alice', timeout: 10000 });
+  const alice0 = (await studio(a)).me;
+  await b.page.locator(`#presence [data-client="${alice0}"]`).click();
+  await waitUntil(async () => (await studio(b)).following === alice0, { what: 'bob to follow alice', timeout: 5000 });
+  await b.shot('following');
+
+  await a.page.evaluate(() => window.glintStudio.conn.drop());
+  await a.waitConnected(15000);
+  const alice1 = (await studio(a)).me;
+  assert(alice1 !== alice0, 'alice came back under the same client id');
+  await waitUntil(async () => (await studio(b)).following === alice1, { what: `bob to follow alice again (client ${alice1}) after her reconnect`, timeout: 10000 });
+  t.log(`alice reconnected as client ${alice1} (was ${alice0}); bob follows ${(await studio(b)).following}`);
+
+  await b.page.evaluate(() => window.glintStudio.conn.drop());
+  await b.waitConnected(15000);
+  await waitUntil(async () => (await studio(b)).following === alice1, { what: 'bob to follow alice after his own reconnect', timeout: 10000 });
+  const bob = (await studio(b)).me;
+  // The server agrees: a newcomer's welcome says whom bob follows.
+  const c = await open(t, d, d.view_token, 'carol');
+  await waitUntil(async () => (await c.page.evaluate((id) => window.glintStudio.clients.get(id)?.following ?? null, bob)) === alice1,
+    { what: 'carol to be told bob follows alice', timeout: 10000 });
+  await b.shot('following-after-reconnects');
+});
+
 process.exitCode = await runner.run();

@@ -102,6 +102,7 @@ class Studio {
     this.clients = new Map();  // id -> {name, role, cursor, color}
     this.me = null;
     this.following = null;
+    this.followingAuthor = null;  // whom `following` is, across reconnects
     this.weights = [];
     this.pendingEdits = 0;
     this.pendingSince = 0;
@@ -178,7 +179,13 @@ class Studio {
         this.fitExtent();
         this.renderPresence();
         this.sendView(true);
-        if (this.following !== null) this.conn.send({ type: 'follow', client: this.following });
+        // Client ids belong to one connection (and, in a cluster, to one server): the person
+        // followed before a reconnect is found again by their author id, now or when they join.
+        this.following = null;
+        if (this.followingAuthor) {
+          const again = [...this.clients].find(([, c]) => !c.me && c.author === this.followingAuthor);
+          if (again) this.resumeFollow(again[0]);
+        }
         this.requestWeights();
         this.presence({});  // the others see which key this person is on
         break;
@@ -195,9 +202,13 @@ class Studio {
         notify(`The document was replaced (${m.reason}); your undo history for it ended.`, 'info');
         break;
       case 'reject': break;  // answered through the edit's promise
-      case 'error': notify(plainError(m)); break;
+      case 'error':
+        // `moved`: the document is on another server; the connection goes there by itself.
+        if (m.code !== 'moved') notify(plainError(m));
+        break;
       case 'joined':
         this.clients.set(m.client, { name: m.name, role: m.role, author: m.author ?? null, config: null });
+        if (this.following === null && this.followingAuthor && m.author === this.followingAuthor) this.resumeFollow(m.client);
         this.renderPresence();
         break;
       case 'name': {
@@ -220,7 +231,8 @@ class Studio {
         break;
       case 'left':
         this.clients.delete(m.client);
-        if (this.following === m.client) this.follow(null);
+        // Until they come back (a reconnect: the same author under a new client id).
+        if (this.following === m.client) this.following = null;
         this.renderPresence();
         break;
       case 'presence': {
@@ -556,9 +568,17 @@ class Studio {
 
   follow(id) {
     this.following = id;
+    this.followingAuthor = id === null ? null : (this.clients.get(id)?.author ?? null);
     this.conn.send(id === null ? { type: 'follow' } : { type: 'follow', client: id });
     this.renderPresence();
     if (id !== null) notify(`Following ${this.clients.get(id)?.name}'s view; click their avatar again to stop.`, 'info');
+  }
+
+  /** Follows `id` again after a reconnect (theirs or this page's), without a notice. */
+  resumeFollow(id) {
+    this.following = id;
+    this.conn.send({ type: 'follow', client: id });
+    this.renderPresence();
   }
 
   // ---- document ----

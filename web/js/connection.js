@@ -3,6 +3,11 @@
 // After a reconnect the server's welcome carries the whole document: the page resyncs from it,
 // so ops it missed while away are never lost.
 //
+// The socket's URL names the document (ws_url + "/" + id), so that a proxy in front of a cluster
+// routes it to the server that owns the document. A server that does not own it answers an
+// `error` with code `moved` and the owner's `location`, then closes with 4011; so does an owner
+// whose document another server took over. The next connect goes to that location, once.
+//
 // The author: the server issues each new client a secret author key (welcome.author.key); the
 // page keeps it in localStorage under AUTHOR_KEY_STORAGE (one per server origin, since storage
 // is per origin) and sends it back in every hello, so that reconnects, other tabs and later days
@@ -59,9 +64,14 @@ export class Connection extends EventTarget {
     this.setState('connecting');
     let url;
     try {
-      const config = await (await fetch('/api/config')).json();
-      // A relative ws_url ("/ws", behind a proxy) is resolved against this page's origin.
-      url = new URL(config.ws_url, location.href);
+      if (this.movedTo) {
+        url = new URL(this.movedTo, location.href);
+        this.movedTo = null;
+      } else {
+        const config = await (await fetch('/api/config')).json();
+        // A relative ws_url ("/ws", behind a proxy) is resolved against this page's origin.
+        url = new URL(config.ws_url.replace(/\/+$/, '') + '/' + encodeURIComponent(this.docId), location.href);
+      }
       if (url.protocol === 'http:') url.protocol = 'ws:';
       if (url.protocol === 'https:') url.protocol = 'wss:';
     } catch (e) {
@@ -97,6 +107,8 @@ export class Connection extends EventTarget {
         this.dispatchEvent(new CustomEvent('closed', { detail: { code: event.code, reason: event.reason } }));
         return;
       }
+      // The document is on another server now: go there at once.
+      if (event.code === 4011) this.retryMs = 50;
       this.retry();
     };
   }
@@ -146,6 +158,9 @@ export class Connection extends EventTarget {
       this.ws = null;
       try { ws?.close(); } catch (e) { /* already closing */ }
       this.retry();
+    } else if (message.type === 'error' && message.code === 'moved') {
+      // Where the document is served now (the close 4011 that follows reconnects there).
+      if (typeof message.location === 'string' && /^(wss?|https?):\/\//.test(message.location)) this.movedTo = message.location;
     } else if (message.type === 'pong') {
       this.latencyMs = performance.now() - message.t;
       this.lastPong = performance.now();
