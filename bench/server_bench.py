@@ -98,13 +98,14 @@ class Server:
         self.log_path = os.path.join(work, "server.log")
         self.proc = None
         self.renderer = None
+        self.extra_args = []  # more `glint serve` flags (bench/cluster_bench.py: --store)
 
     def start(self, timeout=60.0):
         for attempt in range(3):  # a port taken between free_port() and bind: try new ones
             self.port, self.ws_port = free_port(), free_port()
             self.cmd = [self.binary, "serve", "--host", "127.0.0.1", "--port", str(self.port),
                         "--ws-port", str(self.ws_port), "--data", self.data,
-                        "--ops-per-second", "100000", "--max-clients", "16"]
+                        "--ops-per-second", "100000", "--max-clients", "16", *self.extra_args]
             with open(self.log_path, "wb") as log:
                 self.proc = subprocess.Popen(self.cmd, stdout=log, stderr=subprocess.STDOUT,
                                              stdin=subprocess.DEVNULL)

@@ -533,6 +533,36 @@ class FakeDns(threading.Thread):
 # ---- the cluster, run -----------------------------------------------------------------------
 
 
+def local_cluster_conf(node_ports, front_port, dns_port=None, valid=None):
+    """docker/cluster/nginx.conf made this machine's: each gateway on a free loopback port, each
+    node name's ports those of node_ports ({name: (rest port, WebSocket port)}) on 127.0.0.1 (or,
+    with dns_port, the name kept for the DNS server there), the front on front_port. Also used by
+    tests/cluster/test_cluster.py in front of real nodes."""
+    text = cluster_conf()
+    tree = nginx_parse(text)
+    found = gateways(tree)
+    for address in found:     # the gateways' ports, wherever they appear
+        text = re.sub(r"(?<![\d.])%s(?!\d)" % re.escape(address),
+                      "127.0.0.1:%d" % free_port(), text)
+    for sets in found.values():
+        for var, index in (("$glint_rest", 0), ("$glint_ws", 1)):
+            host, _ = sets[var].rsplit(":", 1)
+            port = node_ports[host][index]
+            target = ("%s:%d" % (host, port)) if dns_port else ("127.0.0.1:%d" % port)
+            text = re.sub(r"(?<![\w.-])%s(?!\d)" % re.escape(sets[var]), target, text)
+    front = listen_of(front_server(tree))
+    text, n = re.subn(r"(?m)^(\s*listen\s+)%s;" % re.escape(front),
+                      r"\g<1>127.0.0.1:%d;" % front_port, text)
+    assert n == 1, "the front server's listen"
+    if dns_port:
+        text, n = re.subn(r"(?m)^(\s*resolver\s+)\S+", r"\g<1>127.0.0.1:%d" % dns_port, text)
+        assert n == 1, "the resolver"
+    if valid:
+        text, n = re.subn(r"(?m)^(\s*resolver\s.*\bvalid=)\w+", r"\g<1>" + valid, text)
+        assert n == 1, "the resolver's valid="
+    return text
+
+
 class Cluster:
     """docker/cluster/nginx.conf, run in the foreground as one process in front of three fake
     nodes. Its addresses made this machine's: each node name (or, with `dns`, each node's port
@@ -541,29 +571,10 @@ class Cluster:
     def __init__(self, tmp, dns=None, valid=None):
         self.tmp = tmp
         self.nodes = {name: FakeNode(name) for name in NODES}
-        text = cluster_conf()
-        tree = nginx_parse(text)
-        found = gateways(tree)
-        for address in found:     # the gateways' ports, wherever they appear
-            text = re.sub(r"(?<![\d.])%s(?!\d)" % re.escape(address),
-                          "127.0.0.1:%d" % free_port(), text)
-        for sets in found.values():
-            for var, attr in (("$glint_rest", "rest_port"), ("$glint_ws", "ws_port")):
-                host, _ = sets[var].rsplit(":", 1)
-                port = getattr(self.nodes[host], attr)
-                target = ("%s:%d" % (host, port)) if dns else ("127.0.0.1:%d" % port)
-                text = re.sub(r"(?<![\w.-])%s(?!\d)" % re.escape(sets[var]), target, text)
         self.port = free_port()
-        front = listen_of(front_server(tree))
-        text, n = re.subn(r"(?m)^(\s*listen\s+)%s;" % re.escape(front),
-                          r"\g<1>127.0.0.1:%d;" % self.port, text)
-        assert n == 1, "the front server's listen"
-        if dns:
-            text, n = re.subn(r"(?m)^(\s*resolver\s+)\S+", r"\g<1>127.0.0.1:%d" % dns.port, text)
-            assert n == 1, "the resolver"
-        if valid:
-            text, n = re.subn(r"(?m)^(\s*resolver\s.*\bvalid=)\w+", r"\g<1>" + valid, text)
-            assert n == 1, "the resolver's valid="
+        text = local_cluster_conf(
+            {name: (node.rest_port, node.ws_port) for name, node in self.nodes.items()},
+            self.port, dns_port=dns.port if dns else None, valid=valid)
         self.nginx = Nginx(nginx_local(text, tmp, daemon=True), tmp, self.port)
         try:
             self.nginx.wait_ready()
