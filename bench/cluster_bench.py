@@ -54,7 +54,8 @@ DOC = "fig7-trefoil"
 VIEW = 512
 TARGET_S = 0.100
 PLANS = {
-    "full": {"kills": 20, "rounds": 3, "edits": 100, "sessions": [1, 2, 4, 6, 8, 12], "docs": 200,
+    "full": {"kills": 20, "rounds": 3, "edits": 100, "sessions": [1, 2, 4, 8, 12, 16, 20, 24],
+             "docs": 200,
              "session_edits": 40},
     "quick": {"kills": 5, "rounds": 1, "edits": 30, "sessions": [1, 2, 4], "docs": 50,
               "session_edits": 15},
@@ -323,10 +324,13 @@ def report(info, failover, engines, sessions, documents, quick):
             lines.append("| %d | %s | %s | %.0f%% |" % (r["sessions"], ms(r["p50"]),
                                                         ms(r["p95"]), r["cpu"]))
         within = [r["sessions"] for r in sessions if r["p95"] <= TARGET_S]
+        beyond = len(within) == len(sessions)  # the target held for every N tried
         lines += ["", "On this machine (2 cores, no GPU: llvmpipe draws on the same cores) one "
-                  "node holds **%s** live sessions within the 100 ms op-to-frame target. Frames "
-                  "are the cost: a node with a GPU draws them off the CPU." % (
-                      max(within) if within else "no")]
+                  "node holds **%s%s** live sessions within the 100 ms op-to-frame target%s. "
+                  "Frames are the cost: a node with a GPU draws them off the CPU." % (
+                      "at least " if beyond and within else "",
+                      max(within) if within else "no",
+                      " (the most tried)" if beyond and within else "")]
     if documents:
         lines += ["", "### Open documents per node", "",
                   "%d copies of fig7-trefoil (three 128 x 128 configurations) opened once each "

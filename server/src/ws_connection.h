@@ -502,22 +502,25 @@ class Connection : public ClientSink,
     const std::string docId = m.doc;  // m moves into the callback below
     shared_.hub.openAsync(docId, [self = this->shared_from_this(),
                                   hello = std::move(m)](Result<std::shared_ptr<Session>> s) {
-      net::post(self->ws_.get_executor(), [self, hello, s = std::move(s)]() mutable {
-        self->onDocumentOpen(hello, std::move(s));
+      // Where another node's document is (a cluster): asked here, on the loader's thread, never
+      // on an I/O thread.
+      std::optional<OwnerAddress> owner;
+      if (!s && s.error() == kMoved) owner = self->shared_.hub.ownerOf(hello.doc);
+      net::post(self->ws_.get_executor(), [self, hello, s = std::move(s), owner]() mutable {
+        self->onDocumentOpen(hello, std::move(s), owner);
       });
     });
   }
 
-  void onDocumentOpen(const protocol::HelloMessage& m, Result<std::shared_ptr<Session>> session) {
+  void onDocumentOpen(const protocol::HelloMessage& m, Result<std::shared_ptr<Session>> session,
+                      const std::optional<OwnerAddress>& owner) {
     if (closed_) return;
     if (!session) {
       if (session.error() == kMoved) {
         // Another live server owns it (a cluster): the client goes there.
         protocol::ErrorMessage moved{kMoved, "another server holds this document; connect there",
                                      "/doc", std::nullopt, std::nullopt};
-        if (std::optional<OwnerAddress> owner = shared_.hub.ownerOf(m.doc);
-            owner && !owner->wsUrl.empty())
-          moved.location = owner->wsUrl + "/ws/" + m.doc;
+        if (owner && !owner->wsUrl.empty()) moved.location = owner->wsUrl + "/ws/" + m.doc;
         send(moved);
         return closeAfterWrites(kDocumentMovedCloseCode, "the document is on another server");
       }

@@ -3,8 +3,10 @@
 port, stopped and deleted afterwards.
 
 PostgreSQL refuses to run as root, and CI runs as root: then the server runs as an unprivileged
-system user (`glint-pg`, made when missing), which owns the folder. Trust authentication on
-loopback only; the database is `glint`, its owner the role `glint`.
+system user (`glint-pg`, made when missing), and its files go to a folder of its own under /tmp
+named after the folder asked for (the build folder may sit under a path that user cannot enter,
+such as /root or a mktemp folder). Trust authentication on loopback only; the database is
+`glint`, its owner the role `glint`.
 
 As a module: `with PostgresServer(folder) as pg: pg.url`. As a program (a CTest fixture):
     postgres_server.py start --dir D --url-file F   # F gets the URL
@@ -12,6 +14,7 @@ As a module: `with PostgresServer(folder) as pg: pg.url`. As a program (a CTest 
 """
 import argparse
 import glob
+import hashlib
 import os
 import pwd
 import shutil
@@ -52,11 +55,14 @@ def _as_user():
 class PostgresServer:
     def __init__(self, folder, port=None):
         self.folder = os.path.abspath(folder)
+        self.prefix, self.uid, self.gid = _as_user()
+        if os.geteuid() == 0:
+            self.folder = os.path.join(
+                "/tmp", "glint-pg-" + hashlib.sha1(self.folder.encode()).hexdigest()[:12])
         self.port = port or _free_port()
         self.data = os.path.join(self.folder, "data")
         self.socket_dir = os.path.join(self.folder, "socket")
         self.url = f"postgresql://glint@127.0.0.1:{self.port}/glint"
-        self.prefix, self.uid, self.gid = _as_user()
 
     def _run(self, args, **kw):
         return subprocess.run(self.prefix + args, check=True, stdout=subprocess.PIPE,
@@ -64,15 +70,8 @@ class PostgresServer:
 
     def start(self):
         os.makedirs(self.socket_dir, exist_ok=True)
-        # The folder and the paths above it must let the server's user in.
         for path in (self.folder, self.socket_dir):
             os.chown(path, self.uid, self.gid)
-        parent = os.path.dirname(self.folder)
-        while parent and parent != "/":
-            mode = os.stat(parent).st_mode
-            if not mode & 0o001:
-                os.chmod(parent, mode | 0o001)
-            parent = os.path.dirname(parent)
         if not os.path.exists(os.path.join(self.data, "PG_VERSION")):
             self._run([_bin("initdb"), "-D", self.data, "-U", "glint", "-A", "trust", "-E", "UTF8",
                        "--locale=C.UTF-8", "--no-sync"])
