@@ -360,8 +360,9 @@ def main():
     plan = PLANS["quick" if a.quick else "full"]
     glint = os.path.abspath(a.glint)
     only = set(a.only or ["failover", "engines", "sessions", "documents"])
+    # "psql (PostgreSQL) 15.18 (Debian 15.18-0+deb12u1)"
     pg_version = subprocess.run(["psql", "--version"], capture_output=True,
-                                text=True).stdout.split()[-1]
+                                text=True).stdout.split("(PostgreSQL)")[-1].strip()
     info = {"date": datetime.date.today().isoformat(),
             "machine": "%s, %d cores" % (platform.processor() or platform.machine(),
                                          os.cpu_count()),
