@@ -392,7 +392,7 @@ void Session::postFollow(std::int64_t clientId, std::optional<std::int64_t> targ
     if (it == clients_.end()) return;
     if (target && clients_.count(*target) == 0)
       return sendTo(clientId, protocol::ErrorMessage{"not-found", "no such client in this document",
-                                                     "/client", std::nullopt});
+                                                     "/client", std::nullopt, std::nullopt});
     it->second.following = target;
     notify(events::FollowChanged{clientId, target});
   });

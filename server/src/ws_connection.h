@@ -686,7 +686,7 @@ class Connection : public ClientSink,
 
   void sendError(const std::string& code, const Problem& p,
                  std::optional<std::int64_t> seq = std::nullopt) {
-    send(protocol::ErrorMessage{code, p.message, p.pointer, seq});
+    send(protocol::ErrorMessage{code, p.message, p.pointer, seq, std::nullopt});
   }
   void sendReject(std::int64_t seq, const std::string& code, const std::vector<Problem>& ps) {
     const Problem p = ps.empty() ? Problem{"", code} : ps.front();
@@ -725,9 +725,9 @@ class Connection : public ClientSink,
     draining_ = true;
     while (!texts_.empty()) popText();
     for (auto& f : pendingFrames_) f.reset();
-    texts_.push_back(
-        std::make_shared<const std::string>(protocol::encodeServerMessage(protocol::ErrorMessage{
-            "too-slow", "this client did not read its socket; it is closed", "", std::nullopt})));
+    texts_.push_back(std::make_shared<const std::string>(protocol::encodeServerMessage(
+        protocol::ErrorMessage{"too-slow", "this client did not read its socket; it is closed", "",
+                               std::nullopt, std::nullopt})));
     queuedTextBytes_ += texts_.back()->size();
     shared_.queuedBytes += texts_.back()->size();
     closeCode_ = 4008;

@@ -102,7 +102,9 @@ std::vector<ServerMessage> fullSamples() {
       welcome,
       AckMessage{12, 4, sampleCurves(), sampleFit(), std::vector<std::uint64_t>{2, 3}},
       RejectMessage{-3, "invalid-op", "must be between 0.001 and 2", "/op/factor"},
-      ErrorMessage{"bad-message", "must be an integer between 0 and 2047", "/x", 9},
+      // Every optional field set: a seq and (a cluster's moved) a location.
+      ErrorMessage{"moved", "another server holds this document; connect there", "/doc", 9,
+                   std::string("ws://node-2:8081/ws/fig7-trefoil")},
       PeerOpMessage{5, "ann", std::string("a-0123456789abcdef"), 4, sampleSketch(), sampleCurves(),
                     true},
       JoinedMessage{6, "cy", ClientRole::View, std::string("a-1111222233334444")},
@@ -122,7 +124,8 @@ std::vector<ServerMessage> minimalSamples() {
       todaysWelcome(),
       AckMessage{0, 1, SetDiffuseOp{{0.5, 0.5, 0.5}}, std::nullopt, std::nullopt},
       RejectMessage{1, "conflict", "someone else changed it", ""},
-      ErrorMessage{"bad-json", "invalid JSON at line 1, column 1: x", "", std::nullopt},
+      ErrorMessage{"bad-json", "invalid JSON at line 1, column 1: x", "", std::nullopt,
+                   std::nullopt},
       PeerOpMessage{-1, "rest", std::nullopt, 1, SetDiffuseOp{{0, 0, 0}}, SetDiffuseOp{{0, 0, 0}},
                     false},
       JoinedMessage{1, "", ClientRole::Edit, std::nullopt},
@@ -331,10 +334,12 @@ TEST(ServerMessagesWire, RejectAndErrorAsToday) {
       encodeServerMessage(
           RejectMessage{7, "rate-limited", "more than the ops per second this server allows", ""}),
       R"({"code":"rate-limited","message":"more than the ops per second this server allows","pointer":"","seq":7,"type":"reject"})");
-  EXPECT_EQ(encodeServerMessage(ErrorMessage{"hello-first", "send hello first", "", std::nullopt}),
+  EXPECT_EQ(encodeServerMessage(
+                ErrorMessage{"hello-first", "send hello first", "", std::nullopt, std::nullopt}),
             R"({"code":"hello-first","message":"send hello first","pointer":"","type":"error"})");
   EXPECT_EQ(
-      encodeServerMessage(ErrorMessage{"bad-message", "must not be the zero vector", "/light", 4}),
+      encodeServerMessage(
+          ErrorMessage{"bad-message", "must not be the zero vector", "/light", 4, std::nullopt}),
       R"({"code":"bad-message","message":"must not be the zero vector","pointer":"/light","seq":4,"type":"error"})");
 }
 
