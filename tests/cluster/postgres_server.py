@@ -65,8 +65,15 @@ class PostgresServer:
         self.url = f"postgresql://glint@127.0.0.1:{self.port}/glint"
 
     def _run(self, args, **kw):
-        return subprocess.run(self.prefix + args, check=True, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True, **kw)
+        """Runs a PostgreSQL program as the server's user, from the server's folder (the caller's
+        may be one that user cannot enter: psql would say so on stderr); its stdout alone is
+        the answer, stderr goes into the error when it fails."""
+        r = subprocess.run(self.prefix + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True, cwd=self.folder, **kw)
+        if r.returncode != 0:
+            raise RuntimeError("%s failed (%d): %s%s" % (" ".join(args[:2]), r.returncode,
+                                                         r.stdout, r.stderr))
+        return r
 
     def start(self):
         os.makedirs(self.socket_dir, exist_ok=True)
@@ -84,14 +91,16 @@ class PostgresServer:
             r = subprocess.run(self.prefix + [_bin("psql"), "-h", "127.0.0.1", "-p",
                                               str(self.port), "-U", "glint", "-d", "postgres",
                                               "-Atc", "SELECT 1"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               cwd=self.folder)
             if r.returncode == 0:
                 break
             if time.time() > deadline:
                 raise RuntimeError("PostgreSQL did not answer: " + r.stdout)
             time.sleep(0.2)
-        self.psql("postgres", "SELECT 1 FROM pg_database WHERE datname = 'glint'") or \
+        if self.psql("postgres", "SELECT count(*) FROM pg_database WHERE datname = 'glint'") == "0":
             self.psql("postgres", "CREATE DATABASE glint")
+        assert self.psql("glint", "SELECT 1") == "1", "the database glint is not there"
         return self
 
     def psql(self, database, sql):
@@ -104,7 +113,7 @@ class PostgresServer:
         if os.path.exists(os.path.join(self.data, "postmaster.pid")):
             subprocess.run(self.prefix + [_bin("pg_ctl"), "-D", self.data, "-m", "immediate",
                                           "-w", "stop"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd="/")
         if remove:
             shutil.rmtree(self.folder, ignore_errors=True)
 
