@@ -51,9 +51,18 @@ class Cluster:
 
     def __init__(self):
         self.work = tempfile.mkdtemp(prefix="glint-cluster-test-")
-        self.pg = PostgresServer(os.path.join(self.work, "postgres")).start()
-        self.front = free_port()
+        self.pg = PostgresServer(os.path.join(self.work, "postgres"))
         self.nodes = {}
+        self.nginx = None
+        try:
+            self._start()
+        except BaseException:
+            self.close()  # setUpClass failed: no tearDownClass will
+            raise
+
+    def _start(self):
+        self.pg.start()
+        self.front = free_port()
         for name in NODES:
             self.nodes[name] = Server(extra_args=[
                 "--store", self.pg.url, "--node-id", name,
@@ -79,7 +88,8 @@ class Cluster:
             if s.proc is not None and s.proc.poll() is None:
                 os.kill(s.pid, signal.SIGCONT)
             s.cleanup()
-        self.nginx.stop()
+        if self.nginx is not None:
+            self.nginx.stop()
         self.pg.stop()
         if os.environ.get("GLINT_KEEP_TEST_DIRS") is None:
             shutil.rmtree(self.work, ignore_errors=True)

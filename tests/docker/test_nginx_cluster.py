@@ -818,7 +818,12 @@ class ClusterDns(unittest.TestCase):
                 self.assertEqual(set(before.values()), set(NODES))
                 self.assertEqual(set(dns.asked), set(NODES))
                 dns.names.discard("node-2")
-                time.sleep(1.5)   # past the copy's resolver valid=1s
+                # Past the copy's resolver valid=1s: until nginx asks again and hears no, a
+                # loaded machine may take a moment longer than the second.
+                moved = next(doc for doc in ids if before[doc] == "node-2")
+                deadline = time.time() + 15
+                while cluster.ws_node("/ws/" + moved) == "node-2" and time.time() < deadline:
+                    time.sleep(0.2)
                 for doc in ids:
                     ws = cluster.ws_node("/ws/" + doc)
                     rest = cluster.rest_node("GET", "/api/docs/" + doc)["node"]

@@ -357,17 +357,21 @@ runner.test('following survives reconnects of either side', async (t) => {
   await waitUntil(async () => (await studio(b)).following === alice0, { what: 'bob to follow alice', timeout: 5000 });
   await b.shot('following');
 
-  await a.page.evaluate(() => window.glintStudio.conn.drop());
-  await a.waitConnected(15000);
-  const alice1 = (await studio(a)).me;
-  assert(alice1 !== alice0, 'alice came back under the same client id');
+  // A reconnect is done once the page has a new client id (the state may still read
+  // "connected" for a moment after the drop).
+  const reconnect = async (s, was, who) => {
+    await s.page.evaluate(() => window.glintStudio.conn.drop());
+    await waitUntil(async () => { const now = (await studio(s)).me; return now !== was && now !== null; }, { what: `${who} to be welcomed again under a new client id`, timeout: 15000 });
+    await s.waitConnected(15000);
+    return (await studio(s)).me;
+  };
+  const alice1 = await reconnect(a, alice0, 'alice');
   await waitUntil(async () => (await studio(b)).following === alice1, { what: `bob to follow alice again (client ${alice1}) after her reconnect`, timeout: 10000 });
   t.log(`alice reconnected as client ${alice1} (was ${alice0}); bob follows ${(await studio(b)).following}`);
 
-  await b.page.evaluate(() => window.glintStudio.conn.drop());
-  await b.waitConnected(15000);
+  const bob0 = (await studio(b)).me;
+  const bob = await reconnect(b, bob0, 'bob');
   await waitUntil(async () => (await studio(b)).following === alice1, { what: 'bob to follow alice after his own reconnect', timeout: 10000 });
-  const bob = (await studio(b)).me;
   // The server agrees: a newcomer's welcome says whom bob follows.
   const c = await open(t, d, d.view_token, 'carol');
   await waitUntil(async () => (await c.page.evaluate((id) => window.glintStudio.clients.get(id)?.following ?? null, bob)) === alice1,
