@@ -231,7 +231,9 @@ int runServer(const ServeOptions& options) {
   std::cout << "glint serve: " << url << "/ (WebSocket ws://" << options.host << ":"
             << ws.value()->port() << "/ws)\n"
             << "glint serve: renderer " << info.renderer << " (" << info.vendor << ")\n"
-            << (cluster ? "glint serve: node " + nodeId + " of a cluster; " : std::string())
+            << (cluster ? "glint serve: node " + nodeId + " of a cluster, lease " +
+                              std::to_string(options.lease.count()) + " ms\n"
+                        : std::string())
             << "glint serve: data in " << store.value()->location() << "; "
             << (seeded.value() > 0 ? std::to_string(seeded.value()) + " examples created"
                                    : std::string("documents restored"))
