@@ -12,6 +12,8 @@
 #include <httplib.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -89,9 +91,17 @@ int statusFor(const std::string& code) {
 
 // ---- requests -----------------------------------------------------------------------------------
 
+/// The request's token: `Authorization: Bearer TOKEN` (the scheme's name in any case, RFC 7235
+/// section 2.1, with one or more spaces before the token), else `?token=`.
 std::string tokenOf(const Request& req) {
   const std::string auth = req.get_header_value("Authorization");
-  if (auth.rfind("Bearer ", 0) == 0) return auth.substr(7);
+  constexpr std::string_view kScheme = "bearer";
+  if (auth.size() > kScheme.size() && auth[kScheme.size()] == ' ' &&
+      std::equal(kScheme.begin(), kScheme.end(), auth.begin(),
+                 [](char a, char b) { return a == std::tolower(static_cast<unsigned char>(b)); })) {
+    const std::size_t start = auth.find_first_not_of(' ', kScheme.size());
+    return start == std::string::npos ? std::string() : auth.substr(start);
+  }
   return req.get_param_value("token");
 }
 
@@ -781,7 +791,9 @@ void pickPoint(Context& ctx, const Request& req, Response& res) {
   const char* names[2] = {"x", "y"};
   const int sides[2] = {view.width, view.height};
   for (int i = 0; i < 2; ++i) {
-    const json& v = body->contains(names[i]) ? (*body)[names[i]] : json();
+    if (!body->contains(names[i]))
+      return sendError(res, 400, "bad-message", "is required", std::string("/") + names[i]);
+    const json& v = (*body)[names[i]];
     if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() >= sides[i])
       return sendError(res, 400, "bad-message",
                        "must be an integer pixel between 0 and " + std::to_string(sides[i] - 1),
@@ -1041,6 +1053,12 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, renderer::Render
       return refuse(431, "too-large",
                     "at most " + std::to_string(kMaxHeaderCount) + " header lines and " +
                         std::to_string(kMaxHeaderBytes) + " bytes of headers");
+    // A path whose percent-decoding holds a control character (%00, %0A, ...) names no file
+    // and no route: the static file server would cut it at the NUL and serve index.html with
+    // the type of what followed ("/index.html%00.png" as image/png).
+    if (std::any_of(req.path.begin(), req.path.end(),
+                    [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }))
+      return refuse(400, "bad-request", "the path holds a control character");
     if (req.has_header("Transfer-Encoding"))
       return refuse(400, "bad-request",
                     "Transfer-Encoding is not accepted: send the body with one Content-Length");

@@ -424,6 +424,19 @@ class RestBadInput(BadInputCase):
                              headers={"Content-Type": "application/json"})
             self.check_rest_error(st, got, 400, None, what)
 
+    def test_a_pick_names_what_is_missing_or_wrong(self):
+        s = self.server
+        path = "/api/docs/%s/pick" % DOC
+        for body, pointer, words, what in (
+                ({"x": 10}, "/y", "is required", "no y"),
+                ({"y": 10}, "/x", "is required", "no x"),
+                ({"x": 10, "y": 512}, "/y", "between 0 and 511", "y past the frame"),
+                ({"x": -1, "y": 10}, "/x", "between 0 and 511", "a negative x"),
+                ({"x": 1.5, "y": 10}, "/x", "integer", "a fractional x")):
+            st, got = s.json("POST", path, body=body, token=self.edit)
+            self.check_rest_error(st, got, 400, pointer, what)
+            self.assertIn(words, got["error"]["message"], what)
+
     def test_bad_documents_and_fits(self):
         s = self.server
         st, got = s.json("POST", "/api/fit", body={"points": [[0, 0.1], [0.1, "x"], [0, -0.1]]})

@@ -98,6 +98,18 @@ class HttpHardening(U.SharedServerCase):
 
     # ---- tokens --------------------------------------------------------------------------------
 
+    def test_a_path_with_a_control_character_is_refused(self):
+        # "/index.html%00.png" served index.html as image/png: the file server cut the decoded
+        # path at the NUL and took the type from what followed.
+        for path in ("/index.html%00.png", "/js/app.js%00.png", "/api/config%00",
+                     "/index.html%0A.png", "/api/docs/default%7F"):
+            st, headers, body = self.server.request("GET", path)
+            self.assertEqual(st, 400, "%s: %d %s" % (path, st, body[:100]))
+            self.assertEqual(json.loads(body)["error"]["code"], "bad-request", path)
+        st, headers, _ = self.server.request("GET", "/index.html")
+        self.assertEqual(st, 200)
+        self.assertTrue(headers["content-type"].startswith("text/html"), headers)
+
     def test_tokens(self):
         s = self.server
         entry = self.docs[DOC]
@@ -117,6 +129,16 @@ class HttpHardening(U.SharedServerCase):
         self.assertEqual(st, 401, "no token: %s" % U.short(got))
         st, got = s.json("GET", path, headers={"Authorization": "Basic Zm9vOmJhcg=="})
         self.assertEqual(st, 401, "a Basic authorisation: %s" % U.short(got))
+        # The scheme's name is case-insensitive (RFC 7235, 2.1); the token itself is not.
+        for scheme in ("bearer", "BEARER", "BeArEr", "Bearer  "):
+            st, got = s.json("GET", path,
+                             headers={"Authorization": scheme + " " + entry["view_token"]})
+            self.assertEqual(st, 200, "Authorization: %r TOKEN: %s" % (scheme, U.short(got)))
+        st, got = s.json("GET", path, headers={"Authorization": "Bearer " +
+                                               entry["view_token"].swapcase()})
+        self.assertEqual(st, 401, "a token in the wrong case: %s" % U.short(got))
+        st, got = s.json("GET", path, headers={"Authorization": "Bearer"})
+        self.assertEqual(st, 401, "the scheme alone: %s" % U.short(got))
         # A view token may not write.
         for method, p, body in (("POST", path + "/rename", {"name": "hacked"}),
                                 ("POST", path + "/ops", {"op": {"kind": "set-diffuse",
