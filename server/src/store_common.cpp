@@ -1,5 +1,6 @@
 #include "store_common.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -65,6 +66,32 @@ Problem fencedProblem(const std::string& id, const Fence& fence) {
   return Problem{kFencedPointer, "document " + id + " is no longer held by " + fence.holder +
                                      " at epoch " + std::to_string(fence.epoch) +
                                      ": another server took it over"};
+}
+
+std::optional<blob::Sha256> sha256From(std::span<const std::uint8_t> bytes) {
+  blob::Sha256 h{};
+  if (bytes.size() != h.size()) return std::nullopt;
+  std::copy(bytes.begin(), bytes.end(), h.begin());
+  return h;
+}
+
+std::string logSelectSql(LogColumns columns, const char* where) {
+  std::string sql =
+      "SELECT o.version, o.author, o.author_name, o.client_seq, o.kind, o.footprint, o.time_ms, ";
+  if (has(columns, LogColumns::Op))
+    sql += "COALESCE(p.op, ''), ";
+  else if (has(columns, LogColumns::Replay))
+    sql += "CASE WHEN COALESCE(p.effect, '') = '' THEN COALESCE(p.op, '') ELSE '' END, ";
+  else
+    sql += "'', ";
+  sql += has(columns, LogColumns::Inverse) ? "COALESCE(p.inverse, ''), " : "'', ";
+  sql += has(columns, LogColumns::Effect) || has(columns, LogColumns::Replay)
+             ? "COALESCE(p.effect, '')"
+             : "''";
+  sql += " FROM ops o ";
+  if (columns != LogColumns::Metadata) sql += "LEFT JOIN op_payloads p ON p.op_id = o.id ";
+  sql += where;
+  return sql;
 }
 
 PackedBlob pack(std::span<const std::uint8_t> raw) {

@@ -29,6 +29,14 @@ inline std::span<const std::uint8_t> hashBytes(const blob::Sha256& hash) {
   return {hash.data(), hash.size()};
 }
 
+/// A hash read back from a row; nullopt when it is not 32 bytes.
+std::optional<blob::Sha256> sha256From(std::span<const std::uint8_t> bytes);
+
+/// The SELECT of a log read, the same in both engines' SQL: version, author, author name, client
+/// seq, kind, footprint, time, op, inverse, effect, the payloads not asked for ''; `where` (with
+/// the engine's placeholders) follows the FROM.
+std::string logSelectSql(LogColumns columns, const char* where);
+
 /// A blob as the blobs table holds it.
 struct PackedBlob {
   blob::Codec codec = blob::Codec::Raw;

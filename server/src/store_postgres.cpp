@@ -24,8 +24,8 @@
 #include <algorithm>
 #include <condition_variable>
 #include <cstring>
-#include <map>
 #include <mutex>
+#include <set>
 #include <utility>
 
 #include "glint/server/store.h"
@@ -846,14 +846,9 @@ class PostgresStore final : public Store {
       PgResult r = c.run("SELECT hash FROM blobs WHERE hash = ANY($1::bytea[])",
                          Params().byteaArray(hashes), true);
       if (!r.ok()) return;
-      std::map<blob::Sha256, bool> present;
-      for (int i = 0; i < r.rows(); ++i) {
-        blob::Sha256 h{};
-        const std::vector<std::uint8_t> bytes = r.bytes(i, 0);
-        if (bytes.size() != h.size()) continue;
-        std::copy(bytes.begin(), bytes.end(), h.begin());
-        present[h] = true;
-      }
+      std::set<blob::Sha256> present;
+      for (int i = 0; i < r.rows(); ++i)
+        if (std::optional<blob::Sha256> h = sha256From(r.bytes(i, 0))) present.insert(*h);
       for (std::size_t i = 0; i < batch.blobs.size(); ++i)
         missing[i] = !present.contains(batch.blobs[i].hash);
     });
@@ -962,12 +957,10 @@ class PostgresStore final : public Store {
               Params().byteaArray(hashes), true);
     if (!r.ok()) return;
     for (int i = 0; i < r.rows(); ++i) {
-      const std::vector<std::uint8_t> bytes = r.bytes(i, 0);
-      blob::Sha256 h{};
-      if (bytes.size() != h.size()) continue;
-      std::copy(bytes.begin(), bytes.end(), h.begin());
-      expander.supply(h, PackedBlob{static_cast<blob::Codec>(r.integer(i, 1)),
-                                    static_cast<std::uint64_t>(r.integer(i, 2)), r.bytes(i, 3)});
+      std::optional<blob::Sha256> h = sha256From(r.bytes(i, 0));
+      if (!h) continue;
+      expander.supply(*h, PackedBlob{static_cast<blob::Codec>(r.integer(i, 1)),
+                                     static_cast<std::uint64_t>(r.integer(i, 2)), r.bytes(i, 3)});
     }
   }
 
@@ -987,22 +980,7 @@ class PostgresStore final : public Store {
   /// A log read: the same columns as SQLite's (version, author, author name, client seq, kind,
   /// footprint, time, op, inverse, effect), the payloads not asked for ''.
   std::vector<LogEntry> readLog(LogColumns columns, const char* where, const Params& params) {
-    std::string sql =
-        "SELECT o.version, o.author, o.author_name, o.client_seq, o.kind, o.footprint, "
-        "o.time_ms, ";
-    if (has(columns, LogColumns::Op))
-      sql += "COALESCE(p.op, ''), ";
-    else if (has(columns, LogColumns::Replay))
-      sql += "CASE WHEN COALESCE(p.effect, '') = '' THEN COALESCE(p.op, '') ELSE '' END, ";
-    else
-      sql += "'', ";
-    sql += has(columns, LogColumns::Inverse) ? "COALESCE(p.inverse, ''), " : "'', ";
-    sql += has(columns, LogColumns::Effect) || has(columns, LogColumns::Replay)
-               ? "COALESCE(p.effect, '')"
-               : "''";
-    sql += " FROM ops o ";
-    if (columns != LogColumns::Metadata) sql += "LEFT JOIN op_payloads p ON p.op_id = o.id ";
-    sql += where;
+    const std::string sql = logSelectSql(columns, where);
     std::vector<LogEntry> out;
     Expander expander;
     withConnection([&](Connection& c) {

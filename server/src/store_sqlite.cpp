@@ -535,28 +535,6 @@ struct SqliteDb {
     return s.step() == SQLITE_DONE;
   }
 
-  /// The SELECT of a log read. Columns: version, author, author name, client seq, kind,
-  /// footprint, time, op, inverse, effect; the payloads not asked for are ''.
-  static std::string logQuery(LogColumns columns, const char* where) {
-    std::string sql =
-        "SELECT o.version, o.author, o.author_name, o.client_seq, o.kind, o.footprint, "
-        "o.time_ms, ";
-    if (has(columns, LogColumns::Op))
-      sql += "COALESCE(p.op, ''), ";
-    else if (has(columns, LogColumns::Replay))
-      sql += "CASE WHEN COALESCE(p.effect, '') = '' THEN COALESCE(p.op, '') ELSE '' END, ";
-    else
-      sql += "'', ";
-    sql += has(columns, LogColumns::Inverse) ? "COALESCE(p.inverse, ''), " : "'', ";
-    sql += has(columns, LogColumns::Effect) || has(columns, LogColumns::Replay)
-               ? "COALESCE(p.effect, '')"
-               : "''";
-    sql += " FROM ops o ";
-    if (columns != LogColumns::Metadata) sql += "LEFT JOIN op_payloads p ON p.op_id = o.id ";
-    sql += where;
-    return sql;
-  }
-
   /// Runs a log query (bound by `bind`) and expands the payloads' blobs.
   template <typename Bind>
   std::vector<LogEntry> readLog(LogColumns columns, const char* where, Bind bind) {
@@ -564,7 +542,7 @@ struct SqliteDb {
     Expander expander;
     {
       std::lock_guard lock(mutex);
-      Statement s(db, logQuery(columns, where));
+      Statement s(db, logSelectSql(columns, where));
       bind(s);
       while (s.step() == SQLITE_ROW) {
         LogEntry e;
