@@ -1128,9 +1128,11 @@ Hub::Loaded Hub::loadSession(const std::string& id, bool replica) {
   Result<Document> doc = load(id, UINT64_MAX, &snapshotVersion);
   if (!doc) return doc.problems();
   const std::uint64_t version = doc->version;
-  std::vector<LogEntry> tail =
-      store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version, SIZE_MAX,
-                 LogColumns::Metadata);
+  // A replica never edits: it needs no undo lists, so not the log's end they are built from.
+  const std::vector<LogEntry> tail =
+      replica ? std::vector<LogEntry>()
+              : store_.log(id, version > kUndoTailEntries ? version - kUndoTailEntries : 0, version,
+                           SIZE_MAX, LogColumns::Metadata);
   auto session = std::make_shared<Session>(*record, std::move(doc.value()), tail, store_, listener_,
                                            actors_, limits_, snapshotVersion, &heavyActors_);
   session->fence_ = fence;

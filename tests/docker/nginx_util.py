@@ -22,6 +22,19 @@ NO_NGINX = "nginx is not installed (apt-get install nginx-light): nginx.conf not
 # ---- the file, its snippets in place -------------------------------------------------------
 
 
+def main_with_source(module):
+    """The scripts' entry point: --source (the repository root) into module.SOURCE, then
+    unittest with the other arguments."""
+    import argparse
+    import sys
+    import unittest
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--source", required=True, help="the repository root")
+    args, rest = parser.parse_known_args()
+    module.SOURCE = os.path.abspath(args.source)
+    unittest.main(module=module, argv=[sys.argv[0]] + rest, verbosity=2)
+
+
 def read_conf(path, root):
     """The file's text with each `include NAME;` line replaced by NAME's text (recursively).
     nginx resolves a relative include against the folder of the nginx.conf it was given,

@@ -14,7 +14,6 @@ Run by ctest: python3 test_docker_files.py --source REPO_ROOT [unittest args]
   that copy runs against fake upstreams, and REST, static files and the WebSocket upgrade go
   through it. Without nginx those tests are skipped, saying so.
 """
-import argparse
 import base64
 import http.client
 import http.server
@@ -32,8 +31,8 @@ import unittest
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from nginx_util import (NGINX, NO_NGINX, Nginx, directives, find, nginx_copy,  # noqa: E402
-                        nginx_parse, read_conf, seconds, server_block)
+from nginx_util import (NGINX, NO_NGINX, Nginx, directives, find, main_with_source,  # noqa: E402
+                        nginx_copy, nginx_parse, read_conf, seconds, server_block)
 
 SOURCE = None
 
@@ -641,14 +640,5 @@ class NginxProxy(unittest.TestCase):
         self.assertGreaterEqual(statuses.count(200), 40)
 
 
-def main():
-    global SOURCE
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--source", required=True, help="the repository root")
-    args, rest = parser.parse_known_args()
-    SOURCE = os.path.abspath(args.source)
-    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
-
-
 if __name__ == "__main__":
-    main()
+    main_with_source(sys.modules[__name__])

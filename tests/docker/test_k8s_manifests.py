@@ -23,7 +23,6 @@ Run by ctest: /usr/bin/python3 test_k8s_manifests.py --source REPO_ROOT [unittes
 
 Without PyYAML every test skips, saying so (as the nginx tests do without nginx).
 """
-import argparse
 import os
 import re
 import subprocess
@@ -33,8 +32,8 @@ import unittest
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from nginx_util import (NGINX, NO_NGINX, directives, find, nginx_parse,  # noqa: E402
-                        read_conf, seconds)
+from nginx_util import (NGINX, NO_NGINX, directives, find, main_with_source,  # noqa: E402
+                        nginx_parse, read_conf, seconds)
 
 try:
     import yaml
@@ -424,14 +423,5 @@ class K8sManifests(unittest.TestCase):
             self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
 
 
-def main():
-    global SOURCE
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--source", required=True, help="the repository root")
-    args, rest = parser.parse_known_args()
-    SOURCE = os.path.abspath(args.source)
-    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
-
-
 if __name__ == "__main__":
-    main()
+    main_with_source(sys.modules[__name__])

@@ -28,7 +28,6 @@ Run by ctest: /usr/bin/python3 test_nginx_cluster.py --source REPO_ROOT [unittes
 Without nginx the running parts skip, saying so (as test_docker_files.py does); without PyYAML
 the compose checks skip.
 """
-import argparse
 import base64
 import hashlib
 import http.client
@@ -49,8 +48,8 @@ import unittest
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from nginx_util import (NGINX, NO_NGINX, Nginx, directives, find, nginx_local,  # noqa: E402
-                        nginx_parse, read_conf, seconds)
+from nginx_util import (NGINX, NO_NGINX, Nginx, directives, find, main_with_source,  # noqa: E402
+                        nginx_local, nginx_parse, read_conf, seconds)
 
 try:
     import yaml
@@ -837,14 +836,5 @@ class ClusterDns(unittest.TestCase):
                 dns.close()
 
 
-def main():
-    global SOURCE
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--source", required=True, help="the repository root")
-    args, rest = parser.parse_known_args()
-    SOURCE = os.path.abspath(args.source)
-    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
-
-
 if __name__ == "__main__":
-    main()
+    main_with_source(sys.modules[__name__])
