@@ -1,7 +1,9 @@
 // Every example in docs/protocol.md decodes: blocks fenced as ```json op are decoded with
 // decodeOp, blocks fenced as ```json document with decodeDocument (which also validates). Every
-// op kind must have at least one example, so the specification cannot fall behind the code.
+// op kind must have at least one example, so the specification cannot fall behind the code; and
+// every op example applies to the document example.
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -11,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "glint/core/ops.h"
 #include "glint/protocol/codec.h"
 #include "glint/protocol/document_file.h"
 #include "protocol_test_util.h"
@@ -108,6 +111,28 @@ TEST(DocsExamples, EveryExampleDecodes) {
     for (const std::string& m : missing) list += " " + m;
     return list;
   }();
+}
+
+// A client written from the docs alone tries the docs' ops on the docs' document: each op example
+// applies to the (first) ```json document example, on its own.
+TEST(DocsExamples, EveryOpExampleAppliesToTheDocumentTheDocsShow) {
+  const std::vector<Example> found = examples(readDoc());
+  std::optional<Document> shown;
+  for (const Example& e : found)
+    if (e.tag == "document" && !shown) shown = decodeDocument(parseJson(e.text).value()).value();
+  ASSERT_TRUE(shown);
+  std::size_t applied = 0;
+  for (const Example& e : found) {
+    if (e.tag != "op") continue;
+    SCOPED_TRACE("docs/protocol.md:" + std::to_string(e.line) + " (```json op)");
+    Result<Op> op = decodeOp(parseJson(e.text).value());
+    ASSERT_TRUE(op.ok());
+    Document doc = *shown;
+    Result<AppliedOp> done = applyOp(doc, op.value());
+    EXPECT_TRUE(done.ok()) << test::show(test::problemsOf(done));
+    applied += done.ok();
+  }
+  EXPECT_GE(applied, 20u);
 }
 
 TEST(DocsExamples, ExtractorFindsOnlyTaggedBlocks) {
