@@ -108,8 +108,8 @@ int runRender(const std::vector<std::string>& argv) {
   }
 
   if (featuresOnly) {
-    // The feature set and #defines the document's program is compiled with for this view (and,
-    // for the model view, its prepass); needs no GL context.
+    // The feature set, the program it is compiled as and that program's #defines for this view
+    // (and, for the model view, its prepass); needs no GL context.
     renderer::FeatureSet f =
         renderer::featuresOf(*doc, renderer::RenderKnobs{request.view, request.curve});
     if (request.light) f.lightCount = 1;
@@ -120,8 +120,11 @@ int runRender(const std::vector<std::string>& argv) {
       pre.view = renderer::ViewCode::Prepass;
       sets.push_back(renderer::canonical(pre));
     }
-    for (const renderer::FeatureSet& s : sets)
-      std::cout << renderer::cacheKey(s) << "\n" << renderer::shaderDefines(s) << "\n";
+    for (const renderer::FeatureSet& s : sets) {
+      const renderer::ShaderVariant v = renderer::variantOf(s);
+      std::cout << renderer::describe(s) << "\nprogram " << renderer::cacheKey(v) << "\n"
+                << renderer::shaderDefines(v) << "\n";
+    }
     return 0;
   }
 

@@ -37,8 +37,13 @@ layout(location = 3) out vec4 outPosition;
 layout(location = 0) out vec4 outColor;
 #endif
 
+// GLINT_LIGHTS: 1, or kMaxLights when the variant takes several (GLINT_LIGHT_COUNT is then the
+// uniform uLightCount, 1 to kMaxLights).
 uniform vec3 uLightDirection[GLINT_LIGHTS];  // unit, towards the light
 uniform vec3 uLightColor[GLINT_LIGHTS];
+#if GLINT_LIGHTS > 1
+uniform int uLightCount;
+#endif
 uniform vec3 uDiffuse;
 uniform vec3 uBackground;
 uniform bool uEncodeSrgb;  // write sRGB-encoded values (8-bit frames) or linear (float targets)
@@ -81,6 +86,13 @@ bool mayHighlight(vec3 n, vec3 light, vec3 view, float bound, out float nDotL, o
 // The shader only reads its storage buffers, so depth can be tested before it runs (Mesa
 // otherwise assumes a shader with buffers has side effects and tests depth afterwards).
 layout(early_fragment_tests) in;
+// ---- configurations ----------------------------------------------------------------------------
+// GLINT_CONFIGS sizes the arrays: 1 (Single) or 3 (Canonical), where it is also the count, or
+// kMaxConfigurations (General), where the count GLINT_CONFIG_COUNT is the uniform uConfigCount.
+#if GLINT_BLEND_GENERAL
+uniform int uConfigCount;
+#endif
+
 // ---- curve data --------------------------------------------------------------------------------
 // Curve segments (gpu_data.h): uSegments[k * uPointCount + i] = power-basis coefficients of
 // configuration k's segment i in its local parameter t; then uPointCount entries (angle_i, ...).
@@ -101,6 +113,9 @@ uniform sampler2DArray uLayersPolar;      // wrap S: repeat, T: clamp
 uniform sampler2DArray uLayersCartesian;  // wrap S and T: clamp
 #endif
 uniform vec4 uConstantLayer[GLINT_CONFIGS];  // per configuration: rgb colour, a intensity
+#if GLINT_ANY_POLAR && GLINT_ANY_CARTESIAN
+uniform uint uCartesianMask;  // bit k: configuration k's layers are Cartesian
+#endif
 
 // ---- blend -------------------------------------------------------------------------------------
 #if GLINT_BLEND_CANONICAL
@@ -138,7 +153,7 @@ float orient(vec2 a, vec2 b, vec2 c) {
 #if GLINT_BLEND_GENERAL
 // KeyBlender::generalWeights: the weights of the groups' first keys (0 for the others).
 void groupWeights(vec3 localLight) {
-  for (int k = 0; k < GLINT_CONFIGS; ++k) weights[k] = 0.0;
+  for (int k = 0; k < GLINT_CONFIG_COUNT; ++k) weights[k] = 0.0;
   if (uHullEdgeCount == 0) {  // every key in one group
     weights[0] = 1.0;
     return;
@@ -193,7 +208,7 @@ void computeWeights(vec3 localLight) {
 #else
   groupWeights(localLight);
   float grouped[GLINT_CONFIGS] = weights;
-  for (int k = 0; k < GLINT_CONFIGS; ++k) weights[k] = grouped[uKeyGroup[k]] * uKeyShare[k];
+  for (int k = 0; k < GLINT_CONFIG_COUNT; ++k) weights[k] = grouped[uKeyGroup[k]] * uKeyShare[k];
 #endif
 }
 
@@ -204,7 +219,7 @@ float angleOf(vec2 p) {  // types.h angleOf: atan2 in [0, 2pi)
   return a < 0.0 ? a + kTwoPi : a;
 }
 
-float angleAt(int i) { return uSegments[GLINT_CONFIGS * uPointCount + i].x; }
+float angleAt(int i) { return uSegments[GLINT_CONFIG_COUNT * uPointCount + i].x; }
 
 // locateSegment: segment index, local parameter t, and length h.
 void locate(float theta, out int index, out float t, out float h) {
@@ -237,7 +252,7 @@ float curveRadius(float theta) {
   float f = x - float(j0);
   j0 = min(j0, uLutSize - 1);
   float d = 0.0;
-  for (int k = 0; k < GLINT_CONFIGS; ++k) {
+  for (int k = 0; k < GLINT_CONFIG_COUNT; ++k) {
     vec2 lut = uLut[k * uLutSize + j0];  // ("sample" is reserved in GLSL 4)
     d += weights[k] * (lut.x + lut.y * f);
   }
@@ -248,7 +263,7 @@ float curveRadius(float theta) {
   locate(theta, i0, t, h);  // h is folded into the coefficients
   // hermiteSegment, blended per configuration, in the power basis (one read per configuration).
   vec4 c = vec4(0.0);
-  for (int k = 0; k < GLINT_CONFIGS; ++k) c += weights[k] * uSegments[k * uPointCount + i0];
+  for (int k = 0; k < GLINT_CONFIG_COUNT; ++k) c += weights[k] * uSegments[k * uPointCount + i0];
   float d = c.x + t * (c.y + t * (c.z + t * c.w));
   return max(d, kMinCurveRadius);
 #endif
@@ -268,14 +283,14 @@ vec3 highlightOnPlane(float r, float theta) {
 #if GLINT_ANY_CARTESIAN
   vec2 cartesian = vec2(0.5 + 0.5 * s * cos(theta), 0.5 + 0.5 * s * sin(theta));
 #endif
-  for (int k = 0; k < GLINT_CONFIGS; ++k) {
+  for (int k = 0; k < GLINT_CONFIG_COUNT; ++k) {
     float w = weights[k];
     if (w == 0.0) continue;
     vec4 layer = uConstantLayer[k];
 #if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED
-    bool isCartesian = ((GLINT_CARTESIAN_MASK >> uint(k)) & 1u) != 0u;
     vec4 fetched;
 #if GLINT_ANY_POLAR && GLINT_ANY_CARTESIAN
+    bool isCartesian = ((uCartesianMask >> uint(k)) & 1u) != 0u;
     fetched = isCartesian ? texture(uLayersCartesian, vec3(cartesian, float(k)))
                           : texture(uLayersPolar, vec3(polar, float(k)));
 #elif GLINT_ANY_CARTESIAN
@@ -368,7 +383,7 @@ void main() {
 #if GLINT_VIEW_PREPASS
   int marked = 0;
 #endif
-  for (int i = 0; i < GLINT_LIGHTS; ++i) {
+  for (int i = 0; i < GLINT_LIGHT_COUNT; ++i) {
     vec3 l = uLightDirection[i];
 #if GLINT_VIEW_BASELINE
     // Blinn-Phong, the benchmark's yardstick: same mesh, same lights, no highlight model.

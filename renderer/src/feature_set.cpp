@@ -107,39 +107,7 @@ bool isValid(const FeatureSet& f) {
   return canonical(f) == f;
 }
 
-std::vector<FeatureSet> enumerateFeatureSets() {
-  std::vector<FeatureSet> out;
-  for (ViewCode view :
-       {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline, ViewCode::Prepass})
-    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
-      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
-        for (int configs : {1, 2, 3, 16})
-          for (std::uint32_t mask : {0u, 1u, 7u})
-            for (int textured = 0; textured < 4; ++textured)
-              for (bool uniform : {true, false})
-                for (int lights : {1, kMaxLights}) {
-                  FeatureSet f;
-                  f.view = view;
-                  f.blend = blend;
-                  f.curve = curve;
-                  f.configCount = configs;
-                  f.cartesianMask = mask;
-                  f.colorTextured = textured & 1;
-                  f.intensityTextured = textured & 2;
-                  f.uniformAngles = uniform;
-                  f.lightCount = lights;
-                  // The diffuse switch is a structural axis of the model view and its prepass.
-                  for (bool diffuse : {true, false}) {
-                    f.diffuse = diffuse;
-                    const FeatureSet c = canonical(f);
-                    if (isValid(c) && std::find(out.begin(), out.end(), c) == out.end())
-                      out.push_back(c);
-                  }
-                }
-  return out;
-}
-
-std::string cacheKey(const FeatureSet& f) {
+std::string describe(const FeatureSet& f) {
   std::ostringstream s;
   s << viewName(f.view) << '/' << blendName(f.blend) << '/'
     << (f.curve == CurveCode::Exact ? "exact" : "lut") << "/c" << f.configCount << "/cart"
@@ -148,29 +116,99 @@ std::string cacheKey(const FeatureSet& f) {
   return s.str();
 }
 
-std::string shaderDefines(const FeatureSet& f) {
+ShaderVariant variantOf(const FeatureSet& f) {
+  ShaderVariant v;
+  v.view = f.view;
+  v.blend = f.blend;
+  v.curve = f.curve;
+  v.colorTextured = f.colorTextured;
+  v.intensityTextured = f.intensityTextured;
+  v.diffuse = f.diffuse;
+  v.severalLights = f.lightCount > 1;
+  v.uniformAngles = f.uniformAngles;
+  if (f.colorTextured || f.intensityTextured) {
+    const std::uint32_t all = f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1;
+    v.lookup = f.cartesianMask == 0     ? LayerLookup::Polar
+               : f.cartesianMask == all ? LayerLookup::Cartesian
+                                        : LayerLookup::Mixed;
+  }
+  return v;
+}
+
+std::vector<ShaderVariant> enumerateShaderVariants() {
+  // Counts 1, 2 and 3 with masks none, first and all reach every lookup of every blend code;
+  // larger counts and other masks map onto the same variants (the feature-set tests prove it).
+  std::vector<ShaderVariant> out;
+  for (ViewCode view :
+       {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline, ViewCode::Prepass})
+    for (BlendCode blend : {BlendCode::Single, BlendCode::Canonical, BlendCode::General})
+      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
+        for (int configs = 1; configs <= 3; ++configs)
+          for (std::uint32_t mask : {0u, 1u, (1u << configs) - 1})
+            for (int textured = 0; textured < 4; ++textured)
+              for (bool uniform : {true, false})
+                for (int lights : {1, 2})
+                  for (bool diffuse : {true, false}) {
+                    FeatureSet f;
+                    f.view = view;
+                    f.blend = blend;
+                    f.curve = curve;
+                    f.configCount = configs;
+                    f.cartesianMask = mask;
+                    f.colorTextured = textured & 1;
+                    f.intensityTextured = textured & 2;
+                    f.uniformAngles = uniform;
+                    f.lightCount = lights;
+                    f.diffuse = diffuse;
+                    const FeatureSet c = canonical(f);
+                    if (!isValid(c)) continue;
+                    const ShaderVariant v = variantOf(c);
+                    if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
+                  }
+  return out;
+}
+
+std::string cacheKey(const ShaderVariant& v) {
+  static constexpr const char* kLookupNames[] = {"none", "polar", "cartesian", "mixed"};
   std::ostringstream s;
-  s << "#define GLINT_VIEW_MODEL " << (f.view == ViewCode::Model) << "\n"
-    << "#define GLINT_VIEW_PLANE " << (f.view == ViewCode::Plane) << "\n"
-    << "#define GLINT_VIEW_GBUFFER " << (f.view == ViewCode::GBuffer) << "\n"
-    << "#define GLINT_VIEW_BASELINE " << (f.view == ViewCode::Baseline) << "\n"
-    << "#define GLINT_VIEW_PREPASS " << (f.view == ViewCode::Prepass) << "\n"
-    << "#define GLINT_HAS_HIGHLIGHT " << (f.view == ViewCode::Model || f.view == ViewCode::Plane)
+  s << viewName(v.view) << '/' << blendName(v.blend) << '/'
+    << (v.curve == CurveCode::Exact ? "exact" : "lut") << '/'
+    << kLookupNames[static_cast<int>(v.lookup)] << "/ct" << v.colorTextured << "/it"
+    << v.intensityTextured << "/d" << v.diffuse << (v.severalLights ? "/l+" : "/l1") << "/u"
+    << v.uniformAngles;
+  return s.str();
+}
+
+std::string shaderDefines(const ShaderVariant& v) {
+  // A fixed configuration count is a constant; General's is the uniform uConfigCount.
+  const int configCapacity = v.blend == BlendCode::Single      ? 1
+                             : v.blend == BlendCode::Canonical ? 3
+                                                               : kMaxConfigurations;
+  std::ostringstream s;
+  s << "#define GLINT_VIEW_MODEL " << (v.view == ViewCode::Model) << "\n"
+    << "#define GLINT_VIEW_PLANE " << (v.view == ViewCode::Plane) << "\n"
+    << "#define GLINT_VIEW_GBUFFER " << (v.view == ViewCode::GBuffer) << "\n"
+    << "#define GLINT_VIEW_BASELINE " << (v.view == ViewCode::Baseline) << "\n"
+    << "#define GLINT_VIEW_PREPASS " << (v.view == ViewCode::Prepass) << "\n"
+    << "#define GLINT_HAS_HIGHLIGHT " << (v.view == ViewCode::Model || v.view == ViewCode::Plane)
     << "\n"
-    << "#define GLINT_BLEND_SINGLE " << (f.blend == BlendCode::Single) << "\n"
-    << "#define GLINT_BLEND_CANONICAL " << (f.blend == BlendCode::Canonical) << "\n"
-    << "#define GLINT_BLEND_GENERAL " << (f.blend == BlendCode::General) << "\n"
-    << "#define GLINT_CURVE_LUT " << (f.curve == CurveCode::Lut) << "\n"
-    << "#define GLINT_CONFIGS " << f.configCount << "\n"
-    << "#define GLINT_CARTESIAN_MASK " << f.cartesianMask << "u\n"
-    << "#define GLINT_ANY_CARTESIAN " << (f.cartesianMask != 0) << "\n"
+    << "#define GLINT_BLEND_SINGLE " << (v.blend == BlendCode::Single) << "\n"
+    << "#define GLINT_BLEND_CANONICAL " << (v.blend == BlendCode::Canonical) << "\n"
+    << "#define GLINT_BLEND_GENERAL " << (v.blend == BlendCode::General) << "\n"
+    << "#define GLINT_CURVE_LUT " << (v.curve == CurveCode::Lut) << "\n"
+    << "#define GLINT_CONFIGS " << configCapacity << "\n"
+    << "#define GLINT_CONFIG_COUNT "
+    << (v.blend == BlendCode::General ? "uConfigCount" : "GLINT_CONFIGS") << "\n"
+    << "#define GLINT_ANY_CARTESIAN "
+    << (v.lookup == LayerLookup::Cartesian || v.lookup == LayerLookup::Mixed) << "\n"
     << "#define GLINT_ANY_POLAR "
-    << (f.cartesianMask != ((f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1))) << "\n"
-    << "#define GLINT_COLOR_TEXTURED " << f.colorTextured << "\n"
-    << "#define GLINT_INTENSITY_TEXTURED " << f.intensityTextured << "\n"
-    << "#define GLINT_DIFFUSE " << f.diffuse << "\n"
-    << "#define GLINT_LIGHTS " << f.lightCount << "\n"
-    << "#define GLINT_UNIFORM_ANGLES " << f.uniformAngles << "\n";
+    << (v.lookup == LayerLookup::Polar || v.lookup == LayerLookup::Mixed) << "\n"
+    << "#define GLINT_COLOR_TEXTURED " << v.colorTextured << "\n"
+    << "#define GLINT_INTENSITY_TEXTURED " << v.intensityTextured << "\n"
+    << "#define GLINT_DIFFUSE " << v.diffuse << "\n"
+    << "#define GLINT_LIGHTS " << (v.severalLights ? kMaxLights : 1) << "\n"
+    << "#define GLINT_LIGHT_COUNT " << (v.severalLights ? "uLightCount" : "GLINT_LIGHTS") << "\n"
+    << "#define GLINT_UNIFORM_ANGLES " << v.uniformAngles << "\n";
   return s.str();
 }
 

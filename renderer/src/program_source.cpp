@@ -19,10 +19,10 @@ std::string stage(const char* path, const std::string& defines) {
 
 }  // namespace
 
-ProgramSource programSource(const FeatureSet& features) {
-  const std::string defines = shaderDefines(features);
+ProgramSource programSource(const ShaderVariant& variant) {
+  const std::string defines = shaderDefines(variant);
   ProgramSource out;
-  out.vertexPath = features.view == ViewCode::Plane ? "shaders/plane.vert" : "shaders/mesh.vert";
+  out.vertexPath = variant.view == ViewCode::Plane ? "shaders/plane.vert" : "shaders/mesh.vert";
   out.vertex = stage(out.vertexPath.c_str(), defines);
   out.fragmentPath = "shaders/highlight.frag";
   out.fragment = stage(out.fragmentPath.c_str(), defines);
@@ -43,6 +43,11 @@ std::vector<UniformValue> documentUniforms(const GpuHighlight& packed, const Fea
   const double rotation = scene.tangentRotation * kPi / 180.0;
   out.push_back({"uTangentRotation", "vec2", {std::cos(rotation), std::sin(rotation)}});
   out.push_back({"uLutSize", "int", {static_cast<double>(packed.lutSize)}});
+  const ShaderVariant variant = variantOf(f);
+  if (variant.blend == BlendCode::General)
+    out.push_back({"uConfigCount", "int", {static_cast<double>(f.configCount)}});
+  if (variant.lookup == LayerLookup::Mixed)
+    out.push_back({"uCartesianMask", "uint", {static_cast<double>(f.cartesianMask)}});
   for (int k = 0; k < packed.configCount && k < f.configCount; ++k) {
     const glm::vec4 c = packed.constantLayers[static_cast<std::size_t>(k)];
     out.push_back(

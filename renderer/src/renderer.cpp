@@ -83,6 +83,8 @@ void setUniform(GLuint p, const UniformValue& u) {
   auto i = [&](std::size_t k) { return static_cast<GLint>(v[k]); };
   if (u.type == "int")
     glUniform1i(at, i(0));
+  else if (u.type == "uint")
+    glUniform1ui(at, static_cast<GLuint>(v[0]));
   else if (u.type == "float")
     glUniform1f(at, f(0));
   else if (u.type == "vec2")
@@ -177,10 +179,14 @@ struct Renderer::Impl {
   }
 
   Result<GLuint> program(const FeatureSet& features) {
-    if (!isValid(features)) return Problem{"", "invalid feature set " + cacheKey(features)};
-    const std::string key = cacheKey(features);
+    if (!isValid(features)) return Problem{"", "invalid feature set " + describe(features)};
+    return program(variantOf(features));
+  }
+
+  Result<GLuint> program(const ShaderVariant& variant) {
+    const std::string key = cacheKey(variant);
     if (auto it = programs.find(key); it != programs.end()) return it->second;
-    const ProgramSource source = programSource(features);
+    const ProgramSource source = programSource(variant);
     auto vs = compile(GL_VERTEX_SHADER, source.vertexPath, source.vertex);
     if (!vs) return vs.problems();
     auto fs = compile(GL_FRAGMENT_SHADER, source.fragmentPath, source.fragment);
@@ -311,6 +317,7 @@ struct Renderer::Impl {
     glUniformMatrix4fv(glGetUniformLocation(p, "uClipFromWorld"), 1, GL_FALSE,
                        glm::value_ptr(clipFromWorld));
     uniform3f(p, "uEye", orbitEye(camera));
+    uniform1i(p, "uLightCount", f.lightCount);
     for (int i = 0; i < f.lightCount; ++i) {
       const std::string idx = "[" + std::to_string(i) + "]";
       uniform3f(p, ("uLightDirection" + idx).c_str(),
@@ -504,8 +511,8 @@ Result<bool> Renderer::addMesh(const std::string& name, const Mesh& mesh) {
   return true;
 }
 
-Result<bool> Renderer::prepareProgram(const FeatureSet& features) {
-  auto p = impl_->program(features);
+Result<bool> Renderer::prepareProgram(const ShaderVariant& variant) {
+  auto p = impl_->program(variant);
   if (!p) return p.problems();
   return true;
 }

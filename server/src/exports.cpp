@@ -58,7 +58,8 @@ Result<json> documentBundle(const Document& doc) {
 Result<json> standaloneShader(const Document& doc) {
   const renderer::FeatureSet features = renderer::featuresOf(
       doc, renderer::RenderKnobs{renderer::ViewCode::Model, renderer::CurveCode::Exact});
-  const renderer::ProgramSource source = renderer::programSource(features);
+  const renderer::ShaderVariant variant = renderer::variantOf(features);
+  const renderer::ProgramSource source = renderer::programSource(variant);
   if (source.vertex.empty() || source.fragment.empty())
     return Problem{"", "the shader sources are not embedded in this build"};
   const renderer::GpuHighlight packed = renderer::packHighlight(doc.highlight, 0);
@@ -68,7 +69,8 @@ Result<json> standaloneShader(const Document& doc) {
   return json{
       {"format", "glint-shader"},
       {"version", 1},
-      {"feature_set", renderer::cacheKey(features)},
+      {"feature_set", renderer::describe(features)},
+      {"program", renderer::cacheKey(variant)},
       {"vertex", {{"path", source.vertexPath}, {"source", source.vertex}}},
       {"fragment", {{"path", source.fragmentPath}, {"source", source.fragment}}},
       {"attributes",
@@ -103,6 +105,9 @@ Result<json> standaloneShader(const Document& doc) {
          {"type", "vec3"},
          {"meaning", "unit direction towards light i, world space"}},
         {{"name", "uLightColor[i]"}, {"type", "vec3"}, {"meaning", "linear RGB"}},
+        {{"name", "uLightCount"},
+         {"type", "int"},
+         {"meaning", "the number of lights, 1 to 8 (declared only when lights > 1)"}},
         {{"name", "uEncodeSrgb"},
          {"type", "bool"},
          {"meaning", "true: write sRGB-encoded colour; false: linear (into an sRGB framebuffer)"}},

@@ -202,6 +202,8 @@ class Cli(CliCase):
         lines = proc.stdout.split("\n")
         self.assertTrue(lines[0].startswith("model/canonical/exact/c3/"), lines[0])
         self.assertIn("#define GLINT_CONFIGS 3", proc.stdout)
+        # The program it compiles: counts and the Cartesian mask are uniforms, not in its key.
+        self.assertEqual(lines[1], "program model/canonical/exact/polar/ct1/it1/d1/l1/u1")
         self.assertIn("#define GLINT_BLEND_CANONICAL 1", proc.stdout)
         self.assertIn("prepass/", proc.stdout)
         proc = run("render", self.example("fig7-trefoil"), "--features", "--view", "plane",

@@ -1,4 +1,8 @@
-// The feature set is a pure value: computed from documents, canonical, one key per program.
+// The feature set is a pure value: computed from documents, canonical; its program (the shader
+// variant) is one key per program text, and every valid feature set has one that the variant
+// tests compile.
+#include <algorithm>
+#include <random>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -47,28 +51,123 @@ TEST(FeatureSet, ViewsDropWhatTheyDoNotDraw) {
   Document dark = example("default");
   dark.scene.diffuse = {0, 0, 0};
   EXPECT_FALSE(featuresOf(dark, {ViewCode::Prepass, CurveCode::Exact}).diffuse);
-  EXPECT_EQ(cacheKey(featuresOf(example("default"), {ViewCode::Prepass, CurveCode::Exact})),
-            cacheKey(featuresOf(doc, {ViewCode::Prepass, CurveCode::Exact})));
+  EXPECT_EQ(
+      cacheKey(variantOf(featuresOf(example("default"), {ViewCode::Prepass, CurveCode::Exact}))),
+      cacheKey(variantOf(featuresOf(doc, {ViewCode::Prepass, CurveCode::Exact}))));
   // Different sliders, same structure: the same key.
   Document moved = doc;
   moved.scene.lights[0].direction = {1, 2, 3};
   moved.scene.diffuse = {0.5, 0.1, 0.1};
   moved.highlight.configs[0].points[3].radius = 0.4;
-  EXPECT_EQ(cacheKey(featuresOf(moved, {})), cacheKey(featuresOf(doc, {})));
+  EXPECT_EQ(describe(featuresOf(moved, {})), describe(featuresOf(doc, {})));
 }
 
-TEST(FeatureSet, KeysAreUniquePerCanonicalSetAndDefinesDiffer) {
+TEST(FeatureSet, VariantKeysAreUniqueAndDefinesDiffer) {
   std::set<std::string> keys, defines;
-  const std::vector<FeatureSet> all = enumerateFeatureSets();
-  for (const FeatureSet& f : all) {
-    EXPECT_TRUE(isValid(f)) << cacheKey(f);
-    EXPECT_EQ(canonical(f), f) << cacheKey(f);
-    keys.insert(cacheKey(f));
-    defines.insert(shaderDefines(f));
+  const std::vector<ShaderVariant> all = enumerateShaderVariants();
+  for (const ShaderVariant& v : all) {
+    keys.insert(cacheKey(v));
+    defines.insert(shaderDefines(v));
   }
   EXPECT_GT(all.size(), 100u);
-  EXPECT_EQ(keys.size(), all.size());     // one key per distinct set
+  EXPECT_EQ(keys.size(), all.size());     // one key per distinct variant
   EXPECT_EQ(defines.size(), all.size());  // and one program text per key
+}
+
+// Counts and masks are uniforms: documents that differ only in them share a program.
+TEST(FeatureSet, CountsAndMasksShareAProgram) {
+  FeatureSet a;
+  a.blend = BlendCode::General;
+  a.configCount = 2;
+  a.cartesianMask = 1;
+  a.colorTextured = true;
+  a.lightCount = 2;
+  FeatureSet b = a;
+  b.configCount = 16;
+  b.cartesianMask = 0x5a5a;
+  b.lightCount = kMaxLights;
+  ASSERT_TRUE(isValid(a) && isValid(b));
+  EXPECT_NE(describe(a), describe(b));
+  EXPECT_EQ(variantOf(a), variantOf(b));
+  EXPECT_EQ(variantOf(a).lookup, LayerLookup::Mixed);
+  // All polar, all Cartesian and untextured are code paths of their own.
+  b.cartesianMask = 0;
+  EXPECT_EQ(variantOf(b).lookup, LayerLookup::Polar);
+  b.cartesianMask = 0xffff;
+  EXPECT_EQ(variantOf(b).lookup, LayerLookup::Cartesian);
+  b.colorTextured = false;
+  EXPECT_EQ(variantOf(b).lookup, LayerLookup::None);
+  // One light is a constant; more are a count.
+  b.lightCount = 1;
+  EXPECT_FALSE(variantOf(b).severalLights);
+  EXPECT_NE(shaderDefines(variantOf(a)).find("#define GLINT_CONFIG_COUNT uConfigCount"),
+            std::string::npos);
+}
+
+// Every valid feature set the protocol allows (every configuration count from 1 to
+// kMaxConfigurations with every Cartesian mask, 1 to kMaxLights lights, every other axis) has its
+// program among the enumerated variants, which the render tests compile: no document can need a
+// program that was never compiled in a test.
+TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
+  const std::vector<ShaderVariant> all = enumerateShaderVariants();
+  auto enumerated = [&](const FeatureSet& f) {
+    return std::find(all.begin(), all.end(), variantOf(f)) != all.end();
+  };
+  const ViewCode views[] = {ViewCode::Model, ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline,
+                            ViewCode::Prepass};
+  const BlendCode blends[] = {BlendCode::Single, BlendCode::Canonical, BlendCode::General};
+  std::mt19937 rng(1121);
+  long checked = 0;
+  // (1) Every count with every mask, the other axes drawn at random.
+  for (int configs = 1; configs <= kMaxConfigurations; ++configs)
+    for (std::uint32_t mask = 0; mask < (1u << configs); ++mask) {
+      FeatureSet f;
+      f.view = views[rng() % 5];
+      f.blend = configs == 1                ? BlendCode::Single
+                : configs == 3 && rng() % 2 ? BlendCode::Canonical
+                                            : BlendCode::General;
+      f.curve = rng() % 2 ? CurveCode::Exact : CurveCode::Lut;
+      f.configCount = configs;
+      f.cartesianMask = mask;
+      f.colorTextured = rng() % 2;
+      f.intensityTextured = rng() % 2;
+      f.diffuse = rng() % 2;
+      f.lightCount = 1 + static_cast<int>(rng() % kMaxLights);
+      f.uniformAngles = rng() % 2;
+      f = canonical(f);
+      ASSERT_TRUE(isValid(f)) << describe(f);
+      ASSERT_TRUE(enumerated(f)) << describe(f);
+      ++checked;
+    }
+  // (2) Every other axis exhaustively, each light count, with counts and masks drawn at random.
+  for (ViewCode view : views)
+    for (BlendCode blend : blends)
+      for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
+        for (int textured = 0; textured < 4; ++textured)
+          for (bool diffuse : {true, false})
+            for (int lights = 1; lights <= kMaxLights; ++lights)
+              for (bool uniformAngles : {true, false})
+                for (int draw = 0; draw < 8; ++draw) {
+                  FeatureSet f;
+                  f.view = view;
+                  f.blend = blend;
+                  f.curve = curve;
+                  f.configCount = blend == BlendCode::Single ? 1
+                                  : blend == BlendCode::Canonical
+                                      ? 3
+                                      : 2 + static_cast<int>(rng() % 15);
+                  f.cartesianMask = static_cast<std::uint32_t>(rng()) & ((1u << f.configCount) - 1);
+                  f.colorTextured = textured & 1;
+                  f.intensityTextured = textured & 2;
+                  f.diffuse = diffuse;
+                  f.lightCount = lights;
+                  f.uniformAngles = uniformAngles;
+                  f = canonical(f);
+                  ASSERT_TRUE(isValid(f)) << describe(f);
+                  ASSERT_TRUE(enumerated(f)) << describe(f);
+                  ++checked;
+                }
+  EXPECT_GT(checked, 131070);
 }
 
 TEST(FeatureSet, InvalidSetsAreRejected) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -40,14 +41,16 @@ TEST_F(RenderTest, ReportsTheGlRenderer) {
 }
 
 TEST_F(RenderTest, EveryValidVariantCompilesOncePerKey) {
-  const std::vector<FeatureSet> all = enumerateFeatureSets();
-  for (const FeatureSet& f : all) {
+  // Every program any valid feature set can need (feature_set_test proves the enumeration
+  // covers them all): each compiles and links on this GL.
+  const std::vector<ShaderVariant> all = enumerateShaderVariants();
+  for (const ShaderVariant& v : all) {
     const std::size_t before = renderer_->programCount();
-    auto ok = renderer_->prepareProgram(f);
-    ASSERT_TRUE(ok.ok()) << cacheKey(f) << ": " << ok.error();
-    EXPECT_EQ(renderer_->programCount(), before + 1) << cacheKey(f);  // a new key compiles
-    ASSERT_TRUE(renderer_->prepareProgram(f).ok());
-    EXPECT_EQ(renderer_->programCount(), before + 1) << cacheKey(f);  // the same key does not
+    auto ok = renderer_->prepareProgram(v);
+    ASSERT_TRUE(ok.ok()) << cacheKey(v) << ": " << ok.error();
+    EXPECT_EQ(renderer_->programCount(), before + 1) << cacheKey(v);  // a new key compiles
+    ASSERT_TRUE(renderer_->prepareProgram(v).ok());
+    EXPECT_EQ(renderer_->programCount(), before + 1) << cacheKey(v);  // the same key does not
   }
   EXPECT_GT(all.size(), 100u);
 }
@@ -321,19 +324,26 @@ TEST_F(RenderTest, MaskedModelViewEqualsTheSinglePass) {
 TEST_F(RenderTest, MaskedModelViewCompilesItsPrepassOnce) {
   if (!renderer_->info().stencilExport)
     GTEST_SKIP() << "no GL_ARB_shader_stencil_export: the masked view draws one pass";
-  Document doc = example("fig7-trefoil");
-  doc.scene.lights.push_back(DirectionalLight{Vec3(0, 1, 1), Rgb(0.5)});  // a fresh light count
-  ASSERT_TRUE(renderer_->setDocument(doc).ok());
-  RenderRequest r;
-  r.width = r.height = 32;
-  r.passes = HighlightPasses::Single;
-  ASSERT_TRUE(renderer_->render(r).ok());
-  const std::size_t single = renderer_->programCount();
-  r.passes = HighlightPasses::Masked;
-  ASSERT_TRUE(renderer_->render(r).ok());
-  EXPECT_EQ(renderer_->programCount(), single + 1);
-  ASSERT_TRUE(renderer_->render(r).ok());
-  EXPECT_EQ(renderer_->programCount(), single + 1);
+  // A renderer of its own (the shared one may hold every program already), on a thread of its
+  // own so that the shared renderer's context stays current on this one.
+  std::thread([] {
+    auto created = Renderer::create();
+    ASSERT_TRUE(created.ok()) << created.error();
+    Renderer& renderer = *created.value();
+    Document doc = example("fig7-trefoil");
+    doc.scene.lights.push_back(DirectionalLight{Vec3(0, 1, 1), Rgb(0.5)});
+    ASSERT_TRUE(renderer.setDocument(doc).ok());
+    RenderRequest r;
+    r.width = r.height = 32;
+    r.passes = HighlightPasses::Single;
+    ASSERT_TRUE(renderer.render(r).ok());
+    const std::size_t single = renderer.programCount();
+    r.passes = HighlightPasses::Masked;
+    ASSERT_TRUE(renderer.render(r).ok());
+    EXPECT_EQ(renderer.programCount(), single + 1);
+    ASSERT_TRUE(renderer.render(r).ok());
+    EXPECT_EQ(renderer.programCount(), single + 1);
+  }).join();
 }
 
 // The plane view, pixel by pixel against sampleOnPlane, away from the curve's outline; returns
@@ -522,7 +532,7 @@ TEST_F(RenderTest, SeededFeatureCombinationsMatchTheReference) {
 
     const FeatureSet f =
         featuresOf(doc, {ViewCode::Model, lut ? CurveCode::Lut : CurveCode::Exact});
-    SCOPED_TRACE(cacheKey(f));
+    SCOPED_TRACE(describe(f));
     EXPECT_EQ(f.configCount, configs == 1 ? 1 : configs);
     EXPECT_EQ(f.blend, configs == 1    ? BlendCode::Single
                        : canonicalKeys ? BlendCode::Canonical
@@ -541,7 +551,7 @@ TEST_F(RenderTest, SeededFeatureCombinationsMatchTheReference) {
       r.lutSize = 256;
     }
     const Comparison c = compareWithReference(*renderer_, doc, r, EvaluatorOptions{lut ? 256 : 0});
-    std::printf("%s: %d covered, %d lit, %d outliers, max error %.2e\n", cacheKey(f).c_str(),
+    std::printf("%s: %d covered, %d lit, %d outliers, max error %.2e\n", describe(f).c_str(),
                 c.covered, c.lit, c.outliers, c.maxError);
     EXPECT_GT(c.covered, 500);
     EXPECT_LE(c.outliers, c.covered / 50) << c.outliers << " of " << c.covered;

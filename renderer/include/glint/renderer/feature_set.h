@@ -1,8 +1,17 @@
 // What a shader variant simulates: only the features a document uses (the product promise
-// "simulate only the effects a scene calls for"). A small pure value, computed from a document
-// and the view, canonicalised, turned into #defines in exactly one function (shaderDefines), and
-// used as the key of the program cache. Structural choices live here; anything a slider moves
-// (light direction, camera, colours, curve values) is a uniform and never recompiles.
+// "simulate only the effects a scene calls for"). Two small pure values:
+//
+// - FeatureSet: what a document uses for a view, counts included (how many configurations and
+//   lights, which configurations are Cartesian). Computed from a document and canonicalised.
+// - ShaderVariant: the part of a FeatureSet that is compiled in (variantOf). The code paths
+//   (blend, curve lookup, which layers are fetched and how, diffuse, one light or several) are
+//   #defines, written in exactly one function (shaderDefines); the counts and the per-
+//   configuration Cartesian mask are uniforms (uConfigCount, uLightCount, uCartesianMask) where
+//   the code path does not fix them. So the set of programs is small enough to compile every one
+//   of them in a test (enumerateShaderVariants), and every valid FeatureSet maps onto one.
+//
+// Structural choices live here; anything a slider moves (light direction, camera, colours, curve
+// values) is a uniform and never recompiles.
 //
 // Like Filament's Variant: a key with a validity rule and pure functions, tested over every
 // combination on the CPU (tests/render/feature_set_test.cpp) and compiled on llvmpipe.
@@ -68,17 +77,51 @@ FeatureSet canonical(FeatureSet f);
 /// True when the set describes a program that can exist (counts in range, mask within count).
 bool isValid(const FeatureSet& f);
 
-/// Every valid, canonical feature set over the structural axes (views, blend codes, curve codes,
-/// 1, 2, 3 and 16 configurations, Cartesian masks none / first / first three, each layer
-/// textured or not, diffuse on and off, uniform angles or not, 1 and 8 lights), each once: what
-/// the variant tests compile and key. The render tests also compare a seeded sample of documents
-/// combining every axis (each count 1 to 16, random masks, 1 to 8 lights) with the reference.
-std::vector<FeatureSet> enumerateFeatureSets();
+/// A stable text description of a feature set, counts included, e.g.
+/// "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1".
+std::string describe(const FeatureSet& f);
 
-/// A stable text key, e.g. "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1".
-std::string cacheKey(const FeatureSet& f);
+/// How a program fetches its configurations' layers.
+enum class LayerLookup : std::uint8_t {
+  None,       ///< no layer is textured (or the view draws no highlight): no texture fetch
+  Polar,      ///< every configuration is polar
+  Cartesian,  ///< every configuration is Cartesian
+  Mixed,      ///< some of each: bit k of the uniform uCartesianMask chooses for configuration k
+};
+
+/// What a program is compiled with. The configuration count is fixed by the blend code where the
+/// code fixes it (Single: 1, Canonical: 3) and is the uniform uConfigCount (2 to
+/// kMaxConfigurations, arrays sized kMaxConfigurations) for General; one light is a constant,
+/// several are the uniform uLightCount (arrays sized kMaxLights).
+struct ShaderVariant {
+  ViewCode view = ViewCode::Model;
+  BlendCode blend = BlendCode::Single;
+  CurveCode curve = CurveCode::Exact;
+  LayerLookup lookup = LayerLookup::None;
+  bool colorTextured = false;
+  bool intensityTextured = false;
+  bool diffuse = true;
+  bool severalLights = false;
+  bool uniformAngles = true;
+
+  bool operator==(const ShaderVariant&) const = default;
+};
+
+/// The program of a valid, canonical feature set.
+ShaderVariant variantOf(const FeatureSet& f);
+
+/// Every program a valid feature set can need, each once: the variantOf image of every valid
+/// canonical FeatureSet (views, blend and curve codes, every configuration count from 1 to
+/// kMaxConfigurations with every Cartesian mask, each layer textured or not, diffuse on and off,
+/// 1 to kMaxLights lights, uniform angles or not). What the variant tests compile and key; the
+/// feature-set tests check that every valid FeatureSet lands in it.
+std::vector<ShaderVariant> enumerateShaderVariants();
+
+/// A stable text key of a program, the program cache's key, e.g.
+/// "model/canonical/exact/polar/ct1/it1/d1/l1/u1" ("l+" for several lights).
+std::string cacheKey(const ShaderVariant& v);
 
 /// The #define block for a variant: the only place features become shader source.
-std::string shaderDefines(const FeatureSet& f);
+std::string shaderDefines(const ShaderVariant& v);
 
 }  // namespace glint::renderer

@@ -20,11 +20,11 @@ struct ProgramSource {
   std::string fragment;
 };
 
-/// The sources of a (valid) feature set; empty texts when a file is not embedded.
-ProgramSource programSource(const FeatureSet& features);
+/// The sources of a variant; empty texts when a file is not embedded.
+ProgramSource programSource(const ShaderVariant& variant);
 
-/// One uniform: GLSL type name ("int", "float", "vec2", "vec3", "vec4", "ivec2", "ivec3") and
-/// its components (ints stored exactly as doubles).
+/// One uniform: GLSL type name ("int", "uint", "float", "vec2", "vec3", "vec4", "ivec2", "ivec3")
+/// and its components (ints stored exactly as doubles).
 struct UniformValue {
   std::string name;  ///< "uPointCount", "uConstantLayer[2]", ...
   std::string type;
@@ -32,7 +32,9 @@ struct UniformValue {
 };
 
 /// The uniforms that depend on the document (not on the camera, lights or output): curve
-/// bounds and counts, tangent rotation, constant layers, the blend's data, diffuse, background.
+/// bounds and counts (the configuration count where the variant leaves it to a uniform), the
+/// Cartesian mask of a mixed variant, tangent rotation, constant layers, the blend's data,
+/// diffuse, background. `features` is the document's (valid, canonical) feature set.
 std::vector<UniformValue> documentUniforms(const GpuHighlight& packed, const FeatureSet& features,
                                            const Scene& scene);
 

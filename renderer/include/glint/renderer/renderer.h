@@ -108,9 +108,9 @@ class Renderer {
   using MeshSource = std::function<Result<Mesh>(const std::string& name)>;
   void setMeshSource(MeshSource source);
 
-  /// Compiles (or finds in the cache) the program of a feature set; the error names the shader
-  /// file and line. Exposed so tests can build every variant.
-  Result<bool> prepareProgram(const FeatureSet& features);
+  /// Compiles (or finds in the cache) the program of a variant; the error names the shader file
+  /// and line. Exposed so tests can build every variant.
+  Result<bool> prepareProgram(const ShaderVariant& variant);
   std::size_t programCount() const;
   const UploadCounters& uploads() const;
 
