@@ -9,14 +9,21 @@
 // Live data never streams over HTTP (a stream holds a worker); frames go over the WebSocket.
 #include "glint/server/rest_server.h"
 
+#include <arpa/inet.h>
 #include <httplib.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <future>
 #include <map>
@@ -84,9 +91,85 @@ void sendProblems(Response& res, int status, const std::string& code,
 int statusFor(const std::string& code) {
   if (code == "read-only") return 403;
   if (code == "conflict") return 409;
+  if (code == kPreconditionFailed) return 412;
   if (code == "storage") return 500;
   if (code == "too-large") return 413;
   return 400;
+}
+
+// ---- versions as entity tags (RFC 9110 section 8.8.3, 13.1.1) ----------------------------------
+
+/// Every answer that is a document, or that changed one, carries its version as a strong ETag.
+void setVersionTag(Response& res, std::uint64_t version) {
+  res.set_header("ETag", "\"" + std::to_string(version) + "\"");
+}
+
+/// The request's If-Match as a precondition on the document's version: absent or `*` holds for
+/// any version; otherwise a list of entity tags of which one must be the version, compared
+/// strongly (a weak tag, W/"7", never matches). Writes 400 and returns nullopt when the header is
+/// not a list of entity tags.
+std::optional<VersionPrecondition> ifMatchOf(const Request& req, Response& res) {
+  VersionPrecondition out;
+  if (!req.has_header("If-Match")) return out;
+  const std::string value = req.get_header_value("If-Match");
+  auto bad = [&] {
+    sendError(res, 400, "bad-request",
+              "If-Match must be * or a list of quoted versions, such as \"12\" (the ETag of the "
+              "document's last answer)");
+    return std::nullopt;
+  };
+  std::size_t i = 0;
+  auto skipSpace = [&] {
+    while (i < value.size() && (value[i] == ' ' || value[i] == '\t')) ++i;
+  };
+  skipSpace();
+  if (value.compare(i, 1, "*") == 0) {
+    ++i;
+    skipSpace();
+    return i == value.size() ? std::optional<VersionPrecondition>(out) : bad();
+  }
+  out.anyOf.emplace();
+  while (true) {
+    skipSpace();
+    const bool weak = value.compare(i, 2, "W/") == 0;
+    if (weak) i += 2;
+    if (i >= value.size() || value[i] != '"') return bad();
+    const std::size_t close = value.find('"', i + 1);
+    if (close == std::string::npos) return bad();
+    const std::string tag = value.substr(i + 1, close - i - 1);
+    i = close + 1;
+    std::uint64_t v = 0;
+    const auto [end, ec] = std::from_chars(tag.data(), tag.data() + tag.size(), v);
+    if (!weak && ec == std::errc() && end == tag.data() + tag.size()) out.anyOf->push_back(v);
+    skipSpace();
+    if (i == value.size()) return out;
+    if (value[i] != ',') return bad();
+    ++i;
+  }
+}
+
+/// 412 with the version the document is at now (its ETag).
+void sendStale(Response& res, std::uint64_t current, const std::vector<Problem>& problems) {
+  setVersionTag(res, current);
+  sendProblems(res, 412, kPreconditionFailed, problems);
+}
+
+/// A refused write: 412 (with the current ETag) when its If-Match was stale, else the code's
+/// status.
+void sendRefusal(Response& res, const Session& session, const std::string& code,
+                 const std::vector<Problem>& problems) {
+  if (code == kPreconditionFailed) return sendStale(res, session.snapshot()->version, problems);
+  sendProblems(res, statusFor(code), code, problems);
+}
+
+/// The check of If-Match before a write's expensive part (an upload's decode); the write checks
+/// it again on the actor, where nothing can come between.
+bool preconditionHoldsNow(const Session& session, const VersionPrecondition& precondition,
+                          Response& res) {
+  const std::uint64_t now = session.snapshot()->version;
+  if (precondition.holds(now)) return true;
+  sendStale(res, now, precondition.problemsAt(now));
+  return false;
 }
 
 // ---- requests -----------------------------------------------------------------------------------
@@ -176,7 +259,7 @@ std::optional<std::string> stringField(const json& body, const char* key, Respon
   std::string s = v.get<std::string>();
   if (s.size() > maxLength) {
     sendError(res, 400, "bad-message",
-              "must be at most " + std::to_string(maxLength) + " characters long",
+              "must be at most " + std::to_string(maxLength) + " bytes long (UTF-8)",
               std::string("/") + key);
     return std::nullopt;
   }
@@ -411,6 +494,117 @@ std::size_t bodyLimitFor(const std::string& method, const std::string& path, con
   return limits.maxRestBodyBytes;
 }
 
+// ---- connections ------------------------------------------------------------------------------
+
+/// A connection's socket as httplib reads and writes it, with one difference: a client that
+/// half-closed its side after a complete request (shutdown(SHUT_WR), as `nc -N` and some proxies
+/// do) still gets its answer. httplib 0.11.4's own stream takes a readable end of file for a
+/// dead peer before it writes (its is_socket_alive), so that answer was never sent.
+class ConnectionStream final : public httplib::Stream {
+ public:
+  ConnectionStream(int sock, int readTimeoutMs, int writeTimeoutMs)
+      : sock_(sock), readTimeoutMs_(readTimeoutMs), writeTimeoutMs_(writeTimeoutMs) {}
+
+  bool is_readable() const override { return ready(POLLIN, readTimeoutMs_); }
+  bool is_writable() const override { return ready(POLLOUT, writeTimeoutMs_); }
+
+  ssize_t read(char* ptr, size_t size) override {
+    if (begin_ < end_) {  // httplib reads its request line a byte at a time: serve it from here
+      const std::size_t n = std::min(size, end_ - begin_);
+      std::memcpy(ptr, buffer_ + begin_, n);
+      begin_ += n;
+      return static_cast<ssize_t>(n);
+    }
+    if (!is_readable()) return -1;
+    if (size >= sizeof buffer_) return retry([&] { return ::recv(sock_, ptr, size, 0); });
+    const ssize_t got = retry([&] { return ::recv(sock_, buffer_, sizeof buffer_, 0); });
+    if (got <= 0) return got;
+    begin_ = 0;
+    end_ = static_cast<std::size_t>(got);
+    return read(ptr, size);
+  }
+
+  ssize_t write(const char* ptr, size_t size) override {
+    if (!is_writable()) return -1;
+    return retry([&] { return ::send(sock_, ptr, size, MSG_NOSIGNAL); });
+  }
+
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    address(::getpeername, ip, port);
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    address(::getsockname, ip, port);
+  }
+  socket_t socket() const override { return sock_; }
+
+ private:
+  bool ready(short events, int timeoutMs) const {
+    pollfd p{sock_, events, 0};
+    int n = 0;
+    do {
+      n = ::poll(&p, 1, timeoutMs);
+    } while (n < 0 && errno == EINTR);
+    return n > 0 && (p.revents & (events | POLLHUP)) != 0 && (p.revents & POLLNVAL) == 0;
+  }
+  template <typename F>
+  static ssize_t retry(F io) {
+    ssize_t n = 0;
+    do {
+      n = io();
+    } while (n < 0 && errno == EINTR);
+    return n;
+  }
+  template <typename F>
+  void address(F get, std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    ip.clear();
+    port = 0;
+    if (get(sock_, reinterpret_cast<sockaddr*>(&a), &len) != 0) return;
+    char text[INET6_ADDRSTRLEN] = {};
+    if (a.ss_family == AF_INET) {
+      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
+      ::inet_ntop(AF_INET, &v4->sin_addr, text, sizeof text);
+      port = ntohs(v4->sin_port);
+    } else if (a.ss_family == AF_INET6) {
+      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
+      ::inet_ntop(AF_INET6, &v6->sin6_addr, text, sizeof text);
+      port = ntohs(v6->sin6_port);
+    }
+    ip = text;
+  }
+
+  int sock_;
+  int readTimeoutMs_;
+  int writeTimeoutMs_;
+  char buffer_[4096];
+  std::size_t begin_ = 0, end_ = 0;
+};
+
+/// httplib's server with its connections served by ConnectionStream: one request per connection
+/// (the answer says Connection: close), then the socket is closed at once.
+class HttpServer final : public httplib::Server {
+ private:
+  bool process_and_close_socket(socket_t sock) override {
+    const int one = 1;
+    ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    auto ms = [](time_t sec, time_t usec) { return static_cast<int>(sec * 1000 + usec / 1000); };
+    ConnectionStream stream(sock, ms(read_timeout_sec_, read_timeout_usec_),
+                            ms(write_timeout_sec_, write_timeout_usec_));
+    bool answered = false;
+    // Wait for the request as httplib does for a kept-alive one (keep_alive_timeout_sec_).
+    pollfd p{sock, POLLIN, 0};
+    if (svr_sock_ != INVALID_SOCKET &&
+        ::poll(&p, 1, static_cast<int>(keep_alive_timeout_sec_ * 1000)) > 0) {
+      bool closed = false;
+      answered = process_request(stream, true, closed, nullptr);
+    }
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+    return answered;
+  }
+};
+
 // ---- routes -------------------------------------------------------------------------------------
 
 using Handler = std::function<void(Context&, const Request&, Response&)>;
@@ -420,7 +614,46 @@ struct Route {
   const char* path;     ///< OpenAPI form
   const char* pattern;  ///< httplib's regex
   Handler handler;
+  /// The query parameters it reads besides `token` (every route takes that one); any other is
+  /// refused, as an unknown JSON field is, so that a misspelt `sise=64x64` is not ignored.
+  std::vector<std::string> query = {};
 };
+
+/// The names of the query string's parameters (percent-decoded), as sent.
+std::vector<std::string> queryNames(const std::string& target) {
+  std::vector<std::string> names;
+  const std::size_t q = target.find('?');
+  if (q == std::string::npos) return names;
+  std::size_t i = q + 1;
+  while (i <= target.size()) {
+    std::size_t end = target.find('&', i);
+    if (end == std::string::npos) end = target.size();
+    const std::string part = target.substr(i, end - i);
+    if (!part.empty())
+      names.push_back(httplib::detail::decode_url(part.substr(0, part.find('=')), true));
+    i = end + 1;
+  }
+  return names;
+}
+
+/// False (with 400 written) when the request has a query parameter the route does not read.
+bool onlyQuery(const Route& route, const Request& req, Response& res) {
+  for (const std::string& name : queryNames(req.target)) {
+    if (name == "token" ||
+        std::find(route.query.begin(), route.query.end(), name) != route.query.end())
+      continue;
+    std::string known = "token";
+    for (const std::string& k : route.query) known += ", " + k;
+    // The pointer escapes as a JSON field's would (RFC 6901).
+    std::string pointer = "/";
+    for (const char c : name)
+      pointer += c == '~' ? std::string("~0") : c == '/' ? "~1" : std::string(1, c);
+    sendError(res, 400, "bad-message", "unknown query parameter (this route takes: " + known + ")",
+              pointer);
+    return false;
+  }
+  return true;
+}
 
 void getConfig(Context& ctx, const Request& req, Response& res) {
   std::string wsUrl = ctx.options.publicWsUrl;
@@ -537,12 +770,15 @@ void getDoc(Context& ctx, const Request& req, Response& res) {
     out["edit_token"] = r.editToken;
     out["view_token"] = r.viewToken;
   }
+  setVersionTag(res, doc->version);
   sendJson(res, 200, out);
 }
 
 void replaceDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"document", "author"}, res)) return;
   if (!body->contains("document"))
@@ -555,14 +791,18 @@ void replaceDoc(Context& ctx, const Request& req, Response& res) {
   Result<Document> decoded = protocol::decodeDocument((*body)["document"]);
   if (!decoded)
     return sendProblems(res, 400, "bad-message", prefixed(decoded.problems(), "/document"));
-  OpOutcome out = session->replace(std::move(decoded.value()), restAuthor(req, *author));
-  if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
+  OpOutcome out =
+      session->replace(std::move(decoded.value()), restAuthor(req, *author), *precondition);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  setVersionTag(res, out.version);
   sendJson(res, 200, {{"id", session->id()}, {"version", out.version}});
 }
 
 void deleteDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition || !preconditionHoldsNow(*session, *precondition, res)) return;
   Result<bool> removed = ctx.hub.remove(session->id());
   if (!removed) return sendProblems(res, 500, "storage", removed.problems());
   res.status = 204;
@@ -571,13 +811,16 @@ void deleteDoc(Context& ctx, const Request& req, Response& res) {
 void renameDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"name"}, res)) return;
   std::optional<std::string> name = stringField(*body, "name", res, true, 128);
   if (!name) return;
   if (name->empty()) return sendError(res, 400, "bad-message", "must not be empty", "/name");
-  if (Result<bool> done = session->rename(*name); !done)
-    return sendProblems(res, 500, "storage", done.problems());
+  OpOutcome done = session->rename(*name, *precondition);
+  if (!done.ok) return sendRefusal(res, *session, done.code, done.problems);
+  setVersionTag(res, done.version);
   sendJson(res, 200, recordJson(session->record(), false));
 }
 
@@ -619,6 +862,8 @@ void duplicateDoc(Context& ctx, const Request& req, Response& res) {
 void postOps(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"op", "ops", "author"}, res)) return;
   std::optional<std::string> author = stringField(*body, "author", res, false, 64);
@@ -652,20 +897,20 @@ void postOps(Context& ctx, const Request& req, Response& res) {
       return sendProblems(res, 400, "invalid-op",
                           prefixed(limits, body->contains("op") ? std::string("/op")
                                                                 : "/ops/" + std::to_string(i)));
-  Session::BatchOutcome out = session->applyBatch(restAuthor(req, *author), ops);
+  Session::BatchOutcome out = session->applyBatch(restAuthor(req, *author), ops, *precondition);
   if (!out.ok) {
     // A single op's pointers say "/ops/0"; the request said "op".
     if (body->contains("op"))
       for (Problem& p : out.problems)
         if (p.pointer.rfind("/ops/0", 0) == 0) p.pointer = "/op" + p.pointer.substr(6);
-    return sendProblems(res, statusFor(out.code), out.code, out.problems);
+    return sendRefusal(res, *session, out.code, out.problems);
   }
   json fits = json::array();
   for (const auto& f : out.fits) fits.push_back(f ? protocol::encodeFitReport(*f) : json(nullptr));
-  sendJson(res, 200,
-           {{"versions", out.versions},
-            {"version", out.versions.empty() ? session->snapshot()->version : out.versions.back()},
-            {"fits", std::move(fits)}});
+  const std::uint64_t version =
+      out.versions.empty() ? session->snapshot()->version : out.versions.back();
+  setVersionTag(res, version);
+  sendJson(res, 200, {{"versions", out.versions}, {"version", version}, {"fits", std::move(fits)}});
 }
 
 std::optional<std::uint64_t> unsignedParam(const Request& req, const char* name, Response& res,
@@ -681,17 +926,26 @@ std::optional<std::uint64_t> unsignedParam(const Request& req, const char* name,
   return v;
 }
 
+/// GET /api/docs/{id}/ops: a page holds 1,000 entries unless `limit` says otherwise, at most
+/// kMaxOpsPage.
+constexpr std::uint64_t kDefaultOpsPage = 1000;
+constexpr std::uint64_t kMaxOpsPage = 10000;
+
 void listOps(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
   auto since = unsignedParam(req, "since", res, 0);
   if (!since) return;
-  auto limit = unsignedParam(req, "limit", res, 1000);
+  // A limit past the page's maximum is refused, not cut: a client that asked for 10,001 and got
+  // 10,000 would take a full page for the end of the log.
+  auto limit = unsignedParam(req, "limit", res, kDefaultOpsPage);
   if (!limit) return;
+  if (*limit < 1 || *limit > kMaxOpsPage)
+    return sendError(res, 400, "bad-message",
+                     "must be an integer between 1 and " + std::to_string(kMaxOpsPage), "/limit");
   json ops = json::array();
   for (const LogEntry& e :
-       ctx.hub.store().log(session->id(), *since, UINT64_MAX,
-                           std::min<std::uint64_t>(*limit, 10000), LogColumns::Op)) {
+       ctx.hub.store().log(session->id(), *since, UINT64_MAX, *limit, LogColumns::Op)) {
     Result<json> op = protocol::parseJson(e.op);
     ops.push_back({{"version", e.version},
                    {"author", e.author},
@@ -717,6 +971,7 @@ void docAtVersion(Context& ctx, const Request& req, Response& res) {
       return sendProblems(res, 404, "not-found", doc.problems());
     return sendProblems(res, 500, "storage", doc.problems());
   }
+  setVersionTag(res, version);
   sendJson(res, 200,
            {{"id", session->id()},
             {"version", version},
@@ -819,6 +1074,8 @@ void pickPoint(Context& ctx, const Request& req, Response& res) {
 void uploadLayer(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition || !preconditionHoldsNow(*session, *precondition, res)) return;
   int config = -1;
   const std::string c = req.matches[2];
   if (std::from_chars(c.data(), c.data() + c.size(), config).ec != std::errc() || config < 0 ||
@@ -874,8 +1131,12 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
   }
   if (!imageId) return sendProblems(res, 500, "storage", imageId.problems());
   Session::BatchOutcome out =
-      session->applyBatch(restAuthor(req, ""), {Op(std::move(*decoded.op))});
-  if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
+      session->applyBatch(restAuthor(req, ""), {Op(std::move(*decoded.op))}, *precondition);
+  if (!out.ok) {
+    (void)ctx.hub.store().deleteImage(imageId.value());
+    return sendRefusal(res, *session, out.code, out.problems);
+  }
+  setVersionTag(res, out.versions.back());
   sendJson(res, 200,
            {{"version", out.versions.back()},
             {"image", imageId.value()},
@@ -886,6 +1147,8 @@ void uploadLayer(Context& ctx, const Request& req, Response& res) {
 void uploadMesh(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition || !preconditionHoldsNow(*session, *precondition, res)) return;
   if (req.body.empty()) return sendError(res, 400, "bad-message", "send the OBJ file as the body");
   ImportSlot slot(ctx.imports);
   if (!slot) return sendBusy(res);
@@ -905,8 +1168,10 @@ void uploadMesh(Context& ctx, const Request& req, Response& res) {
           .get();
   if (!added) return sendProblems(res, 500, "render", added.problems());
   ctx.hub.registerMesh(name);
-  Session::BatchOutcome out = session->applyBatch(restAuthor(req, ""), {Op(SetMeshOp{name})});
-  if (!out.ok) return sendProblems(res, statusFor(out.code), out.code, out.problems);
+  Session::BatchOutcome out =
+      session->applyBatch(restAuthor(req, ""), {Op(SetMeshOp{name})}, *precondition);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  setVersionTag(res, out.versions.back());
   json warnings = mesh->warnings;
   sendJson(res, 200,
            {{"mesh", name},
@@ -962,7 +1227,8 @@ void fitStroke(Context& ctx, const Request& req, Response& res) {
     options.closed = (*body)["closed"].get<bool>();
   }
   Result<FitResult> fit = fitCurve(stroke.value(), options);
-  if (!fit) return sendProblems(res, 400, "invalid-stroke", prefixed(fit.problems(), "/points"));
+  // The fit's pointers name the body's own fields (/points/5, /controls).
+  if (!fit) return sendProblems(res, 400, "invalid-stroke", fit.problems());
   sendJson(res, 200,
            {{"curve", protocol::encodeCurve(fit->curve)},
             {"report", protocol::encodeFitReport(fit->report)}});
@@ -983,10 +1249,18 @@ const std::vector<Route>& routes() {
       {"post", "/api/docs/{id}/tokens/{kind}", R"(/api/docs/([A-Za-z0-9_-]+)/tokens/([a-z]+))",
        rotateToken},
       {"post", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", postOps},
-      {"get", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", listOps},
+      {"get",
+       "/api/docs/{id}/ops",
+       R"(/api/docs/([A-Za-z0-9_-]+)/ops)",
+       listOps,
+       {"since", "limit"}},
       {"get", "/api/docs/{id}/versions/{version}",
        R"(/api/docs/([A-Za-z0-9_-]+)/versions/([0-9]+))", docAtVersion},
-      {"get", "/api/docs/{id}/render", R"(/api/docs/([A-Za-z0-9_-]+)/render)", renderStill},
+      {"get",
+       "/api/docs/{id}/render",
+       R"(/api/docs/([A-Za-z0-9_-]+)/render)",
+       renderStill,
+       {"light", "camera", "size", "view", "format"}},
       {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
       {"post", "/api/docs/{id}/layers/{config}/{layer}",
        R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},
@@ -1002,13 +1276,17 @@ const std::vector<Route>& routes() {
 
 std::vector<RouteInfo> restRoutes() {
   std::vector<RouteInfo> out;
-  for (const Route& r : routes()) out.push_back({r.method, r.path});
+  for (const Route& r : routes()) {
+    RouteInfo info{r.method, r.path, {"token"}};
+    info.query.insert(info.query.end(), r.query.begin(), r.query.end());
+    out.push_back(std::move(info));
+  }
   return out;
 }
 
 struct RestServer::Impl {
   Context ctx;
-  httplib::Server server;
+  HttpServer server;
   std::thread thread;
   int port = 0;
 };
@@ -1040,8 +1318,8 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, renderer::Render
   s.set_payload_max_length(maxBody);
   const Limits limits = hub.limits();
   s.set_pre_routing_handler([limits](const Request& req, Response& res) {
+    // Every answer says Connection: close already (one request per connection).
     auto refuse = [&](int status, const std::string& code, const std::string& message) {
-      res.set_header("Connection", "close");
       sendError(res, status, code, message);
       return httplib::Server::HandlerResponse::Handled;
     };
@@ -1083,7 +1361,6 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, renderer::Render
       logUnexpected("a REST handler");
     }
     // The library's words stay in the log: they may quote the request, or name our internals.
-    res.set_header("Connection", "close");
     sendError(res, 500, "internal", kInternalErrorMessage);
   });
   s.set_error_handler([](const Request&, Response& res) {
@@ -1099,7 +1376,9 @@ Result<std::unique_ptr<RestServer>> RestServer::start(Hub& hub, renderer::Render
   });
   Context* ctx = &impl->ctx;
   for (const Route& r : routes()) {
-    auto handler = [ctx, h = r.handler](const Request& req, Response& res) { h(*ctx, req, res); };
+    auto handler = [ctx, &r](const Request& req, Response& res) {
+      if (onlyQuery(r, req, res)) r.handler(*ctx, req, res);
+    };
     const std::string method = r.method;
     if (method == "get")
       s.Get(r.pattern, handler);

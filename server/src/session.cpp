@@ -50,6 +50,23 @@ OpOutcome failure(std::string code, std::vector<Problem> problems) {
   return out;
 }
 
+/// What an applied op set, as plain data (core's effectOf), exactly as the document now holds it:
+/// a key is stored normalised (and an added configuration's key with it), so its effect carries
+/// the stored key, not the one sent; a mirror that applies effects then holds what the server
+/// holds, bit for bit.
+Op storedEffect(const Document& after, const Op& op, const Op& inverse) {
+  Op effect = effectOf(after, op, inverse);
+  if (auto* key = std::get_if<SetKeyDirectionOp>(&effect)) {
+    key->key = after.highlight.configs[key->config].key;
+  } else if (auto* add = std::get_if<AddConfigurationOp>(&effect); add && add->source) {
+    if (const auto* remove = std::get_if<RemoveConfigurationOp>(&inverse)) {
+      add->index = remove->index;
+      add->source = after.highlight.configs[remove->index];
+    }
+  }
+  return effect;
+}
+
 /// The reject message of a refused op, undo or redo (docs/protocol.md).
 protocol::RejectMessage rejectOf(std::int64_t seq, const OpOutcome& out) {
   const Problem p = out.problems.empty() ? Problem{"", out.code} : out.problems.front();
@@ -453,13 +470,32 @@ bool Session::hasClient(std::int64_t clientId) {
   return call([&] { return clients_.count(clientId) > 0; });
 }
 
-Session::BatchOutcome Session::applyBatch(const Author& author, const std::vector<Op>& ops) {
+bool VersionPrecondition::holds(std::uint64_t version) const {
+  return !anyOf || std::find(anyOf->begin(), anyOf->end(), version) != anyOf->end();
+}
+
+std::vector<Problem> VersionPrecondition::problemsAt(std::uint64_t version) const {
+  std::string named;
+  for (std::size_t i = 0; anyOf && i < anyOf->size(); ++i)
+    named += (i ? ", " : "") + std::to_string((*anyOf)[i]);
+  return {{"", "the document is at version " + std::to_string(version) + ", not " +
+                   (named.empty() ? "a version If-Match names" : named) +
+                   " (If-Match): read it again (its ETag), then write"}};
+}
+
+Session::BatchOutcome Session::applyBatch(const Author& author, const std::vector<Op>& ops,
+                                          const VersionPrecondition& precondition) {
   std::size_t payload = 0;
   for (const Op& op : ops) payload += payloadBytes(op);
   return call(
       [&] {
         BatchOutcome out;
         flush();
+        if (!precondition.holds(doc_.version)) {
+          out.code = kPreconditionFailed;
+          out.problems = precondition.problemsAt(doc_.version);
+          return out;
+        }
         const std::uint64_t before = doc_.version;
         auto rollBack = [&] {
           for (auto it = staged_.rbegin(); it != staged_.rend(); ++it)
@@ -485,7 +521,7 @@ Session::BatchOutcome Session::applyBatch(const Author& author, const std::vecto
           Staged s;
           s.author = author;
           s.op = ops[i];
-          s.effect = effectOf(doc_, ops[i], applied->inverse);
+          s.effect = storedEffect(doc_, ops[i], applied->inverse);
           s.inverse = std::move(applied->inverse);
           s.fit = std::move(applied->fit);
           s.version = doc_.version;
@@ -511,11 +547,14 @@ Session::BatchOutcome Session::applyBatch(const Author& author, const std::vecto
       laneFor(payload));
 }
 
-OpOutcome Session::replace(Document doc, const Author& author) {
+OpOutcome Session::replace(Document doc, const Author& author,
+                           const VersionPrecondition& precondition) {
   if (std::vector<Problem> over = checkDocumentBudget(doc, limits_); !over.empty())
     return failure("too-large", prefixed(over, "/document"));
   return call([&] {
     flush();
+    if (!precondition.holds(doc_.version))
+      return failure(kPreconditionFailed, precondition.problemsAt(doc_.version));
     doc.version = doc_.version + 1;
     const std::string encoded = protocol::dumpJson(protocol::encodeDocument(doc));
     LogEntry entry;
@@ -533,6 +572,11 @@ OpOutcome Session::replace(Document doc, const Author& author) {
     }
     if (store_.writeSnapshot(id_, {doc.version, encoded}, fence_))
       lastSnapshotVersion_ = doc.version;
+    // The list's name is the document's: a replacement that renames it renames the record.
+    if (doc.name != record().name && store_.renameDocument(id_, doc.name)) {
+      std::lock_guard lock(stateMutex_);
+      record_.name = doc.name;
+    }
     doc_ = std::move(doc);
     clearUndo();
     setSnapshot(std::make_shared<const Document>(doc_));
@@ -545,17 +589,27 @@ OpOutcome Session::replace(Document doc, const Author& author) {
   });
 }
 
-Result<bool> Session::rename(const std::string& name) {
-  return call([&]() -> Result<bool> {
+OpOutcome Session::rename(const std::string& name, const VersionPrecondition& precondition) {
+  return call([&]() -> OpOutcome {
     flush();
+    if (!precondition.holds(doc_.version))
+      return failure(kPreconditionFailed, precondition.problemsAt(doc_.version));
+    if (lost_) return failure(kMoved, {{"", "this document moved to another server"}});
     Result<bool> done = store_.renameDocument(id_, name);
-    if (!done) return done;
+    if (!done) return failure("storage", done.problems());
     {
       std::lock_guard lock(stateMutex_);
       record_.name = name;
     }
+    // The document's own name follows without a version (a rename is no edit: no log row, no
+    // undo step); a load takes it from the record again (Hub::loadSession).
+    doc_.name = name;
+    setSnapshot(std::make_shared<const Document>(doc_));
     broadcast(protocol::RenamedMessage{name}, -1);
-    return done;
+    OpOutcome out;
+    out.ok = true;
+    out.version = doc_.version;
+    return out;
   });
 }
 
@@ -614,7 +668,7 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
   s.seq = seq;
   s.author = author;
   s.op = op;
-  s.effect = effectOf(doc_, op, applied->inverse);
+  s.effect = storedEffect(doc_, op, applied->inverse);
   s.inverse = std::move(applied->inverse);
   s.fit = std::move(applied->fit);
   s.version = doc_.version;
@@ -700,7 +754,7 @@ void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& a
   s.author = author;
   s.kind = redo ? LogKind::Redo : LogKind::Undo;
   s.op = *entry.inverse;
-  s.effect = effectOf(doc_, s.op, applied->inverse);
+  s.effect = storedEffect(doc_, s.op, applied->inverse);
   s.inverse = std::move(applied->inverse);
   s.version = doc_.version;
   s.undoes = entry.version;
@@ -1128,6 +1182,9 @@ Hub::Loaded Hub::loadSession(const std::string& id, bool replica) {
   Result<Document> doc = load(id, UINT64_MAX, &snapshotVersion);
   if (!doc) return doc.problems();
   const std::uint64_t version = doc->version;
+  // The record's name is the document's (Session::rename changes both, and only the record's is
+  // stored).
+  doc->name = record->name;
   // A replica never edits: it needs no undo lists, so not the log's end they are built from.
   const std::vector<LogEntry> tail =
       replica ? std::vector<LogEntry>()

@@ -470,9 +470,18 @@ class Connection : public ClientSink,
     if (auto* error = std::get_if<protocol::MessageError>(&decoded)) {
       if (isEdit(parsed.value()) && error->seq)
         return sendReject(*error->seq, error->code, error->problems);
-      return sendError(error->code, error->problems.front(), error->seq);
+      sendError(error->code, error->problems.front(), error->seq);
+      // A hello that cannot be read is answered like any refused hello: error, then close.
+      if (isFirstHello(parsed.value())) closeAfterWrites(1008, "bad hello");
+      return;
     }
     std::visit([this](auto& m) { this->handle(m); }, std::get<protocol::ClientMessage>(decoded));
+  }
+
+  /// True for a message of type hello while this connection has not joined or begun to.
+  bool isFirstHello(const json& message) const {
+    return !session_ && !joining_ && message.is_object() && message.contains("type") &&
+           message["type"] == "hello";
   }
 
   /// False (and says why) before hello; `seq` is echoed by requests that have one.
@@ -484,9 +493,10 @@ class Connection : public ClientSink,
 
   void handle(protocol::HelloMessage& m) {
     if (session_ || joining_) return sendError("bad-message", {"/type", "hello was already sent"});
-    if (urlDoc_ && m.doc != *urlDoc_)
-      return sendError("bad-message",
-                       {"/doc", "must be the document the URL names (" + *urlDoc_ + ")"});
+    if (urlDoc_ && m.doc != *urlDoc_) {
+      sendError("bad-message", {"/doc", "must be the document the URL names (" + *urlDoc_ + ")"});
+      return closeAfterWrites(1008, "bad hello");
+    }
     if (m.protocol != protocol::kProtocolVersion) {
       sendError(
           "protocol-version",

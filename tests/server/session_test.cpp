@@ -119,6 +119,74 @@ TEST_F(SessionTest, ABatchIsAllOrNothing) {
   EXPECT_EQ(ok.versions, (std::vector<std::uint64_t>{1, 2}));
 }
 
+// REST's If-Match: a write whose precondition names another version is refused on the actor,
+// applying nothing; one that names the current version applies.
+TEST_F(SessionTest, AStaleVersionPreconditionRefusesTheWholeWrite) {
+  ASSERT_TRUE(session->applyBatch("rest", {SetDiffuseOp{{0.5, 0.5, 0.5}}}).ok);  // version 1
+  const Document before = *session->snapshot();
+  Session::BatchOutcome stale =
+      session->applyBatch("rest", {ScaleCurveOp{0, 0.8}}, VersionPrecondition{{{0}}});
+  EXPECT_FALSE(stale.ok);
+  EXPECT_EQ(stale.code, kPreconditionFailed);
+  ASSERT_FALSE(stale.problems.empty());
+  EXPECT_NE(stale.problems[0].message.find("version 1"), std::string::npos);
+  EXPECT_EQ(*session->snapshot(), before);
+  EXPECT_EQ(session->replace(makeDefaultDocument(), "rest", VersionPrecondition{{{0, 7}}}).code,
+            kPreconditionFailed);
+  EXPECT_EQ(session->rename("other", VersionPrecondition{{{2}}}).code, kPreconditionFailed);
+  EXPECT_EQ(session->record().name, "doc");
+  EXPECT_EQ(*session->snapshot(), before);
+  Session::BatchOutcome fresh =
+      session->applyBatch("rest", {ScaleCurveOp{0, 0.8}}, VersionPrecondition{{{0, 1}}});
+  ASSERT_TRUE(fresh.ok);
+  EXPECT_EQ(fresh.versions, (std::vector<std::uint64_t>{2}));
+}
+
+// The list's name and the document's own name are one: a rename changes both (and survives a
+// reload), a replacement's name renames the record.
+TEST_F(SessionTest, TheListsNameAndTheDocumentsNameNeverDiffer) {
+  auto ann = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->rename("renamed").ok);
+  EXPECT_EQ(session->record().name, "renamed");
+  EXPECT_EQ(session->snapshot()->name, "renamed");
+  EXPECT_EQ(session->snapshot()->version, 0u);  // no new version
+  ASSERT_EQ(ann->ofType("renamed").size(), 1u);
+  EXPECT_EQ(ann->ofType("renamed")[0]["name"], "renamed");
+  {
+    Hub again(*store, nullptr, Limits{}, hub->ownerToken());
+    EXPECT_EQ(again.open("doc").value()->snapshot()->name, "renamed");
+  }
+  Document replacement = makeDefaultDocument();
+  replacement.name = "from the body";
+  ASSERT_TRUE(session->replace(replacement, "rest").ok);
+  EXPECT_EQ(session->record().name, "from the body");
+  EXPECT_EQ(store->findDocument("doc")->name, "from the body");
+}
+
+// An effect sets plain data exactly as the document holds it: keys are stored normalised, so the
+// effects of set-key-direction and of add-configuration with a source carry the stored key.
+TEST_F(SessionTest, EffectsCarryKeysAsStored) {
+  OpOutcome turned = session->apply(1, "ann", 1, Role::Edit, SetKeyDirectionOp{0, {0, 3, 4}});
+  ASSERT_TRUE(turned.ok);
+  const auto* key = std::get_if<SetKeyDirectionOp>(&*turned.effect);
+  ASSERT_NE(key, nullptr);
+  EXPECT_EQ(key->key, session->snapshot()->highlight.configs[0].key);
+  EXPECT_DOUBLE_EQ(key->key.y, 0.6);
+  AddConfigurationOp add;
+  add.source = session->snapshot()->highlight.configs[0];
+  add.source->key = {2, 0, 2};
+  OpOutcome added = session->apply(1, "ann", 2, Role::Edit, add);
+  ASSERT_TRUE(added.ok) << (added.problems.empty() ? "" : added.problems[0].toString());
+  const auto* made = std::get_if<AddConfigurationOp>(&*added.effect);
+  ASSERT_NE(made, nullptr);
+  ASSERT_TRUE(made->source);
+  const auto& configs = session->snapshot()->highlight.configs;
+  EXPECT_EQ(made->index, static_cast<int>(configs.size()) - 1);
+  EXPECT_EQ(made->source->key, configs.back().key);
+  EXPECT_DOUBLE_EQ(made->source->key.x, std::sqrt(0.5));
+}
+
 TEST_F(SessionTest, ReloadingFromTheStoreRestoresTheDocumentAndTheUndoLists) {
   SketchFitOp sketch;
   for (int i = 0; i < 40; ++i) {

@@ -182,6 +182,26 @@ TEST_F(WsConnectionTest, ATokenThatOpensNothingIsToldSoAndClosed) {
   EXPECT_EQ(ws->reason().code, 1008);
 }
 
+// docs/protocol.md: a hello is answered by welcome, or by error and close; a hello whose fields
+// cannot be read (a token that is not a string) is no exception.
+TEST_F(WsConnectionTest, AHelloThatCannotBeReadIsToldSoAndClosed) {
+  auto ws = connect();
+  sendJson(*ws, {{"type", "hello"},
+                 {"protocol", protocol::kProtocolVersion},
+                 {"doc", "doc"},
+                 {"token", 12345},
+                 {"name", "Eve"}});
+  const json m = receive(*ws);
+  EXPECT_EQ(m["type"], "error");
+  EXPECT_EQ(m["code"], "bad-message");
+  EXPECT_EQ(m["pointer"], "/token");
+  beast::flat_buffer buffer;
+  beast::error_code ec;
+  ws->read(buffer, ec);
+  EXPECT_EQ(ec, websocket::error::closed);
+  EXPECT_EQ(ws->reason().code, 1008);
+}
+
 // The URL may name the document (a proxy in front of a cluster routes on it); the hello must then
 // name the same one. Other paths are refused at the upgrade.
 TEST_F(WsConnectionTest, TheUrlMayNameTheDocumentAndTheHelloMustAgree) {
@@ -196,6 +216,13 @@ TEST_F(WsConnectionTest, TheUrlMayNameTheDocumentAndTheHelloMustAgree) {
   const json m = receive(*eve);
   EXPECT_EQ(m["code"], "bad-message");
   EXPECT_EQ(m["pointer"], "/doc");
+  {  // a refused hello closes, as every refused hello does
+    beast::flat_buffer buffer;
+    beast::error_code ec;
+    eve->read(buffer, ec);
+    EXPECT_EQ(ec, websocket::error::closed);
+    EXPECT_EQ(eve->reason().code, 1008);
+  }
   for (const char* path : {"/ws/", "/ws/a/b", "/ws/%2e%2e", "/wsdoc", "/api/ws"}) {
     beast::test::stream server(ioc);
     websocket::stream<beast::test::stream> client(ioc);

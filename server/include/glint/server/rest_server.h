@@ -32,10 +32,12 @@ struct RestServerOptions {
   const ForegroundGate* foreground = nullptr;
 };
 
-/// One route: its method and its path in OpenAPI form ("/api/docs/{id}").
+/// One route: its method, its path in OpenAPI form ("/api/docs/{id}") and the query parameters
+/// it takes (any other is refused with 400).
 struct RouteInfo {
   std::string method;  ///< "get", "post", "put", "delete"
   std::string path;
+  std::vector<std::string> query;
 };
 /// Every route the REST server answers (tests compare it with openapi.json).
 std::vector<RouteInfo> restRoutes();

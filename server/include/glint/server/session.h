@@ -128,6 +128,20 @@ inline Lane laneFor(std::size_t payloadBytes) {
   return payloadBytes >= kHeavyPayloadBytes ? Lane::Heavy : Lane::Normal;
 }
 
+/// The error code of a REST write whose If-Match names another version than the document's
+/// (HTTP 412 Precondition Failed).
+inline constexpr const char* kPreconditionFailed = "precondition-failed";
+
+/// A write's precondition on the document's version (REST If-Match): none, or that the version
+/// be one of `anyOf`. Checked on the actor, with nothing staged before it, so that no other edit
+/// can come between the check and the write.
+struct VersionPrecondition {
+  std::optional<std::vector<std::uint64_t>> anyOf;
+  bool holds(std::uint64_t version) const;
+  /// The problem a write refused at `version` answers.
+  std::vector<Problem> problemsAt(std::uint64_t version) const;
+};
+
 /// How an op, undo or redo went.
 struct OpOutcome {
   bool ok = false;
@@ -271,15 +285,19 @@ class Session : public std::enable_shared_from_this<Session> {
     std::string code;
     std::vector<Problem> problems;  ///< pointers start at "/ops/i"
   };
-  BatchOutcome applyBatch(const Author& author, const std::vector<Op>& ops);
+  BatchOutcome applyBatch(const Author& author, const std::vector<Op>& ops,
+                          const VersionPrecondition& precondition = {});
   /// Undoes (or redoes) `author`'s last op.
   OpOutcome undo(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
                  bool redo);
   /// Replaces the whole document (REST PUT): a new version; undo lists end; clients get
   /// "document".
-  OpOutcome replace(Document doc, const Author& author);
-  /// Renames the document; its clients get `renamed`.
-  Result<bool> rename(const std::string& name);
+  /// The document's name becomes the record's (the list's) name too.
+  OpOutcome replace(Document doc, const Author& author,
+                    const VersionPrecondition& precondition = {});
+  /// Renames the document: the record (the list's name) and the document's own `name`, which
+  /// never differ; no new version. Its clients get `renamed`.
+  OpOutcome rename(const std::string& name, const VersionPrecondition& precondition = {});
   /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
   /// replaces it in the store, and every client that joined with the old one is closed with
   /// kTokenRevokedCloseCode. Returns the new token.
