@@ -23,7 +23,14 @@ add_test(NAME web_people_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/people.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-set_tests_properties(web_studio_test web_collab_test web_people_test PROPERTIES
+# Comfort (issue 13): every area on screen at 1280x800, 1600x1000 and 1920x1080, panes that keep
+# their sizes, the wheel, gradients as objects, numbers, erase and clear, people's names and
+# colours, keyboard operation and an axe-core scan, errors in plain words.
+add_test(NAME web_comfort_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/comfort.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test PROPERTIES
                      LABELS web RUN_SERIAL TRUE TIMEOUT 300)
 
 # Screenshots of each area of the studio for docs/studio.md (not a test: run it after a UI change,

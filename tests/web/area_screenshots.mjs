@@ -12,7 +12,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 
 import { GlintServer, Studio, assert, launchBrowser, parseArgs, sleep } from './harness.mjs';
-import { VIEWPORT, chooseTool, nextAck, planeExtent, planeToFrac, polarStroke } from './common.mjs';
+import { chooseTool, nextAck, planeExtent, planeToFrac, polarStroke } from './common.mjs';
 
 const AREAS = [
   ['studio-shape.png', '#shape-panel', 'shape area: the selected configuration\'s curve, a fresh sketch and its fit'],
@@ -33,7 +33,8 @@ async function main() {
     await server.start();
     browser = await launchBrowser();
     const d = await server.newDoc('fig10-colours', 'Figure 10, being edited');
-    const s = await Studio.open(null, browser, server, { doc: d.id, token: d.edit_token, label: 'docs', viewport: VIEWPORT, name: 'Ada' });
+    // A common laptop window: the studio fills it, every area on screen (issue 13).
+    const s = await Studio.open(null, browser, server, { doc: d.id, token: d.edit_token, label: 'docs', viewport: { width: 1600, height: 1000 }, name: 'Ada Lovelace' });
     await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
     // The light halfway between two keys: the blend weights show a mix.
     const w = await s.box('#light-widget');

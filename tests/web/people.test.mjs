@@ -127,7 +127,7 @@ runner.test('B picks another key: A\'s key and areas stay, A\'s sketch lands on 
   t.log(`alice's areas after bob's pick: shape ${describeDiff(dShape)}; colour ${describeDiff(dColour)}; light ${describeDiff(dLight)}`);
   assert(dShape.changed === 0 && dColour.changed === 0, 'bob\'s pick changed alice\'s shape or colour area');
   assert(dLight.changed === 0, 'bob\'s pick moved the ring on alice\'s light widget');
-  const badge = await a.page.locator(`#presence [data-client="${bId}"]`).getAttribute('aria-label');
+  const badge = await a.page.locator(`#presence [data-client="${bId}"]`).getAttribute('title');
   const chip = await a.page.locator('#key-list li:nth-child(3) .here').allInnerTexts();
   t.log(`alice's people list says of bob: ${JSON.stringify(badge)}; key 3 in her key list lists ${JSON.stringify(chip)}`);
   assert(/key 3/.test(badge ?? ''), `alice's people list does not say bob is on key 3: ${badge}`);

@@ -6,6 +6,7 @@ import { Connection } from './connection.js';
 import { Mirror } from './mirror.js';
 import { FrameView } from './frames.js';
 import { LightWidget } from './light_widget.js';
+import { Layout, trackCanvasSize } from './layout.js';
 import { ShapeArea } from './shape_area.js';
 import { ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
 import {
@@ -33,6 +34,40 @@ const AREAS_SHOWING = {
 };
 
 const PALETTE = ['#ff8c42', '#4ecdc4', '#c7f464', '#ff6b9d', '#a78bfa', '#ffd166', '#06d6a0', '#118ab2'];
+
+/** People's colours: one per author, the same on every page and across reconnects. */
+const PEOPLE = ['#ff8c42', '#4ecdc4', '#c7f464', '#ff6b9d', '#a78bfa', '#ffd166', '#06d6a0', '#5aa9e6', '#f25f5c', '#9bc53d', '#e0a3ff', '#ffb4a2'];
+
+/** A person's colour from their author id ('a-' and hex; a client id while it is not known). */
+export function personColor(author, client) {
+  const key = String(author ?? `client-${client}`);
+  let h = 2166136261;
+  for (let i = 0; i < key.length; ++i) h = Math.imul(h ^ key.charCodeAt(i), 16777619) >>> 0;
+  return PEOPLE[h % PEOPLE.length];
+}
+
+/** Up to two letters for an avatar: the first letters of the first two words, else of the name. */
+export function initials(name) {
+  const words = String(name ?? '').split(/[\s._-]+/).filter(Boolean);
+  if (!words.length) return '?';
+  const chars = (w) => [...w];
+  const two = words.length > 1 ? chars(words[0])[0] + chars(words[1])[0] : chars(words[0]).slice(0, 2).join('');
+  return two.toUpperCase();
+}
+
+const NAME_COLOURS = ['Amber', 'Azure', 'Coral', 'Indigo', 'Jade', 'Ochre', 'Scarlet', 'Violet', 'Olive', 'Saffron', 'Cobalt', 'Rose'];
+const NAME_BIRDS = ['Heron', 'Otter', 'Lynx', 'Finch', 'Marten', 'Ibis', 'Wren', 'Fox', 'Hare', 'Kestrel', 'Newt', 'Puffin'];
+/** A made-up first name for a person who has not chosen one: two words, so initials differ. */
+function madeUpName() {
+  const pick = (list) => list[Math.floor(Math.random() * list.length)];
+  return `${pick(NAME_COLOURS)} ${pick(NAME_BIRDS)}`;
+}
+
+/** A linear value rounded to the nearest of 17 sRGB steps, back in linear (swatch buckets). */
+function srgbStep(v) {
+  const s = Math.round(linearToSrgb(v) * 16) / 16;
+  return s <= 0.04045 ? s / 12.92 : Math.pow((s + 0.055) / 1.055, 2.4);
+}
 
 function toHex(rgb) {
   return '#' + rgb.map((v) => Math.round(255 * linearToSrgb(v)).toString(16).padStart(2, '0')).join('');
@@ -86,7 +121,7 @@ class Studio {
     this.token = fragment.token || this.owner;
     // The display name (display only: undo and ops belong to the author, connection.js): a
     // ?name= in the link, else the one this person chose last, else a made-up one.
-    this.name = cleanName(query.get('name')) || cleanName(stored(NAME_STORAGE)) || `artist-${Math.floor(Math.random() * 9000 + 1000)}`;
+    this.name = cleanName(query.get('name')) || cleanName(stored(NAME_STORAGE)) || madeUpName();
     store(NAME_STORAGE, this.name);
     this.mirror = new Mirror();
     // The configuration (key) this person shows and edits: starts on the document's saved key
@@ -115,11 +150,16 @@ class Studio {
     this.shape = new ShapeArea($('shape-canvas'), this);
     this.colour = new ColourArea($('colour-canvas'), this);
     this.lightWidget = new LightWidget($('light-widget'), this);
+    this.layout = new Layout();
+    trackCanvasSize($('shape-canvas'), this.shape);
+    trackCanvasSize($('colour-canvas'), this.colour);
+    trackCanvasSize($('light-widget'), this.lightWidget);
     this.planeView.overlays.push((ctx, w) => this.colour.planeOverlay(ctx, w));
     this.modelView.overlays.push((ctx) => this.drawModelCursors(ctx));
     this.bindControls();
     this.mirror.addEventListener('change', (e) => this.onDocumentChange(e.detail));
     setInterval(() => this.updateStats(), 500);
+    this.showLight();
   }
 
   get canEdit() { return this.role === 'edit'; }
@@ -170,11 +210,13 @@ class Studio {
         for (const c of m.clients)
           this.clients.set(c.client, { name: c.name, role: c.role, following: c.following, author: c.author ?? null, config: c.config ?? null });
         if (!this.camera) this.camera = { ...m.document.scene?.camera ?? { yaw: 0, pitch: 0, distance: 3, fovY: 40 } };
+        this.showCamera();
         // A first welcome starts on the document's saved key; after a reconnect this person stays
         // where they were (as far as the document still has it).
         if (!this.selectionStarted) this.selected = m.selected ?? m.document.highlight?.selected ?? 0;
         this.selectionStarted = true;
         this.selected = this.clampSelection(this.selected, m.document.highlight?.configs?.length ?? 1);
+        this.colour.finishGradient();
         this.mirror.load(m.document, m.version);
         this.fitExtent();
         this.renderPresence();
@@ -192,6 +234,7 @@ class Studio {
       }
       case 'op':
         if (this.mirror.apply(m.effect, m.version) === null) this.resync();
+        this.colour.othersEdited(m.effect);
         break;
       case 'ack':
         if (this.mirror.apply(m.effect, m.version) === null) this.resync();
@@ -204,7 +247,17 @@ class Studio {
       case 'reject': break;  // answered through the edit's promise
       case 'error':
         // `moved`: the document is on another server; the connection goes there by itself.
-        if (m.code !== 'moved') notify(plainError(m));
+        if (m.code === 'moved') break;
+        if (m.code === 'not-found' && m.pointer === '/client') {
+          // A follow of someone who is not here (any more): the document is fine. They are
+          // followed again when they come back (the same author).
+          const who = this.followingName ? `${this.followingName} is` : 'The person you followed is';
+          this.following = null;
+          this.renderPresence();
+          notify(`${who} not in this document now, so you see your own view. You follow them again when they come back.`, 'info', 10000);
+          break;
+        }
+        notify(plainError(m));
         break;
       case 'joined':
         this.clients.set(m.client, { name: m.name, role: m.role, author: m.author ?? null, config: null });
@@ -269,7 +322,7 @@ class Studio {
   /** Sends an op; the promise resolves with the ack. Errors are shown in plain words. */
   edit(op) {
     if (!this.canEdit) { notify(plainError({ code: 'read-only' })); return Promise.reject({ code: 'read-only' }); }
-    if (op.kind !== 'gradient') this.colour.lastGradient = null;  // "editable until the next edit"
+    if (op.kind !== 'gradient') this.colour.finishGradient();  // "editable until the next edit"
     if (this.pendingEdits++ === 0) {
       this.pendingSince = performance.now();
       setTimeout(() => this.updateSaveStatus(), SAVING_SHOWN_AFTER_MS);
@@ -356,8 +409,51 @@ class Studio {
   setLight(l) {
     this.light = l;
     this.lightWidget.draw();
+    this.showLight();
     this.sendView();
     this.requestWeights();
+    // The pick's weights and colours were for the old light: they go, and the same pixel is
+    // picked again once the new view is sent.
+    if (this.pickAt) {
+      this.stalePick('The light moved: inspecting the same point again…');
+      clearTimeout(this.repickTimer);
+      this.repickTimer = setTimeout(() => this.pick(this.pickAt.x, this.pickAt.y), 150);
+    }
+  }
+
+  /** The light as numbers: azimuth from T towards B, elevation above the surface. */
+  lightWords(l = this.light) {
+    const az = (Math.atan2(l[1], l[0]) * 180) / Math.PI;
+    const el = (Math.asin(Math.max(-1, Math.min(1, l[2] / Math.hypot(...l)))) * 180) / Math.PI;
+    return { az: (az + 360) % 360, el, text: `azimuth ${((az + 360) % 360).toFixed(0)}°, elevation ${el.toFixed(0)}°` };
+  }
+
+  showCamera() {
+    const c = this.camera;
+    if (c) setText($('camera-readout'), `· yaw ${(((c.yaw % 360) + 360) % 360).toFixed(0)}°, pitch ${c.pitch.toFixed(0)}°, distance ${c.distance.toFixed(2)}`);
+  }
+
+  showLight() {
+    const w = this.lightWords();
+    setText($('light-readout'), w.text);
+    const widget = $('light-widget');
+    setAttr(widget, 'aria-valuenow', String(Math.round(w.el)));
+    setAttr(widget, 'aria-valuetext', `light ${w.text}`);
+  }
+
+  /** Asks the server what is under pixel (x, y) of this page's 3D view. */
+  pick(x, y) {
+    this.pickAt = { x, y };
+    this.conn?.send({ type: 'pick', seq: 1, x, y });
+  }
+
+  /** The pick readout no longer holds: said, and its mark and weights go. */
+  stalePick(text) {
+    setText($('pick-info'), text);
+    this.pickMark = null;
+    this.pickWeights = null;
+    this.showWeights(this.weights);
+    this.shape.draw();
   }
 
   requestWeights() {
@@ -365,21 +461,35 @@ class Studio {
     this.conn.send({ type: 'weights', seq: ++this.weightsSeq, light: this.light });
   }
 
+  /**
+   * The blend weights as a table: at the current light (with a bar) and, once a point of the 3D
+   * view is picked, at that point.
+   */
   showWeights(weights) {
     this.weights = weights;
     const el = $('blend-weights');
     el.dataset.weights = JSON.stringify(weights);
-    el.replaceChildren();
+    const picked = Array.isArray(this.pickWeights) ? this.pickWeights : null;
+    el.dataset.pickWeights = JSON.stringify(picked ?? []);
     const configs = this.mirror.doc?.highlight.configs ?? [];
+    const table = document.createElement('table');
+    const cols = document.createElement('colgroup');
+    for (const kind of ['name', 'bar', 'num', ...(picked ? ['num'] : [])]) { const col = document.createElement('col'); col.className = kind; cols.append(col); }
+    table.append(cols);
+    table.createCaption().textContent = picked ? 'Blend weights: at the light (bar and number), then at the picked point' : 'Blend weights at the light';
+    const body = table.createTBody();
     weights.forEach((w, k) => {
-      const row = document.createElement('div');
+      const row = body.insertRow();
       row.className = 'row';
-      const name = document.createElement('span'); name.textContent = configs[k]?.name || `key ${k}`;
+      const name = document.createElement('th'); name.scope = 'row'; name.textContent = configs[k]?.name || `key ${k}`;
+      const barCell = row.insertCell();
       const bar = document.createElement('div'); bar.className = 'bar'; bar.style.width = `${Math.round(w * 100)}%`; bar.style.background = this.configColor(k);
-      const value = document.createElement('span'); value.textContent = w.toFixed(2);
-      row.append(name, bar, value);
-      el.append(row);
+      barCell.append(bar);
+      const value = row.insertCell(); value.className = 'num'; value.textContent = w.toFixed(2);
+      if (picked) { const atPick = row.insertCell(); atPick.className = 'num pick'; atPick.textContent = (picked[k] ?? 0).toFixed(2); }
+      row.prepend(name);
     });
+    el.replaceChildren(table);
     this.lightWidget.draw();
   }
 
@@ -434,15 +544,17 @@ class Studio {
 
   orbit(dYaw, dPitch, zoom = 1) {
     const c = this.camera;
+    if (this.pickAt) { this.pickAt = null; this.stalePick('The view moved: click the surface to inspect a point.'); }
     c.yaw = (c.yaw + dYaw) % 360;
     c.pitch = Math.max(-89, Math.min(89, c.pitch + dPitch));
     c.distance = Math.max(1.2, Math.min(20, c.distance * zoom));
+    this.showCamera();
     this.sendView();
   }
 
   showPick(m) {
     const el = $('pick-info');
-    if (!m.hit) { el.textContent = m.reason ? `No surface here (${m.reason}).` : 'No surface under that pixel.'; this.pickMark = null; this.shape.draw(); return; }
+    if (!m.hit) { el.textContent = m.reason ? `No surface here (${m.reason}).` : 'No surface under that pixel.'; this.pickMark = null; this.pickWeights = null; this.showWeights(this.weights); this.shape.draw(); return; }
     const configs = this.mirror.doc?.highlight.configs ?? [];
     const f = (v) => v.map((x) => x.toFixed(3)).join(', ');
     el.textContent =
@@ -450,6 +562,8 @@ class Studio {
       `plane (x, y) = (${m.plane[0].toFixed(3)}, ${m.plane[1].toFixed(3)}) · ${m.inside ? 'inside' : 'outside'} the highlight\n` +
       `highlight ${f(m.highlight)} · colour ${f(m.color)} · intensity ${m.intensity.toFixed(3)}`;
     this.pickMark = m.plane;
+    this.pickWeights = m.weights;
+    this.showWeights(this.weights);
     this.shape.draw();
   }
 
@@ -474,7 +588,7 @@ class Studio {
   cursors(area) {
     const out = [];
     for (const [id, c] of this.clients)
-      if (!c.me && c.cursor && c.cursor.area === area) out.push({ ...c.cursor, name: c.name, color: PALETTE[id % PALETTE.length] });
+      if (!c.me && c.cursor && c.cursor.area === area) out.push({ ...c.cursor, name: c.name, color: personColor(c.author, id) });
     return out;
   }
 
@@ -508,8 +622,9 @@ class Studio {
       b.dataset.client = String(id);
       const dot = document.createElement('span');
       dot.className = 'dot';
-      dot.style.background = PALETTE[id % PALETTE.length];
-      dot.textContent = (c.name || '?').slice(0, 2).toUpperCase();
+      dot.style.background = personColor(c.author, id);
+      dot.textContent = initials(c.name);
+      dot.setAttribute('aria-hidden', 'true');
       const who = document.createElement('span');
       who.className = 'who';
       who.textContent = c.name;
@@ -518,7 +633,7 @@ class Studio {
         const you = document.createElement('span');
         you.className = 'you';
         you.textContent = 'you';
-        b.append(you);
+        b.append(' ', you);
       }
       const k = c.me ? this.selected : c.config;
       if (Number.isInteger(k) && this.mirror.config(k)) {
@@ -526,13 +641,14 @@ class Studio {
         badge.className = 'on-key';
         badge.textContent = `key ${k + 1}`;
         badge.style.borderColor = this.configColor(k);
-        b.append(badge);
+        b.append(' ', badge);
         b.dataset.config = String(k);
       }
       const where = Number.isInteger(k) && this.mirror.config(k) ? `, on ${this.keyWords(k)}` : '';
+      // The accessible name is what the chip shows (name, 'you', the key badge); the title, its
+      // description, says the rest.
       const what = c.me ? 'you: click to change your name' : this.following === id ? 'click to stop following' : 'click to follow their view';
       b.title = `${c.name} (${c.role === 'edit' ? 'editor' : 'viewer'}${where}): ${what}`;
-      b.setAttribute('aria-label', b.title);
       if (c.me) b.addEventListener('click', () => { $('my-name').focus(); $('my-name').select(); });
       else b.addEventListener('click', () => this.follow(this.following === id ? null : id));
       box.append(b);
@@ -569,9 +685,10 @@ class Studio {
   follow(id) {
     this.following = id;
     this.followingAuthor = id === null ? null : (this.clients.get(id)?.author ?? null);
+    this.followingName = id === null ? null : (this.clients.get(id)?.name ?? null);
     this.conn.send(id === null ? { type: 'follow' } : { type: 'follow', client: id });
     this.renderPresence();
-    if (id !== null) notify(`Following ${this.clients.get(id)?.name}'s view; click their avatar again to stop.`, 'info');
+    if (id !== null && this.clients.has(id)) notify(`Following ${this.clients.get(id).name}'s view; click their avatar again to stop.`, 'info');
   }
 
   /** Follows `id` again after a reconnect (theirs or this page's), without a notice. */
@@ -616,6 +733,15 @@ class Studio {
     }
     if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
     if (detail.kind === 'restore-tiles' || detail.kind === 'set-layer') this.colour.tilesChanged(detail.effect);
+    // The fit's residual is of the curve the fit made: an undo, another edit of the curves or
+    // another key makes it stale.
+    if (this.residualAt && (((detail.kind === 'set-curves' || detail.kind === 'edit-control-point') && this.mirror.version !== this.residualAt.version) ||
+        this.residualAt.config !== this.selected || detail.kind === 'load')) {
+      this.residualAt = null;
+      setText($('fit-residual'), '');
+      $('fit-residual').title = '';
+    }
+    if (['restore-tiles', 'set-layer', 'load', 'add-configuration', 'remove-configuration', 'set-diffuse'].includes(detail.kind)) this.scheduleSwatches();
     // Only the areas that show what changed are drawn again (a brush stroke leaves the shape
     // area and the light widget as they were).
     const areas = AREAS_SHOWING[detail.kind] ?? ['shape', 'colour', 'light'];
@@ -661,7 +787,7 @@ class Studio {
         const chip = document.createElement('span');
         chip.className = 'here';
         chip.dataset.client = String(p.id);
-        chip.style.borderColor = PALETTE[p.id % PALETTE.length];
+        chip.style.borderColor = personColor(this.clients.get(p.id)?.author, p.id);
         chip.textContent = p.name;
         chip.title = `${p.name} is on this key`;
         li.append(' ', chip);
@@ -757,7 +883,14 @@ class Studio {
     });
     const colourTools = $('colour-tools');
     for (const b of colourTools.querySelectorAll('[data-layer]')) b.addEventListener('click', () => this.setLayer(b.dataset.layer));
-    for (const b of colourTools.querySelectorAll('[data-tool]')) b.addEventListener('click', () => this.setColourTool(b.dataset.tool));
+    for (const b of colourTools.querySelectorAll('button[data-tool]')) b.addEventListener('click', () => this.setColourTool(b.dataset.tool));
+    colourTools.dataset.layer = this.colour.layer;
+    this.bindValues();
+    $('layer-clear').addEventListener('click', () => this.setWholeLayer(this.colour.layer === 'color' ? [1, 1, 1] : 1, 'cleared'));
+    $('layer-fill').addEventListener('click', () => {
+      const set = this.colour.settings();
+      this.setWholeLayer(this.colour.layer === 'color' ? set.color : set.value, 'filled');
+    });
     const filter = (kind, id) => () => {
       const amount = Number($(id).value);
       this.edit({ kind: 'filter', config: this.selected, filter: kind, amount }).catch(() => {});
@@ -774,9 +907,9 @@ class Studio {
       } catch (err) { notify(`Could not import ${file.name}: ${plainError(err)}`); }
       e.target.value = '';
     });
-    // Changing a stop or the kind re-places the last gradient, if it is still the newest edit.
-    for (const id of ['gradient-kind', 'gradient-from', 'gradient-to', 'gradient-mid', 'gradient-mid-pos', 'gradient-mid-on'])
-      $(id).addEventListener('change', () => { if (this.colour.lastGradient) this.colour.reviseGradient(this.colour.lastGradient); });
+    // The placed gradient's own controls (the tool's settings above are for the next one).
+    $('placed-kind').addEventListener('change', (e) => this.colour.editPlaced({ gradient: e.target.value }));
+    $('placed-done').addEventListener('click', () => this.colour.finishGradient());
     const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.selected, parameterisation: p }).catch(() => {});
     $('param-polar').addEventListener('click', param('polar'));
     $('param-cartesian').addEventListener('click', param('cartesian'));
@@ -790,6 +923,9 @@ class Studio {
     plane.addEventListener('pointerdown', (e) => this.colour.down(e, 'plane', plane, toPlane));
     plane.addEventListener('pointermove', (e) => this.colour.move(e));
     plane.addEventListener('pointerup', (e) => this.colour.up(e));
+    plane.addEventListener('keydown', (e) => this.colour.key(e, 'plane'));
+    plane.addEventListener('focus', () => this.planeView.redraw());
+    plane.addEventListener('blur', () => this.planeView.redraw());
 
     // The 3D view: drag to orbit, wheel to zoom, click to pick.
     const model = $('model-view');
@@ -811,14 +947,17 @@ class Studio {
         const r = model.getBoundingClientRect();
         const x = Math.floor(((e.clientX - r.left) / r.width) * this.modelView.width);
         const y = Math.floor(((e.clientY - r.top) / r.height) * this.modelView.height);
-        this.conn?.send({ type: 'pick', seq: 1, x, y });
+        this.pick(x, y);
       }
       drag = null;
     });
     model.addEventListener('wheel', (e) => { e.preventDefault(); if (this.camera) this.orbit(0, 0, e.deltaY > 0 ? 1.1 : 1 / 1.1); }, { passive: false });
+    // The keyboard: arrow keys orbit, + and - zoom, Enter inspects the point in the middle.
     model.addEventListener('keydown', (e) => {
       const moves = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] };
       if (moves[e.key] && this.camera) { e.preventDefault(); this.orbit(...moves[e.key]); }
+      else if ((e.key === '+' || e.key === '=' || e.key === '-') && this.camera) { e.preventDefault(); this.orbit(0, 0, e.key === '-' ? 1.1 : 1 / 1.1); }
+      else if (e.key === 'Enter') { e.preventDefault(); e.stopPropagation(); this.pick(Math.floor(this.modelView.width / 2), Math.floor(this.modelView.height / 2)); }
     });
     $('view-size').addEventListener('change', () => this.sendView(true));
     $('frame-format').addEventListener('change', () => this.sendView(true));
@@ -851,7 +990,11 @@ class Studio {
     $('redo').addEventListener('click', () => this.undo(true));
     $('share-edit').addEventListener('click', () => this.share('edit'));
     $('share-view').addEventListener('click', () => this.share('view'));
-    $('toggle-stats').addEventListener('click', () => { $('stats-overlay').hidden = !$('stats-overlay').hidden; });
+    $('toggle-stats').addEventListener('click', () => {
+      const stats = $('stats-overlay');
+      stats.hidden = !stats.hidden;
+      $('toggle-stats').setAttribute('aria-pressed', String(!stats.hidden));
+    });
     $('help-button').addEventListener('click', () => $('help-sheet').showModal());
     $('help-close').addEventListener('click', () => $('help-sheet').close());
     $('doc-menu').addEventListener('click', () => this.openDocList());
@@ -920,16 +1063,117 @@ class Studio {
     this.shape.draw();
   }
 
-  setColourTool(tool) { this.colour.tool = tool; pressed($('colour-tools'), '[data-tool]', tool, 'tool'); }
+  setColourTool(tool) {
+    // Another tool ends the placed gradient's editing (it stays as placed).
+    if (tool !== 'gradient') this.colour.finishGradient();
+    this.colour.tool = tool;
+    $('colour-tools').dataset.tool = tool;
+    pressed($('colour-tools'), 'button[data-tool]', tool, 'tool');
+    this.colour.requestDraw();
+  }
   setLayer(layer) {
     // The last gradient was placed on the other layer: stop colours picked from now on are for
     // the next gradient, not a revision of that one.
-    if (layer !== this.colour.layer) this.colour.lastGradient = null;
+    if (layer !== this.colour.layer) this.colour.finishGradient();
     this.colour.layer = layer;
+    $('colour-tools').dataset.layer = layer;
     pressed($('colour-tools'), '[data-layer]', layer, 'layer');
     this.colour.draw();
   }
   setWarning(text) { $('stroke-warning').textContent = text; }
+
+  /**
+   * Sets every texel of this person's layer to one value (Clear: the blank layer a new key has,
+   * white and full intensity; Fill: the brush's colour or grey): a set-layer of one pixel, which
+   * the server stretches over the layer.
+   */
+  setWholeLayer(value, what) {
+    if (!this.selectedConfig) return;
+    const layer = this.colour.layer;
+    const texel = new Float32Array(layer === 'color' ? value : [value]);
+    this.colour.finishGradient();
+    this.edit({ kind: 'set-layer', config: this.selected, layer, width: 1, height: 1, encoding: 'f32le-base64', data: floatsToBase64(texel) })
+      .then(() => notify(`${layer === 'color' ? 'Colour' : 'Intensity'} layer of ${this.keyWords(this.selected)} ${what}; Ctrl+Z puts it back.`, 'info'), () => {});
+  }
+
+  /** Slider values beside their sliders, hex fields beside the colour pickers, swatches. */
+  bindValues() {
+    for (const out of document.querySelectorAll('output.value')) {
+      const input = $(out.htmlFor.value);
+      input.addEventListener('input', () => this.showValues());
+    }
+    for (const [picker, hex] of [['brush-color', 'brush-color-hex'], ['gradient-from', 'gradient-from-hex'], ['gradient-to', 'gradient-to-hex']]) {
+      const p = $(picker), h = $(hex);
+      const fromPicker = () => { setValue(h, p.value); h.removeAttribute('aria-invalid'); };
+      p.addEventListener('input', fromPicker);
+      p.addEventListener('change', fromPicker);
+      const fromHex = (commit) => {
+        const v = h.value.trim().replace(/^([0-9a-f]{6})$/i, '#$1').toLowerCase();
+        const ok = /^#[0-9a-f]{6}$/.test(v);
+        if (ok) { setValue(p, v); h.removeAttribute('aria-invalid'); if (commit) setValue(h, v); p.dispatchEvent(new Event('change', { bubbles: true })); }
+        else if (commit) h.setAttribute('aria-invalid', 'true');
+      };
+      h.addEventListener('input', () => fromHex(false));
+      h.addEventListener('change', () => fromHex(true));
+    }
+    this.showValues();
+  }
+
+  showValues() {
+    const format = {
+      'brush-size': (v) => v.toFixed(3), 'brush-hardness': (v) => v.toFixed(2), 'brush-opacity': (v) => `${Math.round(v * 100)}%`,
+      'brush-value': (v) => v.toFixed(2), 'gradient-mid-pos': (v) => v.toFixed(2),
+    };
+    for (const out of document.querySelectorAll('output.value')) {
+      const id = out.htmlFor.value;
+      const v = Number($(id).value);
+      const text = (format[id] ?? ((x) => String(x)))(v);
+      setText(out, text);
+      setAttr($(id), 'aria-valuetext', text);
+    }
+  }
+
+  scheduleSwatches() {
+    clearTimeout(this.swatchTimer);
+    this.swatchTimer = setTimeout(() => this.renderSwatches(), 300);
+  }
+
+  /**
+   * The document's colours as swatches: the most common colours of every key's colour layer
+   * (sampled, in steps of 1/16 of sRGB), and the diffuse colour. A click makes one the brush's.
+   */
+  renderSwatches() {
+    const doc = this.mirror.doc;
+    if (!doc) return;
+    const counts = new Map();
+    for (const c of doc.highlight.configs) {
+      const data = c.color;
+      const texels = data.length / 3;
+      const stride = Math.max(1, Math.floor(texels / 16384));
+      for (let i = 0; i < texels; i += stride) {
+        const rgb = [data[3 * i], data[3 * i + 1], data[3 * i + 2]];
+        const key = toHex(rgb.map((v) => srgbStep(v)));
+        counts.set(key, (counts.get(key) ?? 0) + 1);
+      }
+    }
+    const colours = [...counts].sort((a, b) => b[1] - a[1]).slice(0, 10).map(([hex]) => hex);
+    const diffuse = toHex(doc.scene.diffuse);
+    if (!colours.includes(diffuse)) colours.push(diffuse);
+    const box = $('swatches');
+    const signature = colours.join(' ');
+    if (box.dataset.colours === signature) return;
+    box.dataset.colours = signature;
+    box.replaceChildren(...colours.map((hex) => {
+      const b = document.createElement('button');
+      b.className = 'swatch';
+      b.style.background = hex;
+      b.dataset.color = hex;
+      b.title = `${hex}${hex === diffuse ? ' (diffuse)' : ''}: make it the brush colour`;
+      b.setAttribute('aria-label', `Brush colour ${hex}${hex === diffuse ? ', the diffuse colour' : ''}`);
+      b.addEventListener('click', () => { const p = $('brush-color'); p.value = hex; p.dispatchEvent(new Event('change', { bubbles: true })); });
+      return b;
+    }));
+  }
   setResidual(fit) {
     // The fit's own verdicts (core/fit.h): stray points it dropped and a real fold. The live
     // star-shape guess made while drawing goes when the fit finds only hand jitter.
@@ -937,6 +1181,7 @@ class Studio {
     const folded = notes.some((n) => n.startsWith('not star-shaped'));
     const dropped = fit.dropped > 0 ? ` · ${fit.dropped} stray point${fit.dropped === 1 ? '' : 's'} dropped` : '';
     const readout = $('fit-residual');
+    this.residualAt = { version: this.mirror.version, config: this.selected };
     readout.textContent = `fit: rms ${fit.rms.toFixed(4)}, max ${fit.max.toFixed(4)}${dropped}${folded ? ' · the stroke was not star-shaped' : ''}`;
     readout.title = notes.join('\n');
     if (!folded && $('stroke-warning').textContent.startsWith('not star-shaped')) this.setWarning('');
@@ -948,14 +1193,19 @@ class Studio {
     const k = e.key;
     if ((e.ctrlKey || e.metaKey) && k.toLowerCase() === 'z') { e.preventDefault(); this.undo(e.shiftKey); return; }
     if (e.ctrlKey || e.metaKey || e.altKey) return;
+    // Enter finishes a placed gradient (a focused button or list item keeps its own Enter).
+    if (k === 'Enter') {
+      if (this.colour.placed && !e.target.closest('button, a, li, [role=button], [role=separator]')) { e.preventDefault(); this.colour.finishGradient(); }
+      return;
+    }
     const actions = {
       s: () => this.setShapeTool('sketch'), a: () => this.setShapeTool('select-arc'), e: () => this.setShapeTool('edit'),
       b: () => this.shape.toggleBreak(), p: () => this.setColourTool('brush'), x: () => this.setColourTool('eraser'),
       g: () => this.setColourTool('gradient'), c: () => this.setLayer('color'), i: () => this.setLayer('intensity'),
       k: () => $('key-add').click(), j: () => $('key-jump').click(), f: () => $('toggle-stats').click(),
       d: () => this.openDocList(), '?': () => $('help-sheet').showModal(),
-      '[': () => { const s = $('brush-size'); s.value = String(Math.max(0.005, Number(s.value) / 1.25)); },
-      ']': () => { const s = $('brush-size'); s.value = String(Math.min(0.3, Number(s.value) * 1.25)); },
+      '[': () => { const s = $('brush-size'); s.value = String(Math.max(0.005, Number(s.value) / 1.25)); this.showValues(); },
+      ']': () => { const s = $('brush-size'); s.value = String(Math.min(0.3, Number(s.value) * 1.25)); this.showValues(); },
     };
     if (actions[k]) { e.preventDefault(); actions[k](); return; }
     if (/^[1-9]$/.test(k)) this.selectConfig(Number(k) - 1);

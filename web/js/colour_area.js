@@ -15,6 +15,20 @@ export function linearToSrgb(l) {
   const v = Math.min(Math.max(l, 0), 1);
   return v <= 0.0031308 ? 12.92 * v : 1.055 * Math.pow(v, 1 / 2.4) - 0.055;
 }
+/** '#rrggbb' of a linear colour (clamped to [0, 1]). */
+export function linearToHex(rgb) {
+  return '#' + rgb.map((v) => Math.round(255 * linearToSrgb(v)).toString(16).padStart(2, '0')).join('');
+}
+
+function lerp(a, b, t) { return [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]; }
+
+/** Where p falls along a to b, 0 to 1. */
+function projectOn(a, b, p) {
+  const dx = b[0] - a[0], dy = b[1] - a[1];
+  const len2 = dx * dx + dy * dy;
+  return len2 > 0 ? Math.min(1, Math.max(0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2)) : 0;
+}
+
 export function hexToLinear(hex) {
   const n = parseInt(hex.slice(1), 16);
   return [(n >> 16) & 255, (n >> 8) & 255, n & 255].map((v) => Math.round(srgbToLinear(v / 255) * 1e6) / 1e6);
@@ -30,6 +44,9 @@ function srgb8(l) {
   return SRGB_TABLE[Math.round(Math.min(Math.max(l, 0), 1) * SRGB_STEPS)];
 }
 
+/** The blank layer a new key starts with: white colour, full intensity. */
+export const BLANK = { color: [1, 1, 1], intensity: 1 };
+
 export class ColourArea {
   constructor(canvas, studio) {
     this.canvas = canvas;
@@ -39,9 +56,18 @@ export class ColourArea {
     this.tool = 'brush';
     this.stroke = null;
     this.pending = [];  // strokes sent and not yet reflected
+    // The gradient last placed, an object until the next one is placed (or Enter, another tool,
+    // layer or key, another edit): {op, version}. Its handles and its own controls edit it; the
+    // tool's settings are for the next gradient and never touch it.
+    this.placed = null;
+    this.keyCursor = { layer: [0.5, 0.5], plane: [0, 0] };  // where the keyboard paints
+    this.keyStart = null;  // a gradient's start set with Space, waiting for its end
     canvas.addEventListener('pointerdown', (e) => this.down(e, 'layer'));
     canvas.addEventListener('pointermove', (e) => this.move(e, 'layer'));
     canvas.addEventListener('pointerup', (e) => this.up(e));
+    canvas.addEventListener('keydown', (e) => this.key(e, 'layer'));
+    canvas.addEventListener('focus', () => this.requestDraw());
+    canvas.addEventListener('blur', () => this.requestDraw());
   }
 
   settings() {
@@ -52,6 +78,7 @@ export class ColourArea {
       opacity: Number(value('brush-opacity')),
       color: hexToLinear(value('brush-color')),
       value: Number(value('brush-value')),
+      eraseTo: value('eraser-target'),
     };
   }
 
@@ -79,32 +106,55 @@ export class ColourArea {
     const s = this.stroke;
     this.stroke = null;
     if (!s) return;
+    if (s.editHandle && this.placed) {
+      // A handle of the placed gradient moved: the gradient is placed again with it there.
+      const at = s.points[s.points.length - 1];
+      const g = this.placed.op;
+      if (s.editHandle === 'start' || s.editHandle === 'end') this.revise({ [s.editHandle]: at });
+      else {
+        const k = Number(s.editHandle.slice(5));
+        const stops = g.stops.map((x) => ({ ...x }));
+        const lo = stops[k - 1].position, hi = stops[k + 1].position;
+        stops[k].position = Math.round(Math.min(hi, Math.max(lo, projectOn(g.start, g.end, at))) * 1000) / 1000;
+        this.revise({ stops });
+      }
+      return;
+    }
+    this.paint(s, s.points);
+  }
+
+  /** The op of the current tool along `points` (a gradient: first to last) and sends it. */
+  paint(s, points) {
     const config = this.studio.selected;
     const set = this.settings();
     let op;
-    if (s.editHandle) {
-      // A handle of the last gradient moved: undo that gradient, place the edited one.
-      this.reviseGradient({ ...this.lastGradient, [s.editHandle]: s.points[s.points.length - 1] });
-      return;
-    }
     if (this.tool === 'gradient') {
-      if (s.points.length < 2) return;
-      op = this.gradientOp(config, s.space, s.points[0], s.points[s.points.length - 1]);
+      if (points.length < 2) return;
+      const a = points[0], b = points[points.length - 1];
+      if (Math.hypot(a[0] - b[0], a[1] - b[1]) < 1e-4) return;
+      this.finishGradient();  // placing the next one ends the last one's editing
+      op = this.gradientOp(config, s.space, a, b);
     } else {
       // Thin the stroke: points closer than a fifth of the radius add nothing to the stamps.
-      const pts = [s.points[0]];
+      const pts = [points[0]];
       const minStep = s.space === 'layer' ? set.radius / 5 : (set.radius / 5) * this.studio.planeExtent;
-      for (const p of s.points) {
+      for (const p of points) {
         const q = pts[pts.length - 1];
         if (Math.hypot(p[0] - q[0], p[1] - q[1]) >= minStep) pts.push(p);
       }
       op = {
         kind: 'brush-stroke', config, layer: this.layer, space: s.space, points: pts,
         radius: set.radius, hardness: set.hardness, opacity: set.opacity,
-        color: set.color, value: set.value, eraser: this.tool === 'eraser',
+        color: set.color, value: set.value, eraser: false,
       };
+      if (this.tool === 'eraser') {
+        // To black: the protocol's eraser (0 on either layer). To blank: a brush of the blank
+        // layer's value (white, full intensity).
+        if (set.eraseTo === 'black') op.eraser = true;
+        else { op.color = [...BLANK.color]; op.value = BLANK.intensity; }
+      }
     }
-    this.send(s, op);
+    this.send(s, op).catch(() => {});  // refusals are said by Studio.edit
   }
 
   send(stroke, op) {
@@ -115,12 +165,13 @@ export class ColourArea {
       if (stroke.space === 'plane') this.studio.planeView.redraw();  // its overlay showed the stroke
       else this.requestDraw();
     };
-    this.studio.edit(op).then((ack) => {
-      // The gradient stays editable by its handles until another edit of this page.
-      this.lastGradient = op.kind === 'gradient' ? { ...op, version: ack.version } : null;
+    const sent = this.studio.edit(op).then((ack) => {
+      if (op.kind === 'gradient') this.place(op, ack.version);
       done();
-    }, done);
+      return ack;
+    }, (e) => { done(); throw e; });
     this.requestDraw();
+    return sent;
   }
 
   /** The gradient op of the tool's settings: its kind, two or three stops, the opacity. */
@@ -136,29 +187,139 @@ export class ColourArea {
     };
   }
 
-  /** Replaces the last gradient (still the newest version) by one with new handles or stops. */
-  reviseGradient(next) {
-    const last = this.lastGradient;
-    if (!last || last.version !== this.studio.mirror.version) {
-      this.lastGradient = null;
-      this.studio.notify('Someone edited since your gradient: place a new one instead.', 'info');
-      this.draw();
-      return;
+  /** A gradient is placed (or placed again): it is the object its handles and controls edit. */
+  place(op, version) {
+    this.placed = { op, version, stale: false };
+    this.showPlaced();
+    this.requestDraw();
+  }
+
+  /** Ends the placed gradient's editing: it stays as it is, the next drag places a new one. */
+  finishGradient() {
+    if (!this.placed) return;
+    this.placed = null;
+    this.showPlaced();
+    this.requestDraw();
+  }
+
+  /** Someone else's op: the placed gradient can no longer be placed again over their work. */
+  othersEdited(effect) {
+    const g = this.placed?.op;
+    if (!g || !effect) return;
+    const sameLayer = (effect.kind === 'restore-tiles' || effect.kind === 'set-layer') && effect.config === g.config && effect.layer === g.layer;
+    if (sameLayer || effect.kind === 'add-configuration' || effect.kind === 'remove-configuration') {
+      this.finishGradient();
+      this.studio.notify('Someone else changed this layer: your gradient stays as placed; drag to place a new one.', 'info');
     }
-    const op = this.gradientOp(last.config, last.space, next.start, next.end);
-    this.lastGradient = null;
-    this.studio.conn.request('undo').then(
-      () => this.send({ space: last.space, points: [op.start, op.end] }, op),
+  }
+
+  /** The placed gradient's controls: its kind, each stop's colour and the middle stops' places. */
+  showPlaced() {
+    const row = document.getElementById('gradient-placed');
+    const g = this.placed?.op;
+    row.hidden = !g;
+    if (!g) return;
+    document.getElementById('placed-kind').value = g.gradient;
+    const box = document.getElementById('placed-stops');
+    box.replaceChildren();
+    g.stops.forEach((stop, k) => {
+      const label = document.createElement('label');
+      const colour = document.createElement('input');
+      colour.type = 'color';
+      colour.value = linearToHex(stop.color);
+      colour.dataset.stop = String(k);
+      colour.setAttribute('aria-label', `Placed gradient, stop ${k + 1} colour`);
+      colour.addEventListener('change', () => {
+        const stops = this.placed.op.stops.map((x) => ({ ...x }));
+        stops[k].color = hexToLinear(colour.value);
+        this.revise({ stops });
+      });
+      label.append(`stop ${k + 1}`, colour);
+      if (k > 0 && k < g.stops.length - 1) {
+        const at = document.createElement('input');
+        at.type = 'range'; at.min = '0'; at.max = '1'; at.step = '0.01'; at.value = String(stop.position);
+        at.setAttribute('aria-label', `Placed gradient, stop ${k + 1} position`);
+        at.setAttribute('aria-valuetext', stop.position.toFixed(2));
+        at.addEventListener('change', () => {
+          const stops = this.placed.op.stops.map((x) => ({ ...x }));
+          stops[k].position = Math.min(stops[k + 1].position, Math.max(stops[k - 1].position, Number(at.value)));
+          this.revise({ stops });
+        });
+        label.append(at);
+      }
+      box.append(label);
+    });
+  }
+
+  editPlaced(changes) { this.revise(changes); }
+
+  /**
+   * Places the placed gradient again with `changes` (handles, stops, kind). At full opacity a
+   * gradient sets every texel of its layer, so the revised one alone replaces it: one op, and
+   * Ctrl+Z steps back through the revisions. A translucent one blends over what was under it:
+   * that one is undone first (two ops).
+   */
+  revise(changes) {
+    const last = this.placed;
+    if (!last) return Promise.resolve(null);
+    const op = { ...last.op, ...changes };
+    const again = () => this.send({ space: op.space, points: [op.start, op.end] }, op).catch(() => {});
+    if (op.opacity >= 1) return again();
+    this.placed = null;
+    return this.studio.conn.request('undo').then(again,
       (e) => this.studio.notify(`The gradient could not be revised: ${e.message || e.code}`));
   }
 
-  /** A pointer near a handle of the last gradient (layer space only). */
+  /** A pointer near a handle of the placed gradient (layer space only): start, end or stop-K. */
   handleAt(p) {
-    const g = this.lastGradient;
-    if (!g || g.space !== 'layer' || this.tool !== 'gradient') return null;
+    const g = this.placed?.op;
+    if (!g || g.space !== 'layer' || this.tool !== 'gradient' || g.layer !== this.layer || g.config !== this.studio.selected) return null;
     for (const name of ['start', 'end'])
       if (Math.hypot(g[name][0] - p[0], g[name][1] - p[1]) < 0.03) return name;
+    for (let k = 1; k < g.stops.length - 1; ++k) {
+      const q = lerp(g.start, g.end, g.stops[k].position);
+      if (Math.hypot(q[0] - p[0], q[1] - p[1]) < 0.03) return `stop-${k}`;
+    }
     return null;
+  }
+
+  /**
+   * The keyboard: arrow keys move the brush cursor (Shift: further), Space paints a dab there
+   * (a gradient: the first Space marks its start, the second places it), Enter finishes a placed
+   * gradient.
+   */
+  key(e, space) {
+    const E = space === 'plane' ? this.studio.planeExtent : 1;
+    const step = (e.shiftKey ? 0.1 : 0.02) * E;
+    const moves = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step] };
+    const c = this.keyCursor[space];
+    if (moves[e.key]) {
+      e.preventDefault();
+      const lo = space === 'plane' ? -E : 0, hi = space === 'plane' ? E : 1;
+      c[0] = Math.min(hi, Math.max(lo, c[0] + moves[e.key][0]));
+      c[1] = Math.min(hi, Math.max(lo, c[1] + moves[e.key][1]));
+      this.redrawSpace(space);
+      return;
+    }
+    if (e.key === ' ') {
+      e.preventDefault();
+      if (!this.studio.canEdit || !this.studio.selectedConfig) return;
+      if (this.tool === 'gradient') {
+        if (!this.keyStart || this.keyStart.space !== space) { this.keyStart = { space, at: [...c] }; this.redrawSpace(space); return; }
+        const from = this.keyStart.at;
+        this.keyStart = null;
+        this.paint({ space, points: [from, [...c]] }, [from, [...c]]);
+        return;
+      }
+      this.paint({ space, points: [[...c]] }, [[...c]]);
+      return;
+    }
+    if (e.key === 'Enter') { e.preventDefault(); e.stopPropagation(); this.keyStart = null; this.finishGradient(); }
+  }
+
+  redrawSpace(space) {
+    if (space === 'plane') this.studio.planeView.redraw();
+    else this.requestDraw();
   }
 
   /** Redraws at the next animation frame; several requests before it draw once. */
@@ -223,16 +384,39 @@ export class ColourArea {
     ctx.fillText(polar ? '↑ radius (inside the curve)' : '↑ y', 4, 12);
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
       if (p.space === 'layer' && !p.editHandle) this.drawStroke(ctx, p, w, (q) => [q[0] * w, (1 - q[1]) * w], w);
-    const g = this.lastGradient;
-    if (g && g.space === 'layer' && this.tool === 'gradient') {
-      // The last gradient's handles: drag one to move it (the gradient is placed again).
+    const g = this.placed?.op;
+    if (g && g.space === 'layer' && this.tool === 'gradient' && g.layer === this.layer && g.config === this.studio.selected) {
+      // The placed gradient's handles: drag an end or a middle stop to place it again so.
       const moving = this.stroke?.editHandle;
-      const at = (name) => (moving === name ? this.stroke.points[this.stroke.points.length - 1] : g[name]);
-      const [a, b] = [at('start'), at('end')].map((q) => [q[0] * w, (1 - q[1]) * w]);
+      const live = moving ? this.stroke.points[this.stroke.points.length - 1] : null;
+      const at = (name) => (moving === name ? live : g[name]);
+      const px = (q) => [q[0] * w, (1 - q[1]) * w];
+      const [a, b] = [at('start'), at('end')].map(px);
       ctx.strokeStyle = '#ffffff'; ctx.setLineDash([4, 4]);
       ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke(); ctx.setLineDash([]);
       for (const [x, y] of [a, b]) { ctx.beginPath(); ctx.arc(x, y, 6, 0, 2 * Math.PI); ctx.stroke(); }
+      for (let k = 1; k < g.stops.length - 1; ++k) {
+        const t = moving === `stop-${k}` ? projectOn(at('start'), at('end'), live) : g.stops[k].position;
+        const [x, y] = px(lerp(at('start'), at('end'), t));
+        ctx.fillStyle = linearToHex(g.stops[k].color);
+        ctx.beginPath(); ctx.arc(x, y, 5, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+      }
     }
+    if (document.activeElement === this.canvas) this.drawKeyCursor(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w], w);
+  }
+
+  /** The keyboard's brush cursor (and a gradient's start marked with Space). */
+  drawKeyCursor(ctx, space, toPixel, unit) {
+    const [x, y] = toPixel(this.keyCursor[space]);
+    const r = Math.max(4, (this.tool === 'gradient' ? 0.02 : this.settings().radius) * unit);
+    ctx.strokeStyle = '#f0b54a'; ctx.lineWidth = 1.5;
+    ctx.beginPath(); ctx.arc(x, y, r, 0, 2 * Math.PI); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(x - 4, y); ctx.lineTo(x + 4, y); ctx.moveTo(x, y - 4); ctx.lineTo(x, y + 4); ctx.stroke();
+    if (this.keyStart?.space === space) {
+      const [sx, sy] = toPixel(this.keyStart.at);
+      ctx.setLineDash([4, 4]); ctx.beginPath(); ctx.moveTo(sx, sy); ctx.lineTo(x, y); ctx.stroke(); ctx.setLineDash([]);
+    }
+    ctx.lineWidth = 1;
   }
 
   /** The local preview of a stroke: the brush footprint or the gradient's line. */
@@ -246,8 +430,9 @@ export class ColourArea {
       return;
     }
     const radius = (s.op?.radius ?? set.radius) * unit;
-    const [r, g, b] = (s.op?.color ?? set.color).map((v) => Math.round(255 * linearToSrgb(v)));
-    ctx.fillStyle = this.tool === 'eraser' || s.op?.eraser ? 'rgba(0,0,0,0.6)' : `rgba(${r},${g},${b},0.5)`;
+    const [r, g, b] = (s.op?.color ?? (this.tool === 'eraser' ? BLANK.color : set.color)).map((v) => Math.round(255 * linearToSrgb(v)));
+    ctx.fillStyle = `rgba(${r},${g},${b},0.5)`;
+    if ((s.op ? s.op.eraser : this.tool === 'eraser' && set.eraseTo === 'black')) ctx.fillStyle = 'rgba(0,0,0,0.6)';
     for (const p of s.points) {
       const [x, y] = toPixel(p);
       ctx.beginPath(); ctx.arc(x, y, radius, 0, 2 * Math.PI); ctx.fill();
@@ -260,5 +445,6 @@ export class ColourArea {
     const toPixel = ([x, y]) => [w / 2 + (x / E) * (w / 2), w / 2 - (y / E) * (w / 2)];
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
       if (p.space === 'plane') this.drawStroke(ctx, p, w, toPixel, (w / 2) / E);
+    if (document.activeElement === document.getElementById('plane-view')) this.drawKeyCursor(ctx, 'plane', toPixel, (w / 2) / E);
   }
 }

@@ -29,6 +29,69 @@ export class ShapeArea {
     canvas.addEventListener('pointerup', (e) => this.up(e));
     canvas.addEventListener('pointerleave', () => studio.presence({ cursor: null }));
     canvas.addEventListener('wheel', (e) => this.wheel(e), { passive: false });
+    canvas.addEventListener('keydown', (e) => this.key(e));
+  }
+
+  /**
+   * The keyboard: left and right pick the previous or next control point (and the Edit points
+   * tool), up and down move it out or in (Shift: five times as far), + and - scale the whole
+   * curve. A point's move is sent once the keys rest.
+   */
+  key(e) {
+    const c = this.config();
+    const doc = this.studio.mirror.doc;
+    if (!c || !doc) return;
+    const n = doc.highlight.angles.length;
+    if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+      e.preventDefault();
+      if (this.tool !== 'edit') this.studio.setShapeTool('edit');
+      this.commitKeyEdit();
+      const from = this.selectedPoint < 0 ? 0 : this.selectedPoint + (e.key === 'ArrowRight' ? 1 : -1);
+      this.selectedPoint = ((from % n) + n) % n;
+      this.showPoint();
+      this.draw();
+      return;
+    }
+    if ((e.key === 'ArrowUp' || e.key === 'ArrowDown') && this.studio.canEdit) {
+      e.preventDefault();
+      if (this.tool !== 'edit') this.studio.setShapeTool('edit');
+      if (this.selectedPoint < 0 || this.selectedPoint >= n) this.selectedPoint = 0;
+      const i = this.selectedPoint;
+      if (!this.preview || this.preview.index !== i) this.preview = { index: i, point: { ...c.points[i] } };
+      const step = (e.shiftKey ? 0.05 : 0.01) * (e.key === 'ArrowUp' ? 1 : -1);
+      this.preview.point.radius = Math.min(2, Math.max(0.001, Math.round((this.preview.point.radius + step) * 1000) / 1000));
+      this.showPoint();
+      this.draw();
+      clearTimeout(this.keyTimer);
+      this.keyTimer = setTimeout(() => this.commitKeyEdit(), 350);
+      return;
+    }
+    if ((e.key === '+' || e.key === '=' || e.key === '-') && this.studio.canEdit) {
+      e.preventDefault();
+      this.studio.edit({ kind: 'scale-curve', config: this.studio.selected, factor: e.key === '-' ? 0.95 : 1 / 0.95 }).catch(() => {});
+    }
+  }
+
+  /** Sends the point moved with the keyboard, if one waits. */
+  commitKeyEdit() {
+    clearTimeout(this.keyTimer);
+    this.keyTimer = null;
+    if (!this.preview || this.drag) return;
+    const { index, point } = this.preview;
+    this.studio.edit({ kind: 'edit-control-point', config: this.studio.selected, index, radius: point.radius })
+      .catch(() => {}).finally(() => { this.preview = null; this.showPoint(); this.draw(); });
+  }
+
+  /** The selected point as numbers, under the canvas (and for a screen reader). */
+  showPoint() {
+    const el = document.getElementById('shape-readout');
+    const doc = this.studio.mirror.doc;
+    const i = this.selectedPoint;
+    if (!el) return;
+    if (!doc || i < 0 || i >= doc.highlight.angles.length || this.tool !== 'edit') { if (el.textContent) el.textContent = ''; return; }
+    const p = this.points()[i];
+    const text = `point ${i + 1} of ${doc.highlight.angles.length} · angle ${((doc.highlight.angles[i] * 180) / Math.PI).toFixed(1)}° · radius ${p.radius.toFixed(3)}`;
+    if (el.textContent !== text) el.textContent = text;
   }
 
   get extent() { return this.studio.planeExtent; }
@@ -96,6 +159,7 @@ export class ShapeArea {
     if (this.tool === 'edit') {
       const hit = this.hit(e);
       if (hit) {
+        this.commitKeyEdit();
         this.selectedPoint = hit.index;
         this.drag = hit;
         this.preview = { index: hit.index, point: { ...this.config().points[hit.index] } };
@@ -170,8 +234,9 @@ export class ShapeArea {
     }, () => { this.feedback = null; this.draw(); });
   }
 
+  /** The wheel scales the curve with Edit points only; with the other tools it scrolls the panel. */
   wheel(e) {
-    if (!this.studio.canEdit || !this.config()) return;
+    if (this.tool !== 'edit' || !this.studio.canEdit || !this.config()) return;
     e.preventDefault();
     this.wheelFactor *= e.deltaY > 0 ? 0.95 : 1 / 0.95;
     if (this.wheelTimer) return;
@@ -200,6 +265,7 @@ export class ShapeArea {
   }
 
   draw() {
+    this.showPoint();
     const { ctx, canvas } = this;
     const w = canvas.width;
     ctx.clearRect(0, 0, w, w);
