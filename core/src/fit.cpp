@@ -8,6 +8,8 @@
 #include <numeric>
 
 #include <ceres/ceres.h>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
 #include <glm/geometric.hpp>
 
 namespace glint {
@@ -42,14 +44,31 @@ struct PolarSample {
 };
 
 // d(theta_j) - r_j for one sample; the parameter blocks are the segment's two control points,
-// each (rho, tangentLeft, tangentRight).
-struct SampleResidual {
-  double t, h, r;
-  template <typename S>
-  bool operator()(const S* p0, const S* p1, S* residual) const {
-    residual[0] = hermiteSegment(p0[0], p0[2], p1[0], p1[1], t, h) - S(r);
+// each (rho, tangentLeft, tangentRight). d is linear in them (hermiteSegment), so the Jacobian is
+// the segment's basis weights, constant: computed once here, not differentiated per iteration.
+class SampleResidual final : public ceres::SizedCostFunction<1, 3, 3> {
+ public:
+  SampleResidual(double t, double h, double r) : t_(t), h_(h), r_(r) {
+    const HermiteBasis<double> b = hermiteBasis(t);
+    // hermiteSegment's weights of (rho0, tangentRight0) in p0 and (rho1, tangentLeft1) in p1.
+    first_ = {b.h00, 0, b.h10 * h};
+    second_ = {b.h01, b.h11 * h, 0};
+  }
+  bool Evaluate(double const* const* p, double* residual, double** jacobians) const override {
+    residual[0] = hermiteSegment(p[0][0], p[0][2], p[1][0], p[1][1], t_, h_) - r_;
+    if (jacobians) {
+      if (jacobians[0]) std::copy(first_.begin(), first_.end(), jacobians[0]);
+      if (jacobians[1]) std::copy(second_.begin(), second_.end(), jacobians[1]);
+    }
     return true;
   }
+  const std::array<double, 3>& first() const { return first_; }    ///< d residual / d p0
+  const std::array<double, 3>& second() const { return second_; }  ///< d residual / d p1
+  double target() const { return r_; }
+
+ private:
+  double t_, h_, r_;
+  std::array<double, 3> first_{}, second_{};
 };
 
 // Soft tangent continuity: tangentLeft - tangentRight (a corner costs, so noise does not make one).
@@ -91,6 +110,41 @@ ceres::LinearSolverType ceresSolver(FitLinearSolver s) {
                  : ceres::DENSE_QR;
   }
   return ceres::DENSE_QR;
+}
+
+// The start of a whole fit (fit.h, "Start"): every residual is linear in the control points, so
+// one Gauss-Newton step from wherever they are lands on the minimum of the weighted data term and
+// the regularisers, without the loss and the bounds. `sampleWeights` weigh the first residuals
+// (the samples, one row each, in the order they were added); the regularisers weigh 1. Returns
+// false, leaving `params` as they were, when the system cannot be solved.
+bool moveToLinearMinimum(ceres::Problem& problem, std::vector<std::array<double, 3>>& params,
+                         const std::vector<double>& sampleWeights) {
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.apply_loss_function = false;
+  for (auto& p : params) evaluate.parameter_blocks.push_back(p.data());
+  double cost = 0;
+  std::vector<double> residuals;
+  ceres::CRSMatrix jacobian;
+  if (!problem.Evaluate(evaluate, &cost, &residuals, nullptr, &jacobian)) return false;
+  using Sparse = Eigen::SparseMatrix<double>;
+  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> j(
+      jacobian.num_rows, jacobian.num_cols, static_cast<Eigen::Index>(jacobian.values.size()),
+      jacobian.rows.data(), jacobian.cols.data(), jacobian.values.data());
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(jacobian.num_rows);
+  for (std::size_t i = 0; i < sampleWeights.size() && i < residuals.size(); ++i)
+    w[static_cast<Eigen::Index>(i)] = sampleWeights[i];
+  const Eigen::Map<const Eigen::VectorXd> r(residuals.data(),
+                                            static_cast<Eigen::Index>(residuals.size()));
+  const Sparse weighted = w.asDiagonal() * j;
+  const Sparse normal = Sparse(j.transpose()) * weighted;
+  const Eigen::VectorXd rhs = -(weighted.transpose() * r);
+  const Eigen::SimplicialLDLT<Sparse> solver(normal);
+  if (solver.info() != Eigen::Success) return false;
+  const Eigen::VectorXd step = solver.solve(rhs);
+  if (solver.info() != Eigen::Success || !step.allFinite()) return false;
+  for (std::size_t i = 0; i < params.size(); ++i)
+    for (std::size_t k = 0; k < 3; ++k) params[i][k] += step[static_cast<Eigen::Index>(3 * i + k)];
+  return true;
 }
 
 // Signed angle from a to b in (-pi, pi].
@@ -438,7 +492,8 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
       return Problem{"/arc", "contains no control point; select a wider arc"};
   }
   {
-    // Start from the current curve, or from the mean radius near each control point.
+    // Start from the current curve (a partial re-fit, or a whole one without the linear start),
+    // or from the mean radius near each control point.
     std::vector<double> sum(n, 0), count(n, 0);
     const bool uniform = anglesAreUniform(angles);
     for (const PolarSample& s : samples) {
@@ -452,7 +507,7 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
     std::nth_element(radii.begin(), radii.begin() + radii.size() / 2, radii.end());
     const double median = radii[radii.size() / 2];
     for (int i = 0; i < n; ++i) {
-      if (arc) {
+      if (arc || (!options.linearStart && !current.empty())) {
         params[i] = {current[i].radius, current[i].tangentLeft, current[i].tangentRight};
       } else {
         params[i] = {count[i] > 0 ? sum[i] / count[i] : median, 0, 0};
@@ -474,8 +529,7 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   // Weighted samples get it scaled by their weight.
   for (const PolarSample& s : samples) {
     const CurveSegment seg = locateSegment(angles, s.theta, uniform);
-    auto* cost = new ceres::AutoDiffCostFunction<SampleResidual, 1, 3, 3>(
-        new SampleResidual{seg.t, seg.length, s.radius});
+    auto* cost = new SampleResidual(seg.t, seg.length, s.radius);
     ceres::LossFunction* loss = cauchy.get();
     if (s.weight != 1) {
       scaledLosses.push_back(std::make_unique<ceres::ScaledLoss>(cauchy.get(), s.weight,
@@ -515,6 +569,18 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
       problem.SetParameterLowerBound(block, k, -kMaxCurveTangent);
       problem.SetParameterUpperBound(block, k, kMaxCurveTangent);
     }
+  }
+
+  if (!arc && options.linearStart) {
+    std::vector<double> sampleWeights;
+    sampleWeights.reserve(samples.size());
+    for (const PolarSample& s : samples) sampleWeights.push_back(s.weight);
+    if (moveToLinearMinimum(problem, params, sampleWeights))
+      for (auto& p : params) {
+        p[0] = std::clamp(p[0], kMinCurveRadius, kMaxCurveRadius);
+        p[1] = std::clamp(p[1], -kMaxCurveTangent, kMaxCurveTangent);
+        p[2] = std::clamp(p[2], -kMaxCurveTangent, kMaxCurveTangent);
+      }
   }
 
   ceres::Solver::Options solverOptions;

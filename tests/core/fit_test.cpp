@@ -55,14 +55,56 @@ TEST(Fit, CircleIsExact) {
 }
 
 TEST(Fit, TrefoilAtTheDefaultSize) {
-  FitOptions options;  // 60 control points, 2000 samples
+  FitOptions options;  // 60 control points, 1000 samples
   auto fit = fitCurve(polarStroke(2000, trefoil), options);
   ASSERT_TRUE(fit.ok()) << fit.error();
   EXPECT_EQ(fit->curve.points.size(), 60u);
   EXPECT_LT(maxErrorAgainst(fit->curve, trefoil), 2e-3);
-  EXPECT_EQ(fit->report.samples, 2000);
+  EXPECT_EQ(fit->report.samples, 1000);
   EXPECT_GT(fit->report.iterations, 0);
   EXPECT_GT(fit->report.solveMs, 0.0);
+}
+
+// A whole fit starts at the least-squares minimum of its (linear) residuals (fit.h, "Start"), so
+// Ceres has only the loss and the bounds left to settle: a clean or jittery stroke converges in
+// one or two iterations (four or five from the mean radius), to the curve a long solve finds.
+TEST(Fit, StartsAtTheLeastSquaresMinimum) {
+  struct Case {
+    const char* name;
+    std::vector<Vec2> stroke;
+    double (*truth)(double);
+  };
+  const std::vector<Case> cases = {
+      {"trefoil", polarStroke(3001, trefoil), trefoil},
+      {"circle", polarStroke(3001, [](double) { return 0.3; }), [](double) { return 0.3; }},
+      {"jittery trefoil", polarStroke(3001, trefoil, 0.003, 7), trefoil},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    auto fit = fitCurve(c.stroke, FitOptions{});
+    ASSERT_TRUE(fit.ok()) << fit.error();
+    EXPECT_TRUE(fit->report.converged);
+    EXPECT_LE(fit->report.iterations, 2);
+    // The same curve as a solve that starts from a circle and runs up to 200 iterations: within
+    // a hundredth of the hand's jitter (both stop at Ceres' function tolerance), and as close to
+    // the true shape.
+    FitOptions reference;
+    reference.linearStart = false;
+    reference.maxIterations = 200;
+    const PolarCurve circle{uniformAngles(60),
+                            std::vector<ControlPoint>(60, ControlPoint{0.25, 0, 0})};
+    auto slow = fitCurve(c.stroke, circle.angles, circle.points, std::nullopt, reference);
+    ASSERT_TRUE(slow.ok()) << slow.error();
+    double differs = 0;
+    for (int i = 0; i < 1000; ++i) {
+      const double t = kTwoPi * i / 1000;
+      differs = std::max(differs,
+                         std::abs(evaluateCurve(fit->curve.angles, fit->curve.points, t).radius -
+                                  evaluateCurve(slow->curve.angles, slow->curve.points, t).radius));
+    }
+    EXPECT_LT(differs, std::max(1e-5, fit->report.jitter / 100));
+    EXPECT_LT(maxErrorAgainst(fit->curve, c.truth), 1.05 * maxErrorAgainst(slow->curve, c.truth));
+  }
 }
 
 TEST(Fit, RobustLossIgnoresStrayPoints) {
@@ -270,7 +312,7 @@ TEST(FitHardStrokes, AMillionPointsAreDownsampled) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_TRUE(fit.ok()) << fit.error();
-  EXPECT_EQ(fit->report.samples, 2000);
+  EXPECT_EQ(fit->report.samples, FitOptions{}.maxSamples);
   EXPECT_EQ(fit->report.inputPoints, 1'000'000);
   EXPECT_LT(maxErrorAgainst(fit->curve, trefoil), 3e-3);
   // Not a timing target (see bench/), only a guard against quadratic behaviour: the linear

@@ -47,9 +47,19 @@
 //   sum_j  w_j loss( d(theta_j) - r_j )                                 data, robust (Cauchy)
 // + sum_i  (lambda_c (tl_i - tr_i))^2                                   tangent continuity
 // + sum_i  (lambda_s (rho_{i-1} - 2 rho_i + rho_{i+1}) / h^2)^2           smoothness, fills gaps
-// with kMinCurveRadius <= rho_i <= kMaxCurveRadius and |t| <= kMaxCurveTangent. The data term
-// is linear in the unknowns, so the solve takes a few Gauss-Newton iterations. Without the
+// with kMinCurveRadius <= rho_i <= kMaxCurveRadius and |t| <= kMaxCurveTangent. Without the
 // continuity term a 60-point fit follows the sketch's noise (measured in bench/fit_bench).
+//
+// Start. Every residual is linear in the unknowns (the data term through the Hermite basis, the
+// regularisers by construction), and each sample's Jacobian is its segment's basis weights,
+// constant (SampleResidual computes them once). So a whole fit (FitOptions::linearStart, the
+// default) first takes one Gauss-Newton step from the mean radius, which lands exactly on the
+// minimum of the weighted squares without the loss and the bounds (the normal equations, sparse,
+// solved by Eigen's SimplicialLDLT; clamped into the bounds). Ceres then settles only what the
+// Cauchy loss and the bounds change: 1 or 2 iterations instead of 4 or 5, the same curve (the
+// tests compare it with a 200-iteration solve from a circle). Without the linear start a whole
+// fit starts from the given curve, if any (a warm start), else from the mean radius; a partial
+// re-fit always starts from the current curve.
 //
 // Angular weights. The curve is a function of the angle, so a sample counts for the angle its
 // stretch of stroke sweeps, not for its arc length: w_j = r_j |theta_{j+1} - theta_{j-1}| /
@@ -98,12 +108,13 @@ struct AngleArc {
 
 struct FitOptions {
   int controlPoints = 60;          ///< n, when no existing curve is given
-  int maxSamples = 2000;           ///< arc-length samples of the stroke
+  int maxSamples = 1000;           ///< arc-length samples of the stroke
   bool closed = true;              ///< join the last point to the first
   double continuityWeight = 0.1;   ///< lambda_c
   double smoothnessWeight = 1e-4;  ///< lambda_s (bench/: 1e-3 rounded corners and capped accuracy)
   double lossScale = 0.02;         ///< Cauchy loss scale, in plane units
   bool cleanStroke = true;         ///< drop stray points, tolerate jitter, weigh by angle (above)
+  bool linearStart = true;         ///< start a whole fit at the least-squares minimum (above)
   FitLinearSolver solver = FitLinearSolver::SparseNormalCholesky;
   int maxIterations = 50;
   bool operator==(const FitOptions&) const = default;
