@@ -446,6 +446,12 @@ runner.test('accessibility: every canvas focusable, named and worked from the ke
   await s.page.keyboard.press('Space');
   const dab2 = await nextAck(s, from, { kind: 'brush-stroke' });
   assert(dab2.op.space === 'plane', 'Space on the plane view did not paint on the plane');
+  // Enter on the 3D view inspects the point in the middle (the weights table then has the pick's).
+  await s.page.locator('#model-view').focus();
+  const picks = s.receivedOfType('pick').length;
+  await s.page.keyboard.press('Enter');
+  await waitUntil(() => s.receivedOfType('pick').length > picks, { timeout: 10000, what: 'a pick after Enter on the 3D view' });
+  await sleep(200);
   await s.shot('keyboard');
   // axe-core, injected into the page.
   const require = createRequire(import.meta.url);

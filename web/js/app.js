@@ -474,9 +474,9 @@ class Studio {
     const configs = this.mirror.doc?.highlight.configs ?? [];
     const table = document.createElement('table');
     const cols = document.createElement('colgroup');
-    for (const kind of ['name', 'bar', 'num', ...(picked ? ['num'] : [])]) { const col = document.createElement('col'); col.className = kind; cols.append(col); }
+    for (const kind of ['name', 'bar', 'num', ...(picked ? ['num'] : [])]) { const col = document.createElement('col'); col.className = `col-${kind}`; cols.append(col); }
     table.append(cols);
-    table.createCaption().textContent = picked ? 'Blend weights: at the light (bar and number), then at the picked point' : 'Blend weights at the light';
+    table.createCaption().textContent = picked ? 'Blend weights at the light, then at the pick' : 'Blend weights at the light';
     const body = table.createTBody();
     weights.forEach((w, k) => {
       const row = body.insertRow();

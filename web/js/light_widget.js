@@ -102,8 +102,11 @@ export class LightWidget {
         // The name beside the key, on the side with room for it (keys near the rim's right).
         const label = c.name || String(k);
         const width = ctx.measureText(label).width;
-        const lx = x + 9 + width <= w - 2 ? x + 9 : Math.max(2, x - 9 - width);
-        ctx.fillStyle = '#ddd'; ctx.fillText(label, lx, Math.max(11, y - 8));
+        // Near the rim's right the label goes to the left and below the dot, clear of the
+        // middle (where the normal key usually is).
+        const right = x + 9 + width <= w - 2;
+        const lx = right ? x + 9 : Math.max(2, x - 4 - width);
+        ctx.fillStyle = '#ddd'; ctx.fillText(label, lx, right ? Math.max(11, y - 8) : Math.min(h - 3, y + 20));
       });
     }
     const [lx, ly] = at(this.studio.light);
