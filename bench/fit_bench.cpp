@@ -54,7 +54,7 @@ using Clock = std::chrono::steady_clock;
 // ---------------------------------------------------------------------------------------------
 // Targets (DESIGN.md / the issue): the verdicts below are computed against these.
 
-constexpr double kFitTargetMs = 5.0;            // default fit, median full fitCurve wall time
+constexpr double kFitTargetMs = 2.0;            // default fit, median full fitCurve wall time
 constexpr double kEvaluatorTargetPerSec = 5e6;  // reference evaluator, one core
 constexpr int kDefaultControlPoints = 60;
 
@@ -781,6 +781,7 @@ struct Results {
   std::vector<KnobRow> continuity;
   std::vector<KnobRow> smoothness;
   std::vector<KnobRow> samples;
+  std::vector<KnobRow> starts;
   std::vector<StrayRow> stray;
   std::vector<double> rounds;  // seconds per round of fits
   int evaluatorInputs = 0;
@@ -1027,6 +1028,12 @@ std::string markdownSection(const Results& r) {
   o << "**Samples** (`FitOptions::maxSamples`, the arc-length resampling of the stroke) at N = "
     << kDefaultControlPoints << ":\n\n";
   knobTable(r.samples);
+  o << "**Start** (`FitOptions::linearStart`): a whole fit first steps to the least-squares "
+       "minimum of its linear residuals (no loss, no bounds), and Ceres only settles the Cauchy "
+       "loss and the bounds; `false` starts Ceres from the mean radius near each control point "
+       "(the start before issue 18). At N = "
+    << kDefaultControlPoints << ":\n\n";
+  knobTable(r.starts);
 
   // Stray points and jitter.
   o << "### Stray points and hand jitter\n\n";
@@ -1212,7 +1219,7 @@ int main(int argc, char** argv) {
   };
   // Knob rows, each with its options; jobs point into these vectors once they are complete.
   std::vector<std::pair<const Shape*, FitOptions>> continuityOptions, smoothnessOptions,
-      sampleOptions;
+      sampleOptions, startOptions;
   // Regularisers at 0 (and lower) against their defaults, on the shapes where they matter: the
   // noisy sketch (noise to suppress), the rectangle (real corners to keep) and, for smoothness,
   // the clean trefoil (curvature the term penalises).
@@ -1252,6 +1259,15 @@ int main(int argc, char** argv) {
                            FitCell{}, m == FitOptions{}.maxSamples});
       sampleOptions.push_back({&s, o});
     }
+    for (bool linear : {true, false}) {
+      FitOptions o;
+      o.controlPoints = kDefaultControlPoints;
+      o.linearStart = linear;
+      r.starts.push_back({s.title, kDefaultControlPoints,
+                          linear ? "linearStart = true" : "linearStart = false",
+                          FitCell{}, linear == FitOptions{}.linearStart});
+      startOptions.push_back({&s, o});
+    }
   }
   std::vector<FitJob> jobs;
   for (const Shape& s : r.shapes)
@@ -1277,6 +1293,7 @@ int main(int argc, char** argv) {
   knobJobs(r.continuity, continuityOptions);
   knobJobs(r.smoothness, smoothnessOptions);
   knobJobs(r.samples, sampleOptions);
+  knobJobs(r.starts, startOptions);
   // Stray points and jitter: one shape per stroke (a deque: jobs point at them).
   std::deque<Shape> strayShapes;
   const std::vector<int> glitchCounts = args.quick ? std::vector<int>{0, 8} : kGlitchCounts;
@@ -1380,7 +1397,7 @@ int main(int argc, char** argv) {
                     std::to_string(FitOptions{}.maxSamples) + " samples)",
                 "median Ceres solve time per fit (ms, log scale)",
                 "RMS error vs true shape (plane units, log scale)", kFitTargetMs,
-                "5 ms: budget for the whole fit");
+                "2 ms: budget for the whole fit");
     if (!writeFile(args.svg, svg)) {
       std::fprintf(stderr, "cannot write %s\n", args.svg.c_str());
       return 1;

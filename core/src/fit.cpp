@@ -112,33 +112,59 @@ ceres::LinearSolverType ceresSolver(FitLinearSolver s) {
   return ceres::DENSE_QR;
 }
 
+// One residual block of the fit as the linear start sees it: its cost function, the control
+// points its parameter blocks are, and the weight of its squares (a sample's angular weight; 1
+// for the regularisers).
+struct LinearTerm {
+  const ceres::CostFunction* cost;
+  std::array<int, 3> points;
+  int blocks;
+  double weight;
+};
+
 // The start of a whole fit (fit.h, "Start"): every residual is linear in the control points, so
-// one Gauss-Newton step from wherever they are lands on the minimum of the weighted data term and
-// the regularisers, without the loss and the bounds. `sampleWeights` weigh the first residuals
-// (the samples, one row each, in the order they were added); the regularisers weigh 1. Returns
-// false, leaving `params` as they were, when the system cannot be solved.
-bool moveToLinearMinimum(ceres::Problem& problem, std::vector<std::array<double, 3>>& params,
-                         const std::vector<double>& sampleWeights) {
-  ceres::Problem::EvaluateOptions evaluate;
-  evaluate.apply_loss_function = false;
-  for (auto& p : params) evaluate.parameter_blocks.push_back(p.data());
-  double cost = 0;
-  std::vector<double> residuals;
-  ceres::CRSMatrix jacobian;
-  if (!problem.Evaluate(evaluate, &cost, &residuals, nullptr, &jacobian)) return false;
-  using Sparse = Eigen::SparseMatrix<double>;
-  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> j(
-      jacobian.num_rows, jacobian.num_cols, static_cast<Eigen::Index>(jacobian.values.size()),
-      jacobian.rows.data(), jacobian.cols.data(), jacobian.values.data());
-  Eigen::VectorXd w = Eigen::VectorXd::Ones(jacobian.num_rows);
-  for (std::size_t i = 0; i < sampleWeights.size() && i < residuals.size(); ++i)
-    w[static_cast<Eigen::Index>(i)] = sampleWeights[i];
-  const Eigen::Map<const Eigen::VectorXd> r(residuals.data(),
-                                            static_cast<Eigen::Index>(residuals.size()));
-  const Sparse weighted = w.asDiagonal() * j;
-  const Sparse normal = Sparse(j.transpose()) * weighted;
-  const Eigen::VectorXd rhs = -(weighted.transpose() * r);
-  const Eigen::SimplicialLDLT<Sparse> solver(normal);
+// one Gauss-Newton step from wherever they are lands on the minimum of the weighted squares of
+// `terms`, without the loss and the bounds. The normal equations are summed from each cost
+// function's own residuals and Jacobians (nothing of their formulas is repeated here) and solved
+// sparse. Returns false, leaving `params` as they were, when the system cannot be solved.
+bool moveToLinearMinimum(const std::vector<LinearTerm>& terms,
+                         std::vector<std::array<double, 3>>& params) {
+  const auto unknowns = static_cast<Eigen::Index>(3 * params.size());
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(terms.size() * 36);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
+  constexpr int kMaxResiduals = 3;
+  double residual[kMaxResiduals];
+  double jacobian[3][kMaxResiduals * 3];
+  for (const LinearTerm& term : terms) {
+    const double* blocks[3];
+    double* jacobians[3];
+    for (int b = 0; b < term.blocks; ++b) {
+      blocks[b] = params[static_cast<std::size_t>(term.points[static_cast<std::size_t>(b)])].data();
+      jacobians[b] = jacobian[b];
+    }
+    const int rows = term.cost->num_residuals();
+    if (rows > kMaxResiduals || !term.cost->Evaluate(blocks, residual, jacobians)) return false;
+    for (int a = 0; a < term.blocks; ++a) {
+      const Eigen::Index rowBase = 3 * term.points[static_cast<std::size_t>(a)];
+      for (int i = 0; i < 3; ++i) {
+        double g = 0;
+        for (int k = 0; k < rows; ++k) g += jacobian[a][k * 3 + i] * residual[k];
+        rhs[rowBase + i] -= term.weight * g;
+        for (int b = 0; b < term.blocks; ++b) {
+          const Eigen::Index colBase = 3 * term.points[static_cast<std::size_t>(b)];
+          for (int j = 0; j < 3; ++j) {
+            double h = 0;
+            for (int k = 0; k < rows; ++k) h += jacobian[a][k * 3 + i] * jacobian[b][k * 3 + j];
+            if (h != 0) entries.emplace_back(rowBase + i, colBase + j, term.weight * h);
+          }
+        }
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> normal(unknowns, unknowns);
+  normal.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
   if (solver.info() != Eigen::Success) return false;
   const Eigen::VectorXd step = solver.solve(rhs);
   if (solver.info() != Eigen::Success || !step.allFinite()) return false;
@@ -180,6 +206,20 @@ std::vector<Vec2> resampleByArcLength(std::span<const Vec2> stroke, bool closed,
 }
 
 double medianOf(std::vector<double>& v) {
+  if (v.size() == 8) {
+    // The stray test's windows: a branch-free sorting network (Batcher's odd-even merge sort,
+    // 19 compare-exchanges) is several times quicker than nth_element here, same median.
+    static constexpr int kNetwork[19][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6},
+                                            {5, 7}, {1, 2}, {5, 6}, {0, 4}, {1, 5}, {2, 6}, {3, 7},
+                                            {2, 4}, {3, 5}, {1, 2}, {3, 4}, {5, 6}};
+    double* x = v.data();
+    for (const auto& [i, j] : kNetwork) {
+      const double lo = std::min(x[i], x[j]);
+      x[j] = std::max(x[i], x[j]);
+      x[i] = lo;
+    }
+    return 0.5 * (x[3] + x[4]);
+  }
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   if (v.size() % 2) return *mid;
@@ -525,11 +565,14 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   problemOptions.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problemOptions);
   const bool uniform = anglesAreUniform(angles);
+  std::vector<LinearTerm> terms;  // what the linear start sums
+  terms.reserve(samples.size() + 2 * static_cast<std::size_t>(n));
   // Cauchy's loss: stray points pull little, and a linear model keeps it well conditioned.
   // Weighted samples get it scaled by their weight.
   for (const PolarSample& s : samples) {
     const CurveSegment seg = locateSegment(angles, s.theta, uniform);
     auto* cost = new SampleResidual(seg.t, seg.length, s.radius);
+    terms.push_back({cost, {seg.index, (seg.index + 1) % n, 0}, 2, s.weight});
     ceres::LossFunction* loss = cauchy.get();
     if (s.weight != 1) {
       scaledLosses.push_back(std::make_unique<ceres::ScaledLoss>(cauchy.get(), s.weight,
@@ -548,13 +591,15 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   for (int i = 0; i < n; ++i) {
     const int prev = (i + n - 1) % n, next = (i + 1) % n;
     if (!free[i] && !free[prev] && !free[next]) continue;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ContinuityResidual, 1, 3>(
-                                 new ContinuityResidual{options.continuityWeight * density}),
-                             nullptr, params[i].data());
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<SmoothnessResidual, 3, 3, 3, 3>(new SmoothnessResidual{
-            options.smoothnessWeight * density, interval(prev), interval(i)}),
-        nullptr, params[prev].data(), params[i].data(), params[next].data());
+    auto* continuity = new ceres::AutoDiffCostFunction<ContinuityResidual, 1, 3>(
+        new ContinuityResidual{options.continuityWeight * density});
+    problem.AddResidualBlock(continuity, nullptr, params[i].data());
+    terms.push_back({continuity, {i, 0, 0}, 1, 1.0});
+    auto* smoothness = new ceres::AutoDiffCostFunction<SmoothnessResidual, 3, 3, 3, 3>(
+        new SmoothnessResidual{options.smoothnessWeight * density, interval(prev), interval(i)});
+    problem.AddResidualBlock(smoothness, nullptr, params[prev].data(), params[i].data(),
+                             params[next].data());
+    terms.push_back({smoothness, {prev, i, next}, 3, 1.0});
   }
   for (int i = 0; i < n; ++i) {
     double* block = params[i].data();
@@ -571,16 +616,12 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
     }
   }
 
-  if (!arc && options.linearStart) {
-    std::vector<double> sampleWeights;
-    sampleWeights.reserve(samples.size());
-    for (const PolarSample& s : samples) sampleWeights.push_back(s.weight);
-    if (moveToLinearMinimum(problem, params, sampleWeights))
-      for (auto& p : params) {
-        p[0] = std::clamp(p[0], kMinCurveRadius, kMaxCurveRadius);
-        p[1] = std::clamp(p[1], -kMaxCurveTangent, kMaxCurveTangent);
-        p[2] = std::clamp(p[2], -kMaxCurveTangent, kMaxCurveTangent);
-      }
+  if (!arc && options.linearStart && moveToLinearMinimum(terms, params)) {
+    for (auto& p : params) {
+      p[0] = std::clamp(p[0], kMinCurveRadius, kMaxCurveRadius);
+      p[1] = std::clamp(p[1], -kMaxCurveTangent, kMaxCurveTangent);
+      p[2] = std::clamp(p[2], -kMaxCurveTangent, kMaxCurveTangent);
+    }
   }
 
   ceres::Solver::Options solverOptions;
