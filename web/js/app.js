@@ -279,7 +279,9 @@ class Studio {
       case 'renamed':
         if (this.mirror.doc) this.mirror.doc.name = m.name;
         if (knownDocs()[this.docId]) rememberDoc(this.docId, { name: m.name });
-        if ($('doc-list').open && document.activeElement !== $('doc-name')) $('doc-name').value = m.name;
+        // The document list, when it is open, shows the new name too (its name field unless the
+        // person is typing in it).
+        if ($('doc-list').open) this.openDocList();
         this.onDocumentChange({ kind: 'renamed' });
         break;
       case 'left':
@@ -819,7 +821,10 @@ class Studio {
   async openDocList() {
     const dialog = $('doc-list');
     const items = $('doc-items');
-    items.replaceChildren();
+    // Built aside and put in at once: two refreshes at a time (a rename's answer and its
+    // broadcast) leave one list, the newer one.
+    const call = (this.docListCall = (this.docListCall ?? 0) + 1);
+    const lis = [];
     const add = (id, name, token) => {
       const li = document.createElement('li');
       const a = document.createElement('a');
@@ -827,7 +832,7 @@ class Studio {
       a.textContent = name || id;
       const meta = document.createElement('span'); meta.className = 'hint'; meta.textContent = id;
       li.append(a, meta);
-      items.append(li);
+      lis.push(li);
     };
     try {
       if (this.owner) {
@@ -838,9 +843,11 @@ class Studio {
         for (const [id, t] of Object.entries(known)) add(id, t.name || id, t.edit_token || t.view_token);
       }
       const { examples } = await this.api('/api/examples', { token: '' });
+      if (call !== this.docListCall) return;
+      items.replaceChildren(...lis);
       $('doc-new-example').replaceChildren(...examples.map((e) => { const o = document.createElement('option'); o.value = o.textContent = e; return o; }));
     } catch (e) { notify(plainError(e)); }
-    $('doc-name').value = this.mirror.doc?.name ?? '';
+    if (document.activeElement !== $('doc-name')) $('doc-name').value = this.mirror.doc?.name ?? '';
     if (!dialog.open) dialog.showModal();
   }
 
