@@ -31,12 +31,14 @@ std::string glString(GLenum name) {
   return s ? s : "";
 }
 
-// Prefer a hardware device; fall back to Mesa's surfaceless platform (llvmpipe).
-EGLDisplay openDisplay(std::string& platform) {
+// A hardware device (or, with options.softwareDevice, Mesa's software one), then Mesa's
+// surfaceless platform (llvmpipe), as options.platform allows.
+EGLDisplay openDisplay(const GlContextOptions& options, GlInfo& info) {
   const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   auto getPlatformDisplay = eglProc<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
   if (!getPlatformDisplay) return EGL_NO_DISPLAY;
-  if (hasExtension(clientExtensions, "EGL_EXT_platform_device")) {
+  if (options.platform != EglPlatform::Surfaceless &&
+      hasExtension(clientExtensions, "EGL_EXT_platform_device")) {
     auto queryDevices = eglProc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
     auto queryDeviceString = eglProc<PFNEGLQUERYDEVICESTRINGEXTPROC>("eglQueryDeviceStringEXT");
     EGLint count = 0;
@@ -46,19 +48,21 @@ EGLDisplay openDisplay(std::string& platform) {
       // A device whose extensions name Mesa's software renderer is no better than surfaceless.
       for (EGLDeviceEXT device : devices) {
         const char* ext = queryDeviceString ? queryDeviceString(device, EGL_EXTENSIONS) : nullptr;
-        if (hasExtension(ext, "EGL_MESA_device_software")) continue;
+        if (!options.softwareDevice && hasExtension(ext, "EGL_MESA_device_software")) continue;
         EGLDisplay d = getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, device, nullptr);
         if (d != EGL_NO_DISPLAY && eglInitialize(d, nullptr, nullptr)) {
-          platform = "device";
+          info.platform = "device";
+          info.device = ext ? ext : "";
           return d;
         }
       }
     }
   }
-  if (hasExtension(clientExtensions, "EGL_MESA_platform_surfaceless")) {
+  if (options.platform != EglPlatform::Device &&
+      hasExtension(clientExtensions, "EGL_MESA_platform_surfaceless")) {
     EGLDisplay d = getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (d != EGL_NO_DISPLAY && eglInitialize(d, nullptr, nullptr)) {
-      platform = "surfaceless";
+      info.platform = "surfaceless";
       return d;
     }
   }
@@ -67,7 +71,7 @@ EGLDisplay openDisplay(std::string& platform) {
 
 }  // namespace
 
-Result<std::unique_ptr<GlContext>> GlContext::create() {
+Result<std::unique_ptr<GlContext>> GlContext::create(const GlContextOptions& options) {
   // llvmpipe allocates and frees large buffers every frame; without this glibc trims and regrows
   // the heap each time (measured: 13.4 -> 8.3 ms for a 512x512 frame, STACK.md).
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
@@ -77,11 +81,24 @@ Result<std::unique_ptr<GlContext>> GlContext::create() {
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
 
   std::unique_ptr<GlContext> ctx(new GlContext());
-  EGLDisplay display = openDisplay(ctx->info_.platform);
-  if (display == EGL_NO_DISPLAY)
+  EGLDisplay display = openDisplay(options, ctx->info_);
+  if (display == EGL_NO_DISPLAY) {
+    switch (options.platform) {
+      case EglPlatform::Device:
+        return Problem{"", options.softwareDevice
+                               ? "no EGL device could be initialised (EGL_EXT_platform_device)"
+                               : "no hardware EGL device (EGL_EXT_platform_device lists none "
+                                 "but Mesa's software device)"};
+      case EglPlatform::Surfaceless:
+        return Problem{"",
+                       "EGL_MESA_platform_surfaceless did not work (is libegl-mesa0 installed?)"};
+      case EglPlatform::Auto:
+        break;
+    }
     return Problem{"",
                    "no EGL display: neither EGL_EXT_platform_device nor "
                    "EGL_MESA_platform_surfaceless worked (is libegl-mesa0 installed?)"};
+  }
   ctx->display_ = display;
   if (!eglBindAPI(EGL_OPENGL_API)) return Problem{"", "EGL cannot bind the OpenGL API"};
 

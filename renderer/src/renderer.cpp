@@ -450,8 +450,8 @@ struct Renderer::Impl {
 Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Renderer::~Renderer() = default;
 
-Result<std::unique_ptr<Renderer>> Renderer::create() {
-  auto context = GlContext::create();
+Result<std::unique_ptr<Renderer>> Renderer::create(const GlContextOptions& contextOptions) {
+  auto context = GlContext::create(contextOptions);
   if (!context) return context.problems();
   auto impl = std::make_unique<Impl>();
   impl->context = std::move(context.value());

@@ -35,6 +35,52 @@ class RenderTest : public ::testing::Test {
 };
 std::unique_ptr<Renderer> RenderTest::renderer_;
 
+// The EGL device path a GPU machine takes (EGL_EXT_platform_device: enumerate, skip software,
+// initialise), walked here on Mesa's software device: it must render what the surfaceless
+// platform renders. Each renderer on a thread of its own, so that the shared one stays current.
+TEST(EglDevice, TheDevicePathRendersWhatSurfacelessRenders) {
+  auto renderOn = [](const GlContextOptions& options, GlInfo& info, std::string& error) {
+    std::vector<std::uint8_t> pixels;
+    std::thread([&] {
+      auto created = Renderer::create(options);
+      if (!created) {
+        error = created.error();
+        return;
+      }
+      Renderer& renderer = *created.value();
+      info = renderer.info();
+      if (!renderer.setDocument(example("fig7-trefoil")).ok()) return;
+      RenderRequest r;
+      r.width = r.height = 96;
+      auto frame = renderer.render(r);
+      if (frame) pixels = frame->rgba8;
+    }).join();
+    return pixels;
+  };
+  GlInfo surfacelessInfo, deviceInfo, hardwareInfo;
+  std::string surfacelessError, deviceError, hardwareError;
+  const auto surfaceless =
+      renderOn({EglPlatform::Surfaceless, false}, surfacelessInfo, surfacelessError);
+  ASSERT_FALSE(surfaceless.empty()) << surfacelessError;
+  EXPECT_EQ(surfacelessInfo.platform, "surfaceless");
+  const auto device = renderOn({EglPlatform::Device, true}, deviceInfo, deviceError);
+  ASSERT_FALSE(device.empty()) << deviceError;
+  EXPECT_EQ(deviceInfo.platform, "device");
+  EXPECT_FALSE(deviceInfo.device.empty());
+  if (deviceInfo.device.find("EGL_MESA_device_software") != std::string::npos) {
+    // The same llvmpipe behind both platforms: the same pixels.
+    ASSERT_EQ(device.size(), surfaceless.size());
+    int largest = 0;
+    for (std::size_t i = 0; i < device.size(); ++i)
+      largest = std::max(largest, std::abs(int(device[i]) - int(surfaceless[i])));
+    EXPECT_LE(largest, 1);
+    // Without the software device allowed, a machine without a GPU says so plainly.
+    const auto hardware = renderOn({EglPlatform::Device, false}, hardwareInfo, hardwareError);
+    EXPECT_TRUE(hardware.empty());
+    EXPECT_NE(hardwareError.find("no hardware EGL device"), std::string::npos) << hardwareError;
+  }
+}
+
 TEST_F(RenderTest, ReportsTheGlRenderer) {
   EXPECT_FALSE(renderer_->info().renderer.empty());
   EXPECT_FALSE(renderer_->info().version.empty());

@@ -86,7 +86,7 @@ struct UploadCounters {
 
 class Renderer {
  public:
-  static Result<std::unique_ptr<Renderer>> create();
+  static Result<std::unique_ptr<Renderer>> create(const GlContextOptions& context = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
