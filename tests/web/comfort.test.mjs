@@ -241,6 +241,26 @@ runner.test('a placed gradient stays an object: the next gradient\'s settings ne
   t.log(`the next gradient: ${next.op.gradient}, ${next.op.stops.length} stops; messages ${JSON.stringify(nextOps.map((m) => m.type))}`);
   assert(next.op.gradient === 'linear' && next.op.stops.length === 3 && nextOps.length === 1, `the next gradient is ${JSON.stringify(next.op)} after ${nextOps.length} messages`);
   await s.shot('next-gradient');
+  // On the plane view: a gradient placed there has its handles there.
+  const E = await planeExtent(s);
+  const toFrac = planeToFrac(E);
+  from = s.sent.length;
+  await s.stroke('#plane-view', [[-0.1, 0], [0, 0], [0.1, 0]].map(toFrac), { steps: 3 });
+  const onPlane = await nextAck(s, from, { kind: 'gradient' });
+  assert(onPlane.op.space === 'plane', `a gradient dragged on the plane view was placed in ${onPlane.op.space}`);
+  from = s.sent.length;
+  const pb = await s.box('#plane-view');
+  const [ex, ey] = toFrac(onPlane.op.end);
+  const [tx, ty] = toFrac([0.1, 0.1]);
+  await s.page.mouse.move(pb.x + ex * pb.width, pb.y + ey * pb.height);
+  await s.page.mouse.down();
+  await s.page.mouse.move(pb.x + tx * pb.width, pb.y + ty * pb.height, { steps: 4 });
+  await s.page.mouse.up();
+  const planeMoved = await nextAck(s, from, { kind: 'gradient' });
+  t.log(`plane gradient: end ${JSON.stringify(onPlane.op.end)} dragged to ${JSON.stringify(planeMoved.op.end)}; start ${JSON.stringify(planeMoved.op.start)}`);
+  assert(planeMoved.op.space === 'plane' && Math.hypot(planeMoved.op.end[0] - 0.1, planeMoved.op.end[1] - 0.1) < 0.02 * E * 2 &&
+    JSON.stringify(planeMoved.op.start) === JSON.stringify(onPlane.op.start), `dragging the plane gradient's end handle sent ${JSON.stringify(planeMoved.op)}`);
+  await s.shot('plane-gradient');
 });
 
 // ---- numbers -----------------------------------------------------------------------------------
@@ -291,6 +311,15 @@ runner.test('numbers: the light in degrees, weights at the light and at the pick
   await s.page.locator('#brush-color-hex').fill('#33cc99');
   await s.page.locator('#brush-color-hex').press('Enter');
   assert(await s.page.locator('#brush-color').inputValue() === '#33cc99', 'the brush colour picker did not take the typed hex');
+  // The diffuse colour's hex field: Enter sends it as one edit.
+  let from = s.sent.length;
+  await s.page.locator('#diffuse-color-hex').fill('#406080');
+  await s.page.locator('#diffuse-color-hex').press('Enter');
+  const diffuse = await nextAck(s, from, { kind: 'set-diffuse' });
+  await sleep(300);
+  const diffuseOps = opsSince(s, from).filter((m) => m.op?.kind === 'set-diffuse').length;
+  t.log(`diffuse from its hex field: ${JSON.stringify(diffuse.op.color)}, ${diffuseOps} op(s)`);
+  assert(diffuseOps === 1 && Math.abs(diffuse.op.color[2] - 0.2159) < 0.01, `the diffuse hex field sent ${diffuseOps} ops: ${JSON.stringify(diffuse.op)}`);
   // Swatches of the document's colours: one click, the brush colour.
   const swatches = await s.page.locator('#swatches .swatch').evaluateAll((bs) => bs.map((b) => b.dataset.color));
   t.log(`swatches: ${swatches.join(' ')}`);

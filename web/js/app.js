@@ -723,6 +723,7 @@ class Studio {
       $('mesh-select').value = doc.scene.mesh;
     }
     setValue($('diffuse-color'), toHex(doc.scene.diffuse));
+    if (document.activeElement !== $('diffuse-color-hex')) setValue($('diffuse-color-hex'), toHex(doc.scene.diffuse));
     this.renderKeyList();
     // Who is on which key: the badges name the keys, which may have moved or been renamed.
     if (['add-configuration', 'remove-configuration', 'rename-configuration', 'load', 'select'].includes(detail.kind)) this.renderPresence();
@@ -1109,7 +1110,8 @@ class Studio {
       const input = $(out.htmlFor.value);
       input.addEventListener('input', () => this.showValues());
     }
-    for (const [picker, hex] of [['brush-color', 'brush-color-hex'], ['gradient-from', 'gradient-from-hex'], ['gradient-to', 'gradient-to-hex']]) {
+    for (const [picker, hex] of [['brush-color', 'brush-color-hex'], ['gradient-from', 'gradient-from-hex'], ['gradient-mid', 'gradient-mid-hex'],
+      ['gradient-to', 'gradient-to-hex'], ['diffuse-color', 'diffuse-color-hex']]) {
       const p = $(picker), h = $(hex);
       const fromPicker = () => { setValue(h, p.value); h.removeAttribute('aria-invalid'); };
       p.addEventListener('input', fromPicker);
@@ -1117,7 +1119,9 @@ class Studio {
       const fromHex = (commit) => {
         const v = h.value.trim().replace(/^([0-9a-f]{6})$/i, '#$1').toLowerCase();
         const ok = /^#[0-9a-f]{6}$/.test(v);
-        if (ok) { setValue(p, v); h.removeAttribute('aria-invalid'); if (commit) setValue(h, v); p.dispatchEvent(new Event('change', { bubbles: true })); }
+        // Typing shows the colour at once; Enter or leaving the field commits it (the diffuse
+        // colour's change is an edit).
+        if (ok) { setValue(p, v); h.removeAttribute('aria-invalid'); if (commit) setValue(h, v); p.dispatchEvent(new Event(commit ? 'change' : 'input', { bubbles: true })); }
         else if (commit) h.setAttribute('aria-invalid', 'true');
       };
       h.addEventListener('input', () => fromHex(false));

@@ -92,7 +92,7 @@ export class ColourArea {
     if (!this.studio.canEdit || !this.studio.selectedConfig) return;
     canvas.setPointerCapture(e.pointerId);
     const p = toPoint(e);
-    this.stroke = { space, points: [p], toPoint, canvas, editHandle: space === 'layer' ? this.handleAt(p) : null };
+    this.stroke = { space, points: [p], toPoint, canvas, editHandle: this.handleAt(p, space) };
   }
 
   move(e) {
@@ -192,14 +192,17 @@ export class ColourArea {
     this.placed = { op, version, stale: false };
     this.showPlaced();
     this.requestDraw();
+    if (op.space === 'plane') this.studio.planeView.redraw();
   }
 
   /** Ends the placed gradient's editing: it stays as it is, the next drag places a new one. */
   finishGradient() {
     if (!this.placed) return;
+    const plane = this.placed.op.space === 'plane';
     this.placed = null;
     this.showPlaced();
     this.requestDraw();
+    if (plane) this.studio.planeView.redraw();
   }
 
   /** Someone else's op: the placed gradient can no longer be placed again over their work. */
@@ -270,15 +273,19 @@ export class ColourArea {
       (e) => this.studio.notify(`The gradient could not be revised: ${e.message || e.code}`));
   }
 
-  /** A pointer near a handle of the placed gradient (layer space only): start, end or stop-K. */
-  handleAt(p) {
+  /**
+   * A pointer near a handle of the placed gradient, in the space it was placed in (the colour
+   * area's layer or the plane view's plane): start, end or stop-K.
+   */
+  handleAt(p, space = 'layer') {
     const g = this.placed?.op;
-    if (!g || g.space !== 'layer' || this.tool !== 'gradient' || g.layer !== this.layer || g.config !== this.studio.selected) return null;
+    if (!g || g.space !== space || this.tool !== 'gradient' || g.layer !== this.layer || g.config !== this.studio.selected) return null;
+    const near = 0.03 * (space === 'plane' ? 2 * this.studio.planeExtent : 1);
     for (const name of ['start', 'end'])
-      if (Math.hypot(g[name][0] - p[0], g[name][1] - p[1]) < 0.03) return name;
+      if (Math.hypot(g[name][0] - p[0], g[name][1] - p[1]) < near) return name;
     for (let k = 1; k < g.stops.length - 1; ++k) {
       const q = lerp(g.start, g.end, g.stops[k].position);
-      if (Math.hypot(q[0] - p[0], q[1] - p[1]) < 0.03) return `stop-${k}`;
+      if (Math.hypot(q[0] - p[0], q[1] - p[1]) < near) return `stop-${k}`;
     }
     return null;
   }
@@ -378,19 +385,29 @@ export class ColourArea {
     const layer = this.layerCanvas(this.layer === 'color' ? c.color : c.intensity, this.layer === 'color' ? 3 : 1, n);
     ctx.imageSmoothingEnabled = false;
     ctx.drawImage(layer, 0, 0, w, w);
-    ctx.fillStyle = '#9aa0aa'; ctx.font = '11px system-ui';
+    // The axes' names on a dark backing: readable over a bright layer.
     const polar = c.parameterisation === 'polar';
-    ctx.fillText(polar ? 'angle →' : 'x →', w - 48, w - 4);
-    ctx.fillText(polar ? '↑ radius (inside the curve)' : '↑ y', 4, 12);
+    ctx.font = '11px system-ui';
+    const label = (text, x, y) => {
+      ctx.fillStyle = '#000000b0'; ctx.fillRect(x - 2, y - 10, ctx.measureText(text).width + 4, 13);
+      ctx.fillStyle = '#d0d4da'; ctx.fillText(text, x, y);
+    };
+    const across = polar ? 'angle →' : 'x →';
+    label(across, w - ctx.measureText(across).width - 5, w - 4);
+    label(polar ? '↑ radius (inside the curve)' : '↑ y', 4, 12);
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
       if (p.space === 'layer' && !p.editHandle) this.drawStroke(ctx, p, w, (q) => [q[0] * w, (1 - q[1]) * w], w);
+    this.drawHandles(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w]);
+    if (document.activeElement === this.canvas) this.drawKeyCursor(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w], w);
+  }
+
+  /** The placed gradient's handles, where it was placed: drag an end or a middle stop to move it. */
+  drawHandles(ctx, space, px) {
     const g = this.placed?.op;
-    if (g && g.space === 'layer' && this.tool === 'gradient' && g.layer === this.layer && g.config === this.studio.selected) {
-      // The placed gradient's handles: drag an end or a middle stop to place it again so.
+    if (g && g.space === space && this.tool === 'gradient' && g.layer === this.layer && g.config === this.studio.selected) {
       const moving = this.stroke?.editHandle;
       const live = moving ? this.stroke.points[this.stroke.points.length - 1] : null;
       const at = (name) => (moving === name ? live : g[name]);
-      const px = (q) => [q[0] * w, (1 - q[1]) * w];
       const [a, b] = [at('start'), at('end')].map(px);
       ctx.strokeStyle = '#ffffff'; ctx.setLineDash([4, 4]);
       ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke(); ctx.setLineDash([]);
@@ -402,7 +419,6 @@ export class ColourArea {
         ctx.beginPath(); ctx.arc(x, y, 5, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
       }
     }
-    if (document.activeElement === this.canvas) this.drawKeyCursor(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w], w);
   }
 
   /** The keyboard's brush cursor (and a gradient's start marked with Space). */
@@ -444,7 +460,8 @@ export class ColourArea {
     const E = this.studio.planeExtent;
     const toPixel = ([x, y]) => [w / 2 + (x / E) * (w / 2), w / 2 - (y / E) * (w / 2)];
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
-      if (p.space === 'plane') this.drawStroke(ctx, p, w, toPixel, (w / 2) / E);
+      if (p.space === 'plane' && !p.editHandle) this.drawStroke(ctx, p, w, toPixel, (w / 2) / E);
+    this.drawHandles(ctx, 'plane', toPixel);
     if (document.activeElement === document.getElementById('plane-view')) this.drawKeyCursor(ctx, 'plane', toPixel, (w / 2) / E);
   }
 }

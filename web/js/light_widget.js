@@ -98,6 +98,12 @@ export class LightWidget {
         const [x, y] = at(key);
         ctx.fillStyle = this.studio.configColor(k);
         ctx.beginPath(); ctx.arc(x, y, 5 + 6 * (weights[k] ?? 0), 0, 2 * Math.PI); ctx.fill();
+        // The weight at the picked point of the 3D view, as a dashed ring of the same scale.
+        const atPick = this.studio.pickWeights?.[k];
+        if (Number.isFinite(atPick)) {
+          ctx.strokeStyle = this.studio.configColor(k); ctx.setLineDash([3, 3]);
+          ctx.beginPath(); ctx.arc(x, y, 8 + 6 * atPick, 0, 2 * Math.PI); ctx.stroke(); ctx.setLineDash([]);
+        }
         if (k === this.studio.selected) { ctx.strokeStyle = '#fff'; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(x, y, 13, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1; }
         // The name beside the key, on the side with room for it (keys near the rim's right).
         const label = c.name || String(k);
