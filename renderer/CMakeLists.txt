@@ -25,6 +25,7 @@ add_library(glint_renderer
   src/gl_context.cpp
   src/renderer.cpp
   src/render_thread.cpp
+  src/turntable.cpp
   ${embedded}
   ${GLINT_RENDERER_MESH_SOURCES}
   ${GLINT_RENDERER_ENCODE_SOURCES}

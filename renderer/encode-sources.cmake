@@ -1,4 +1,4 @@
-# Frame encoding and image files: libwebp (src/frame_encoder.cpp), OpenImageIO and zlib
+# Frame encoding and image files: libwebp (src/frame_encoder.cpp, src/animation.cpp), OpenImageIO and zlib
 # (src/image_io.cpp). include() this from renderer/CMakeLists.txt before add_library(glint_renderer)
 # and then:
 #
@@ -7,9 +7,10 @@
 #
 # It defines:
 #   GLINT_RENDERER_ENCODE_SOURCES    the sources (absolute paths)
-#   GLINT_RENDERER_ENCODE_LIBRARIES  glint_oiio PkgConfig::libwebp ZLIB::ZLIB
+#   GLINT_RENDERER_ENCODE_LIBRARIES  glint_oiio PkgConfig::libwebp PkgConfig::libwebpanim ZLIB::ZLIB
 #   glint_oiio                       an INTERFACE target wrapping OpenImageIO::OpenImageIO
 #   PkgConfig::libwebp               pkg-config's libwebp
+#   PkgConfig::libwebpanim           pkg-config's libwebpmux and libwebpdemux (animated WebP)
 #
 # The public headers (image.h, frame_encoder.h) include none of these libraries, so they link
 # PRIVATE. (A static glint_renderer still passes them to whatever links it; CMake resolves those
@@ -25,10 +26,12 @@
 
 set(GLINT_RENDERER_ENCODE_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/frame_encoder.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/animation.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/image_io.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/image_resize.cpp
 )
-set(GLINT_RENDERER_ENCODE_LIBRARIES glint_oiio PkgConfig::libwebp ZLIB::ZLIB)
+set(GLINT_RENDERER_ENCODE_LIBRARIES glint_oiio PkgConfig::libwebp PkgConfig::libwebpanim
+    ZLIB::ZLIB)
 
 # zlib: image_io.cpp checks PNG chunk CRCs before OpenImageIO reads a PNG.
 if(NOT TARGET ZLIB::ZLIB)
@@ -38,6 +41,11 @@ endif()
 if(NOT TARGET PkgConfig::libwebp)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(libwebp REQUIRED IMPORTED_TARGET libwebp)
+endif()
+# Animated WebP (src/animation.cpp): libwebpmux's encoder, libwebpdemux's decoder.
+if(NOT TARGET PkgConfig::libwebpanim)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(libwebpanim REQUIRED IMPORTED_TARGET libwebpmux libwebpdemux)
 endif()
 # For encode-bench.cmake, which runs in bench/'s scope.
 set(GLINT_LIBWEBP_VERSION "${libwebp_VERSION}" CACHE INTERNAL "libwebp version (pkg-config)")

@@ -43,15 +43,18 @@
 #include "glint/protocol/codec.h"
 #include "glint/protocol/messages.h"
 #include "glint/protocol/server_messages.h"
+#include "glint/renderer/animation.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
 #include "glint/renderer/render_thread.h"
+#include "glint/renderer/turntable.h"
 #include "glint/server/exports.h"
 #include "glint/server/frame_service.h"
 #include "glint/server/session.h"
 #include "glint/server/task_runner.h"
 #include "glint/server/tokens.h"
+#include "render_cache.h"
 #include "unexpected.h"
 
 namespace glint::server {
@@ -341,6 +344,8 @@ struct Context {
   ComputePool importStore{1, "import-store", ThreadPriority::Background, options.foreground};
 };
 
+  /// Turntables already made, by document, version and parameters.
+  RenderCache turntables{64 << 20};
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
 class ImportSlot {
  public:
@@ -1031,6 +1036,95 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
 
 void pickPoint(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
+/// GET /api/docs/{id}/turntable: its limits, checked before anything is drawn. 36 frames of
+/// 1024x1024 is about 4 s of llvmpipe and WebP on this project's 2-core machine.
+constexpr int kMaxTurntableFrames = 120;
+constexpr int kMaxTurntableSide = 1024;
+constexpr std::int64_t kMaxTurntablePixels = std::int64_t{36} * 1024 * 1024;
+
+void turntable(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  renderer::TurntableSpec spec;
+  if (req.has_param("orbit")) {
+    const std::string orbit = req.get_param_value("orbit");
+    if (orbit == "light")
+      spec.orbit = renderer::TurntableOrbit::Light;
+    else if (orbit != "camera")
+      return sendError(res, 400, "bad-message", "must be camera or light", "/orbit");
+  }
+  auto frames = unsignedParam(req, "frames", res, 36);
+  if (!frames) return;
+  if (*frames < 2 || *frames > kMaxTurntableFrames)
+    return sendError(res, 400, "bad-message",
+                     "must be an integer between 2 and " + std::to_string(kMaxTurntableFrames),
+                     "/frames");
+  spec.frames = static_cast<int>(*frames);
+  if (req.has_param("size")) {
+    const std::string s = req.get_param_value("size");
+    int w = 0, h = 0;
+    char x = 0;
+    std::stringstream in(s);
+    if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < protocol::kMinFrameSide ||
+        h < protocol::kMinFrameSide || w > kMaxTurntableSide || h > kMaxTurntableSide)
+      return sendError(res, 400, "bad-message",
+                       "must be WxH with sides between " + std::to_string(protocol::kMinFrameSide) +
+                           " and " + std::to_string(kMaxTurntableSide),
+                       "/size");
+    spec.width = w;
+    spec.height = h;
+  }
+  if (std::int64_t{spec.frames} * spec.width * spec.height > kMaxTurntablePixels)
+    return sendError(res, 400, "bad-message",
+                     "frames x width x height must be at most " +
+                         std::to_string(kMaxTurntablePixels) + " pixels (36 frames of 1024x1024)",
+                     "/frames");
+  auto frameMs = unsignedParam(req, "frame_ms", res, 40);
+  if (!frameMs) return;
+  if (*frameMs < 10 || *frameMs > 10000)
+    return sendError(res, 400, "bad-message", "must be an integer between 10 and 10000",
+                     "/frame_ms");
+  auto quality = unsignedParam(req, "quality", res, 80);
+  if (!quality) return;
+  if (*quality > 100)
+    return sendError(res, 400, "bad-message", "must be an integer between 0 and 100", "/quality");
+
+  std::shared_ptr<const Document> doc = session->snapshot();
+  const std::string key = session->id() + "@" + std::to_string(doc->version) + "/" +
+                          (spec.orbit == renderer::TurntableOrbit::Light ? "light" : "camera") +
+                          "/" + std::to_string(spec.frames) + "/" + std::to_string(spec.width) +
+                          "x" + std::to_string(spec.height) + "/" + std::to_string(*frameMs) + "/" +
+                          std::to_string(*quality);
+  auto answer = [&](const std::shared_ptr<const std::string>& webp, bool hit) {
+    res.set_header("X-Glint-Version", std::to_string(doc->version));
+    res.set_header("X-Glint-Frames", std::to_string(spec.frames));
+    res.set_header("X-Glint-Cache", hit ? "hit" : "miss");
+    res.set_content(*webp, "image/webp");
+  };
+  if (auto kept = ctx.turntables.find(key)) return answer(kept, true);
+  // Every frame in one job of the still lane: one upload of the document and one program for
+  // all of them (renderer/turntable.h); live views keep their own lane.
+  StillSlot slot(ctx.stills, tokenOf(req));
+  if (!slot) return sendStillsBusy(res);
+  Result<std::vector<renderer::ImageRgba8>> drawn =
+      ctx.render
+          .submitStill(
+              [doc, spec](renderer::Renderer& r) { return renderTurntable(r, *doc, spec); },
+              tokenOf(req))
+          .get();
+  if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
+  const renderer::AnimationOptions options{static_cast<int>(*frameMs), static_cast<float>(*quality),
+                                           2};
+  Result<std::vector<std::uint8_t>> encoded =
+      submit(ctx.stillEncoder, [&]() {
+        return renderer::encodeAnimatedWebp(drawn.value(), options);
+      }).get();
+  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
+  auto webp = std::make_shared<const std::string>(encoded->begin(), encoded->end());
+  ctx.turntables.put(key, webp);
+  answer(webp, false);
+}
+
   if (!session) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"x", "y", "width", "height", "camera", "light"}, res)) return;
@@ -1263,6 +1357,11 @@ const std::vector<Route>& routes() {
        {"light", "camera", "size", "view", "format"}},
       {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
       {"post", "/api/docs/{id}/layers/{config}/{layer}",
+      {"get",
+       "/api/docs/{id}/turntable",
+       R"(/api/docs/([A-Za-z0-9_-]+)/turntable)",
+       turntable,
+       {"orbit", "frames", "size", "frame_ms", "quality"}},
        R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},
       {"post", "/api/docs/{id}/mesh", R"(/api/docs/([A-Za-z0-9_-]+)/mesh)", uploadMesh},
       {"get", "/api/docs/{id}/export", R"(/api/docs/([A-Za-z0-9_-]+)/export)", exportBundle},

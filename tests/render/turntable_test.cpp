@@ -1,0 +1,121 @@
+// Turntables (renderer/turntable.h) and the animated WebP they are sent as (animation.h).
+#include <cmath>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "glint/core/examples.h"
+#include "glint/renderer/animation.h"
+#include "glint/renderer/frame_encoder.h"
+#include "glint/renderer/turntable.h"
+
+namespace glint::renderer {
+namespace {
+
+Document fig7() {
+  return buildRecipe(*exampleRecipe("fig7-trefoil")).value();
+}
+
+ImageRgba8 gradientFrame(int w, int h, int shift) {
+  ImageRgba8 image{w, h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * h * 4)};
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = &image.pixels[(static_cast<std::size_t>(y) * w + x) * 4];
+      p[0] = static_cast<std::uint8_t>((x * 255) / (w - 1));
+      p[1] = static_cast<std::uint8_t>(((y + shift) * 4) % 256);
+      p[2] = static_cast<std::uint8_t>(shift * 20);
+      p[3] = 255;
+    }
+  return image;
+}
+
+TEST(Animation, RoundTripsEveryFrameInOrder) {
+  std::vector<ImageRgba8> frames;
+  for (int i = 0; i < 5; ++i) frames.push_back(gradientFrame(64, 48, i));
+  auto bytes = encodeAnimatedWebp(frames, AnimationOptions{.frameMs = 60, .quality = 90});
+  ASSERT_TRUE(bytes.ok()) << bytes.error();
+  auto decoded = decodeAnimatedWebp(bytes.value());
+  ASSERT_TRUE(decoded.ok()) << decoded.error();
+  ASSERT_EQ(decoded->frames.size(), frames.size());
+  EXPECT_EQ(decoded->loopCount, 0);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(decoded->frames[i].width, 64);
+    EXPECT_EQ(decoded->frames[i].height, 48);
+    EXPECT_EQ(decoded->durationsMs[i], 60);
+    // Lossy at quality 90: close to its own source, and farther from the others.
+    EXPECT_GT(psnr(decoded->frames[i], frames[i]), 30.0) << i;
+    if (i > 0)
+      EXPECT_LT(psnr(decoded->frames[i], frames[i - 1]), psnr(decoded->frames[i], frames[i]));
+  }
+}
+
+TEST(Animation, BadInputIsRefusedWithItsField) {
+  EXPECT_EQ(encodeAnimatedWebp({}, {}).problems()[0].pointer, "/frames");
+  std::vector<ImageRgba8> frames{gradientFrame(16, 16, 0), gradientFrame(16, 8, 1)};
+  EXPECT_EQ(encodeAnimatedWebp(frames, {}).problems()[0].pointer, "/frames/1");
+  frames.pop_back();
+  EXPECT_EQ(encodeAnimatedWebp(frames, AnimationOptions{.frameMs = 0}).problems()[0].pointer,
+            "/frameMs");
+  EXPECT_EQ(encodeAnimatedWebp(frames, AnimationOptions{.quality = 101}).problems()[0].pointer,
+            "/quality");
+  const std::vector<std::uint8_t> junk{'R', 'I', 'F', 'F', 1, 2, 3};
+  EXPECT_FALSE(decodeAnimatedWebp(junk).ok());
+  auto bytes = encodeAnimatedWebp(frames, {});
+  ASSERT_TRUE(bytes.ok());
+  EXPECT_FALSE(decodeAnimatedWebp(bytes.value(), ReadLimits{8, 8, 64, 4}).ok());
+}
+
+TEST(Turntable, FramesTurnTheCameraOrTheLightOnceRound) {
+  const Document doc = fig7();
+  const auto camera = turntableRequests(doc, {TurntableOrbit::Camera, 8, 64, 32});
+  ASSERT_EQ(camera.size(), 8u);
+  for (int i = 0; i < 8; ++i) {
+    ASSERT_TRUE(camera[i].camera);
+    EXPECT_NEAR(camera[i].camera->yaw, std::fmod(doc.scene.camera.yaw + 45.0 * i, 360.0), 1e-9);
+    EXPECT_EQ(camera[i].camera->pitch, doc.scene.camera.pitch);
+    EXPECT_FALSE(camera[i].light);  // the document's own lights
+    EXPECT_EQ(camera[i].width, 64);
+    EXPECT_EQ(camera[i].height, 32);
+  }
+  const auto light = turntableRequests(doc, {TurntableOrbit::Light, 4, 64, 64});
+  const Vec3 l0 = doc.scene.lights[0].direction;
+  ASSERT_TRUE(light[1].light);
+  EXPECT_EQ(light[1].camera->yaw, doc.scene.camera.yaw);
+  // A quarter turn about y: (x, y, z) -> (z, y, -x); the light keeps its height and length.
+  EXPECT_NEAR(light[1].light->x, l0.z, 1e-12);
+  EXPECT_NEAR(light[1].light->y, l0.y, 1e-12);
+  EXPECT_NEAR(light[1].light->z, -l0.x, 1e-12);
+  EXPECT_NEAR(light[0].light->x, l0.x, 1e-12);
+}
+
+// Each frame is the still GET /render draws for the same camera or light. (On a thread of its
+// own: a renderer's context is current where it was made, and other suites keep theirs.)
+TEST(Turntable, EachFrameIsTheStillOfItsView) {
+  std::thread([] {
+    auto created = Renderer::create();
+    ASSERT_TRUE(created.ok()) << created.error();
+    Renderer& renderer = *created.value();
+    const Document doc = fig7();
+    for (TurntableOrbit orbit : {TurntableOrbit::Camera, TurntableOrbit::Light}) {
+      const TurntableSpec spec{orbit, 6, 48, 40};
+      auto rendered = renderTurntable(renderer, doc, spec);
+      ASSERT_TRUE(rendered.ok()) << rendered.error();
+      const std::vector<ImageRgba8>& frames = rendered.value();
+      ASSERT_EQ(frames.size(), 6u);
+      const auto requests = turntableRequests(doc, spec);
+      ASSERT_TRUE(renderer.setDocument(doc).ok());
+      for (std::size_t i = 0; i < requests.size(); ++i) {
+        auto still = renderer.render(requests[i]);
+        ASSERT_TRUE(still.ok()) << still.error();
+        EXPECT_EQ(frames[i].width, 48);
+        EXPECT_EQ(frames[i].height, 40);
+        EXPECT_EQ(frames[i].pixels, still->rgba8) << i;
+      }
+      // The frames differ: the highlight moves.
+      EXPECT_NE(frames[0].pixels, frames[3].pixels);
+    }
+  }).join();
+}
+
+}  // namespace
+}  // namespace glint::renderer

@@ -1,0 +1,116 @@
+"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable.
+
+The frames' pixels are checked against stills in the render tests (tests/render/turntable_test.cpp:
+each frame is the still of its view); here the route: an animated WebP of the asked size and
+frame count (read from the file's own RIFF chunks), the view capability, the cache by document
+version and parameters, and bad input refused with the field named and nothing drawn.
+"""
+import json
+import os
+import struct
+import sys
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import glint_server_util as U  # noqa: E402
+
+DOC = "fig7-trefoil"
+
+
+def webp_animation(data):
+    """(canvas width, canvas height, loop count, [(frame w, h, duration ms)]) of an animated
+    WebP, from its RIFF chunks (VP8X, ANIM, ANMF): the container's layout, not its pixels."""
+    assert data[:4] == b"RIFF" and data[8:12] == b"WEBP", data[:16]
+    assert struct.unpack("<I", data[4:8])[0] + 8 == len(data), "RIFF size"
+    pos, canvas, loop, frames = 12, None, None, []
+    while pos + 8 <= len(data):
+        tag, size = data[pos:pos + 4], struct.unpack("<I", data[pos + 4:pos + 8])[0]
+        body = data[pos + 8:pos + 8 + size]
+        u24 = lambda b: b[0] | b[1] << 8 | b[2] << 16  # noqa: E731
+        if tag == b"VP8X":
+            assert body[0] & 0x02, "VP8X without the animation flag"
+            canvas = (u24(body[4:7]) + 1, u24(body[7:10]) + 1)
+        elif tag == b"ANIM":
+            loop = struct.unpack("<H", body[4:6])[0]
+        elif tag == b"ANMF":
+            frames.append((u24(body[6:9]) + 1, u24(body[9:12]) + 1, u24(body[12:15])))
+        pos += 8 + size + (size & 1)
+    return canvas[0], canvas[1], loop, frames
+
+
+class TurntableCase(U.SharedServerCase):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.view = cls.docs[DOC]["view_token"]
+        cls.edit = cls.docs[DOC]["edit_token"]
+
+    def turntable(self, query, token=None):
+        return self.server.request("GET", "/api/docs/%s/turntable?%s" % (DOC, query),
+                                   token=token or self.view, timeout=120)
+
+    def test_a_turntable_is_an_animated_webp_of_the_asked_frames_and_size(self):
+        for query, frames, size in (("frames=12&size=96x64", 12, (96, 64)),
+                                    ("orbit=light&frames=5&size=64x64&frame_ms=100", 5, (64, 64))):
+            status, headers, data = self.turntable(query)
+            self.assertEqual(status, 200, data[:300])
+            self.assertEqual(headers["content-type"], "image/webp")
+            self.assertEqual(headers["x-glint-frames"], str(frames))
+            width, height, loop, anmf = webp_animation(data)
+            self.assertEqual((width, height), size)
+            self.assertEqual(loop, 0)  # forever
+            self.assertEqual(len(anmf), frames)
+            duration = 100 if "frame_ms=100" in query else 40
+            self.assertEqual([d for _, _, d in anmf], [duration] * frames)
+            for w, h, _ in anmf:
+                self.assertLessEqual(w, width)
+                self.assertLessEqual(h, height)
+
+    def test_the_default_is_36_frames_of_512(self):
+        status, headers, data = self.turntable("")
+        self.assertEqual(status, 200)
+        width, height, _, anmf = webp_animation(data)
+        self.assertEqual((width, height, len(anmf)), (512, 512, 36))
+
+    def test_kept_by_version_and_parameters(self):
+        query = "frames=4&size=48x48"
+        first = self.turntable(query)
+        second = self.turntable(query)
+        self.assertEqual(second[0], 200)
+        self.assertEqual(second[1]["x-glint-cache"], "hit")
+        self.assertEqual(second[2], first[2])
+        self.assertEqual(self.turntable("frames=4&size=48x48&quality=50")[1]["x-glint-cache"],
+                         "miss")
+        # An op makes a new version: drawn again, from the new document.
+        doc = self.server.document(DOC)
+        key = doc["document"]["highlight"]["configs"][0]["key"]
+        self.server.json("POST", "/api/docs/%s/ops" % DOC, token=self.edit, expect=200,
+                         body={"op": {"kind": "set-key-direction", "config": 0,
+                                      "key": [key[0] + 0.01, key[1], key[2]]}})
+        third = self.turntable(query)
+        self.assertEqual(third[0], 200)
+        self.assertEqual(third[1]["x-glint-cache"], "miss")
+        self.assertEqual(int(third[1]["x-glint-version"]), doc["version"] + 1)
+
+    def test_needs_a_token(self):
+        status, _, _ = self.server.request("GET", "/api/docs/%s/turntable?frames=2" % DOC)
+        self.assertEqual(status, 401)
+        status, _, _ = self.server.request("GET", "/api/docs/%s/turntable?frames=2" % DOC,
+                                           token="not-a-token")
+        self.assertEqual(status, 401)
+
+    def test_bad_input_names_the_field(self):
+        for query, pointer in (("orbit=spin", "/orbit"), ("frames=1", "/frames"),
+                               ("frames=121", "/frames"), ("frames=x", "/frames"),
+                               ("size=8x8", "/size"), ("size=2048x16", "/size"),
+                               ("size=512", "/size"), ("frames=120&size=1024x1024", "/frames"),
+                               ("frame_ms=5", "/frame_ms"), ("quality=101", "/quality"),
+                               ("quality=-1", "/quality"), ("sise=64x64", "/sise")):
+            status, _, data = self.turntable(query)
+            self.assertEqual(status, 400, query)
+            body = json.loads(data)
+            self.assertEqual(body["error"]["pointer"], pointer, "%s: %s" % (query, U.short(body)))
+
+
+if __name__ == "__main__":
+    U.main()
