@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""Review-render benchmark (issue 15): a turntable from one REST call against the same frames as
+single stills, so that a pipeline knows what one call saves.
+
+One `glint serve` on free loopback ports with the examples; fig7-trefoil. Each round, in turn:
+- stills: 36 GET /api/docs/{id}/render?camera=yaw,pitch,dist&size=512x512&format=webp, one after
+  another (the turntable's 36 cameras), wall time of all 36;
+- turntable: one GET /api/docs/{id}/turntable?frames=36&size=512x512 (a fresh `quality` each
+  round, 75 to 85, so that nothing comes from the cache), wall time;
+- the same turntable asked again (a cache hit).
+The ratio turntable / stills is the target (<= 0.6x); medians over ROUNDS rounds.
+
+    /usr/bin/python3 bench/review_bench.py --glint build/cli/glint --write docs/performance.md
+"""
+import argparse
+import datetime
+import os
+import sys
+import time
+
+sys.dont_write_bytecode = True
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path[:0] = [HERE, os.path.join(ROOT, "tests", "server")]
+import bench_common as B  # noqa: E402
+import glint_server_util as U  # noqa: E402
+
+SECTION = "review-bench"
+DOC = "fig7-trefoil"
+FRAMES = 36
+SIZE = 512
+TARGET = 0.6
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--glint", required=True)
+    p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--write", help="docs/performance.md to write the section into")
+    a = p.parse_args()
+    U.GLINT, U.SOURCE = os.path.abspath(a.glint), ROOT
+    server = U.Server()
+    server.start()
+    try:
+        token = server.docs()[DOC]["view_token"]
+        doc = server.document(DOC)["document"]
+        cam = doc["scene"]["camera"]
+
+        def timed(path):
+            t = time.perf_counter()
+            status, headers, data = server.request("GET", path, token=token, timeout=300)
+            assert status == 200, (path, status, data[:200])
+            return time.perf_counter() - t, headers, data
+
+        stills, turntables, hits, sizes = [], [], [], []
+        load_before = B.loadavg()
+        for rnd in range(-1, a.rounds):  # round -1 warms up (programs, caches)
+            total = 0.0
+            for i in range(FRAMES):
+                yaw = (cam["yaw"] + 360.0 * i / FRAMES) % 360.0
+                dt, _, _ = timed("/api/docs/%s/render?camera=%r,%r,%r&size=%dx%d&format=webp"
+                                 % (DOC, yaw, cam["pitch"], cam["distance"], SIZE, SIZE))
+                total += dt
+            query = "frames=%d&size=%dx%d&quality=%d" % (FRAMES, SIZE, SIZE, 75 + rnd + 1)
+            dt, headers, data = timed("/api/docs/%s/turntable?%s" % (DOC, query))
+            assert headers["x-glint-cache"] == "miss"
+            hit, headers2, _ = timed("/api/docs/%s/turntable?%s" % (DOC, query))
+            assert headers2["x-glint-cache"] == "hit"
+            if rnd >= 0:
+                stills.append(total)
+                turntables.append(dt)
+                hits.append(hit)
+                sizes.append(len(data))
+        load_after = B.loadavg()
+    finally:
+        server.cleanup()
+
+    s, t, h = B.median(stills), B.median(turntables), B.median(hits)
+    ratio = t / s
+    model, cores = B.cpu_summary()
+    lines = [
+        "## Review renders: a turntable in one call against its frames as stills",
+        "",
+        "Written by `bench/review_bench.py` on %s: %s, %d cores, %s. Command: `%s`." % (
+            datetime.date.today().isoformat(), model, cores, B.os_summary(), B.command_line(ROOT)),
+        "",
+        "One `glint serve` (llvmpipe) with the examples, %s; %d rounds after one warm-up, medians; "
+        "one client, each request on a fresh connection. "
+        "Load average %s at the start and %s at the end." % (DOC, a.rounds, load_before, load_after),
+        "",
+        "| measure | median | per frame |",
+        "|---|---:|---:|",
+        "| %d stills, `GET .../render?camera=...&size=%dx%d&format=webp`, one after another | %s s | %s ms |"
+        % (FRAMES, SIZE, SIZE, B.fmt(s), B.fmt(1000 * s / FRAMES)),
+        "| one turntable, `GET .../turntable?frames=%d&size=%dx%d` (not cached) | %s s | %s ms |"
+        % (FRAMES, SIZE, SIZE, B.fmt(t), B.fmt(1000 * t / FRAMES)),
+        "| the same turntable again (cached) | %s ms | |" % B.fmt(1000 * h),
+        "",
+        "| target | measured | verdict |",
+        "|---|---:|---|",
+        "| turntable of %d frames at %dx%d / %d stills <= %sx | %sx | %s |" % (
+            FRAMES, SIZE, SIZE, FRAMES, TARGET, B.fmt(ratio), "met" if ratio <= TARGET else "NOT met"),
+        "",
+        "The turntable's file: %s KiB (lossy WebP, quality 75 to 80, 40 ms a frame). A still pays "
+        "its own request, the document's upload and program lookup on the render thread, a "
+        "readback and its own WebP; the turntable uploads once and encodes the frames as one "
+        "animation (libwebp's encoder keeps only what changed between frames)." % B.fmt(
+            B.median(sizes) / 1024),
+    ]
+    body = "\n".join(lines) + "\n"
+    print(body)
+    if a.write:
+        B.write_section(a.write, SECTION, body)
+
+
+if __name__ == "__main__":
+    main()
