@@ -95,6 +95,7 @@ int statusFor(const std::string& code) {
   if (code == "read-only") return 403;
   if (code == "conflict") return 409;
   if (code == kPreconditionFailed) return 412;
+  if (code == kMoved) return 503;  // the document left this node while the write waited
   if (code == "storage") return 500;
   if (code == "too-large") return 413;
   return 400;
@@ -162,6 +163,7 @@ void sendStale(Response& res, std::uint64_t current, const std::vector<Problem>&
 void sendRefusal(Response& res, const Session& session, const std::string& code,
                  const std::vector<Problem>& problems) {
   if (code == kPreconditionFailed) return sendStale(res, session.snapshot()->version, problems);
+  if (code == kMoved) res.set_header("Retry-After", "1");
   sendProblems(res, statusFor(code), code, problems);
 }
 
@@ -342,10 +344,10 @@ struct Context {
   ComputePool stillEncoder{1, "stills", ThreadPriority::Background, options.foreground};
   ComputePool importDecoder{1, "import", ThreadPriority::Background, options.foreground};
   ComputePool importStore{1, "import-store", ThreadPriority::Background, options.foreground};
-};
-
   /// Turntables already made, by document, version and parameters.
   RenderCache turntables{64 << 20};
+};
+
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
 class ImportSlot {
  public:
@@ -898,7 +900,7 @@ void postOps(Context& ctx, const Request& req, Response& res) {
   }
   if (!problems.empty()) return sendProblems(res, 400, "bad-message", problems);
   for (std::size_t i = 0; i < ops.size(); ++i)
-    if (std::vector<Problem> limits = ctx.hub.checkOpLimits(ops[i]); !limits.empty())
+    if (std::vector<Problem> limits = ctx.hub.checkOpLimits(ops[i], session->id()); !limits.empty())
       return sendProblems(res, 400, "invalid-op",
                           prefixed(limits, body->contains("op") ? std::string("/op")
                                                                 : "/ops/" + std::to_string(i)));
@@ -1034,8 +1036,6 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
 }
 
-void pickPoint(Context& ctx, const Request& req, Response& res) {
-  auto session = openFor(ctx, req, res, Role::View);
 /// GET /api/docs/{id}/turntable: its limits, checked before anything is drawn. 36 frames of
 /// 1024x1024 is about 4 s of llvmpipe and WebP on this project's 2-core machine.
 constexpr int kMaxTurntableFrames = 120;
@@ -1125,6 +1125,8 @@ void turntable(Context& ctx, const Request& req, Response& res) {
   answer(webp, false);
 }
 
+void pickPoint(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"x", "y", "width", "height", "camera", "light"}, res)) return;
@@ -1261,7 +1263,7 @@ void uploadMesh(Context& ctx, const Request& req, Response& res) {
           .submit([&mesh, name](renderer::Renderer& r) { return r.addMesh(name, mesh.value()); })
           .get();
   if (!added) return sendProblems(res, 500, "render", added.problems());
-  ctx.hub.registerMesh(name);
+  ctx.hub.registerMesh(name, session->id());
   Session::BatchOutcome out =
       session->applyBatch(restAuthor(req, ""), {Op(SetMeshOp{name})}, *precondition);
   if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
@@ -1355,13 +1357,13 @@ const std::vector<Route>& routes() {
        R"(/api/docs/([A-Za-z0-9_-]+)/render)",
        renderStill,
        {"light", "camera", "size", "view", "format"}},
-      {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
-      {"post", "/api/docs/{id}/layers/{config}/{layer}",
       {"get",
        "/api/docs/{id}/turntable",
        R"(/api/docs/([A-Za-z0-9_-]+)/turntable)",
        turntable,
        {"orbit", "frames", "size", "frame_ms", "quality"}},
+      {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
+      {"post", "/api/docs/{id}/layers/{config}/{layer}",
        R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},
       {"post", "/api/docs/{id}/mesh", R"(/api/docs/([A-Za-z0-9_-]+)/mesh)", uploadMesh},
       {"get", "/api/docs/{id}/export", R"(/api/docs/([A-Za-z0-9_-]+)/export)", exportBundle},

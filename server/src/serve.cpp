@@ -177,8 +177,8 @@ int runServer(const ServeOptions& options) {
   }
   // Uploaded meshes (OBJ files in the store) are known by name at once, but read, parsed and sent
   // to the GPU only when a draw first needs one: a start costs nothing per stored mesh.
-  for (const std::int64_t id : store.value()->imageIdsOfFormat("obj"))
-    hub->registerMesh("obj-" + std::to_string(id));
+  for (const StoredImage& mesh : store.value()->imagesOfFormat("obj"))
+    hub->registerMesh("obj-" + std::to_string(mesh.id), mesh.docId);
   render.value()
       ->submit([store = store.value().get(), limits = options.limits](renderer::Renderer& r) {
         r.setMeshSource([store, limits](const std::string& name) -> Result<renderer::Mesh> {

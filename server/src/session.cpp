@@ -1043,24 +1043,29 @@ std::int64_t Hub::nextClientId() {
   return nextClient_++;
 }
 
-void Hub::registerMesh(const std::string& name) {
+void Hub::registerMesh(const std::string& name, const std::string& docId) {
   std::lock_guard lock(meshMutex_);
-  meshes_.insert(name);
+  meshes_[name] = docId;
 }
 
-bool Hub::hasMesh(const std::string& name) const {
+bool Hub::hasMesh(const std::string& name, const std::string& docId) const {
+  if (name == "sphere" || name == "torus" || name == "vase" || name == "plane") return true;
   std::lock_guard lock(meshMutex_);
-  return meshes_.count(name) > 0;
+  const auto it = meshes_.find(name);
+  return it != meshes_.end() && it->second == docId;
 }
 
-std::vector<Problem> Hub::checkOpLimits(const Op& op) const {
+std::vector<Problem> Hub::checkOpLimits(const Op& op, const std::string& docId) const {
   if (const auto* sketch = std::get_if<SketchFitOp>(&op);
       sketch && sketch->points.size() > limits_.maxStrokePoints)
     return {{"/points", "must hold at most " + std::to_string(limits_.maxStrokePoints) +
                             " points, not " + std::to_string(sketch->points.size())}};
-  if (const auto* mesh = std::get_if<SetMeshOp>(&op); mesh && !hasMesh(mesh->mesh))
+  // A document names only its own uploads: mesh ids are counted (obj-1, obj-2, ...), and one
+  // document's editors must not show another document's file.
+  if (const auto* mesh = std::get_if<SetMeshOp>(&op); mesh && !hasMesh(mesh->mesh, docId))
     return {{"/mesh", "no mesh called '" + mesh->mesh +
-                          "'; sphere, torus, vase, plane or an uploaded obj-N"}};
+                          "' in this document: sphere, torus, vase, plane, or an obj-N uploaded "
+                          "to it (POST /api/docs/{id}/mesh)"}};
   return {};
 }
 

@@ -629,6 +629,20 @@ class PostgresStore final : public Store {
     return out;
   }
 
+  std::vector<StoredImage> imagesOfFormat(const std::string& format) override {
+    std::vector<StoredImage> out;
+    withConnection([&](Connection& c) {
+      PgResult r = c.run(
+          "SELECT id, doc_id, name, format FROM images WHERE format = $1 AND parts >= 0 "
+          "ORDER BY id",
+          Params().text(format));
+      if (!r.ok()) return;
+      for (int i = 0; i < r.rows(); ++i)
+        out.push_back({r.integer(i, 0), r.text(i, 1), r.text(i, 2), r.text(i, 3), {}});
+    });
+    return out;
+  }
+
   Result<LeaseState> acquireLease(const std::string& id, const std::string& holder,
                                   const std::string& url, std::int64_t ttlMs) override {
     std::optional<LeaseState> state;

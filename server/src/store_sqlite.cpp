@@ -600,6 +600,7 @@ class SqliteStore final : public Store {
   Result<bool> deleteImage(std::int64_t id) override;
   std::optional<StoredImage> image(std::int64_t id) override;
   std::vector<std::int64_t> imageIdsOfFormat(const std::string& format) override;
+  std::vector<StoredImage> imagesOfFormat(const std::string& format) override;
   Result<LeaseState> acquireLease(const std::string& id, const std::string& holder,
                                   const std::string& url, std::int64_t ttlMs) override;
   Result<std::vector<std::pair<std::string, std::uint64_t>>> renewLeases(
@@ -934,6 +935,17 @@ std::vector<std::int64_t> SqliteStore::imageIdsOfFormat(const std::string& forma
   s.bind(1, format);
   std::vector<std::int64_t> out;
   while (s.step() == SQLITE_ROW) out.push_back(s.integer(0));
+  return out;
+}
+
+std::vector<StoredImage> SqliteStore::imagesOfFormat(const std::string& format) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT id, doc_id, name, format FROM images WHERE format = ? AND parts >= 0 "
+              "ORDER BY id");
+  s.bind(1, format);
+  std::vector<StoredImage> out;
+  while (s.step() == SQLITE_ROW) out.push_back({s.integer(0), s.text(1), s.text(2), s.text(3), {}});
   return out;
 }
 

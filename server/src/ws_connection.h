@@ -603,7 +603,8 @@ class Connection : public ClientSink,
 
   void handle(protocol::OpMessage& m) {
     if (!admitEdit(m.seq)) return;
-    if (std::vector<Problem> limits = shared_.hub.checkOpLimits(m.op); !limits.empty())
+    if (std::vector<Problem> limits = shared_.hub.checkOpLimits(m.op, session_->id());
+        !limits.empty())
       return sendReject(m.seq, "invalid-op", prefixed(limits, "/op"));
     session_->postOp(clientId_, m.seq, std::move(m.op));
   }

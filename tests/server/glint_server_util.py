@@ -84,6 +84,7 @@ class Server:
         self.proc = None
         self.log_path = None
         self.starts = 0
+        self.openapi = None  # an OpenApiChecker every answer is checked by (check_openapi)
 
     # -- lifecycle
 
@@ -115,6 +116,14 @@ class Server:
         self.kill()
         raise AssertionError("GET /api/config did not answer within %.0f s (last: %s): %s\nlog:\n%s"
                              % (timeout, last, " ".join(cmd), self.log_tail()))
+
+    def check_openapi(self):
+        """From now on every REST answer is checked against /api/openapi.json (OpenApiChecker);
+        returns the checker, whose `problems` a test asserts empty."""
+        status, _, data = self.request("GET", "/api/openapi.json")
+        assert status == 200, status
+        self.openapi = OpenApiChecker(json.loads(data))
+        return self.openapi
 
     def stop(self, timeout=10.0):
         """SIGTERM, then SIGKILL after `timeout`; returns the exit status (None if it was killed)."""
@@ -198,7 +207,10 @@ class Server:
             conn.request(method, path, body=body, headers=hdrs)
             resp = conn.getresponse()
             data = resp.read()
-            return resp.status, {k.lower(): v for k, v in resp.getheaders()}, data
+            got = resp.status, {k.lower(): v for k, v in resp.getheaders()}, data
+            if self.openapi is not None:
+                self.openapi.check(method, path, *got)
+            return got
         finally:
             conn.close()
 
@@ -248,6 +260,66 @@ class Server:
         raise AssertionError("ops pagination did not end")
 
 
+class OpenApiChecker:
+    """Checks answers against the server's own /api/openapi.json: the status is one the route
+    lists (or its `default`), an error's code is one of Error.code's, and a header the answer
+    promises (ETag) is there. Collects what it finds in `problems`."""
+
+    def __init__(self, description):
+        import re
+        self.doc = description
+        self.codes = set(description["components"]["schemas"]["Error"]["properties"]["error"]
+                         ["properties"]["code"]["enum"])
+        self.routes = []
+        for path, methods in description["paths"].items():
+            pattern = re.compile("^" + re.sub(r"\\\{[^}]+\\\}", "[^/]+", re.escape(path)) + "$")
+            for method, op in methods.items():
+                self.routes.append((method, pattern, path, op))
+        self.problems = []
+        self.checked = 0
+
+    def resolve(self, obj):
+        while isinstance(obj, dict) and "$ref" in obj:
+            node = self.doc
+            for part in obj["$ref"].lstrip("#/").split("/"):
+                node = node[part]
+            obj = node
+        return obj
+
+    def check(self, method, target, status, headers, data):
+        path = target.split("?", 1)[0]
+        if not path.startswith("/api/"):
+            return
+        found = [r for r in self.routes if r[0] == method.lower() and r[1].match(path)]
+        response = None
+        if found:
+            _, _, template, op = max(found, key=lambda r: r[2].count("/") - r[2].count("{"))
+            responses = op["responses"]
+            where = "%s %s (%s): %d" % (method, path, template, status)
+            response = responses.get(str(status))
+            if response is None and "default" not in responses:
+                self.problems.append(where + " is not among its responses")
+        else:
+            # No route: refused before routing (a bad path, headers, a body) or not found.
+            where = "%s %s (no route): %d" % (method, path, status)
+            if status not in (400, 404, 405, 413, 431):
+                self.problems.append(where + " from a route the description lacks")
+        self.checked += 1
+        if status >= 400 or status == 307:
+            try:
+                body = json.loads(data)
+                code = body["error"]["code"]
+            except (ValueError, KeyError, TypeError):
+                self.problems.append(where + ": not an Error body: %s" % short(data, 200))
+                return
+            if code not in self.codes:
+                self.problems.append(where + ": code %r is not in Error.code" % code)
+        elif response is not None:
+            for name in self.resolve(response).get("headers", {}):
+                if name.lower() not in headers:
+                    self.problems.append(where + ": no %s header" % name)
+
+
 class ServerCase(unittest.TestCase):
     """A test class with one server for the whole class (setUpClass) or per test."""
 
@@ -277,6 +349,7 @@ class SharedServerCase(ServerCase):
     @classmethod
     def setUpClass(cls):
         cls.server = cls.start_server()
+        cls.openapi = cls.server.check_openapi()
         cls.docs = cls.server.docs()
 
     @classmethod
@@ -285,6 +358,9 @@ class SharedServerCase(ServerCase):
 
     def tearDown(self):
         self.assertServerAlive(self.server)
+        # Every REST answer this test got is one /api/openapi.json describes.
+        problems, self.openapi.problems[:] = list(self.openapi.problems), []
+        self.assertEqual(problems, [], "answers the OpenAPI description does not describe")
 
 
 # ---- documents and ops ----------------------------------------------------------------------

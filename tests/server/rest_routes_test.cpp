@@ -33,6 +33,43 @@ TEST(OpenApi, DescribesExactlyTheRoutesThatExist) {
     EXPECT_TRUE(served.count(r)) << "no such route: " << r.first << " " << r.second;
 }
 
+// The query parameters each route reads (any other is refused) are the ones the description
+// lists, plus ?token=, which every route takes (the security scheme says so).
+TEST(OpenApi, ListsTheQueryParametersEachRouteTakes) {
+  const json doc = json::parse(openApiDocument());
+  for (const RouteInfo& r : restRoutes()) {
+    SCOPED_TRACE(r.method + " " + r.path);
+    ASSERT_TRUE(doc["paths"].contains(r.path));
+    const json& op = doc["paths"][r.path][r.method];
+    std::set<std::string> described{"token"};
+    for (const json& p : op.value("parameters", json::array()))
+      if (p.value("in", "") == "query") described.insert(p["name"].get<std::string>());
+    EXPECT_EQ(described, std::set<std::string>(r.query.begin(), r.query.end()));
+  }
+}
+
+// Writes take If-Match and may answer 412; every document answer names its ETag.
+TEST(OpenApi, WritesTakeIfMatchAndDocumentAnswersCarryAnETag) {
+  const json doc = json::parse(openApiDocument());
+  const std::set<std::pair<std::string, std::string>> writes{
+      {"put", "/api/docs/{id}"},         {"delete", "/api/docs/{id}"},
+      {"post", "/api/docs/{id}/rename"}, {"post", "/api/docs/{id}/ops"},
+      {"post", "/api/docs/{id}/mesh"},   {"post", "/api/docs/{id}/layers/{config}/{layer}"}};
+  for (const auto& [method, path] : writes) {
+    SCOPED_TRACE(method + " " + path);
+    const json& op = doc["paths"][path][method];
+    bool ifMatch = false;
+    for (const json& p : op["parameters"])
+      ifMatch = ifMatch || p.value("$ref", "") == "#/components/parameters/IfMatch";
+    EXPECT_TRUE(ifMatch);
+    EXPECT_TRUE(op["responses"].contains("412"));
+  }
+  for (const char* path : {"/api/docs/{id}", "/api/docs/{id}/versions/{version}"})
+    EXPECT_TRUE(doc["paths"][path]["get"]["responses"]["200"]["headers"].contains("ETag")) << path;
+  EXPECT_TRUE(
+      doc["paths"]["/api/docs/{id}/ops"]["post"]["responses"]["200"]["headers"].contains("ETag"));
+}
+
 TEST(Exports, BundleHoldsTheDocumentAndEveryLayerAsAPng) {
   const Document doc = buildRecipe(*exampleRecipe("fig10-colours")).value();
   const json bundle = documentBundle(doc).value();

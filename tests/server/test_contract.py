@@ -8,6 +8,7 @@ docs alone relies on, one check per promise.
 - The socket: a half-closed request is answered, a refused one is closed at once, a hello that
   cannot be read is answered with an error and closed.
 - The WebSocket hears REST's changes as the docs say (author -1, `renamed`, stored keys).
+- Every answer is one /api/openapi.json describes: its status, its error code, its ETag.
 """
 import json
 import os
@@ -156,6 +157,25 @@ class ContractCase(U.SharedServerCase):
         self.assertEqual(got["name"], "one name")
         self.assertEqual(got["document"]["name"], "one name")
         self.assertEqual(self.server.docs()[doc]["name"], "one name")
+
+    def test_a_document_may_name_only_its_own_uploaded_meshes(self):
+        mine, mine_token = self.fresh()
+        other, other_token = self.fresh()
+        obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+        _, uploaded = self.server.json("POST", "/api/docs/%s/mesh" % mine, obj, token=mine_token,
+                                       headers={"Content-Type": "text/plain"}, expect=200)
+        name = uploaded["mesh"]
+        set_mesh = {"op": {"kind": "set-mesh", "mesh": name}}
+        status, parsed = self.server.json("POST", "/api/docs/%s/ops" % other, set_mesh,
+                                          token=other_token)
+        self.assertEqual(status, 400, U.short(parsed))
+        self.assertEqual(self.error_of(parsed)["code"], "invalid-op")
+        self.assertEqual(self.error_of(parsed)["pointer"], "/op/mesh")
+        self.server.json("POST", "/api/docs/%s/ops" % mine,
+                         {"op": {"kind": "set-mesh", "mesh": "torus"}}, token=mine_token,
+                         expect=200)
+        self.server.json("POST", "/api/docs/%s/ops" % mine, set_mesh, token=mine_token,
+                         expect=200)
 
     # ---- the socket -------------------------------------------------------------------------
 

@@ -533,12 +533,14 @@ class Hub {
 
   std::int64_t nextClientId();
 
-  /// Meshes a document may name: the procedural ones and every uploaded OBJ ("obj-N").
-  void registerMesh(const std::string& name);
-  bool hasMesh(const std::string& name) const;
-  /// The server's own limits on an op, beyond core's validation: a stroke's length, a mesh that
-  /// exists. Pointers are relative to the op.
-  std::vector<Problem> checkOpLimits(const Op& op) const;
+  /// Meshes a document may name: the procedural ones and the OBJ files uploaded to it
+  /// ("obj-N", registered with the document they were uploaded to).
+  void registerMesh(const std::string& name, const std::string& docId);
+  /// Whether `docId` may make `name` its mesh.
+  bool hasMesh(const std::string& name, const std::string& docId) const;
+  /// The server's own limits on an op of document `docId`, beyond core's validation: a stroke's
+  /// length, a mesh that exists and is the document's own. Pointers are relative to the op.
+  std::vector<Problem> checkOpLimits(const Op& op, const std::string& docId) const;
 
  private:
   using Loaded = Result<std::shared_ptr<Session>>;
@@ -576,7 +578,8 @@ class Hub {
   std::map<std::string, Slot> sessions_;
   std::atomic<std::int64_t> nextClient_{1};
   mutable std::mutex meshMutex_;
-  std::set<std::string> meshes_{"sphere", "torus", "vase", "plane"};
+  /// Uploaded meshes: name -> the document they were uploaded to.
+  std::map<std::string, std::string> meshes_;
   std::optional<Ownership> ownership_;
   /// When renewLeases last reached the store (steady clock).
   std::chrono::steady_clock::time_point lastRenewal_ = std::chrono::steady_clock::now();

@@ -206,6 +206,8 @@ class Store {
   virtual std::optional<StoredImage> image(std::int64_t id) = 0;
   /// The ids of the stored files of a format ("obj"), without their bytes.
   virtual std::vector<std::int64_t> imageIdsOfFormat(const std::string& format) = 0;
+  /// The stored files of a format, with their document, name and format but without their bytes.
+  virtual std::vector<StoredImage> imagesOfFormat(const std::string& format) = 0;
 
   // ---- leases (see "Ownership" above) ----
 
