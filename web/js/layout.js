@@ -5,8 +5,9 @@
 // every area of the paper's Figure 3 stays on screen, and a panel whose tools need more room
 // scrolls inside itself.
 //
-// The 2D canvases (shape, colour, light) draw at their size on screen (times the device's pixel
-// ratio), so a larger pane is a sharper one, not a blurred one.
+// The 2D canvases (shape, colour, light) draw at their size on screen in CSS pixels, so a larger
+// pane is a sharper one, not a blurred one. (Not times devicePixelRatio: the areas draw their
+// lines and labels in canvas pixels, which would then shrink on a high-density screen.)
 import { store, stored } from './ui.js';
 
 /** The localStorage key of the pane sizes. */
@@ -124,14 +125,11 @@ export class Layout {
   }
 }
 
-/**
- * Keeps a 2D canvas's pixels at its size on screen (a square, times devicePixelRatio) and redraws
- * its area when that changes.
- */
+/** Keeps a 2D canvas's pixels at its size on screen (a square) and redraws its area when that changes. */
 export function trackCanvasSize(canvas, area) {
   const fit = () => {
     const r = canvas.getBoundingClientRect();
-    const side = Math.max(64, Math.min(2048, Math.round(Math.min(r.width, r.height) * (window.devicePixelRatio || 1))));
+    const side = Math.max(64, Math.min(2048, Math.round(Math.min(r.width, r.height))));
     if (!r.width || (canvas.width === side && canvas.height === side)) return;
     canvas.width = canvas.height = side;
     area.draw();
