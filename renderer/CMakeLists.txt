@@ -26,6 +26,7 @@ add_library(glint_renderer
   src/renderer.cpp
   src/render_thread.cpp
   src/turntable.cpp
+  src/contact_sheet.cpp
   ${embedded}
   ${GLINT_RENDERER_MESH_SOURCES}
   ${GLINT_RENDERER_ENCODE_SOURCES}

@@ -15,6 +15,8 @@ packages=(
   # openimageio-tools: idiff for golden images, and OpenImageIO's CMake config names its tools
   libegl-dev libgles-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libopenimageio-dev openimageio-tools libwebp-dev zlib1g-dev libtinyobjloader-dev libcpp-httplib-dev libboost-dev libsqlite3-dev libssl-dev libzstd-dev
+  # the labels of contact sheets (renderer/contact_sheet.h): DejaVu Sans, drawn by OpenImageIO
+  fonts-dejavu-core
   # the PostgreSQL store of a cluster (libpq)
   libpq-dev
 )

@@ -44,6 +44,7 @@
 #include "glint/protocol/messages.h"
 #include "glint/protocol/server_messages.h"
 #include "glint/renderer/animation.h"
+#include "glint/renderer/contact_sheet.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
@@ -344,7 +345,7 @@ struct Context {
   ComputePool stillEncoder{1, "stills", ThreadPriority::Background, options.foreground};
   ComputePool importDecoder{1, "import", ThreadPriority::Background, options.foreground};
   ComputePool importStore{1, "import-store", ThreadPriority::Background, options.foreground};
-  /// Turntables already made, by document, version and parameters.
+  /// Turntables and contact sheets already made, by document, version and parameters.
   RenderCache turntables{64 << 20};
 };
 
@@ -1125,6 +1126,77 @@ void turntable(Context& ctx, const Request& req, Response& res) {
   answer(webp, false);
 }
 
+/// GET /api/docs/{id}/contact-sheet: its limits, checked before anything is drawn.
+constexpr int kMaxContactSheetCount = 8;  // lights and views each
+constexpr int kMinContactSheetCell = 64;
+constexpr int kMaxContactSheetCell = 512;
+
+void contactSheet(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  renderer::ContactSheetSpec spec;
+  for (auto [name, target] : {std::pair{"lights", &spec.lights}, std::pair{"views", &spec.views}}) {
+    auto n = unsignedParam(req, name, res, 5);
+    if (!n) return;
+    if (*n < 1 || *n > kMaxContactSheetCount)
+      return sendError(res, 400, "bad-message",
+                       "must be an integer between 1 and " + std::to_string(kMaxContactSheetCount),
+                       std::string("/") + name);
+    *target = static_cast<int>(*n);
+  }
+  if (req.has_param("size")) {
+    const std::string s = req.get_param_value("size");
+    int w = 0, h = 0;
+    char x = 0;
+    std::stringstream in(s);
+    if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < kMinContactSheetCell ||
+        h < kMinContactSheetCell || w > kMaxContactSheetCell || h > kMaxContactSheetCell)
+      return sendError(res, 400, "bad-message",
+                       "must be WxH (one cell) with sides between " +
+                           std::to_string(kMinContactSheetCell) + " and " +
+                           std::to_string(kMaxContactSheetCell),
+                       "/size");
+    spec.cellWidth = w;
+    spec.cellHeight = h;
+  }
+  const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
+  const std::map<std::string, std::pair<renderer::ImageFileType, const char*>> formats{
+      {"png", {renderer::ImageFileType::Png, "image/png"}},
+      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
+      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}}};
+  const auto f = formats.find(format);
+  if (f == formats.end())
+    return sendError(res, 400, "bad-message", "must be one of: png, webp, jpeg", "/format");
+
+  std::shared_ptr<const Document> doc = session->snapshot();
+  const std::string key = session->id() + "@" + std::to_string(doc->version) + "/sheet/" +
+                          std::to_string(spec.lights) + "x" + std::to_string(spec.views) + "/" +
+                          std::to_string(spec.cellWidth) + "x" + std::to_string(spec.cellHeight) +
+                          "/" + format;
+  auto answer = [&](const std::shared_ptr<const std::string>& image, bool hit) {
+    res.set_header("X-Glint-Version", std::to_string(doc->version));
+    res.set_header("X-Glint-Cache", hit ? "hit" : "miss");
+    res.set_content(*image, f->second.second);
+  };
+  if (auto kept = ctx.turntables.find(key)) return answer(kept, true);
+  StillSlot slot(ctx.stills, tokenOf(req));
+  if (!slot) return sendStillsBusy(res);
+  Result<renderer::ImageRgba8> drawn =
+      ctx.render
+          .submitStill(
+              [doc, spec](renderer::Renderer& r) { return renderContactSheet(r, *doc, spec); },
+              tokenOf(req))
+          .get();
+  if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
+  const auto type = f->second.first;
+  Result<std::vector<std::uint8_t>> encoded =
+      submit(ctx.stillEncoder, [&]() { return renderer::encodeImage(type, drawn.value()); }).get();
+  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
+  auto image = std::make_shared<const std::string>(encoded->begin(), encoded->end());
+  ctx.turntables.put(key, image);
+  answer(image, false);
+}
+
 void pickPoint(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
@@ -1362,6 +1434,11 @@ const std::vector<Route>& routes() {
        R"(/api/docs/([A-Za-z0-9_-]+)/turntable)",
        turntable,
        {"orbit", "frames", "size", "frame_ms", "quality"}},
+      {"get",
+       "/api/docs/{id}/contact-sheet",
+       R"(/api/docs/([A-Za-z0-9_-]+)/contact-sheet)",
+       contactSheet,
+       {"lights", "views", "size", "format"}},
       {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
       {"post", "/api/docs/{id}/layers/{config}/{layer}",
        R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},

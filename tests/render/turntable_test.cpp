@@ -1,11 +1,13 @@
 // Turntables (renderer/turntable.h) and the animated WebP they are sent as (animation.h).
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "glint/core/examples.h"
 #include "glint/renderer/animation.h"
+#include "glint/renderer/contact_sheet.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/turntable.h"
 
@@ -114,6 +116,55 @@ TEST(Turntable, EachFrameIsTheStillOfItsView) {
       // The frames differ: the highlight moves.
       EXPECT_NE(frames[0].pixels, frames[3].pixels);
     }
+  }).join();
+}
+
+// A contact sheet's cells are the stills of their light and view, pixel for pixel; each has its
+// label drawn in the strip below it.
+TEST(ContactSheet, CellsAreTheStillsOfTheirLightAndView) {
+  std::thread([] {
+    auto created = Renderer::create();
+    ASSERT_TRUE(created.ok()) << created.error();
+    Renderer& renderer = *created.value();
+    const Document doc = fig7();
+    const ContactSheetSpec spec{3, 4, 64, 48};
+    auto sheet = renderContactSheet(renderer, doc, spec);
+    ASSERT_TRUE(sheet.ok()) << sheet.error();
+    const ImageRgba8& image = sheet.value();
+    const int rowHeight = spec.cellHeight + kContactSheetLabelHeight;
+    ASSERT_EQ(image.width, 4 * 64);
+    ASSERT_EQ(image.height, 3 * rowHeight);
+    const auto requests = contactSheetRequests(doc, spec);
+    ASSERT_EQ(requests.size(), 12u);
+    ASSERT_TRUE(renderer.setDocument(doc).ok());
+    for (int row = 0; row < 3; ++row)
+      for (int column = 0; column < 4; ++column) {
+        auto still = renderer.render(requests[static_cast<std::size_t>(row * 4 + column)]);
+        ASSERT_TRUE(still.ok()) << still.error();
+        int differing = 0, labelled = 0;
+        for (int y = 0; y < rowHeight; ++y)
+          for (int x = 0; x < spec.cellWidth; ++x) {
+            const std::uint8_t* got =
+                &image.pixels[(static_cast<std::size_t>(row * rowHeight + y) * image.width +
+                               column * spec.cellWidth + x) *
+                              4];
+            if (y < spec.cellHeight) {
+              const std::uint8_t* want =
+                  &still->rgba8[(static_cast<std::size_t>(y) * spec.cellWidth + x) * 4];
+              differing += std::memcmp(got, want, 4) != 0;
+            } else {
+              labelled += got[0] > 128;  // the label's light text on the dark strip
+            }
+          }
+        EXPECT_EQ(differing, 0) << row << ", " << column;
+        EXPECT_GT(labelled, 10) << contactSheetLabel(spec, row, column);
+      }
+    EXPECT_EQ(contactSheetLabel(spec, 1, 2), "L 120  V 180");
+    EXPECT_EQ(contactSheetLabel(ContactSheetSpec{5, 5, 256, 256}, 1, 2),
+              "light 72 deg, view 144 deg");
+    // Row 0 has the first light's own direction, column 0 the document's own camera.
+    EXPECT_NEAR(requests[0].light->x, doc.scene.lights[0].direction.x, 1e-12);
+    EXPECT_EQ(requests[0].camera->yaw, std::fmod(doc.scene.camera.yaw, 360.0));
   }).join();
 }
 

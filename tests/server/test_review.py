@@ -1,9 +1,10 @@
-"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable.
+"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable and .../contact-sheet.
 
-The frames' pixels are checked against stills in the render tests (tests/render/turntable_test.cpp:
-each frame is the still of its view); here the route: an animated WebP of the asked size and
-frame count (read from the file's own RIFF chunks), the view capability, the cache by document
-version and parameters, and bad input refused with the field named and nothing drawn.
+The pixels are checked against stills in the render tests (tests/render/turntable_test.cpp: each
+turntable frame and each contact-sheet cell is the still of its view); here the routes: an
+animated WebP of the asked size and frame count (read from the file's own RIFF chunks), a sheet
+of the asked grid (its PNG header), the view capability, the cache by document version and
+parameters, and bad input refused with the field named.
 """
 import json
 import os
@@ -110,6 +111,45 @@ class TurntableCase(U.SharedServerCase):
             self.assertEqual(status, 400, query)
             body = json.loads(data)
             self.assertEqual(body["error"]["pointer"], pointer, "%s: %s" % (query, U.short(body)))
+
+
+def png_size(data):
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR", data[:16]
+    return struct.unpack(">II", data[16:24])
+
+
+class ContactSheetCase(U.SharedServerCase):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.view = cls.docs[DOC]["view_token"]
+
+    def sheet(self, query, token=None):
+        return self.server.request("GET", "/api/docs/%s/contact-sheet?%s" % (DOC, query),
+                                   token=token or self.view, timeout=120)
+
+    def test_a_grid_of_lights_by_views_with_label_strips(self):
+        status, headers, data = self.sheet("lights=2&views=3&size=96x64")
+        self.assertEqual(status, 200, data[:300])
+        self.assertEqual(headers["content-type"], "image/png")
+        self.assertEqual(png_size(data), (3 * 96, 2 * (64 + 22)))
+        status, headers, data = self.sheet("")
+        self.assertEqual(png_size(data), (5 * 256, 5 * (256 + 22)))
+        status, headers, data = self.sheet("lights=1&views=2&size=64x64&format=webp")
+        self.assertEqual((status, headers["content-type"]), (200, "image/webp"))
+        self.assertEqual(data[8:12], b"WEBP")
+        self.assertEqual(self.sheet("lights=1&views=2&size=64x64&format=webp")[1]["x-glint-cache"],
+                         "hit")
+
+    def test_bad_input_names_the_field(self):
+        for query, pointer in (("lights=0", "/lights"), ("views=9", "/views"),
+                               ("size=32x32", "/size"), ("size=1024x64", "/size"),
+                               ("format=exr", "/format"), ("cells=4", "/cells")):
+            status, _, data = self.sheet(query)
+            self.assertEqual(status, 400, query)
+            self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)
+        self.assertEqual(self.server.request(
+            "GET", "/api/docs/%s/contact-sheet" % DOC)[0], 401)
 
 
 if __name__ == "__main__":
