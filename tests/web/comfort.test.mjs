@@ -231,6 +231,27 @@ runner.test('a placed gradient stays an object: the next gradient\'s settings ne
   const moved = await nextAck(s, from, { kind: 'gradient' });
   t.log(`end handle moved: end ${JSON.stringify(moved.op.end)}, kind ${moved.op.gradient}`);
   assert(Math.abs(moved.op.end[0] - 0.9) < 0.03 && moved.op.gradient === 'radial', `dragging the end handle sent ${JSON.stringify(moved.op)}`);
+  // Ctrl+Z steps back through the revisions, and the gradient stays editable in each earlier form.
+  const placedNow = () => s.page.evaluate(() => {
+    const p = window.glintStudio.colour.placed;
+    return p && { gradient: p.op.gradient, end: p.op.end, kind: document.getElementById('placed-kind').value };
+  });
+  let v1 = await s.version();
+  await s.page.locator('#colour-canvas').focus();
+  await s.page.keyboard.press('Control+z');
+  await s.waitVersion(v1 + 1);
+  await sleep(100);
+  const back1 = await placedNow();
+  await s.page.keyboard.press('Control+z');
+  await s.waitVersion(v1 + 2);
+  await sleep(100);
+  const back2 = await placedNow();
+  t.log(`after one Ctrl+Z the placed gradient is ${JSON.stringify(back1)}; after two ${JSON.stringify(back2)}`);
+  assert(back1 && back1.gradient === 'radial' && back1.kind === 'radial' && JSON.stringify(back1.end) === JSON.stringify(first.op.end),
+    `one Ctrl+Z after moving the end handle left the placed gradient as ${JSON.stringify(back1)}`);
+  assert(back2 && back2.gradient === 'angular' && back2.kind === 'angular', `two Ctrl+Z left the placed gradient as ${JSON.stringify(back2)}`);
+  const layerBack = JSON.stringify((await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color);
+  assert(layerBack === layer0, 'two Ctrl+Z did not bring back the layer of the first placement');
   // Enter finishes it; the next drag places a new gradient with the prepared settings.
   await s.page.locator('#colour-canvas').focus();
   await s.page.keyboard.press('Enter');

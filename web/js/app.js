@@ -349,6 +349,9 @@ class Studio {
     return this.conn.request(redo ? 'redo' : 'undo').then(
       (ack) => {
         settle();
+        // A skip means an older op was undone, not the gradient's last revision.
+        if (Array.isArray(ack.skipped) && ack.skipped.length) this.colour.finishGradient();
+        else this.colour.afterUndo(redo);
         if (Array.isArray(ack.skipped) && ack.skipped.length) notify(skippedText(ack.skipped, redo), 'info', 12000);
         return ack;
       },

@@ -189,7 +189,10 @@ export class ColourArea {
 
   /** A gradient is placed (or placed again): it is the object its handles and controls edit. */
   place(op, version) {
-    this.placed = { op, version, stale: false };
+    // A revision keeps the gradient's earlier forms, for Ctrl+Z (afterUndo).
+    const history = this.revisedFrom ?? [];
+    this.revisedFrom = null;
+    this.placed = { op, version, history };
     this.showPlaced();
     this.requestDraw();
     if (op.space === 'plane') this.studio.planeView.redraw();
@@ -257,6 +260,24 @@ export class ColourArea {
   editPlaced(changes) { this.revise(changes); }
 
   /**
+   * This page's undo (or redo) was applied. Undoing a revision of a full-opacity gradient (each
+   * one op) puts back its previous form, which stays the object being edited; any other undo or
+   * redo ends the editing (the gradient shown is no longer the one the controls would revise).
+   */
+  afterUndo(redo) {
+    const p = this.placed;
+    if (!p) return;
+    if (!redo && p.op.opacity >= 1 && p.history.length) {
+      this.placed = { op: p.history[p.history.length - 1], version: this.studio.mirror.version, history: p.history.slice(0, -1) };
+      this.showPlaced();
+      this.requestDraw();
+      if (p.op.space === 'plane') this.studio.planeView.redraw();
+      return;
+    }
+    this.finishGradient();
+  }
+
+  /**
    * Places the placed gradient again with `changes` (handles, stops, kind). At full opacity a
    * gradient sets every texel of its layer, so the revised one alone replaces it: one op, and
    * Ctrl+Z steps back through the revisions. A translucent one blends over what was under it:
@@ -266,7 +287,10 @@ export class ColourArea {
     const last = this.placed;
     if (!last) return Promise.resolve(null);
     const op = { ...last.op, ...changes };
-    const again = () => this.send({ space: op.space, points: [op.start, op.end] }, op).catch(() => {});
+    const again = () => {
+      this.revisedFrom = [...last.history, last.op];
+      return this.send({ space: op.space, points: [op.start, op.end] }, op).catch(() => { this.revisedFrom = null; });
+    };
     if (op.opacity >= 1) return again();
     this.placed = null;
     return this.studio.conn.request('undo').then(again,
