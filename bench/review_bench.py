@@ -7,13 +7,18 @@ One `glint serve` on free loopback ports with the examples; fig7-trefoil. Each r
   another (the turntable's 36 cameras), wall time of all 36;
 - turntable: one GET /api/docs/{id}/turntable?frames=36&size=512x512 (a fresh `quality` each
   round, 75 to 85, so that nothing comes from the cache), wall time;
-- the same turntable asked again (a cache hit).
-The ratio turntable / stills is the target (<= 0.6x); medians over ROUNDS rounds.
+- the same turntable asked again (a cache hit);
+- sheet stills: the 25 stills of a 5 x 5 contact sheet of 256x256 cells (format=png), one after
+  another; then the sheet, GET .../contact-sheet?lights=5&views=5&size=256x256 (a fresh document
+  version each round, from a set-diffuse op, so that nothing comes from the cache).
+The ratios turntable / stills and sheet / stills are the targets (<= 0.6x); medians over ROUNDS
+rounds.
 
     /usr/bin/python3 bench/review_bench.py --glint build/cli/glint --write docs/performance.md
 """
 import argparse
 import datetime
+import math
 import os
 import sys
 import time
@@ -42,7 +47,8 @@ def main():
     server = U.Server()
     server.start()
     try:
-        token = server.docs()[DOC]["view_token"]
+        entry = server.docs()[DOC]
+        token, edit = entry["view_token"], entry["edit_token"]
         doc = server.document(DOC)["document"]
         cam = doc["scene"]["camera"]
 
@@ -53,6 +59,8 @@ def main():
             return time.perf_counter() - t, headers, data
 
         stills, turntables, hits, sizes = [], [], [], []
+        sheet_stills, sheets = [], []
+        light0 = doc["scene"]["lights"][0]["direction"]
         load_before = B.loadavg()
         for rnd in range(-1, a.rounds):  # round -1 warms up (programs, caches)
             total = 0.0
@@ -66,17 +74,38 @@ def main():
             assert headers["x-glint-cache"] == "miss"
             hit, headers2, _ = timed("/api/docs/%s/turntable?%s" % (DOC, query))
             assert headers2["x-glint-cache"] == "hit"
+            # The contact sheet's cells as stills: light j turned about y, camera i turned.
+            server.json("POST", "/api/docs/%s/ops" % DOC, token=edit, expect=200,
+                        body={"op": {"kind": "set-diffuse", "color": [0.18, 0.18, 0.18 + 0.001 * (rnd + 2)]}})
+            sheet_total = 0.0
+            for j in range(5):
+                turn = 2 * math.pi * j / 5
+                lx = math.cos(turn) * light0[0] + math.sin(turn) * light0[2]
+                lz = -math.sin(turn) * light0[0] + math.cos(turn) * light0[2]
+                for i in range(5):
+                    yaw = (cam["yaw"] + 360.0 * i / 5) % 360.0
+                    dt2, _, _ = timed(
+                        "/api/docs/%s/render?camera=%r,%r,%r&light=%r,%r,%r&size=256x256&format=png"
+                        % (DOC, yaw, cam["pitch"], cam["distance"], lx, light0[1], lz))
+                    sheet_total += dt2
+            sheet_dt, sheet_headers, _ = timed(
+                "/api/docs/%s/contact-sheet?lights=5&views=5&size=256x256" % DOC)
+            assert sheet_headers["x-glint-cache"] == "miss"
             if rnd >= 0:
                 stills.append(total)
                 turntables.append(dt)
                 hits.append(hit)
                 sizes.append(len(data))
+                sheet_stills.append(sheet_total)
+                sheets.append(sheet_dt)
         load_after = B.loadavg()
     finally:
         server.cleanup()
 
     s, t, h = B.median(stills), B.median(turntables), B.median(hits)
     ratio = t / s
+    ss, sh = B.median(sheet_stills), B.median(sheets)
+    sheet_ratio = sh / ss
     model, cores = B.cpu_summary()
     lines = [
         "## Review renders: a turntable in one call against its frames as stills",
@@ -95,11 +124,17 @@ def main():
         "| one turntable, `GET .../turntable?frames=%d&size=%dx%d` (not cached) | %s s | %s ms |"
         % (FRAMES, SIZE, SIZE, B.fmt(t), B.fmt(1000 * t / FRAMES)),
         "| the same turntable again (cached) | %s ms | |" % B.fmt(1000 * h),
+        "| 25 stills, `GET .../render?camera=...&light=...&size=256x256&format=png` | %s s | %s ms |"
+        % (B.fmt(ss), B.fmt(1000 * ss / 25)),
+        "| one contact sheet, `GET .../contact-sheet?lights=5&views=5&size=256x256` (not cached) | %s s | %s ms |"
+        % (B.fmt(sh), B.fmt(1000 * sh / 25)),
         "",
         "| target | measured | verdict |",
         "|---|---:|---|",
         "| turntable of %d frames at %dx%d / %d stills <= %sx | %sx | %s |" % (
             FRAMES, SIZE, SIZE, FRAMES, TARGET, B.fmt(ratio), "met" if ratio <= TARGET else "NOT met"),
+        "| contact sheet of 5 x 5 cells at 256x256 / 25 stills <= %sx | %sx | %s |" % (
+            TARGET, B.fmt(sheet_ratio), "met" if sheet_ratio <= TARGET else "NOT met"),
         "",
         "The turntable's file: %s KiB (lossy WebP, quality 75 to 80, 40 ms a frame). A still pays "
         "its own request, the document's upload and program lookup on the render thread, a "

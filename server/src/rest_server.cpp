@@ -1190,7 +1190,13 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
   if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
   const auto type = f->second.first;
   Result<std::vector<std::uint8_t>> encoded =
-      submit(ctx.stillEncoder, [&]() { return renderer::encodeImage(type, drawn.value()); }).get();
+      submit(ctx.stillEncoder, [&]() {
+        // A review image, large and flat-backed: zlib (and WebP lossless) at their fastest
+        // level, about 3x quicker than the stills' level 6 for a file a few percent larger.
+        renderer::WriteOptions fast;
+        fast.losslessLevel = 1;
+        return renderer::encodeImage(type, drawn.value(), fast);
+      }).get();
   if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
   auto image = std::make_shared<const std::string>(encoded->begin(), encoded->end());
   ctx.turntables.put(key, image);
