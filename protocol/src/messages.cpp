@@ -282,12 +282,4 @@ nlohmann::json encodeCamera(const Camera& camera) {
   return detail::encode(camera);
 }
 
-Result<Camera> decodeCamera(const nlohmann::json& json) {
-  Problems problems;
-  Camera camera;
-  detail::read(Value(json, problems), camera);
-  if (!problems.empty()) return problems.take();
-  return camera;
-}
-
 }  // namespace glint::protocol

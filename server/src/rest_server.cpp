@@ -380,8 +380,8 @@ std::shared_ptr<Session> openFor(Context& ctx, const Request& req, Response& res
   Result<std::shared_ptr<Session>> session =
       needed == Role::Edit ? ctx.hub.open(id) : ctx.hub.openForReading(id);
   if (!session) {
-    if (session.error() == "not-found") {
-      sendError(res, 404, "not-found", "no document with id " + id);
+    if (session.error() == kNotFound) {
+      sendError(res, 404, kNotFound, "no document with id " + id);
     } else if (session.error() == kMoved) {
       std::optional<OwnerAddress> owner = ctx.hub.ownerOf(id);
       if (owner && !owner->restUrl.empty()) {

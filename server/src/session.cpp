@@ -1172,7 +1172,7 @@ void Hub::releaseLeases() {
 
 Hub::Loaded Hub::loadSession(const std::string& id, bool replica) {
   std::optional<DocumentRecord> record = store_.findDocument(id);
-  if (!record) return Problem{"", "not-found"};
+  if (!record) return Problem{"", kNotFound};
   // In a cluster the lease comes first: what is loaded after it is all the previous owner
   // committed (its commits hold the lease row until they end).
   Fence fence;
@@ -1181,7 +1181,7 @@ Hub::Loaded Hub::loadSession(const std::string& id, bool replica) {
     if (!claimed) return claimed.problems();
     fence = claimed.value();
     record = store_.findDocument(id);
-    if (!record) return Problem{"", "not-found"};
+    if (!record) return Problem{"", kNotFound};
   }
   std::uint64_t snapshotVersion = 0;
   Result<Document> doc = load(id, UINT64_MAX, &snapshotVersion);
@@ -1234,7 +1234,7 @@ std::pair<std::shared_future<Hub::Loaded>, std::shared_ptr<std::promise<Hub::Loa
 
 void Hub::finishLoad(const std::string& id, const std::shared_ptr<std::promise<Loaded>>& promise) {
   // Outside every lock: a heavy load delays only those who wait for this document.
-  Loaded loaded = Problem{"", "not-found"};
+  Loaded loaded = Problem{"", kNotFound};
   try {
     loaded = loadSession(id);
   } catch (...) {
@@ -1369,7 +1369,7 @@ Result<int> Hub::seedExamples() {
 
 Result<Document> Hub::documentAt(const std::string& id, std::uint64_t version) {
   std::optional<DocumentRecord> record = store_.findDocument(id);
-  if (!record) return Problem{"", "not-found"};
+  if (!record) return Problem{"", kNotFound};
   if (version > record->version)
     return Problem{"/version", "the document is at version " + std::to_string(record->version)};
   return load(id, version);

@@ -534,8 +534,8 @@ class Connection : public ClientSink,
         send(moved);
         return closeAfterWrites(kDocumentMovedCloseCode, "the document is on another server");
       }
-      const bool notFound = session.error() == "not-found";
-      sendError(notFound ? "not-found" : "storage",
+      const bool notFound = session.error() == kNotFound;
+      sendError(notFound ? kNotFound : "storage",
                 {"/doc", notFound ? "no document with this id" : session.error()});
       return closeAfterWrites(4004, "no such document");
     }

@@ -124,13 +124,14 @@ struct MessageError {
 /// Decodes one client message (already parsed JSON). Pointers are absolute ("/op/points/3").
 std::variant<ClientMessage, MessageError> decodeClientMessage(const nlohmann::json& json);
 
-/// Wire names: "model"/"plane", "plane"/"model" cursor areas.
+/// Wire names of views: "model", "plane" (the client-message fuzz target re-encodes what it
+/// decoded with these and encodeCamera, and checks the round trip).
 const char* viewKindName(ViewKind kind);
+/// A cursor as presence carries it (server_messages.cpp relays it).
 nlohmann::json encodeCursor(const Cursor& cursor);
 /// Decodes a Cursor object (the inverse of encodeCursor); pointers relative to it.
 Result<Cursor> decodeCursor(const nlohmann::json& json);
+/// A camera as documents and view messages carry it.
 nlohmann::json encodeCamera(const Camera& camera);
-/// Decodes a Camera object (for REST query/body helpers); pointers relative to it.
-Result<Camera> decodeCamera(const nlohmann::json& json);
 
 }  // namespace glint::protocol

@@ -171,6 +171,9 @@ inline constexpr int kDocumentDeletedCloseCode = 4004;
 /// The close code of the clients of a document that another server took over (its lease was
 /// lost): they reconnect, and land on the new owner.
 inline constexpr int kDocumentMovedCloseCode = 4011;
+/// The problem message, and the error code, of a document that does not exist (Hub::open and
+/// friends): compared as this constant, never as a literal.
+inline constexpr const char* kNotFound = "not-found";
 /// The problem Hub::open answers for a document another live server owns (Hub::ownerOf says
 /// where), and the code of the error or reject a client hears.
 inline constexpr const char* kMoved = "moved";
@@ -488,7 +491,7 @@ class Hub {
 
   /// The live session of a document, loaded from the store on first use (the caller waits;
   /// concurrent openers of one id wait for the same load, and nobody else waits at all); a
-  /// problem with pointer "" and message "not-found" when there is no such document.
+  /// problem with pointer "" and message kNotFound when there is no such document.
   Result<std::shared_ptr<Session>> open(const std::string& id);
   /// As open, without waiting: `done` runs when the session is there (at once when it is live,
   /// else on a loader thread).
