@@ -27,6 +27,7 @@ add_library(glint_renderer
   src/render_thread.cpp
   src/turntable.cpp
   src/contact_sheet.cpp
+  src/compare.cpp
   ${embedded}
   ${GLINT_RENDERER_MESH_SOURCES}
   ${GLINT_RENDERER_ENCODE_SOURCES}

@@ -44,6 +44,7 @@
 #include "glint/protocol/messages.h"
 #include "glint/protocol/server_messages.h"
 #include "glint/renderer/animation.h"
+#include "glint/renderer/compare.h"
 #include "glint/renderer/contact_sheet.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/image.h"
@@ -1203,6 +1204,90 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
   answer(image, false);
 }
 
+/// GET /api/docs/{id}/compare: versions a and b of the document under one light and camera.
+void compareVersions(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  protocol::ViewKind kind{};
+  std::optional<protocol::ViewMessage> view = viewFromQuery(req, res, kind);
+  if (!view) return;
+  std::shared_ptr<const Document> current = session->snapshot();
+  std::shared_ptr<const Document> docs[2];
+  std::uint64_t versions[2] = {current->version, current->version};
+  const char* names[2] = {"a", "b"};
+  for (int k = 0; k < 2; ++k) {
+    auto v = unsignedParam(req, names[k], res, current->version);
+    if (!v) return;
+    versions[k] = *v;
+    if (*v == current->version) {
+      docs[k] = current;
+      continue;
+    }
+    Result<Document> doc = ctx.hub.documentAt(session->id(), *v);
+    if (!doc) {
+      if (doc.problems().front().pointer == "/version")
+        return sendError(res, 404, "not-found",
+                         "no version " + std::to_string(*v) + " (the document is at version " +
+                             std::to_string(current->version) + ")",
+                         std::string("/") + names[k]);
+      return sendProblems(res, 500, "storage", doc.problems());
+    }
+    docs[k] = std::make_shared<const Document>(std::move(doc.value()));
+  }
+  renderer::CompareLayout layout = renderer::CompareLayout::Side;
+  if (req.has_param("layout")) {
+    const std::string l = req.get_param_value("layout");
+    if (l == "heat")
+      layout = renderer::CompareLayout::Heat;
+    else if (l == "wipe")
+      layout = renderer::CompareLayout::Wipe;
+    else if (l != "side")
+      return sendError(res, 400, "bad-message", "must be one of: side, heat, wipe", "/layout");
+  }
+  double wipe = 0.5;
+  if (req.has_param("wipe")) {
+    auto w = numberList(req.get_param_value("wipe"), 1, 1);
+    if (!w || !((*w)[0] >= 0 && (*w)[0] <= 1))
+      return sendError(res, 400, "bad-message", "must be a number from 0 to 1", "/wipe");
+    wipe = (*w)[0];
+  }
+  const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
+  const std::map<std::string, std::pair<renderer::ImageFileType, const char*>> formats{
+      {"png", {renderer::ImageFileType::Png, "image/png"}},
+      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
+      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}}};
+  const auto f = formats.find(format);
+  if (f == formats.end())
+    return sendError(res, 400, "bad-message", "must be one of: png, webp, jpeg", "/format");
+  const renderer::RenderRequest request = renderRequestFor(*view, kind);
+  StillSlot slot(ctx.stills, tokenOf(req));
+  if (!slot) return sendStillsBusy(res);
+  Result<renderer::PictureDifference> compared =
+      ctx.render
+          .submitStill(
+              [a = docs[0], b = docs[1], request](renderer::Renderer& r) {
+                return renderer::comparePictures(r, *a, *b, request);
+              },
+              tokenOf(req))
+          .get();
+  if (!compared) return sendProblems(res, 500, "render", compared.problems());
+  const auto type = f->second.first;
+  Result<std::vector<std::uint8_t>> encoded =
+      submit(ctx.stillEncoder, [&]() {
+        return renderer::encodeImage(type, renderer::compareImage(compared.value(), layout, wipe));
+      }).get();
+  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
+  char number[32];
+  res.set_header("X-Glint-Versions",
+                 std::to_string(versions[0]) + "," + std::to_string(versions[1]));
+  std::snprintf(number, sizeof number, "%.6f", compared->maxDifference);
+  res.set_header("X-Glint-Diff-Max", number);
+  std::snprintf(number, sizeof number, "%.6f", compared->meanDifference);
+  res.set_header("X-Glint-Diff-Mean", number);
+  res.set_header("X-Glint-Diff-Changed", std::to_string(compared->changedPixels));
+  res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
+}
+
 void pickPoint(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
@@ -1440,6 +1525,11 @@ const std::vector<Route>& routes() {
        R"(/api/docs/([A-Za-z0-9_-]+)/turntable)",
        turntable,
        {"orbit", "frames", "size", "frame_ms", "quality"}},
+      {"get",
+       "/api/docs/{id}/compare",
+       R"(/api/docs/([A-Za-z0-9_-]+)/compare)",
+       compareVersions,
+       {"a", "b", "light", "camera", "size", "view", "layout", "wipe", "format"}},
       {"get",
        "/api/docs/{id}/contact-sheet",
        R"(/api/docs/([A-Za-z0-9_-]+)/contact-sheet)",

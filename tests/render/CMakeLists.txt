@@ -1,6 +1,6 @@
 # Renderer tests (label render). They need no GPU: Mesa's llvmpipe renders on the CPU over EGL.
 glint_add_gtest(render_tests render render_test.cpp render_thread_test.cpp feature_set_test.cpp
-                turntable_test.cpp)
+                review_renders_test.cpp)
 target_link_libraries(render_tests PRIVATE glint_renderer glint_core)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/mesh_test.cpp)

@@ -1,4 +1,4 @@
-"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable and .../contact-sheet.
+"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable, .../contact-sheet, .../compare.
 
 The pixels are checked against stills in the render tests (tests/render/turntable_test.cpp: each
 turntable frame and each contact-sheet cell is the still of its view); here the routes: an
@@ -150,6 +150,44 @@ class ContactSheetCase(U.SharedServerCase):
             self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)
         self.assertEqual(self.server.request(
             "GET", "/api/docs/%s/contact-sheet" % DOC)[0], 401)
+
+
+class CompareCase(U.SharedServerCase):
+    def test_two_versions_side_by_side_with_their_difference(self):
+        created = self.server.new_doc("fig7-trefoil", name="compare me")
+        doc_id, edit, view = created["id"], created["edit_token"], created["view_token"]
+        v1 = self.server.document(doc_id, token=view)["version"]
+        self.server.json("POST", "/api/docs/%s/ops" % doc_id, token=edit, expect=200,
+                         body={"op": {"kind": "brush-stroke", "config": 0, "layer": "intensity",
+                                      "points": [[0.1, 0.5], [0.4, 0.5]], "radius": 0.2,
+                                      "value": 0.0}})
+        v2 = v1 + 1
+
+        def compare(query):
+            return self.server.request("GET", "/api/docs/%s/compare?%s" % (doc_id, query),
+                                       token=view, timeout=120)
+        status, headers, data = compare("a=%d&b=%d&size=96x96" % (v1, v2))
+        self.assertEqual(status, 200, data[:300])
+        self.assertEqual(png_size(data), (3 * 96, 96))
+        self.assertEqual(headers["x-glint-versions"], "%d,%d" % (v1, v2))
+        self.assertGreater(float(headers["x-glint-diff-max"]), 0.01)
+        self.assertGreater(int(headers["x-glint-diff-changed"]), 0)
+        self.assertLess(float(headers["x-glint-diff-mean"]), float(headers["x-glint-diff-max"]))
+        # A version against itself: nothing differs. b defaults to the current version.
+        status, headers, _ = compare("a=%d&size=64x64&layout=heat" % v2)
+        self.assertEqual(status, 200)
+        self.assertEqual(headers["x-glint-versions"], "%d,%d" % (v2, v2))
+        self.assertEqual(float(headers["x-glint-diff-max"]), 0)
+        self.assertEqual(int(headers["x-glint-diff-changed"]), 0)
+        status, headers, data = compare("a=%d&size=64x48&layout=wipe&wipe=0.3&format=jpeg" % v1)
+        self.assertEqual((status, headers["content-type"]), (200, "image/jpeg"))
+        for query, code, pointer in (("a=999", 404, "/a"), ("b=x", 400, "/b"),
+                                     ("layout=grid", 400, "/layout"), ("wipe=2", 400, "/wipe"),
+                                     ("format=exr", 400, "/format"), ("size=8x8", 400, "/size"),
+                                     ("versions=1", 400, "/versions")):
+            status, _, data = compare(query)
+            self.assertEqual(status, code, query)
+            self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-// Turntables (renderer/turntable.h) and the animated WebP they are sent as (animation.h).
+// The review renders: turntables (renderer/turntable.h) and the animated WebP they are sent as
+// (animation.h), contact sheets (contact_sheet.h), comparisons (compare.h).
 #include <cmath>
 #include <cstring>
 #include <thread>
@@ -7,6 +8,7 @@
 
 #include "glint/core/examples.h"
 #include "glint/renderer/animation.h"
+#include "glint/renderer/compare.h"
 #include "glint/renderer/contact_sheet.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/turntable.h"
@@ -165,6 +167,60 @@ TEST(ContactSheet, CellsAreTheStillsOfTheirLightAndView) {
     // Row 0 has the first light's own direction, column 0 the document's own camera.
     EXPECT_NEAR(requests[0].light->x, doc.scene.lights[0].direction.x, 1e-12);
     EXPECT_EQ(requests[0].camera->yaw, std::fmod(doc.scene.camera.yaw, 360.0));
+  }).join();
+}
+
+// Two versions that differ in paint differ in the picture only where the highlight shows that
+// paint: nowhere the highlight is dark in both.
+TEST(Compare, TheDifferenceIsWhereThePaintChangedAndNowhereElse) {
+  std::thread([] {
+    auto created = Renderer::create();
+    ASSERT_TRUE(created.ok()) << created.error();
+    Renderer& renderer = *created.value();
+    const Document before = fig7();
+    Document after = before;
+    // Half of every configuration's intensity layer (polar: angles 0 to pi) painted at half.
+    for (Configuration& c : after.highlight.configs)
+      for (int y = 0; y < after.highlight.layerSize; ++y)
+        for (int x = 0; x < after.highlight.layerSize / 2; ++x) c.intensity.at(x, y) *= 0.5f;
+    Document dark = before;  // no highlight at all: where it is dark in both
+    for (Configuration& c : dark.highlight.configs)
+      c.intensity = IntensityLayer(dark.highlight.layerSize, dark.highlight.layerSize, 0.f);
+    RenderRequest r;
+    r.width = r.height = 128;
+    auto same = comparePictures(renderer, before, before, r);
+    ASSERT_TRUE(same.ok()) << same.error();
+    EXPECT_EQ(same->maxDifference, 0);
+    EXPECT_EQ(same->changedPixels, 0);
+    auto changed = comparePictures(renderer, before, after, r);
+    ASSERT_TRUE(changed.ok()) << changed.error();
+    auto unlit = comparePictures(renderer, before, dark, r);
+    ASSERT_TRUE(unlit.ok()) << unlit.error();
+    EXPECT_GT(changed->changedPixels, 20);
+    EXPECT_GT(changed->maxDifference, 0.05);
+    int outside = 0;
+    for (std::size_t i = 0; i < changed->heat.pixels.size(); i += 4) {
+      const bool highlightShows = std::memcmp(&unlit->a.pixels[i], &unlit->b.pixels[i], 3) != 0;
+      const bool differs = std::memcmp(&changed->a.pixels[i], &changed->b.pixels[i], 3) != 0;
+      outside += differs && !highlightShows;
+      if (!differs) EXPECT_EQ(changed->heat.pixels[i], 0);  // black where nothing changed
+    }
+    EXPECT_EQ(outside, 0);
+    EXPECT_GT(changed->meanDifference, 0);
+    EXPECT_LT(changed->meanDifference, changed->maxDifference);
+    // Side by side is a | b | heat; a wipe is a left of its line and b right of it.
+    const ImageRgba8 side = compareImage(changed.value(), CompareLayout::Side);
+    EXPECT_EQ(side.width, 3 * 128);
+    EXPECT_EQ(
+        std::memcmp(&side.pixels[(5 * 384 + 130) * 4], &changed->b.pixels[(5 * 128 + 2) * 4], 4),
+        0);
+    const ImageRgba8 wipe = compareImage(changed.value(), CompareLayout::Wipe, 0.25);
+    EXPECT_EQ(
+        std::memcmp(&wipe.pixels[(64 * 128 + 10) * 4], &changed->a.pixels[(64 * 128 + 10) * 4], 4),
+        0);
+    EXPECT_EQ(std::memcmp(&wipe.pixels[(64 * 128 + 100) * 4],
+                          &changed->b.pixels[(64 * 128 + 100) * 4], 4),
+              0);
   }).join();
 }
 
