@@ -434,7 +434,7 @@ runner.test('layers: the eraser goes back to the blank layer or to black; clear 
 const CANVASES = ['#shape-canvas', '#colour-canvas', '#model-view', '#plane-view', '#light-widget'];
 
 runner.test('accessibility: every canvas focusable, named and worked from the keyboard; an axe-core scan finds nothing serious', async (t) => {
-  const { s } = await openEditor(t, 'fig10-colours', { viewport: { width: 1600, height: 1000 } });
+  const { d, s } = await openEditor(t, 'fig10-colours', { viewport: { width: 1600, height: 1000 } });
   await s.settle('#model-view', await s.version());
   const info = await s.page.evaluate((sels) => sels.map((sel) => {
     const e = document.querySelector(sel);
@@ -504,18 +504,35 @@ runner.test('accessibility: every canvas focusable, named and worked from the ke
   await sleep(200);
   await s.shot('keyboard');
   // axe-core, injected into the page.
+  // Scanned in four states: the editor after the keyboard tour (a pick in the weights table), with
+  // the gradient tool on the intensity layer and the whole-layer tools open, the help sheet open,
+  // and a view-only page.
   const require = createRequire(import.meta.url);
-  const axePath = require.resolve('axe-core/axe.min.js');
-  await s.page.addScriptTag({ content: fs.readFileSync(axePath, 'utf8') });
-  const result = await s.page.evaluate(async () => {
-    const r = await window.axe.run(document, { resultTypes: ['violations'] });
-    return r.violations.map((v) => ({ id: v.id, impact: v.impact, help: v.help, nodes: v.nodes.slice(0, 4).map((n) => n.target.join(' ')), why: v.nodes.slice(0, 2).map((n) => n.failureSummary) }));
-  });
-  t.writeJSON('axe.json', result);
-  for (const v of result) t.log(`axe: ${v.impact} ${v.id} (${v.help}): ${v.nodes.join(', ')}`);
-  const bad = result.filter((v) => v.impact === 'serious' || v.impact === 'critical');
-  t.log(`axe-core ${await s.page.evaluate(() => window.axe.version)}: ${result.length} violations, ${bad.length} serious or critical`);
-  assert(bad.length === 0, `axe-core: ${bad.map((v) => `${v.impact} ${v.id}: ${v.nodes.join(', ')}`).join('; ')}`);
+  const axeSource = fs.readFileSync(require.resolve('axe-core/axe.min.js'), 'utf8');
+  const scan = async (page, state) => {
+    if (!(await page.evaluate(() => !!window.axe))) await page.addScriptTag({ content: axeSource });
+    const result = await page.evaluate(async () => {
+      const r = await window.axe.run(document, { resultTypes: ['violations'] });
+      return r.violations.map((v) => ({ id: v.id, impact: v.impact, help: v.help, nodes: v.nodes.slice(0, 4).map((n) => n.target.join(' ')), why: v.nodes.slice(0, 2).map((n) => n.failureSummary) }));
+    });
+    t.writeJSON(`axe-${state.replace(/\W+/g, '-')}.json`, result);
+    for (const v of result) t.log(`axe (${state}): ${v.impact} ${v.id} (${v.help}): ${v.nodes.join(', ')}`);
+    const bad = result.filter((v) => v.impact === 'serious' || v.impact === 'critical');
+    t.log(`axe-core ${await page.evaluate(() => window.axe.version)}, ${state}: ${result.length} violations, ${bad.length} serious or critical`);
+    t.check(bad.length === 0, `axe-core (${state}): ${bad.map((v) => `${v.impact} ${v.id}: ${v.nodes.join(', ')}`).join('; ')}`);
+  };
+  await scan(s.page, 'editor');
+  await s.page.locator('#colour-tools [data-layer=intensity]').click();
+  await chooseTool(s, '#colour-tools', 'gradient');
+  await s.page.locator('#layer-more summary').click();
+  await scan(s.page, 'gradient tool, intensity layer, whole-layer tools');
+  await s.page.locator('#help-button').click();
+  await s.page.waitForSelector('#help-sheet[open]', { timeout: 5000 });
+  await scan(s.page, 'help sheet');
+  await s.page.keyboard.press('Escape');
+  const viewer = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.view_token, label: 'viewer', viewport: { width: 1280, height: 800 }, name: 'Viewer' });
+  await viewer.page.waitForFunction(() => document.body.dataset.role === 'view', null, { timeout: 10000 });
+  await scan(viewer.page, 'view-only page');
 });
 
 // ---- errors and stale readouts -------------------------------------------------------------------
