@@ -96,6 +96,33 @@ runner.test('layout: the five areas of Figure 3 on screen at 1280x800, 1600x1000
     for (const a of rep.areas.filter((x) => x.sel.includes('canvas') || x.sel.includes('view') || x.sel.includes('widget')))
       t.check(Math.min(a.w, a.h) >= 150, `${width}x${height}: ${a.name} is only ${a.w}x${a.h}`);
     t.check(rep.scroll <= 0, `${width}x${height}: the page scrolls by ${rep.scroll} px`);
+    if (width === 1280) {
+      // The areas keep their size while the artist works: a fit's residual, a pick's readout, a
+      // new colour among the swatches never move a canvas under the pen.
+      const sizes = () => s.page.evaluate((sels) => sels.map((sel) => { const r = document.querySelector(sel).getBoundingClientRect(); return [sel, Math.round(r.x), Math.round(r.y), Math.round(r.width), Math.round(r.height)].join(' '); }),
+        ['#shape-canvas', '#colour-canvas', '#model-view', '#plane-view', '#light-widget']);
+      const before = await sizes();
+      await chooseTool(s, '#shape-tools', 'sketch');
+      const E = await planeExtent(s);
+      const pts = polarStroke(SKETCH_R, 0, 2 * Math.PI, 40).map(planeToFrac(E));
+      pts.push(pts[0]);
+      let from = s.sent.length;
+      await s.stroke('#shape-canvas', pts, { steps: 1 });
+      await nextAck(s, from, { kind: 'sketch-fit' });
+      const m = await s.box('#model-view');
+      await s.page.mouse.click(m.x + m.width * 0.5, m.y + m.height * 0.45);
+      await waitUntil(() => s.receivedOfType('pick').length > 0, { timeout: 10000, what: 'a pick' });
+      await chooseTool(s, '#colour-tools', 'brush');
+      await s.page.locator('#brush-color').fill('#12ab34');
+      from = s.sent.length;
+      await s.stroke('#colour-canvas', [[0.2, 0.5], [0.3, 0.5]].map(layerToFrac), { steps: 2 });
+      await nextAck(s, from, { kind: 'brush-stroke' });
+      await sleep(600);
+      const after = await sizes();
+      t.log(`1280x800 canvases before ${JSON.stringify(before)}, after a sketch, a pick and a brush ${JSON.stringify(after)}`);
+      t.check(JSON.stringify(before) === JSON.stringify(after), `a canvas moved or changed size while working: ${JSON.stringify({ before, after })}`);
+      await s.shot('after working');
+    }
     await s.close();
   }
 });

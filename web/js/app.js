@@ -1170,7 +1170,7 @@ class Studio {
         counts.set(key, (counts.get(key) ?? 0) + 1);
       }
     }
-    const colours = [...counts].sort((a, b) => b[1] - a[1]).slice(0, 10).map(([hex]) => hex);
+    const colours = [...counts].sort((a, b) => b[1] - a[1]).slice(0, 9).map(([hex]) => hex);
     const diffuse = toHex(doc.scene.diffuse);
     if (!colours.includes(diffuse)) colours.push(diffuse);
     const box = $('swatches');

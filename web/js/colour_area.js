@@ -422,7 +422,7 @@ export class ColourArea {
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
       if (p.space === 'layer' && !p.editHandle) this.drawStroke(ctx, p, w, (q) => [q[0] * w, (1 - q[1]) * w], w);
     this.drawHandles(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w]);
-    if (document.activeElement === this.canvas) this.drawKeyCursor(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w], w);
+    if (this.canvas.matches(':focus-visible')) this.drawKeyCursor(ctx, 'layer', (q) => [q[0] * w, (1 - q[1]) * w], w);
   }
 
   /** The placed gradient's handles, where it was placed: drag an end or a middle stop to move it. */
@@ -486,6 +486,6 @@ export class ColourArea {
     for (const p of [...this.pending, ...(this.stroke ? [this.stroke] : [])])
       if (p.space === 'plane' && !p.editHandle) this.drawStroke(ctx, p, w, toPixel, (w / 2) / E);
     this.drawHandles(ctx, 'plane', toPixel);
-    if (document.activeElement === document.getElementById('plane-view')) this.drawKeyCursor(ctx, 'plane', toPixel, (w / 2) / E);
+    if (document.getElementById('plane-view').matches(':focus-visible')) this.drawKeyCursor(ctx, 'plane', toPixel, (w / 2) / E);
   }
 }
