@@ -41,6 +41,7 @@
 #include "glint/core/validate.h"
 #include "glint/protocol/base64.h"
 #include "glint/protocol/codec.h"
+#include "glint/protocol/limits.h"
 #include "glint/protocol/messages.h"
 #include "glint/protocol/server_messages.h"
 #include "glint/renderer/animation.h"
@@ -448,7 +449,10 @@ std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response&
     std::stringstream in(s);
     if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < protocol::kMinFrameSide ||
         h < protocol::kMinFrameSide || w > protocol::kMaxFrameSide || h > protocol::kMaxFrameSide) {
-      sendError(res, 400, "bad-message", "must be WxH with sides between 16 and 2048", "/size");
+      sendError(res, 400, "bad-message",
+                "must be WxH with sides between " + std::to_string(protocol::kMinFrameSide) +
+                    " and " + std::to_string(protocol::kMaxFrameSide),
+                "/size");
       return std::nullopt;
     }
     view.width = w;
@@ -492,7 +496,8 @@ constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
 /// The largest body a route takes, checked from Content-Length before the body is read: small
 /// JSON bodies get small limits, so that no route buffers more than its largest valid request.
 std::size_t bodyLimitFor(const std::string& method, const std::string& path, const Limits& limits) {
-  constexpr std::size_t kSmallBody = 64 * 1024;  // rename, duplicate, pick
+  constexpr std::size_t kSmallBody =
+      protocol::limits::kMaxSmallBodyBytes;  // rename, duplicate, pick
   auto endsWith = [&](std::string_view tail) { return path.ends_with(tail); };
   if (method == "POST" && (endsWith("/rename") || endsWith("/duplicate") || endsWith("/pick") ||
                            path.find("/tokens/") != std::string::npos))
@@ -682,14 +687,30 @@ void getConfig(Context& ctx, const Request& req, Response& res) {
             {"ws_port", ctx.options.wsPort},
             {"ws_path", "/ws"},
             {"limits",
+             // The limits table (protocol/limits.h) as this server applies it.
              {{"max_message_bytes", l.maxMessageBytes},
               {"max_stroke_points", l.maxStrokePoints},
+              {"max_brush_points", protocol::limits::kMaxBrushPoints},
               {"max_clients", l.maxClientsPerDocument},
               {"ops_per_second", l.opsPerSecond},
+              {"ops_burst", l.opsBurst},
+              {"min_frame_side", protocol::limits::kMinFrameSide},
               {"max_frame_side", l.maxFrameSide},
               {"max_body_bytes", l.maxRestBodyBytes},
+              {"max_fit_body_bytes", l.maxFitBodyBytes},
+              {"max_mesh_bytes", l.maxObjBytes},
+              {"max_small_body_bytes", protocol::limits::kMaxSmallBodyBytes},
+              {"max_json_values", l.maxJsonValues},
               {"max_image_side", l.maxImageSide},
-              {"max_batch_ops", l.maxBatchOps}}}});
+              {"max_batch_ops", l.maxBatchOps},
+              {"max_ops_page", protocol::limits::kMaxOpsPage},
+              {"max_name_bytes", protocol::limits::kMaxNameBytes},
+              {"max_display_name_bytes", protocol::limits::kMaxDisplayNameBytes},
+              {"max_layer_size", protocol::limits::kMaxLayerSize},
+              {"max_layer_texels", l.maxLayerTexels},
+              {"max_configurations", protocol::limits::kMaxConfigurations},
+              {"max_lights", protocol::limits::kMaxLights},
+              {"max_control_points", protocol::limits::kMaxControlPoints}}}});
 }
 
 void getOpenApi(Context&, const Request&, Response& res) {
@@ -725,7 +746,8 @@ void createAndAnswer(Context& ctx, Response& res, const std::string& name, Docum
 void createDoc(Context& ctx, const Request& req, Response& res) {
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"name", "example", "document"}, res)) return;
-  std::optional<std::string> name = stringField(*body, "name", res, false, 128);
+  std::optional<std::string> name =
+      stringField(*body, "name", res, false, protocol::limits::kMaxNameBytes);
   std::optional<std::string> example = stringField(*body, "example", res, false);
   if (!name || !example) return;
   Document doc;
@@ -792,7 +814,8 @@ void replaceDoc(Context& ctx, const Request& req, Response& res) {
   if (!body || !onlyFields(*body, {"document", "author"}, res)) return;
   if (!body->contains("document"))
     return sendError(res, 400, "bad-message", "is required", "/document");
-  std::optional<std::string> author = stringField(*body, "author", res, false, 64);
+  std::optional<std::string> author =
+      stringField(*body, "author", res, false, protocol::limits::kMaxDisplayNameBytes);
   if (!author) return;
   if (std::vector<Problem> over = documentJsonBudget((*body)["document"], ctx.hub.limits());
       !over.empty())
@@ -824,7 +847,8 @@ void renameDoc(Context& ctx, const Request& req, Response& res) {
   if (!precondition) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"name"}, res)) return;
-  std::optional<std::string> name = stringField(*body, "name", res, true, 128);
+  std::optional<std::string> name =
+      stringField(*body, "name", res, true, protocol::limits::kMaxNameBytes);
   if (!name) return;
   if (name->empty()) return sendError(res, 400, "bad-message", "must not be empty", "/name");
   OpOutcome done = session->rename(*name, *precondition);
@@ -862,7 +886,8 @@ void duplicateDoc(Context& ctx, const Request& req, Response& res) {
     body = *parsed;
   }
   if (!onlyFields(body, {"name"}, res)) return;
-  std::optional<std::string> name = stringField(body, "name", res, false, 128);
+  std::optional<std::string> name =
+      stringField(body, "name", res, false, protocol::limits::kMaxNameBytes);
   if (!name) return;
   createAndAnswer(ctx, res, name->empty() ? session->record().name + " (copy)" : *name,
                   *session->snapshot());
@@ -875,7 +900,8 @@ void postOps(Context& ctx, const Request& req, Response& res) {
   if (!precondition) return;
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
   if (!body || !onlyFields(*body, {"op", "ops", "author"}, res)) return;
-  std::optional<std::string> author = stringField(*body, "author", res, false, 64);
+  std::optional<std::string> author =
+      stringField(*body, "author", res, false, protocol::limits::kMaxDisplayNameBytes);
   if (!author) return;
   std::vector<Op> ops;
   std::vector<Problem> problems;
@@ -938,7 +964,7 @@ std::optional<std::uint64_t> unsignedParam(const Request& req, const char* name,
 /// GET /api/docs/{id}/ops: a page holds 1,000 entries unless `limit` says otherwise, at most
 /// kMaxOpsPage.
 constexpr std::uint64_t kDefaultOpsPage = 1000;
-constexpr std::uint64_t kMaxOpsPage = 10000;
+constexpr std::uint64_t kMaxOpsPage = protocol::limits::kMaxOpsPage;
 
 void listOps(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);

@@ -7,6 +7,7 @@ glint_add_gtest(protocol_tests core
   document_file_test.cpp
   client_messages_test.cpp
   server_messages_test.cpp
+  limits_test.cpp
 )
 target_link_libraries(protocol_tests PRIVATE glint_protocol)
 # docs_examples_test reads docs/protocol.md from the source tree.

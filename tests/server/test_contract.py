@@ -130,6 +130,39 @@ class ContractCase(U.SharedServerCase):
             self.assertEqual(self.error_of(parsed)["pointer"], "/limit")
         self.server.json("GET", "/api/docs/%s/ops?limit=10000" % doc, token=token, expect=200)
 
+    # ---- the limits table -------------------------------------------------------------------
+
+    def test_api_config_reports_the_limits_table_and_the_server_refuses_at_it(self):
+        limits = self.server.config["limits"]
+        for key in ("max_stroke_points", "max_brush_points", "min_frame_side", "max_frame_side",
+                    "max_message_bytes", "max_json_values", "max_body_bytes",
+                    "max_fit_body_bytes", "max_mesh_bytes", "max_small_body_bytes",
+                    "max_image_side", "max_batch_ops", "max_ops_page", "max_name_bytes",
+                    "max_display_name_bytes", "max_layer_size", "max_layer_texels",
+                    "max_configurations", "max_lights", "max_control_points", "max_clients",
+                    "ops_per_second", "ops_burst"):
+            self.assertIn(key, limits)
+        doc, token = self.fresh()
+        side = limits["max_frame_side"]
+        status, parsed = self.server.json(
+            "GET", "/api/docs/%s/render?size=%dx16" % (doc, side + 1), token=token)
+        self.assertEqual(status, 400)
+        self.assertEqual(self.error_of(parsed)["pointer"], "/size")
+        self.assertIn(str(side), self.error_of(parsed)["message"])
+        status, parsed = self.server.json(
+            "POST", "/api/docs/%s/rename" % doc, {"name": "n" * (limits["max_name_bytes"] + 1)},
+            token=token)
+        self.assertEqual(status, 400)
+        self.server.json("POST", "/api/docs/%s/rename" % doc,
+                         {"name": "n" * limits["max_name_bytes"]}, token=token, expect=200)
+        status, parsed = self.server.json(
+            "GET", "/api/docs/%s/ops?limit=%d" % (doc, limits["max_ops_page"] + 1), token=token)
+        self.assertEqual(status, 400)
+        stroke = [[0.3, 0]] * (limits["max_stroke_points"] + 1)
+        status, parsed = self.server.json("POST", "/api/fit", {"points": stroke})
+        self.assertEqual(status, 400)
+        self.assertEqual(self.error_of(parsed)["pointer"], "/points")
+
     # ---- pointers and messages --------------------------------------------------------------
 
     def test_a_fit_error_points_at_the_bodys_own_field(self):

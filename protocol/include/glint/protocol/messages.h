@@ -16,15 +16,16 @@
 #include "glint/core/ops.h"
 #include "glint/core/result.h"
 #include "glint/core/types.h"
+#include "glint/protocol/limits.h"
 
 namespace glint::protocol {
 
 /// Longest client name and presence tool name.
-inline constexpr std::size_t kMaxClientName = 64;
+inline constexpr std::size_t kMaxClientName = limits::kMaxDisplayNameBytes;
 inline constexpr std::size_t kMaxToolName = 32;
-/// Frame sides a view may ask for.
-inline constexpr int kMinFrameSide = 16;
-inline constexpr int kMaxFrameSide = 2048;
+/// Frame sides a view may ask for (limits.h).
+inline constexpr int kMinFrameSide = limits::kMinFrameSide;
+inline constexpr int kMaxFrameSide = limits::kMaxFrameSide;
 
 /// Longest author key a hello may carry.
 inline constexpr std::size_t kMaxAuthorKey = 128;

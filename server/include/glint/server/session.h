@@ -50,6 +50,7 @@
 #include "glint/core/fit.h"
 #include "glint/core/ops.h"
 #include "glint/core/result.h"
+#include "glint/protocol/limits.h"
 #include "glint/protocol/server_messages.h"
 #include "glint/server/document_events.h"
 #include "glint/server/footprint.h"
@@ -66,31 +67,32 @@ const char* roleName(Role role);
 enum class Grant { None, Owner, Edit, View };
 Role roleOf(Grant grant);
 
-/// The server's limits (docs/protocol.md, "Limits").
+/// The server's limits (docs/protocol.md, "Limits"), each by default the one of the limits table
+/// (protocol/limits.h); tests and `glint serve` flags may set some otherwise.
 struct Limits {
-  std::size_t maxMessageBytes = 16u << 20;
-  std::size_t maxStrokePoints = 100'000;
+  std::size_t maxMessageBytes = protocol::limits::kMaxMessageBytes;
+  std::size_t maxStrokePoints = protocol::limits::kMaxServedStrokePoints;
   int maxClientsPerDocument = 8;
   double opsPerSecond = 100;
   double opsBurst = 200;
-  int maxFrameSide = 2048;
-  std::size_t maxRestBodyBytes = 32u << 20;
-  int maxImageSide = 4096;
-  std::size_t maxBatchOps = 1000;
+  int maxFrameSide = protocol::limits::kMaxFrameSide;
+  std::size_t maxRestBodyBytes = protocol::limits::kMaxRestBodyBytes;
+  int maxImageSide = protocol::limits::kMaxImageSide;
+  std::size_t maxBatchOps = protocol::limits::kMaxBatchOps;
   /// POST /api/fit: a stroke of maxStrokePoints points written out in full is about 5 MB.
-  std::size_t maxFitBodyBytes = 8u << 20;
+  std::size_t maxFitBodyBytes = protocol::limits::kMaxFitBodyBytes;
   /// An uploaded OBJ: its bytes, and what it may hold once parsed (about 100 bytes a triangle on
   /// the CPU and the GPU together).
-  std::size_t maxObjBytes = 32u << 20;
+  std::size_t maxObjBytes = protocol::limits::kMaxObjBytes;
   std::size_t maxObjTriangles = 1'000'000;
   std::size_t maxObjVertices = 1'000'000;
   /// JSON values (numbers, strings, arrays, objects) one message or body may hold: a 100,000-point
   /// stroke is 300,001. Checked while parsing, so a tree never outgrows it.
-  std::size_t maxJsonValues = 1'000'000;
+  std::size_t maxJsonValues = protocol::limits::kMaxJsonValues;
   /// A document's layers: its configurations times layerSize^2 texels (4 of 1024^2, 16 of 512^2;
   /// 16 bytes each in memory, colour and intensity). Checked on creation, replacement and every
   /// add-configuration.
-  std::int64_t maxLayerTexels = std::int64_t{4} << 20;
+  std::int64_t maxLayerTexels = protocol::limits::kMaxLayerTexels;
 };
 
 /// Who made a change: `id` keys undo, redo and authorship (an author key's public id, or a REST
