@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -30,6 +31,7 @@
 #include <mutex>
 #include <regex>
 #include <semaphore>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -58,6 +60,7 @@
 #include "glint/server/task_runner.h"
 #include "glint/server/tokens.h"
 #include "render_cache.h"
+#include "render_jobs.h"
 #include "unexpected.h"
 
 namespace glint::server {
@@ -349,6 +352,12 @@ struct Context {
   ComputePool importStore{1, "import-store", ThreadPriority::Background, options.foreground};
   /// Turntables and contact sheets already made, by document, version and parameters.
   RenderCache turntables{64 << 20};
+  /// Render jobs (POST /api/jobs), run one at a time on their own background thread.
+  RenderJobs jobs;
+  ComputePool jobRunner{1, "jobs", ThreadPriority::Background, options.foreground};
+  /// Set by RestServer::stop: queued jobs then finish at once as failed (503), so that stopping
+  /// waits for the one being drawn at most.
+  std::atomic<bool> stopping{false};
 };
 
 /// Waits for an import slot (up to 30 s, then 503); the slot is freed when the guard goes.
@@ -1314,6 +1323,131 @@ void compareVersions(Context& ctx, const Request& req, Response& res) {
   res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
 }
 
+const std::vector<Route>& routes();
+
+/// The GET routes a job may stand for: the review renders and stills.
+bool jobRoute(const Route& r) {
+  static const std::set<std::string> kJobPaths = {
+      "/api/docs/{id}/render", "/api/docs/{id}/turntable", "/api/docs/{id}/contact-sheet",
+      "/api/docs/{id}/compare"};
+  return std::string(r.method) == "get" && kJobPaths.count(r.path) > 0;
+}
+
+/// The request a job's target stands for, as httplib would have parsed it, and its route; null
+/// when no job route matches the path.
+const Route* jobRequest(const std::string& target, const std::string& token, Request& out) {
+  const std::size_t q = target.find('?');
+  out.method = "GET";
+  out.target = target;
+  out.path = target.substr(0, q);
+  if (q != std::string::npos) httplib::detail::parse_query_text(target.substr(q + 1), out.params);
+  out.headers.emplace("Authorization", "Bearer " + token);
+  for (const Route& r : routes())
+    if (jobRoute(r) && std::regex_match(out.path, out.matches, std::regex(r.pattern))) return &r;
+  return nullptr;
+}
+
+std::int64_t wallMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+json jobJson(const RenderJob& job) {
+  json out = {{"id", job.id},
+              {"status", jobStateName(job.state)},
+              {"get", job.target},
+              {"created_ms", job.createdMs}};
+  if (job.state == RenderJob::State::Done || job.state == RenderJob::State::Failed) {
+    out["http_status"] = job.httpStatus;
+    out["finished_ms"] = job.finishedMs;
+  }
+  if (job.state == RenderJob::State::Done) out["result"] = "/api/jobs/" + job.id + "/result";
+  if (job.state == RenderJob::State::Failed && job.body) {
+    Result<json> error = protocol::parseJson(*job.body);
+    if (error && error.value().contains("error")) out["error"] = error.value()["error"];
+  }
+  return out;
+}
+
+/// POST /api/jobs {"get": "/api/docs/{id}/turntable?..."}: 202 and the job; its token is the
+/// one of the GET (checked now, and the one that may read the job).
+void submitJob(Context& ctx, const Request& req, Response& res) {
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
+  if (!body || !onlyFields(*body, {"get"}, res)) return;
+  if (!body->contains("get") || !(*body)["get"].is_string())
+    return sendError(res, 400, "bad-message", "is required: the path and query of a GET", "/get");
+  const std::string target = (*body)["get"].get<std::string>();
+  const std::string token = tokenOf(req);
+  Request run;
+  const Route* route = jobRequest(target, token, run);
+  if (!route)
+    return sendError(res, 400, "bad-message",
+                     "must be the path of a render, turntable, contact-sheet or compare GET",
+                     "/get");
+  if (!onlyQuery(*route, run, res)) return;
+  if (!openFor(ctx, run, res, Role::View)) return;  // no token, a wrong one, no document
+  std::optional<RenderJob> job = ctx.jobs.add(randomToken(), target, token, wallMs());
+  if (!job) {
+    res.set_header("Retry-After", "5");
+    return sendError(res, 429, "rate-limited",
+                     "this token already has " +
+                         std::to_string(RenderJobs::kMaxUnfinishedPerToken) +
+                         " jobs queued or running");
+  }
+  ctx.jobRunner.post([&ctx, id = job->id, target, token] {
+    ctx.jobs.start(id);
+    Request run;
+    Response answer;
+    const Route* route = jobRequest(target, token, run);
+    try {
+      if (ctx.stopping)
+        sendError(answer, 503, "busy", "the server stopped before the job ran; submit it again");
+      else if (route && onlyQuery(*route, run, answer))
+        route->handler(ctx, run, answer);
+    } catch (const std::exception& e) {
+      answer = Response();
+      sendError(answer, 500, "internal", std::string("the job failed: ") + e.what());
+    }
+    std::map<std::string, std::string> headers;
+    for (const auto& [name, value] : answer.headers)
+      if (name.rfind("X-Glint-", 0) == 0 || name == "Retry-After") headers[name] = value;
+    ctx.jobs.finish(id, answer.status <= 0 ? 200 : answer.status,
+                    answer.get_header_value("Content-Type"), std::move(headers),
+                    std::make_shared<const std::string>(std::move(answer.body)), wallMs());
+  });
+  res.status = 202;
+  res.set_header("Location", "/api/jobs/" + job->id);
+  res.set_content(jobJson(*job).dump(), "application/json");
+}
+
+/// The job of the route's first capture, for the token that submitted it (404 for any other, so
+/// a job's existence is not told to anyone else).
+std::optional<RenderJob> jobFor(Context& ctx, const Request& req, Response& res) {
+  std::optional<RenderJob> job = ctx.jobs.find(req.matches[1]);
+  if (!job || job->token != tokenOf(req)) {
+    sendError(res, 404, kNotFound, "no such job for this token", "/id");
+    return std::nullopt;
+  }
+  return job;
+}
+
+void getJob(Context& ctx, const Request& req, Response& res) {
+  if (std::optional<RenderJob> job = jobFor(ctx, req, res)) sendJson(res, 200, jobJson(*job));
+}
+
+void getJobResult(Context& ctx, const Request& req, Response& res) {
+  std::optional<RenderJob> job = jobFor(ctx, req, res);
+  if (!job) return;
+  if (job->state == RenderJob::State::Queued || job->state == RenderJob::State::Running) {
+    res.set_header("Retry-After", "1");
+    return sendError(res, 409, "not-ready", std::string("the job is ") + jobStateName(job->state));
+  }
+  res.status = job->httpStatus;
+  for (const auto& [name, value] : job->headers) res.set_header(name.c_str(), value);
+  res.set_content(job->body ? *job->body : std::string(), job->contentType.c_str());
+}
+
 void pickPoint(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
@@ -1568,6 +1702,9 @@ const std::vector<Route>& routes() {
       {"get", "/api/docs/{id}/export", R"(/api/docs/([A-Za-z0-9_-]+)/export)", exportBundle},
       {"get", "/api/docs/{id}/shader", R"(/api/docs/([A-Za-z0-9_-]+)/shader)", exportShader},
       {"post", "/api/fit", R"(/api/fit)", fitStroke},
+      {"post", "/api/jobs", R"(/api/jobs)", submitJob},
+      {"get", "/api/jobs/{id}", R"(/api/jobs/([A-Za-z0-9_-]{32}))", getJob},
+      {"get", "/api/jobs/{id}/result", R"(/api/jobs/([A-Za-z0-9_-]{32})/result)", getJobResult},
   };
   return table;
 }
@@ -1711,6 +1848,9 @@ void RestServer::stop() {
   if (!impl_->thread.joinable()) return;
   impl_->server.stop();
   impl_->thread.join();
+  // The jobs use the hub and the render thread, which the caller stops next.
+  impl_->ctx.stopping = true;
+  impl_->ctx.jobRunner.stop();
 }
 
 }  // namespace glint::server

@@ -1,4 +1,5 @@
-"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable, .../contact-sheet, .../compare.
+"""Review renders over REST (issue 15): GET /api/docs/{id}/turntable, .../contact-sheet, .../compare,
+and render jobs (POST /api/jobs, GET /api/jobs/{id}, GET /api/jobs/{id}/result).
 
 The pixels are checked against stills in the render tests (tests/render/turntable_test.cpp: each
 turntable frame and each contact-sheet cell is the still of its view); here the routes: an
@@ -10,6 +11,7 @@ import json
 import os
 import struct
 import sys
+import time
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -188,6 +190,105 @@ class CompareCase(U.SharedServerCase):
             status, _, data = compare(query)
             self.assertEqual(status, code, query)
             self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)
+
+
+class JobsCase(U.SharedServerCase):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.view = cls.docs[DOC]["view_token"]
+        cls.other = cls.docs["default"]["view_token"]
+
+    def submit(self, get, token=None, expect=202):
+        return self.server.json("POST", "/api/jobs", body={"get": get},
+                                token=token or self.view, expect=expect)[1]
+
+    def wait(self, job_id, token=None):
+        for _ in range(600):
+            _, job = self.server.json("GET", "/api/jobs/%s" % job_id, token=token or self.view,
+                                      expect=200)
+            if job["status"] in ("done", "failed"):
+                return job
+            time.sleep(0.05)
+        self.fail("job %s did not finish" % job_id)
+
+    def test_a_turntable_as_a_job_is_the_turntable_the_get_answers(self):
+        get = "/api/docs/%s/turntable?frames=6&size=64x48&quality=61" % DOC
+        job = self.submit(get)
+        self.assertIn(job["status"], ("queued", "running"))
+        self.assertEqual(job["get"], get)
+        done = self.wait(job["id"])
+        self.assertEqual((done["status"], done["http_status"]), ("done", 200))
+        self.assertEqual(done["result"], "/api/jobs/%s/result" % job["id"])
+        status, headers, data = self.server.request("GET", done["result"], token=self.view)
+        self.assertEqual(status, 200)
+        self.assertEqual(headers["content-type"], "image/webp")
+        self.assertEqual(headers["x-glint-frames"], "6")
+        width, height, _, anmf = webp_animation(data)
+        self.assertEqual((width, height, len(anmf)), (64, 48, 6))
+        # The same GET now comes from the cache the job filled, byte for byte.
+        status, headers, direct = self.server.request("GET", get, token=self.view)
+        self.assertEqual((status, headers["x-glint-cache"]), (200, "hit"))
+        self.assertEqual(direct, data)
+
+    def test_a_failing_get_is_a_failed_job_with_its_error(self):
+        # A version that does not exist: the compare GET's own 404, kept as the job's answer.
+        job = self.submit("/api/docs/%s/compare?a=99999&size=32x32" % DOC)
+        done = self.wait(job["id"])
+        self.assertEqual((done["status"], done["http_status"]), ("failed", 404))
+        self.assertEqual(done["error"]["pointer"], "/a")
+        status, _, data = self.server.request("GET", "/api/jobs/%s/result" % job["id"],
+                                              token=self.view)
+        self.assertEqual(status, 404)
+        self.assertEqual(json.loads(data)["error"]["pointer"], "/a")
+
+    def test_a_result_is_not_ready_while_the_job_waits(self):
+        # Jobs run one at a time: the second waits behind a 36-frame 512x512 turntable.
+        first = self.submit("/api/docs/%s/turntable?quality=33" % DOC)
+        second = self.submit("/api/docs/%s/render?size=32x32" % DOC)
+        status, headers, data = self.server.request("GET", "/api/jobs/%s/result" % second["id"],
+                                                    token=self.view)
+        self.assertEqual(status, 409, data[:200])
+        self.assertEqual(json.loads(data)["error"]["code"], "not-ready")
+        self.assertEqual(headers["retry-after"], "1")
+        self.assertEqual(self.wait(first["id"])["status"], "done")
+        self.assertEqual(self.wait(second["id"])["status"], "done")
+        status, headers, data = self.server.request("GET", "/api/jobs/%s/result" % second["id"],
+                                                    token=self.view)
+        self.assertEqual((status, headers["content-type"]), (200, "image/png"))
+
+    def test_only_the_submitting_token_reads_a_job(self):
+        job = self.submit("/api/docs/%s/render?size=32x32" % DOC)
+        self.wait(job["id"])
+        for token in (self.other, None):
+            status, _, _ = self.server.request("GET", "/api/jobs/%s" % job["id"], token=token)
+            self.assertEqual(status, 404)
+            status, _, _ = self.server.request("GET", "/api/jobs/%s/result" % job["id"],
+                                               token=token)
+            self.assertEqual(status, 404)
+
+    def test_bad_jobs_are_refused_at_once(self):
+        for body, code, pointer in (({}, 400, "/get"), ({"get": 5}, 400, "/get"),
+                                    ({"get": "/api/docs/%s/ops" % DOC}, 400, "/get"),
+                                    ({"get": "/api/config"}, 400, "/get"),
+                                    ({"get": "/api/docs/%s/turntable?sise=1" % DOC}, 400, "/sise"),
+                                    ({"get": "/api/docs/nope/render"}, 404, ""),
+                                    ({"get": "/api/docs/%s/render" % DOC, "then": 1}, 400,
+                                     "/then")):
+            status, got = self.server.json("POST", "/api/jobs", body=body, token=self.view)
+            self.assertEqual(status, code, (body, got))
+            if pointer:
+                self.assertEqual(got["error"]["pointer"], pointer, body)
+        status, _ = self.server.json("POST", "/api/jobs",
+                                     body={"get": "/api/docs/%s/render" % DOC}, token="wrong")
+        self.assertEqual(status, 401)
+        status, _ = self.server.json("GET", "/api/jobs/%s" % ("x" * 32), token=self.view)
+        self.assertEqual(status, 404)
+        # The GET's own values are checked when it runs: a failed job with the GET's error.
+        job = self.submit("/api/docs/%s/turntable?frames=1" % DOC)
+        done = self.wait(job["id"])
+        self.assertEqual((done["status"], done["http_status"]), ("failed", 400))
+        self.assertEqual(done["error"]["pointer"], "/frames")
 
 
 if __name__ == "__main__":
