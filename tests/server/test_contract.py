@@ -210,6 +210,24 @@ class ContractCase(U.SharedServerCase):
         self.server.json("POST", "/api/docs/%s/ops" % mine, set_mesh, token=mine_token,
                          expect=200)
 
+    def test_an_image_over_the_side_limit_is_415_bad_image_as_described(self):
+        import struct
+        import zlib
+        doc, token = self.fresh()
+        side = self.server.config["limits"]["max_image_side"]
+
+        def chunk(kind, data):
+            return (struct.pack(">I", len(data)) + kind + data
+                    + struct.pack(">I", zlib.crc32(kind + data) & 0xffffffff))
+        # A grey PNG one pixel wider than the limit, one row high: a few bytes of body.
+        png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", side + 1, 1, 8, 0, 0, 0, 0))
+               + chunk(b"IDAT", zlib.compress(b"\x00" + b"\x80" * (side + 1)))
+               + chunk(b"IEND", b""))
+        status, parsed = self.server.json("POST", "/api/docs/%s/layers/0/intensity" % doc, png,
+                                          token=token, headers={"Content-Type": "image/png"})
+        self.assertEqual(status, 415, U.short(parsed))
+        self.assertEqual(self.error_of(parsed)["code"], "bad-image")
+
     # ---- the socket -------------------------------------------------------------------------
 
     def test_a_request_followed_by_a_half_close_is_answered(self):
