@@ -217,13 +217,18 @@ class HttpHardening(U.SharedServerCase):
             self.assertIn(route, routes, "%s %s is not in /api/openapi.json" % (
                 route[1].upper(), route[0]))
         scratch = s.new_doc("default", name="openapi scratch")
+        # A render job of the scratch document, for the /api/jobs/{id} routes.
+        _, job = s.json("POST", "/api/jobs", token=scratch["edit_token"], expect=202,
+                        body={"get": "/api/docs/%s/render?size=32x32" % scratch["id"]})
 
         def fill(path):
             names = re.findall(r"\{([^}]*)\}", path)
             out = path
             for i, name in enumerate(names):
                 low = name.lower()
-                if "config" in low:
+                if path.startswith("/api/jobs/"):
+                    value = job["id"]
+                elif "config" in low:
                     value = "0"
                 elif "layer" in low:
                     value = "color"
