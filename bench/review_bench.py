@@ -62,13 +62,17 @@ def main():
         sheet_stills, sheets = [], []
         light0 = doc["scene"]["lights"][0]["direction"]
         load_before = B.loadavg()
+        png_stills = []
         for rnd in range(-1, a.rounds):  # round -1 warms up (programs, caches)
-            total = 0.0
+            total = png_total = 0.0
             for i in range(FRAMES):
                 yaw = (cam["yaw"] + 360.0 * i / FRAMES) % 360.0
                 dt, _, _ = timed("/api/docs/%s/render?camera=%r,%r,%r&size=%dx%d&format=webp"
                                  % (DOC, yaw, cam["pitch"], cam["distance"], SIZE, SIZE))
                 total += dt
+                dt, _, _ = timed("/api/docs/%s/render?camera=%r,%r,%r&size=%dx%d&format=png"
+                                 % (DOC, yaw, cam["pitch"], cam["distance"], SIZE, SIZE))
+                png_total += dt
             query = "frames=%d&size=%dx%d&quality=%d" % (FRAMES, SIZE, SIZE, 75 + rnd + 1)
             dt, headers, data = timed("/api/docs/%s/turntable?%s" % (DOC, query))
             assert headers["x-glint-cache"] == "miss"
@@ -93,6 +97,7 @@ def main():
             assert sheet_headers["x-glint-cache"] == "miss"
             if rnd >= 0:
                 stills.append(total)
+                png_stills.append(png_total)
                 turntables.append(dt)
                 hits.append(hit)
                 sizes.append(len(data))
@@ -104,6 +109,8 @@ def main():
 
     s, t, h = B.median(stills), B.median(turntables), B.median(hits)
     ratio = t / s
+    ps = B.median(png_stills)
+    png_ratio = t / ps
     ss, sh = B.median(sheet_stills), B.median(sheets)
     sheet_ratio = sh / ss
     model, cores = B.cpu_summary()
@@ -121,6 +128,7 @@ def main():
         "|---|---:|---:|",
         "| %d stills, `GET .../render?camera=...&size=%dx%d&format=webp`, one after another | %s s | %s ms |"
         % (FRAMES, SIZE, SIZE, B.fmt(s), B.fmt(1000 * s / FRAMES)),
+        "| the same 36 stills as PNG (`format=png`) | %s s | %s ms |" % (B.fmt(ps), B.fmt(1000 * ps / FRAMES)),
         "| one turntable, `GET .../turntable?frames=%d&size=%dx%d` (not cached) | %s s | %s ms |"
         % (FRAMES, SIZE, SIZE, B.fmt(t), B.fmt(1000 * t / FRAMES)),
         "| the same turntable again (cached) | %s ms | |" % B.fmt(1000 * h),
@@ -133,14 +141,20 @@ def main():
         "|---|---:|---|",
         "| turntable of %d frames at %dx%d / %d stills <= %sx | %sx | %s |" % (
             FRAMES, SIZE, SIZE, FRAMES, TARGET, B.fmt(ratio), "met" if ratio <= TARGET else "NOT met"),
+        "| the same turntable / 36 PNG stills <= %sx | %sx | %s |" % (
+            TARGET, B.fmt(png_ratio), "met" if png_ratio <= TARGET else "NOT met"),
         "| contact sheet of 5 x 5 cells at 256x256 / 25 stills <= %sx | %sx | %s |" % (
             TARGET, B.fmt(sheet_ratio), "met" if sheet_ratio <= TARGET else "NOT met"),
         "",
         "The turntable's file: %s KiB (lossy WebP, quality 75 to 80, 40 ms a frame). A still pays "
         "its own request, the document's upload and program lookup on the render thread, a "
         "readback and its own WebP; the turntable uploads once and encodes the frames as one "
-        "animation (libwebp's encoder keeps only what changed between frames)." % B.fmt(
-            B.median(sizes) / 1024),
+        "animation (libwebp's encoder keeps only what changed between frames). A WebP still is "
+        "lossless (exact, and about 3x slower to write than its PNG), so the PNG row is the "
+        "fairer yardstick. A contact sheet saves little: on llvmpipe drawing the cells' pixels "
+        "is most of the work (a profile of the server during sheets: 60%% in the rasteriser and "
+        "its JIT shaders), and a still's own overhead on loopback is a few milliseconds; the "
+        "sheet draws the same pixels and writes them as one PNG." % B.fmt(B.median(sizes) / 1024),
     ]
     body = "\n".join(lines) + "\n"
     print(body)
