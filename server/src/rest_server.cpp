@@ -435,6 +435,52 @@ json recordJson(const DocumentRecord& r, bool withTokens) {
   return out;
 }
 
+/// The `size` query parameter, WxH with each side from `minSide` to `maxSide`: nullopt with 400
+/// written when it is malformed or out of range, `fallback` when it is absent.
+std::optional<std::pair<int, int>> sizeParam(const Request& req, Response& res, int minSide,
+                                             int maxSide, std::pair<int, int> fallback,
+                                             const char* what = "WxH") {
+  if (!req.has_param("size")) return fallback;
+  const std::string s = req.get_param_value("size");
+  int w = 0, h = 0;
+  char x = 0;
+  std::stringstream in(s);
+  if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < minSide || h < minSide || w > maxSide ||
+      h > maxSide) {
+    sendError(res, 400, "bad-message",
+              std::string("must be ") + what + " with sides between " + std::to_string(minSide) +
+                  " and " + std::to_string(maxSide),
+              "/size");
+    return std::nullopt;
+  }
+  return std::pair{w, h};
+}
+
+struct ImageFormat {
+  renderer::ImageFileType type;
+  const char* mime;
+};
+
+/// The `format` query parameter (default png) among png, webp, jpeg (and jpg and exr where
+/// `withExr`): nullopt with 400 written for any other.
+std::optional<ImageFormat> formatParam(const Request& req, Response& res, bool withExr) {
+  const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
+  static const std::map<std::string, ImageFormat> kFormats{
+      {"png", {renderer::ImageFileType::Png, "image/png"}},
+      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
+      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}},
+      {"jpg", {renderer::ImageFileType::Jpeg, "image/jpeg"}},
+      {"exr", {renderer::ImageFileType::Exr, "image/x-exr"}}};
+  const auto f = kFormats.find(format);
+  if (f == kFormats.end() || (!withExr && (format == "jpg" || format == "exr"))) {
+    sendError(res, 400, "bad-message",
+              withExr ? "must be one of: png, webp, jpeg, exr" : "must be one of: png, webp, jpeg",
+              "/format");
+    return std::nullopt;
+  }
+  return f->second;
+}
+
 /// The view a render or pick request describes, from query parameters (render) or a body
 /// (pick). Problems name the parameter.
 std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response& res,
@@ -451,22 +497,10 @@ std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response&
     }
   }
   view.views = {kind};
-  if (req.has_param("size")) {
-    const std::string s = req.get_param_value("size");
-    int w = 0, h = 0;
-    char x = 0;
-    std::stringstream in(s);
-    if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < protocol::kMinFrameSide ||
-        h < protocol::kMinFrameSide || w > protocol::kMaxFrameSide || h > protocol::kMaxFrameSide) {
-      sendError(res, 400, "bad-message",
-                "must be WxH with sides between " + std::to_string(protocol::kMinFrameSide) +
-                    " and " + std::to_string(protocol::kMaxFrameSide),
-                "/size");
-      return std::nullopt;
-    }
-    view.width = w;
-    view.height = h;
-  }
+  const auto size = sizeParam(req, res, protocol::kMinFrameSide, protocol::kMaxFrameSide,
+                              {view.width, view.height});
+  if (!size) return std::nullopt;
+  std::tie(view.width, view.height) = *size;
   if (req.has_param("light")) {
     auto l = numberList(req.get_param_value("light"), 3, 3);
     if (!l || directionProblem(Vec3((*l)[0], (*l)[1], (*l)[2]))) {
@@ -1028,20 +1062,12 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   protocol::ViewKind kind{};
   std::optional<protocol::ViewMessage> view = viewFromQuery(req, res, kind);
   if (!view) return;
-  std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
-  const std::map<std::string, std::pair<renderer::ImageFileType, const char*>> formats{
-      {"png", {renderer::ImageFileType::Png, "image/png"}},
-      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
-      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}},
-      {"jpg", {renderer::ImageFileType::Jpeg, "image/jpeg"}},
-      {"exr", {renderer::ImageFileType::Exr, "image/x-exr"}}};
-  const auto f = formats.find(format);
-  if (f == formats.end())
-    return sendError(res, 400, "bad-message", "must be one of: png, webp, jpeg, exr", "/format");
+  const std::optional<ImageFormat> f = formatParam(req, res, true);
+  if (!f) return;
   renderer::RenderRequest request = renderRequestFor(*view, kind);
-  request.srgb8 = f->second.first != renderer::ImageFileType::Exr;
+  request.srgb8 = f->type != renderer::ImageFileType::Exr;
   std::shared_ptr<const Document> doc = session->snapshot();
-  const auto type = f->second.first;
+  const auto type = f->type;
   // Only the draw runs on the render thread; encoding happens here, on this worker, so a slow
   // PNG does not hold up every WebSocket frame queued behind it.
   // Stills take the render thread's still lane, in this token's queue (see RenderThread): live
@@ -1070,7 +1096,7 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
       }).get();
   if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
   res.set_header("X-Glint-Version", std::to_string(doc->version));
-  res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
+  res.set_content(std::string(encoded->begin(), encoded->end()), f->mime);
 }
 
 /// GET /api/docs/{id}/turntable: its limits, checked before anything is drawn. 36 frames of
@@ -1097,20 +1123,10 @@ void turntable(Context& ctx, const Request& req, Response& res) {
                      "must be an integer between 2 and " + std::to_string(kMaxTurntableFrames),
                      "/frames");
   spec.frames = static_cast<int>(*frames);
-  if (req.has_param("size")) {
-    const std::string s = req.get_param_value("size");
-    int w = 0, h = 0;
-    char x = 0;
-    std::stringstream in(s);
-    if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < protocol::kMinFrameSide ||
-        h < protocol::kMinFrameSide || w > kMaxTurntableSide || h > kMaxTurntableSide)
-      return sendError(res, 400, "bad-message",
-                       "must be WxH with sides between " + std::to_string(protocol::kMinFrameSide) +
-                           " and " + std::to_string(kMaxTurntableSide),
-                       "/size");
-    spec.width = w;
-    spec.height = h;
-  }
+  const auto size =
+      sizeParam(req, res, protocol::kMinFrameSide, kMaxTurntableSide, {spec.width, spec.height});
+  if (!size) return;
+  std::tie(spec.width, spec.height) = *size;
   if (std::int64_t{spec.frames} * spec.width * spec.height > kMaxTurntablePixels)
     return sendError(res, 400, "bad-message",
                      "frames x width x height must be at most " +
@@ -1180,29 +1196,13 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
                        std::string("/") + name);
     *target = static_cast<int>(*n);
   }
-  if (req.has_param("size")) {
-    const std::string s = req.get_param_value("size");
-    int w = 0, h = 0;
-    char x = 0;
-    std::stringstream in(s);
-    if (!(in >> w >> x >> h) || x != 'x' || !in.eof() || w < kMinContactSheetCell ||
-        h < kMinContactSheetCell || w > kMaxContactSheetCell || h > kMaxContactSheetCell)
-      return sendError(res, 400, "bad-message",
-                       "must be WxH (one cell) with sides between " +
-                           std::to_string(kMinContactSheetCell) + " and " +
-                           std::to_string(kMaxContactSheetCell),
-                       "/size");
-    spec.cellWidth = w;
-    spec.cellHeight = h;
-  }
+  const auto size = sizeParam(req, res, kMinContactSheetCell, kMaxContactSheetCell,
+                              {spec.cellWidth, spec.cellHeight}, "WxH (one cell)");
+  if (!size) return;
+  std::tie(spec.cellWidth, spec.cellHeight) = *size;
+  const std::optional<ImageFormat> f = formatParam(req, res, false);
+  if (!f) return;
   const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
-  const std::map<std::string, std::pair<renderer::ImageFileType, const char*>> formats{
-      {"png", {renderer::ImageFileType::Png, "image/png"}},
-      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
-      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}}};
-  const auto f = formats.find(format);
-  if (f == formats.end())
-    return sendError(res, 400, "bad-message", "must be one of: png, webp, jpeg", "/format");
 
   std::shared_ptr<const Document> doc = session->snapshot();
   const std::string key = session->id() + "@" + std::to_string(doc->version) + "/sheet/" +
@@ -1212,7 +1212,7 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
   auto answer = [&](const std::shared_ptr<const std::string>& image, bool hit) {
     res.set_header("X-Glint-Version", std::to_string(doc->version));
     res.set_header("X-Glint-Cache", hit ? "hit" : "miss");
-    res.set_content(*image, f->second.second);
+    res.set_content(*image, f->mime);
   };
   if (auto kept = ctx.turntables.find(key)) return answer(kept, true);
   StillSlot slot(ctx.stills, tokenOf(req));
@@ -1224,7 +1224,7 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
               tokenOf(req))
           .get();
   if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
-  const auto type = f->second.first;
+  const auto type = f->type;
   Result<std::vector<std::uint8_t>> encoded =
       submit(ctx.stillEncoder, [&]() {
         // A review image, large and flat-backed: zlib (and WebP lossless) at their fastest
@@ -1286,14 +1286,8 @@ void compareVersions(Context& ctx, const Request& req, Response& res) {
       return sendError(res, 400, "bad-message", "must be a number from 0 to 1", "/wipe");
     wipe = (*w)[0];
   }
-  const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
-  const std::map<std::string, std::pair<renderer::ImageFileType, const char*>> formats{
-      {"png", {renderer::ImageFileType::Png, "image/png"}},
-      {"webp", {renderer::ImageFileType::Webp, "image/webp"}},
-      {"jpeg", {renderer::ImageFileType::Jpeg, "image/jpeg"}}};
-  const auto f = formats.find(format);
-  if (f == formats.end())
-    return sendError(res, 400, "bad-message", "must be one of: png, webp, jpeg", "/format");
+  const std::optional<ImageFormat> f = formatParam(req, res, false);
+  if (!f) return;
   const renderer::RenderRequest request = renderRequestFor(*view, kind);
   StillSlot slot(ctx.stills, tokenOf(req));
   if (!slot) return sendStillsBusy(res);
@@ -1306,7 +1300,7 @@ void compareVersions(Context& ctx, const Request& req, Response& res) {
               tokenOf(req))
           .get();
   if (!compared) return sendProblems(res, 500, "render", compared.problems());
-  const auto type = f->second.first;
+  const auto type = f->type;
   Result<std::vector<std::uint8_t>> encoded =
       submit(ctx.stillEncoder, [&]() {
         return renderer::encodeImage(type, renderer::compareImage(compared.value(), layout, wipe));
@@ -1320,7 +1314,7 @@ void compareVersions(Context& ctx, const Request& req, Response& res) {
   std::snprintf(number, sizeof number, "%.6f", compared->meanDifference);
   res.set_header("X-Glint-Diff-Mean", number);
   res.set_header("X-Glint-Diff-Changed", std::to_string(compared->changedPixels));
-  res.set_content(std::string(encoded->begin(), encoded->end()), f->second.second);
+  res.set_content(std::string(encoded->begin(), encoded->end()), f->mime);
 }
 
 const std::vector<Route>& routes();
