@@ -1099,6 +1099,34 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   res.set_content(std::string(encoded->begin(), encoded->end()), f->mime);
 }
 
+/// The answer of a review render (turntable, contact sheet) kept under `key` in the cache, or
+/// drawn now: `draw` in one job of the render thread's still lane (one upload of the document
+/// and one program for every picture; live views keep their own lane), `encode` on the stills'
+/// background thread, the bytes kept. Headers: X-Glint-Version, `headers`, X-Glint-Cache.
+template <typename Draw, typename Encode>
+void answerReviewRender(Context& ctx, const Request& req, Response& res, const std::string& key,
+                        std::uint64_t version, const char* mime,
+                        const std::vector<std::pair<std::string, std::string>>& headers, Draw draw,
+                        Encode encode) {
+  auto answer = [&](const std::shared_ptr<const std::string>& body, bool hit) {
+    res.set_header("X-Glint-Version", std::to_string(version));
+    for (const auto& [name, value] : headers) res.set_header(name.c_str(), value);
+    res.set_header("X-Glint-Cache", hit ? "hit" : "miss");
+    res.set_content(*body, mime);
+  };
+  if (auto kept = ctx.turntables.find(key)) return answer(kept, true);
+  StillSlot slot(ctx.stills, tokenOf(req));
+  if (!slot) return sendStillsBusy(res);
+  auto drawn = ctx.render.submitStill(std::move(draw), tokenOf(req)).get();
+  if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
+  Result<std::vector<std::uint8_t>> encoded =
+      submit(ctx.stillEncoder, [&]() { return encode(drawn.value()); }).get();
+  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
+  auto body = std::make_shared<const std::string>(encoded->begin(), encoded->end());
+  ctx.turntables.put(key, body);
+  answer(body, false);
+}
+
 /// GET /api/docs/{id}/turntable: its limits, checked before anything is drawn. 36 frames of
 /// 1024x1024 is about 4 s of llvmpipe and WebP on this project's 2-core machine.
 constexpr int kMaxTurntableFrames = 120;
@@ -1148,34 +1176,15 @@ void turntable(Context& ctx, const Request& req, Response& res) {
                           "/" + std::to_string(spec.frames) + "/" + std::to_string(spec.width) +
                           "x" + std::to_string(spec.height) + "/" + std::to_string(*frameMs) + "/" +
                           std::to_string(*quality);
-  auto answer = [&](const std::shared_ptr<const std::string>& webp, bool hit) {
-    res.set_header("X-Glint-Version", std::to_string(doc->version));
-    res.set_header("X-Glint-Frames", std::to_string(spec.frames));
-    res.set_header("X-Glint-Cache", hit ? "hit" : "miss");
-    res.set_content(*webp, "image/webp");
-  };
-  if (auto kept = ctx.turntables.find(key)) return answer(kept, true);
-  // Every frame in one job of the still lane: one upload of the document and one program for
-  // all of them (renderer/turntable.h); live views keep their own lane.
-  StillSlot slot(ctx.stills, tokenOf(req));
-  if (!slot) return sendStillsBusy(res);
-  Result<std::vector<renderer::ImageRgba8>> drawn =
-      ctx.render
-          .submitStill(
-              [doc, spec](renderer::Renderer& r) { return renderTurntable(r, *doc, spec); },
-              tokenOf(req))
-          .get();
-  if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
   const renderer::AnimationOptions options{static_cast<int>(*frameMs), static_cast<float>(*quality),
                                            2};
-  Result<std::vector<std::uint8_t>> encoded =
-      submit(ctx.stillEncoder, [&]() {
-        return renderer::encodeAnimatedWebp(drawn.value(), options);
-      }).get();
-  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
-  auto webp = std::make_shared<const std::string>(encoded->begin(), encoded->end());
-  ctx.turntables.put(key, webp);
-  answer(webp, false);
+  answerReviewRender(
+      ctx, req, res, key, doc->version, "image/webp",
+      {{"X-Glint-Frames", std::to_string(spec.frames)}},
+      [doc, spec](renderer::Renderer& r) { return renderTurntable(r, *doc, spec); },
+      [&](const std::vector<renderer::ImageRgba8>& frames) {
+        return renderer::encodeAnimatedWebp(frames, options);
+      });
 }
 
 /// GET /api/docs/{id}/contact-sheet: its limits, checked before anything is drawn.
@@ -1209,34 +1218,17 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
                           std::to_string(spec.lights) + "x" + std::to_string(spec.views) + "/" +
                           std::to_string(spec.cellWidth) + "x" + std::to_string(spec.cellHeight) +
                           "/" + format;
-  auto answer = [&](const std::shared_ptr<const std::string>& image, bool hit) {
-    res.set_header("X-Glint-Version", std::to_string(doc->version));
-    res.set_header("X-Glint-Cache", hit ? "hit" : "miss");
-    res.set_content(*image, f->mime);
-  };
-  if (auto kept = ctx.turntables.find(key)) return answer(kept, true);
-  StillSlot slot(ctx.stills, tokenOf(req));
-  if (!slot) return sendStillsBusy(res);
-  Result<renderer::ImageRgba8> drawn =
-      ctx.render
-          .submitStill(
-              [doc, spec](renderer::Renderer& r) { return renderContactSheet(r, *doc, spec); },
-              tokenOf(req))
-          .get();
-  if (!drawn) return sendProblems(res, 500, "render", drawn.problems());
   const auto type = f->type;
-  Result<std::vector<std::uint8_t>> encoded =
-      submit(ctx.stillEncoder, [&]() {
+  answerReviewRender(
+      ctx, req, res, key, doc->version, f->mime, {},
+      [doc, spec](renderer::Renderer& r) { return renderContactSheet(r, *doc, spec); },
+      [type](const renderer::ImageRgba8& sheet) {
         // A review image, large and flat-backed: zlib (and WebP lossless) at their fastest
         // level, about 3x quicker than the stills' level 6 for a file a few percent larger.
         renderer::WriteOptions fast;
         fast.losslessLevel = 1;
-        return renderer::encodeImage(type, drawn.value(), fast);
-      }).get();
-  if (!encoded) return sendProblems(res, 500, "render", encoded.problems());
-  auto image = std::make_shared<const std::string>(encoded->begin(), encoded->end());
-  ctx.turntables.put(key, image);
-  answer(image, false);
+        return renderer::encodeImage(type, sheet, fast);
+      });
 }
 
 /// GET /api/docs/{id}/compare: versions a and b of the document under one light and camera.
