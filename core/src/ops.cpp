@@ -466,9 +466,12 @@ namespace glint {
 Op effectOf(const Document& after, const Op& op, const Op& inverse) {
   // A set-layer at the layer's own size sets every texel to its pixels exactly (no resampling):
   // the op is its own effect, and its log row keeps one blob for both (docs/storage.md) instead
-  // of the same texels again cut into tiles.
+  // of the same texels again cut into tiles. A 1 x 1 one (clear, fill) sets every texel to its
+  // one pixel, exactly: its own effect too, a few bytes instead of every tile of the layer.
   if (const auto* set = std::get_if<SetLayerOp>(&op);
-      set && set->width == after.highlight.layerSize && set->height == after.highlight.layerSize)
+      set &&
+      ((set->width == after.highlight.layerSize && set->height == after.highlight.layerSize) ||
+       (set->width == 1 && set->height == 1)))
     return op;
   if (const auto* tiles = std::get_if<RestoreTilesOp>(&inverse)) {
     std::vector<std::pair<int, int>> which;

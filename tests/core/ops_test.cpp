@@ -132,6 +132,36 @@ TEST(Ops, EffectsReproduceEveryKindWithoutFittingOrPainting) {
   }
 }
 
+// A 1 x 1 set-layer (the studio's Clear and Fill) sets every texel to its one pixel: it is its
+// own effect, a few bytes, not every tile of the layer (16 MiB of a 1024^2 colour layer).
+TEST(Ops, AUniformSetLayerIsItsOwnEffect) {
+  const Document doc = fig7();
+  for (LayerKind layer : {LayerKind::Color, LayerKind::Intensity}) {
+    SetLayerOp set;
+    set.config = 1;
+    set.layer = layer;
+    set.width = set.height = 1;
+    set.pixels = layer == LayerKind::Color ? std::vector<float>{0.2f, 0.4f, 0.6f}
+                                           : std::vector<float>{0.35f};
+    Document after = doc;
+    auto applied = applyOp(after, Op(set));
+    ASSERT_TRUE(applied.ok()) << applied.error();
+    const Op effect = effectOf(after, Op(set), applied->inverse);
+    const auto* same = std::get_if<SetLayerOp>(&effect);
+    ASSERT_NE(same, nullptr) << opKindName(effect);
+    EXPECT_EQ(same->width, 1);
+    Document mirrored = doc;
+    ASSERT_TRUE(applyOp(mirrored, effect).ok());
+    EXPECT_TRUE(mirrored == after);
+    const Configuration& c = after.highlight.configs[1];
+    EXPECT_TRUE(layer == LayerKind::Color ? c.color.isUniform() : c.intensity.isUniform());
+    if (layer == LayerKind::Color)
+      EXPECT_EQ(c.color.at(77, 5), glm::vec3(0.2f, 0.4f, 0.6f));
+    else
+      EXPECT_EQ(c.intensity.at(77, 5), 0.35f);
+  }
+}
+
 TEST(Ops, KindNamesAreUniqueAndStable) {
   std::set<std::string> names;
   for (const Op& op : oneOfEachKind()) names.insert(opKindName(op));

@@ -400,7 +400,10 @@ async function brushAt(s, b, tool = 'brush') {
 }
 
 runner.test('layers: the eraser goes back to the blank layer or to black; clear and fill a layer', async (t) => {
-  const { s } = await openEditor(t, 'default', { viewport: { width: 1600, height: 1000 } });
+  const { d, s } = await openEditor(t, 'default', { viewport: { width: 1600, height: 1000 } });
+  // A second page on the document: it takes the fill from the broadcast (a 1x1 set-layer is its
+  // own effect, not every tile of the layer).
+  const other = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.edit_token, label: 'other', viewport: VIEWPORT, name: 'other' });
   await s.page.locator('#colour-tools [data-layer=color]').click();
   await chooseTool(s, '#colour-tools', 'brush');
   await s.page.locator('#brush-color').fill('#ff0000');
@@ -447,6 +450,15 @@ runner.test('layers: the eraser goes back to the blank layer or to black; clear 
   const u2 = await uniform();
   t.log(`fill with blue: min ${JSON.stringify(u2.min)} max ${JSON.stringify(u2.max)}`);
   assert(u2.max[0] < 0.01 && u2.min[2] > 0.99, 'Fill layer did not fill the layer with the brush colour');
+  await other.waitVersion(await s.version());
+  const seen = await other.page.evaluate(() => {
+    const c = window.glintStudio.mirror.config(0).color;
+    let blue = 0;
+    for (let i = 0; i < c.length; i += 3) blue += c[i] < 0.01 && c[i + 2] > 0.99;
+    return { blue, texels: c.length / 3, resyncs: window.glintStudio.stats?.resyncs ?? null };
+  });
+  t.log(`the other page: ${seen.blue} of ${seen.texels} texels blue`);
+  assert(seen.blue === seen.texels, `the other page's mirror has ${seen.blue} of ${seen.texels} texels of the fill`);
   const v = await s.version();
   await s.page.locator('#colour-canvas').focus();
   await s.page.keyboard.press('Control+z');

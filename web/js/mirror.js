@@ -102,12 +102,21 @@ export class Mirror extends EventTarget {
         break;
       }
       case 'set-layer': {
-        // As an effect a set-layer is at the layer's own size (core's effectOf): every texel.
+        // As an effect a set-layer is at the layer's own size, every texel, or 1 x 1, one value
+        // for every texel (core's effectOf).
         const n = h.layerSize;
-        if (e.width !== n || e.height !== n) return null;  // not an effect: resync
         const c = h.configs[e.config];
         const target = e.layer === 'color' ? c.color : c.intensity;
-        target.set(decodeFloats(e.data).subarray(0, target.length));
+        const pixels = decodeFloats(e.data);
+        if (e.width === 1 && e.height === 1) {
+          const channels = e.layer === 'color' ? 3 : 1;
+          for (let i = 0; i < target.length; i += channels)
+            for (let k = 0; k < channels; ++k) target[i + k] = pixels[k];
+        } else if (e.width === n && e.height === n) {
+          target.set(pixels.subarray(0, target.length));
+        } else {
+          return null;  // not an effect: resync
+        }
         break;
       }
       case 'add-configuration': {
