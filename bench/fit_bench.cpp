@@ -1264,8 +1264,8 @@ int main(int argc, char** argv) {
       o.controlPoints = kDefaultControlPoints;
       o.linearStart = linear;
       r.starts.push_back({s.title, kDefaultControlPoints,
-                          linear ? "linearStart = true" : "linearStart = false",
-                          FitCell{}, linear == FitOptions{}.linearStart});
+                          linear ? "linearStart = true" : "linearStart = false", FitCell{},
+                          linear == FitOptions{}.linearStart});
       startOptions.push_back({&s, o});
     }
   }
