@@ -32,11 +32,15 @@ struct RenderJob {
 const char* jobStateName(RenderJob::State state);
 
 /// The jobs of one server: at most kMaxUnfinishedPerToken queued or running per token, at most
-/// kMaxKept finished ones kept (the oldest finished go first).
+/// kMaxKept finished ones and maxKeptBytes (kMaxKeptBytes) of their answers kept (the oldest
+/// finished go first; the newest is kept whatever its size).
 class RenderJobs {
  public:
   static constexpr int kMaxUnfinishedPerToken = 4;
   static constexpr std::size_t kMaxKept = 64;
+  static constexpr std::size_t kMaxKeptBytes = std::size_t{256} << 20;
+
+  explicit RenderJobs(std::size_t maxKeptBytes = kMaxKeptBytes) : maxKeptBytes_(maxKeptBytes) {}
 
   /// A new queued job, or nullopt when the token has kMaxUnfinishedPerToken unfinished.
   std::optional<RenderJob> add(std::string id, std::string target, std::string token,
@@ -83,17 +87,28 @@ class RenderJobs {
     job.headers = std::move(headers);
     job.body = std::move(body);
     job.finishedMs = nowMs;
+    keptBytes_ += job.body ? job.body->size() : 0;
     finished_.push_back(id);
-    while (finished_.size() > kMaxKept) {
-      jobs_.erase(finished_.front());
+    while (finished_.size() > kMaxKept || (finished_.size() > 1 && keptBytes_ > maxKeptBytes_)) {
+      const auto oldest = jobs_.find(finished_.front());
+      if (oldest->second.body) keptBytes_ -= oldest->second.body->size();
+      jobs_.erase(oldest);
       finished_.pop_front();
     }
+  }
+
+  /// Bytes of the finished jobs' answers kept.
+  std::size_t keptBytes() const {
+    std::lock_guard lock(mutex_);
+    return keptBytes_;
   }
 
  private:
   mutable std::mutex mutex_;
   std::map<std::string, RenderJob> jobs_;
   std::deque<std::string> finished_;  // oldest first
+  std::size_t keptBytes_ = 0;
+  const std::size_t maxKeptBytes_;
 };
 
 inline const char* jobStateName(RenderJob::State state) {
