@@ -287,8 +287,9 @@ class BoundedMemReader final : public OIIO::Filesystem::IOMemReader {
     return n;
   }
   std::size_t pread(void* buf, std::size_t size, std::int64_t offset) override {
-    if (offset < 0 || static_cast<std::uint64_t>(offset) >= m_buf.size()) return 0;
-    size = std::min(size, m_buf.size() - static_cast<std::size_t>(offset));
+    const auto total = static_cast<std::size_t>(m_buf.size());
+    if (offset < 0 || static_cast<std::size_t>(offset) >= total) return 0;
+    size = std::min(size, total - static_cast<std::size_t>(offset));
     if (size > 0) std::memcpy(buf, m_buf.data() + offset, size);
     return size;
   }

@@ -40,7 +40,8 @@ class RenderJobs {
   static constexpr std::size_t kMaxKept = 64;
   static constexpr std::size_t kMaxKeptBytes = std::size_t{256} << 20;
 
-  explicit RenderJobs(std::size_t maxKeptBytes = kMaxKeptBytes) : maxKeptBytes_(maxKeptBytes) {}
+  RenderJobs() : RenderJobs(kMaxKeptBytes) {}
+  explicit RenderJobs(std::size_t maxKeptBytes) : maxKeptBytes_(maxKeptBytes) {}
 
   /// A new queued job, or nullopt when the token has kMaxUnfinishedPerToken unfinished.
   std::optional<RenderJob> add(std::string id, std::string target, std::string token,

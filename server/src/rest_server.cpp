@@ -353,7 +353,7 @@ struct Context {
   /// Turntables and contact sheets already made, by document, version and parameters.
   RenderCache turntables{64 << 20};
   /// Render jobs (POST /api/jobs), run one at a time on their own background thread.
-  RenderJobs jobs;
+  RenderJobs jobs{};
   ComputePool jobRunner{1, "jobs", ThreadPriority::Background, options.foreground};
   /// Set by RestServer::stop: queued jobs then finish at once as failed (503), so that stopping
   /// waits for the one being drawn at most.
