@@ -629,7 +629,10 @@ runner.test('an edit redraws only what it changed; "saving…" only while an ack
     const texts = window.__saveTexts = [];
     new MutationObserver(() => texts.push(el.textContent)).observe(el, { childList: true, characterData: true, subtree: true });
   });
-  const take = () => s.page.evaluate(() => {
+  // Draws already queued (the colour canvas's blur when a tool button takes the focus asks for
+  // one on the next animation frame) land before the counts are read and reset.
+  const take = () => s.page.evaluate(async () => {
+    await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
     const out = { draws: { ...window.__draws }, texts: [...window.__saveTexts] };
     for (const k of Object.keys(window.__draws)) window.__draws[k] = 0;
     window.__saveTexts.length = 0;
