@@ -36,6 +36,12 @@ constexpr double kMaxFoldTolerance = 0.5;
 constexpr double kMinAngularWeight = 0.02;
 // Median absolute deviation to standard deviation, for Gaussian noise.
 constexpr double kMadToSigma = 1.4826;
+// Arc joins (fit.h): the target stroke is cross-faded into the current curve over this share of
+// the selected arc's length at each end, at most kMaxArcJoin radians; a miss larger than
+// kArcJoinNoteMiss (plane units, or 3 jitters when that is larger) is said in a note.
+constexpr double kArcJoinShare = 0.25;
+constexpr double kMaxArcJoin = 0.35;
+constexpr double kArcJoinNoteMiss = 1e-3;
 
 struct PolarSample {
   double theta;
@@ -367,6 +373,25 @@ std::string countOf(int count, const char* one, const char* many) {
   return std::to_string(count) + " " + (count == 1 ? one : many);
 }
 
+// How far the target stroke's first and last samples in the arc lie from the current curve:
+// the miss of the sample nearest each end of the arc, within the join.
+struct ArcJoinMiss {
+  double begin = 0, end = 0;
+  double beginDistance = kTwoPi, endDistance = kTwoPi;
+  void see(bool nearBegin, double distance, double offset) {
+    double& best = nearBegin ? beginDistance : endDistance;
+    if (distance >= best) return;
+    best = distance;
+    (nearBegin ? begin : end) = offset;
+  }
+};
+
+std::string formatPlaneUnits(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", value);
+  return text;
+}
+
 std::string percent(double share) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.0f%%", share * 100.0);
@@ -510,6 +535,29 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
                        kMinAngularWeight, 1.0);
     }
     samples.push_back({theta, std::clamp(r, kMinCurveRadius, kMaxCurveRadius), weight});
+  }
+  if (arc && arc->length() < kTwoPi) {
+    // The stroke's ends join the curve kept outside the arc (fit.h, "Partial re-fit").
+    const double join = std::min(kArcJoinShare * arc->length(), kMaxArcJoin);
+    ArcJoinMiss miss;
+    for (PolarSample& s : samples) {
+      const double fromBegin = wrapAngle(s.theta - arc->begin);
+      const double toEnd = wrapAngle(arc->end - s.theta);
+      const bool nearBegin = fromBegin <= toEnd;
+      const double u = std::min(fromBegin, toEnd) / join;
+      if (u >= 1) continue;
+      const double kept = evaluateCurve(angles, current, s.theta).radius;
+      miss.see(nearBegin, std::min(fromBegin, toEnd), std::abs(s.radius - kept));
+      const double fade = u * u * (3 - 2 * u);  // smoothstep: C1 at both ends of the join
+      s.radius = kept + (s.radius - kept) * fade;
+    }
+    const double noted = std::max(kArcJoinNoteMiss, 3 * report.jitter);
+    if (miss.begin > noted || miss.end > noted)
+      report.notes.push_back(
+          "joined the stroke's ends smoothly to the curve outside the arc (it "
+          "missed the curve by " +
+          formatPlaneUnits(miss.begin) + " at the arc's start and " + formatPlaneUnits(miss.end) +
+          " at its end)");
   }
   {
     // Mean weight 1: the regularisers keep their strength against the data.

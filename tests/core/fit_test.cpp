@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -177,13 +178,92 @@ TEST(Fit, PartialRefitChangesOnlyTheArc) {
   const AngleArc arc{0.5, 1.5};
   auto fit = fitCurve(target, angles, current, arc, FitOptions{});
   ASSERT_TRUE(fit.ok()) << fit.error();
+  // The stroke misses the curve by 0.15 at both ends: it is joined over 0.25 rad at each end
+  // (fit.h), so the arc's middle follows it and its ends climb from the kept curve.
   for (int i = 0; i < 24; ++i) {
-    if (arc.contains(angles[i])) {
-      EXPECT_GT(fit->curve.points[i].radius, 0.3) << i;
-    } else {
+    const double r = fit->curve.points[i].radius;
+    if (!arc.contains(angles[i])) {
       EXPECT_EQ(fit->curve.points[i], current[i]) << i;
+    } else if (angles[i] > 0.75 && angles[i] < 1.25) {
+      EXPECT_NEAR(r, 0.35, 0.01) << i;
+    } else {
+      EXPECT_GT(r, 0.19) << i;
+      EXPECT_LT(r, 0.36) << i;
     }
   }
+}
+
+// The largest |d'| and the range of d over [from, to], on a fine grid.
+struct CurveRange {
+  double min = 1e9, max = -1e9, maxSlope = 0;
+};
+CurveRange rangeOf(const PolarCurve& c, double from, double to) {
+  CurveRange out;
+  for (int k = 0; k <= 4000; ++k) {
+    const CurveValue v = evaluateCurve(c.angles, c.points, from + (to - from) * k / 4000.0);
+    out.min = std::min(out.min, v.radius);
+    out.max = std::max(out.max, v.radius);
+    out.maxSlope = std::max(out.maxSlope, std::abs(v.derivative));
+  }
+  return out;
+}
+
+bool hasNote(const FitReport& report, const std::string& words) {
+  return std::any_of(report.notes.begin(), report.notes.end(),
+                     [&](const std::string& n) { return n.find(words) != std::string::npos; });
+}
+
+TEST(Fit, PartialRefitJoinsAStrokeWhoseEndsMissTheCurve) {
+  // The curve is a circle of radius 0.3 on 60 angles; the arc [0.5, 1.5] is re-sketched as an
+  // arc of radius R, drawn over the arc, beyond it and short of it. Before the join each end was
+  // a step one segment (0.105 rad) wide: |d'| 0.97 and an overshoot to 0.3636 for R = 0.36.
+  const auto angles = uniformAngles(60);
+  const auto current = circlePoints(60, 0.3);
+  const AngleArc arc{0.5, 1.5};
+  const double join = 0.25;  // a quarter of the arc (under 0.35 rad)
+  for (const double radius : {0.36, 0.25, 0.45}) {
+    for (const auto& [from, to] : {std::pair{0.5, 1.5}, {0.3, 1.7}, {0.52, 1.48}}) {
+      std::vector<Vec2> target;
+      for (int i = 0; i <= 200; ++i) {
+        const double t = from + (to - from) * i / 200.0;
+        target.push_back({radius * std::cos(t), radius * std::sin(t)});
+      }
+      auto fit = fitCurve(target, angles, current, arc, FitOptions{});
+      ASSERT_TRUE(fit.ok()) << fit.error();
+      const double miss = std::abs(radius - 0.3);
+      const CurveRange r = rangeOf(fit->curve, 0.3, 1.7);
+      SCOPED_TRACE("R " + std::to_string(radius) + ", stroke from " + std::to_string(from));
+      // No spike: the curve stays between the kept curve and the stroke, and its slope is the
+      // join's, 1.5 miss / w at most (10% for the fit's smoothing). The segment across the arc's
+      // end has samples on its inner part only: it may dip by up to 2% of the miss (1.3% here;
+      // before the join the overshoot was 6%).
+      EXPECT_GE(r.min, std::min(radius, 0.3) - 0.02 * miss);
+      EXPECT_LE(r.max, std::max(radius, 0.3) + 0.02 * miss);
+      EXPECT_LE(r.maxSlope, 1.1 * 1.5 * miss / join);
+      // The middle of the arc follows the stroke; outside it nothing moved.
+      EXPECT_NEAR(evaluateCurve(angles, fit->curve.points, 1.0).radius, radius, 1e-3);
+      for (int i = 0; i < 60; ++i)
+        if (!arc.contains(angles[i])) EXPECT_EQ(fit->curve.points[i], current[i]) << i;
+      EXPECT_TRUE(hasNote(fit->report, "joined the stroke's ends smoothly"));
+    }
+  }
+}
+
+TEST(Fit, PartialRefitOfAStrokeThatMeetsTheCurveNeedsNoJoin) {
+  // A bump that starts and ends on the curve: nothing to join, no note, and it is followed.
+  const auto angles = uniformAngles(60);
+  const auto current = circlePoints(60, 0.3);
+  const auto bump = [](double t) { return 0.3 + 0.08 * std::pow(std::sin(kPi * (t - 0.5)), 2); };
+  std::vector<Vec2> target;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = 0.5 + i / 200.0;
+    target.push_back({bump(t) * std::cos(t), bump(t) * std::sin(t)});
+  }
+  auto fit = fitCurve(target, angles, current, AngleArc{0.5, 1.5}, FitOptions{});
+  ASSERT_TRUE(fit.ok()) << fit.error();
+  EXPECT_FALSE(hasNote(fit->report, "joined"));
+  EXPECT_NEAR(evaluateCurve(angles, fit->curve.points, 1.0).radius, bump(1.0), 1e-3);
+  EXPECT_LT(rangeOf(fit->curve, 0.3, 1.7).max, 0.3801);
 }
 
 TEST(Fit, PartialRefitAcrossTheSeam) {

@@ -77,6 +77,14 @@
 // Partial re-fit (the paper's selection stroke): only control points whose angle lies in the arc
 // [arcBegin, arcEnd] (counter-clockwise, wrapping) move; the rest are held constant, and only
 // samples inside the arc count. The regularisers tie the arc's ends to the fixed points.
+// A target stroke whose ends miss the curve (drawn a little inside or outside it, as hands do)
+// would leave a step one segment wide at each end of the arc, a kink or a spike. So the stroke's
+// ends are joined to the kept curve first: within w = min(arc length / 4, 0.35 rad) of either end
+// of the arc, a sample's radius r at angle theta becomes d(theta) + (r - d(theta)) s(u), where d
+// is the current curve, u the angular distance to the arc's end over w, and s(u) = 3u^2 - 2u^3
+// (0 with zero slope at the arc's end, 1 with zero slope at w). The middle of the arc follows the
+// stroke exactly; its ends meet the curve with continuous radius and slope. A miss over 0.001
+// (or 3 jitters) is said in a note. A full-circle arc (begin == end) has no ends to join.
 //
 // Errors (never NaN, never a hang): fewer than 2 distinct points, non-finite coordinates, a
 // stroke on the centre.
