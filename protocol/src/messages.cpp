@@ -80,24 +80,30 @@ bool readBounded(ObjectReader& reader, std::string_view key, std::string& out, s
   return true;
 }
 
-/// "author_key": 1 to kMaxAuthorKey characters of A-Z, a-z, 0-9, '_' and '-' (what a welcome
-/// issues, and nothing that needs escaping in a log line or a URL).
-void readAuthorKey(ObjectReader& reader, std::optional<std::string>& out) {
-  const std::optional<Value> member = reader.optionalMember("author_key");
+/// An optional id of 1 to `max` characters of A-Z, a-z, 0-9, '_' and '-' (nothing that needs
+/// escaping in a log line or a URL): "author_key", an op's "drag".
+void readPlainId(ObjectReader& reader, std::string_view key, std::size_t max,
+                 std::optional<std::string>& out) {
+  const std::optional<Value> member = reader.optionalMember(key);
   if (!member) return;
-  std::string key;
-  if (!read(*member, key)) return;
+  std::string id;
+  if (!read(*member, id)) return;
   const auto allowed = [](char c) {
     return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
            c == '-';
   };
-  if (key.empty() || key.size() > kMaxAuthorKey) {
-    member->fail("must be between 1 and " + std::to_string(kMaxAuthorKey) + " characters long");
-  } else if (!std::all_of(key.begin(), key.end(), allowed)) {
+  if (id.empty() || id.size() > max) {
+    member->fail("must be between 1 and " + std::to_string(max) + " characters long");
+  } else if (!std::all_of(id.begin(), id.end(), allowed)) {
     member->fail("must hold only the characters A-Z, a-z, 0-9, _ and -");
   } else {
-    out = std::move(key);
+    out = std::move(id);
   }
+}
+
+/// "author_key": 1 to kMaxAuthorKey characters (what a welcome issues).
+void readAuthorKey(ObjectReader& reader, std::optional<std::string>& out) {
+  readPlainId(reader, "author_key", kMaxAuthorKey, out);
 }
 
 /// A display name: 1 to kMaxClientName bytes of valid UTF-8.
@@ -177,6 +183,7 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
           problems.add(p.pointer, p.message);
       }
     }
+    readPlainId(r, "drag", kMaxDragId, m.drag);
     return m;
   }
   if (type == "undo" || type == "redo") {

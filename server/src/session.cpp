@@ -88,7 +88,8 @@ std::optional<Op> decodeStoredOp(const std::string& text) {
 /// A footprint as the log keeps it (the `footprint` column), with the version an undo or redo
 /// consumed: {"parts", "configs": [[config, parts]], "layers": [[config, 0|1, [tile]]],
 /// "undoes"}.
-std::string footprintText(const Footprint& f, std::optional<std::uint64_t> undoes) {
+std::string footprintText(const Footprint& f, std::optional<std::uint64_t> undoes,
+                          std::optional<std::uint64_t> amends = std::nullopt) {
   json configs = json::array();
   for (const Footprint::ConfigField& c : f.configFields) configs.push_back({c.config, c.parts});
   json layers = json::array();
@@ -96,12 +97,16 @@ std::string footprintText(const Footprint& f, std::optional<std::uint64_t> undoe
     layers.push_back({l.config, l.layer == LayerKind::Color ? 0 : 1, l.tiles});
   json out = {{"parts", f.parts}, {"configs", std::move(configs)}, {"layers", std::move(layers)}};
   if (undoes) out["undoes"] = *undoes;
+  // A drag's later op: its author's undo entry ending with the drag's first op (the log row
+  // `amends`) takes it in, so a reload keeps the drag one undo step.
+  if (amends) out["amends"] = *amends;
   return protocol::dumpJson(out);
 }
 
 struct StoredFootprint {
   std::optional<Footprint> footprint;  ///< unset: the row has none (written before they were)
   std::optional<std::uint64_t> undoes;
+  std::optional<std::uint64_t> amends;
 };
 
 StoredFootprint readFootprint(const std::string& text) {
@@ -112,6 +117,7 @@ StoredFootprint readFootprint(const std::string& text) {
   const json& j = parsed.value();
   try {
     if (j.contains("undoes")) out.undoes = j.at("undoes").get<std::uint64_t>();
+    if (j.contains("amends")) out.amends = j.at("amends").get<std::uint64_t>();
     if (!j.contains("parts")) return out;
     Footprint f;
     f.parts = j.at("parts").get<std::uint32_t>();
@@ -373,13 +379,14 @@ void Session::postLeave(std::int64_t clientId) {
   });
 }
 
-void Session::postOp(std::int64_t clientId, std::int64_t seq, Op op) {
+void Session::postOp(std::int64_t clientId, std::int64_t seq, Op op,
+                     std::optional<std::string> drag) {
   const Lane lane = laneFor(payloadBytes(op));
-  post(lane, [this, clientId, seq, op = std::move(op)] {
+  post(lane, [this, clientId, seq, op = std::move(op), drag = std::move(drag)] {
     auto it = clients_.find(clientId);
     if (it == clients_.end()) return;  // it left before its op's turn: nobody to answer
     const ClientEntry& c = it->second;
-    stageOp(clientId, seq, c.author, c.role, op, nullptr);
+    stageOp(clientId, seq, c.author, c.role, op, nullptr, drag);
   });
 }
 
@@ -433,10 +440,11 @@ void Session::postCloseAll(int code, std::string reason) {
 // ---- commands that wait ------------------------------------------------------------------------
 
 OpOutcome Session::apply(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
-                         const Op& op) {
+                         const Op& op, const std::optional<std::string>& drag) {
   return call([&] {
     OpOutcome out;
-    stageOp(clientId, seq, author, role, op, [&out](const OpOutcome& o) { out = o; });
+    stageOp(
+        clientId, seq, author, role, op, [&out](const OpOutcome& o) { out = o; }, drag);
     flush();
     return out;
   });
@@ -651,7 +659,10 @@ Result<AppliedOp> Session::applyToDocument(const Op& op) {
 }
 
 void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
-                      const Op& op, std::function<void(const OpOutcome&)> done) {
+                      const Op& op, std::function<void(const OpOutcome&)> done,
+                      std::optional<std::string> drag) {
+  // A drag's op is judged against its author's undo list as committed (like an undo).
+  if (drag) flush();
   auto refuse = [&](OpOutcome outcome) {
     staged_.push_back(Refusal{clientId, seq, std::move(outcome), std::move(done)});
   };
@@ -673,8 +684,46 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
   s.fit = std::move(applied->fit);
   s.version = doc_.version;
   s.done = std::move(done);
+  if (drag) s.amends = foldsInto(author.id, *drag, op, s.inverse);
+  s.drag = std::move(drag);
   staged_.push_back(std::move(s));
   if (staged_.size() >= kMaxGroupedOps) flush();
+}
+
+namespace {
+
+/// Only the curves (every shape op's footprint).
+bool curvesOnly(const Footprint& f) {
+  return f.parts == Footprint::kCurves && f.configFields.empty() && f.layers.empty();
+}
+
+}  // namespace
+
+std::optional<std::uint64_t> Session::foldsInto(const std::string& authorId,
+                                                const std::string& drag, const Op& op,
+                                                const Op& inverse) const {
+  const auto it = done_.find(authorId);
+  if (it == done_.end() || it->second.empty()) return std::nullopt;
+  const std::vector<UndoEntry>& list = it->second;
+  const UndoEntry& last = list.back();
+  if (last.drag != drag || last.conflicted || !curvesOnly(footprintOf(op, inverse)))
+    return std::nullopt;
+  // The first op's inverse must put back all this op changes too.
+  const auto* point = std::get_if<EditControlPointOp>(&op);
+  const bool covered = last.cover.kind == DragCover::Curves ||
+                       (last.cover.kind == DragCover::Point && point &&
+                        point->config == last.cover.config && point->index == last.cover.index);
+  if (!covered) return std::nullopt;
+  // Someone else changed the curves since: undoing the whole drag would undo theirs too.
+  if (conflictOf(list, list.size() - 1, authorId)) return std::nullopt;
+  return last.inverseVersion;
+}
+
+void Session::forgetFolded(const UndoEntry& entry) {
+  if (entry.folded.empty()) return;
+  std::erase_if(touches_, [&](const Touch& t) {
+    return std::find(entry.folded.begin(), entry.folded.end(), t.version) != entry.folded.end();
+  });
 }
 
 std::optional<std::string> Session::conflictOf(const std::vector<UndoEntry>& list,
@@ -738,12 +787,13 @@ void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& a
   UndoEntry& entry = from[*target];
   if (!entry.inverse) {
     // Not in memory (loaded from the log's metadata, or let go for the budget): its row has it.
-    std::optional<LogEntry> row = store_.logEntry(id_, entry.version);
+    // A drag's entry: the row of the drag's first op, whose inverse undoes the whole drag.
+    std::optional<LogEntry> row = store_.logEntry(id_, entry.inverseVersion);
     std::optional<Op> inverse = row ? decodeStoredOp(row->inverse) : std::nullopt;
     if (!inverse)
-      return refuse(
-          failure("storage", {{"", "the log row of version " + std::to_string(entry.version) +
-                                       " could not be read back"}}));
+      return refuse(failure("storage",
+                            {{"", "the log row of version " + std::to_string(entry.inverseVersion) +
+                                      " could not be read back"}}));
     entry.inverse = std::move(inverse);
   }
   Result<AppliedOp> applied = applyToDocument(*entry.inverse);
@@ -786,7 +836,7 @@ void Session::flush() {
     e.timeMs = nowMs();
     e.footprint = footprintText(
         footprintOf(s->op, s->inverse),
-        s->kind == LogKind::Op ? std::nullopt : std::optional<std::uint64_t>(s->undoes));
+        s->kind == LogKind::Op ? std::nullopt : std::optional<std::uint64_t>(s->undoes), s->amends);
     // An op that is its own effect (an import's set-layer, the plain ops) is encoded once.
     e.effect = s->effect == s->op ? e.op : protocol::dumpJson(protocol::encodeOp(s->effect));
     entries.push_back(std::move(e));
@@ -828,12 +878,27 @@ void Session::flush() {
     const std::string& who = s.author.id;
     if (s.kind == LogKind::Op) {
       clearRedo(who);
-      pushUndo(done_[who], s.version, footprintOf(s.op, s.inverse), s.inverse);
+      std::vector<UndoEntry>& done = done_[who];
+      if (s.amends && !done.empty() && done.back().inverseVersion == *s.amends) {
+        // The next step of the drag: the entry now ends here; its inverse (the drag's first
+        // op's) undoes it all.
+        done.back().folded.push_back(done.back().version);
+        done.back().version = s.version;
+      } else {
+        UndoEntry& pushed = pushUndo(done, s.version, footprintOf(s.op, s.inverse), s.inverse);
+        pushed.drag = s.drag;
+        if (const auto* point = std::get_if<EditControlPointOp>(&s.inverse);
+            point && point->radius && point->tangentLeft && point->tangentRight)
+          pushed.cover = {DragCover::Point, point->config, point->index};
+        else if (std::holds_alternative<SetCurvesOp>(s.inverse))
+          pushed.cover = {DragCover::Curves, 0, 0};
+      }
     } else {
       auto& from = s.kind == LogKind::Redo ? undone_[who] : done_[who];
       auto& to = s.kind == LogKind::Redo ? done_[who] : undone_[who];
       for (auto it = from.begin(); it != from.end(); ++it)
         if (it->version == s.undoes) {
+          if (s.kind == LogKind::Undo) forgetFolded(*it);
           undoBytes_ -= it->bytes;
           from.erase(it);
           break;
@@ -954,12 +1019,18 @@ void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
                           [&](const UndoEntry& u) { return u.version == *undoes; });
       if (it == list.end()) return;
       if (!undoes) undoes = it->version;
+      if (e.kind == LogKind::Undo) forgetFolded(*it);
       undoBytes_ -= it->bytes;
       list.erase(it);
     };
     if (e.kind == LogKind::Op) {
       clearRedo(e.author);
-      pushUndo(done, e.version, *stored.footprint, std::nullopt);
+      if (stored.amends && !done.empty() && done.back().inverseVersion == *stored.amends) {
+        done.back().folded.push_back(done.back().version);
+        done.back().version = e.version;
+      } else {
+        pushUndo(done, e.version, *stored.footprint, std::nullopt);
+      }
     } else if (e.kind == LogKind::Undo) {
       pop(done);
       pushUndo(undone, e.version, *stored.footprint, std::nullopt);
@@ -986,9 +1057,13 @@ void Session::recordTouch(LogKind kind, std::uint64_t version, std::uint64_t und
   if (touches_.size() > kUndoTailEntries) touches_.erase(touches_.begin());
 }
 
-void Session::pushUndo(std::vector<UndoEntry>& list, std::uint64_t version, Footprint footprint,
-                       std::optional<Op> inverse) {
-  UndoEntry entry{version, std::move(footprint), std::move(inverse), 0, false};
+Session::UndoEntry& Session::pushUndo(std::vector<UndoEntry>& list, std::uint64_t version,
+                                      Footprint footprint, std::optional<Op> inverse) {
+  UndoEntry entry;
+  entry.version = version;
+  entry.inverseVersion = version;
+  entry.footprint = std::move(footprint);
+  entry.inverse = std::move(inverse);
   entry.bytes = entry.inverse ? payloadBytes(*entry.inverse) : 0;
   undoBytes_ += entry.bytes;
   list.push_back(std::move(entry));
@@ -1012,6 +1087,7 @@ void Session::pushUndo(std::vector<UndoEntry>& list, std::uint64_t version, Foot
     oldest->bytes = 0;
     oldest->inverse.reset();
   }
+  return list.back();
 }
 
 void Session::clearRedo(const std::string& authorId) {

@@ -606,7 +606,7 @@ class Connection : public ClientSink,
     if (std::vector<Problem> limits = shared_.hub.checkOpLimits(m.op, session_->id());
         !limits.empty())
       return sendReject(m.seq, "invalid-op", prefixed(limits, "/op"));
-    session_->postOp(clientId_, m.seq, std::move(m.op));
+    session_->postOp(clientId_, m.seq, std::move(m.op), std::move(m.drag));
   }
 
   void handle(protocol::UndoMessage& m) {

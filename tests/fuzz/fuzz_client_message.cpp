@@ -60,7 +60,9 @@ json encodeMessage(const protocol::ClientMessage& message) {
       return out;
     }
     json operator()(const protocol::OpMessage& m) const {
-      return {{"type", "op"}, {"seq", m.seq}, {"op", protocol::encodeOp(m.op)}};
+      json out = {{"type", "op"}, {"seq", m.seq}, {"op", protocol::encodeOp(m.op)}};
+      if (m.drag) out["drag"] = *m.drag;
+      return out;
     }
     json operator()(const protocol::UndoMessage& m) const {
       return {{"type", m.redo ? "redo" : "undo"}, {"seq", m.seq}};
@@ -117,7 +119,7 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     }
     bool operator()(const protocol::OpMessage& m) const {
       const auto& o = std::get<protocol::OpMessage>(other);
-      return m.seq == o.seq && m.op == o.op;
+      return m.seq == o.seq && m.op == o.op && m.drag == o.drag;
     }
     bool operator()(const protocol::UndoMessage& m) const {
       const auto& o = std::get<protocol::UndoMessage>(other);

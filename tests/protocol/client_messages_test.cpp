@@ -111,6 +111,34 @@ TEST(HelloAuthorKey, RefusesOtherKeys) {
   EXPECT_TRUE(sameProblems(problemsOf(both), {{"/name", "must be at most 64 bytes long (UTF-8)"}}));
 }
 
+json dragOp(const json& drag) {
+  return {{"type", "op"},
+          {"seq", 7},
+          {"op", {{"kind", "edit-control-point"}, {"config", 0}, {"index", 1}, {"radius", 0.4}}},
+          {"drag", drag}};
+}
+
+// An op's `drag` (issue 13: the ops a pointer drag streams are one undo step).
+TEST(OpDrag, DecodesPlainIdsAndRefusesOthersByPointer) {
+  EXPECT_EQ(messageOf<OpMessage>(dragOp("d-1_x")).drag, "d-1_x");
+  EXPECT_EQ(messageOf<OpMessage>(dragOp(std::string(64, 'd'))).drag, std::string(64, 'd'));
+  json plain = dragOp("x");
+  plain.erase("drag");
+  EXPECT_EQ(messageOf<OpMessage>(plain).drag, std::nullopt);
+  const Problem length{"/drag", "must be between 1 and 64 characters long"};
+  const Problem characters{"/drag", "must hold only the characters A-Z, a-z, 0-9, _ and -"};
+  EXPECT_TRUE(sameProblems(problemsOf(dragOp(std::string(65, 'd'))), {length}));
+  EXPECT_TRUE(sameProblems(problemsOf(dragOp("")), {length}));
+  for (const char* bad : {"a b", "a/b", "d.1", "\xc3\xa9"})
+    EXPECT_TRUE(sameProblems(problemsOf(dragOp(bad)), {characters})) << bad;
+  EXPECT_TRUE(sameProblems(problemsOf(dragOp(3)), {{"/drag", "must be a string"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(dragOp(json::object())), {{"/drag", "must be a string"}}));
+  // The seq is still read, so the server answers the op with a reject by seq.
+  auto decoded = decodeClientMessage(dragOp(""));
+  ASSERT_TRUE(std::holds_alternative<MessageError>(decoded));
+  EXPECT_EQ(std::get<MessageError>(decoded).seq, 7);
+}
+
 TEST(DecodeCursor, IsTheInverseOfEncodeCursor) {
   const Cursor c{CursorArea::Model, 0.25, -3};
   Result<Cursor> back = decodeCursor(encodeCursor(c));

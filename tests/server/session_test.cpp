@@ -214,6 +214,119 @@ TEST_F(SessionTest, ReloadingFromTheStoreRestoresTheDocumentAndTheUndoLists) {
   EXPECT_FALSE(again.documentAt("doc", 99).ok());
 }
 
+// Drags (issue 13): the ops a pointer drag streams, one undo step.
+EditControlPointOp pointAt(int index, double radius, double tangent = 0) {
+  return EditControlPointOp{0, index, radius, tangent, tangent};
+}
+
+TEST_F(SessionTest, ADragsOpsAreOneUndoStepAndOneRedoStep) {
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, pointAt(2, 0.35)).ok);  // before the drag
+  const Document before = *session->snapshot();
+  for (int i = 0; i < 6; ++i)
+    ASSERT_TRUE(session
+                    ->apply(1, "ann", 2 + i, Role::Edit, pointAt(2, 0.4 + 0.05 * i, 0.1 * i),
+                            std::string("d-1"))
+                    .ok);
+  const Document after = *session->snapshot();
+  EXPECT_EQ(after.version, before.version + 6);  // every step is a version of its own
+  OpOutcome undone = session->undo(1, "ann", 10, Role::Edit, false);
+  ASSERT_TRUE(undone.ok) << undone.code;
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, before.highlight.configs[0].points);
+  // The edit before the drag is the next undo step; redo brings the whole drag back.
+  ASSERT_TRUE(session->undo(1, "ann", 11, Role::Edit, true).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, after.highlight.configs[0].points);
+  ASSERT_TRUE(session->undo(1, "ann", 12, Role::Edit, false).ok);
+  ASSERT_TRUE(session->undo(1, "ann", 13, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points[2].radius,
+            makeDefaultDocument().highlight.configs[0].points[2].radius);
+  EXPECT_EQ(session->undo(1, "ann", 14, Role::Edit, false).code, "nothing-to-undo");
+}
+
+TEST_F(SessionTest, ADragIsOneStepOnlyWhileItsFirstInversePutsEverythingBack) {
+  const Document start = *session->snapshot();
+  // Two drags one after the other (two ids) are two steps; a drag that moves to another point
+  // under the same id starts a step of its own, and so does a plain op between.
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, pointAt(1, 0.5), std::string("a")).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 2, Role::Edit, pointAt(1, 0.6), std::string("a")).ok);
+  const Document afterA = *session->snapshot();
+  ASSERT_TRUE(session->apply(1, "ann", 3, Role::Edit, pointAt(1, 0.7), std::string("b")).ok);
+  const Document afterB = *session->snapshot();
+  ASSERT_TRUE(session->apply(1, "ann", 4, Role::Edit, pointAt(3, 0.7), std::string("b")).ok);
+  // Scale-curve's inverse sets every curve: a scale drag folds into one step.
+  ASSERT_TRUE(session->apply(1, "ann", 5, Role::Edit, ScaleCurveOp{0, 1.1}, std::string("s")).ok);
+  const Document beforeScale = *session->snapshot();
+  const Document beforeScaleCopy = beforeScale;
+  ASSERT_TRUE(session->apply(1, "ann", 6, Role::Edit, ScaleCurveOp{0, 1.1}, std::string("s")).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 7, Role::Edit, ScaleCurveOp{0, 0.8}, std::string("s")).ok);
+  ASSERT_TRUE(session->undo(1, "ann", 8, Role::Edit, false).ok);  // the scale drag
+  ASSERT_TRUE(session->undo(1, "ann", 9, Role::Edit, false).ok);  // point 3 (drag b, again)
+  EXPECT_NE(session->snapshot()->highlight.configs[0].points,
+            beforeScaleCopy.highlight.configs[0].points);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, afterB.highlight.configs[0].points);
+  ASSERT_TRUE(session->undo(1, "ann", 10, Role::Edit, false).ok);  // drag b on point 1
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, afterA.highlight.configs[0].points);
+  ASSERT_TRUE(session->undo(1, "ann", 11, Role::Edit, false).ok);  // drag a
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, start.highlight.configs[0].points);
+  EXPECT_EQ(session->undo(1, "ann", 12, Role::Edit, false).code, "nothing-to-undo");
+}
+
+TEST_F(SessionTest, SomeoneElsesEditInTheMiddleOfADragSplitsItAndAnUndoHandsThePartBack) {
+  const Document start = *session->snapshot();
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, pointAt(1, 0.5), std::string("d")).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 2, Role::Edit, pointAt(1, 0.55), std::string("d")).ok);
+  // Bob paints (another part): the drag goes on as one step.
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, brushAt(0.5, 0.5)).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 3, Role::Edit, pointAt(1, 0.6), std::string("d")).ok);
+  // Bob edits the curves: Ann's next step cannot fold into the steps before his edit.
+  ASSERT_TRUE(session->apply(2, "bob", 2, Role::Edit, pointAt(5, 0.3)).ok);
+  const Document afterBob = *session->snapshot();
+  ASSERT_TRUE(session->apply(1, "ann", 4, Role::Edit, pointAt(1, 0.7), std::string("d")).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 5, Role::Edit, pointAt(1, 0.75), std::string("d")).ok);
+  // Ann's first undo takes back the steps after Bob's edit only.
+  ASSERT_TRUE(session->undo(1, "ann", 6, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, afterBob.highlight.configs[0].points);
+  // Her next meets Bob's change of the curves: refused, nothing changes.
+  const Document now = *session->snapshot();
+  OpOutcome refused = session->undo(1, "ann", 7, Role::Edit, false);
+  EXPECT_EQ(refused.code, "conflict");
+  EXPECT_EQ(*session->snapshot(), now);
+  // Bob undoes his edit; his part is then Ann's again, and her drag (all three steps) undoes.
+  ASSERT_TRUE(session->undo(2, "bob", 3, Role::Edit, false).ok);
+  OpOutcome again = session->undo(1, "ann", 8, Role::Edit, false);
+  ASSERT_TRUE(again.ok) << again.code;
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, start.highlight.configs[0].points);
+  // Bob's brush is his to undo still.
+  EXPECT_TRUE(session->undo(2, "bob", 4, Role::Edit, false).ok);
+}
+
+TEST_F(SessionTest, AnUndoneDragHandsItsPartBackToWhomItOverwrote) {
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, pointAt(1, 0.3)).ok);
+  const Document afterBob = *session->snapshot();
+  for (int i = 0; i < 4; ++i)
+    ASSERT_TRUE(
+        session->apply(1, "ann", 1 + i, Role::Edit, pointAt(1, 0.4 + 0.1 * i), std::string("d"))
+            .ok);
+  EXPECT_EQ(session->undo(2, "bob", 2, Role::Edit, false).code, "conflict");
+  ASSERT_TRUE(session->undo(1, "ann", 5, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].points, afterBob.highlight.configs[0].points);
+  // Every step of Ann's drag is gone from what Bob's undo meets.
+  OpOutcome bob = session->undo(2, "bob", 3, Role::Edit, false);
+  EXPECT_TRUE(bob.ok) << bob.code << ": " << (bob.problems.empty() ? "" : bob.problems[0].message);
+}
+
+TEST_F(SessionTest, ADragStaysOneUndoStepAfterAReload) {
+  const Document start = *session->snapshot();
+  for (int i = 0; i < 5; ++i)
+    ASSERT_TRUE(
+        session->apply(1, "ann", 1 + i, Role::Edit, pointAt(4, 0.4 + 0.1 * i), std::string("d"))
+            .ok);
+  Hub again(*store, nullptr, Limits{}, hub->ownerToken());
+  std::shared_ptr<Session> restored = again.open("doc").value();
+  ASSERT_TRUE(restored->undo(1, "ann", 6, Role::Edit, false).ok);
+  EXPECT_EQ(restored->snapshot()->highlight.configs[0].points, start.highlight.configs[0].points);
+  EXPECT_EQ(restored->undo(1, "ann", 7, Role::Edit, false).code, "nothing-to-undo");
+}
+
 TEST_F(SessionTest, ADocumentTakesAtMostItsClientLimit) {
   ASSERT_TRUE(session->join(1, "a", Role::View, std::make_shared<FakeSink>(), 2).ok());
   ASSERT_TRUE(session->join(2, "b", Role::View, std::make_shared<FakeSink>(), 2).ok());

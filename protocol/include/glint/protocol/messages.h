@@ -29,6 +29,8 @@ inline constexpr int kMaxFrameSide = limits::kMaxFrameSide;
 
 /// Longest author key a hello may carry.
 inline constexpr std::size_t kMaxAuthorKey = 128;
+/// The longest `drag` id an op message may carry (docs/protocol.md, "Drags").
+inline constexpr std::size_t kMaxDragId = 64;
 
 struct HelloMessage {
   int protocol = 0;
@@ -50,6 +52,10 @@ struct SetNameMessage {
 struct OpMessage {
   std::int64_t seq = 0;
   Op op;
+  /// "drag": the id of the pointer drag this op is one step of (1 to kMaxDragId characters of
+  /// A-Z, a-z, 0-9, '_' and '-'). Consecutive ops of one author with the same id are one undo
+  /// step (docs/protocol.md, "Drags"). Unset: an op of its own.
+  std::optional<std::string> drag;
 };
 struct UndoMessage {
   std::int64_t seq = 0;

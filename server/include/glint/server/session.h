@@ -260,8 +260,11 @@ class Session : public std::enable_shared_from_this<Session> {
   /// when the document already has maxClients.
   void postJoin(JoinRequest request, std::function<void(Result<bool>)> done);
   void postLeave(std::int64_t clientId);
-  /// An op of a joined client: its ack or reject (by seq) goes to its sink, in order.
-  void postOp(std::int64_t clientId, std::int64_t seq, Op op);
+  /// An op of a joined client: its ack or reject (by seq) goes to its sink, in order. `drag`:
+  /// the pointer drag it is a step of (consecutive ops of one author and drag are one undo
+  /// step; docs/protocol.md, "Drags").
+  void postOp(std::int64_t clientId, std::int64_t seq, Op op,
+              std::optional<std::string> drag = std::nullopt);
   /// Undoes or redoes the client's author's last op.
   void postUndo(std::int64_t clientId, std::int64_t seq, bool redo);
   /// Relays a presence update (already bounded in rate by the caller) to the others, and keeps
@@ -281,7 +284,7 @@ class Session : public std::enable_shared_from_this<Session> {
   /// rejected with "read-only". `clientId` is the sender when it is a client here (it gets the
   /// ack), -1 otherwise.
   OpOutcome apply(std::int64_t clientId, const Author& author, std::int64_t seq, Role role,
-                  const Op& op);
+                  const Op& op, const std::optional<std::string>& drag = std::nullopt);
   /// Several ops, all committed in one transaction or none applied (REST batches).
   struct BatchOutcome {
     bool ok = false;
@@ -336,9 +339,17 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
  private:
+  /// What the inverse of a drag's first op puts back, so that it also undoes the drag's later
+  /// ops (docs/protocol.md, "Drags"): one control point (an edit-control-point's inverse sets
+  /// all three of its numbers), or every curve (a shape op whose inverse is set-curves).
+  struct DragCover {
+    enum Kind { None, Point, Curves } kind = None;
+    int config = 0;
+    int index = 0;
+  };
   struct UndoEntry {
-    std::uint64_t version = 0;
-    Footprint footprint;  ///< what the applied op touched
+    std::uint64_t version = 0;  ///< the version of its (last) op
+    Footprint footprint;        ///< what the applied op touched
     /// What undoes it: held in memory while the budget allows, else read back from the log
     /// row of `version` when an undo needs it (a document loads its undo lists from the log's
     /// metadata and footprints alone).
@@ -346,6 +357,13 @@ class Session : public std::enable_shared_from_this<Session> {
     std::size_t bytes = 0;  ///< payload size of `inverse` in memory, for the memory budget
     /// An undo found it overwritten by someone else (`conflict`): later undos pass over it.
     bool conflicted = false;
+    /// A drag's ops folded into this one entry: the drag's id (unset after a reload), the
+    /// versions of its earlier ops, the log row whose inverse undoes them all (its first op's;
+    /// `version` when nothing was folded) and what that inverse puts back.
+    std::optional<std::string> drag;
+    std::vector<std::uint64_t> folded;
+    std::uint64_t inverseVersion = 0;
+    DragCover cover;
   };
   struct Touch {
     std::uint64_t version = 0;
@@ -365,6 +383,10 @@ class Session : public std::enable_shared_from_this<Session> {
     std::optional<FitReport> fit;
     std::vector<std::uint64_t> skipped;
     std::uint64_t version = 0;
+    /// An op of a drag (its id), and when it folds into its author's last undo entry (that
+    /// drag's), the version of the log row whose inverse undoes the whole drag.
+    std::optional<std::string> drag;
+    std::optional<std::uint64_t> amends;
     /// Undo and redo: the version of the list entry they consume (moved to the other list once
     /// committed).
     std::uint64_t undoes = 0;
@@ -391,7 +413,15 @@ class Session : public std::enable_shared_from_this<Session> {
   /// Validates and applies `op` for the author; stages it for the group's commit, or queues
   /// the refusal.
   void stageOp(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
-               const Op& op, std::function<void(const OpOutcome&)> done);
+               const Op& op, std::function<void(const OpOutcome&)> done,
+               std::optional<std::string> drag = std::nullopt);
+  /// The version of the log row whose inverse undoes `author`'s last undo entry together with
+  /// `op` (just applied with `inverse`), when `op` is the next step of that entry's drag and
+  /// nobody else changed its part since; unset otherwise.
+  std::optional<std::uint64_t> foldsInto(const std::string& authorId, const std::string& drag,
+                                         const Op& op, const Op& inverse) const;
+  /// Forgets the touches of a drag's folded ops (an undo of the whole drag hands them back).
+  void forgetFolded(const UndoEntry& entry);
   void stageUndo(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
                  bool redo, std::function<void(const OpOutcome&)> done);
   /// Commits what is staged in one transaction, then publishes it (or restores and refuses).
@@ -414,8 +444,9 @@ class Session : public std::enable_shared_from_this<Session> {
   void rebuildUndo(const std::vector<LogEntry>& tail);
   /// Pushes onto an undo or redo list, then keeps every list within its depth and all of them
   /// together within kMaxUndoBytes by dropping the oldest entries first.
-  void pushUndo(std::vector<UndoEntry>& list, std::uint64_t version, Footprint footprint,
-                std::optional<Op> inverse);
+  /// Returns the entry pushed.
+  UndoEntry& pushUndo(std::vector<UndoEntry>& list, std::uint64_t version, Footprint footprint,
+                      std::optional<Op> inverse);
   /// Keeps the footprint of a committed change for later undos' conflict checks (an undo
   /// removes its op's instead).
   void recordTouch(LogKind kind, std::uint64_t version, std::uint64_t undoes, const Author& author,
