@@ -30,7 +30,13 @@ add_test(NAME web_comfort_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/comfort.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test PROPERTIES
+# Live direct manipulation (issue 13): a control point's and a tangent's drag stream their ops,
+# the 3D view draws frames during the drag (counted), the handle stays under the pointer, one undo.
+add_test(NAME web_drag_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/drag.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test web_drag_test PROPERTIES
                      LABELS web RUN_SERIAL TRUE TIMEOUT 300)
 
 # Screenshots of each area of the studio for docs/studio.md (not a test: run it after a UI change,

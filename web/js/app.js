@@ -321,15 +321,18 @@ class Studio {
   }
 
   // ---- edits ----
-  /** Sends an op; the promise resolves with the ack. Errors are shown in plain words. */
-  edit(op) {
+  /**
+   * Sends an op; the promise resolves with the ack. Errors are shown in plain words. `drag`: the
+   * id of the pointer drag it is a step of (js/op_stream.js; one undo step per drag).
+   */
+  edit(op, { drag } = {}) {
     if (!this.canEdit) { notify(plainError({ code: 'read-only' })); return Promise.reject({ code: 'read-only' }); }
     if (op.kind !== 'gradient') this.colour.finishGradient();  // "editable until the next edit"
     if (this.pendingEdits++ === 0) {
       this.pendingSince = performance.now();
       setTimeout(() => this.updateSaveStatus(), SAVING_SHOWN_AFTER_MS);
     }
-    return this.conn.sendOp(op).then(
+    return this.conn.sendOp(op, drag).then(
       (ack) => { this.pendingEdits -= 1; this.updateSaveStatus(); return ack; },
       (e) => { this.pendingEdits -= 1; this.updateSaveStatus(); notify(plainError(e)); throw e; });
   }

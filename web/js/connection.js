@@ -189,7 +189,8 @@ export class Connection extends EventTarget {
     });
   }
 
-  sendOp(op) { return this.request('op', { op }); }
+  /** An op; `drag` (optional): the id of the drag it is a step of (docs/protocol.md, "Drags"). */
+  sendOp(op, drag) { return this.request('op', drag ? { op, drag } : { op }); }
 
   /** A new display name: for the hellos from now on, and told to everyone now when connected. */
   setName(name) {

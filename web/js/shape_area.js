@@ -4,11 +4,15 @@
 //   sketch      a closed stroke replaces the whole curve (the server fits it);
 //   select-arc  a first stroke selects an arc of the curve, a second one replaces that arc;
 //   edit        drag a point (its radius) or a tangent handle; the wheel scales the curve.
+// A drag streams its ops while it lasts (js/op_stream.js), so the 3D view follows it, and is one
+// undo step; the handle is drawn from this page's copy at once, under the pointer.
 // The user's stroke shows at once; when the fit comes back, stroke and fitted curve show together
 // for a moment. While sketching, a stroke that is not star-shaped about the centre is flagged.
 import { curveRadius, sampleCurve, starShaped, wrapAngle } from './curve.js';
+import { OpStream } from './op_stream.js';
 
 const HANDLE = 0.25;  // angular offset of a tangent handle from its point (radians)
+const WHEEL_REST_MS = 400;  // a wheel that rests this long ends its scale drag
 
 export class ShapeArea {
   constructor(canvas, studio) {
@@ -161,8 +165,9 @@ export class ShapeArea {
       if (hit) {
         this.commitKeyEdit();
         this.selectedPoint = hit.index;
-        this.drag = hit;
+        this.drag = { ...hit, config: this.studio.selected, start: { ...this.config().points[hit.index] } };
         this.preview = { index: hit.index, point: { ...this.config().points[hit.index] } };
+        this.dragStream = new OpStream((op, drag) => this.studio.edit(op, { drag }));
       }
       this.draw();
       return;
@@ -189,6 +194,7 @@ export class ShapeArea {
         if (!this.broken.has(this.drag.index)) { pt.tangentLeft = t; pt.tangentRight = t; }
       }
       this.draw();
+      this.streamDrag();
       return;
     }
     if (!this.stroke) return;
@@ -198,13 +204,37 @@ export class ShapeArea {
     this.draw();
   }
 
+  /**
+   * The dragged point as it is now goes to the server when the drag's turn comes (the newest
+   * position replaces one still waiting); nothing when it is where the last op left it.
+   */
+  streamDrag() {
+    const drag = this.drag;
+    const stream = this.dragStream;
+    if (!drag || !stream) return;
+    stream.push(() => {
+      const p = this.preview && this.preview.index === drag.index ? this.preview.point : null;
+      if (!p) return null;
+      const last = drag.sent ?? drag.start;
+      if (p.radius === last.radius && p.tangentLeft === last.tangentLeft && p.tangentRight === last.tangentRight) return null;
+      drag.sent = { ...p };
+      return { kind: 'edit-control-point', config: drag.config, index: drag.index, radius: p.radius, tangentLeft: p.tangentLeft, tangentRight: p.tangentRight };
+    });
+  }
+
   up() {
     if (this.drag && this.preview) {
-      const { index, point } = this.preview;
-      const config = this.studio.selected;
+      // The last position is sent (if it is not already); the page's copy shows the point
+      // until the server's answer to it is in the mirror.
+      this.streamDrag();
+      const stream = this.dragStream;
       this.drag = null;
-      this.studio.edit({ kind: 'edit-control-point', config, index, radius: point.radius, tangentLeft: point.tangentLeft, tangentRight: point.tangentRight })
-        .finally(() => { this.preview = null; this.draw(); });
+      stream.end().then(() => {
+        if (this.dragStream !== stream) return;  // a newer drag owns the preview
+        this.dragStream = null;
+        this.preview = null;
+        this.draw();
+      });
       return;
     }
     const stroke = this.stroke;
@@ -234,18 +264,29 @@ export class ShapeArea {
     }, () => { this.feedback = null; this.draw(); });
   }
 
-  /** The wheel scales the curve with Edit points only; with the other tools it scrolls the panel. */
+  /**
+   * The wheel scales the curve with Edit points only; with the other tools it scrolls the panel.
+   * A turn of the wheel (until it rests for WHEEL_REST_MS) is a drag: its scales stream, the
+   * factor turned since the last op going in the next, and it is one undo step.
+   */
   wheel(e) {
     if (this.tool !== 'edit' || !this.studio.canEdit || !this.config()) return;
     e.preventDefault();
     this.wheelFactor *= e.deltaY > 0 ? 0.95 : 1 / 0.95;
-    if (this.wheelTimer) return;
-    this.wheelTimer = setTimeout(() => {
+    if (!this.wheelStream) this.wheelStream = new OpStream((op, drag) => this.studio.edit(op, { drag }));
+    const config = this.studio.selected;
+    this.wheelStream.push(() => {
       const factor = this.wheelFactor;
       this.wheelFactor = 1;
+      return factor === 1 ? null : { kind: 'scale-curve', config, factor };
+    });
+    clearTimeout(this.wheelTimer);
+    this.wheelTimer = setTimeout(() => {
       this.wheelTimer = null;
-      this.studio.edit({ kind: 'scale-curve', config: this.studio.selected, factor });
-    }, 120);
+      const stream = this.wheelStream;
+      this.wheelStream = null;
+      stream?.end();
+    }, WHEEL_REST_MS);
   }
 
   toggleBreak() {

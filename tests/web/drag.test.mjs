@@ -1,0 +1,231 @@
+// Live direct manipulation (issue 13), against a real `glint serve` on free loopback ports:
+// dragging a control point or a tangent handle (or turning the wheel to scale) streams its ops while the drag lasts (at most one
+// in flight, all with one `drag` id), the 3D view draws frames of the new versions before the
+// button is released, the handle stays under the pointer, and one undo after the drag puts the
+// curve back as it was before it (docs/protocol.md, "Drags"). Screenshots of every step go to
+// ARTIFACTS/drag/TEST/.
+//
+//   node tests/web/drag.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
+//                                [--only REGEX] [--keep]
+import {
+  Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
+} from './harness.mjs';
+import { VIEWPORT, chooseTool, planeExtent, planeToFrac } from './common.mjs';
+
+const args = parseArgs();
+const runner = new Runner('drag', args);
+let env;
+
+runner.beforeAll = async () => {
+  env = await environment(args);
+  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
+  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
+};
+runner.afterAll = async () => env?.close();
+
+const HANDLE = 0.25;  // web/js/shape_area.js: a tangent handle's angular offset from its point
+const MOVES = 40;     // pointer moves in a drag
+const MOVE_MS = 50;   // between them: a drag of about 2 s
+
+async function openEditor(t, example) {
+  const d = await env.server.newDoc(example, `${t.name.slice(0, 60)}`);
+  const s = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.edit_token, label: 'editor', viewport: VIEWPORT, name: 'Dragger' });
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  return { d, s };
+}
+
+/** The page's pixel of a plane point on the shape canvas. */
+async function planePixel(s, [x, y]) {
+  const E = await planeExtent(s);
+  const b = await s.box('#shape-canvas');
+  const [fx, fy] = planeToFrac(E)([x, y]);
+  return [b.x + fx * b.width, b.y + fy * b.height];
+}
+
+/** The radius #shape-readout shows for the selected point (what the page draws now). */
+async function readoutRadius(s) {
+  const text = await s.page.locator('#shape-readout').textContent();
+  const m = /radius ([0-9.]+)/.exec(text ?? '');
+  return m ? Number(m[1]) : NaN;
+}
+
+/**
+ * Drags along the ray at `theta` from radius r0 to r1, MOVES moves MOVE_MS apart; before the
+ * button goes up, reads what the page and the server did during the drag.
+ */
+async function dragAlongRay(s, theta, r0, r1, { onTheWay } = {}) {
+  const at = (r) => planePixel(s, [r * Math.cos(theta), r * Math.sin(theta)]);
+  const m = s.page.mouse;
+  const [x0, y0] = await at(r0);
+  await m.move(x0, y0);
+  const sent0 = s.sent.length;
+  const model0 = await s.frameState('#model-view');
+  await m.down();
+  const t0 = Date.now();
+  const offsets = [];
+  for (let k = 1; k <= MOVES; k++) {
+    const r = r0 + ((r1 - r0) * k) / MOVES;
+    const [x, y] = await at(r);
+    await m.move(x, y);
+    await sleep(MOVE_MS);
+    if (onTheWay && k % 10 === 0) offsets.push(await onTheWay(r));
+  }
+  const during = await s.frameState('#model-view');
+  const sentDuring = s.sent.slice(sent0).map((e) => e.msg).filter((msg) => msg.type === 'op');
+  const ackedDuring = s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length;
+  const ms = Date.now() - t0;
+  await m.up();
+  return { model0, during, sentDuring, ackedDuring, offsets, ms, sent0 };
+}
+
+async function serverPoints(d) {
+  const doc = await env.server.doc(d.id, d.view_token);
+  return { version: doc.version, points: doc.document.highlight.configs[0].points, angles: doc.document.highlight.angles };
+}
+
+/** Everything the page sent since `from` is answered, and the server is where the page is. */
+async function waitAnswered(s, from) {
+  await waitUntil(() => {
+    const seqs = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op' || m.type === 'undo').map((m) => m.seq);
+    const answered = new Set(s.received.filter((e) => e.msg.type === 'ack' || e.msg.type === 'reject').map((e) => e.msg.seq));
+    return seqs.every((q) => answered.has(q));
+  }, { timeout: 15000, what: 'the answers to every op the drag sent' });
+}
+
+/** The checks every drag shares: ops streamed during it with one drag id, frames drawn. */
+function checkStreamed(t, r, what) {
+  const ids = new Set(r.sentDuring.map((m) => m.drag));
+  const frames = r.during.frames - r.model0.frames;
+  const fps = (frames * 1000) / r.ms;
+  t.log(`${what}: ${r.sentDuring.length} ops sent and ${r.ackedDuring} acked during the ${r.ms} ms drag (drag ids ${JSON.stringify([...ids])}); 3D view ${frames} frames (${fps.toFixed(1)} fps), version ${r.model0.version} -> ${r.during.version}`);
+  assert(r.sentDuring.length >= 5, `${what}: only ${r.sentDuring.length} ops were sent while the button was down (a ${r.ms} ms drag)`);
+  assert(ids.size === 1 && typeof [...ids][0] === 'string', `${what}: the drag's ops carry drag ids ${JSON.stringify([...ids])}, not one`);
+  assert(r.during.version > r.model0.version, `${what}: the 3D view showed no frame of a new version before the release (version ${r.model0.version} -> ${r.during.version})`);
+  assert(frames >= 5, `${what}: the 3D view drew ${frames} frames during the drag`);
+}
+
+runner.test('dragging a control point streams its ops, the 3D view follows before the release, the handle stays under the pointer, one undo puts it back', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  await chooseTool(s, '#shape-tools', 'edit');
+  const v0 = (await serverPoints(d)).version;
+  await s.settle('#model-view', v0);
+  const before = await serverPoints(d);
+  const i = 1;
+  const theta = before.angles[i];
+  const r0 = before.points[i].radius;
+  const r1 = Math.min(r0 * 1.6, 0.95 * await planeExtent(s));
+  await s.shot('before');
+  const r = await dragAlongRay(s, theta, r0, r1, {
+    onTheWay: async (want) => {
+      // The handle under the pointer: the radius the page draws is the pointer's, at once.
+      const shown = await readoutRadius(s);
+      return Math.abs(shown - want);
+    },
+  });
+  await s.shot('during-drag-released');
+  checkStreamed(t, r, 'control point');
+  const E = await planeExtent(s);
+  const b = await s.box('#shape-canvas');
+  const pxPerUnit = b.width / (2 * E);
+  t.log(`handle off the pointer during the drag: ${r.offsets.map((o) => (o * pxPerUnit).toFixed(2)).join(', ')} px`);
+  assert(r.offsets.every((o) => o * pxPerUnit < 1.5), `the handle fell behind the pointer: ${r.offsets.map((o) => (o * pxPerUnit).toFixed(2)).join(', ')} px`);
+  // After the release every op is answered and the server holds where the pointer stopped.
+  await waitAnswered(s, r.sent0);
+  const after = await serverPoints(d);
+  t.log(`point ${i}: radius ${r0} -> ${after.points[i].radius} (pointer at ${r1}); versions ${before.version} -> ${after.version}`);
+  assert(Math.abs(after.points[i].radius - r1) < 2 / pxPerUnit, `the server holds radius ${after.points[i].radius}, the pointer stopped at ${r1}`);
+  assert(Math.abs(await readoutRadius(s) - r1) < 2 / pxPerUnit, 'the handle moved away from where the pointer stopped after the release');
+  // One undo takes back the whole drag.
+  const from = s.sent.length;
+  await s.page.locator('#undo').click();
+  await waitAnswered(s, from);
+  await waitUntil(async () => (await serverPoints(d)).version > after.version, { timeout: 10000, what: 'the undo' });
+  const undone = await serverPoints(d);
+  t.log(`after one undo: radius ${undone.points[i].radius} (before the drag ${r0})`);
+  assert(JSON.stringify(undone.points) === JSON.stringify(before.points), `one undo did not put the curve back as it was before the drag: point ${i} radius ${undone.points[i].radius}, was ${r0}`);
+  await s.settle('#model-view', undone.version);
+  await s.shot('undone');
+});
+
+runner.test('dragging a tangent handle streams its ops, the 3D view follows, the handle stays under the pointer, one undo puts it back', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  await chooseTool(s, '#shape-tools', 'edit');
+  const v0 = (await serverPoints(d)).version;
+  await s.settle('#model-view', v0);
+  const before = await serverPoints(d);
+  const i = 2;
+  const a = before.angles[i];
+  const p = before.points[i];
+  // Select the point (a click sends nothing), then drag its right handle along its own ray.
+  const [px, py] = await planePixel(s, [p.radius * Math.cos(a), p.radius * Math.sin(a)]);
+  const from0 = s.sent.length;
+  await s.page.mouse.click(px, py);
+  await sleep(200);
+  const clickOps = s.sent.slice(from0).filter((e) => e.msg.type === 'op').length;
+  assert(clickOps === 0, `a click on a point (no move) sent ${clickOps} ops`);
+  const theta = a + HANDLE;
+  const h0 = p.radius + p.tangentRight * HANDLE;
+  const h1 = h0 + 0.25 * p.radius;
+  const r = await dragAlongRay(s, theta, h0, h1, {
+    onTheWay: async (want) => {
+      const tan = await s.page.evaluate((k) => {
+        const st = window.glintStudio;
+        const pt = st.shape?.points?.()[k];
+        return pt ? [pt.radius, pt.tangentRight] : null;
+      }, i);
+      return tan ? Math.abs(tan[0] + tan[1] * HANDLE - want) : 0;
+    },
+  });
+  await s.shot('tangent-released');
+  checkStreamed(t, r, 'tangent handle');
+  const E = await planeExtent(s);
+  const pxPerUnit = (await s.box('#shape-canvas')).width / (2 * E);
+  t.log(`handle off the pointer: ${r.offsets.map((o) => (o * pxPerUnit).toFixed(2)).join(', ')} px`);
+  assert(r.offsets.every((o) => o * pxPerUnit < 1.5), `the tangent handle fell behind the pointer: ${r.offsets.map((o) => (o * pxPerUnit).toFixed(2)).join(', ')} px`);
+  await waitAnswered(s, r.sent0);
+  const after = await serverPoints(d);
+  const want = (h1 - p.radius) / HANDLE;
+  t.log(`point ${i} tangents ${p.tangentLeft}/${p.tangentRight} -> ${after.points[i].tangentLeft}/${after.points[i].tangentRight} (pointer says ${want})`);
+  assert(Math.abs(after.points[i].tangentRight - want) < 0.05, `the server holds tangent ${after.points[i].tangentRight}, the pointer says ${want}`);
+  const from = s.sent.length;
+  await s.page.keyboard.press('Control+z');
+  await waitAnswered(s, from);
+  await waitUntil(async () => (await serverPoints(d)).version > after.version, { timeout: 10000, what: 'the undo' });
+  const undone = await serverPoints(d);
+  assert(JSON.stringify(undone.points) === JSON.stringify(before.points), `one undo did not put the tangents back: ${undone.points[i].tangentLeft}/${undone.points[i].tangentRight}, were ${p.tangentLeft}/${p.tangentRight}`);
+  await s.shot('tangent-undone');
+});
+
+runner.test('a turn of the wheel scales the curve live (the ops stream as it turns) and is one undo step', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  await chooseTool(s, '#shape-tools', 'edit');
+  const before = await serverPoints(d);
+  await s.settle('#model-view', before.version);
+  const c = await s.box('#shape-canvas');
+  await s.page.mouse.move(c.x + c.width / 2, c.y + c.height / 2);
+  const from = s.sent.length;
+  const t0 = Date.now();
+  for (let k = 0; k < 12; k++) { await s.page.mouse.wheel(0, -100); await sleep(60); }
+  const during = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op');
+  const ackedDuring = s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length;
+  await waitAnswered(s, from);
+  await sleep(600);  // the wheel rests: the turn is over
+  const ops = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op');
+  const ids = new Set(ops.map((m) => m.drag));
+  const product = ops.reduce((f, m) => f * m.op.factor, 1);
+  t.log(`${during.length} scale-curve ops sent (${ackedDuring} acked) while the wheel turned, ${ops.length} in all, drag ids ${JSON.stringify([...ids])}, factors multiply to ${product.toFixed(4)} (12 notches: ${(1 / 0.95) ** 12})`);
+  assert(during.length >= 3, `only ${during.length} scale ops went while the wheel turned`);
+  assert(ids.size === 1 && typeof [...ids][0] === 'string', `the turn's ops carry drag ids ${JSON.stringify([...ids])}`);
+  assert(Math.abs(product - (1 / 0.95) ** 12) < 1e-6, `the ops scale by ${product} in all, 12 notches are ${(1 / 0.95) ** 12}`);
+  const scaled = await serverPoints(d);
+  assert(Math.abs(scaled.points[0].radius / before.points[0].radius - product) < 1e-3 || scaled.points[0].radius >= 1.99, 'the server did not scale the curve by the wheel\'s factor');
+  await s.shot('scaled');
+  const fromUndo = s.sent.length;
+  await s.page.locator('#undo').click();
+  await waitAnswered(s, fromUndo);
+  await waitUntil(async () => (await serverPoints(d)).version > scaled.version, { timeout: 10000, what: 'the undo' });
+  const undone = await serverPoints(d);
+  assert(JSON.stringify(undone.points) === JSON.stringify(before.points), `one undo did not take back the whole turn of the wheel: radius ${undone.points[0].radius}, was ${before.points[0].radius}`);
+});
+
+process.exitCode = await runner.run();
