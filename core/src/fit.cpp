@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <numeric>
 
@@ -39,6 +40,13 @@ constexpr double kMadToSigma = 1.4826;
 // Arc joins (fit.h): the target stroke is cross-faded into the current curve over this share of
 // the selected arc's length at each end, at most kMaxArcJoin radians; a miss larger than
 // kArcJoinNoteMiss (plane units, or 3 jitters when that is larger) is said in a note.
+// Trust (fit.h): a point's data weight is Tukey's biweight (1 - u^2)^2 of u = its distance from
+// the nearer side line over kTrustCutoff spreads of that distance for a clean point: a line
+// through 4 points of noise sigma, continued one step, is off by sigma sqrt(1.5), and the point
+// itself by sigma: sqrt(2.5) = 1.58 sigma.
+constexpr double kTrustCutoff = 3.0;
+constexpr double kSideLineSpread = 1.58;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kArcJoinShare = 0.25;
 constexpr double kMaxArcJoin = 0.35;
 constexpr double kArcJoinNoteMiss = 1e-3;
@@ -187,11 +195,16 @@ double angleDelta(double a, double b) {
   return d;
 }
 
-// Uniform arc-length resampling of the polyline (closed: including the closing segment).
+// Uniform arc-length resampling of the polyline (closed: including the closing segment). With
+// `trust` (one value per point), `sampleTrust` gets each sample's: the lower of its segment's
+// ends (a segment to a slipped point is as far off as that point, most of its way).
 std::vector<Vec2> resampleByArcLength(std::span<const Vec2> stroke, bool closed, int count,
-                                      double totalLength) {
+                                      double totalLength, std::span<const double> trust = {},
+                                      std::vector<double>* sampleTrust = nullptr) {
   std::vector<Vec2> out;
   out.reserve(count);
+  const bool trusted = sampleTrust && trust.size() == stroke.size();
+  if (trusted) sampleTrust->clear();
   const std::size_t segments = closed ? stroke.size() : stroke.size() - 1;
   const double step = totalLength / (closed ? count : std::max(count - 1, 1));
   double nextAt = 0;
@@ -201,13 +214,17 @@ std::vector<Vec2> resampleByArcLength(std::span<const Vec2> stroke, bool closed,
     const Vec2 b = stroke[(i + 1) % stroke.size()];
     const double len = glm::distance(a, b);
     while (nextAt <= walked + len && static_cast<int>(out.size()) < count) {
-      const double t = len > 0 ? (nextAt - walked) / len : 0.0;
-      out.push_back(a + (b - a) * std::clamp(t, 0.0, 1.0));
+      const double t = std::clamp(len > 0 ? (nextAt - walked) / len : 0.0, 0.0, 1.0);
+      out.push_back(a + (b - a) * t);
+      if (trusted) sampleTrust->push_back(std::min(trust[i], trust[(i + 1) % stroke.size()]));
       nextAt += step;
     }
     walked += len;
   }
-  if (!closed && static_cast<int>(out.size()) < count) out.push_back(stroke.back());
+  if (!closed && static_cast<int>(out.size()) < count) {
+    out.push_back(stroke.back());
+    if (trusted) sampleTrust->push_back(trust.back());
+  }
   return out;
 }
 
@@ -232,12 +249,34 @@ double medianOf(std::vector<double>& v) {
   return 0.5 * (*mid + *std::max_element(v.begin(), mid));
 }
 
+// The least-squares line through (x_k, y_k), at x = 0, its slope shrunk as when each x is off
+// by xNoise (ridge: S_xx + count xNoise^2): the mean when the x hardly differ.
+double lineThroughAtZero(const std::vector<double>& x, const std::vector<double>& y,
+                         double xNoise) {
+  const double count = static_cast<double>(x.size());
+  double meanX = 0, meanY = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) meanX += x[k], meanY += y[k];
+  meanX /= count;
+  meanY /= count;
+  double sxx = 0, sxy = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    sxx += (x[k] - meanX) * (x[k] - meanX);
+    sxy += (x[k] - meanX) * (y[k] - meanY);
+  }
+  const double ridge = sxx + count * xNoise * xNoise;
+  if (!(ridge > 1e-18)) return meanY;
+  return meanY - meanX * sxy / ridge;
+}
+
 // What the stroke says about itself (fit.h, "Stray points" and "Star shape"): the points whose
 // radius is far from the median radius of their stroke neighbours, measured in the
 // neighbourhood's own scale, and the hand's jitter from how far the other points are from it.
 struct StrokeAnalysis {
   std::vector<int> stray;  // ascending
   double jitter = 0;
+  // Per input point, how much its data counts (fit.h, "Trust"): Tukey's biweight of its
+  // deviation over the drop threshold, 1 on the curve, 0 where it would be dropped.
+  std::vector<double> trust;
 };
 
 // The median of 8 neighbours of Gaussian noise sigma is itself off by sigma sqrt(pi / 16): a
@@ -294,6 +333,44 @@ StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
       kept.push_back(deviation[i]);
   }
   if (!kept.empty()) out.jitter = kMadToSigma * kDeviationToSigma * medianOf(kept);
+  // Trust (fit.h): how far each point lies from where either side of the stroke, continued as a
+  // line in the angle, puts it. A corner's tip lies on both sides' lines; a slip on neither.
+  const double trustScale = kTrustCutoff * kSideLineSpread * std::max(out.jitter, floor);
+  out.trust.assign(n, 1.0);
+  std::vector<bool> dropped(n, false);
+  for (const int i : out.stray) dropped[static_cast<std::size_t>(i)] = true;
+  std::vector<double> angleOf(n), offsets, values;
+  for (std::size_t i = 0; i < n; ++i) angleOf[i] = std::atan2(stroke[i].y, stroke[i].x);
+  for (std::ptrdiff_t i = 0; i < size; ++i) {
+    const double angle = angleOf[static_cast<std::size_t>(i)];
+    // The jitter across the stroke moves the neighbours' angles by about jitter / r.
+    const double angleNoise = out.jitter / std::max(radius[static_cast<std::size_t>(i)], 1e-9);
+    double nearest = kInfinity;
+    for (const int side : {-1, 1}) {
+      offsets.clear();
+      values.clear();
+      // The h nearest points on this side that are not dropped (looking at most 2h away).
+      for (std::ptrdiff_t k = 1; k <= 2 * h && static_cast<std::ptrdiff_t>(values.size()) < h;
+           ++k) {
+        const std::ptrdiff_t at = i + side * k;
+        if (!closed && (at < 0 || at >= size)) break;
+        const auto j = static_cast<std::size_t>((at % size + size) % size);
+        if (dropped[j]) continue;
+        // Both from atan2, in [-pi, pi]: one turn at most to take off (angleDelta without fmod).
+        double offset = angleOf[j] - angle;
+        if (offset > kPi) offset -= kTwoPi;
+        if (offset <= -kPi) offset += kTwoPi;
+        offsets.push_back(offset);
+        values.push_back(radius[j]);
+      }
+      if (offsets.size() < 2) continue;
+      nearest = std::min(nearest, std::abs(radius[static_cast<std::size_t>(i)] -
+                                           lineThroughAtZero(offsets, values, angleNoise)));
+    }
+    if (nearest == kInfinity) continue;
+    const double u = nearest / trustScale;
+    out.trust[static_cast<std::size_t>(i)] = u < 1 ? (1 - u * u) * (1 - u * u) : 0;
+  }
   return out;
 }
 
@@ -477,12 +554,17 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   // Stray points leave before anything is measured or resampled (fit.h, "Stray points").
   StrokeAnalysis analysis;
   if (options.cleanStroke) analysis = analyseStroke(stroke, closed);
-  // A stroke is never dropped down to fewer points than a fit needs.
-  if (analysis.stray.size() + 3 > stroke.size()) analysis.stray.clear();
+  // A stroke is never dropped down to fewer points than a fit needs (nor distrusted).
+  if (analysis.stray.size() + 3 > stroke.size()) {
+    analysis.stray.clear();
+    analysis.trust.clear();
+  }
   const std::vector<int>& stray = analysis.stray;
   std::vector<Vec2> kept;
+  std::vector<double> keptTrust;
   if (!stray.empty()) {
     kept.reserve(stroke.size() - stray.size());
+    keptTrust.reserve(stroke.size() - stray.size());
     std::size_t next = 0;
     for (std::size_t i = 0; i < stroke.size(); ++i) {
       if (next < stray.size() && static_cast<std::size_t>(stray[next]) == i) {
@@ -490,6 +572,7 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
         continue;
       }
       kept.push_back(stroke[i]);
+      keptTrust.push_back(analysis.trust[i]);
     }
     const std::size_t keptSegments = closed ? kept.size() : kept.size() - 1;
     totalLength = 0;
@@ -508,8 +591,10 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   report.coverage = coverage.atLeastOnce;
   report.overlap = coverage.moreThanOnce;
 
-  const std::vector<Vec2> resampledStroke =
-      resampleByArcLength(clean, closed, options.maxSamples, totalLength);
+  std::vector<double> sampleTrust;
+  const std::vector<Vec2> resampledStroke = resampleByArcLength(
+      clean, closed, options.maxSamples, totalLength,
+      stray.empty() ? std::span<const double>(analysis.trust) : keptTrust, &sampleTrust);
 
   std::vector<PolarSample> samples;
   samples.reserve(resampledStroke.size());
@@ -534,6 +619,7 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
             std::clamp(r * std::abs(angleDelta(std::atan2(a.y, a.x), std::atan2(b.y, b.x))) / along,
                        kMinAngularWeight, 1.0);
     }
+    if (!sampleTrust.empty()) weight *= sampleTrust[k];
     samples.push_back({theta, std::clamp(r, kMinCurveRadius, kMaxCurveRadius), weight});
   }
   if (arc && arc->length() < kTwoPi) {

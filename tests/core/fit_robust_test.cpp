@@ -257,10 +257,12 @@ TEST(FitProperty, StrayPointsAreDroppedAndChangeTheCurveByNoMoreThanTheNoise) {
 
 TEST(FitProperty, SlipsTooSmallToDropChangeTheCurveByNoMoreThanTheNoise) {
   // Eight points lifted by 2 to 20 jitters: the larger ones are dropped, the smaller ones are
-  // not, and neither moves the curve by more than 2.5 jitters (before: up to 17 jitters, arc-length
-  // resampling giving each out-and-back its share of samples). Strokes of at least 8 points per
-  // control point: with fewer (300 points for 60), the fit follows single points, and a slip just
-  // under the threshold moves it by up to 7 jitters (9 before).
+  // not, and neither moves the curve by more than 2.5 jitters, on strokes of 300 to 3,000 points
+  // for 60 control points. Before the angular weights: up to 17 jitters (arc-length resampling
+  // gave each out-and-back its share of samples). Before the trust weights, a slip just under the
+  // drop threshold on a sparse stroke (5 points per control point, where the fit has the freedom
+  // to follow single points) still moved it by 7.07 jitters; now 2.13 at most, under what a second
+  // draw of the same jitter moves it (2.3 to 2.9 jitters on those strokes).
   for (unsigned seed = 300; seed < 300 + kRandomStrokes; ++seed) {
     std::mt19937 rng(seed);
     RandomStroke r = randomStroke(seed, 0);
@@ -268,7 +270,6 @@ TEST(FitProperty, SlipsTooSmallToDropChangeTheCurveByNoMoreThanTheNoise) {
     if (r.sigma == 0) continue;
     const std::vector<Vec2> clean = r.stroke.points;
     const int n = static_cast<int>(clean.size());
-    if (n < 8 * FitOptions{}.controlPoints) continue;
     std::uniform_real_distribution<double> lift(2 * r.sigma, 20 * r.sigma);
     for (int k = 0; k < 8; ++k) {
       Vec2& p = r.stroke.points[(k * n) / 8 + 5];
