@@ -632,10 +632,10 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
       const bool nearBegin = fromBegin <= toEnd;
       const double u = std::min(fromBegin, toEnd) / join;
       if (u >= 1) continue;
-      const double kept = evaluateCurve(angles, current, s.theta).radius;
-      miss.see(nearBegin, std::min(fromBegin, toEnd), std::abs(s.radius - kept));
+      const double keptRadius = evaluateCurve(angles, current, s.theta).radius;
+      miss.see(nearBegin, std::min(fromBegin, toEnd), std::abs(s.radius - keptRadius));
       const double fade = u * u * (3 - 2 * u);  // smoothstep: C1 at both ends of the join
-      s.radius = kept + (s.radius - kept) * fade;
+      s.radius = keptRadius + (s.radius - keptRadius) * fade;
     }
     const double noted = std::max(kArcJoinNoteMiss, 3 * report.jitter);
     if (miss.begin > noted || miss.end > noted)
