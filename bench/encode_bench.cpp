@@ -50,7 +50,7 @@ using glint::renderer::ImageRgbaF;
 // Assumptions the conclusion rests on (stated in the document).
 
 constexpr double kFps = 30;                // the interactive target
-constexpr double kRender512Ms = 8.3;       // STACK.md: llvmpipe, 2 threads, 35k-triangle sphere
+constexpr double kRender512Ms = 8.3;       // docs/architecture.md "Measurements the code relies on"
 constexpr double kRender1280Ms = 18.9;     //   same at 1280 x 1024
 constexpr double kMinMovingPsnrDb = 35.0;  // below this, blocking shows even in motion
 constexpr double kRemoteMbps = 20.0;       // a remote browser's link
@@ -497,14 +497,15 @@ int main(int argc, char** argv) {
   s << "### What to send\n\n";
   s << "Rules, fixed before the numbers: while the picture moves, a lossy frame with PSNR >= "
     << fixed(kMinMovingPsnrDb, 0) << " dB whose encode fits a " << fixed(kFps, 0)
-    << " fps frame beside the render (33.3 ms minus STACK.md's llvmpipe render time, "
+    << " fps frame beside the render (33.3 ms minus llvmpipe's render time of a 35k-triangle "
+       "sphere, docs/architecture.md, \"Measurements the code relies on\": "
     << fixed(kRender512Ms, 1) << " ms at 512 x 512 and " << fixed(kRender1280Ms, 1)
     << " ms at 1280 x 1024) and whose stream fits the link; of those, the least encode + "
        "transfer time. At rest, one colour-exact (lossless) frame, again the least encode + "
        "transfer time. Two links: "
     << fixed(kRemoteMbps, 0) << " Mbit/s (a remote browser) and " << fixed(kLocalMbps, 0)
-    << " Mbit/s (LAN or the same machine). Browser decode is not in these numbers (STACK.md: "
-       "WebP to canvas 12.5 ms at 512 x 512, 30 ms at 1280 x 1024), nor how JPEG's 4:2:0 "
+    << " Mbit/s (LAN or the same machine). Browser decode is not in these numbers (the same "
+       "section: WebP to canvas 12.5 ms at 512 x 512, 30 ms at 1280 x 1024), nor how JPEG's 4:2:0 "
        "chroma and ringing look on a highlight's sharp edge: PSNR weighs every pixel alike, and "
        "the highlight is a small part of the frame.\n\n";
   for (std::size_t f = 0; f < frames.size(); ++f) {

@@ -52,7 +52,8 @@ using glint::Vec3;
 using Clock = std::chrono::steady_clock;
 
 // ---------------------------------------------------------------------------------------------
-// Targets (DESIGN.md / the issue): the verdicts below are computed against these.
+// Targets (docs/performance.md "Targets", from the issues): the verdicts below are computed
+// against these.
 
 constexpr double kFitTargetMs = 2.0;            // default fit, median full fitCurve wall time
 constexpr double kEvaluatorTargetPerSec = 5e6;  // reference evaluator, one core

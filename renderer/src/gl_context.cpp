@@ -73,7 +73,8 @@ EGLDisplay openDisplay(const GlContextOptions& options, GlInfo& info) {
 
 Result<std::unique_ptr<GlContext>> GlContext::create(const GlContextOptions& options) {
   // llvmpipe allocates and frees large buffers every frame; without this glibc trims and regrows
-  // the heap each time (measured: 13.4 -> 8.3 ms for a 512x512 frame, STACK.md).
+  // the heap each time (measured: 13.4 -> 8.3 ms for a 512x512 frame; docs/architecture.md,
+  // "Measurements the code relies on").
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   // Frames (5 MB at 1280x1024) are above glibc's mmap threshold, so each one was a fresh mmap
   // that the kernel zero-filled page by page (perf: a third of a frame's time in page faults).

@@ -1,4 +1,5 @@
-// Blending lighting configurations (paper section 2, "Overview"; DESIGN.md section 1).
+// Blending lighting configurations (paper section 2, "Overview"; docs/model.md "Blending
+// configurations").
 //
 // Each configuration has a key-direction K_k in the local frame (T, B, N). For a light direction
 // l in that frame, weights w_k(l) >= 0 with sum w_k = 1, continuous in l and w_k(K_k) = 1.
@@ -24,7 +25,7 @@
 // in the light, vary no faster than the distance between groups allows, and equal 1 at a key for
 // every key that has no neighbour within kKeyMergeAngle (1 / size of its group otherwise).
 //
-// Why not the "spherical barycentric" of DESIGN.md literally: normalised cone coefficients on
+// Why not spherical barycentric coordinates on geodesic triangles: normalised cone coefficients on
 // geodesic triangles cannot tell inside from outside consistently once keys sit on the horizon
 // (the canonical T and B do), and mixing straight-edge point location with curved edges breaks
 // continuity. The stereographic form keeps every promise above; docs/model.md says so too.

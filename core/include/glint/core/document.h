@@ -17,7 +17,8 @@
 
 namespace glint {
 
-/// How a configuration's layers are addressed inside the curve (DESIGN.md "Texture lookup").
+/// How a configuration's layers are addressed inside the curve (docs/model.md "Texture lookup
+/// normalised by the curve").
 enum class Parameterisation { Polar, Cartesian };
 
 /// The two multiplicative layers (paper section 4).

@@ -1,7 +1,7 @@
 // The reference evaluator: the highlight and the shaded colour for N, T, L, V and a document,
 // in plain C++. It is the oracle for every shader test and for picking (paper section 3).
 //
-// Steps (DESIGN.md section 1), for unit N, T, L, V (inputs are normalised here):
+// Steps (docs/model.md), for unit N, T, L, V (inputs are normalised here):
 //   1. local frame (T, B, N); l = L in that frame; weights w_k(l) (blend.h)
 //   2. R = 2 (N.L) N - L; sketching-plane frame; (x, y, z), r, theta (frame.h)
 //   3. blended curve per control point: rho = sum w_k rho_k, same for tangents; d = d(theta)

@@ -1,5 +1,5 @@
-// Fitting a polar curve to a sketched stroke (paper section 3, Figure 4(a)-(b); DESIGN.md
-// "Fitting").
+// Fitting a polar curve to a sketched stroke (paper section 3, Figure 4(a)-(b); docs/model.md
+// "Fitting a stroke").
 //
 // Stray points. A slip of the pen (one point, or a burst of two or three, far off the line) is
 // found per input point, before anything is resampled, against the stroke's own local scale: for

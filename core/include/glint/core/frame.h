@@ -1,4 +1,4 @@
-// Local shading frame, mirror direction and the sketching plane (DESIGN.md section 1; paper
+// Local shading frame, mirror direction and the sketching plane (docs/model.md "Frames"; paper
 // section 4, equations 1 and 2).
 //
 // At a shading point: unit normal N, tangent T from the mesh made orthogonal to N by

@@ -17,7 +17,7 @@
 //  * Normals are unit and point outwards. Procedural meshes have analytic normals; OBJ files keep
 //    theirs or get area-weighted smooth normals (below).
 //  * Tangents are unit, orthogonal to the normal (to float precision; the shader
-//    re-orthogonalises, DESIGN.md section 1: Gram-Schmidt against N) and point along +u, the
+//    re-orthogonalises, docs/model.md "Frames": Gram-Schmidt against N) and point along +u, the
 //    direction in which the first texture coordinate grows: T = normalize(dP/du - (dP/du . N) N).
 //    The bitangent is not stored: the model uses B = N x T. For the procedural meshes (u, v) is
 //    right-handed about N (dP/du x dP/dv points along N), so B = N x T is the +v direction.
