@@ -268,7 +268,7 @@ struct Renderer::Impl {
     return &(meshes[name] = g);
   }
 
-  // Uploads what differs from what the GPU holds: the curve texture, the LUT, layer slices.
+  // Uploads what differs from what the GPU holds: the curve buffer, the LUT, layer slices.
   void upload(const GpuHighlight& next, int lutSize) {
     const bool curveChanged = next.curveValues != packed.curveValues ||
                               next.pointCount != packed.pointCount ||

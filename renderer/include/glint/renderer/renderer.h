@@ -78,7 +78,7 @@ struct GBuffer {
 
 /// What has been sent to the GPU since creation (a test checks only changes are uploaded).
 struct UploadCounters {
-  int curve = 0;        ///< control-point texture uploads
+  int curve = 0;        ///< curve storage-buffer uploads (segments and angles)
   int lut = 0;          ///< LUT uploads
   int layerSlices = 0;  ///< layer texture-array slices uploaded
   int meshes = 0;       ///< vertex buffers built
