@@ -697,6 +697,11 @@ bool curvesOnly(const Footprint& f) {
   return f.parts == Footprint::kCurves && f.configFields.empty() && f.layers.empty();
 }
 
+/// Only tiles of one layer (a paint op's footprint).
+bool oneLayerOnly(const Footprint& f) {
+  return f.parts == 0 && f.configFields.empty() && f.layers.size() == 1;
+}
+
 }  // namespace
 
 std::optional<std::uint64_t> Session::foldsInto(const std::string& authorId,
@@ -706,15 +711,25 @@ std::optional<std::uint64_t> Session::foldsInto(const std::string& authorId,
   if (it == done_.end() || it->second.empty()) return std::nullopt;
   const std::vector<UndoEntry>& list = it->second;
   const UndoEntry& last = list.back();
-  if (last.drag != drag || last.conflicted || !curvesOnly(footprintOf(op, inverse)))
-    return std::nullopt;
+  if (last.drag != drag || last.conflicted) return std::nullopt;
   // The first op's inverse must put back all this op changes too.
-  const auto* point = std::get_if<EditControlPointOp>(&op);
-  const bool covered = last.cover.kind == DragCover::Curves ||
-                       (last.cover.kind == DragCover::Point && point &&
-                        point->config == last.cover.config && point->index == last.cover.index);
+  const Footprint footprint = footprintOf(op, inverse);
+  const DragCover& cover = last.cover;
+  bool covered = false;
+  if (curvesOnly(footprint)) {
+    const auto* point = std::get_if<EditControlPointOp>(&op);
+    covered = cover.kind == DragCover::Curves ||
+              (cover.kind == DragCover::Point && point && point->config == cover.config &&
+               point->index == cover.index);
+  } else if (oneLayerOnly(footprint) && cover.kind == DragCover::Tiles) {
+    // A paint drag (a gradient's handle): only tiles the first op saved.
+    const Footprint::LayerTiles& changed = footprint.layers.front();
+    covered = changed.config == cover.config && changed.layer == cover.layer &&
+              std::includes(cover.tiles.begin(), cover.tiles.end(), changed.tiles.begin(),
+                            changed.tiles.end());
+  }
   if (!covered) return std::nullopt;
-  // Someone else changed the curves since: undoing the whole drag would undo theirs too.
+  // Someone else changed that part since: undoing the whole drag would undo theirs too.
   if (conflictOf(list, list.size() - 1, authorId)) return std::nullopt;
   return last.inverseVersion;
 }
@@ -887,11 +902,22 @@ void Session::flush() {
       } else {
         UndoEntry& pushed = pushUndo(done, s.version, footprintOf(s.op, s.inverse), s.inverse);
         pushed.drag = s.drag;
+        DragCover& cover = pushed.cover;
         if (const auto* point = std::get_if<EditControlPointOp>(&s.inverse);
-            point && point->radius && point->tangentLeft && point->tangentRight)
-          pushed.cover = {DragCover::Point, point->config, point->index};
-        else if (std::holds_alternative<SetCurvesOp>(s.inverse))
-          pushed.cover = {DragCover::Curves, 0, 0};
+            point && point->radius && point->tangentLeft && point->tangentRight) {
+          cover.kind = DragCover::Point;
+          cover.config = point->config;
+          cover.index = point->index;
+        } else if (std::holds_alternative<SetCurvesOp>(s.inverse)) {
+          cover.kind = DragCover::Curves;
+        } else if (std::holds_alternative<RestoreTilesOp>(s.inverse) &&
+                   oneLayerOnly(pushed.footprint)) {
+          const Footprint::LayerTiles& saved = pushed.footprint.layers.front();
+          cover.kind = DragCover::Tiles;
+          cover.config = saved.config;
+          cover.layer = saved.layer;
+          cover.tiles = saved.tiles;
+        }
       }
     } else {
       auto& from = s.kind == LogKind::Redo ? undone_[who] : done_[who];

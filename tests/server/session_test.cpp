@@ -314,6 +314,40 @@ TEST_F(SessionTest, AnUndoneDragHandsItsPartBackToWhomItOverwrote) {
   EXPECT_TRUE(bob.ok) << bob.code << ": " << (bob.problems.empty() ? "" : bob.problems[0].message);
 }
 
+GradientOp gradientTo(double endY) {
+  GradientOp op;
+  op.start = {0.1, 0.1};
+  op.end = {0.9, endY};
+  op.stops = {{0, {1, 0, 0}}, {1, {0, 0, 1}}};
+  return op;
+}
+
+TEST_F(SessionTest, AGradientHandlesDragIsOneUndoStep) {
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, gradientTo(0.9)).ok);  // placed
+  const Document placed = *session->snapshot();
+  for (int i = 0; i < 5; ++i)
+    ASSERT_TRUE(
+        session->apply(1, "ann", 2 + i, Role::Edit, gradientTo(0.8 - 0.1 * i), std::string("g"))
+            .ok);
+  EXPECT_NE(session->snapshot()->highlight.configs[0].color, placed.highlight.configs[0].color);
+  ASSERT_TRUE(session->undo(1, "ann", 7, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color, placed.highlight.configs[0].color);
+  ASSERT_TRUE(session->undo(1, "ann", 8, Role::Edit, false).ok);  // the placing
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color,
+            makeDefaultDocument().highlight.configs[0].color);
+  // A brush stroke of the same drag on another layer is not put back by the gradient's
+  // inverse: a step of its own.
+  ASSERT_TRUE(session->apply(1, "ann", 9, Role::Edit, gradientTo(0.5), std::string("h")).ok);
+  BrushStrokeOp other = brushAt(0.5, 0.5);
+  other.layer = LayerKind::Intensity;
+  ASSERT_TRUE(session->apply(1, "ann", 10, Role::Edit, other, std::string("h")).ok);
+  ASSERT_TRUE(session->undo(1, "ann", 11, Role::Edit, false).ok);
+  EXPECT_NE(session->snapshot()->highlight.configs[0].color,
+            makeDefaultDocument().highlight.configs[0].color);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].intensity,
+            makeDefaultDocument().highlight.configs[0].intensity);
+}
+
 TEST_F(SessionTest, ADragStaysOneUndoStepAfterAReload) {
   const Document start = *session->snapshot();
   for (int i = 0; i < 5; ++i)

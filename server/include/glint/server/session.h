@@ -341,11 +341,14 @@ class Session : public std::enable_shared_from_this<Session> {
  private:
   /// What the inverse of a drag's first op puts back, so that it also undoes the drag's later
   /// ops (docs/protocol.md, "Drags"): one control point (an edit-control-point's inverse sets
-  /// all three of its numbers), or every curve (a shape op whose inverse is set-curves).
+  /// all three of its numbers), every curve (a shape op whose inverse is set-curves), or some
+  /// tiles of one layer (a paint op's restore-tiles: the tiles it changed, sorted).
   struct DragCover {
-    enum Kind { None, Point, Curves } kind = None;
+    enum Kind { None, Point, Curves, Tiles } kind = None;
     int config = 0;
     int index = 0;
+    LayerKind layer = LayerKind::Color;
+    std::vector<std::uint32_t> tiles;
   };
   struct UndoEntry {
     std::uint64_t version = 0;  ///< the version of its (last) op
