@@ -12,6 +12,7 @@ add_library(glint_core
   src/ops.cpp
   src/history.cpp
   src/validate.cpp
+  src/layer_storage.cpp
   src/memory.cpp
   src/examples.cpp
 )

@@ -73,6 +73,17 @@ HighlightEvaluator::HighlightEvaluator(const Highlight& highlight, EvaluatorOpti
   }
 }
 
+HighlightEvaluator::HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options,
+                                       const LayerStorage& storage)
+    : HighlightEvaluator(highlight, options) {
+  if (!consistent_ || storage.channels == LayerChannels::None) return;
+  const std::vector<std::uint8_t> bytes = encodeLayers(highlight, storage);
+  for (std::size_t k = 0; k < highlight.configs.size(); ++k)
+    stored_.push_back(decodeSlice(bytes.data() + k * storage.sliceBytes(), storage));
+  storedWidth_ = storage.width;
+  storedHeight_ = storage.height;
+}
+
 void HighlightEvaluator::shadeOnPlane(HighlightSample& out, bool withPickInfo) const {
   const Highlight& h = *highlight_;
   const int n = static_cast<int>(h.angles.size());
@@ -116,11 +127,13 @@ void HighlightEvaluator::shadeOnPlane(HighlightSample& out, bool withPickInfo) c
   out.s = out.plane.radius / d;
   if (!(out.s < 1.0) || out.fade <= 0) return;
 
-  // Every layer has the same size, so the bilinear taps depend only on the parameterisation:
-  // computed at most once for each of the two.
+  // Every layer read has the same size (the document's, or the stored slices'), so the bilinear
+  // taps depend only on the parameterisation: computed at most once for each of the two.
   BilinearTaps taps[2];
   bool haveTaps[2] = {false, false};
-  const int size = h.layerSize;
+  const bool stored = !stored_.empty();
+  const int width = stored ? storedWidth_ : h.layerSize;
+  const int height = stored ? storedHeight_ : h.layerSize;
   Rgb color(0);
   double intensity = 0;
   for (int k = 0; k < configs; ++k) {
@@ -130,14 +143,25 @@ void HighlightEvaluator::shadeOnPlane(HighlightSample& out, bool withPickInfo) c
     if (withPickInfo) out.uv[k] = textureCoordinates(c.parameterisation, out.s, out.plane.theta);
     if (w == 0) continue;
     const LayerPlan& plan = plans_[k];
-    if ((!plan.colorUniform || !plan.intensityUniform) && !haveTaps[p]) {
+    if ((stored || !plan.colorUniform || !plan.intensityUniform) && !haveTaps[p]) {
       const Vec2 ab = layerFromTexture(
           c.parameterisation, textureCoordinates(c.parameterisation, out.s, out.plane.theta));
-      taps[p] = bilinearTaps(size, size, ab.x, ab.y, layerWrap(c.parameterisation));
+      taps[p] = bilinearTaps(width, height, ab.x, ab.y, layerWrap(c.parameterisation));
       haveTaps[p] = true;
     }
-    color += w * (plan.colorUniform ? plan.color : sampleTaps(c.color, taps[p]));
-    intensity += w * (plan.intensityUniform ? plan.intensity : sampleTaps(c.intensity, taps[p]));
+    // A stored channel is read for every configuration, uniform or not, as the shader does.
+    const ColorLayer* colorLayer =
+        stored && !stored_[k].color.empty() ? &stored_[k].color : nullptr;
+    const IntensityLayer* intensityLayer =
+        stored && !stored_[k].intensity.empty() ? &stored_[k].intensity : nullptr;
+    if (colorLayer)
+      color += w * sampleTaps(*colorLayer, taps[p]);
+    else
+      color += w * (plan.colorUniform ? plan.color : sampleTaps(c.color, taps[p]));
+    if (intensityLayer)
+      intensity += w * sampleTaps(*intensityLayer, taps[p]);
+    else
+      intensity += w * (plan.intensityUniform ? plan.intensity : sampleTaps(c.intensity, taps[p]));
   }
   out.inside = true;
   out.color = color;

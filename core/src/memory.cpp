@@ -2,7 +2,7 @@
 
 namespace glint {
 
-GpuMemoryReport gpuMemory(const Highlight& highlight) {
+GpuMemoryReport gpuMemory(const Highlight& highlight, const LayerStorage& storage) {
   GpuMemoryReport r;
   const std::size_t configs = highlight.configs.size();
   // One vec4 of floats per segment and configuration, and one per angle.
@@ -11,12 +11,13 @@ GpuMemoryReport gpuMemory(const Highlight& highlight) {
     r.colorTextured = r.colorTextured || !c.color.isUniform();
     r.intensityTextured = r.intensityTextured || !c.intensity.isUniform();
   }
-  // One RGBA16F texel (colour + intensity) per layer texel and configuration.
-  if (r.colorTextured || r.intensityTextured) {
-    const std::size_t side = static_cast<std::size_t>(highlight.layerSize);
-    r.layerBytes = configs * side * side * 8;
-  }
+  r.storage = storage;
+  r.layerBytes = configs * storage.sliceBytes();
   return r;
+}
+
+GpuMemoryReport gpuMemory(const Highlight& highlight) {
+  return gpuMemory(highlight, chooseLayerStorage(highlight));
 }
 
 }  // namespace glint

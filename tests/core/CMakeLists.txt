@@ -12,4 +12,5 @@ glint_add_gtest(core_tests core
   validate_test.cpp
   examples_test.cpp
 )
+  layer_storage_test.cpp
 target_link_libraries(core_tests PRIVATE glint_core)

@@ -246,10 +246,13 @@ TEST(Evaluator, TextureCoordinatesRoundTrip) {
 
 TEST(Memory, ReportsWhatTheGpuHolds) {
   const Document fig7 = exampleDocument("fig7-trefoil");
-  const GpuMemoryReport r = gpuMemory(fig7.highlight);
+  const GpuMemoryReport r = gpuMemory(fig7.highlight, fullLayerStorage(fig7.highlight));
   EXPECT_EQ(r.curveBytes, 60u * (3 + 1) * 4 * 4);
   EXPECT_TRUE(r.colorTextured);
+  // The full-size Half layout: one RGBA16F texel per layer texel and configuration.
   EXPECT_EQ(r.layerBytes, 3u * 128 * 128 * 8);
+  // What the renderer stores (layer_storage.h): fig7's layers vary along b only, one column.
+  EXPECT_EQ(gpuMemory(fig7.highlight).layerBytes, 3u * 1 * 128 * 8);
   // The paper's layout at 20 to 60 control points and 3 configurations, 32x32 layers: < 40 KB.
   Highlight small = fig7.highlight;
   small.layerSize = 32;

@@ -25,6 +25,7 @@
 #include "glint/core/blend.h"
 #include "glint/core/document.h"
 #include "glint/core/frame.h"
+#include "glint/core/layer_storage.h"
 
 namespace glint {
 
@@ -68,6 +69,12 @@ struct EvaluatorOptions {
 class HighlightEvaluator {
  public:
   explicit HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options = {});
+  /// The twin of the GPU's layers: samples the texels `storage` keeps (layer_storage.h: the
+  /// reduced, rounded slices encodeLayers() uploads, decoded as the GPU decodes them, with the
+  /// same bilinear addressing at their own size) instead of the document's full layers. Pass
+  /// chooseLayerStorage(highlight) for what the renderer draws.
+  HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options,
+                     const LayerStorage& storage);
 
   /// The LUT: lutSize samples of each configuration's unclamped d, at theta_j = 2pi j / K,
   /// configuration after configuration (empty without a LUT).
@@ -100,6 +107,10 @@ class HighlightEvaluator {
 
   const Highlight* highlight_;
   KeyBlender blender_;
+  /// With a storage: the decoded slices (per configuration) and their size; a channel the
+  /// storage does not hold is sampled from the document (it is uniform there).
+  std::vector<DecodedSlice> stored_;
+  int storedWidth_ = 0, storedHeight_ = 0;
   bool uniformAngles_ = true;
   std::vector<LayerPlan> plans_;
   int lutSize_ = 0;

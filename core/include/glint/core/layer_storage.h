@@ -1,0 +1,117 @@
+// How a highlight's layers are stored on the GPU: the smallest texture whose bilinear lookup stays
+// within a stated error of the document's full-resolution layers everywhere in layer space.
+//
+// The document keeps every layer at layerSize x layerSize float texels (layer.h). The GPU needs
+// less: a layer that varies along one axis only (the linear gradients of the paper's examples)
+// loses nothing at width 1; a smooth one survives halving; values <= 1 fit in 8 bits where their
+// rounding is invisible. chooseLayerStorage() picks, per highlight, one texture for every
+// configuration (one texture-array slice each, as the shaders read them):
+//
+//   channels   what the texture holds: colour and intensity (RGBA), colour only (RGBA, alpha
+//              the configuration's constant intensity) or intensity only (one channel, read as
+//              alpha through the texture swizzle); none when every layer is uniform (the
+//              values are uniforms, as before).
+//   precision  Half: 16-bit floats (RGBA16F, R16F; HDR values kept). Unorm8: 8 bits per
+//              channel, colour sRGB-encoded (SRGB8_ALPHA8: the GPU decodes to linear before it
+//              filters), intensity linear (the alpha of SRGB8_ALPHA8, or R8).
+//   width, height  from the ladder layerSize, ceil(layerSize / 2), ceil(layerSize / 4), ..., 1,
+//              each axis on its own. Texel (i, j) of the reduced layer is the full layer's
+//              bilinear lookup at the reduced texel's centre ((i + 0.5) / width, (j + 0.5) /
+//              height) (layer.h's addressing, the configuration's wrap), then rounded to the
+//              precision.
+//
+// The error bound. For a candidate, every configuration and every stored channel, the error is
+//   E = max over the layer space a lookup reads of |p(stored(a, b)) - p(full(a, b))|,
+// stored and full being the two bilinear lookups (the stored one of the decoded texels, as the
+// GPU filters them), and p the sRGB encoding extended above 1 with slope 1 (p(x) = srgb(x) for
+// x in [0, 1], 1 + (x - 1) above): an error in units of the 8-bit frame's code values, where an
+// artist sees it, and no smaller than the linear error above 1. A polar layer is read
+// everywhere; a Cartesian one only inside the disc of radius 1/2 about its centre (u, v = 1/2 +
+// s/2 (cos, sin), s < 1: the corners are never seen). The maximum is taken where the
+// difference peaks, not at samples: on each cell of the grid formed by both layers' texel
+// centres (on each axis, the union of the two sets of centres) both lookups are bilinear, so
+// their difference is bilinear and has its extremes at the cell's corners; beyond the outermost
+// centres both are constant (clamp) or linear across the wrap (repeat). So E is evaluated at
+// the union grid's points (for a Cartesian layer, the corners of every cell that meets the
+// disc). That is exact for the linear difference; p is not linear, so between the points
+// |p(stored) - p(full)| can exceed the corners' by the change of p's slope across one cell, a
+// second-order term (a test samples 20,000 random points per layer and finds none above E).
+//
+// The choice: the candidate of fewest bytes with E <= tolerance (default one 8-bit step, 1/255),
+// searched per precision by halving one axis while the bound holds, then the other, both
+// orders, ties to Half. The full-size Half texture (the layout before this choice) is always
+// allowed: it is the floor, whatever its half-float rounding. Deterministic, a pure function of
+// the layers.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "glint/core/document.h"
+
+namespace glint {
+
+enum class LayerChannels : std::uint8_t {
+  None,            ///< every layer uniform: no texture
+  Intensity,       ///< intensity only: one channel
+  Color,           ///< colour only: RGBA, alpha the constant intensity
+  ColorIntensity,  ///< RGBA: colour in RGB, intensity in A
+};
+
+enum class TexelPrecision : std::uint8_t {
+  Half,    ///< 16-bit float per channel
+  Unorm8,  ///< 8 bits: colour sRGB-encoded, intensity linear
+};
+
+struct LayerStorage {
+  LayerChannels channels = LayerChannels::None;
+  TexelPrecision precision = TexelPrecision::Half;
+  int width = 0;   ///< texels along a (0 without a texture)
+  int height = 0;  ///< texels along b
+  /// Channels per texel as uploaded: 1 for Intensity, 4 for the RGBA layouts, 0 for None.
+  int channelCount() const;
+  std::size_t bytesPerTexel() const;
+  /// One configuration's slice.
+  std::size_t sliceBytes() const;
+  bool operator==(const LayerStorage&) const = default;
+};
+
+/// One 8-bit step of the sRGB frame: the default bound.
+inline constexpr double kDefaultStorageTolerance = 1.0 / 255;
+
+struct StorageOptions {
+  double tolerance = kDefaultStorageTolerance;  ///< bound on E (see above), in p units
+  bool reduce = true;                           ///< allow sides below layerSize
+  bool eightBit = true;                         ///< allow Unorm8
+};
+
+/// What the layers need on the GPU (see the header comment). A highlight whose layers disagree
+/// in size with layerSize (an invalid one) gets the full-size Half layout.
+LayerStorage chooseLayerStorage(const Highlight& h, const StorageOptions& options = {});
+
+/// The full-size Half layout: what every highlight took before the choice (the price list's
+/// reference rung), or None when every layer is uniform.
+LayerStorage fullLayerStorage(const Highlight& h);
+
+/// The bytes uploaded for `storage`: configuration after configuration (one slice each), row 0
+/// first, channels interleaved; Half as IEEE binary16 in host byte order, Unorm8 as bytes.
+std::vector<std::uint8_t> encodeLayers(const Highlight& h, const LayerStorage& storage);
+
+/// One configuration's slice as the GPU's filter reads it: the texels decoded to linear values
+/// (sRGB to linear for Unorm8 colour, /255 for Unorm8 intensity, binary16 to float). A channel
+/// the storage does not hold is left as an empty layer.
+struct DecodedSlice {
+  ColorLayer color;
+  IntensityLayer intensity;
+};
+DecodedSlice decodeSlice(const std::uint8_t* slice, const LayerStorage& storage);
+
+/// E of the header comment for `storage`, the largest over every configuration and stored
+/// channel (0 for None).
+double storageError(const Highlight& h, const LayerStorage& storage);
+
+/// p of the header comment: sRGB encoding, continued with slope 1 above 1.
+double perceptualValue(double linear);
+
+}  // namespace glint
