@@ -8,7 +8,7 @@
 
 namespace glint::renderer {
 
-GpuHighlight packHighlight(const Highlight& h, int lutSize) {
+GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage) {
   GpuHighlight g;
   g.pointCount = static_cast<int>(h.angles.size());
   g.configCount = static_cast<int>(h.configs.size());
@@ -66,6 +66,9 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize) {
     g.constantLayers.push_back(
         {color.empty() ? glm::vec3(0) : color[0], intensity.empty() ? 0.f : intensity[0]});
   }
+
+  g.layerStorage = chooseLayerStorage(h, storage);
+  g.storedLayers = encodeLayers(h, g.layerStorage);
 
   std::vector<Vec3> keys;
   for (const Configuration& c : h.configs) keys.push_back(c.key);

@@ -112,6 +112,7 @@ struct Renderer::Impl {
   GpuHighlight packed;       // what the GPU holds now
   FeatureSet modelFeatures;  // of the current document, for the model view
   int packedLut = 0;
+  StorageOptions storageOptions;  // how layers are stored (layer_storage.h)
   GLuint curveBuffer = 0, lutBuffer = 0, layerTexture = 0;
   GLuint polarSampler = 0, cartesianSampler = 0;
   GLuint emptyVao = 0;
@@ -289,23 +290,43 @@ struct Renderer::Impl {
       ++uploads.lut;
       packedLut = lutSize;
     }
-    const std::size_t slice = layerSliceFloats(next);
-    const bool reshaped =
-        next.layerSize != packed.layerSize || next.configCount != packed.configCount;
+    // The layers as chooseLayerStorage() stores them (layer_storage.h): one slice per
+    // configuration, in the chosen size and format; nothing while every layer is uniform.
+    const LayerStorage& storage = next.layerStorage;
+    const std::size_t slice = storage.sliceBytes();
+    const bool reshaped = storage != packed.layerStorage || next.configCount != packed.configCount;
     glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
+    const bool half = storage.precision == TexelPrecision::Half;
+    const bool single = storage.channels == LayerChannels::Intensity;
+    const GLenum format = single ? GL_RED : GL_RGBA;
+    const GLenum type = half ? GL_HALF_FLOAT : GL_UNSIGNED_BYTE;
     if (reshaped) {
-      glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA16F, next.layerSize, next.layerSize,
-                   next.configCount, 0, GL_RGBA, GL_FLOAT, nullptr);
+      if (storage.channels == LayerChannels::None) {
+        // A 1x1 placeholder: the shaders fetch nothing, but the samplers stay complete.
+        const float zero[4] = {0, 0, 0, 0};
+        glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA16F, 1, 1, 1, 0, GL_RGBA, GL_FLOAT, zero);
+        uploads.layerTextureBytes = 0;
+      } else {
+        const GLint internal =
+            single ? (half ? GL_R16F : GL_R8) : (half ? GL_RGBA16F : GL_SRGB8_ALPHA8);
+        glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, internal, storage.width, storage.height,
+                     next.configCount, 0, format, type, nullptr);
+        uploads.layerTextureBytes = slice * static_cast<std::size_t>(next.configCount);
+      }
+      // One channel is read as alpha (the intensity) by the shaders' `fetched.a`.
+      glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_SWIZZLE_A, single ? GL_RED : GL_ALPHA);
     }
-    for (int k = 0; k < next.configCount; ++k) {
-      const float* now = next.layerTexels.data() + slice * k;
-      const bool same =
-          !reshaped && std::equal(now, now + slice, packed.layerTexels.data() + slice * k);
-      if (same) continue;
-      glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, k, next.layerSize, next.layerSize, 1, GL_RGBA,
-                      GL_FLOAT, now);
-      ++uploads.layerSlices;
-    }
+    if (storage.channels != LayerChannels::None)
+      for (int k = 0; k < next.configCount; ++k) {
+        const std::uint8_t* now = next.storedLayers.data() + slice * static_cast<std::size_t>(k);
+        const bool same = !reshaped && std::equal(now, now + slice,
+                                                  packed.storedLayers.data() +
+                                                      slice * static_cast<std::size_t>(k));
+        if (same) continue;
+        glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, k, storage.width, storage.height, 1, format,
+                        type, now);
+        ++uploads.layerSlices;
+      }
     const std::vector<float> keepLut = packed.lutValues;
     packed = next;
     if (lutSize == 0) packed.lutValues = keepLut;
@@ -361,7 +382,7 @@ struct Renderer::Impl {
       return Problem{"/lut", "must be between 4 and 65536 samples"};
     const int lutSize = r.curve == CurveCode::Lut ? r.lutSize : 0;
     if (lutSize > 0 && lutSize != packed.lutSize)
-      upload(packHighlight(doc.highlight, lutSize), lutSize);
+      upload(packHighlight(doc.highlight, lutSize, storageOptions), lutSize);
 
     std::vector<DirectionalLight> lights = doc.scene.lights;
     if (r.light) lights = {DirectionalLight{*r.light, lights.empty() ? Rgb(1) : lights[0].color}};
@@ -497,8 +518,15 @@ Result<bool> Renderer::setDocument(const Document& doc) {
   impl_->doc = doc;
   impl_->haveDocument = true;
   impl_->modelFeatures = featuresOf(doc, RenderKnobs{});
-  impl_->upload(packHighlight(doc.highlight, impl_->packedLut), impl_->packedLut);
+  impl_->upload(packHighlight(doc.highlight, impl_->packedLut, impl_->storageOptions),
+                impl_->packedLut);
   return true;
+}
+
+void Renderer::setLayerStorage(const StorageOptions& options) {
+  impl_->storageOptions = options;
+  if (impl_->haveDocument)
+    impl_->upload(packHighlight(impl_->doc.highlight, impl_->packedLut, options), impl_->packedLut);
 }
 
 void Renderer::setMeshSource(MeshSource source) {

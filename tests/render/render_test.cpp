@@ -9,6 +9,8 @@
 
 #include "glint/core/evaluator.h"
 #include "glint/core/examples.h"
+#include "glint/core/layer_storage.h"
+#include "glint/core/memory.h"
 #include "glint/core/validate.h"
 #include "glint/renderer/feature_set.h"
 #include "glint/renderer/renderer.h"
@@ -111,7 +113,8 @@ struct Comparison {
 };
 
 Comparison compareOnce(Renderer& renderer, const Document& doc, const RenderRequest& r,
-                       EvaluatorOptions options) {
+                       EvaluatorOptions options, const StorageOptions& storage = {},
+                       double tolerance = 2e-3) {
   Comparison c;
   EXPECT_TRUE(renderer.setDocument(doc).ok());
   auto g = renderer.renderGBuffer(r);
@@ -123,7 +126,9 @@ Comparison compareOnce(Renderer& renderer, const Document& doc, const RenderRequ
   if (!g.ok() || !frame.ok()) return c;
   Scene scene = doc.scene;
   if (r.light) scene.lights = {DirectionalLight{*r.light, doc.scene.lights[0].color}};
-  const HighlightEvaluator evaluator(doc.highlight, options);
+  // The GPU's twin: the layers as the renderer stores them (layer_storage.h).
+  const HighlightEvaluator evaluator(doc.highlight, options,
+                                     chooseLayerStorage(doc.highlight, storage));
   for (std::size_t i = 0; i < g->normal.size(); i += 4) {
     if (g->normal[i + 3] == 0) continue;  // background
     ++c.covered;
@@ -152,10 +157,10 @@ Comparison compareOnce(Renderer& renderer, const Document& doc, const RenderRequ
     // Sum, with margin for two lights: 2e-3. Pixels where float and double disagree about
     // being inside the curve (s within 1e-3 of 1) or straddle a layer edge differ by the whole
     // highlight; they are few and counted separately.
-    if (error > 2e-3) {
+    if (error > tolerance) {
       ++c.outliers;
     }
-    c.maxError = std::max(c.maxError, error > 2e-3 ? 0.0 : error);
+    c.maxError = std::max(c.maxError, error > tolerance ? 0.0 : error);
   }
   return c;
 }
@@ -163,12 +168,13 @@ Comparison compareOnce(Renderer& renderer, const Document& doc, const RenderRequ
 // Both ways of drawing the model view (renderer.h, HighlightPasses) against the reference: the
 // worse of the two.
 Comparison compareWithReference(Renderer& renderer, const Document& doc, const RenderRequest& r,
-                                EvaluatorOptions options) {
+                                EvaluatorOptions options, const StorageOptions& storage = {},
+                                double tolerance = 2e-3) {
   Comparison worst;
   for (HighlightPasses passes : {HighlightPasses::Single, HighlightPasses::Masked}) {
     RenderRequest q = r;
     q.passes = passes;
-    const Comparison c = compareOnce(renderer, doc, q, options);
+    const Comparison c = compareOnce(renderer, doc, q, options, storage, tolerance);
     worst.covered = c.covered;
     worst.lit = c.lit;
     worst.outliers = std::max(worst.outliers, c.outliers);
@@ -405,7 +411,7 @@ double planeViewError(Renderer& renderer, const Document& doc, Vec3 localLight, 
   auto f = renderer.render(r);
   EXPECT_TRUE(f.ok()) << f.error();
   if (!f.ok()) return INFINITY;
-  const HighlightEvaluator evaluator(doc.highlight);
+  const HighlightEvaluator evaluator(doc.highlight, {}, chooseLayerStorage(doc.highlight));
   double worst = 0;
   *checked = 0;
   for (int y = 0; y < r.height; ++y)
@@ -430,7 +436,9 @@ TEST_F(RenderTest, PlaneViewShowsTheHighlightOnThePlane) {
 }
 
 TEST_F(RenderTest, OnlyChangesAreUploaded) {
-  Document doc = example("fig7-trefoil");
+  // fig8's layers are stored at full size (layer_storage.h), so one more brush dab keeps the
+  // layout and changes one slice (fig7's 1x128 layout changes shape: see the next test).
+  Document doc = example("fig8-dispersion");
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
   const UploadCounters before = renderer_->uploads();
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
@@ -453,6 +461,71 @@ TEST_F(RenderTest, OnlyChangesAreUploaded) {
   doc.scene.lights[0].direction = {1, 1, 1};
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
   EXPECT_EQ(renderer_->uploads().curve, before.curve + 1);
+}
+
+// Issue 18: the renderer uploads what gpuMemory() reports, for every example and after a paint
+// op that changes the layout (a dab on fig7's one-column layers makes them two-dimensional: every
+// slice goes up again, at the new size).
+TEST_F(RenderTest, LayerTextureHoldsWhatGpuMemoryReports) {
+  for (const std::string& id : exampleIds()) {
+    SCOPED_TRACE(id);
+    const Document doc = example(id);
+    ASSERT_TRUE(renderer_->setDocument(doc).ok());
+    EXPECT_EQ(renderer_->uploads().layerTextureBytes, gpuMemory(doc.highlight).layerBytes);
+  }
+  Document doc = example("fig7-trefoil");
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  const LayerStorage before = chooseLayerStorage(doc.highlight);
+  EXPECT_EQ(before.width, 1);
+  const int slices = renderer_->uploads().layerSlices;
+  BrushStrokeOp brush;
+  brush.config = 2;
+  brush.layer = LayerKind::Color;
+  brush.points = {{0.3, 0.3}};
+  ASSERT_TRUE(applyOp(doc, brush).ok());
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  const LayerStorage after = chooseLayerStorage(doc.highlight);
+  EXPECT_GT(after.width, 1);
+  EXPECT_EQ(renderer_->uploads().layerSlices, slices + 3);
+  EXPECT_EQ(renderer_->uploads().layerTextureBytes, gpuMemory(doc.highlight).layerBytes);
+  EXPECT_EQ(renderer_->uploads().layerTextureBytes, 3 * after.sliceBytes());
+  // And the GPU still draws what its twin computes from the new layout.
+  RenderRequest r;
+  r.width = r.height = 128;
+  r.light = glm::normalize(Vec3(0.35, 0.55, 1.0));
+  const Comparison c = compareWithReference(*renderer_, doc, r, {});
+  EXPECT_LE(c.outliers, c.covered / 100);
+}
+
+// The 8-bit layouts (SRGB8_ALPHA8 with linear alpha, R8 read as alpha through the swizzle) and
+// the reduced ones, against the twin that decodes the same bytes. A bound of 16 steps makes
+// every example 8-bit (fig7 at 1 x 64, fig9 at 128 x 128 in one channel). Tolerance: the
+// examples' 2e-3 (layer_storage.h's rounding is the twin's too, so only the GPU's filter
+// weights and float math differ), plus 1/510: a GPU may return the filtered value of an 8-bit
+// UNORM texture at 8-bit precision (llvmpipe does for R8), half a code of the intensity, times
+// a colour and a light <= 1. SRGB8_ALPHA8's colour is decoded to float before filtering.
+TEST_F(RenderTest, EightBitAndReducedLayersMatchTheirTwin) {
+  StorageOptions loose;
+  loose.tolerance = 16.0 / 255;
+  renderer_->setLayerStorage(loose);
+  for (const std::string& id : exampleIds()) {
+    SCOPED_TRACE(id);
+    const Document doc = example(id);
+    const LayerStorage s = chooseLayerStorage(doc.highlight, loose);
+    EXPECT_EQ(s.precision, TexelPrecision::Unorm8);
+    ASSERT_TRUE(renderer_->setDocument(doc).ok());
+    EXPECT_EQ(renderer_->uploads().layerTextureBytes, gpuMemory(doc.highlight, s).layerBytes);
+    RenderRequest r;
+    r.width = r.height = 128;
+    r.light = glm::normalize(Vec3(0.35, 0.55, 1.0));
+    const Comparison c = compareWithReference(*renderer_, doc, r, {}, loose, 2e-3 + 1.0 / 510);
+    std::printf("%s, %s %dx%d: %d covered, %d lit, %d outliers, max error %.2e\n", id.c_str(),
+                s.channels == LayerChannels::Intensity ? "R8" : "SRGB8_ALPHA8", s.width, s.height,
+                c.covered, c.lit, c.outliers, c.maxError);
+    EXPECT_GT(c.lit, 30);
+    EXPECT_LE(c.outliers, c.covered / 100) << c.outliers << " of " << c.covered;
+  }
+  renderer_->setLayerStorage({});
 }
 
 // Issue 11: a local light of 1e20,0,1e20 (or 1e300, 1e-30) drew no highlight, because the shader

@@ -12,6 +12,7 @@
 #include <glm/vec4.hpp>
 
 #include "glint/core/document.h"
+#include "glint/core/layer_storage.h"
 
 namespace glint::renderer {
 
@@ -32,9 +33,14 @@ struct GpuHighlight {
   int lutSize = 0;
   std::vector<float> lutValues;
   /// RGBA (colour, intensity) float texels, layerSize^2 per configuration, slice after slice,
-  /// row 0 first (layer.h).
+  /// row 0 first (layer.h): the document's full layers (what a standalone shader export ships).
   int layerSize = 0;
   std::vector<float> layerTexels;
+  /// What the renderer uploads: the layers in the size and format chooseLayerStorage() picks
+  /// (layer_storage.h), and exactly its encodeLayers() bytes, one slice per configuration.
+  /// gpuMemory() reports the same choice.
+  LayerStorage layerStorage;
+  std::vector<std::uint8_t> storedLayers;
   /// An upper bound of every configuration's d(theta), so of any blend of them: each Hermite
   /// segment is a cubic Bezier with control values rho_i, rho_i + h tr_i / 3, rho_{i+1} -
   /// h tl_{i+1} / 3, rho_{i+1}, and lies below the largest. A view farther than this from R is
@@ -57,8 +63,9 @@ struct GpuHighlight {
 /// Most triangles and hull edges the shader's uniform arrays hold (16 keys need at most 29).
 inline constexpr int kMaxBlendTriangles = 32;
 
-/// Packs a (valid) highlight. `lutSize` 0 leaves the LUT empty.
-GpuHighlight packHighlight(const Highlight& h, int lutSize);
+/// Packs a (valid) highlight. `lutSize` 0 leaves the LUT empty. `storage` is passed to
+/// chooseLayerStorage() (the default: reduced sides and 8 bits where one 8-bit step holds).
+GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage = {});
 
 /// Bytes of one layer slice: the unit of re-upload when a paint op changes one configuration.
 std::size_t layerSliceFloats(const GpuHighlight& g);

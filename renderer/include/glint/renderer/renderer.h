@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "glint/core/document.h"
+#include "glint/core/layer_storage.h"
 #include "glint/core/result.h"
 #include "glint/renderer/feature_set.h"
 #include "glint/renderer/gl_context.h"
@@ -82,6 +83,10 @@ struct UploadCounters {
   int lut = 0;          ///< LUT uploads
   int layerSlices = 0;  ///< layer texture-array slices uploaded
   int meshes = 0;       ///< vertex buffers built
+  /// Bytes of texels the layer texture holds now, as allocated by the last upload: width x
+  /// height x slices x bytes per texel of its format (0 while every layer is uniform). What
+  /// gpuMemory() reports as layerBytes (a render test checks they agree).
+  std::size_t layerTextureBytes = 0;
 };
 
 class Renderer {
@@ -95,6 +100,10 @@ class Renderer {
 
   /// Makes `doc` the document drawn from now on, uploading only what differs from the last one.
   Result<bool> setDocument(const Document& doc);
+  /// How the layers are stored from now on (layer_storage.h; re-uploads the current document).
+  /// The default chooses reduced sides and 8 bits within one 8-bit step; {tolerance, false,
+  /// false} keeps the full-size Half layout (the benchmark's reference).
+  void setLayerStorage(const StorageOptions& options);
   Result<Frame> render(const RenderRequest& request);
   Result<GBuffer> renderGBuffer(const RenderRequest& request);
 
