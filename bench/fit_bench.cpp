@@ -1122,18 +1122,29 @@ std::string markdownSection(const Results& r) {
 
   // Memory.
   o << "### GPU memory per example\n\n";
-  o << "`gpuMemory()`: control points as RGB32F texels (one row per configuration); layers as "
-       "RGBA8 texture-array slices, none when every layer is uniform. The paper quotes \"less "
-       "than 40 KB\" for 20 to 60 control points and 3 configurations.\n\n";
-  o << "| example | configurations | control points | layer size | curve bytes | layer bytes | "
-       "total bytes | textured layers |\n|---|---:|---:|---:|---:|---:|---:|---|\n";
+  o << "`gpuMemory()`: curve segments as one vec4 of floats each per configuration, plus one "
+       "per angle (a storage buffer); layers in one texture array, one slice per configuration, "
+       "in the size and format `chooseLayerStorage()` picks (layer_storage.h: reduced sides and "
+       "8 bits where one 8-bit sRGB step holds everywhere in layer space), none when every layer "
+       "is uniform. These are the bytes the renderer uploads. The paper quotes \"less than 40 "
+       "KB\" for 20 to 60 control points and 3 configurations; the layer-storage section below "
+       "prices the other layouts.\n\n";
+  o << "| example | configurations | control points | layer size | stored layers | curve bytes | "
+       "layer bytes | total bytes | textured layers "
+       "|\n|---|---:|---:|---:|---|---:|---:|---:|---|\n";
   for (const MemoryRow& m : r.memory) {
     std::string textured;
     if (m.memory.colorTextured) textured = "colour";
     if (m.memory.intensityTextured) textured += textured.empty() ? "intensity" : ", intensity";
     if (textured.empty()) textured = "none";
+    const glint::LayerStorage& st = m.memory.storage;
+    std::string stored = "none";
+    if (st.channels != glint::LayerChannels::None)
+      stored = std::string(st.channels == glint::LayerChannels::Intensity ? "R" : "RGBA") +
+               (st.precision == glint::TexelPrecision::Half ? " half, " : " 8-bit, ") +
+               std::to_string(st.width) + " x " + std::to_string(st.height);
     o << "| " << m.example << " | " << m.configs << " | " << m.controlPoints << " | " << m.layerSize
-      << " | " << m.memory.curveBytes << " | " << m.memory.layerBytes << " | "
+      << " | " << stored << " | " << m.memory.curveBytes << " | " << m.memory.layerBytes << " | "
       << m.memory.totalBytes() << " ("
       << format("%.1f", static_cast<double>(m.memory.totalBytes()) / 1024.0) << " KiB) | "
       << textured << " |\n";

@@ -2,6 +2,7 @@
 // section render-bench).
 //
 //   render_bench --markdown docs/performance.md [--reps N]
+//   render_bench --storage-markdown docs/performance.md [--reps N]   (the layer-storage price list)
 //
 // Frame time is draw + readback (RGBA8) of the 35k-triangle sphere, median over repetitions taken
 // round-robin over all variants so that bursts of load on this shared machine spread evenly.
@@ -20,6 +21,8 @@
 #include "bench_report.h"
 #include "glint/core/evaluator.h"
 #include "glint/core/examples.h"
+#include "glint/core/layer_storage.h"
+#include "glint/core/memory.h"
 #include "glint/renderer/frame_encoder.h"
 #include "glint/renderer/renderer.h"
 
@@ -66,19 +69,156 @@ RenderRequest requestFor(const Variant& v, Size s) {
   return r;
 }
 
+const char* channelsName(LayerChannels c) {
+  switch (c) {
+    case LayerChannels::None:
+      return "none";
+    case LayerChannels::Intensity:
+      return "intensity";
+    case LayerChannels::Color:
+      return "colour";
+    case LayerChannels::ColorIntensity:
+      return "colour + intensity";
+  }
+  return "?";
+}
+
+// The price list of issue 18: for every example and storage rung (layer_storage.h), the bytes
+// uploaded, the layer error bound E, the 8-bit frame's difference from the full-size Half
+// layout's frame, and the frame time. Frames of 512x512 on the sphere, one light, medians of
+// `reps` taken round-robin over every cell.
+int storagePriceList(Renderer& renderer, const std::string& markdown, int reps) {
+  struct Rung {
+    std::string name;
+    StorageOptions options;
+  };
+  const std::vector<Rung> rungs = {
+      {"full size, half", {kDefaultStorageTolerance, false, false}},
+      {"reduced, half, E <= 1 step", {kDefaultStorageTolerance, true, false}},
+      {"reduced + 8-bit, E <= 1 step (default)", {kDefaultStorageTolerance, true, true}},
+      {"reduced + 8-bit, E <= 4 steps", {4.0 / 255, true, true}},
+      {"reduced + 8-bit, E <= 16 steps", {16.0 / 255, true, true}},
+  };
+  const std::vector<std::string> ids = exampleIds();
+  std::map<std::string, Document> docs;
+  for (const std::string& id : ids) docs[id] = sphereExample(id);
+  RenderRequest request;
+  request.width = request.height = 512;
+  request.light = glm::normalize(Vec3(0.35, 0.55, 1.0));
+  std::map<std::string, std::vector<double>> times;
+  std::map<std::string, std::vector<std::uint8_t>> frames;
+  for (int rep = -1; rep < reps; ++rep)
+    for (const std::string& id : ids)
+      for (const Rung& rung : rungs) {
+        renderer.setDocument(docs[id]);
+        renderer.setLayerStorage(rung.options);
+        const auto t = Clock::now();
+        auto f = renderer.render(request);
+        const double ms = msSince(t);
+        if (!f) {
+          std::fprintf(stderr, "render_bench: %s: %s\n", id.c_str(), f.error().c_str());
+          return 1;
+        }
+        if (rep >= 0) times[id + rung.name].push_back(ms);
+        if (rep == -1) frames[id + rung.name] = std::move(f->rgba8);
+      }
+  renderer.setLayerStorage({});
+
+  std::ostringstream o;
+  char buf[512];
+  o << "## Layer storage: bytes, error and frame time per rung\n\n";
+  o << "Written by `bench/render_bench.cpp`, run as `build/bench/render_bench --storage-markdown "
+       "docs/performance.md` from the repository root, on "
+    << bench::machineSummary() << "; GL: " << renderer.info().renderer << ", "
+    << renderer.info().version
+    << ". Each example on the UV sphere at 512 x 512, one light "
+       "(0.35, 0.55, 1), sRGB 8-bit frames; medians of "
+    << reps
+    << " frames per cell (draw + readback), round-robin over all cells. A rung is the "
+       "`StorageOptions` given to `chooseLayerStorage()` (layer_storage.h): the layout it picks, "
+       "the bytes the renderer uploads for it (= `gpuMemory()`), E its layer error bound in "
+       "8-bit sRGB steps (over the layer space a lookup reads), and the frame's difference from "
+       "the "
+       "full-size Half frame: the largest 8-bit code difference of any channel, and the number "
+       "of pixels that differ at all. Before issue 18 every highlight with a textured layer took "
+       "RGBA16F at full size (8 bytes per texel whatever the layers held: 131072 layer bytes "
+       "for one configuration, 393216 for three); the full-size Half rung here already stores "
+       "one channel (R16F) where only the intensity is textured.\n\n";
+  o << "| example | rung | layout | layer bytes | total bytes | E, steps | max frame difference | "
+       "pixels differing | ms | ms / full size "
+       "|\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const std::string& id : ids) {
+    const Highlight& h = docs[id].highlight;
+    const std::vector<std::uint8_t>& reference = frames[id + rungs[0].name];
+    const double before = bench::median(times[id + rungs[0].name]);
+    for (const Rung& rung : rungs) {
+      const LayerStorage st = chooseLayerStorage(h, rung.options);
+      const GpuMemoryReport m = gpuMemory(h, st);
+      const std::vector<std::uint8_t>& frame = frames[id + rung.name];
+      int worst = 0;
+      long differing = 0;
+      for (std::size_t i = 0; i + 3 < frame.size(); i += 4) {
+        int d = 0;
+        for (std::size_t c = 0; c < 3; ++c)
+          d = std::max(d, std::abs(int(frame[i + c]) - int(reference[i + c])));
+        worst = std::max(worst, d);
+        differing += d > 0;
+      }
+      const double ms = bench::median(times[id + rung.name]);
+      std::string layout = channelsName(st.channels);
+      if (st.channels != LayerChannels::None)
+        layout += std::string(", ") + (st.precision == TexelPrecision::Half ? "half" : "8-bit") +
+                  ", " + std::to_string(st.width) + " x " + std::to_string(st.height);
+      std::snprintf(buf, sizeof buf,
+                    "| %s | %s | %s | %zu | %zu (%.1f KiB) | %.2f | %d | %ld | %.2f | %.2f |\n",
+                    id.c_str(), rung.name.c_str(), layout.c_str(), m.layerBytes, m.totalBytes(),
+                    static_cast<double>(m.totalBytes()) / 1024.0, storageError(h, st) * 255, worst,
+                    differing, ms, ms / before);
+      o << buf;
+    }
+  }
+  // The noise: rungs that chose the same layout draw the same work.
+  double spread = 1;
+  for (const std::string& id : ids)
+    for (const Rung& a : rungs)
+      for (const Rung& b : rungs) {
+        const Highlight& h = docs[id].highlight;
+        if (chooseLayerStorage(h, a.options) != chooseLayerStorage(h, b.options)) continue;
+        spread =
+            std::max(spread, bench::median(times[id + a.name]) / bench::median(times[id + b.name]));
+      }
+  std::snprintf(buf, sizeof buf,
+                "\nRungs of one example that chose the same layout draw the same work; their "
+                "medians differ by up to %.2fx here, the noise of this shared machine, so "
+                "frame-time differences below that are not the layout's. The bytes matter where "
+                "GPU memory and upload bandwidth do (a paint op re-uploads the slices it "
+                "changed).\n",
+                spread);
+  o << buf;
+  std::printf("%s", o.str().c_str());
+  if (!markdown.empty() && !bench::writeSection(markdown, "storage-bench", o.str())) {
+    std::fprintf(stderr, "render_bench: cannot write %s\n", markdown.c_str());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string markdown;
+  std::string markdown, storageMarkdown;
   int reps = 21;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--markdown" && i + 1 < argc)
       markdown = argv[++i];
+    else if (a == "--storage-markdown" && i + 1 < argc)
+      storageMarkdown = argv[++i];
     else if (a == "--reps" && i + 1 < argc)
       reps = std::max(3, std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: render_bench [--markdown FILE] [--reps N]\n");
+      std::fprintf(stderr,
+                   "usage: render_bench [--markdown FILE | --storage-markdown FILE] [--reps N]\n");
       return 2;
     }
   }
@@ -89,6 +229,7 @@ int main(int argc, char** argv) {
   }
   Renderer& renderer = *created.value();
   const GlInfo info = renderer.info();
+  if (!storageMarkdown.empty()) return storagePriceList(renderer, storageMarkdown, reps);
 
   const std::vector<Variant> variants = {
       {"Blinn-Phong baseline", "default", ViewCode::Baseline},

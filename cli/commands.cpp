@@ -200,6 +200,18 @@ int runEval(const std::vector<std::string>& argv) {
   return 0;
 }
 
+namespace {
+
+// How the renderer stores the layers (layer_storage.h), e.g. "RGBA half 1x128" or "uniforms".
+std::string storageSummary(const LayerStorage& s) {
+  if (s.channels == LayerChannels::None) return "uniforms";
+  return std::string(s.channels == LayerChannels::Intensity ? "R" : "RGBA") +
+         (s.precision == TexelPrecision::Half ? " half " : " 8-bit ") + std::to_string(s.width) +
+         "x" + std::to_string(s.height);
+}
+
+}  // namespace
+
 int runCheck(const std::vector<std::string>& argv) {
   auto args = Args::parse(argv, {}, {});
   if (!args) return fail("check", args.problems()[0]);
@@ -216,7 +228,8 @@ int runCheck(const std::vector<std::string>& argv) {
     std::cout << path << ": ok: \"" << doc->name << "\", " << doc->highlight.configs.size()
               << " configuration(s), " << doc->highlight.angles.size() << " control points, "
               << doc->highlight.layerSize << "x" << doc->highlight.layerSize << " layers, GPU "
-              << mem.totalBytes() << " bytes\n";
+              << mem.totalBytes() << " bytes (layers stored as " << storageSummary(mem.storage)
+              << ")\n";
   }
   return worst;
 }
