@@ -1,6 +1,7 @@
 glint_add_gtest(core_tests core
   frame_test.cpp
   curve_test.cpp
+  curve_table_test.cpp
   layer_test.cpp
   document_copy_test.cpp
   blend_test.cpp
@@ -14,3 +15,5 @@ glint_add_gtest(core_tests core
 )
   layer_storage_test.cpp
 target_link_libraries(core_tests PRIVATE glint_core)
+# curve_table_test.cpp reads and writes tests/data/polar_curve_table.json.
+target_compile_definitions(core_tests PRIVATE GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,7 +1,9 @@
 # Renderer tests (label render). They need no GPU: Mesa's llvmpipe renders on the CPU over EGL.
 glint_add_gtest(render_tests render render_test.cpp render_thread_test.cpp feature_set_test.cpp
-                review_renders_test.cpp)
+                review_renders_test.cpp curve_table_render_test.cpp)
 target_link_libraries(render_tests PRIVATE glint_renderer glint_core)
+# curve_table_render_test.cpp reads tests/data/polar_curve_table.json.
+target_compile_definitions(render_tests PRIVATE GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/mesh_test.cpp)
   glint_add_gtest(mesh_tests render mesh_test.cpp)

@@ -5,6 +5,12 @@ find_program(GLINT_NODE node REQUIRED)
 # Chromium and playwright-core are not checked here: scripts/test.sh installs them, and a test
 # that cannot find them fails and says so, rather than vanishing from the suite.
 
+# The studio's curve module against core's table of d(theta) (tests/data/polar_curve_table.json),
+# under node alone.
+add_test(NAME web_curve_table_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/curve_table.test.mjs)
+set_tests_properties(web_curve_table_test PROPERTIES LABELS web TIMEOUT 60)
+
 # Single-user studio: sketch, re-sketch an arc, brush and gradient, Figure 7 from a blank
 # document, light widget, what an edit redraws and the save status, accessibility.
 add_test(NAME web_studio_test

@@ -43,25 +43,9 @@ export function angularDistance(a, b) {
   return Math.min(d, 2 * Math.PI - d);
 }
 
-// The periodic polar Hermite of core/polar_curve.h (as web/js/curve.js draws it).
-export function curveRadius(angles, points, theta) {
-  const n = angles.length;
-  const a = wrap(theta);
-  let i = n - 1;
-  for (let k = 0; k < n; ++k) if (angles[k] > a) { i = k - 1; break; }
-  if (i < 0) i = n - 1;
-  const start = angles[i];
-  const end = i + 1 < n ? angles[i + 1] : angles[0] + 2 * Math.PI;
-  const h = end - start;
-  let local = a - start;
-  if (local < 0) local += 2 * Math.PI;
-  const t = Math.min(Math.max(local / h, 0), 1);
-  const p0 = points[i], p1 = points[(i + 1) % n];
-  const t2 = t * t, t3 = t2 * t;
-  const d = (2 * t3 - 3 * t2 + 1) * p0.radius + (t3 - 2 * t2 + t) * h * (p0.tangentRight ?? 0) +
-    (-2 * t3 + 3 * t2) * p1.radius + (t3 - t2) * h * (p1.tangentLeft ?? 0);
-  return Math.max(d, 1e-3);
-}
+// The polar Hermite curve is the studio's own module (checked against core's table by
+// curve_table.test.mjs), not a copy of its formula.
+export { curveRadius } from '../../web/js/curve.js';
 
 // Picks a tool and checks the studio shows it as chosen (aria-pressed).
 export async function chooseTool(studio, area, tool) {
