@@ -12,8 +12,8 @@ glint_add_gtest(core_tests core
   ops_test.cpp
   validate_test.cpp
   examples_test.cpp
-)
   layer_storage_test.cpp
+)
 target_link_libraries(core_tests PRIVATE glint_core)
 # curve_table_test.cpp reads and writes tests/data/polar_curve_table.json.
 target_compile_definitions(core_tests PRIVATE GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
