@@ -722,16 +722,52 @@ std::optional<std::uint64_t> Session::foldsInto(const std::string& authorId,
               (cover.kind == DragCover::Point && point && point->config == cover.config &&
                point->index == cover.index);
   } else if (oneLayerOnly(footprint) && cover.kind == DragCover::Tiles) {
-    // A paint drag (a gradient's handle): only tiles the first op saved.
+    // A paint drag (a gradient's handle) on the same layer: the entry's inverse takes in the
+    // tiles this op saves that no earlier op of the drag did (foldTiles), so that it puts back
+    // every tile the drag changed as it was before the drag.
     const Footprint::LayerTiles& changed = footprint.layers.front();
-    covered = changed.config == cover.config && changed.layer == cover.layer &&
-              std::includes(cover.tiles.begin(), cover.tiles.end(), changed.tiles.begin(),
-                            changed.tiles.end());
+    covered = changed.config == cover.config && changed.layer == cover.layer;
   }
   if (!covered) return std::nullopt;
   // Someone else changed that part since: undoing the whole drag would undo theirs too.
   if (conflictOf(list, list.size() - 1, authorId)) return std::nullopt;
   return last.inverseVersion;
+}
+
+namespace {
+
+/// Adds to `into` the tiles of `from` it does not hold (the earliest saved copy of a tile wins).
+void addMissingTiles(RestoreTilesOp& into, const RestoreTilesOp& from) {
+  for (const LayerTile& t : from.tiles) {
+    const bool held = std::any_of(into.tiles.begin(), into.tiles.end(),
+                                  [&](const LayerTile& u) { return u.x == t.x && u.y == t.y; });
+    if (!held) into.tiles.push_back(t);
+  }
+}
+
+/// The union of two sorted tile lists.
+std::vector<std::uint32_t> tileUnion(const std::vector<std::uint32_t>& a,
+                                     const std::vector<std::uint32_t>& b) {
+  std::vector<std::uint32_t> out;
+  out.reserve(a.size() + b.size());
+  std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+}  // namespace
+
+void Session::foldTiles(UndoEntry& entry, const Footprint& footprint, const Op* inverse) {
+  if (!oneLayerOnly(footprint) || entry.footprint.layers.size() != 1) return;
+  std::vector<std::uint32_t>& tiles = entry.footprint.layers.front().tiles;
+  tiles = tileUnion(tiles, footprint.layers.front().tiles);
+  if (entry.cover.kind == DragCover::Tiles) entry.cover.tiles = tiles;
+  auto* held = entry.inverse ? std::get_if<RestoreTilesOp>(&*entry.inverse) : nullptr;
+  const auto* more = inverse ? std::get_if<RestoreTilesOp>(inverse) : nullptr;
+  if (!held || !more) return;
+  addMissingTiles(*held, *more);
+  undoBytes_ -= entry.bytes;
+  entry.bytes = payloadBytes(*entry.inverse);
+  undoBytes_ += entry.bytes;
 }
 
 void Session::forgetFolded(const UndoEntry& entry) {
@@ -809,6 +845,20 @@ void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& a
       return refuse(failure("storage",
                             {{"", "the log row of version " + std::to_string(entry.inverseVersion) +
                                       " could not be read back"}}));
+    // A paint drag's entry: the later ops' rows add the tiles the first op did not save.
+    if (auto* tiles = std::get_if<RestoreTilesOp>(&*inverse); tiles && !entry.folded.empty()) {
+      std::vector<std::uint64_t> later(entry.folded.begin() + 1, entry.folded.end());
+      later.push_back(entry.version);
+      for (std::uint64_t v : later) {
+        std::optional<LogEntry> more = store_.logEntry(id_, v);
+        std::optional<Op> moreInverse = more ? decodeStoredOp(more->inverse) : std::nullopt;
+        const auto* moreTiles = moreInverse ? std::get_if<RestoreTilesOp>(&*moreInverse) : nullptr;
+        if (!moreTiles)
+          return refuse(failure("storage", {{"", "the log row of version " + std::to_string(v) +
+                                                     " could not be read back"}}));
+        addMissingTiles(*tiles, *moreTiles);
+      }
+    }
     entry.inverse = std::move(inverse);
   }
   Result<AppliedOp> applied = applyToDocument(*entry.inverse);
@@ -899,6 +949,7 @@ void Session::flush() {
         // op's) undoes it all.
         done.back().folded.push_back(done.back().version);
         done.back().version = s.version;
+        foldTiles(done.back(), footprintOf(s.op, s.inverse), &s.inverse);
       } else {
         UndoEntry& pushed = pushUndo(done, s.version, footprintOf(s.op, s.inverse), s.inverse);
         pushed.drag = s.drag;
@@ -1054,6 +1105,7 @@ void Session::rebuildUndo(const std::vector<LogEntry>& tail) {
       if (stored.amends && !done.empty() && done.back().inverseVersion == *stored.amends) {
         done.back().folded.push_back(done.back().version);
         done.back().version = e.version;
+        foldTiles(done.back(), *stored.footprint, nullptr);
       } else {
         pushUndo(done, e.version, *stored.footprint, std::nullopt);
       }

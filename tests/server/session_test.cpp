@@ -348,6 +348,38 @@ TEST_F(SessionTest, AGradientHandlesDragIsOneUndoStep) {
             makeDefaultDocument().highlight.configs[0].intensity);
 }
 
+// A radial gradient's end dragged outwards: each step changes tiles the first did not (outside
+// its radius the layer is the last stop's colour), and the drag is still one step, live and
+// after a reload (the undo composes the tiles from the drag's rows).
+TEST_F(SessionTest, AGrowingPaintDragIsOneUndoStepLiveAndAfterAReload) {
+  auto radial = [](double radius) {
+    GradientOp op;
+    op.kind = GradientKind::Radial;
+    op.start = {0.5, 0.5};
+    op.end = {0.5 + radius, 0.5};
+    op.stops = {{0, {1, 0, 0}}, {1, {0, 0, 1}}};
+    return op;
+  };
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, radial(0.05)).ok);
+  const Document placed = *session->snapshot();
+  for (int i = 1; i <= 4; ++i)
+    ASSERT_TRUE(
+        session->apply(1, "ann", 1 + i, Role::Edit, radial(0.05 + 0.08 * i), std::string("g")).ok);
+  const Document dragged = *session->snapshot();
+  ASSERT_TRUE(session->undo(1, "ann", 6, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color, placed.highlight.configs[0].color);
+  ASSERT_TRUE(session->undo(1, "ann", 7, Role::Edit, true).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color, dragged.highlight.configs[0].color);
+  // Dragged again (a new drag), then a reload: the new drag is one step.
+  for (int i = 1; i <= 4; ++i)
+    ASSERT_TRUE(
+        session->apply(1, "ann", 7 + i, Role::Edit, radial(0.1 + 0.07 * i), std::string("k")).ok);
+  Hub again(*store, nullptr, Limits{}, hub->ownerToken());
+  std::shared_ptr<Session> restored = again.open("doc").value();
+  ASSERT_TRUE(restored->undo(1, "ann", 12, Role::Edit, false).ok);
+  EXPECT_EQ(restored->snapshot()->highlight.configs[0].color, dragged.highlight.configs[0].color);
+}
+
 TEST_F(SessionTest, ADragStaysOneUndoStepAfterAReload) {
   const Document start = *session->snapshot();
   for (int i = 0; i < 5; ++i)

@@ -203,6 +203,17 @@ runner.test('panes: dragging a splitter resizes them, and a reload keeps the siz
 
 // ---- gradients as objects ------------------------------------------------------------------------
 
+/** The ops a live drag sent since `from`, once every one is answered (the last: where it ended). */
+async function lastOfDrag(s, from) {
+  await nextAck(s, from, { kind: 'gradient' });
+  await waitUntil(() => {
+    const seqs = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op').map((m) => m.seq);
+    const answered = new Set(s.received.filter((e) => e.msg.type === 'ack' || e.msg.type === 'reject').map((e) => e.msg.seq));
+    return seqs.every((q) => answered.has(q));
+  }, { timeout: 10000, what: 'the answers to the handle drag\'s revisions' });
+  return s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op');
+}
+
 /** Places a gradient by dragging over the colour area from layer point a to b. */
 async function dragGradient(s, a, b) {
   const pts = [];
@@ -255,8 +266,11 @@ runner.test('a placed gradient stays an object: the next gradient\'s settings ne
   await s.page.mouse.down();
   await s.page.mouse.move(box.x + 0.9 * box.width, box.y + 0.5 * box.height, { steps: 4 });
   await s.page.mouse.up();
-  const moved = await nextAck(s, from, { kind: 'gradient' });
-  t.log(`end handle moved: end ${JSON.stringify(moved.op.end)}, kind ${moved.op.gradient}`);
+  // The drag is live (issue 13: its revisions stream with one drag id, one undo step): the last
+  // one sent is where the handle was let go.
+  const dragOps = await lastOfDrag(s, from);
+  const moved = dragOps.at(-1);
+  t.log(`end handle moved: ${dragOps.length} revisions (drag ids ${JSON.stringify([...new Set(dragOps.map((m) => m.drag))])}), end ${JSON.stringify(moved.op.end)}, kind ${moved.op.gradient}`);
   assert(Math.abs(moved.op.end[0] - 0.9) < 0.03 && moved.op.gradient === 'radial', `dragging the end handle sent ${JSON.stringify(moved.op)}`);
   // Ctrl+Z steps back through the revisions, and the gradient stays editable in each earlier form.
   const placedNow = () => s.page.evaluate(() => {
@@ -304,7 +318,7 @@ runner.test('a placed gradient stays an object: the next gradient\'s settings ne
   await s.page.mouse.down();
   await s.page.mouse.move(pb.x + tx * pb.width, pb.y + ty * pb.height, { steps: 4 });
   await s.page.mouse.up();
-  const planeMoved = await nextAck(s, from, { kind: 'gradient' });
+  const planeMoved = (await lastOfDrag(s, from)).at(-1);
   t.log(`plane gradient: end ${JSON.stringify(onPlane.op.end)} dragged to ${JSON.stringify(planeMoved.op.end)}; start ${JSON.stringify(planeMoved.op.start)}`);
   assert(planeMoved.op.space === 'plane' && Math.hypot(planeMoved.op.end[0] - 0.1, planeMoved.op.end[1] - 0.1) < 0.02 * E * 2 &&
     JSON.stringify(planeMoved.op.start) === JSON.stringify(onPlane.op.start), `dragging the plane gradient's end handle sent ${JSON.stringify(planeMoved.op)}`);

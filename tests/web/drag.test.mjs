@@ -10,7 +10,7 @@
 import {
   Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
 } from './harness.mjs';
-import { VIEWPORT, chooseTool, planeExtent, planeToFrac } from './common.mjs';
+import { VIEWPORT, chooseTool, layerToFrac, nextAck, planeExtent, planeToFrac } from './common.mjs';
 
 const args = parseArgs();
 const runner = new Runner('drag', args);
@@ -226,6 +226,60 @@ runner.test('a turn of the wheel scales the curve live (the ops stream as it tur
   await waitUntil(async () => (await serverPoints(d)).version > scaled.version, { timeout: 10000, what: 'the undo' });
   const undone = await serverPoints(d);
   assert(JSON.stringify(undone.points) === JSON.stringify(before.points), `one undo did not take back the whole turn of the wheel: radius ${undone.points[0].radius}, was ${before.points[0].radius}`);
+});
+
+runner.test('dragging a placed gradient\'s end handle streams its revisions, the 3D view follows, one undo puts the layer back', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  await s.page.locator('#colour-tools [data-layer=color]').click();
+  await chooseTool(s, '#colour-tools', 'gradient');
+  // The canvas moves when the placed gradient's controls show: its box is taken each time.
+  let box = await s.box('#colour-canvas');
+  const px = ([a, b]) => { const [fx, fy] = layerToFrac([a, b]); return [box.x + fx * box.width, box.y + fy * box.height]; };
+  // Place a gradient from (0.2, 0.5) to (0.45, 0.5).
+  let from = s.sent.length;
+  const m = s.page.mouse;
+  await m.move(...px([0.2, 0.5]));
+  await m.down();
+  for (let k = 1; k <= 6; k++) await m.move(...px([0.2 + (0.25 * k) / 6, 0.5]));
+  await m.up();
+  const placed = await nextAck(s, from, { kind: 'gradient' });
+  await waitAnswered(s, from);
+  const layerOf = async () => JSON.stringify((await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color);
+  const layerPlaced = await layerOf();
+  const v0 = (await env.server.doc(d.id, d.view_token)).version;
+  await s.settle('#model-view', v0);
+  // Drag its end handle from where it was placed to (0.9, 0.7), in MOVES moves.
+  from = s.sent.length;
+  const model0 = await s.frameState('#model-view');
+  const end = placed.op.end;
+  box = await s.box('#colour-canvas');
+  await m.move(...px(end));
+  await m.down();
+  const t0 = Date.now();
+  for (let k = 1; k <= MOVES; k++) {
+    await m.move(...px([end[0] + ((0.9 - end[0]) * k) / MOVES, end[1] + ((0.7 - end[1]) * k) / MOVES]));
+    await sleep(MOVE_MS);
+  }
+  const during = await s.frameState('#model-view');
+  const sentDuring = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op');
+  const ms = Date.now() - t0;
+  await m.up();
+  await s.shot('handle-released');
+  checkStreamed(t, { model0, during, sentDuring, ackedDuring: s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length, ms }, 'gradient end handle');
+  await waitAnswered(s, from);
+  const last = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op').at(-1);
+  t.log(`the last revision: end ${JSON.stringify(last.op.end)}`);
+  assert(Math.hypot(last.op.end[0] - 0.9, last.op.end[1] - 0.7) < 0.02, `the last revision ends at ${JSON.stringify(last.op.end)}, the pointer at [0.9, 0.7]`);
+  const after = (await env.server.doc(d.id, d.view_token)).version;
+  const fromUndo = s.sent.length;
+  await s.page.locator('#undo').click();
+  await waitAnswered(s, fromUndo);
+  await waitUntil(async () => (await env.server.doc(d.id, d.view_token)).version > after, { timeout: 10000, what: 'the undo' });
+  assert(await layerOf() === layerPlaced, 'one undo after the handle drag did not put the layer back as it was placed');
+  const back = await s.page.evaluate(() => window.glintStudio.colour.placed?.op.end ?? null);
+  t.log(`after one undo the placed gradient ends at ${JSON.stringify(back)} (placed at ${JSON.stringify(end)})`);
+  assert(back && JSON.stringify(back) === JSON.stringify(end), `after one undo the placed gradient is ${JSON.stringify(back)}, not the one placed`);
+  await s.shot('handle-undone');
 });
 
 process.exitCode = await runner.run();

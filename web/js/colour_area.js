@@ -6,6 +6,7 @@
 // replaces them. The same brush paints on the result on the plane (space "plane").
 
 import { TILE } from './mirror.js';
+import { OpStream } from './op_stream.js';
 import { requestDraw } from './ui.js';
 
 export function srgbToLinear(c) {
@@ -93,11 +94,54 @@ export class ColourArea {
     canvas.setPointerCapture(e.pointerId);
     const p = toPoint(e);
     this.stroke = { space, points: [p], toPoint, canvas, editHandle: this.handleAt(p, space) };
+    const placed = this.placed;
+    if (this.stroke.editHandle && placed && placed.op.opacity >= 1) {
+      // A full-opacity gradient's handle drag is live: its revisions stream (one drag id, one
+      // undo step: js/op_stream.js), and the whole drag is one revision for Ctrl+Z (afterUndo).
+      const live = { base: placed.op, history: [...placed.history, placed.op], sent: null };
+      live.stream = new OpStream((op, drag) => this.sendRevision(live, op, drag));
+      this.stroke.live = live;
+    }
+  }
+
+  /** What moving the dragged handle of gradient `g` to `at` changes in it. */
+  handleChanges(editHandle, g, at) {
+    if (editHandle === 'start' || editHandle === 'end') return { [editHandle]: at };
+    const k = Number(editHandle.slice(5));
+    const stops = g.stops.map((x) => ({ ...x }));
+    const lo = stops[k - 1].position, hi = stops[k + 1].position;
+    stops[k].position = Math.round(Math.min(hi, Math.max(lo, projectOn(g.start, g.end, at))) * 1000) / 1000;
+    return { stops };
+  }
+
+  /** The live drag's gradient where the pointer is now goes when its turn comes. */
+  streamHandle(s) {
+    const live = s.live;
+    live.stream.push(() => {
+      const op = { ...live.base, ...this.handleChanges(s.editHandle, live.base, s.points[s.points.length - 1]) };
+      if (JSON.stringify(op) === JSON.stringify(live.sent ?? live.base)) return null;
+      live.sent = op;
+      return op;
+    });
+  }
+
+  /** One revision of a live handle drag: once acknowledged it is the placed gradient. */
+  sendRevision(live, op, drag) {
+    return this.studio.edit(op, { drag }).then((ack) => {
+      if (this.placed && live) {
+        this.placed = { op, version: ack.version, history: live.history };
+        this.showPlaced();
+        this.requestDraw();
+        if (op.space === 'plane') this.studio.planeView.redraw();
+      }
+      return ack;
+    });
   }
 
   move(e) {
     if (!this.stroke) return;
     this.stroke.points.push(this.stroke.toPoint(e));
+    if (this.stroke.live) this.streamHandle(this.stroke);
     if (this.stroke.space === 'layer') this.requestDraw();
     else this.studio.planeView.redraw();
   }
@@ -106,18 +150,15 @@ export class ColourArea {
     const s = this.stroke;
     this.stroke = null;
     if (!s) return;
+    if (s.live) {
+      // The last position goes (if it has not), then the drag ends.
+      this.streamHandle(s);
+      s.live.stream.end().then(() => this.requestDraw());
+      return;
+    }
     if (s.editHandle && this.placed) {
-      // A handle of the placed gradient moved: the gradient is placed again with it there.
-      const at = s.points[s.points.length - 1];
-      const g = this.placed.op;
-      if (s.editHandle === 'start' || s.editHandle === 'end') this.revise({ [s.editHandle]: at });
-      else {
-        const k = Number(s.editHandle.slice(5));
-        const stops = g.stops.map((x) => ({ ...x }));
-        const lo = stops[k - 1].position, hi = stops[k + 1].position;
-        stops[k].position = Math.round(Math.min(hi, Math.max(lo, projectOn(g.start, g.end, at))) * 1000) / 1000;
-        this.revise({ stops });
-      }
+      // A handle of a translucent gradient moved: it is undone and placed again with it there.
+      this.revise(this.handleChanges(s.editHandle, this.placed.op, s.points[s.points.length - 1]));
       return;
     }
     this.paint(s, s.points);

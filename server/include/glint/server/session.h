@@ -423,6 +423,10 @@ class Session : public std::enable_shared_from_this<Session> {
   /// nobody else changed its part since; unset otherwise.
   std::optional<std::uint64_t> foldsInto(const std::string& authorId, const std::string& drag,
                                          const Op& op, const Op& inverse) const;
+  /// A paint op folded into `entry` (a drag's): its tiles join the entry's footprint, and its
+  /// saved tiles that the entry's inverse lacks join that inverse (when in memory; an undo
+  /// reading it back from the log composes it from the drag's rows).
+  void foldTiles(UndoEntry& entry, const Footprint& footprint, const Op* inverse);
   /// Forgets the touches of a drag's folded ops (an undo of the whole drag hands them back).
   void forgetFolded(const UndoEntry& entry);
   void stageUndo(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
