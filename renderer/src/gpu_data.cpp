@@ -8,7 +8,20 @@
 
 namespace glint::renderer {
 
-GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage) {
+bool layersShared(const Highlight& a, const Highlight& b) {
+  if (a.layerSize != b.layerSize || a.configs.size() != b.configs.size()) return false;
+  for (std::size_t k = 0; k < a.configs.size(); ++k) {
+    const Configuration& x = a.configs[k];
+    const Configuration& y = b.configs[k];
+    if (x.parameterisation != y.parameterisation || !x.color.sharesStorageWith(y.color) ||
+        !x.intensity.sharesStorageWith(y.intensity))
+      return false;
+  }
+  return true;
+}
+
+GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage,
+                           const GpuHighlight* sameLayers) {
   GpuHighlight g;
   g.pointCount = static_cast<int>(h.angles.size());
   g.configCount = static_cast<int>(h.configs.size());
@@ -67,8 +80,13 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions
         {color.empty() ? glm::vec3(0) : color[0], intensity.empty() ? 0.f : intensity[0]});
   }
 
-  g.layerStorage = chooseLayerStorage(h, storage);
-  g.storedLayers = encodeLayers(h, g.layerStorage);
+  if (sameLayers) {
+    g.layerStorage = sameLayers->layerStorage;
+    g.storedLayers = sameLayers->storedLayers;
+  } else {
+    g.layerStorage = chooseLayerStorage(h, storage);
+    g.storedLayers = encodeLayers(h, g.layerStorage);
+  }
 
   std::vector<Vec3> keys;
   for (const Configuration& c : h.configs) keys.push_back(c.key);

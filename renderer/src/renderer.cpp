@@ -382,7 +382,7 @@ struct Renderer::Impl {
       return Problem{"/lut", "must be between 4 and 65536 samples"};
     const int lutSize = r.curve == CurveCode::Lut ? r.lutSize : 0;
     if (lutSize > 0 && lutSize != packed.lutSize)
-      upload(packHighlight(doc.highlight, lutSize, storageOptions), lutSize);
+      upload(packHighlight(doc.highlight, lutSize, storageOptions, &packed), lutSize);
 
     std::vector<DirectionalLight> lights = doc.scene.lights;
     if (r.light) lights = {DirectionalLight{*r.light, lights.empty() ? Rgb(1) : lights[0].color}};
@@ -515,10 +515,14 @@ const UploadCounters& Renderer::uploads() const {
 }
 
 Result<bool> Renderer::setDocument(const Document& doc) {
+  // Unchanged layers (a light, camera or curve edit) keep their stored layout without choosing
+  // it again: the document held shares their texels until one is painted (layer.h).
+  const bool sameLayers = impl_->haveDocument && layersShared(impl_->doc.highlight, doc.highlight);
   impl_->doc = doc;
   impl_->haveDocument = true;
   impl_->modelFeatures = featuresOf(doc, RenderKnobs{});
-  impl_->upload(packHighlight(doc.highlight, impl_->packedLut, impl_->storageOptions),
+  impl_->upload(packHighlight(doc.highlight, impl_->packedLut, impl_->storageOptions,
+                              sameLayers ? &impl_->packed : nullptr),
                 impl_->packedLut);
   return true;
 }

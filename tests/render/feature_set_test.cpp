@@ -214,5 +214,28 @@ TEST(GpuData, PacksTheCurveAndBoundsItFromAbove) {
   }
 }
 
+// Issue 18: the layer layout is chosen once per set of layers. A copy of a document (a light,
+// camera or curve change) shares every layer, and its packing reuses the stored layers as they
+// are; a painted layer no longer shares, and is chosen again.
+TEST(GpuData, UnchangedLayersReuseTheirStoredLayout) {
+  const Document fig7 = buildRecipe(*exampleRecipe("fig7-trefoil")).value();
+  const GpuHighlight first = packHighlight(fig7.highlight, 0);
+  Document moved = fig7;
+  moved.scene.lights[0].direction = {1, 0, 1};
+  moved.highlight.configs[0].points[3].radius += 0.01;
+  ASSERT_TRUE(layersShared(fig7.highlight, moved.highlight));
+  const GpuHighlight reused = packHighlight(moved.highlight, 0, {}, &first);
+  EXPECT_EQ(reused.layerStorage, first.layerStorage);
+  EXPECT_EQ(reused.storedLayers, first.storedLayers);
+  EXPECT_NE(reused.curveValues, first.curveValues);  // the rest is packed anew
+  Document painted = fig7;
+  BrushStrokeOp brush;
+  brush.config = 1;
+  brush.points = {{0.4, 0.4}};
+  ASSERT_TRUE(applyOp(painted, brush).ok());
+  EXPECT_FALSE(layersShared(fig7.highlight, painted.highlight));
+  EXPECT_NE(packHighlight(painted.highlight, 0).layerStorage, first.layerStorage);
+}
+
 }  // namespace
 }  // namespace glint::renderer

@@ -65,7 +65,16 @@ inline constexpr int kMaxBlendTriangles = 32;
 
 /// Packs a (valid) highlight. `lutSize` 0 leaves the LUT empty. `storage` is passed to
 /// chooseLayerStorage() (the default: reduced sides and 8 bits where one 8-bit step holds).
-GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage = {});
+/// `sameLayers`, when given, is a packing of a highlight whose layers `h` shares (every layer
+/// sharesStorageWith its counterpart, same parameterisations and options): its layout and bytes
+/// are reused instead of chosen again (the choice costs milliseconds; a light or camera change
+/// must not pay it).
+GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage = {},
+                           const GpuHighlight* sameLayers = nullptr);
+
+/// True when every layer of `a` shares its texels with the same layer of `b` (layer.h) and the
+/// parameterisations and layer size agree: the stored layers of one serve the other.
+bool layersShared(const Highlight& a, const Highlight& b);
 
 /// Bytes of one layer slice: the unit of re-upload when a paint op changes one configuration.
 std::size_t layerSliceFloats(const GpuHighlight& g);
