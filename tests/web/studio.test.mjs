@@ -196,6 +196,39 @@ runner.test('select an arc, re-sketch it: only that arc changes', async (t) => {
   assert(dm.changed > 0, 'the 3D view did not change after the arc was re-sketched');
 });
 
+runner.test('a version restored over REST reaches the open studio without a reload', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  const v0 = await s.version();
+  await s.settle('#model-view', v0);
+  const before = await env.server.doc(d.id, d.view_token);
+  const r0 = radii(before);
+  // Two edits by a script: a point pulled out, a colour changed.
+  await env.server.postOps(d.id, d.edit_token, { kind: 'edit-control-point', config: 0, index: 3, radius: r0[3] + 0.15 });
+  await env.server.postOps(d.id, d.edit_token, { kind: 'set-diffuse', color: [0.6, 0.2, 0.1] });
+  await s.waitVersion(v0 + 2);
+  const pulled = await s.page.evaluate(() => window.glintStudio.mirror.doc.highlight.configs[0].points[3].radius);
+  assert(Math.abs(pulled - (r0[3] + 0.15)) < 1e-9, `the studio did not follow the edit: radius ${pulled}`);
+  const welcomes = s.receivedOfType('welcome').length;
+  // The lead restores the version the studio opened: one set-document op, version v0 + 3.
+  const answer = await env.server.json('POST', `/api/docs/${d.id}/versions/${v0}/restore`,
+    { token: d.edit_token, body: {} });
+  t.log(`restore answered ${JSON.stringify(answer)}`);
+  assert(answer.version === v0 + 3, `the restore made version ${answer.version}, expected ${v0 + 3}`);
+  await s.waitVersion(v0 + 3);
+  await s.settle('#model-view', v0 + 3);
+  await s.shot('restored');
+  const state = await s.page.evaluate(() => {
+    const doc = window.glintStudio.mirror.doc;
+    return { radius: doc.highlight.configs[0].points[3].radius, diffuse: doc.scene.diffuse, version: window.glintStudio.mirror.version };
+  });
+  t.log(`after the restore: ${JSON.stringify(state)}; welcomes ${welcomes} -> ${s.receivedOfType('welcome').length}`);
+  assert(s.receivedOfType('welcome').length === welcomes,
+    'the studio reconnected to follow the restore (it should take the set-document whole)');
+  assert(Math.abs(state.radius - r0[3]) < 1e-9, `the restored curve shows radius ${state.radius}, the version had ${r0[3]}`);
+  assert(JSON.stringify(state.diffuse) === JSON.stringify(before.document.scene.diffuse),
+    `the restored diffuse is ${JSON.stringify(state.diffuse)}, the version had ${JSON.stringify(before.document.scene.diffuse)}`);
+});
+
 // ---- colour ------------------------------------------------------------------------------------
 
 // Where a layer point of a polar configuration falls on the plane view: angle = 2 pi a, radius

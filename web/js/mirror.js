@@ -44,6 +44,21 @@ function unit(v) {
   return Math.abs(l - 1) <= 1e-12 ? v : v.map((x) => x / l);
 }
 
+/** The mirror's form of a document's JSON (the welcome's, or a set-document effect's). */
+function decodeDocument(json, name) {
+  const h = json.highlight;
+  const size = h.layerSize ?? 128;
+  return {
+    name,
+    scene: {
+      diffuse: [0.18, 0.18, 0.18], lights: [{ direction: [0.3, 0.5, 1], color: [1, 1, 1] }], mesh: 'sphere',
+      camera: { yaw: 0, pitch: 0, distance: 3, fovY: 40 }, background: [0.05, 0.05, 0.06], tangentRotation: 0,
+      ...(json.scene ?? {}),
+    },
+    highlight: { angles: h.angles, layerSize: size, selected: h.selected ?? 0, configs: h.configs.map((c) => decodeConfig(c, size)) },
+  };
+}
+
 export class Mirror extends EventTarget {
   constructor() {
     super();
@@ -52,17 +67,7 @@ export class Mirror extends EventTarget {
   }
 
   load(json, version) {
-    const h = json.highlight;
-    const size = h.layerSize ?? 128;
-    this.doc = {
-      name: json.name ?? 'untitled',
-      scene: {
-        diffuse: [0.18, 0.18, 0.18], lights: [{ direction: [0.3, 0.5, 1], color: [1, 1, 1] }], mesh: 'sphere',
-        camera: { yaw: 0, pitch: 0, distance: 3, fovY: 40 }, background: [0.05, 0.05, 0.06], tangentRotation: 0,
-        ...(json.scene ?? {}),
-      },
-      highlight: { angles: h.angles, layerSize: size, selected: h.selected ?? 0, configs: h.configs.map((c) => decodeConfig(c, size)) },
-    };
+    this.doc = decodeDocument(json, json.name ?? 'untitled');
     this.version = version;
     this.changed({ kind: 'load' });
   }
@@ -141,6 +146,12 @@ export class Mirror extends EventTarget {
       case 'set-camera': this.doc.scene.camera = e.camera; break;
       case 'set-background': this.doc.scene.background = e.color; break;
       case 'set-tangent-rotation': this.doc.scene.tangentRotation = e.degrees; break;
+      case 'set-document':
+        // A restored version: the whole content (its name stays). The page redraws as for a load.
+        this.doc = decodeDocument(e, this.doc.name);
+        this.version = version;
+        this.changed({ kind: 'load', effect: e });
+        return true;
       default:
         // An effect kind this page does not know: it cannot follow; the caller reloads.
         return null;
