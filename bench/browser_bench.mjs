@@ -28,6 +28,14 @@
 //     node bench/browser_bench.mjs --glint build/cli/glint --markdown docs/performance.md
 //
 // --quick: 5 strokes of each kind and a 2 s drag per size (a smoke run, about a minute).
+//
+// --drags: only the live drags (issue 13), written to their own section `browser-drag-bench`:
+// frames per second on the 3D view while a control point of the shape area is dragged (its ops
+// stream, web/js/op_stream.js) and while the light is dragged, at each size; how far the handle
+// is from the pointer when the page has handled each move; and how old the pointer position is
+// that each frame drawn during the drag shows (from the send of the op it reflects).
+//
+//     node bench/browser_bench.mjs --glint build/cli/glint --drags --markdown docs/performance.md
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -39,6 +47,8 @@ import {
 } from '../tests/web/harness.mjs';
 
 const SECTION = 'browser-bench';
+const DRAG_SECTION = 'browser-drag-bench';
+const DRAG_TARGET_FPS = { '512x512': 20, '1280x1024': 10 };
 const PERFORMANCE_HEAD =
   '# Performance\n' +
   '\n' +
@@ -254,6 +264,139 @@ async function dragCell(s, seconds, log) {
   return cell;
 }
 
+// A control point of the shape area dragged in and out along its own ray (Edit points), about 60
+// moves a second for `seconds`: its ops stream while the button is down. Frames as in dragCell;
+// `handlePx` is how far the handle the page draws is from the pointer once the page has handled
+// each move (a pointermove listener on #shape-canvas registered after the studio's, so it runs
+// right after the studio's handler, in the same task as its drawing); `ageMs` is, for each frame
+// drawn during the drag, the time since the op whose version it shows was sent (the pointer
+// position it shows), its document version known from the op's ack.
+async function pointDragCell(s, seconds, log) {
+  await s.pickTool('#shape-tools', 'edit');
+  await rest(s, 600);
+  const geo = await s.page.evaluate(() => {
+    const st = window.glintStudio;
+    const h = st.mirror.doc.highlight;
+    return { angle: h.angles[1], radius: h.configs[st.selected].points[1].radius, E: st.planeExtent };
+  });
+  const box = await s.box('#shape-canvas');
+  const at = (r) => {
+    const x = r * Math.cos(geo.angle), y = r * Math.sin(geo.angle);
+    return [box.x + ((x / geo.E + 1) / 2) * box.width, box.y + ((1 - y / geo.E) / 2) * box.height];
+  };
+  const path = (t) => geo.radius * (1 + 0.35 * Math.sin((2 * Math.PI * t) / 2.5));
+  await s.page.evaluate(() => {
+    const b = window.__bench;
+    b.handle = [];
+    if (b.handleProbe) return;
+    b.handleProbe = true;
+    const canvas = document.querySelector('#shape-canvas');
+    canvas.addEventListener('pointermove', (e) => {
+      const shape = window.glintStudio.shape;
+      if (!shape.drag || !shape.preview) return;
+      const [x, y] = shape.toPlane(e);
+      const a = window.glintStudio.mirror.doc.highlight.angles[shape.drag.index];
+      const want = Math.min(2, Math.max(0.001, x * Math.cos(a) + y * Math.sin(a)));
+      const r = canvas.getBoundingClientRect();
+      b.handle.push(Math.abs(shape.preview.point.radius - want) * (r.width / (2 * shape.extent)));
+    });
+  });
+  const sent0 = s.sentOfType('op').length;
+  const mark = await s.page.evaluate(() => ({ model: window.__bench.model.length, moves: window.__bench.moves, sent: window.__bench.sent.length, acks: window.__bench.acks.length }));
+  const [x0, y0] = at(path(0));
+  await s.page.mouse.move(x0, y0);
+  await s.page.mouse.down();
+  const tStart = await s.page.evaluate(() => performance.now());
+  const wall0 = Date.now();
+  while (Date.now() - wall0 < seconds * 1000) {
+    const tick = Date.now();
+    const [x, y] = at(path((tick - wall0) / 1000));
+    await s.page.mouse.move(x, y);
+    const spent = Date.now() - tick;
+    if (spent < 16) await sleep(16 - spent);
+  }
+  const tEnd = await s.page.evaluate(() => performance.now());
+  await s.page.mouse.up();
+  await sleep(300);
+  const r = await s.page.evaluate(([m, a, b]) => {
+    const B = window.__bench;
+    const frames = B.model.slice(m.model).filter((e) => e[0] >= a && e[0] <= b);
+    const sentAt = new Map(B.sent.slice(m.sent).map(([t, seq]) => [seq, t]));
+    const versionSent = new Map();
+    for (const [, seq, version] of B.acks.slice(m.acks)) if (sentAt.has(seq)) versionSent.set(version, sentAt.get(seq));
+    const ages = frames.filter((e) => versionSent.has(e[2])).map((e) => e[0] - versionSent.get(e[2]));
+    return { frames: frames.map((e) => e[0]), ages, moves: B.moves - m.moves, handle: B.handle.slice(), ops: B.sent.length - m.sent };
+  }, [mark, tStart, tEnd]);
+  const dur = (tEnd - tStart) / 1000;
+  const ops = s.sentOfType('op').slice(sent0);
+  const drags = new Set(ops.map((m) => m.drag));
+  const gaps = r.frames.slice(1).map((t, i) => t - r.frames[i]);
+  const perSecond = [];
+  for (let k = 0; k + 1 <= Math.floor(dur); k++) perSecond.push(r.frames.filter((t) => t >= tStart + 1000 * k && t < tStart + 1000 * (k + 1)).length);
+  const cell = {
+    seconds: dur, frames: r.frames.length, fps: r.frames.length / dur, worst: perSecond.length ? Math.min(...perSecond) : NaN,
+    moves: r.moves, ops: ops.length, dragIds: drags.size, gapP50: percentile(gaps, 50), gapP95: percentile(gaps, 95),
+    gapMax: gaps.length ? Math.max(...gaps) : NaN, ageP50: percentile(r.ages, 50), ageP95: percentile(r.ages, 95),
+    handleMax: r.handle.length ? Math.max(...r.handle) : NaN, handleMoves: r.handle.length,
+  };
+  log(`  point drag: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${cell.ops} ops, ${cell.dragIds} drag id, ${r.moves} pointer moves); frame shows the pointer of ${fmt(cell.ageP50)} ms ago (p95 ${fmt(cell.ageP95)}); handle at most ${fmt(cell.handleMax)} px from the pointer`);
+  await rest(s, 600);
+  return cell;
+}
+
+function dragReport(info, cells) {
+  const L = [];
+  L.push('## Browser: frames while a control point and the light are dragged');
+  L.push('');
+  L.push(`Written by \`bench/browser_bench.mjs --drags\`, run as \`${info.command}\` from the repository root on ${info.date}: ` +
+    `${info.cpu}, ${info.cores} cores, ${info.os}; Chromium ${info.chromium} (Debian's, headless, driven by playwright-core ${info.playwright}` +
+    `, software compositing: \`--disable-gpu\`); server GL: ${info.renderer}. ` +
+    `One page of the studio (viewport ${VIEWPORT.width}x${VIEWPORT.height}) on a fresh copy of the \`${EXAMPLE}\` example, its frame size set with ` +
+    `\`#view-size\`; it watches the 3D view and the plane view, so every op and light move costs the server two renders. ` +
+    `Server, browser and the driving Node process share the ${info.cores} cores. Source tree at ${info.git}. ` +
+    `1-minute load average ${info.load0} at the start and ${info.load1} at the end.` +
+    (info.quick ? ' **Quick run (--quick): 2 s drags.**' : ''));
+  L.push('');
+  L.push('**Control point**: Edit points, the mouse held down on control point 2 and moved in and out along its own ray ' +
+    '(radius ±35% every 2.5 s, one `mouse.move` about every 16 ms). The studio streams the drag\'s ops (one `drag` id, at most one in ' +
+    'flight, the newest position replacing the waiting one, at most one every 20 ms: docs/protocol.md, "Drags"). *frames/s* counts ' +
+    '`#model-view` drawings inside the drag, *worst second* those of its slowest whole second; *frame age* is, for each frame drawn ' +
+    'during the drag, the time since the op whose version it shows was sent; *handle* is the largest distance between the handle ' +
+    'the page draws and the pointer, taken right after the page handled each move (0: drawn under the pointer in the same task, ' +
+    'never a frame behind). **Light**: the light widget\'s drag of the section above (a `view` per move; no op).');
+  L.push('');
+  L.push('| target | size | frames/s | verdict |');
+  L.push('|---|---|---:|---|');
+  for (const c of cells) {
+    const key = `${c.w}x${c.h}`;
+    for (const [what, d] of [['control point', c.point], ['light', c.drag]])
+      L.push(`| >= ${DRAG_TARGET_FPS[key]} frames/s dragging the ${what} | ${key} | ${fmt(d.fps)} | ${d.fps >= DRAG_TARGET_FPS[key] ? 'met' : 'NOT met'} |`);
+  }
+  L.push('');
+  L.push('| drag | size | seconds | pointer moves | ops sent | frames | frames/s | worst second | gap p50 ms | gap p95 ms | gap max ms | frame age p50 ms | frame age p95 ms | handle max px |');
+  L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
+  for (const c of cells) {
+    const p = c.point, d = c.drag;
+    L.push(`| control point | ${c.w}x${c.h} | ${fmt(p.seconds)} | ${p.moves} | ${p.ops} | ${p.frames} | ${fmt(p.fps)} | ${p.worst} | ${fmt(p.gapP50)} | ${fmt(p.gapP95)} | ${fmt(p.gapMax)} | ${fmt(p.ageP50)} | ${fmt(p.ageP95)} | ${fmt(p.handleMax)} |`);
+    L.push(`| light | ${c.w}x${c.h} | ${fmt(d.seconds)} | ${d.moves} | - | ${d.frames} | ${fmt(d.fps)} | ${d.worst} | ${fmt(d.gapP50)} | ${fmt(d.gapP95)} | ${fmt(d.gapMax)} | - | - | - |`);
+  }
+  L.push('');
+  L.push('### What this means');
+  L.push('');
+  for (const c of cells) {
+    const ratio = c.point.fps / c.drag.fps;
+    L.push(`- **${c.w}x${c.h}**: dragging a control point gives ${fmt(c.point.fps)} frames/s, dragging the light ${fmt(c.drag.fps)} in the same run ` +
+      `(the point's ${fmt(100 * ratio)}% of the light's); each frame drawn during the point drag shows where the pointer was ${fmt(c.point.ageP50)} ms ` +
+      `before (p95 ${fmt(c.point.ageP95)}), and the handle is ${fmt(c.point.handleMax)} px from the pointer at most, drawn in the task that handles the move.`);
+  }
+  L.push('- Both drags cost the server the same: a render of the 3D view and one of the plane view per change (an op of the point drag, a `view` of the ' +
+    `light drag), on llvmpipe, on the ${info.cores} cores the browser and the driver share. The light drag never waits for an op (no commit, ` +
+    `no ack): across the sizes it gives ${fmt(100 * cells.reduce((x, c) => x + c.drag.fps / c.point.fps, 0) / cells.length)}% of the point drag's ` +
+    'frame rate, so what bounds both is the rendering, not the streaming of the ops. The load average says how much of the cores ' +
+    'other work took during the run.');
+  return L.join('\n') + '\n';
+}
+
 // ---- without DevTools ------------------------------------------------------------------------
 
 // The same strokes with no driver attached to the browser: Playwright's CDP session reports every
@@ -454,8 +597,8 @@ function report(info, cells) {
   return L.join('\n') + '\n';
 }
 
-function writeSection(file, body) {
-  const begin = `<!-- BEGIN ${SECTION} -->`, end = `<!-- END ${SECTION} -->`;
+function writeSection(file, body, name = SECTION) {
+  const begin = `<!-- BEGIN ${name} -->`, end = `<!-- END ${name} -->`;
   let doc = '';
   try { doc = fs.readFileSync(file, 'utf8'); } catch (e) { if (e.code !== 'ENOENT') throw e; }
   if (!doc.trim()) doc = PERFORMANCE_HEAD;
@@ -473,7 +616,8 @@ function writeSection(file, body) {
 // ---- main --------------------------------------------------------------------------------------
 
 async function main() {
-  const args = parseArgs();
+  const drags = process.argv.includes('--drags');
+  const args = parseArgs(process.argv.slice(2).filter((a) => a !== '--drags'));
   if (args.rest.length) {
     console.error(`unknown arguments: ${args.rest.join(' ')}`);
     return 2;
@@ -508,6 +652,12 @@ async function main() {
       log(`${w}x${h}:`);
       await setSize(s, w, h);
       const cell = { w, h };
+      if (drags) {
+        cell.point = await pointDragCell(s, dragSeconds, log);
+        cell.drag = await dragCell(s, dragSeconds, log);
+        cells.push(cell);
+        continue;
+      }
       cell.brush = await strokeCell(s, 'brush', count, log);
       cell.sketch = await strokeCell(s, 'sketch', count, log);
       cell.drag = await dragCell(s, dragSeconds, log);
@@ -519,6 +669,16 @@ async function main() {
     if (browser) await browser.close().catch(() => {});
     await server.stop();
     if (!args.keep) fs.rmSync(server.work, { recursive: true, force: true });
+  }
+  if (drags) {
+    info.load1 = load();
+    const body = dragReport(info, cells);
+    console.log('\n' + body);
+    if (args.markdown) {
+      writeSection(args.markdown, body, DRAG_SECTION);
+      console.log(`wrote the ${DRAG_SECTION} section of ${args.markdown}`);
+    }
+    return 0;
   }
   log('without DevTools attached (a self-driven page):');
   const free = await selfDrivenCells(args, source, count, log);
