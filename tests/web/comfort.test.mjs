@@ -211,7 +211,11 @@ async function lastOfDrag(s, from) {
     const answered = new Set(s.received.filter((e) => e.msg.type === 'ack' || e.msg.type === 'reject').map((e) => e.msg.seq));
     return seqs.every((q) => answered.has(q));
   }, { timeout: 10000, what: 'the answers to the handle drag\'s revisions' });
-  return s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op');
+  // ... and the page has taken in the last one (its version shown).
+  const ops = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op');
+  const last = s.received.find((e) => e.msg.type === 'ack' && e.msg.seq === ops.at(-1).seq);
+  if (last) await s.waitVersion(last.msg.version);
+  return ops;
 }
 
 /** Places a gradient by dragging over the colour area from layer point a to b. */
