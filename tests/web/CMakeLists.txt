@@ -36,8 +36,9 @@ add_test(NAME web_comfort_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/comfort.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-# Live direct manipulation (issue 13): a control point's and a tangent's drag stream their ops,
-# the 3D view draws frames during the drag (counted), the handle stays under the pointer, one undo.
+# Live direct manipulation (issue 13): a control point's, a tangent's, the wheel's and a gradient
+# handle's drag stream their ops, the 3D view draws frames during the drag (counted, on the
+# dragger's page and another's), the handle stays under the pointer, one undo per drag.
 add_test(NAME web_drag_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/drag.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}

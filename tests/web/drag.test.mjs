@@ -282,4 +282,35 @@ runner.test('dragging a placed gradient\'s end handle streams its revisions, the
   await s.shot('handle-undone');
 });
 
+runner.test('another person on the document sees the drag live too, and its one undo', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  const other = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.edit_token, label: 'watcher', viewport: VIEWPORT, name: 'Watcher' });
+  await chooseTool(s, '#shape-tools', 'edit');
+  const before = await serverPoints(d);
+  await s.settle('#model-view', before.version);
+  await other.settle('#model-view', before.version);
+  const watch0 = await other.frameState('#model-view');
+  const i = 3;
+  const r0 = before.points[i].radius;
+  const r1 = r0 * 1.5;
+  const r = await dragAlongRay(s, before.angles[i], r0, r1);
+  const watched = await other.frameState('#model-view');
+  checkStreamed(t, r, 'control point (dragger)');
+  const frames = watched.frames - watch0.frames;
+  t.log(`the watcher's 3D view drew ${frames} frames during the drag, version ${watch0.version} -> ${watched.version}`);
+  assert(frames >= 5 && watched.version > watch0.version, `the other page's 3D view drew ${frames} frames (version ${watch0.version} -> ${watched.version}) during the drag`);
+  await waitAnswered(s, r.sent0);
+  const after = await serverPoints(d);
+  await other.waitVersion(after.version);
+  const seen = await other.page.evaluate((k) => window.glintStudio.mirror.doc.highlight.configs[0].points[k].radius, i);
+  assert(Math.abs(seen - after.points[i].radius) < 1e-9, `the watcher's copy holds radius ${seen}, the server ${after.points[i].radius}`);
+  await other.shot('watcher-after-drag');
+  const from = s.sent.length;
+  await s.page.locator('#undo').click();
+  await waitAnswered(s, from);
+  await other.waitVersion(after.version + 1);
+  const back = await other.page.evaluate(() => window.glintStudio.mirror.doc.highlight.configs[0].points);
+  assert(JSON.stringify(back) === JSON.stringify(before.points), 'after the dragger\'s one undo the watcher does not see the curve as it was before the drag');
+});
+
 process.exitCode = await runner.run();
