@@ -45,6 +45,11 @@ class Checker {
 inline constexpr double kMaxTexelValue = 1e4;
 inline constexpr std::size_t kMaxNameLength = 128;
 
+/// A document's content as validateDocument judges it (every field but the name and the
+/// version), under `root` ("/description", "/scene/...", "/highlight/..."): a document's, or a
+/// set-document op's.
+void checkContent(const Checker& root, const std::string& description, const Scene& scene,
+                  const Highlight& highlight);
 void checkLights(const Checker& c, const std::vector<DirectionalLight>& lights);
 void checkCamera(const Checker& c, const Camera& camera);
 void checkMesh(const Checker& c, const std::string& mesh);

@@ -222,6 +222,9 @@ struct Validator {
   void operator()(const SetTangentRotationOp& op) const {
     c.at("degrees").number(op.degrees, -360, 360);
   }
+  void operator()(const SetDocumentOp& op) const {
+    checks::checkContent(c, op.description, op.scene, op.highlight);
+  }
 };
 
 // ---- application: each returns the exact inverse ---------------------------------------------
@@ -413,6 +416,14 @@ struct Applier {
     doc.scene.tangentRotation = op.degrees;
     return AppliedOp{inverse, {}};
   }
+  Result<AppliedOp> operator()(const SetDocumentOp& op) const {
+    SetDocumentOp inverse{std::move(doc.description), std::move(doc.scene),
+                          std::move(doc.highlight)};
+    doc.description = op.description;
+    doc.scene = op.scene;
+    doc.highlight = op.highlight;
+    return AppliedOp{std::move(inverse), {}};
+  }
 };
 
 }  // namespace
@@ -441,6 +452,7 @@ const char* opKindName(const Op& op) {
                         [](const SetCameraOp&) { return "set-camera"; },
                         [](const SetBackgroundOp&) { return "set-background"; },
                         [](const SetTangentRotationOp&) { return "set-tangent-rotation"; },
+                        [](const SetDocumentOp&) { return "set-document"; },
                     },
                     op);
 }

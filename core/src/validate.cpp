@@ -239,20 +239,27 @@ std::vector<Problem> validateDocument(const Document& doc) {
   std::vector<Problem> problems;
   const checks::Checker root(problems);
   root.at("name").name(doc.name);
-  if (doc.description.size() > 4096)
+  checks::checkContent(root, doc.description, doc.scene, doc.highlight);
+  return problems;
+}
+
+namespace checks {
+
+void checkContent(const Checker& root, const std::string& description, const Scene& s,
+                  const Highlight& h) {
+  if (description.size() > 4096)
     root.at("description").fail("must be at most 4096 bytes");
   else
-    root.at("description").utf8(doc.description);
+    root.at("description").utf8(description);
 
   const checks::Checker scene = root.at("scene");
-  scene.at("diffuse").color(doc.scene.diffuse);
-  scene.at("background").color(doc.scene.background);
-  checks::checkLights(scene.at("lights"), doc.scene.lights);
-  checks::checkMesh(scene.at("mesh"), doc.scene.mesh);
-  checks::checkCamera(scene.at("camera"), doc.scene.camera);
-  scene.at("tangentRotation").number(doc.scene.tangentRotation, -360, 360);
+  scene.at("diffuse").color(s.diffuse);
+  scene.at("background").color(s.background);
+  checks::checkLights(scene.at("lights"), s.lights);
+  checks::checkMesh(scene.at("mesh"), s.mesh);
+  checks::checkCamera(scene.at("camera"), s.camera);
+  scene.at("tangentRotation").number(s.tangentRotation, -360, 360);
 
-  const Highlight& h = doc.highlight;
   const checks::Checker hc = root.at("highlight");
   checks::checkAngles(hc.at("angles"), h.angles);
   hc.at("layerSize").integer(h.layerSize, kMinLayerSize, kMaxLayerSize);
@@ -281,7 +288,8 @@ std::vector<Problem> validateDocument(const Document& doc) {
       checkLayer(cc.at("intensity"), cfg.intensity, h.layerSize);
     }
   }
-  return problems;
 }
+
+}  // namespace checks
 
 }  // namespace glint

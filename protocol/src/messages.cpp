@@ -134,9 +134,9 @@ using detail::ObjectReader;
 using detail::Problems;
 using detail::Value;
 
-constexpr std::array<std::string_view, 11> kTypes{"hello", "op",      "undo",     "redo",
+constexpr std::array<std::string_view, 12> kTypes{"hello", "op",      "undo",     "redo",
                                                   "view",  "follow",  "presence", "pick",
-                                                  "ping",  "weights", "set-name"};
+                                                  "ping",  "weights", "set-name", "restore"};
 
 std::string typeList() {
   std::string out;
@@ -190,6 +190,12 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
     UndoMessage m;
     m.seq = readSeq();
     m.redo = type == "redo";
+    return m;
+  }
+  if (type == "restore") {
+    RestoreMessage m;
+    m.seq = readSeq();
+    r.required("version", m.version, kDocumentVersion);
     return m;
   }
   if (type == "view") {

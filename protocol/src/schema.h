@@ -417,4 +417,13 @@ void describe(Io& io, Like<SetTangentRotationOp> auto& op) {
   io.required("degrees", op.degrees);
 }
 
+/// A document's fields but its name and version, as a document holds them (the layers at the
+/// highlight's layerSize).
+template <typename Io>
+void describe(Io& io, Like<SetDocumentOp> auto& op) {
+  io.optional("description", op.description);
+  io.required("scene", op.scene);
+  io.required("highlight", op.highlight);
+}
+
 }  // namespace glint::protocol::detail

@@ -39,6 +39,8 @@ inline constexpr IntRange kAuthorClient{-1, kMaxWireInteger};
 /// client decoder could not read (an oversized message), so any 64-bit integer.
 inline constexpr IntRange kSeq{LLONG_MIN, LLONG_MAX};
 inline constexpr IntRange kCount{0, kMaxWireInteger};
+/// A wall-clock time in ms since the Unix epoch.
+inline constexpr IntRange kTime{0, kMaxWireInteger};
 inline constexpr IntRange kNonNegativeInt{0, INT_MAX};
 inline constexpr IntRange kProtocol{0, 1 << 30};
 /// A configuration index, or -1 for none.
@@ -318,6 +320,21 @@ template <typename Io>
 void describe(Io& io, Like<PongMessage> auto& m) {
   io.required("t", m.t);
   io.required("server_ms", m.serverMs);
+}
+
+template <typename Io>
+void describe(Io& io, Like<VersionNamedMessage> auto& m) {
+  io.required("name", m.name);
+  io.required("version", m.version, kDocumentVersion);
+  io.required("author", m.author);
+  io.required("author_name", m.authorName);
+  io.required("time_ms", m.timeMs, kTime);
+}
+
+template <typename Io>
+void describe(Io& io, Like<VersionUnnamedMessage> auto& m) {
+  io.required("name", m.name);
+  io.required("version", m.version, kDocumentVersion);
 }
 
 }  // namespace detail

@@ -91,6 +91,12 @@ Footprint footprintOf(const Op& op, const Op& inverse) {
           f.parts |= Footprint::kBackground;
         } else if constexpr (std::is_same_v<T, SetTangentRotationOp>) {
           f.parts |= Footprint::kTangentRotation;
+        } else if constexpr (std::is_same_v<T, SetDocumentOp>) {
+          // Everything: the configuration list overlaps whatever names a configuration (its
+          // layers, keys and names included), and every other part is named.
+          f.parts |= Footprint::kCurves | Footprint::kConfigList | Footprint::kSelection |
+                     Footprint::kDiffuse | Footprint::kLights | Footprint::kMesh |
+                     Footprint::kCamera | Footprint::kBackground | Footprint::kTangentRotation;
         } else {
           // Paint ops always have a RestoreTilesOp inverse (handled above); should a new paint op
           // not, claiming the whole configuration list keeps undo safe (it conflicts widely).

@@ -99,7 +99,8 @@ void sendProblems(Response& res, int status, const std::string& code,
 /// The status for an op outcome's code.
 int statusFor(const std::string& code) {
   if (code == "read-only") return 403;
-  if (code == "conflict") return 409;
+  if (code == "conflict" || code == kNameTaken) return 409;
+  if (code == kNotFound) return 404;
   if (code == kPreconditionFailed) return 412;
   if (code == kMoved) return 503;  // the document left this node while the write waited
   if (code == "storage") return 500;
@@ -543,6 +544,7 @@ std::size_t bodyLimitFor(const std::string& method, const std::string& path, con
       protocol::limits::kMaxSmallBodyBytes;  // rename, duplicate, pick
   auto endsWith = [&](std::string_view tail) { return path.ends_with(tail); };
   if (method == "POST" && (endsWith("/rename") || endsWith("/duplicate") || endsWith("/pick") ||
+                           endsWith("/named-versions") || endsWith("/restore") ||
                            path.find("/tokens/") != std::string::npos))
     return kSmallBody;
   if (method == "POST" && path == "/api/fit") return limits.maxFitBodyBytes;
@@ -749,6 +751,8 @@ void getConfig(Context& ctx, const Request& req, Response& res) {
               {"max_ops_page", protocol::limits::kMaxOpsPage},
               {"max_name_bytes", protocol::limits::kMaxNameBytes},
               {"max_display_name_bytes", protocol::limits::kMaxDisplayNameBytes},
+              {"max_version_name_bytes", protocol::limits::kMaxVersionNameBytes},
+              {"max_named_versions", protocol::limits::kMaxNamedVersions},
               {"max_layer_size", protocol::limits::kMaxLayerSize},
               {"max_layer_texels", l.maxLayerTexels},
               {"max_configurations", protocol::limits::kMaxConfigurations},
@@ -1056,6 +1060,198 @@ void docAtVersion(Context& ctx, const Request& req, Response& res) {
             {"document", protocol::encodeDocument(doc.value())}});
 }
 
+// ---- named versions ---------------------------------------------------------------------------
+
+json namedJson(const NamedVersion& n) {
+  return {{"name", n.name},
+          {"version", n.version},
+          {"author", n.author},
+          {"author_name", n.authorName},
+          {"time_ms", n.timeMs}};
+}
+
+/// The version a query parameter names (`version` of render, turntable, contact-sheet, export
+/// and shader; `a` and `b` of compare): digits are a version number, anything else the name of a
+/// named version (versionNameProblems keeps names from being digits alone); `current` when the
+/// parameter is absent. Nullopt with the answer written: 400 for a value that cannot be a name,
+/// 404 for a number past `current` or a name no version of the document has; the pointer is
+/// /PARAM.
+std::optional<std::uint64_t> versionParam(Context& ctx, const Request& req, Response& res,
+                                          const Session& session, const char* param,
+                                          std::uint64_t current) {
+  if (!req.has_param(param)) return current;
+  const std::string pointer = std::string("/") + param;
+  const std::string value = req.get_param_value(param);
+  const bool digits = !value.empty() && std::all_of(value.begin(), value.end(),
+                                                    [](char c) { return c >= '0' && c <= '9'; });
+  if (digits) {
+    std::uint64_t v = 0;
+    const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+    if (ec != std::errc() || v > current) {
+      sendError(
+          res, 404, kNotFound,
+          "no version " + value + " (the document is at version " + std::to_string(current) + ")",
+          pointer);
+      return std::nullopt;
+    }
+    return v;
+  }
+  if (std::vector<Problem> bad = versionNameProblems(value); !bad.empty()) {
+    sendError(
+        res, 400, "bad-message",
+        "must be a version number or the name of a named version: a name " + bad.front().message,
+        pointer);
+    return std::nullopt;
+  }
+  std::optional<NamedVersion> named = ctx.hub.store().namedVersion(session.id(), value);
+  if (!named) {
+    sendError(res, 404, kNotFound,
+              "no version of this document is named '" + value + "' (GET /api/docs/" +
+                  session.id() + "/named-versions lists the names)",
+              pointer);
+    return std::nullopt;
+  }
+  return named->version;
+}
+
+/// The document a read asks for with `param` (versionParam): the live one at its current
+/// version, else rebuilt from the store. Null with the answer written.
+std::shared_ptr<const Document> documentFromQuery(Context& ctx, const Request& req, Response& res,
+                                                  const Session& session, const char* param) {
+  std::shared_ptr<const Document> current = session.snapshot();
+  const std::optional<std::uint64_t> version =
+      versionParam(ctx, req, res, session, param, current->version);
+  if (!version) return nullptr;
+  if (*version == current->version) return current;
+  Result<Document> doc = ctx.hub.documentAt(session.id(), *version);
+  if (!doc) {
+    if (doc.problems().front().pointer == "/version")
+      sendError(res, 404, kNotFound,
+                "no version " + std::to_string(*version) + " (the document is at version " +
+                    std::to_string(current->version) + ")",
+                std::string("/") + param);
+    else
+      sendProblems(res, 500, "storage", doc.problems());
+    return nullptr;
+  }
+  return std::make_shared<const Document>(std::move(doc.value()));
+}
+
+/// GET /api/docs/{id}/named-versions: every name, by version.
+void listNamedVersions(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  const std::uint64_t current = session->snapshot()->version;
+  json names = json::array();
+  for (const NamedVersion& n : ctx.hub.store().namedVersions(session->id()))
+    names.push_back(namedJson(n));
+  sendJson(res, 200, {{"named_versions", std::move(names)}, {"version", current}});
+}
+
+/// POST /api/docs/{id}/named-versions {"name", "version"?, "author"?}: 201 with the name.
+void createNamedVersion(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition) return;
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
+  if (!body || !onlyFields(*body, {"name", "version", "author"}, res)) return;
+  std::optional<std::string> name =
+      stringField(*body, "name", res, true, protocol::limits::kMaxVersionNameBytes);
+  if (!name) return;
+  std::optional<std::uint64_t> version;
+  if (body->contains("version")) {
+    const json& v = (*body)["version"];
+    // An integer, 3.0 counting as 3 (docs/protocol.md, Conventions).
+    const bool integral =
+        v.is_number_unsigned() || (v.is_number_integer() && v.get<long long>() >= 0) ||
+        (v.is_number_float() && v.get<double>() >= 0 && v.get<double>() < 0x1p53 &&
+         v.get<double>() == std::floor(v.get<double>()));
+    if (!integral)
+      return sendError(res, 400, "bad-message",
+                       "must be a version number (an integer from 0 to the document's version)",
+                       "/version");
+    version =
+        v.is_number_float() ? static_cast<std::uint64_t>(v.get<double>()) : v.get<std::uint64_t>();
+  }
+  std::optional<std::string> author =
+      stringField(*body, "author", res, false, protocol::limits::kMaxDisplayNameBytes);
+  if (!author) return;
+  NameOutcome out = session->nameVersion(*name, version, restAuthor(req, *author), *precondition);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  setVersionTag(res, session->snapshot()->version);  // no version made: the one it found
+  sendJson(res, 201, namedJson(out.named));
+}
+
+/// DELETE /api/docs/{id}/named-versions/{name}: 204.
+void deleteNamedVersion(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition) return;
+  NameOutcome out = session->unnameVersion(req.matches[2], *precondition);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  res.status = 204;
+}
+
+/// POST /api/docs/{id}/versions/{version}/restore {"author"?}: the document at that version
+/// becomes the current one as a new version: one set-document op through the ops' own path (one
+/// undo step for its author; an `op` message to every client).
+void restoreVersion(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::Edit);
+  if (!session) return;
+  const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
+  if (!precondition) return;
+  json body = json::object();
+  if (!req.body.empty()) {
+    std::optional<json> parsed = bodyJson(req, res, ctx.hub.limits());
+    if (!parsed) return;
+    body = *parsed;
+  }
+  if (!onlyFields(body, {"author"}, res)) return;
+  std::optional<std::string> author =
+      stringField(body, "author", res, false, protocol::limits::kMaxDisplayNameBytes);
+  if (!author) return;
+  const std::string v = req.matches[2];
+  const std::uint64_t current = session->snapshot()->version;
+  std::uint64_t version = 0;
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), version);
+  if (ec != std::errc() || version > current)
+    return sendError(
+        res, 404, kNotFound,
+        "no version " + v + " (the document is at version " + std::to_string(current) + ")",
+        "/version");
+  // Checked again on the actor, where nothing comes between it and the write; here it spares
+  // rebuilding the version for a write that would be refused.
+  if (!preconditionHoldsNow(*session, *precondition, res)) return;
+  Result<Document> doc = ctx.hub.documentAt(session->id(), version);
+  if (!doc) return sendProblems(res, 500, "storage", doc.problems());
+  Op op =
+      SetDocumentOp{std::move(doc->description), std::move(doc->scene), std::move(doc->highlight)};
+  // Whatever stops the op is about the version asked for, the one field of the request.
+  auto atVersion = [&](std::vector<Problem> problems) {
+    for (Problem& p : problems) {
+      p.message = "version " + v + (p.pointer.empty() ? "" : " " + p.pointer) + ": " + p.message;
+      p.pointer = "/version";
+    }
+    return problems;
+  };
+  if (std::vector<Problem> limits = ctx.hub.checkOpLimits(op, session->id()); !limits.empty())
+    return sendProblems(res, 400, "invalid-op", atVersion(std::move(limits)));
+  Session::BatchOutcome out =
+      session->applyBatch(restAuthor(req, *author), {std::move(op)}, *precondition);
+  if (!out.ok) {
+    if (out.code == kPreconditionFailed || out.code == kMoved || out.code == "storage")
+      return sendRefusal(res, *session, out.code, out.problems);
+    for (Problem& p : out.problems)
+      if (p.pointer.rfind("/ops/0", 0) == 0) p.pointer = p.pointer.substr(6);
+    return sendRefusal(res, *session, out.code, atVersion(std::move(out.problems)));
+  }
+  setVersionTag(res, out.versions.back());
+  sendJson(res, 200,
+           {{"id", session->id()}, {"version", out.versions.back()}, {"restored", version}});
+}
+
 void renderStill(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
@@ -1066,7 +1262,8 @@ void renderStill(Context& ctx, const Request& req, Response& res) {
   if (!f) return;
   renderer::RenderRequest request = renderRequestFor(*view, kind);
   request.srgb8 = f->type != renderer::ImageFileType::Exr;
-  std::shared_ptr<const Document> doc = session->snapshot();
+  std::shared_ptr<const Document> doc = documentFromQuery(ctx, req, res, *session, "version");
+  if (!doc) return;
   const auto type = f->type;
   // Only the draw runs on the render thread; encoding happens here, on this worker, so a slow
   // PNG does not hold up every WebSocket frame queued behind it.
@@ -1170,7 +1367,8 @@ void turntable(Context& ctx, const Request& req, Response& res) {
   if (*quality > 100)
     return sendError(res, 400, "bad-message", "must be an integer between 0 and 100", "/quality");
 
-  std::shared_ptr<const Document> doc = session->snapshot();
+  std::shared_ptr<const Document> doc = documentFromQuery(ctx, req, res, *session, "version");
+  if (!doc) return;
   const std::string key = session->id() + "@" + std::to_string(doc->version) + "/" +
                           (spec.orbit == renderer::TurntableOrbit::Light ? "light" : "camera") +
                           "/" + std::to_string(spec.frames) + "/" + std::to_string(spec.width) +
@@ -1213,7 +1411,8 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
   if (!f) return;
   const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
 
-  std::shared_ptr<const Document> doc = session->snapshot();
+  std::shared_ptr<const Document> doc = documentFromQuery(ctx, req, res, *session, "version");
+  if (!doc) return;
   const std::string key = session->id() + "@" + std::to_string(doc->version) + "/sheet/" +
                           std::to_string(spec.lights) + "x" + std::to_string(spec.views) + "/" +
                           std::to_string(spec.cellWidth) + "x" + std::to_string(spec.cellHeight) +
@@ -1238,28 +1437,13 @@ void compareVersions(Context& ctx, const Request& req, Response& res) {
   protocol::ViewKind kind{};
   std::optional<protocol::ViewMessage> view = viewFromQuery(req, res, kind);
   if (!view) return;
-  std::shared_ptr<const Document> current = session->snapshot();
   std::shared_ptr<const Document> docs[2];
-  std::uint64_t versions[2] = {current->version, current->version};
+  std::uint64_t versions[2] = {0, 0};
   const char* names[2] = {"a", "b"};
   for (int k = 0; k < 2; ++k) {
-    auto v = unsignedParam(req, names[k], res, current->version);
-    if (!v) return;
-    versions[k] = *v;
-    if (*v == current->version) {
-      docs[k] = current;
-      continue;
-    }
-    Result<Document> doc = ctx.hub.documentAt(session->id(), *v);
-    if (!doc) {
-      if (doc.problems().front().pointer == "/version")
-        return sendError(res, 404, "not-found",
-                         "no version " + std::to_string(*v) + " (the document is at version " +
-                             std::to_string(current->version) + ")",
-                         std::string("/") + names[k]);
-      return sendProblems(res, 500, "storage", doc.problems());
-    }
-    docs[k] = std::make_shared<const Document>(std::move(doc.value()));
+    docs[k] = documentFromQuery(ctx, req, res, *session, names[k]);
+    if (!docs[k]) return;
+    versions[k] = docs[k]->version;
   }
   renderer::CompareLayout layout = renderer::CompareLayout::Side;
   if (req.has_param("layout")) {
@@ -1588,18 +1772,24 @@ void uploadMesh(Context& ctx, const Request& req, Response& res) {
 void exportBundle(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
-  Result<json> bundle = documentBundle(*session->snapshot());
+  std::shared_ptr<const Document> doc = documentFromQuery(ctx, req, res, *session, "version");
+  if (!doc) return;
+  Result<json> bundle = documentBundle(*doc);
   if (!bundle) return sendProblems(res, 500, "export", bundle.problems());
   res.set_header("Content-Disposition",
                  "attachment; filename=\"" + session->id() + ".glint.json\"");
+  res.set_header("X-Glint-Version", std::to_string(doc->version));
   sendJson(res, 200, bundle.value());
 }
 
 void exportShader(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
-  Result<json> shader = standaloneShader(*session->snapshot());
+  std::shared_ptr<const Document> doc = documentFromQuery(ctx, req, res, *session, "version");
+  if (!doc) return;
+  Result<json> shader = standaloneShader(*doc);
   if (!shader) return sendProblems(res, 500, "export", shader.problems());
+  res.set_header("X-Glint-Version", std::to_string(doc->version));
   sendJson(res, 200, shader.value());
 }
 
@@ -1661,16 +1851,25 @@ const std::vector<Route>& routes() {
        {"since", "limit"}},
       {"get", "/api/docs/{id}/versions/{version}",
        R"(/api/docs/([A-Za-z0-9_-]+)/versions/([0-9]+))", docAtVersion},
+      {"post", "/api/docs/{id}/versions/{version}/restore",
+       R"(/api/docs/([A-Za-z0-9_-]+)/versions/([0-9]+)/restore)", restoreVersion},
+      {"get", "/api/docs/{id}/named-versions", R"(/api/docs/([A-Za-z0-9_-]+)/named-versions)",
+       listNamedVersions},
+      {"post", "/api/docs/{id}/named-versions", R"(/api/docs/([A-Za-z0-9_-]+)/named-versions)",
+       createNamedVersion},
+      // A name may hold any character but a control one, "/" included (sent as %2F).
+      {"delete", "/api/docs/{id}/named-versions/{name}",
+       R"(/api/docs/([A-Za-z0-9_-]+)/named-versions/(.+))", deleteNamedVersion},
       {"get",
        "/api/docs/{id}/render",
        R"(/api/docs/([A-Za-z0-9_-]+)/render)",
        renderStill,
-       {"light", "camera", "size", "view", "format"}},
+       {"light", "camera", "size", "view", "format", "version"}},
       {"get",
        "/api/docs/{id}/turntable",
        R"(/api/docs/([A-Za-z0-9_-]+)/turntable)",
        turntable,
-       {"orbit", "frames", "size", "frame_ms", "quality"}},
+       {"orbit", "frames", "size", "frame_ms", "quality", "version"}},
       {"get",
        "/api/docs/{id}/compare",
        R"(/api/docs/([A-Za-z0-9_-]+)/compare)",
@@ -1680,13 +1879,21 @@ const std::vector<Route>& routes() {
        "/api/docs/{id}/contact-sheet",
        R"(/api/docs/([A-Za-z0-9_-]+)/contact-sheet)",
        contactSheet,
-       {"lights", "views", "size", "format"}},
+       {"lights", "views", "size", "format", "version"}},
       {"post", "/api/docs/{id}/pick", R"(/api/docs/([A-Za-z0-9_-]+)/pick)", pickPoint},
       {"post", "/api/docs/{id}/layers/{config}/{layer}",
        R"(/api/docs/([A-Za-z0-9_-]+)/layers/([0-9]+)/([a-z]+))", uploadLayer},
       {"post", "/api/docs/{id}/mesh", R"(/api/docs/([A-Za-z0-9_-]+)/mesh)", uploadMesh},
-      {"get", "/api/docs/{id}/export", R"(/api/docs/([A-Za-z0-9_-]+)/export)", exportBundle},
-      {"get", "/api/docs/{id}/shader", R"(/api/docs/([A-Za-z0-9_-]+)/shader)", exportShader},
+      {"get",
+       "/api/docs/{id}/export",
+       R"(/api/docs/([A-Za-z0-9_-]+)/export)",
+       exportBundle,
+       {"version"}},
+      {"get",
+       "/api/docs/{id}/shader",
+       R"(/api/docs/([A-Za-z0-9_-]+)/shader)",
+       exportShader,
+       {"version"}},
       {"post", "/api/fit", R"(/api/fit)", fitStroke},
       {"post", "/api/jobs", R"(/api/jobs)", submitJob},
       {"get", "/api/jobs/{id}", R"(/api/jobs/([A-Za-z0-9_-]{32}))", getJob},

@@ -153,6 +153,11 @@ std::size_t payloadBytes(const Op& op) {
           if (o.source)
             bytes += o.source->color.size() * sizeof(ColorTexel) +
                      o.source->intensity.size() * sizeof(float);
+        } else if constexpr (std::is_same_v<T, SetDocumentOp>) {
+          for (const Configuration& c : o.highlight.configs)
+            bytes += c.color.size() * sizeof(ColorTexel) + c.intensity.size() * sizeof(float) +
+                     c.points.size() * sizeof(ControlPoint);
+          bytes += o.description.size();
         }
         return bytes;
       },
@@ -399,6 +404,32 @@ void Session::postUndo(std::int64_t clientId, std::int64_t seq, bool redo) {
   });
 }
 
+void Session::postRestore(std::int64_t clientId, std::int64_t seq, std::uint64_t version) {
+  post(Lane::Heavy, [this, clientId, seq, version] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    const ClientEntry c = it->second;
+    flush();  // the version asked for may be one still staged
+    auto refuse = [&](OpOutcome outcome) {
+      staged_.push_back(Refusal{clientId, seq, std::move(outcome), nullptr});
+    };
+    if (lost_) return refuse(failure(kMoved, {{"", "this document moved to another server"}}));
+    if (c.role != Role::Edit)
+      return refuse(
+          failure("read-only", {{"", "this client may view the document but not edit it"}}));
+    if (version > doc_.version)
+      return refuse(failure(kNotFound, {{"/version", "no version " + std::to_string(version) +
+                                                         ": the document is at version " +
+                                                         std::to_string(doc_.version)}}));
+    Result<Document> at = loadDocument(store_, id_, version);
+    if (!at) return refuse(failure("storage", at.problems()));
+    stageOp(
+        clientId, seq, c.author, c.role,
+        SetDocumentOp{std::move(at->description), std::move(at->scene), std::move(at->highlight)},
+        nullptr);
+  });
+}
+
 void Session::postPresence(std::int64_t clientId, protocol::PeerPresenceMessage presence) {
   post([this, clientId, presence = std::move(presence)]() mutable {
     auto it = clients_.find(clientId);
@@ -621,6 +652,107 @@ OpOutcome Session::rename(const std::string& name, const VersionPrecondition& pr
   });
 }
 
+std::vector<Problem> versionNameProblems(const std::string& name) {
+  constexpr std::size_t kMost = protocol::limits::kMaxVersionNameBytes;
+  if (name.empty()) return {{"", "must not be empty"}};
+  if (name.size() > kMost)
+    return {{"", "must be at most " + std::to_string(kMost) + " bytes long (UTF-8), not " +
+                     std::to_string(name.size())}};
+  for (const char c : name)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      return {{"", "must not hold control characters (tabs, line breaks, ...)"}};
+  if (name.front() == ' ' || name.back() == ' ')
+    return {{"", "must not start or end with a space"}};
+  if (std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return {{"", "must not be digits alone: version=" + name +
+                     " would be read as a version number (add a word: \"v" + name + "\")"}};
+  return {};
+}
+
+namespace {
+
+NameOutcome nameFailure(std::string code, std::vector<Problem> problems) {
+  NameOutcome out;
+  out.code = std::move(code);
+  out.problems = std::move(problems);
+  return out;
+}
+
+}  // namespace
+
+NameOutcome Session::nameVersion(const std::string& name, std::optional<std::uint64_t> version,
+                                 const Author& author, const VersionPrecondition& precondition) {
+  if (std::vector<Problem> bad = versionNameProblems(name); !bad.empty())
+    return nameFailure("bad-message", prefixed(bad, "/name"));
+  return call([&]() -> NameOutcome {
+    flush();
+    if (!precondition.holds(doc_.version))
+      return nameFailure(kPreconditionFailed, precondition.problemsAt(doc_.version));
+    if (lost_) return nameFailure(kMoved, {{"", "this document moved to another server"}});
+    const std::uint64_t at = version.value_or(doc_.version);
+    if (at > doc_.version)
+      return nameFailure(kNotFound, {{"/version", "no version " + std::to_string(at) +
+                                                      ": the document is at version " +
+                                                      std::to_string(doc_.version)}});
+    if (std::optional<NamedVersion> taken = store_.namedVersion(id_, name))
+      return nameFailure(
+          kNameTaken,
+          {{"/name", "version " + std::to_string(taken->version) + " is already named '" + name +
+                         "'; a name names one version of a document: take it off "
+                         "that one first (DELETE /api/docs/" +
+                         id_ + "/named-versions/NAME) or choose another"}});
+    constexpr std::size_t kMost = protocol::limits::kMaxNamedVersions;
+    if (store_.namedVersions(id_).size() >= kMost)
+      return nameFailure("too-large", {{"/name", "this document has " + std::to_string(kMost) +
+                                                     " named versions, the most it may hold; "
+                                                     "take a name off first"}});
+    NamedVersion named{name, at, author.id, author.name, nowMs()};
+    Result<bool> added = store_.addNamedVersion(id_, named, fence_);
+    if (!added) {
+      const bool fenced = wasFenced(added.problems());
+      if (fenced) loseOwnership();
+      return nameFailure(fenced ? kMoved : "storage", added.problems());
+    }
+    if (!added.value())  // taken between the look and the write: by another process
+      return nameFailure(kNameTaken, {{"/name", "another version was just named '" + name + "'"}});
+    broadcast(protocol::VersionNamedMessage{named.name, named.version, named.author,
+                                            named.authorName, named.timeMs},
+              -1);
+    NameOutcome out;
+    out.ok = true;
+    out.named = std::move(named);
+    return out;
+  });
+}
+
+NameOutcome Session::unnameVersion(const std::string& name,
+                                   const VersionPrecondition& precondition) {
+  return call([&]() -> NameOutcome {
+    flush();
+    if (!precondition.holds(doc_.version))
+      return nameFailure(kPreconditionFailed, precondition.problemsAt(doc_.version));
+    if (lost_) return nameFailure(kMoved, {{"", "this document moved to another server"}});
+    std::optional<NamedVersion> named = store_.namedVersion(id_, name);
+    auto missing = [&] {
+      return nameFailure(kNotFound,
+                         {{"/name", "no version of this document is named '" + name + "'"}});
+    };
+    if (!named) return missing();
+    Result<bool> deleted = store_.deleteNamedVersion(id_, name, fence_);
+    if (!deleted) {
+      const bool fenced = wasFenced(deleted.problems());
+      if (fenced) loseOwnership();
+      return nameFailure(fenced ? kMoved : "storage", deleted.problems());
+    }
+    if (!deleted.value()) return missing();
+    broadcast(protocol::VersionUnnamedMessage{named->name, named->version}, -1);
+    NameOutcome out;
+    out.ok = true;
+    out.named = std::move(*named);
+    return out;
+  });
+}
+
 Result<std::string> Session::rotateToken(Grant which) {
   if (which != Grant::Edit && which != Grant::View)
     return Problem{"/token", "only a document's edit or view token can be replaced"};
@@ -647,7 +779,13 @@ Result<std::string> Session::rotateToken(Grant which) {
 // ---- the actor's own work ----------------------------------------------------------------------
 
 std::vector<Problem> Session::budgetOf(const Op& op) const {
-  // The one op that grows a document's memory.
+  // The ops that grow a document's memory: one configuration more, or a whole new highlight.
+  if (const auto* set = std::get_if<SetDocumentOp>(&op)) {
+    Document sized;
+    sized.highlight.layerSize = set->highlight.layerSize;
+    sized.highlight.configs.resize(set->highlight.configs.size());
+    return checkDocumentBudget(sized, limits_);
+  }
   if (!std::holds_alternative<AddConfigurationOp>(op)) return {};
   return checkDocumentBudget(doc_, limits_, 1);
 }
@@ -1216,10 +1354,16 @@ std::vector<Problem> Hub::checkOpLimits(const Op& op, const std::string& docId) 
                             " points, not " + std::to_string(sketch->points.size())}};
   // A document names only its own uploads: mesh ids are counted (obj-1, obj-2, ...), and one
   // document's editors must not show another document's file.
+  auto unknownMesh = [](const std::string& pointer, const std::string& mesh) {
+    return std::vector<Problem>{
+        {pointer, "no mesh called '" + mesh +
+                      "' in this document: sphere, torus, vase, plane, or an obj-N uploaded to it "
+                      "(POST /api/docs/{id}/mesh)"}};
+  };
   if (const auto* mesh = std::get_if<SetMeshOp>(&op); mesh && !hasMesh(mesh->mesh, docId))
-    return {{"/mesh", "no mesh called '" + mesh->mesh +
-                          "' in this document: sphere, torus, vase, plane, or an obj-N uploaded "
-                          "to it (POST /api/docs/{id}/mesh)"}};
+    return unknownMesh("/mesh", mesh->mesh);
+  if (const auto* set = std::get_if<SetDocumentOp>(&op); set && !hasMesh(set->scene.mesh, docId))
+    return unknownMesh("/scene/mesh", set->scene.mesh);
   return {};
 }
 

@@ -154,6 +154,19 @@ CREATE TABLE leases (
   expires_ms BIGINT NOT NULL
 );
 )sql",
+    // 2: named_versions (SQLite's schema 5).
+    R"sql(
+CREATE TABLE named_versions (
+  id BIGSERIAL PRIMARY KEY,
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  version BIGINT NOT NULL,
+  author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
+  time_ms BIGINT NOT NULL,
+  UNIQUE (doc_id, name)
+);
+)sql",
 };
 
 /// The database's clock in milliseconds since the epoch (clock_timestamp: now, not the
@@ -534,6 +547,63 @@ class PostgresStore final : public Store {
   std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) override {
     std::vector<LogEntry> one = readLog(LogColumns::All, "WHERE o.doc_id = $1 AND o.version = $2",
                                         Params().text(id).integer(clamped(version)));
+    if (one.empty()) return std::nullopt;
+    return std::move(one.front());
+  }
+
+  Result<bool> addNamedVersion(const std::string& id, const NamedVersion& named,
+                               const Fence& fence) override {
+    bool added = false;
+    Result<bool> done = transaction("name a version of " + id, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      PgResult r = c.run(
+          "INSERT INTO named_versions (doc_id, name, version, author, author_name, time_ms) "
+          "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (doc_id, name) DO NOTHING",
+          Params()
+              .text(id)
+              .text(named.name)
+              .integer(clamped(named.version))
+              .text(named.author)
+              .text(named.authorName)
+              .integer(named.timeMs ? named.timeMs : nowMs()));
+      if (!r.ok()) return fail(r);
+      added = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return added;
+  }
+
+  Result<bool> deleteNamedVersion(const std::string& id, const std::string& name,
+                                  const Fence& fence) override {
+    bool deleted = false;
+    Result<bool> done = transaction("unname a version of " + id, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      PgResult r = c.run("DELETE FROM named_versions WHERE doc_id = $1 AND name = $2",
+                         Params().text(id).text(name));
+      if (!r.ok()) return fail(r);
+      deleted = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return deleted;
+  }
+
+  std::vector<NamedVersion> namedVersions(const std::string& id) override {
+    // Names in byte order, as SQLite's BINARY collation sorts them, whatever the database's
+    // locale.
+    return readNamedVersions(
+        "SELECT name, version, author, author_name, time_ms FROM named_versions WHERE doc_id = "
+        "$1 ORDER BY version, name COLLATE \"C\"",
+        Params().text(id));
+  }
+
+  std::optional<NamedVersion> namedVersion(const std::string& id,
+                                           const std::string& name) override {
+    std::vector<NamedVersion> one = readNamedVersions(
+        "SELECT name, version, author, author_name, time_ms FROM named_versions WHERE doc_id = "
+        "$1 AND name = $2",
+        Params().text(id).text(name));
     if (one.empty()) return std::nullopt;
     return std::move(one.front());
   }
@@ -976,6 +1046,30 @@ class PostgresStore final : public Store {
       expander.supply(*h, PackedBlob{static_cast<blob::Codec>(r.integer(i, 1)),
                                      static_cast<std::uint64_t>(r.integer(i, 2)), r.bytes(i, 3)});
     }
+  }
+
+  /// In a transaction: true when `fence` is unchecked or still holds the lease of `id` (the row
+  /// locked until the commit, as glint_begin_write does for the log); else refuses with the
+  /// fenced problem.
+  bool fencePasses(Connection& c, const std::string& id, const Fence& fence) {
+    PgResult r =
+        c.run("SELECT glint_begin_write($1, -1, $2, $3, $4)",
+              Params().text(id).integer(nowMs()).text(fence.holder).integer(clamped(fence.epoch)));
+    if (r.ok()) return true;
+    if (r.state() == "GL001") return refuse(fencedProblem(id, fence));
+    return fail(r);
+  }
+
+  std::vector<NamedVersion> readNamedVersions(const char* sql, const Params& params) {
+    std::vector<NamedVersion> out;
+    withConnection([&](Connection& c) {
+      PgResult r = c.run(sql, params);
+      if (!r.ok()) return;
+      for (int i = 0; i < r.rows(); ++i)
+        out.push_back({r.text(i, 0), static_cast<std::uint64_t>(r.integer(i, 1)), r.text(i, 2),
+                       r.text(i, 3), r.integer(i, 4)});
+    });
+    return out;
   }
 
   std::vector<DocumentRecord> readRecords(const char* sql, const Params& params) {

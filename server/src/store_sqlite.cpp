@@ -114,6 +114,16 @@ CREATE TABLE IF NOT EXISTS settings (
   key TEXT PRIMARY KEY,
   value TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS named_versions (
+  id INTEGER PRIMARY KEY,
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  version INTEGER NOT NULL,
+  author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  UNIQUE (doc_id, name)
+);
 CREATE INDEX IF NOT EXISTS images_by_doc ON images (doc_id);
 CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 )sql";
@@ -121,8 +131,9 @@ CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 /// PRAGMA user_version of kSchema. The first schema (version 0: ops and snapshots WITHOUT
 /// ROWID, op and inverse inline in ops, no blobs) is rebuilt into it by migrateFromFirst;
 /// version 2 lacks images.parts and image_parts, which version 3 adds (its rows keep their
-/// bytes inline, parts 0); version 4 adds leases and settings.
-constexpr int kSchemaVersion = 4;
+/// bytes inline, parts 0); version 4 adds leases and settings; version 5 named_versions (an
+/// older database gets the table, empty, from kSchema's CREATE TABLE IF NOT EXISTS).
+constexpr int kSchemaVersion = 5;
 
 /// Takes a lease (Store::acquireLease): ?1 document, ?2 holder, ?3 URL, ?4 now, ?5 expiry (ms
 /// since the epoch). Inserts it, or takes it over when it is the holder's own or has expired;
@@ -594,6 +605,12 @@ class SqliteStore final : public Store {
   std::vector<LogEntry> log(const std::string& id, std::uint64_t since, std::uint64_t until,
                             std::size_t limit, LogColumns columns) override;
   std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) override;
+  Result<bool> addNamedVersion(const std::string& id, const NamedVersion& named,
+                               const Fence& fence) override;
+  Result<bool> deleteNamedVersion(const std::string& id, const std::string& name,
+                                  const Fence& fence) override;
+  std::vector<NamedVersion> namedVersions(const std::string& id) override;
+  std::optional<NamedVersion> namedVersion(const std::string& id, const std::string& name) override;
   Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
                                 const std::string& format, std::span<const std::uint8_t> bytes,
                                 const std::function<void()>& betweenParts) override;
@@ -847,6 +864,71 @@ std::optional<LogEntry> SqliteStore::logEntry(const std::string& id, std::uint64
                      [&](Statement& s) { s.bind(1, id).bind(2, clamped(version)); });
   if (one.empty()) return std::nullopt;
   return std::move(one.front());
+}
+
+Result<bool> SqliteStore::addNamedVersion(const std::string& id, const NamedVersion& named,
+                                          const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  bool added = false;
+  Result<bool> done = impl_->transaction("name a version of " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
+    Statement s(impl_->db,
+                "INSERT INTO named_versions (doc_id, name, version, author, author_name, time_ms) "
+                "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (doc_id, name) DO NOTHING");
+    s.bind(1, id).bind(2, named.name).bind(3, clamped(named.version)).bind(4, named.author);
+    s.bind(5, named.authorName).bind(6, named.timeMs ? named.timeMs : nowMs());
+    if (s.step() != SQLITE_DONE) return false;
+    added = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return added;
+}
+
+Result<bool> SqliteStore::deleteNamedVersion(const std::string& id, const std::string& name,
+                                             const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  bool deleted = false;
+  Result<bool> done = impl_->transaction("unname a version of " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
+    Statement s(impl_->db, "DELETE FROM named_versions WHERE doc_id = ? AND name = ?");
+    s.bind(1, id).bind(2, name);
+    if (s.step() != SQLITE_DONE) return false;
+    deleted = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return deleted;
+}
+
+namespace {
+
+NamedVersion readNamedVersion(const Statement& s) {
+  return {s.text(0), static_cast<std::uint64_t>(s.integer(1)), s.text(2), s.text(3), s.integer(4)};
+}
+
+}  // namespace
+
+std::vector<NamedVersion> SqliteStore::namedVersions(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT name, version, author, author_name, time_ms FROM named_versions WHERE "
+              "doc_id = ? ORDER BY version, name");
+  s.bind(1, id);
+  std::vector<NamedVersion> out;
+  while (s.step() == SQLITE_ROW) out.push_back(readNamedVersion(s));
+  return out;
+}
+
+std::optional<NamedVersion> SqliteStore::namedVersion(const std::string& id,
+                                                      const std::string& name) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT name, version, author, author_name, time_ms FROM named_versions WHERE "
+              "doc_id = ? AND name = ?");
+  s.bind(1, id).bind(2, name);
+  if (s.step() != SQLITE_ROW) return std::nullopt;
+  return readNamedVersion(s);
 }
 
 Result<std::int64_t> SqliteStore::putImage(const std::string& docId, const std::string& name,

@@ -109,12 +109,12 @@ class RateLimit {
   Clock::time_point last_ = Clock::now();
 };
 
-/// An op, undo or redo message (answered by ack or reject, never by a bare error).
+/// An op, undo, redo or restore message (answered by ack or reject, never by a bare error).
 inline bool isEdit(const json& message) {
   if (!message.is_object() || !message.contains("type") || !message["type"].is_string())
     return false;
   const std::string& type = message["type"].get_ref<const std::string&>();
-  return type == "op" || type == "undo" || type == "redo";
+  return type == "op" || type == "undo" || type == "redo" || type == "restore";
 }
 
 /// A connection as the lobby sees it: one that may be asked to leave.
@@ -612,6 +612,11 @@ class Connection : public ClientSink,
   void handle(protocol::UndoMessage& m) {
     if (!admitEdit(m.seq)) return;
     session_->postUndo(clientId_, m.seq, m.redo);
+  }
+
+  void handle(protocol::RestoreMessage& m) {
+    if (!admitEdit(m.seq)) return;
+    session_->postRestore(clientId_, m.seq, m.version);
   }
 
   void handle(protocol::SetNameMessage& m) {

@@ -72,6 +72,10 @@ std::vector<Op> oneOfEachKind() {
   SetCurvesOp curves;
   curves.angles = uniformAngles(8);
   curves.points.assign(3, circlePoints(8, 0.15));
+  // A whole other document's content (one configuration, other angles, another layer size).
+  const Document other = makeDefaultDocument();
+  SetDocumentOp setDocument{"another look", other.scene, other.highlight};
+  setDocument.scene.mesh = "vase";
   return {
       SketchFitOp{0, stroke, std::nullopt, true},
       SketchFitOp{1, arcStroke, AngleArc{0.2, 1.2}, false},
@@ -102,6 +106,7 @@ std::vector<Op> oneOfEachKind() {
       SetCameraOp{{30, 20, 4, 35}},
       SetBackgroundOp{{0.2, 0.2, 0.2}},
       SetTangentRotationOp{30},
+      setDocument,
   };
 }
 
@@ -160,6 +165,50 @@ TEST(Ops, AUniformSetLayerIsItsOwnEffect) {
     else
       EXPECT_EQ(c.intensity.at(77, 5), 0.35f);
   }
+}
+
+// Restoring a version (the server's POST .../versions/{v}/restore) is one set-document: the
+// document's content becomes the version's, its name and version count stay, and its inverse is
+// one set-document back to exactly what it replaced.
+TEST(Ops, SetDocumentSetsEveryFieldButTheNameAndUndoesInOneStep) {
+  Document doc = fig7();
+  doc.name = "kept";
+  doc.version = 41;
+  const Document before = doc;
+  Document earlier = makeDefaultDocument();
+  earlier.description = "approved for shot 12";
+  earlier.scene.background = {1, 1, 1};
+  const SetDocumentOp op{earlier.description, earlier.scene, earlier.highlight};
+  auto applied = applyOp(doc, Op(op));
+  ASSERT_TRUE(applied.ok()) << applied.error();
+  EXPECT_EQ(doc.name, "kept");
+  EXPECT_EQ(doc.version, 42u);
+  EXPECT_EQ(doc.description, earlier.description);
+  EXPECT_TRUE(doc.scene == earlier.scene);
+  EXPECT_TRUE(doc.highlight == earlier.highlight);
+  EXPECT_TRUE(effectOf(doc, Op(op), applied->inverse) == Op(op));
+  const auto* inverse = std::get_if<SetDocumentOp>(&applied->inverse);
+  ASSERT_NE(inverse, nullptr);
+  ASSERT_TRUE(applyOp(doc, applied->inverse).ok());
+  doc.version = before.version;
+  EXPECT_TRUE(doc == before);
+}
+
+TEST(Ops, ASetDocumentIsValidatedAsADocumentIsWithPointersIntoTheOp) {
+  const Document doc = fig7();
+  SetDocumentOp op{"", doc.scene, doc.highlight};
+  op.highlight.configs[1].points[2].radius = -1;
+  op.scene.lights.clear();
+  op.highlight.selected = 9;
+  std::vector<Problem> problems = validateOp(doc, Op(op));
+  std::set<std::string> pointers;
+  for (const Problem& p : problems) pointers.insert(p.pointer);
+  EXPECT_TRUE(pointers.count("/highlight/configs/1/points/2/radius")) << problems.size();
+  EXPECT_TRUE(pointers.count("/scene/lights"));
+  EXPECT_TRUE(pointers.count("/highlight/selected"));
+  Document unchanged = doc;
+  EXPECT_FALSE(applyOp(unchanged, Op(op)).ok());
+  EXPECT_TRUE(unchanged == doc);
 }
 
 TEST(Ops, KindNamesAreUniqueAndStable) {

@@ -104,6 +104,9 @@ json encodeMessage(const protocol::ClientMessage& message) {
     json operator()(const protocol::SetNameMessage& m) const {
       return {{"type", "set-name"}, {"name", m.name}};
     }
+    json operator()(const protocol::RestoreMessage& m) const {
+      return {{"type", "restore"}, {"seq", m.seq}, {"version", m.version}};
+    }
   };
   return std::visit(Encoder{}, message);
 }
@@ -148,6 +151,10 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     }
     bool operator()(const protocol::SetNameMessage& m) const {
       return m.name == std::get<protocol::SetNameMessage>(other).name;
+    }
+    bool operator()(const protocol::RestoreMessage& m) const {
+      const auto& o = std::get<protocol::RestoreMessage>(other);
+      return m.seq == o.seq && m.version == o.version;
     }
   };
   return std::visit(Compare{b}, a);

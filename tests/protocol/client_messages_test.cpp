@@ -139,6 +139,26 @@ TEST(OpDrag, DecodesPlainIdsAndRefusesOthersByPointer) {
   EXPECT_EQ(std::get<MessageError>(decoded).seq, 7);
 }
 
+// "restore" (issue 15: a version made the current one as a new version, undoable like an op).
+TEST(Restore, DecodesASeqAndAVersionAndRefusesOthersByPointer) {
+  const RestoreMessage m =
+      messageOf<RestoreMessage>({{"type", "restore"}, {"seq", 4}, {"version", 17}});
+  EXPECT_EQ(m.seq, 4);
+  EXPECT_EQ(m.version, 17u);
+  EXPECT_TRUE(
+      sameProblems(problemsOf({{"type", "restore"}, {"seq", 4}}), {{"/version", "is required"}}));
+  EXPECT_TRUE(sameProblems(problemsOf({{"type", "restore"}, {"seq", 4}, {"version", -1}}),
+                           {{"/version", "must be an integer between 0 and 9007199254740991"}}));
+  EXPECT_TRUE(sameProblems(
+      problemsOf({{"type", "restore"}, {"seq", 4}, {"version", "approved"}, {"at", 1}}),
+      {{"/at", "unknown field"},
+       {"/version", "must be an integer between 0 and 9007199254740991"}}));
+  // The seq is still read, so the server answers it with a reject by seq.
+  auto decoded = decodeClientMessage({{"type", "restore"}, {"seq", 9}});
+  ASSERT_TRUE(std::holds_alternative<MessageError>(decoded));
+  EXPECT_EQ(std::get<MessageError>(decoded).seq, 9);
+}
+
 TEST(DecodeCursor, IsTheInverseOfEncodeCursor) {
   const Cursor c{CursorArea::Model, 0.25, -3};
   Result<Cursor> back = decodeCursor(encodeCursor(c));

@@ -1,6 +1,7 @@
 // Decoding errors (exact pointers and messages) and the encoders' output shape.
 #include "glint/protocol/codec.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -285,7 +286,7 @@ TEST(DecodeOp, NeedsAKnownKind) {
       "brush-stroke, gradient, filter, set-layer, restore-tiles, add-configuration, "
       "remove-configuration, select-configuration, set-key-direction, set-parameterisation, "
       "rename-configuration, set-diffuse, set-lights, set-mesh, set-camera, set-background, "
-      "set-tangent-rotation";
+      "set-tangent-rotation, set-document";
   // The fields of an unknown kind are not judged.
   EXPECT_TRUE(sameProblems(opProblems(R"({"kind": "scale", "config": "x", "what": 1})"),
                            {{"/kind", kinds}}));
@@ -404,6 +405,31 @@ TEST(DecodeOp, AddConfigurationSourceStatesItsLayerSizes) {
                            {{"/select", "must be an integer between 0 and 15"},
                             {"/source/color/width", "is required"},
                             {"/source/color/height", "is required"}}));
+}
+
+// A set-document holds a document's fields but its name and version; its layers are at its own
+// highlight's layerSize, as a document's are.
+TEST(DecodeOp, SetDocumentReadsTheDocumentsFieldsAndNoOthers) {
+  const Document small = test::smallDocument();
+  json op = {{"kind", "set-document"},
+             {"description", "approved"},
+             {"scene", encodeDocument(small)["scene"]},
+             {"highlight", encodeDocument(small)["highlight"]}};
+  Result<Op> decoded = decodeOp(op);
+  ASSERT_TRUE(decoded.ok()) << test::show(decoded.problems());
+  const SetDocumentOp& set = std::get<SetDocumentOp>(decoded.value());
+  EXPECT_EQ(set.description, "approved");
+  EXPECT_TRUE(set.highlight == small.highlight);
+  EXPECT_EQ(encodeOp(decoded.value()), op);
+  op["name"] = "x";
+  op["highlight"]["layerSize"] = 8;
+  op.erase("scene");
+  EXPECT_TRUE(hasProblem(opProblems(op.dump()), {"/name", "unknown field"}));
+  EXPECT_TRUE(hasProblem(opProblems(op.dump()), {"/scene", "is required"}));
+  const std::vector<Problem> sized = opProblems(op.dump());
+  EXPECT_TRUE(std::any_of(sized.begin(), sized.end(), [](const Problem& p) {
+    return p.pointer.rfind("/highlight/configs/0/intensity", 0) == 0;
+  })) << test::show(sized);
 }
 
 TEST(DecodeOp, LimitsStrokeLength) {

@@ -368,6 +368,14 @@ void randomize(Random& r, SetTangentRotationOp& op) {
   op.degrees = r.anyDouble();
 }
 
+Document validDocument(Random& r);
+
+// Its highlight must be a document's (layers at its layerSize) for the decoder to read it back.
+void randomize(Random& r, SetDocumentOp& op) {
+  Document d = validDocument(r);
+  op = SetDocumentOp{std::move(d.description), std::move(d.scene), std::move(d.highlight)};
+}
+
 template <std::size_t... I>
 Op defaultOp(std::size_t kind, std::index_sequence<I...>) {
   static const Op kDefaults[] = {Op(std::in_place_index<I>)...};

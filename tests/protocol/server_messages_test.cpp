@@ -116,6 +116,9 @@ std::vector<ServerMessage> fullSamples() {
       PickResultMessage{4, sampleHit(), std::nullopt},
       WeightsResultMessage{8, 4, {0.5, 0.5}, 0},
       PongMessage{2.5, 1.7e12},
+      VersionNamedMessage{"approved for shot 12", 17, "t-0123456789abcdef", "pipeline",
+                          1718000000123},
+      VersionUnnamedMessage{"approved for shot 12", 17},
   };
 }
 
@@ -137,6 +140,8 @@ std::vector<ServerMessage> minimalSamples() {
       PickResultMessage{0, std::nullopt, std::nullopt},
       WeightsResultMessage{0, 0, {}, -1},
       PongMessage{0, 0},
+      VersionNamedMessage{"v", 0, "", "", 0},
+      VersionUnnamedMessage{"v", 0},
   };
 }
 
@@ -221,9 +226,10 @@ TEST(ServerMessages, EqualityNoticesEveryKindOfDifference) {
 }
 
 TEST(ServerMessages, EveryKindHasItsWireType) {
-  const std::vector<std::string> types = {"welcome", "ack",  "reject",   "error", "op",
-                                          "joined",  "left", "presence", "name",  "document",
-                                          "renamed", "pick", "weights",  "pong"};
+  const std::vector<std::string> types = {
+      "welcome", "ack",      "reject",        "error",          "op",      "joined",
+      "left",    "presence", "name",          "document",       "renamed", "pick",
+      "weights", "pong",     "version-named", "version-unnamed"};
   const std::vector<ServerMessage> samples = fullSamples();
   ASSERT_EQ(samples.size(), types.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
@@ -372,6 +378,21 @@ TEST(ServerMessagesWire, TheNewKindsAndFields) {
             R"({"client":4,"name":"Bob","type":"name"})");
   EXPECT_EQ(encodeServerMessage(RenamedMessage{"trefoil 2"}),
             R"({"name":"trefoil 2","type":"renamed"})");
+}
+
+// Named versions (issue 15): the wire form docs/protocol.md gives.
+TEST(ServerMessagesWire, VersionNamedAndUnnamed) {
+  EXPECT_EQ(encodeServerMessage(VersionNamedMessage{"approved for shot 12", 17, "t-01", "ci", 5}),
+            R"({"author":"t-01","author_name":"ci","name":"approved for shot 12","time_ms":5,)"
+            R"("type":"version-named","version":17})");
+  EXPECT_EQ(encodeServerMessage(VersionUnnamedMessage{"approved for shot 12", 17}),
+            R"({"name":"approved for shot 12","type":"version-unnamed","version":17})");
+  // Every field is required; a version is a document version.
+  json missing = {
+      {"type", "version-named"}, {"name", "x"}, {"version", 1}, {"author", "t-1"}, {"time_ms", 5}};
+  EXPECT_TRUE(hasProblem(errorOf(missing).problems, {"/author_name", "is required"}));
+  json negative = {{"type", "version-unnamed"}, {"name", "x"}, {"version", -1}};
+  EXPECT_EQ(errorOf(negative).problems.front().pointer, "/version");
 }
 
 TEST(ServerMessagesWire, PickAsToday) {

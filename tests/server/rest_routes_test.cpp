@@ -52,9 +52,15 @@ TEST(OpenApi, ListsTheQueryParametersEachRouteTakes) {
 TEST(OpenApi, WritesTakeIfMatchAndDocumentAnswersCarryAnETag) {
   const json doc = json::parse(openApiDocument());
   const std::set<std::pair<std::string, std::string>> writes{
-      {"put", "/api/docs/{id}"},         {"delete", "/api/docs/{id}"},
-      {"post", "/api/docs/{id}/rename"}, {"post", "/api/docs/{id}/ops"},
-      {"post", "/api/docs/{id}/mesh"},   {"post", "/api/docs/{id}/layers/{config}/{layer}"}};
+      {"put", "/api/docs/{id}"},
+      {"delete", "/api/docs/{id}"},
+      {"post", "/api/docs/{id}/rename"},
+      {"post", "/api/docs/{id}/ops"},
+      {"post", "/api/docs/{id}/mesh"},
+      {"post", "/api/docs/{id}/layers/{config}/{layer}"},
+      {"post", "/api/docs/{id}/named-versions"},
+      {"delete", "/api/docs/{id}/named-versions/{name}"},
+      {"post", "/api/docs/{id}/versions/{version}/restore"}};
   for (const auto& [method, path] : writes) {
     SCOPED_TRACE(method + " " + path);
     const json& op = doc["paths"][path][method];
@@ -68,6 +74,26 @@ TEST(OpenApi, WritesTakeIfMatchAndDocumentAnswersCarryAnETag) {
     EXPECT_TRUE(doc["paths"][path]["get"]["responses"]["200"]["headers"].contains("ETag")) << path;
   EXPECT_TRUE(
       doc["paths"]["/api/docs/{id}/ops"]["post"]["responses"]["200"]["headers"].contains("ETag"));
+  EXPECT_TRUE(doc["paths"]["/api/docs/{id}/versions/{version}/restore"]["post"]["responses"]["200"]
+                 ["headers"]
+                     .contains("ETag"));
+  EXPECT_TRUE(
+      doc["paths"]["/api/docs/{id}/named-versions"]["post"]["responses"]["201"]["headers"].contains(
+          "ETag"));
+}
+
+// The reads that draw or export a document take `version=`: a number or a version's name.
+TEST(OpenApi, ReviewReadsTakeAVersionOrItsName) {
+  const json doc = json::parse(openApiDocument());
+  for (const char* path :
+       {"/api/docs/{id}/render", "/api/docs/{id}/turntable", "/api/docs/{id}/contact-sheet",
+        "/api/docs/{id}/export", "/api/docs/{id}/shader"}) {
+    SCOPED_TRACE(path);
+    bool version = false;
+    for (const json& p : doc["paths"][path]["get"]["parameters"])
+      version = version || (p.value("name", "") == "version" && p["schema"]["type"] == "string");
+    EXPECT_TRUE(version);
+  }
 }
 
 TEST(Exports, BundleHoldsTheDocumentAndEveryLayerAsAPng) {

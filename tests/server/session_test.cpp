@@ -455,5 +455,161 @@ TEST_F(SessionTest, PaintInversesKeepOnlyTheTilesTheOpChanged) {
             before.highlight.configs[0].intensity);
 }
 
+// ---- named versions and restoring one (issue 15) ---------------------------------------------
+
+TEST_F(SessionTest, NamingAVersionIsStoredAndHeardByEveryClientWithoutAVersion) {
+  auto ann = std::make_shared<FakeSink>();
+  auto bob = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8).ok());
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, SetDiffuseOp{{0.5, 0, 0}}).ok);
+  NameOutcome named = session->nameVersion("approved for shot 12", 1, Author{"t-1", "pipeline"});
+  ASSERT_TRUE(named.ok) << named.code;
+  EXPECT_EQ(named.named.version, 1u);
+  EXPECT_EQ(session->snapshot()->version, 1u);  // no version made
+  for (auto* sink : {ann.get(), bob.get()}) {
+    const std::vector<json> heard = sink->ofType("version-named");
+    ASSERT_EQ(heard.size(), 1u);
+    EXPECT_EQ(heard[0]["name"], "approved for shot 12");
+    EXPECT_EQ(heard[0]["version"], 1);
+    EXPECT_EQ(heard[0]["author"], "t-1");
+    EXPECT_EQ(heard[0]["author_name"], "pipeline");
+  }
+  // Unset version: the one now.
+  EXPECT_EQ(session->nameVersion("now", std::nullopt, "ann").named.version, 1u);
+  EXPECT_EQ(store->namedVersions("doc").size(), 2u);
+  ASSERT_TRUE(session->unnameVersion("now").ok);
+  ASSERT_EQ(bob->ofType("version-unnamed").size(), 1u);
+  EXPECT_EQ(bob->ofType("version-unnamed")[0]["version"], 1);
+  EXPECT_EQ(store->namedVersions("doc").size(), 1u);
+}
+
+TEST_F(SessionTest, BadNamesAndMissingVersionsAreRefusedAndStoreNothing) {
+  auto bob = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(2, "bob", Role::View, bob, 8).ok());
+  ASSERT_TRUE(session->nameVersion("taken", 0, "ann").ok);
+  struct Case {
+    std::string name;
+    std::optional<std::uint64_t> version;
+    std::string code, pointer;
+  };
+  const std::vector<Case> cases = {
+      {"", 0, "bad-message", "/name"},
+      {std::string(protocol::limits::kMaxVersionNameBytes + 1, 'n'), 0, "bad-message", "/name"},
+      {"tab\there", 0, "bad-message", "/name"},
+      {" padded", 0, "bad-message", "/name"},
+      {"12", 0, "bad-message", "/name"},
+      {"future", 1, "not-found", "/version"},
+      {"taken", 0, kNameTaken, "/name"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    NameOutcome out = session->nameVersion(c.name, c.version, "ann");
+    EXPECT_FALSE(out.ok);
+    EXPECT_EQ(out.code, c.code);
+    ASSERT_FALSE(out.problems.empty());
+    EXPECT_EQ(out.problems[0].pointer, c.pointer);
+  }
+  EXPECT_EQ(session->nameVersion("taken", 0, "ann").problems[0].message.find("version 0"), 0u);
+  // The longest name there may be is one.
+  EXPECT_TRUE(
+      session->nameVersion(std::string(protocol::limits::kMaxVersionNameBytes, 'n'), 0, "ann").ok);
+  EXPECT_EQ(session->unnameVersion("nobody").code, kNotFound);
+  EXPECT_EQ(session->nameVersion("stale", 0, "ann", VersionPrecondition{{{7}}}).code,
+            kPreconditionFailed);
+  EXPECT_EQ(store->namedVersions("doc").size(), 2u);
+  EXPECT_EQ(bob->ofType("version-named").size(), 2u);
+  // A document holds at most kMaxNamedVersions names.
+  for (std::size_t i = store->namedVersions("doc").size(); i < protocol::limits::kMaxNamedVersions;
+       ++i)
+    ASSERT_TRUE(store->addNamedVersion("doc", {"n" + std::to_string(i), 0, "a", "a", 0}).value());
+  NameOutcome full = session->nameVersion("one more", 0, "ann");
+  EXPECT_EQ(full.code, "too-large");
+  EXPECT_EQ(full.problems.at(0).pointer, "/name");
+  EXPECT_EQ(store->namedVersions("doc").size(), protocol::limits::kMaxNamedVersions);
+  ASSERT_TRUE(session->unnameVersion("n10").ok);
+  EXPECT_TRUE(session->nameVersion("one more", 0, "ann").ok);
+}
+
+TEST_F(SessionTest, RestoringAVersionIsOneOpItsAuthorUndoes) {
+  auto ann = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8).ok());
+  const Document v0 = *session->snapshot();
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, brushAt(0.5, 0.5)).ok);
+  ASSERT_TRUE(session->apply(1, "ann", 2, Role::Edit, SetBackgroundOp{{1, 1, 1}}).ok);
+  const Document v2 = *session->snapshot();
+  Result<Document> at0 = hub->documentAt("doc", 0);
+  ASSERT_TRUE(at0.ok());
+  Session::BatchOutcome restored =
+      session->applyBatch("rest", {SetDocumentOp{at0->description, at0->scene, at0->highlight}});
+  ASSERT_TRUE(restored.ok) << restored.code;
+  EXPECT_EQ(restored.versions, std::vector<std::uint64_t>{3});
+  Document now = *session->snapshot();
+  EXPECT_EQ(now.version, 3u);
+  EXPECT_TRUE(now.highlight == v0.highlight && now.scene == v0.scene);
+  // Everyone else hears it as an op whose effect is the set-document itself.
+  const std::vector<json> ops = ann->ofType("op");
+  ASSERT_FALSE(ops.empty());
+  EXPECT_EQ(ops.back()["effect"]["kind"], "set-document");
+  EXPECT_EQ(ops.back()["version"], 3);
+  // Its author undoes it in one step, back to version 2's content; ann's own older op now meets
+  // the restore (it touched everything) and is refused as a conflict.
+  EXPECT_EQ(session->undo(1, "ann", 3, Role::Edit, false).code, "conflict");
+  OpOutcome undone = session->undo(-1, "rest", -1, Role::Edit, false);
+  ASSERT_TRUE(undone.ok) << undone.code;
+  now = *session->snapshot();
+  EXPECT_EQ(now.version, 4u);
+  EXPECT_TRUE(now.highlight == v2.highlight && now.scene == v2.scene);
+  // Reloaded from the store, the log replays to the same document.
+  Result<Document> reloaded = hub->documentAt("doc", 4);
+  ASSERT_TRUE(reloaded.ok());
+  EXPECT_TRUE(reloaded->highlight == v2.highlight && reloaded->scene == v2.scene);
+  Result<Document> atRestore = hub->documentAt("doc", 3);
+  ASSERT_TRUE(atRestore.ok());
+  EXPECT_TRUE(atRestore->highlight == v0.highlight);
+}
+
+// A client's restore is an op of its own author: acknowledged by seq, heard by the others, and
+// undone by that author's next undo.
+TEST_F(SessionTest, AClientsRestoreIsAckedHeardAndUndoneByItsAuthor) {
+  auto ann = std::make_shared<FakeSink>();
+  auto bob = std::make_shared<FakeSink>();
+  auto cy = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, Author{"a-ann", "ann"}, Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->join(2, Author{"a-bob", "bob"}, Role::Edit, bob, 8).ok());
+  ASSERT_TRUE(session->join(3, Author{"a-cy", "cy"}, Role::View, cy, 8).ok());
+  const Document v0 = *session->snapshot();
+  ASSERT_TRUE(session->apply(2, Author{"a-bob", "bob"}, 1, Role::Edit, brushAt(0.5, 0.5)).ok);
+  const Document v1 = *session->snapshot();
+  session->postRestore(1, 7, 0);
+  session->call([] {});
+  const std::vector<json> acks = ann->ofType("ack");
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0]["seq"], 7);
+  EXPECT_EQ(acks[0]["version"], 2);
+  EXPECT_EQ(acks[0]["effect"]["kind"], "set-document");
+  ASSERT_EQ(bob->ofType("op").size(), 1u);
+  EXPECT_EQ(bob->ofType("op")[0]["author_id"], "a-ann");
+  EXPECT_TRUE(session->snapshot()->highlight == v0.highlight);
+  // Refused, changing nothing: a version to come, a viewer's restore.
+  session->postRestore(1, 8, 3);
+  session->postRestore(3, 1, 0);
+  session->call([] {});
+  ASSERT_EQ(ann->ofType("reject").size(), 1u);
+  EXPECT_EQ(ann->ofType("reject")[0]["code"], "not-found");
+  EXPECT_EQ(ann->ofType("reject")[0]["pointer"], "/version");
+  ASSERT_EQ(cy->ofType("reject").size(), 1u);
+  EXPECT_EQ(cy->ofType("reject")[0]["code"], "read-only");
+  EXPECT_EQ(session->snapshot()->version, 2u);
+  // Ann's undo takes the restore back: bob's stroke is there again.
+  OpOutcome undone = session->undo(1, Author{"a-ann", "ann"}, 9, Role::Edit, false);
+  ASSERT_TRUE(undone.ok) << undone.code;
+  EXPECT_EQ(session->snapshot()->version, 3u);
+  EXPECT_TRUE(session->snapshot()->highlight == v1.highlight);
+  // And her redo restores again.
+  ASSERT_TRUE(session->undo(1, Author{"a-ann", "ann"}, 10, Role::Edit, true).ok);
+  EXPECT_TRUE(session->snapshot()->highlight == v0.highlight);
+}
+
 }  // namespace
 }  // namespace glint::server

@@ -323,6 +323,129 @@ TEST_P(StoreSuite, ASettingIsWrittenOnceAndReadByEveryone) {
   EXPECT_EQ(store->setting("owner-token", "second").value(), "first");
 }
 
+// ---- named versions (issue 15) ---------------------------------------------------------------
+
+NamedVersion named(const std::string& name, std::uint64_t version) {
+  return {name, version, "t-0123456789abcdef", "pipeline", 0};
+}
+
+// Names are kept across a reopen, unique per document (a taken name stores nothing), listed by
+// version then name, and go with their document.
+TEST_P(StoreSuite, NamedVersionsAreKeptUniquePerDocumentAndGoWithIt) {
+  const std::string location = freshLocation("named");
+  {
+    auto store = openAt(location);
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+    ASSERT_TRUE(store->createDocument(record("b"), "{}").ok());
+    ASSERT_TRUE(store->appendLog("a", {entry(1, "one"), entry(2, "two")}).ok());
+    EXPECT_TRUE(store->addNamedVersion("a", named("approved for shot 12", 2)).value());
+    // Taken: refused, and the first one stays as it was.
+    EXPECT_FALSE(store->addNamedVersion("a", named("approved for shot 12", 1)).value());
+    // Another document may use the same name; one version may carry several names.
+    EXPECT_TRUE(store->addNamedVersion("b", named("approved for shot 12", 0)).value());
+    EXPECT_TRUE(store->addNamedVersion("a", named("Zebra", 1)).value());
+    EXPECT_TRUE(store->addNamedVersion("a", named("first", 1)).value());
+    EXPECT_TRUE(store->addNamedVersion("a", named("\u00e9t\u00e9 / v2", 2)).value());
+    // No such document: a problem, nothing stored.
+    EXPECT_FALSE(store->addNamedVersion("nobody", named("x", 0)).ok());
+    EXPECT_TRUE(store->namedVersions("nobody").empty());
+  }
+  auto store = openAt(location);
+  ASSERT_TRUE(store);
+  const std::vector<NamedVersion> all = store->namedVersions("a");
+  std::vector<std::pair<std::uint64_t, std::string>> order;
+  for (const NamedVersion& n : all) order.emplace_back(n.version, n.name);
+  // By version, then by name in byte order (upper case before lower, ASCII before UTF-8).
+  EXPECT_EQ(
+      order,
+      (std::vector<std::pair<std::uint64_t, std::string>>{
+          {1, "Zebra"}, {1, "first"}, {2, "approved for shot 12"}, {2, "\u00e9t\u00e9 / v2"}}));
+  std::optional<NamedVersion> approved = store->namedVersion("a", "approved for shot 12");
+  ASSERT_TRUE(approved);
+  EXPECT_EQ(approved->version, 2u);
+  EXPECT_EQ(approved->author, "t-0123456789abcdef");
+  EXPECT_EQ(approved->authorName, "pipeline");
+  EXPECT_GT(approved->timeMs, 1'600'000'000'000);  // written as now
+  EXPECT_FALSE(store->namedVersion("a", "approved"));
+  EXPECT_EQ(store->namedVersion("b", "approved for shot 12")->version, 0u);
+
+  EXPECT_TRUE(store->deleteNamedVersion("a", "Zebra").value());
+  EXPECT_FALSE(store->deleteNamedVersion("a", "Zebra").value());
+  EXPECT_EQ(store->namedVersions("a").size(), 3u);
+  ASSERT_TRUE(store->deleteDocument("a").ok());
+  EXPECT_TRUE(store->namedVersions("a").empty());
+  EXPECT_FALSE(store->namedVersion("a", "first"));
+  EXPECT_EQ(store->namedVersions("b").size(), 1u);
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
+// Naming is a write of the document: a holder whose lease was taken over can do neither.
+TEST_P(StoreSuite, AStaleHolderCanNeitherNameNorUnnameAVersion) {
+  auto store = openFresh("named-fence");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+  Result<LeaseState> old = store->acquireLease("a", "node-1/x", "http://one", 150);
+  ASSERT_TRUE(old.ok() && old->held);
+  const Fence oldFence{"node-1/x", old->epoch};
+  ASSERT_TRUE(store->addNamedVersion("a", named("kept", 0), oldFence).value());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  Result<LeaseState> taken = store->acquireLease("a", "node-2/y", "http://two", 10'000);
+  ASSERT_TRUE(taken.ok() && taken->held);
+  Result<bool> stale = store->addNamedVersion("a", named("stale", 0), oldFence);
+  ASSERT_FALSE(stale.ok());
+  EXPECT_TRUE(wasFenced(stale.problems())) << stale.error();
+  Result<bool> unnamed = store->deleteNamedVersion("a", "kept", oldFence);
+  ASSERT_FALSE(unnamed.ok());
+  EXPECT_TRUE(wasFenced(unnamed.problems())) << unnamed.error();
+  EXPECT_EQ(store->namedVersions("a"),
+            std::vector<NamedVersion>{*store->namedVersion("a", "kept")});
+  EXPECT_TRUE(store->addNamedVersion("a", named("fresh", 0), {"node-2/y", taken->epoch}).value());
+  EXPECT_EQ(store->namedVersions("a").size(), 2u);
+}
+
+/// Runs `sql` on the database a store at `location` opens (SQLite: its glint.db).
+void runSql(Backend backend, const std::string& location, const std::string& sql) {
+  if (backend == Backend::Sqlite) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((std::filesystem::path(location) / "glint.db").c_str(), &db), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+        << sqlite3_errmsg(db);
+    sqlite3_close(db);
+    return;
+  }
+  PGconn* conn = PQconnectdb(location.c_str());
+  ASSERT_EQ(PQstatus(conn), CONNECTION_OK) << PQerrorMessage(conn);
+  PGresult* r = PQexec(conn, sql.c_str());
+  EXPECT_EQ(PQresultStatus(r), PGRES_COMMAND_OK) << PQerrorMessage(conn);
+  PQclear(r);
+  PQfinish(conn);
+}
+
+// A database from before named versions (SQLite schema 4; PostgreSQL migration 1) opens, gains
+// the table and keeps its rows.
+TEST_P(StoreSuite, AnOlderSchemaGainsNamedVersions) {
+  const std::string location = freshLocation("schema-before-names");
+  {
+    auto store = openAt(location);
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+    ASSERT_TRUE(store->appendLog("a", {entry(1, "one")}).ok());
+  }
+  // As Glint before named versions left it.
+  runSql(GetParam(), location,
+         GetParam() == Backend::Sqlite
+             ? "DROP TABLE named_versions; PRAGMA user_version = 4;"
+             : "DROP TABLE named_versions; DELETE FROM schema_migrations WHERE version = 2;");
+  auto store = openAt(location);
+  ASSERT_TRUE(store);
+  EXPECT_EQ(store->log("a").size(), 1u);
+  EXPECT_TRUE(store->namedVersions("a").empty());
+  EXPECT_TRUE(store->addNamedVersion("a", named("one", 1)).value());
+  EXPECT_EQ(store->namedVersion("a", "one")->version, 1u);
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
 GLINT_ON_BOTH_STORES(StoreSuite);
 
 }  // namespace

@@ -221,12 +221,20 @@ class HttpHardening(U.SharedServerCase):
         _, job = s.json("POST", "/api/jobs", token=scratch["edit_token"], expect=202,
                         body={"get": "/api/docs/%s/render?size=32x32" % scratch["id"]})
 
+        # A document with a named version, for DELETE .../named-versions/{name} (the scratch one
+        # is deleted before it: deletes go in path order).
+        named = s.new_doc("default", name="openapi named")
+        s.json("POST", "/api/docs/%s/named-versions" % named["id"], {"name": "kept"},
+               token=named["edit_token"], expect=201)
+
         def fill(path):
             names = re.findall(r"\{([^}]*)\}", path)
             out = path
             for i, name in enumerate(names):
                 low = name.lower()
-                if path.startswith("/api/jobs/"):
+                if "{name}" in path and (i == 0 or low == "name"):
+                    value = named["id"] if i == 0 else "kept"
+                elif path.startswith("/api/jobs/"):
                     value = job["id"]
                 elif "config" in low:
                     value = "0"
@@ -252,8 +260,8 @@ class HttpHardening(U.SharedServerCase):
             if url.endswith("/render"):
                 url += "?size=32x32"
             body = bodies.get(path, {} if method in ("post", "put", "patch") else None)
-            st, hdrs, data = s.request(method.upper(), url, body=body,
-                                       token=scratch["edit_token"], timeout=60)
+            token = named["edit_token"] if "{name}" in path else scratch["edit_token"]
+            st, hdrs, data = s.request(method.upper(), url, body=body, token=token, timeout=60)
             self.assertNotIn(st, (404, 405), "%s %s (from OpenAPI %s) answered %d: %r" % (
                 method.upper(), url, path, st, data[:200]))
             self.assertLess(st, 500, "%s %s answered %d: %r" % (method.upper(), url, st,

@@ -183,10 +183,12 @@ class CompareCase(U.SharedServerCase):
         self.assertEqual(int(headers["x-glint-diff-changed"]), 0)
         status, headers, data = compare("a=%d&size=64x48&layout=wipe&wipe=0.3&format=jpeg" % v1)
         self.assertEqual((status, headers["content-type"]), (200, "image/jpeg"))
-        for query, code, pointer in (("a=999", 404, "/a"), ("b=x", 400, "/b"),
-                                     ("layout=grid", 400, "/layout"), ("wipe=2", 400, "/wipe"),
-                                     ("format=exr", 400, "/format"), ("size=8x8", 400, "/size"),
-                                     ("versions=1", 400, "/versions")):
+        # `x` could be a version's name (named versions): none has it, so 404; a value no name
+        # can be (a space at its end) is 400.
+        for query, code, pointer in (("a=999", 404, "/a"), ("b=x", 404, "/b"),
+                                     ("b=x%20", 400, "/b"), ("layout=grid", 400, "/layout"),
+                                     ("wipe=2", 400, "/wipe"), ("format=exr", 400, "/format"),
+                                     ("size=8x8", 400, "/size"), ("versions=1", 400, "/versions")):
             status, _, data = compare(query)
             self.assertEqual(status, code, query)
             self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)

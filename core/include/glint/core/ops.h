@@ -234,12 +234,28 @@ struct SetTangentRotationOp {
   bool operator==(const SetTangentRotationOp&) const = default;
 };
 
-using Op =
-    std::variant<SketchFitOp, EditControlPointOp, ScaleCurveOp, ResampleCurveOp, SetCurvesOp,
-                 BrushStrokeOp, GradientOp, FilterOp, SetLayerOp, RestoreTilesOp,
-                 AddConfigurationOp, RemoveConfigurationOp, SelectConfigurationOp,
-                 SetKeyDirectionOp, SetParameterisationOp, RenameConfigurationOp, SetDiffuseOp,
-                 SetLightsOp, SetMeshOp, SetCameraOp, SetBackgroundOp, SetTangentRotationOp>;
+// ---- the whole document ---------------------------------------------------------------------
+
+/// Sets everything a version holds at once: the description, the scene and the highlight (its
+/// configurations, layers and selection), as a document of its own would hold them; the name
+/// (the document list's, renamed without a version) and the version stay. Validated as a
+/// document is (validateDocument), and set as given (keys as a document holds them, like a
+/// replaced document's): it is its own effect. Its inverse is the set-document of what it
+/// replaced, so it is one undoable step: the server restores an earlier version with it
+/// (POST /api/docs/{id}/versions/{v}/restore).
+struct SetDocumentOp {
+  std::string description;
+  Scene scene;
+  Highlight highlight;
+  bool operator==(const SetDocumentOp&) const = default;
+};
+
+using Op = std::variant<SketchFitOp, EditControlPointOp, ScaleCurveOp, ResampleCurveOp, SetCurvesOp,
+                        BrushStrokeOp, GradientOp, FilterOp, SetLayerOp, RestoreTilesOp,
+                        AddConfigurationOp, RemoveConfigurationOp, SelectConfigurationOp,
+                        SetKeyDirectionOp, SetParameterisationOp, RenameConfigurationOp,
+                        SetDiffuseOp, SetLightsOp, SetMeshOp, SetCameraOp, SetBackgroundOp,
+                        SetTangentRotationOp, SetDocumentOp>;
 
 /// The op's wire name ("sketch-fit", "brush-stroke", ...), stable forever (protocol.md).
 const char* opKindName(const Op& op);

@@ -69,6 +69,10 @@ inline constexpr std::uint64_t kMaxOpsPage = 10'000;
 inline constexpr std::int64_t kMaxLayerTexels = std::int64_t{4} << 20;
 /// Bytes of a display name (hello, set-name) and of a REST op's `author`.
 inline constexpr std::size_t kMaxDisplayNameBytes = 64;
+/// Bytes of UTF-8 in the name of a named version ("approved for shot 12"), and the named
+/// versions one document holds.
+inline constexpr std::size_t kMaxVersionNameBytes = 128;
+inline constexpr std::size_t kMaxNamedVersions = 1000;
 
 static_assert(kMaxServedStrokePoints <= kMaxStrokePoints);
 static_assert(kMaxLayerTexels >= std::int64_t{kMaxLayerSize} * kMaxLayerSize);

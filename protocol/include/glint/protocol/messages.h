@@ -61,6 +61,12 @@ struct UndoMessage {
   std::int64_t seq = 0;
   bool redo = false;
 };
+/// "restore": make the document as it was at `version` the current one, as a new version (one
+/// set-document op by this client's author, answered and undone as an op is).
+struct RestoreMessage {
+  std::int64_t seq = 0;
+  std::uint64_t version = 0;
+};
 
 enum class ViewKind { Model, Plane };
 enum class FrameQuality { Auto, Lossy, Exact };
@@ -117,7 +123,7 @@ struct WeightsMessage {
 
 using ClientMessage =
     std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage, PresenceMessage,
-                 PickMessage, PingMessage, WeightsMessage, SetNameMessage>;
+                 PickMessage, PingMessage, WeightsMessage, SetNameMessage, RestoreMessage>;
 
 /// A decode failure: `code` is "unknown-type" for a type this version does not know, else
 /// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can

@@ -16,7 +16,8 @@
 //     error (a message that could not be served), pick, weights, pong;
 //   - to the document's other clients: joined, presence, and op (an edit by a client or over
 //     REST; the editing client gets its ack instead);
-//   - to every client of the document: left, name (the renamed client too), document, renamed.
+//   - to every client of the document: left, name (the renamed client too), document, renamed,
+//     version-named, version-unnamed.
 #pragma once
 
 #include <cstdint>
@@ -214,6 +215,27 @@ struct RenamedMessage {
   bool operator==(const RenamedMessage&) const = default;
 };
 
+/// "version-named": a version of the document was given a name (over REST: POST
+/// /api/docs/{id}/named-versions); sent to every client of the document. No version is made.
+struct VersionNamedMessage {
+  static constexpr std::string_view kType = "version-named";
+  std::string name;           ///< "name": unique in the document
+  std::uint64_t version = 0;  ///< "version": the version it names
+  std::string author;         ///< "author": the namer's author id (a REST token's: `t-...`)
+  std::string authorName;     ///< "author_name": the namer's display name
+  std::int64_t timeMs = 0;    ///< "time_ms": when, ms since the Unix epoch
+  bool operator==(const VersionNamedMessage&) const = default;
+};
+
+/// "version-unnamed": a name was taken off a version (DELETE
+/// /api/docs/{id}/named-versions/{name}); sent to every client of the document.
+struct VersionUnnamedMessage {
+  static constexpr std::string_view kType = "version-unnamed";
+  std::string name;           ///< "name": the name that went
+  std::uint64_t version = 0;  ///< "version": the version it named
+  bool operator==(const VersionUnnamedMessage&) const = default;
+};
+
 /// What a picked pixel of the model view shows (its fields travel in the pick message itself).
 struct PickHit {
   Vec3 position{0, 0, 0};       ///< "position": world space
@@ -262,7 +284,8 @@ struct PongMessage {
 using ServerMessage =
     std::variant<WelcomeMessage, AckMessage, RejectMessage, ErrorMessage, PeerOpMessage,
                  JoinedMessage, LeftMessage, PeerPresenceMessage, NameMessage, DocumentMessage,
-                 RenamedMessage, PickResultMessage, WeightsResultMessage, PongMessage>;
+                 RenamedMessage, PickResultMessage, WeightsResultMessage, PongMessage,
+                 VersionNamedMessage, VersionUnnamedMessage>;
 
 /// The message's JSON text, as the server sends it. Never throws on any content (strings that
 /// are not valid UTF-8 are repaired by dumpJson), so it can run where nothing could answer.

@@ -155,6 +155,22 @@ struct OpOutcome {
   std::vector<Problem> problems;       ///< when !ok
 };
 
+/// How naming a version, or taking a name off one, went.
+struct NameOutcome {
+  bool ok = false;
+  NamedVersion named;             ///< the name as stored (naming) or as it was (unnaming), when ok
+  std::string code;               ///< error code (docs/protocol.md), when !ok
+  std::vector<Problem> problems;  ///< when !ok; pointers name the REST body's fields
+};
+
+/// The code of a name another version of the document has already (HTTP 409).
+inline constexpr const char* kNameTaken = "name-taken";
+
+/// Why `name` cannot name a version (empty when it can): 1 to kMaxVersionNameBytes bytes of
+/// UTF-8, no control character, no space at either end, and not digits alone (so that a
+/// `version=` query tells a version number from a name). Pointers are "" (the caller's field).
+std::vector<Problem> versionNameProblems(const std::string& name);
+
 struct ClientEntry {
   std::int64_t id = 0;
   Author author;
@@ -267,6 +283,11 @@ class Session : public std::enable_shared_from_this<Session> {
               std::optional<std::string> drag = std::nullopt);
   /// Undoes or redoes the client's author's last op.
   void postUndo(std::int64_t clientId, std::int64_t seq, bool redo);
+  /// Makes the document as it was at `version` the current one: one set-document op of the
+  /// client's author (its ack or reject by seq; the others get `op`; undone as any op). Runs on
+  /// the heavy lane (it reads the version from the store and carries every layer); a version
+  /// past the document's is rejected with `not-found` (/version).
+  void postRestore(std::int64_t clientId, std::int64_t seq, std::uint64_t version);
   /// Relays a presence update (already bounded in rate by the caller) to the others, and keeps
   /// the client's selected configuration.
   /// `presence` as the client sent it (tool, cursor, config); client and name are filled in.
@@ -306,6 +327,16 @@ class Session : public std::enable_shared_from_this<Session> {
   /// Renames the document: the record (the list's name) and the document's own `name`, which
   /// never differ; no new version. Its clients get `renamed`.
   OpOutcome rename(const std::string& name, const VersionPrecondition& precondition = {});
+  /// Names version `version` (at most the document's version now) for `author`: stored, then
+  /// every client gets `version-named`; no version is made. Refused, storing nothing, with
+  /// `bad-message` (/name: versionNameProblems), `not-found` (/version), kNameTaken (/name: names
+  /// are unique per document), `too-large` (/name: the document has kMaxNamedVersions),
+  /// kPreconditionFailed, kMoved or `storage`. Unset `version`: the document's version now.
+  NameOutcome nameVersion(const std::string& name, std::optional<std::uint64_t> version,
+                          const Author& author, const VersionPrecondition& precondition = {});
+  /// Takes a name off its version: every client gets `version-unnamed`. `not-found` (/name)
+  /// when the document has no such name.
+  NameOutcome unnameVersion(const std::string& name, const VersionPrecondition& precondition = {});
   /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
   /// replaces it in the store, and every client that joined with the old one is closed with
   /// kTokenRevokedCloseCode. Returns the new token.

@@ -12,7 +12,8 @@
 // blob_text.h, blob_codec.h); doc_blobs (which document uses which blob, so that deleting a
 // document frees the blobs no other one uses); images (the files uploaded into layers, kept as
 // sent); leases (which server process owns which document, and since which epoch); settings
-// (values every process of a cluster shares).
+// (values every process of a cluster shares); named_versions (names given to versions of a
+// document, "approved for shot 12": unique per document, deleted with it).
 //
 // The API speaks protocol JSON text: what a caller writes is what it reads back, byte for byte;
 // the blobs are cut out on the way in and put back on the way out, inside the Store.
@@ -119,6 +120,16 @@ struct StoredImage {
   std::vector<std::uint8_t> bytes;
 };
 
+/// A name given to a version of a document (named_versions).
+struct NamedVersion {
+  std::string name;           ///< unique within its document
+  std::uint64_t version = 0;  ///< the version it names
+  std::string author;         ///< the namer's author id
+  std::string authorName;     ///< the namer's display name then
+  std::int64_t timeMs = 0;    ///< when it was named (0 on a write: now)
+  bool operator==(const NamedVersion&) const = default;
+};
+
 struct StoreOptions {
   /// SQLite: copy the WAL into the database on a background thread once it passes 1,000 pages
   /// (the server). Off: only checkpointNow() and the last close do (tests). No commit
@@ -194,6 +205,23 @@ class Store {
                                     LogColumns columns = LogColumns::All) = 0;
   /// One whole log row (every payload), or nullopt when there is none at that version.
   virtual std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) = 0;
+
+  // ---- named versions ----
+
+  /// Names a version of document `id`: true once stored; false, storing nothing, when the
+  /// document has a version of that name already (names are unique per document). Carries the
+  /// writer's fence as log writes do (a checked fence that is no longer the lease's answers a
+  /// problem at kFencedPointer). Whether the version exists is the caller's to check.
+  virtual Result<bool> addNamedVersion(const std::string& id, const NamedVersion& named,
+                                       const Fence& fence = {}) = 0;
+  /// Takes a name off: true when it was there, false when the document has no such name.
+  virtual Result<bool> deleteNamedVersion(const std::string& id, const std::string& name,
+                                          const Fence& fence = {}) = 0;
+  /// The document's named versions, by version, then name.
+  virtual std::vector<NamedVersion> namedVersions(const std::string& id) = 0;
+  /// One of them, by its name.
+  virtual std::optional<NamedVersion> namedVersion(const std::string& id,
+                                                   const std::string& name) = 0;
 
   /// Keeps a file as sent (an upload); its id. A file over 1 MiB is written a part of 1 MiB per
   /// transaction, so that other commits wait for one part at most; `betweenParts` runs before
