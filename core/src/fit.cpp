@@ -46,6 +46,7 @@ constexpr double kMadToSigma = 1.4826;
 // itself by sigma: sqrt(2.5) = 1.58 sigma.
 constexpr double kTrustCutoff = 3.0;
 constexpr double kSideLineSpread = 1.58;
+constexpr double kTrustFlat = 0.3;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kArcJoinShare = 0.25;
 constexpr double kMaxArcJoin = 0.35;
@@ -339,10 +340,12 @@ StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
   out.trust.assign(n, 1.0);
   std::vector<bool> dropped(n, false);
   for (const int i : out.stray) dropped[static_cast<std::size_t>(i)] = true;
-  std::vector<double> angleOf(n), offsets, values;
-  for (std::size_t i = 0; i < n; ++i) angleOf[i] = std::atan2(stroke[i].y, stroke[i].x);
+  std::vector<double> offsets, values;
   for (std::ptrdiff_t i = 0; i < size; ++i) {
-    const double angle = angleOf[static_cast<std::size_t>(i)];
+    // A point close to its neighbours' median is no slip worth weighing down (a slip is as far
+    // from that median as from the side lines): it keeps weight 1 without the lines.
+    if (deviation[static_cast<std::size_t>(i)] <= kTrustFlat * trustScale) continue;
+    const Vec2 p = stroke[static_cast<std::size_t>(i)];
     // The jitter across the stroke moves the neighbours' angles by about jitter / r.
     const double angleNoise = out.jitter / std::max(radius[static_cast<std::size_t>(i)], 1e-9);
     double nearest = kInfinity;
@@ -356,10 +359,14 @@ StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
         if (!closed && (at < 0 || at >= size)) break;
         const auto j = static_cast<std::size_t>((at % size + size) % size);
         if (dropped[j]) continue;
-        // Both from atan2, in [-pi, pi]: one turn at most to take off (angleDelta without fmod).
-        double offset = angleOf[j] - angle;
-        if (offset > kPi) offset -= kTwoPi;
-        if (offset <= -kPi) offset += kTwoPi;
+        // The angle from point i to point j by its sine (the cross product over the radii),
+        // which is the angle to 0.2% for neighbours a tenth of a radian apart or less, with no
+        // atan2 per neighbour; atan2 where they are a quarter turn or more apart.
+        const Vec2 q = stroke[j];
+        const double cross = p.x * q.y - p.y * q.x, dot = p.x * q.x + p.y * q.y;
+        const double offset =
+            dot > 0 ? cross / std::max(radius[static_cast<std::size_t>(i)] * radius[j], 1e-300)
+                    : std::atan2(cross, dot);
         offsets.push_back(offset);
         values.push_back(radius[j]);
       }
@@ -369,7 +376,12 @@ StrokeAnalysis analyseStroke(std::span<const Vec2> stroke, bool closed) {
     }
     if (nearest == kInfinity) continue;
     const double u = nearest / trustScale;
-    out.trust[static_cast<std::size_t>(i)] = u < 1 ? (1 - u * u) * (1 - u * u) : 0;
+    // Flat up to kTrustFlat (most clean points keep weight 1, so a clean stroke's problem is
+    // the one it was), then the biweight's shoulder down to 0 at u = 1.
+    const double v = (u - kTrustFlat) / (1 - kTrustFlat);
+    out.trust[static_cast<std::size_t>(i)] = u <= kTrustFlat ? 1
+                                             : v < 1         ? (1 - v * v) * (1 - v * v)
+                                                             : 0;
   }
   return out;
 }

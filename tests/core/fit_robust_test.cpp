@@ -261,8 +261,8 @@ TEST(FitProperty, SlipsTooSmallToDropChangeTheCurveByNoMoreThanTheNoise) {
   // for 60 control points. Before the angular weights: up to 17 jitters (arc-length resampling
   // gave each out-and-back its share of samples). Before the trust weights, a slip just under the
   // drop threshold on a sparse stroke (5 points per control point, where the fit has the freedom
-  // to follow single points) still moved it by 7.07 jitters; now 2.13 at most, under what a second
-  // draw of the same jitter moves it (2.3 to 2.9 jitters on those strokes).
+  // to follow single points) still moved it by 7.07 jitters; now under 2.5, and under what a
+  // second draw of the same jitter moves it (2.3 to 2.9 jitters on those strokes).
   for (unsigned seed = 300; seed < 300 + kRandomStrokes; ++seed) {
     std::mt19937 rng(seed);
     RandomStroke r = randomStroke(seed, 0);

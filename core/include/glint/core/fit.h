@@ -33,12 +33,15 @@
 // does not tilt it), each predict r_i; e_i is the distance to the nearer prediction. A corner's
 // tip lies on both sides' lines (e = 0), a slip on neither. For a clean point e has a spread of
 // about 1.58 sigma (a line through 4 points continued one step is off by sigma sqrt(1.5), the
-// point itself by sigma), so t_i = (1 - u^2)^2 with u = e_i / (3 * 1.58 max(sigma, step / 2))
-// (Tukey's biweight, Beaton and Tukey 1974, Technometrics 16(2)): 1 on the stroke, 0 past 4.7
-// jitters. A sample counts the lower trust of its segment's two ends (a segment to a slipped
-// point is off most of its way). Eight slips of 2 to 20 jitters now move a curve by at most 2.2
-// jitters even on strokes of 5 points per control point (7.07 before), under what a second draw
-// of the same jitter moves it.
+// point itself by sigma), so with u = e_i / (3 * 1.58 max(sigma, step / 2)) (0 to 1 up to 4.7
+// jitters) t_i = 1 for u <= 0.3 and (1 - v^2)^2 with v = (u - 0.3) / 0.7 beyond (the shoulder of
+// Tukey's biweight, Beaton and Tukey 1974, Technometrics 16(2)): most clean points keep weight
+// 1, so a clean stroke's problem is the one it was, and a point whose deviation from its
+// neighbours' median is under 0.3 of that scale keeps 1 without its lines being fitted. A sample
+// counts the lower trust of its segment's two ends (a segment to a slipped point is off most of
+// its way). Eight slips of 2 to 20 jitters now move a curve by at most 2.5 jitters even on
+// strokes of 5 points per control point (7.07 before), under what a second draw of the same
+// jitter moves it (2.3 to 2.9 jitters there). Price: about 0.05 ms of a 2 ms fit.
 //
 // Jitter. sigma = 1.4826 median_i |r_i - m_i| / sqrt(1 + pi / 16) (the median of 8 Gaussian
 // neighbours is itself off by sigma sqrt(pi / 16)), over every point for the floor above and over
