@@ -220,6 +220,29 @@ async function strokeCell(s, kind, count, log) {
   return samples;
 }
 
+/**
+ * Presses the mouse at pointAt(0) and moves it along pointAt(t) (t in seconds, page pixels), one
+ * move per display frame (about 60 a second), for `seconds`, then releases it. Returns the
+ * page's clock at the press and before the release.
+ */
+async function dragAlong(s, pointAt, seconds) {
+  const [x0, y0] = pointAt(0);
+  await s.page.mouse.move(x0, y0);
+  await s.page.mouse.down();
+  const tStart = await s.page.evaluate(() => performance.now());
+  const wall0 = Date.now();
+  while (Date.now() - wall0 < seconds * 1000) {
+    const tick = Date.now();
+    const [x, y] = pointAt((tick - wall0) / 1000);
+    await s.page.mouse.move(x, y);
+    const spent = Date.now() - tick;
+    if (spent < 16) await sleep(16 - spent);
+  }
+  const tEnd = await s.page.evaluate(() => performance.now());
+  await s.page.mouse.up();
+  return { tStart, tEnd };
+}
+
 async function dragCell(s, seconds, log) {
   await rest(s, 600);
   const box = await s.box('#light-widget');
@@ -233,20 +256,7 @@ async function dragCell(s, seconds, log) {
   };
   const views0 = s.sentOfType('view').length;
   const mark = await s.page.evaluate(() => ({ model: window.__bench.model.length, moves: window.__bench.moves }));
-  const [x0, y0] = at(path(0));
-  await s.page.mouse.move(x0, y0);
-  await s.page.mouse.down();
-  const tStart = await s.page.evaluate(() => performance.now());
-  const wall0 = Date.now();
-  while (Date.now() - wall0 < seconds * 1000) {
-    const tick = Date.now();
-    const [x, y] = at(path((tick - wall0) / 1000));
-    await s.page.mouse.move(x, y);
-    const spent = Date.now() - tick;
-    if (spent < 16) await sleep(16 - spent);
-  }
-  const tEnd = await s.page.evaluate(() => performance.now());
-  await s.page.mouse.up();
+  const { tStart, tEnd } = await dragAlong(s, (t) => at(path(t)), seconds);
   const r = await s.page.evaluate(([m, mv, a, b]) => {
     const frames = window.__bench.model.slice(m).filter((e) => e[0] >= a && e[0] <= b).map((e) => e[0]);
     return { frames, moves: window.__bench.moves - mv };
@@ -303,20 +313,7 @@ async function pointDragCell(s, seconds, log) {
   });
   const sent0 = s.sentOfType('op').length;
   const mark = await s.page.evaluate(() => ({ model: window.__bench.model.length, moves: window.__bench.moves, sent: window.__bench.sent.length, acks: window.__bench.acks.length }));
-  const [x0, y0] = at(path(0));
-  await s.page.mouse.move(x0, y0);
-  await s.page.mouse.down();
-  const tStart = await s.page.evaluate(() => performance.now());
-  const wall0 = Date.now();
-  while (Date.now() - wall0 < seconds * 1000) {
-    const tick = Date.now();
-    const [x, y] = at(path((tick - wall0) / 1000));
-    await s.page.mouse.move(x, y);
-    const spent = Date.now() - tick;
-    if (spent < 16) await sleep(16 - spent);
-  }
-  const tEnd = await s.page.evaluate(() => performance.now());
-  await s.page.mouse.up();
+  const { tStart, tEnd } = await dragAlong(s, (t) => at(path(t)), seconds);
   await sleep(300);
   const r = await s.page.evaluate(([m, a, b]) => {
     const B = window.__bench;
