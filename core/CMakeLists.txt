@@ -10,7 +10,6 @@ add_library(glint_core
   src/fit.cpp
   src/paint.cpp
   src/ops.cpp
-  src/history.cpp
   src/validate.cpp
   src/layer_storage.cpp
   src/memory.cpp

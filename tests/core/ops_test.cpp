@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include "glint/core/examples.h"
-#include "glint/core/history.h"
 #include "glint/core/ops.h"
 #include "glint/core/validate.h"
 
@@ -220,31 +219,41 @@ TEST(Ops, KindNamesAreUniqueAndStable) {
 }
 
 TEST(Ops, RandomSequencesUndoAndRedoExactly) {
+  // The server's undo (per author, session.cpp) rests on this: each op's inverse restores the
+  // document exactly, and the inverse of that undo is a redo that restores the op's result (a
+  // sketch-fit is restored, not re-run).
   std::mt19937 rng(31);
   const auto ops = oneOfEachKind();
   for (int trial = 0; trial < 20; ++trial) {
     Document doc = fig7();
-    History history;
     std::vector<Document> states{doc};
+    std::vector<Op> undo;
     for (int i = 0; i < 12; ++i) {
       const Op& op = ops[rng() % ops.size()];
-      if (history.apply(doc, op).ok()) states.push_back(doc);
+      Result<AppliedOp> applied = applyOp(doc, op);
+      if (!applied) continue;
+      undo.push_back(applied->inverse);
+      states.push_back(doc);
     }
     // Undo everything, checking each intermediate state, then redo everything.
+    std::vector<Op> redo;
     for (std::size_t i = states.size() - 1; i > 0; --i) {
-      ASSERT_TRUE(history.undo(doc));
+      Result<AppliedOp> undone = applyOp(doc, undo.back());
+      ASSERT_TRUE(undone.ok()) << "undo step " << i << ": " << undone.error();
+      undo.pop_back();
+      redo.push_back(undone->inverse);
       Document expected = states[i - 1];
       expected.version = doc.version;
       ASSERT_TRUE(doc == expected) << "undo step " << i;
     }
-    EXPECT_FALSE(history.undo(doc));
     for (std::size_t i = 1; i < states.size(); ++i) {
-      ASSERT_TRUE(history.redo(doc));
+      Result<AppliedOp> redone = applyOp(doc, redo.back());
+      ASSERT_TRUE(redone.ok()) << "redo step " << i << ": " << redone.error();
+      redo.pop_back();
       Document expected = states[i];
       expected.version = doc.version;
       ASSERT_TRUE(doc == expected) << "redo step " << i;
     }
-    EXPECT_FALSE(history.redo(doc));
   }
 }
 

@@ -1,4 +1,5 @@
-// The highlight document: scene + highlight + version (the op log lives in history.h).
+// The highlight document: scene + highlight + version (its ops are in ops.h; the server keeps the
+// log and each author's undo, docs/architecture.md).
 //
 // A highlight is a set of lighting configurations (paper section 2: "the set of highlight
 // features associated with a light key-direction is called a lighting configuration"). All

@@ -91,7 +91,6 @@ class HighlightEvaluator {
   HighlightSample sampleOnPlane(Vec3 localLight, Vec2 planePoint) const;
 
   const KeyBlender& blender() const { return blender_; }
-  const Highlight& model() const { return *highlight_; }
 
  private:
   void shadeOnPlane(HighlightSample& out, bool withPickInfo) const;
