@@ -69,20 +69,6 @@ RenderRequest requestFor(const Variant& v, Size s) {
   return r;
 }
 
-const char* channelsName(LayerChannels c) {
-  switch (c) {
-    case LayerChannels::None:
-      return "none";
-    case LayerChannels::Intensity:
-      return "intensity";
-    case LayerChannels::Color:
-      return "colour";
-    case LayerChannels::ColorIntensity:
-      return "colour + intensity";
-  }
-  return "?";
-}
-
 // The price list of issue 18: for every example and storage rung (layer_storage.h), the bytes
 // uploaded, the layer error bound E, the 8-bit frame's difference from the full-size Half
 // layout's frame, and the frame time. Frames of 512x512 on the sphere, one light, medians of
@@ -165,7 +151,7 @@ int storagePriceList(Renderer& renderer, const std::string& markdown, int reps) 
         differing += d > 0;
       }
       const double ms = bench::median(times[id + rung.name]);
-      std::string layout = channelsName(st.channels);
+      std::string layout = toString(st.channels);
       if (st.channels != LayerChannels::None)
         layout += std::string(", ") + (st.precision == TexelPrecision::Half ? "half" : "8-bit") +
                   ", " + std::to_string(st.width) + " x " + std::to_string(st.height);

@@ -337,4 +337,18 @@ double storageError(const Highlight& h, const LayerStorage& storage) {
   return errorOf(h, storage, std::numeric_limits<double>::infinity());
 }
 
+const char* toString(LayerChannels channels) {
+  switch (channels) {
+    case LayerChannels::None:
+      return "none";
+    case LayerChannels::Intensity:
+      return "intensity";
+    case LayerChannels::Color:
+      return "colour";
+    case LayerChannels::ColorIntensity:
+      return "colour + intensity";
+  }
+  return "?";
+}
+
 }  // namespace glint

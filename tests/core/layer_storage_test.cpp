@@ -22,20 +22,6 @@ Document built(const std::string& id) {
   return doc.value();
 }
 
-const char* channelName(LayerChannels c) {
-  switch (c) {
-    case LayerChannels::None:
-      return "none";
-    case LayerChannels::Intensity:
-      return "intensity";
-    case LayerChannels::Color:
-      return "colour";
-    case LayerChannels::ColorIntensity:
-      return "colour+intensity";
-  }
-  return "?";
-}
-
 // Every example's choice, its bound and its bytes (printed: the numbers of docs/model.md).
 TEST(LayerStorage, EveryExampleIsStoredWithinTheBound) {
   for (const std::string& id : exampleIds()) {
@@ -46,7 +32,7 @@ TEST(LayerStorage, EveryExampleIsStoredWithinTheBound) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     const GpuMemoryReport m = gpuMemory(doc.highlight);
     std::printf("%s: %s %s %dx%d, E %.3g steps, %zu + %zu = %zu bytes, chosen in %.1f ms\n",
-                id.c_str(), channelName(s.channels),
+                id.c_str(), toString(s.channels),
                 s.precision == TexelPrecision::Half ? "half" : "8-bit", s.width, s.height,
                 storageError(doc.highlight, s) * 255, m.curveBytes, m.layerBytes, m.totalBytes(),
                 ms);

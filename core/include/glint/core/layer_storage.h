@@ -59,6 +59,9 @@ enum class LayerChannels : std::uint8_t {
   ColorIntensity,  ///< RGBA: colour in RGB, intensity in A
 };
 
+/// "none", "intensity", "colour", "colour + intensity" (reports and benchmarks).
+const char* toString(LayerChannels channels);
+
 enum class TexelPrecision : std::uint8_t {
   Half,    ///< 16-bit float per channel
   Unorm8,  ///< 8 bits: colour sRGB-encoded, intensity linear
