@@ -43,7 +43,13 @@ add_test(NAME web_drag_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/drag.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test web_drag_test PROPERTIES
+# The artist's tools (issue 13): keys named from the key list (live on another page and in the
+# light widget).
+add_test(NAME web_artist_tools_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/artist_tools.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test web_drag_test web_artist_tools_test PROPERTIES
                      LABELS web RUN_SERIAL TRUE TIMEOUT 300)
 
 # Screenshots of each area of the studio for docs/studio.md (not a test: run it after a UI change,

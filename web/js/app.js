@@ -82,6 +82,16 @@ function fragmentParams() {
   return out;
 }
 
+/** Longest key (configuration) name, in bytes of UTF-8 (docs/protocol.md: rename-configuration). */
+const MAX_KEY_NAME_BYTES = 128;
+
+/** A key name as typed, its white space runs made one space and trimmed ('' names no name). */
+function tidyKeyName(raw) {
+  let out = String(raw ?? '');
+  if (typeof out.toWellFormed === 'function') out = out.toWellFormed();
+  return out.replace(/\s+/g, ' ').trim();
+}
+
 /** The localStorage key of this person's display name. */
 const NAME_STORAGE = 'glint-name';
 
@@ -489,7 +499,7 @@ class Studio {
     weights.forEach((w, k) => {
       const row = body.insertRow();
       row.className = 'row';
-      const name = document.createElement('th'); name.scope = 'row'; name.textContent = configs[k]?.name || `key ${k}`;
+      const name = document.createElement('th'); name.scope = 'row'; name.textContent = configs[k] ? this.keyLabel(k) : `key ${k + 1}`;
       const barCell = row.insertCell();
       const bar = document.createElement('div'); bar.className = 'bar'; bar.style.width = `${Math.round(w * 100)}%`; bar.style.background = this.configColor(k);
       barCell.append(bar);
@@ -566,7 +576,7 @@ class Studio {
     const configs = this.mirror.doc?.highlight.configs ?? [];
     const f = (v) => v.map((x) => x.toFixed(3)).join(', ');
     el.textContent =
-      `dominant: ${configs[m.dominant]?.name || m.dominant} · weights ${m.weights.map((w) => w.toFixed(2)).join(' / ')}\n` +
+      `dominant: ${configs[m.dominant] ? this.keyLabel(m.dominant) : m.dominant} · weights ${m.weights.map((w) => w.toFixed(2)).join(' / ')}\n` +
       `plane (x, y) = (${m.plane[0].toFixed(3)}, ${m.plane[1].toFixed(3)}) · ${m.inside ? 'inside' : 'outside'} the highlight\n` +
       `highlight ${f(m.highlight)} · colour ${f(m.color)} · intensity ${m.intensity.toFixed(3)}`;
     this.pickMark = m.plane;
@@ -606,6 +616,12 @@ class Studio {
       ctx.beginPath(); ctx.arc(c.x, c.y, 6, 0, 2 * Math.PI); ctx.stroke();
       ctx.fillStyle = c.color; ctx.font = '12px system-ui'; ctx.fillText(c.name, c.x + 8, c.y - 8);
     }
+  }
+
+  /** How key k is called on the page: its name, or "key N" (1-based, as keys 1 to 9 pick it). */
+  keyLabel(k) {
+    const cfg = this.mirror.config(k);
+    return cfg?.name || `key ${k + 1}`;
   }
 
   /** Words for where a person is: their selected key's number and name. */
@@ -719,7 +735,8 @@ class Studio {
     setText($('doc-title'), doc.name);
     if (document.title !== `${doc.name} · Glint`) document.title = `${doc.name} · Glint`;
     const c = this.selectedConfig;
-    setText($('colour-hint'), `${c.name || 'configuration ' + this.selected} · ${c.parameterisation}`);
+    setText($('colour-hint'), `${this.keyLabel(this.selected)} · ${c.parameterisation}`);
+    this.showKeyName();
     setAttr($('param-polar'), 'aria-pressed', String(c.parameterisation === 'polar'));
     setAttr($('param-cartesian'), 'aria-pressed', String(c.parameterisation === 'cartesian'));
     setValue($('control-count'), String(doc.highlight.angles.length));
@@ -741,6 +758,7 @@ class Studio {
       if (max > 0.92 * before) { this.fitExtent(); if (this.planeExtent !== before) this.sendView(); }
     }
     if (detail.kind === 'add-configuration' || detail.kind === 'remove-configuration' || detail.kind === 'set-key-direction' || detail.kind === 'load') this.requestWeights();
+    if (detail.kind === 'rename-configuration') this.showWeights(this.weights);  // the table names the keys
     if (detail.kind === 'restore-tiles' || detail.kind === 'set-layer') this.colour.tilesChanged(detail.effect);
     // The fit's residual is of the curve the fit made: an undo, another edit of the curves or
     // another key makes it stale.
@@ -767,7 +785,7 @@ class Studio {
   renderKeyList() {
     const h = this.mirror.doc?.highlight;
     if (!h) return;
-    const items = h.configs.map((cfg, k) => `${cfg.name || 'key ' + k} (${cfg.key.map((v) => v.toFixed(2)).join(', ')})`);
+    const items = h.configs.map((cfg, k) => `${this.keyLabel(k)} (${cfg.key.map((v) => v.toFixed(2)).join(', ')})`);
     const here = h.configs.map(() => []);
     for (const [id, c] of this.clients)
       if (!c.me && Number.isInteger(c.config) && here[c.config]) here[c.config].push({ id, name: c.name });
@@ -802,12 +820,64 @@ class Studio {
         li.append(' ', chip);
       }
       li.tabIndex = 0;
-      li.title = mine ? 'your selected key' : 'select this key (Enter): only your own view moves to it';
+      li.title = (mine ? 'your selected key' : 'select this key (Enter): only your own view moves to it') +
+        (this.canEdit ? '; F2 or a double click names it' : '');
       li.addEventListener('click', () => this.selectConfig(k));
-      li.addEventListener('keydown', (e) => { if (e.key === 'Enter' || e.key === ' ') { e.preventDefault(); this.selectConfig(k); } });
+      li.addEventListener('dblclick', () => this.startKeyRename(k));
+      li.addEventListener('keydown', (e) => {
+        if (e.key === 'Enter' || e.key === ' ') { e.preventDefault(); this.selectConfig(k); }
+        if (e.key === 'F2') { e.preventDefault(); this.startKeyRename(k); }
+      });
       list.append(li);
     });
     if (focused >= 0) list.children[Math.min(focused, list.children.length - 1)]?.focus();
+  }
+
+  /** The name field shows this person's selected key's name (unless they are typing in it). */
+  showKeyName() {
+    const field = $('key-name');
+    const cfg = this.selectedConfig;
+    if (!cfg || document.activeElement === field) return;
+    // A name sent and not yet acknowledged stays in the field (not the old one for a moment).
+    const pending = this.keyRenamePending;
+    setValue(field, pending && pending.config === this.selected ? pending.name : cfg.name);
+    field.removeAttribute('aria-invalid');
+    setAttr(field, 'aria-label', `Name of ${this.keyWords(this.selected)}`);
+    field.placeholder = `key ${this.selected + 1}`;
+  }
+
+  /** F2 or a double click on key k in the list: it becomes this person's key, its name field takes the focus. */
+  startKeyRename(k) {
+    if (!this.canEdit) return;
+    this.selectConfig(k);
+    this.showKeyName();
+    $('key-name').focus();
+    $('key-name').select();
+  }
+
+  /**
+   * Names this person's selected key (rename-configuration: everyone's key list and light widget
+   * show it when its op arrives). An empty name takes the name off (the key shows as "key N"); a
+   * name over 128 bytes of UTF-8 is refused here, in words, and the field stays for a shorter one.
+   */
+  renameKey(raw) {
+    const field = $('key-name');
+    const cfg = this.selectedConfig;
+    if (!cfg) return;
+    const name = tidyKeyName(raw);
+    const bytes = new TextEncoder().encode(name).length;
+    if (bytes > MAX_KEY_NAME_BYTES) {
+      field.setAttribute('aria-invalid', 'true');
+      notify(`A key's name is at most ${MAX_KEY_NAME_BYTES} bytes of UTF-8; this one is ${bytes}. The key keeps its name.`);
+      return;
+    }
+    field.removeAttribute('aria-invalid');
+    setValue(field, name);
+    const pending = this.keyRenamePending;
+    if (pending ? pending.config === this.selected && pending.name === name : name === cfg.name) return;
+    const sent = (this.keyRenamePending = { config: this.selected, name });
+    const settle = () => { if (this.keyRenamePending === sent) this.keyRenamePending = null; this.showKeyName(); };
+    this.edit({ kind: 'rename-configuration', config: this.selected, name }).then(settle, settle);
   }
 
   // ---- documents (REST) ----
@@ -991,6 +1061,14 @@ class Studio {
     $('key-add').addEventListener('click', () => this.addKey());
     $('key-remove').addEventListener('click', () => this.edit({ kind: 'remove-configuration', index: this.selected }).catch(() => {}));
     $('key-jump').addEventListener('click', () => { const c = this.selectedConfig; if (c) this.setLight([...c.key]); });
+    // The selected key's name: Enter or leaving the field names it, Escape puts it back.
+    const keyName = $('key-name');
+    keyName.addEventListener('change', () => this.renameKey(keyName.value));
+    keyName.addEventListener('keydown', (e) => {
+      if (e.key === 'Enter') { e.preventDefault(); this.renameKey(keyName.value); }
+      if (e.key === 'Escape') { e.preventDefault(); setValue(keyName, this.selectedConfig?.name ?? ''); keyName.blur(); this.showKeyName(); }
+    });
+    keyName.addEventListener('blur', () => { if (keyName.getAttribute('aria-invalid') !== 'true') this.showKeyName(); });
 
     // Top bar. The name field: Enter or leaving it changes the name, Escape puts it back.
     const nameField = $('my-name');

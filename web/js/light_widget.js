@@ -1,6 +1,7 @@
 // The light widget: the hemisphere of light directions in the local frame (T, B, N), seen from
 // above N (orthographic: a direction (x, y, z) sits at (x, y) in the unit disk). Keys of the
-// configurations are dots (the one this page has selected ringed), the current light a sun.
+// configurations are dots, each with its name ("key N" when it has none; the one this page has
+// selected ringed), the current light a sun.
 // Dragging moves the light; clicking a key selects its configuration for this page only (others
 // see it in presence); dragging a key (edit mode) moves it.
 
@@ -91,6 +92,9 @@ export class LightWidget {
     ctx.fillStyle = '#9aa0aa'; ctx.font = '11px system-ui';
     ctx.fillText('T', w / 2 + R + 3, h / 2 + 4); ctx.fillText('B', w / 2 - 3, h / 2 - R - 4); ctx.fillText('N', w / 2 + 4, h / 2 - 4);
     const doc = this.studio.mirror.doc;
+    // What the keys' labels say, for tests and scripts (the canvas itself has no text to read).
+    const labels = doc ? doc.highlight.configs.map((_, k) => this.studio.keyLabel(k)) : [];
+    if (canvas.dataset.labels !== JSON.stringify(labels)) canvas.dataset.labels = JSON.stringify(labels);
     if (doc) {
       const weights = this.studio.weights ?? [];
       doc.highlight.configs.forEach((c, k) => {
@@ -106,7 +110,7 @@ export class LightWidget {
         }
         if (k === this.studio.selected) { ctx.strokeStyle = '#fff'; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(x, y, 13, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1; }
         // The name beside the key, on the side with room for it (keys near the rim's right).
-        const label = c.name || String(k);
+        const label = labels[k];
         const width = ctx.measureText(label).width;
         // Near the rim's right the label goes to the left and below the dot, clear of the
         // middle (where the normal key usually is).
