@@ -106,4 +106,80 @@ runner.test('named keys: renamed from the key list, shown in the list and the li
   assert(!(await viewer.page.locator('#key-name').isVisible()), 'a viewer sees the key name field');
 });
 
+// ---- adding a key: a copy, blank or the default ------------------------------------------------
+
+/** The document as the server has it (REST). */
+const restDoc = (d) => env.server.doc(d.id, d.edit_token);
+
+/** Puts the page's light at direction l (normalised) and waits for the page to take it. */
+async function lightAt(s, l) {
+  const n = Math.hypot(...l);
+  await s.page.evaluate((u) => window.glintStudio.setLight(u), l.map((v) => v / n));
+}
+
+runner.test('add key: a copy of my key, blank or the default key, as the artist chooses; the choice is kept', async (t) => {
+  const d = await env.server.newDoc('fig10-colours', 'add key');
+  const fresh = await env.server.newDoc('default', 'the default key');
+  const s = await open(t, d, 'ann', { viewport: { width: 1280, height: 800 } });
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  assert(await s.page.locator('#key-add-from').count() === 1, 'there is no choice of what a new key starts as (#key-add-from)');
+  const choices = await s.page.locator('#key-add-from option').evaluateAll((os) => os.map((o) => o.value));
+  t.log(`choices: ${JSON.stringify(choices)}`);
+  assert(JSON.stringify(choices) === JSON.stringify(['copy', 'blank', 'default']), `the choices are ${JSON.stringify(choices)}`);
+  const angles = (await restDoc(d)).document.highlight.angles.length;
+  // Blank, with the K shortcut: the default's round outline, white, full intensity, at the light.
+  await s.page.locator('#key-add-from').selectOption('blank');
+  await lightAt(s, [0.5, 0.5, 0.7]);
+  await s.page.evaluate(() => document.activeElement?.blur?.());
+  let from = s.sent.length;
+  await s.page.keyboard.press('k');
+  const blank = await nextAck(s, from, { kind: 'add-configuration' });
+  const src = blank.op.source;
+  t.log(`blank: ${JSON.stringify({ ...src, points: `${src.points.length} x ${JSON.stringify(src.points[0])}` })}`);
+  assert(src && src.parameterisation === 'polar' && src.points.length === angles && src.points.every((p) => p.radius === 0.35 && !p.tangentLeft && !p.tangentRight),
+    `a blank key's curve went as ${JSON.stringify(src?.points?.slice(0, 2))} (${src?.parameterisation})`);
+  assert(JSON.stringify(src.color.fill) === '[1,1,1]' && src.intensity.fill === 1, `a blank key's layers went as ${JSON.stringify([src.color, src.intensity])}`);
+  const light = await s.page.evaluate(() => window.glintStudio.light);
+  assert(src.key.every((v, k) => Math.abs(v - light[k]) < 1e-9), `the blank key is at ${src.key}, the light at ${light}`);
+  await waitUntil(() => s.page.evaluate(() => window.glintStudio.selected === 3), { timeout: 5000, what: 'the new key to be selected' });
+  // The default: a new document's key, exactly (curve and layers as the server holds them).
+  await s.page.locator('#key-add-from').selectOption('default');
+  await lightAt(s, [-0.5, 0.4, 0.75]);
+  from = s.sent.length;
+  await s.page.locator('#key-add').click();
+  const added = await nextAck(s, from, { kind: 'add-configuration' });
+  const lobe = await nextAck(s, from, { kind: 'gradient' });
+  t.log(`default: add-configuration at ${added.ack.effect.index}, then ${lobe.op.kind} on config ${lobe.op.config} ${lobe.op.layer}`);
+  assert(added.ack.effect.index === 4 && lobe.op.config === 4 && lobe.op.layer === 'intensity', `the default key's lobe went to config ${lobe.op.config} (${lobe.op.layer})`);
+  await s.shot('default key added');
+  const got = (await restDoc(d)).document.highlight;
+  const want = (await restDoc(fresh)).document.highlight;
+  const mine = got.configs[4], theirs = want.configs[0];
+  t.log(`the new key ${JSON.stringify({ name: mine.name, key: mine.key, parameterisation: mine.parameterisation, radius: mine.points[0].radius })}; a new document's ${JSON.stringify({ parameterisation: theirs.parameterisation, radius: theirs.points[0].radius })}`);
+  assert(got.layerSize === want.layerSize, `the test needs equal layer sizes: ${got.layerSize} and ${want.layerSize}`);
+  assert(JSON.stringify(mine.intensity) === JSON.stringify(theirs.intensity), 'the default key\'s intensity is not a new document\'s');
+  assert(JSON.stringify(mine.color) === JSON.stringify(theirs.color), 'the default key\'s colour is not a new document\'s');
+  assert(mine.parameterisation === theirs.parameterisation && mine.points.every((p) => JSON.stringify(p) === JSON.stringify(theirs.points[0])) &&
+    theirs.points.every((p) => JSON.stringify(p) === JSON.stringify(theirs.points[0])), 'the default key\'s curve is not a new document\'s circle');
+  // A copy of my key (the second): its curve and layers.
+  await s.page.locator('#key-list li:nth-child(2)').click();
+  await s.page.locator('#key-add-from').selectOption('copy');
+  await lightAt(s, [0.1, -0.6, 0.8]);
+  from = s.sent.length;
+  await s.page.locator('#key-add').click();
+  const copied = await nextAck(s, from, { kind: 'add-configuration' });
+  const after = (await restDoc(d)).document.highlight;
+  const copy = after.configs[copied.ack.effect.index], original = after.configs[1];
+  t.log(`copy of key 2 at ${copied.ack.effect.index}: radii ${copy.points.slice(0, 3).map((p) => p.radius)}, key 2's ${original.points.slice(0, 3).map((p) => p.radius)}`);
+  assert(JSON.stringify(copy.points) === JSON.stringify(original.points) && JSON.stringify(copy.color) === JSON.stringify(original.color) &&
+    JSON.stringify(copy.intensity) === JSON.stringify(original.intensity) && copy.parameterisation === original.parameterisation, 'the copy is not key 2');
+  // The choice is kept for the next visit.
+  await s.page.locator('#key-add-from').selectOption('blank');
+  await s.page.reload();
+  await s.waitConnected();
+  const kept = await s.page.locator('#key-add-from').inputValue();
+  assert(kept === 'blank', `after a reload the choice is ${kept}, not the last one (blank)`);
+  await s.shot('after reload');
+});
+
 process.exitCode = await runner.run();

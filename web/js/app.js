@@ -8,7 +8,7 @@ import { FrameView } from './frames.js';
 import { LightWidget } from './light_widget.js';
 import { Layout, trackCanvasSize } from './layout.js';
 import { ShapeArea } from './shape_area.js';
-import { ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
+import { BLANK, ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
 import {
   cleanName, notify, plainError, pressed, requestDraw, setAttr, setText, setValue, skippedText, store, stored,
   undoConflictText,
@@ -91,6 +91,19 @@ function tidyKeyName(raw) {
   if (typeof out.toWellFormed === 'function') out = out.toWellFormed();
   return out.replace(/\s+/g, ' ').trim();
 }
+
+/** What a new key can start as (Studio.addKey), and where this person's last choice is kept. */
+const KEY_ADD_CHOICES = ['copy', 'blank', 'default'];
+const KEY_ADD_STORAGE = 'glint-key-add-from';
+
+/**
+ * The default key (core's makeDefaultDocument; examples/default.json): a circle of this radius on
+ * the sketching plane, polar, white, its intensity falling as (1 - s^2)^3 from the centre (s = 0)
+ * to the outline (s = 1), which the default recipe paints as a linear gradient of these eleven
+ * stops at s = 0, 0.1, ..., 1 (artist_tools.test.mjs checks both against a new document's key).
+ */
+const DEFAULT_KEY_RADIUS = 0.35;
+const DEFAULT_KEY_LOBE = [1, 0.9703, 0.8847, 0.7536, 0.5927, 0.4219, 0.2621, 0.1327, 0.0467, 0.0069, 0];
 
 /** The localStorage key of this person's display name. */
 const NAME_STORAGE = 'glint-name';
@@ -1059,6 +1072,9 @@ class Studio {
 
     // Keys.
     $('key-add').addEventListener('click', () => this.addKey());
+    const addFrom = $('key-add-from');
+    if (KEY_ADD_CHOICES.includes(stored(KEY_ADD_STORAGE))) addFrom.value = stored(KEY_ADD_STORAGE);
+    addFrom.addEventListener('change', () => store(KEY_ADD_STORAGE, addFrom.value));
     $('key-remove').addEventListener('click', () => this.edit({ kind: 'remove-configuration', index: this.selected }).catch(() => {}));
     $('key-jump').addEventListener('click', () => { const c = this.selectedConfig; if (c) this.setLight([...c.key]); });
     // The selected key's name: Enter or leaving the field names it, Escape puts it back.
@@ -1114,37 +1130,58 @@ class Studio {
   }
 
   /**
-   * Adds a key at the current light, a copy of this person's selected configuration (the op
-   * carries it as `source`: without one the server would copy the document's saved key), and
-   * selects the new key for them once it is there. A copy too large for one message (layers of
-   * 1024^2) leaves the copying to the server, which copies the saved key, and says so.
+   * Adds a key at the current light and selects it for this person once it is there. `from` (the
+   * menu beside Add key, kept in localStorage) says what it starts as; every choice is an
+   * add-configuration with the whole configuration as `source` (without one the server would
+   * copy the document's saved key, not this person's):
+   *  - 'copy': this person's selected key, curve and layers. A copy too large for one message
+   *    (layers of 1024^2) leaves the copying to the server, which copies the saved key, and says so.
+   *  - 'blank': the default key's round outline (DEFAULT_KEY_RADIUS), polar, blank layers
+   *    (white colour, full intensity: what the eraser and Clear layer go back to).
+   *  - 'default': the key of a new document (core's makeDefaultDocument, examples/default.json):
+   *    the blank key, then its intensity lobe painted by the same gradient op the default recipe
+   *    applies (DEFAULT_KEY_LOBE), so core rasterises it at this document's layer size. Two ops,
+   *    two versions: Ctrl+Z takes the lobe back first, then the key.
+   * New keys have no name: they are "key N" by their place until someone names them.
    */
-  addKey() {
+  addKey(from = $('key-add-from').value) {
     const doc = this.mirror.doc;
-    const from = this.selectedConfig;
-    if (!doc || !from) return;
-    const n = doc.highlight.configs.length;
+    const mine = this.selectedConfig;
+    if (!doc || !mine) return;
+    if (!KEY_ADD_CHOICES.includes(from)) { notify(`A new key is a copy, blank or the default, not "${from}".`); return; }
     const size = doc.highlight.layerSize;
-    const name = `key ${n}`;
+    const name = '';
+    const copy = from === 'copy';
     let op = {
       kind: 'add-configuration', index: -1,
-      source: {
-        name, key: this.light, parameterisation: from.parameterisation,
-        points: from.points.map((p) => ({ radius: p.radius, tangentLeft: p.tangentLeft, tangentRight: p.tangentRight })),
-        color: layerJSON(from.color, 3, size), intensity: layerJSON(from.intensity, 1, size),
+      source: copy ? {
+        name, key: this.light, parameterisation: mine.parameterisation,
+        points: mine.points.map((p) => ({ radius: p.radius, tangentLeft: p.tangentLeft, tangentRight: p.tangentRight })),
+        color: layerJSON(mine.color, 3, size), intensity: layerJSON(mine.intensity, 1, size),
+      } : {
+        name, key: this.light, parameterisation: 'polar',
+        points: doc.highlight.angles.map(() => ({ radius: DEFAULT_KEY_RADIUS, tangentLeft: 0, tangentRight: 0 })),
+        color: { fill: [...BLANK.color], width: size, height: size }, intensity: { fill: BLANK.intensity, width: size, height: size },
       },
     };
     const limit = this.limits?.max_message_bytes ?? 16 << 20;
-    if (JSON.stringify(op).length + 200 > limit) {
+    if (copy && JSON.stringify(op).length + 200 > limit) {
       op = { kind: 'add-configuration', index: -1, key: this.light, name };
       notify(`${this.keyWords(this.selected)} is too large to copy in one message: the new key copies the document's saved key instead.`, 'info', 10000);
     }
     // The ack's effect is in the mirror by now (its message is handled before this promise
     // settles); -1 appended it.
-    this.edit(op).then((ack) => {
+    return this.edit(op).then((ack) => {
       const at = ack?.effect?.index;
       this.selectConfig(Number.isInteger(at) && at >= 0 ? at : this.mirror.doc.highlight.configs.length - 1);
-    }, () => {});
+      if (from !== 'default') return ack;
+      // The selection follows the key if someone adds or removes another before this goes.
+      return this.edit({
+        kind: 'gradient', config: this.selected, layer: 'intensity', space: 'layer', gradient: 'linear',
+        start: [0, 0], end: [0, 1], opacity: 1,
+        stops: DEFAULT_KEY_LOBE.map((v, i) => ({ position: i / (DEFAULT_KEY_LOBE.length - 1), color: [v, v, v] })),
+      });
+    }).catch(() => {});
   }
 
   setShapeTool(tool) {
