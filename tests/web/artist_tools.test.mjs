@@ -182,4 +182,94 @@ runner.test('add key: a copy of my key, blank or the default key, as the artist 
   await s.shot('after reload');
 });
 
+// ---- the camera: reset, frame ------------------------------------------------------------------
+
+/** Whether two cameras are the same (field by field: key order is no part of it). */
+const sameCamera = (a, b) => ['yaw', 'pitch', 'distance', 'fovY'].every((k) => a?.[k] === b?.[k]);
+
+/** The camera of the last view message the page sent. */
+const lastViewCamera = (s) => s.sentOfType('view').at(-1)?.camera;
+
+/**
+ * How much of the 3D view's frame the object spans: the longest run of pixels, along the middle
+ * row and the middle column, that differ from the frame's corner (the background), over the side.
+ */
+const objectSpan = (s) => s.page.evaluate(() => {
+  const e = document.getElementById('model-view');
+  const c = document.createElement('canvas');
+  c.width = e.width; c.height = e.height;
+  const cx = c.getContext('2d');
+  cx.drawImage(e, 0, 0);
+  const { data } = cx.getImageData(0, 0, c.width, c.height);
+  const at = (x, y) => { const i = (y * c.width + x) * 4; return [data[i], data[i + 1], data[i + 2]]; };
+  const bg = at(1, 1);
+  const differs = (p) => p.some((v, k) => Math.abs(v - bg[k]) > 8);
+  const span = (n, pixel) => {
+    let first = -1, last = -1;
+    for (let i = 0; i < n; ++i) if (differs(pixel(i))) { if (first < 0) first = i; last = i; }
+    return first < 0 ? 0 : (last - first + 1) / n;
+  };
+  return Math.max(span(c.width, (x) => at(x, c.height >> 1)), span(c.height, (y) => at(c.width >> 1, y)));
+});
+
+runner.test('camera: reset to the document\'s camera, frame the object, save the view; from the buttons and the keys', async (t) => {
+  const d = await env.server.newDoc('fig7-trefoil', 'camera');
+  const s = await open(t, d, 'ann');
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  await s.settle('#model-view', await s.version());
+  assert(await s.page.locator('#camera-reset').count() === 1 && await s.page.locator('#camera-frame').count() === 1,
+    'the 3D view has no Reset view or Frame button');
+  // Someone sets the document's camera over REST: this page's view stays where it is.
+  const stored = { yaw: 40, pitch: 15, distance: 3.5, fovY: 40 };
+  const posted = await env.server.postOps(d.id, d.edit_token, { kind: 'set-camera', camera: stored });
+  await s.waitVersion(posted.version);
+  const mine = await s.page.evaluate(() => ({ ...window.glintStudio.camera }));
+  t.log(`after the document's camera was set to ${JSON.stringify(stored)}, the page's is ${JSON.stringify(mine)}`);
+  assert(mine.yaw === 0 && mine.distance === 3, 'the page\'s view moved when the document\'s camera changed');
+  // Orbit and zoom out from the keyboard, then Frame: the same direction, the object fills the view.
+  await s.page.locator('#model-view').focus();
+  await s.page.keyboard.press('ArrowRight');
+  await s.page.keyboard.press('ArrowUp');
+  for (let k = 0; k < 5; k++) await s.page.keyboard.press('-');
+  await sleep(300);
+  const far = await s.page.evaluate(() => ({ ...window.glintStudio.camera }));
+  await s.settle('#model-view', posted.version);
+  const spanFar = await objectSpan(s);
+  await s.shot('zoomed out');
+  await s.page.locator('#camera-frame').click();
+  await waitUntil(() => lastViewCamera(s)?.distance !== far.distance, { timeout: 5000, what: 'a view message after Frame' });
+  const framed = lastViewCamera(s);
+  await sleep(200);
+  await s.settle('#model-view', posted.version);
+  const spanFramed = await objectSpan(s);
+  const want = 1.05 / Math.sin((framed.fovY * Math.PI) / 360);
+  t.log(`zoomed out ${JSON.stringify(far)}: the sphere spans ${spanFar.toFixed(3)} of the frame; framed ${JSON.stringify(framed)} (want distance ${want.toFixed(3)}): ${spanFramed.toFixed(3)}`);
+  assert(framed.yaw === far.yaw && framed.pitch === far.pitch && framed.fovY === far.fovY, `Frame turned the camera: ${JSON.stringify(framed)} from ${JSON.stringify(far)}`);
+  assert(Math.abs(framed.distance - want) < 0.002, `Frame put the camera at ${framed.distance}, not ${want.toFixed(3)}`);
+  // The unit sphere at that distance spans tan(asin(sin(20 deg) / 1.05)) / tan(20 deg) = 0.947 of the side.
+  assert(spanFramed > 0.92 && spanFramed < 0.975, `after Frame the sphere spans ${spanFramed.toFixed(3)} of the frame, not about 0.95`);
+  await s.shot('framed');
+  // Home (the view focused): back to the document's camera.
+  await s.page.locator('#model-view').focus();
+  await s.page.keyboard.press('Home');
+  await waitUntil(() => lastViewCamera(s)?.yaw === stored.yaw, { timeout: 5000, what: 'a view message with the document\'s camera after Home' });
+  const reset = lastViewCamera(s);
+  t.log(`Home: ${JSON.stringify(reset)}`);
+  assert(sameCamera(reset, stored), `Home set the camera to ${JSON.stringify(reset)}, not the document's ${JSON.stringify(stored)}`);
+  // Save view: this view becomes the document's camera; Reset view then comes back to it.
+  for (let k = 0; k < 3; k++) await s.page.keyboard.press('ArrowLeft');
+  const from = s.sent.length;
+  await s.page.locator('#camera-save').click();
+  const saved = await nextAck(s, from, { kind: 'set-camera' });
+  const doc = await env.server.doc(d.id, d.edit_token);
+  t.log(`Save view: ${JSON.stringify(saved.op.camera)}; the document's camera ${JSON.stringify(doc.document.scene.camera)}`);
+  assert(saved.op.camera.yaw === 25 && sameCamera(doc.document.scene.camera, saved.op.camera), 'Save view did not make this view the document\'s camera');
+  await s.page.locator('#model-view').focus();
+  await s.page.keyboard.press('ArrowUp');
+  await s.page.locator('#camera-reset').click();
+  await waitUntil(() => lastViewCamera(s)?.pitch === saved.op.camera.pitch, { timeout: 5000, what: 'Reset view to the saved camera' });
+  assert(sameCamera(lastViewCamera(s), saved.op.camera), `Reset view went to ${JSON.stringify(lastViewCamera(s))}`);
+  await s.shot('reset to the saved view');
+});
+
 process.exitCode = await runner.run();

@@ -92,6 +92,14 @@ function tidyKeyName(raw) {
   return out.replace(/\s+/g, ' ').trim();
 }
 
+/** The protocol's Camera defaults (docs/protocol.md, Document): an orbit about the origin. */
+const CAMERA_DEFAULTS = { yaw: 0, pitch: 0, distance: 3, fovY: 40 };
+/** How near and how far the page's orbit goes (the unit sphere's surface is at distance 1). */
+const MIN_ORBIT_DISTANCE = 1.2;
+const MAX_ORBIT_DISTANCE = 20;
+/** Frame: the object's bounding sphere spans the frame's narrower side over this (5% to spare). */
+const FRAME_MARGIN = 1.05;
+
 /** What a new key can start as (Studio.addKey), and where this person's last choice is kept. */
 const KEY_ADD_CHOICES = ['copy', 'blank', 'default'];
 const KEY_ADD_STORAGE = 'glint-key-add-from';
@@ -232,7 +240,7 @@ class Studio {
         this.clients.set(m.client, { name: this.name, role: m.role, me: true, author: m.author?.id ?? null, config: null });
         for (const c of m.clients)
           this.clients.set(c.client, { name: c.name, role: c.role, following: c.following, author: c.author ?? null, config: c.config ?? null });
-        if (!this.camera) this.camera = { ...m.document.scene?.camera ?? { yaw: 0, pitch: 0, distance: 3, fovY: 40 } };
+        if (!this.camera) this.camera = { ...CAMERA_DEFAULTS, ...(m.document.scene?.camera ?? {}) };
         this.showCamera();
         // A first welcome starts on the document's saved key; after a reconnect this person stays
         // where they were (as far as the document still has it).
@@ -575,12 +583,59 @@ class Studio {
 
   orbit(dYaw, dPitch, zoom = 1) {
     const c = this.camera;
-    if (this.pickAt) { this.pickAt = null; this.stalePick('The view moved: click the surface to inspect a point.'); }
+    this.cameraMoved();
     c.yaw = (c.yaw + dYaw) % 360;
     c.pitch = Math.max(-89, Math.min(89, c.pitch + dPitch));
-    c.distance = Math.max(1.2, Math.min(20, c.distance * zoom));
+    c.distance = Math.max(MIN_ORBIT_DISTANCE, Math.min(MAX_ORBIT_DISTANCE, c.distance * zoom));
     this.showCamera();
     this.sendView();
+  }
+
+  /** The camera moved: a pick's readout was for the old view. */
+  cameraMoved() {
+    if (this.pickAt) { this.pickAt = null; this.stalePick('The view moved: click the surface to inspect a point.'); }
+  }
+
+  /**
+   * Reset view: this page's camera (its own view, never the document's) goes back to the
+   * document's camera (scene.camera, which renders and turntables use; the protocol's defaults
+   * fill what it leaves out), as the document holds it now.
+   */
+  resetCamera() {
+    if (!this.camera) return;
+    this.cameraMoved();
+    this.camera = { ...CAMERA_DEFAULTS, ...(this.mirror.doc?.scene?.camera ?? {}) };
+    this.showCamera();
+    this.sendView();
+  }
+
+  /**
+   * Frame the object: the yaw, pitch and field of view stay, and the distance becomes the one at
+   * which the object's bounding sphere fills the frame with FRAME_MARGIN to spare. Every mesh is
+   * centred and scaled into the unit sphere (renderer/mesh.h), so that sphere (radius 1, at the
+   * origin the camera orbits) bounds any of them: seen from distance d it spans a half-angle of
+   * asin(1 / d), which is the frame's narrower half-angle over the margin when
+   * d = FRAME_MARGIN / sin(half-angle). The narrower half-angle is the vertical one (fovY / 2)
+   * unless the frame is taller than wide.
+   */
+  frameObject() {
+    if (!this.camera) return;
+    this.cameraMoved();
+    const [w, h] = this.frameSize();
+    const halfY = (this.camera.fovY * Math.PI) / 360;
+    const half = Math.min(halfY, Math.atan(Math.tan(halfY) * (w / h)));
+    const d = FRAME_MARGIN / Math.sin(half);
+    this.camera.distance = Math.round(Math.max(MIN_ORBIT_DISTANCE, Math.min(MAX_ORBIT_DISTANCE, d)) * 1000) / 1000;
+    this.showCamera();
+    this.sendView();
+  }
+
+  /** Save view: the page's camera becomes the document's (set-camera, an edit like any other). */
+  saveCamera() {
+    if (!this.camera) return;
+    const { yaw, pitch, distance, fovY } = this.camera;
+    this.edit({ kind: 'set-camera', camera: { yaw: ((yaw % 360) + 360) % 360, pitch, distance, fovY } })
+      .then(() => notify('This view is now the document\'s camera: renders, turntables and Reset view use it; Ctrl+Z puts the old one back.', 'info'), () => {});
   }
 
   showPick(m) {
@@ -1054,8 +1109,13 @@ class Studio {
       const moves = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] };
       if (moves[e.key] && this.camera) { e.preventDefault(); this.orbit(...moves[e.key]); }
       else if ((e.key === '+' || e.key === '=' || e.key === '-') && this.camera) { e.preventDefault(); this.orbit(0, 0, e.key === '-' ? 1.1 : 1 / 1.1); }
+      else if (e.key === 'Home') { e.preventDefault(); this.resetCamera(); }
+      else if (e.key === '.') { e.preventDefault(); this.frameObject(); }
       else if (e.key === 'Enter') { e.preventDefault(); e.stopPropagation(); this.pick(Math.floor(this.modelView.width / 2), Math.floor(this.modelView.height / 2)); }
     });
+    $('camera-reset').addEventListener('click', () => this.resetCamera());
+    $('camera-frame').addEventListener('click', () => this.frameObject());
+    $('camera-save').addEventListener('click', () => this.saveCamera());
     $('view-size').addEventListener('change', () => this.sendView(true));
     $('frame-format').addEventListener('change', () => this.sendView(true));
     $('mesh-select').addEventListener('change', (e) => this.edit({ kind: 'set-mesh', mesh: e.target.value }).catch(() => {}));
