@@ -1,6 +1,9 @@
 // What the studio tests share: where things are on the studio's canvases (web/README.md and the
 // studio's own mapping, read from window.glintStudio where the contract does not fix it), strokes
 // in plane and layer coordinates, and the REST comparisons.
+import fs from 'node:fs';
+import { createRequire } from 'node:module';
+
 import { assert, sleep } from './harness.mjs';
 
 export const VIEWPORT = { width: 1400, height: 1250 };  // every area on screen, no scrolling
@@ -93,3 +96,59 @@ export function layerOf(doc, config, layer) {
 // The closed sketch the shape tests draw: a lopsided trefoil (not symmetric under a flip of
 // either axis, so a flipped mapping shows in the fitted radii).
 export const SKETCH_R = (t) => 0.27 + 0.06 * Math.cos(3 * t) + 0.04 * Math.sin(t);
+
+/** The paper's Figure 3: the five areas, each by the element an artist must see whole. */
+export const AREAS = [
+  ['sketching plane view (result on the plane)', '#plane-view'],
+  ['3D view', '#model-view'],
+  ['light widget', '#light-widget'],
+  ['shape and curve tools', '#shape-canvas'],
+  ['shape tools', '#shape-tools'],
+  ['colour and intensity painting area', '#colour-canvas'],
+  ['colour tools (layer and tool)', '#colour-tools .tool-row'],
+];
+
+/**
+ * Where each area is and whether a person sees all of it: inside the window, and on top at its
+ * corners and middle (elementFromPoint: not under another element, not scrolled away inside a
+ * panel).
+ */
+export async function areaReport(page) {
+  return page.evaluate((areas) => {
+    const out = [];
+    for (const [name, sel] of areas) {
+      const e = document.querySelector(sel);
+      if (!e) { out.push({ name, sel, missing: true }); continue; }
+      const r = e.getBoundingClientRect();
+      const inset = 3;
+      const pts = [[r.left + inset, r.top + inset], [r.right - inset, r.top + inset], [r.left + inset, r.bottom - inset],
+        [r.right - inset, r.bottom - inset], [(r.left + r.right) / 2, (r.top + r.bottom) / 2]];
+      const hidden = pts.filter(([x, y]) => {
+        const at = document.elementFromPoint(x, y);
+        return !at || !(at === e || e.contains(at) || at.closest('.frame-stack')?.contains(e));
+      });
+      out.push({ name, sel, x: Math.round(r.left), y: Math.round(r.top), w: Math.round(r.width), h: Math.round(r.height),
+        inWindow: r.left >= 0 && r.top >= 0 && r.right <= innerWidth + 0.5 && r.bottom <= innerHeight + 0.5, covered: hidden.length });
+    }
+    return { areas: out, scroll: document.scrollingElement.scrollHeight - innerHeight };
+  }, AREAS);
+}
+
+/**
+ * An axe-core scan of the page (axe-core injected from tests/web/node_modules): every violation is
+ * logged and written to the test's artifacts (axe-STATE.json); a serious or critical one fails
+ * the test (a soft check: the test goes on).
+ */
+export async function axeScan(t, page, state) {
+  const require = createRequire(import.meta.url);
+  if (!(await page.evaluate(() => !!window.axe))) await page.addScriptTag({ content: fs.readFileSync(require.resolve('axe-core/axe.min.js'), 'utf8') });
+  const result = await page.evaluate(async () => {
+    const r = await window.axe.run(document, { resultTypes: ['violations'] });
+    return r.violations.map((v) => ({ id: v.id, impact: v.impact, help: v.help, nodes: v.nodes.slice(0, 4).map((n) => n.target.join(' ')), why: v.nodes.slice(0, 2).map((n) => n.failureSummary) }));
+  });
+  t.writeJSON(`axe-${state.replace(/\W+/g, '-')}.json`, result);
+  for (const v of result) t.log(`axe (${state}): ${v.impact} ${v.id} (${v.help}): ${v.nodes.join(', ')}`);
+  const bad = result.filter((v) => v.impact === 'serious' || v.impact === 'critical');
+  t.log(`axe-core ${await page.evaluate(() => window.axe.version)}, ${state}: ${result.length} violations, ${bad.length} serious or critical`);
+  t.check(bad.length === 0, `axe-core (${state}): ${bad.map((v) => `${v.impact} ${v.id}: ${v.nodes.join(', ')}`).join('; ')}`);
+}
