@@ -8,15 +8,13 @@
 //
 //   node tests/web/comfort.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                   [--only REGEX] [--keep]
-import fs from 'node:fs';
 import path from 'node:path';
-import { createRequire } from 'node:module';
 
 import {
   Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
 } from './harness.mjs';
 import {
-  VIEWPORT, chooseTool, layerToFrac, nextAck, planeExtent, planeToFrac, polarStroke, SKETCH_R,
+  VIEWPORT, areaReport, axeScan, chooseTool, layerToFrac, nextAck, planeExtent, planeToFrac, polarStroke, SKETCH_R,
 } from './common.mjs';
 
 const args = parseArgs();
@@ -38,44 +36,7 @@ async function openEditor(t, example, { label = 'editor', viewport = VIEWPORT, d
   return { d, s };
 }
 
-/** The paper's Figure 3: the five areas, each by the element an artist must see whole. */
-const AREAS = [
-  ['sketching plane view (result on the plane)', '#plane-view'],
-  ['3D view', '#model-view'],
-  ['light widget', '#light-widget'],
-  ['shape and curve tools', '#shape-canvas'],
-  ['shape tools', '#shape-tools'],
-  ['colour and intensity painting area', '#colour-canvas'],
-  ['colour tools (layer and tool)', '#colour-tools .tool-row'],
-];
-
 const SIZES = [[1280, 800], [1600, 1000], [1920, 1080]];
-
-/**
- * Where each area is and whether a person sees all of it: inside the window, and on top at its
- * corners and middle (elementFromPoint: not under another element, not scrolled away inside a
- * panel).
- */
-async function areaReport(page) {
-  return page.evaluate((areas) => {
-    const out = [];
-    for (const [name, sel] of areas) {
-      const e = document.querySelector(sel);
-      if (!e) { out.push({ name, sel, missing: true }); continue; }
-      const r = e.getBoundingClientRect();
-      const inset = 3;
-      const pts = [[r.left + inset, r.top + inset], [r.right - inset, r.top + inset], [r.left + inset, r.bottom - inset],
-        [r.right - inset, r.bottom - inset], [(r.left + r.right) / 2, (r.top + r.bottom) / 2]];
-      const hidden = pts.filter(([x, y]) => {
-        const at = document.elementFromPoint(x, y);
-        return !at || !(at === e || e.contains(at) || at.closest('.frame-stack')?.contains(e));
-      });
-      out.push({ name, sel, x: Math.round(r.left), y: Math.round(r.top), w: Math.round(r.width), h: Math.round(r.height),
-        inWindow: r.left >= 0 && r.top >= 0 && r.right <= innerWidth + 0.5 && r.bottom <= innerHeight + 0.5, covered: hidden.length });
-    }
-    return { areas: out, scroll: document.scrollingElement.scrollHeight - innerHeight };
-  }, AREAS);
-}
 
 // ---- layout ------------------------------------------------------------------------------------
 
@@ -564,20 +525,7 @@ runner.test('accessibility: every canvas focusable, named and worked from the ke
   // Scanned in four states: the editor after the keyboard tour (a pick in the weights table), with
   // the gradient tool on the intensity layer and the whole-layer tools open, the help sheet open,
   // and a view-only page.
-  const require = createRequire(import.meta.url);
-  const axeSource = fs.readFileSync(require.resolve('axe-core/axe.min.js'), 'utf8');
-  const scan = async (page, state) => {
-    if (!(await page.evaluate(() => !!window.axe))) await page.addScriptTag({ content: axeSource });
-    const result = await page.evaluate(async () => {
-      const r = await window.axe.run(document, { resultTypes: ['violations'] });
-      return r.violations.map((v) => ({ id: v.id, impact: v.impact, help: v.help, nodes: v.nodes.slice(0, 4).map((n) => n.target.join(' ')), why: v.nodes.slice(0, 2).map((n) => n.failureSummary) }));
-    });
-    t.writeJSON(`axe-${state.replace(/\W+/g, '-')}.json`, result);
-    for (const v of result) t.log(`axe (${state}): ${v.impact} ${v.id} (${v.help}): ${v.nodes.join(', ')}`);
-    const bad = result.filter((v) => v.impact === 'serious' || v.impact === 'critical');
-    t.log(`axe-core ${await page.evaluate(() => window.axe.version)}, ${state}: ${result.length} violations, ${bad.length} serious or critical`);
-    t.check(bad.length === 0, `axe-core (${state}): ${bad.map((v) => `${v.impact} ${v.id}: ${v.nodes.join(', ')}`).join('; ')}`);
-  };
+  const scan = (page, state) => axeScan(t, page, state);
   await scan(s.page, 'editor');
   await s.page.locator('#colour-tools [data-layer=intensity]').click();
   await chooseTool(s, '#colour-tools', 'gradient');
