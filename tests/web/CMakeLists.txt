@@ -45,7 +45,7 @@ add_test(NAME web_drag_test
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
 # The artist's tools (issue 13): keys named from the key list (live on another page and in the
 # light widget), a key added as a copy, blank or the default key, the 3D view's camera reset,
-# framed and saved.
+# framed and saved, the eyedropper on the colour area, the plane view and the 3D view.
 add_test(NAME web_artist_tools_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/artist_tools.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}

@@ -272,4 +272,106 @@ runner.test('camera: reset to the document\'s camera, frame the object, save the
   await s.shot('reset to the saved view');
 });
 
+// ---- the eyedropper ----------------------------------------------------------------------------
+
+/** The brush's colour (hex) and grey value as the page shows them. */
+const brushNow = (s) => s.page.evaluate(() => ({
+  hex: document.getElementById('brush-color').value, hexField: document.getElementById('brush-color-hex').value,
+  grey: Number(document.getElementById('brush-value').value), armed: document.getElementById('eyedropper').getAttribute('aria-pressed'),
+}));
+
+/** Clicks at fraction [fx, fy] of an element's box, with modifiers held. */
+async function clickAt(s, sel, [fx, fy], modifiers = []) {
+  const b = await s.box(sel);
+  for (const k of modifiers) await s.page.keyboard.down(k);
+  await s.page.mouse.click(b.x + fx * b.width, b.y + fy * b.height);
+  for (const k of modifiers) await s.page.keyboard.up(k);
+}
+
+const RED = '#ff0000', BLUE = '#0000ff';
+
+runner.test('eyedropper: the brush takes the colour and grey under the pointer in the colour area, the plane view and the 3D view', async (t) => {
+  // The default key (a circle of radius 0.35, polar) with its colour layer red for angles under
+  // half a turn (the upper half of the plane) and blue above, and its intensity falling from 1
+  // at the centre to 0 at the outline (b, the radius).
+  const d = await env.server.newDoc('default', 'eyedropper');
+  const red = [1, 0, 0], blue = [0, 0, 1];
+  const painted = await env.server.postOps(d.id, d.edit_token, [
+    { kind: 'gradient', config: 0, layer: 'color', space: 'layer', gradient: 'linear', start: [0, 0.5], end: [1, 0.5], opacity: 1,
+      stops: [{ position: 0, color: red }, { position: 0.49, color: red }, { position: 0.51, color: blue }, { position: 1, color: blue }] },
+    { kind: 'gradient', config: 0, layer: 'intensity', space: 'layer', gradient: 'linear', start: [0, 0], end: [0, 1], opacity: 1,
+      stops: [{ position: 0, color: [1, 1, 1] }, { position: 1, color: [0, 0, 0] }] },
+  ]);
+  const s = await open(t, d, 'ann');
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  await s.waitVersion(painted.version);
+  assert(await s.page.locator('#eyedropper').count() === 1, 'there is no eyedropper (#eyedropper)');
+  const n = await s.page.evaluate(() => window.glintStudio.mirror.doc.highlight.layerSize);
+  const greyAt = (b) => 1 - (Math.floor(b * n) + 0.5) / n;  // the intensity gradient at a texel's centre
+  const paintOps = () => opsSince(s, 0).filter((m) => m.op.kind === 'brush-stroke' || m.op.kind === 'gradient').length;
+  // The colour area, Alt-click: layer point (0.25, 0.3) is red, (0.75, 0.3) blue; the grey is the intensity there.
+  await clickAt(s, '#colour-canvas', [0.25, 1 - 0.3], ['Alt']);
+  let b = await brushNow(s);
+  t.log(`colour area at (0.25, 0.3): ${JSON.stringify(b)}`);
+  assert(b.hex === RED && b.hexField === RED, `Alt-click on the red half of the colour area gave ${b.hex}`);
+  assert(Math.abs(b.grey - greyAt(0.3)) <= 0.011, `the grey there is ${b.grey}, the intensity ${greyAt(0.3).toFixed(3)}`);
+  await clickAt(s, '#colour-canvas', [0.75, 1 - 0.3], ['Alt']);
+  b = await brushNow(s);
+  assert(b.hex === BLUE, `Alt-click on the blue half of the colour area gave ${b.hex}`);
+  // The plane view, O then a click: plane point (0, 0.2) lies at a quarter turn, inside the curve.
+  const E = await s.page.evaluate(() => window.glintStudio.planeExtent);
+  const planeFrac = ([x, y]) => [(x / E + 1) / 2, (1 - y / E) / 2];
+  await s.page.evaluate(() => document.activeElement?.blur?.());
+  await s.page.keyboard.press('o');
+  assert((await brushNow(s)).armed === 'true', 'O did not arm the eyedropper');
+  await s.shot('eyedropper armed');
+  await clickAt(s, '#plane-view', planeFrac([0, 0.2]));
+  b = await brushNow(s);
+  t.log(`plane view at (0, 0.2): ${JSON.stringify(b)} (s = ${(0.2 / 0.35).toFixed(3)})`);
+  assert(b.hex === RED && b.armed === 'false', `a click on the plane view's upper half gave ${b.hex} (armed ${b.armed})`);
+  assert(Math.abs(b.grey - greyAt(0.2 / 0.35)) <= 0.011, `the grey at s = 0.571 is ${b.grey}, the intensity ${greyAt(0.2 / 0.35).toFixed(3)}`);
+  await s.page.keyboard.press('o');
+  await clickAt(s, '#plane-view', planeFrac([0.05, -0.2]));
+  assert((await brushNow(s)).hex === BLUE, 'a click on the plane view\'s lower half did not give blue');
+  // Outside the curve nothing is taken, and the page says so.
+  await s.page.keyboard.press('o');
+  await clickAt(s, '#plane-view', planeFrac([0.9 * E, 0.9 * E]));  // a corner: r = 1.27 E, outside the 0.35 circle
+  assert((await brushNow(s)).hex === BLUE, 'a click outside the highlight changed the brush');
+  assert(/outside the highlight/.test(await s.page.locator('#messages').innerText()), 'a click outside the highlight was not explained');
+  // The keyboard: the plane view focused, O, Space takes it at the brush cursor (the centre: red, full intensity).
+  await s.page.locator('#plane-view').focus();
+  await s.page.keyboard.press('o');
+  await s.page.keyboard.press('Space');
+  b = await brushNow(s);
+  t.log(`plane view, O and Space at the centre: ${JSON.stringify(b)}`);
+  assert(b.hex === RED && Math.abs(b.grey - greyAt(0)) <= 0.011, `O and Space at the plane's centre gave ${JSON.stringify(b)}`);
+  // Escape puts it away.
+  await s.page.keyboard.press('o');
+  await s.page.keyboard.press('Escape');
+  assert((await brushNow(s)).armed === 'false', 'Escape did not put the eyedropper away');
+  // The 3D view: the light straight on, the sphere's middle sees the highlight's centre. Alt-click:
+  // the brush takes the pick's colour and intensity, and the camera does not move.
+  await s.page.evaluate(() => window.glintStudio.setLight([0, 0, 1]));
+  await s.settle('#model-view', painted.version);
+  const camera = await s.page.evaluate(() => JSON.stringify(window.glintStudio.camera));
+  const picks = s.receivedOfType('pick').length;
+  await clickAt(s, '#model-view', [0.5, 0.5], ['Alt']);
+  await waitUntil(() => s.receivedOfType('pick').length > picks, { timeout: 10000, what: 'the pick the eyedropper asked for' });
+  const pick = s.receivedOfType('pick').at(-1);
+  await sleep(200);
+  b = await brushNow(s);
+  const want = await s.page.evaluate((c) => {
+    const toSrgb = (l) => { const v = Math.min(Math.max(l, 0), 1); return v <= 0.0031308 ? 12.92 * v : 1.055 * Math.pow(v, 1 / 2.4) - 0.055; };
+    return '#' + c.map((v) => Math.round(255 * toSrgb(v)).toString(16).padStart(2, '0')).join('');
+  }, pick.color);
+  t.log(`3D view Alt-click: pick ${JSON.stringify({ hit: pick.hit, inside: pick.inside, color: pick.color, intensity: pick.intensity })}; brush ${JSON.stringify(b)}`);
+  assert(pick.hit && pick.inside, `the middle of the sphere is not inside the highlight: ${JSON.stringify(pick)}`);
+  assert(b.hex === want && Math.abs(b.grey - Math.min(1, pick.intensity)) <= 0.006, `the brush took ${JSON.stringify(b)} from a pick of ${want}, ${pick.intensity}`);
+  // One key, so the blend is its layers: near the centre (s about 0.1) its colour is red or blue by the angle.
+  assert(b.hex === RED || b.hex === BLUE, `the one key's layer is red or blue, the brush took ${b.hex}`);
+  assert(await s.page.evaluate(() => JSON.stringify(window.glintStudio.camera)) === camera, 'the Alt-click orbited the camera');
+  t.check(paintOps() === 0, `the eyedropper painted: ${paintOps()} paint ops sent`);
+  await s.shot('eyedropper from the 3D view');
+});
+
 process.exitCode = await runner.run();

@@ -8,7 +8,8 @@ import { FrameView } from './frames.js';
 import { LightWidget } from './light_widget.js';
 import { Layout, trackCanvasSize } from './layout.js';
 import { ShapeArea } from './shape_area.js';
-import { BLANK, ColourArea, hexToLinear, linearToSrgb } from './colour_area.js';
+import { BLANK, ColourArea, hexToLinear, linearToHex, linearToSrgb } from './colour_area.js';
+import { layerPointOfPlane, layerTexel } from './eyedropper.js';
 import {
   cleanName, notify, plainError, pressed, requestDraw, setAttr, setText, setValue, skippedText, store, stored,
   undoConflictText,
@@ -335,7 +336,10 @@ class Studio {
       case 'weights':
         if (m.seq === this.weightsSeq) this.showWeights(m.weights);
         break;
-      case 'pick': this.showPick(m); break;
+      case 'pick':
+        this.showPick(m);
+        if (m.seq === this.eyedropperPickSeq) { this.eyedropperPickSeq = null; this.eyedropPick(m); }
+        break;
       default: break;
     }
   }
@@ -480,10 +484,69 @@ class Studio {
     setAttr(widget, 'aria-valuetext', `light ${w.text}`);
   }
 
-  /** Asks the server what is under pixel (x, y) of this page's 3D view. */
-  pick(x, y) {
+  /**
+   * Asks the server what is under pixel (x, y) of this page's 3D view. `forEyedropper`: the
+   * answer's colour and intensity become the brush's too (its seq tells it apart).
+   */
+  pick(x, y, { forEyedropper = false } = {}) {
     this.pickAt = { x, y };
-    this.conn?.send({ type: 'pick', seq: 1, x, y });
+    this.pickSeq = (this.pickSeq ?? 0) + 1;
+    if (forEyedropper) this.eyedropperPickSeq = this.pickSeq;
+    this.conn?.send({ type: 'pick', seq: this.pickSeq, x, y });
+  }
+
+  // ---- the eyedropper ----
+  /** Whether a pointer press samples instead of painting, orbiting or picking: armed, or Alt held. */
+  eyedropperWanted(e) { return this.canEdit && (this.eyedropperArmed || e.altKey); }
+
+  /** Arms (or puts away) the eyedropper: the next click on a canvas it reads samples there. */
+  armEyedropper(on) {
+    this.eyedropperArmed = on;
+    setAttr($('eyedropper'), 'aria-pressed', String(on));
+    document.body.classList.toggle('eyedropper-armed', on);
+  }
+
+  /**
+   * Samples this person's key where they clicked: in the colour area (space 'layer', a layer
+   * point) or on the result on the plane (space 'plane', a plane point, taken to the key's layer
+   * through its curve: js/eyedropper.js). Outside the curve no layer shows: nothing is taken.
+   */
+  eyedropLayer(space, point) {
+    const doc = this.mirror.doc, c = this.selectedConfig;
+    if (!doc || !c) return;
+    let ab = point;
+    if (space === 'plane') {
+      const at = layerPointOfPlane(doc.highlight, c, point);
+      if (at.s > 1) { this.armEyedropper(false); notify(`That point is outside the highlight of ${this.keyWords(this.selected)}: no colour to take there.`, 'info'); return; }
+      ab = at.ab;
+    }
+    const { color, intensity } = layerTexel(doc.highlight.layerSize, c, ab);
+    this.takeBrushColour(color, intensity, `the layers of ${this.keyWords(this.selected)}`);
+  }
+
+  /** A pick the eyedropper asked for: the blended colour and intensity at that point of the 3D view. */
+  eyedropPick(m) {
+    if (!m.hit) { this.armEyedropper(false); notify('No surface under that pixel: no colour to take there.', 'info'); return; }
+    if (!m.inside) { this.armEyedropper(false); notify('No highlight at that point of the surface: no colour to take there.', 'info'); return; }
+    this.takeBrushColour(m.color, m.intensity, 'the 3D view');
+  }
+
+  /**
+   * The eyedropper's result: the brush colour (linear RGB, shown in sRGB hex: a channel over 1
+   * shows as 1) and the grey value (the slider's 0 to 1; a larger intensity is taken as 1, and
+   * said), whichever layer is painted next. One sample, then the eyedropper is put away.
+   */
+  takeBrushColour(color, intensity, where) {
+    this.armEyedropper(false);
+    const hex = linearToHex(color);
+    const picker = $('brush-color');
+    picker.value = hex;
+    picker.dispatchEvent(new Event('change', { bubbles: true }));  // the hex field follows
+    const grey = Math.min(1, Math.max(0, intensity));
+    $('brush-value').value = String(Math.round(grey * 100) / 100);
+    this.showValues();
+    const over = intensity > 1 ? ` (the intensity there is ${intensity.toFixed(2)}; the grey goes up to 1)` : '';
+    notify(`Brush colour ${hex} and grey ${grey.toFixed(2)} from ${where}${over}.`, 'info');
   }
 
   /** The pick readout no longer holds: said, and its mark and weights go. */
@@ -1062,6 +1125,7 @@ class Studio {
     // The placed gradient's own controls (the tool's settings above are for the next one).
     $('placed-kind').addEventListener('change', (e) => this.colour.editPlaced({ gradient: e.target.value }));
     $('placed-done').addEventListener('click', () => this.colour.finishGradient());
+    $('eyedropper').addEventListener('click', () => this.armEyedropper(!this.eyedropperArmed));
     const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.selected, parameterisation: p }).catch(() => {});
     $('param-polar').addEventListener('click', param('polar'));
     $('param-cartesian').addEventListener('click', param('cartesian'));
@@ -1082,14 +1146,18 @@ class Studio {
     // The 3D view: drag to orbit, wheel to zoom, click to pick.
     const model = $('model-view');
     let drag = null;
-    model.addEventListener('pointerdown', (e) => { model.setPointerCapture(e.pointerId); drag = { x: e.clientX, y: e.clientY, moved: false }; });
+    model.addEventListener('pointerdown', (e) => {
+      model.setPointerCapture(e.pointerId);
+      // The eyedropper (armed, or Alt held) samples where the press lets go; it never orbits.
+      drag = { x: e.clientX, y: e.clientY, moved: false, eyedropper: this.eyedropperWanted(e) };
+    });
     model.addEventListener('pointermove', (e) => {
       const r = model.getBoundingClientRect();
       const sx = this.modelView.width / r.width;
       this.presence({ cursor: { area: 'model', x: (e.clientX - r.left) * sx, y: (e.clientY - r.top) * sx } });
       if (!drag || !this.camera) return;
       const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
-      if (Math.abs(dx) + Math.abs(dy) > 2) drag.moved = true;
+      if (Math.abs(dx) + Math.abs(dy) > 2 && !drag.eyedropper) drag.moved = true;
       if (!drag.moved) return;
       drag.x = e.clientX; drag.y = e.clientY;
       this.orbit(-dx * 0.4, dy * 0.3);
@@ -1099,7 +1167,7 @@ class Studio {
         const r = model.getBoundingClientRect();
         const x = Math.floor(((e.clientX - r.left) / r.width) * this.modelView.width);
         const y = Math.floor(((e.clientY - r.top) / r.height) * this.modelView.height);
-        this.pick(x, y);
+        this.pick(x, y, { forEyedropper: drag.eyedropper });
       }
       drag = null;
     });
@@ -1111,7 +1179,10 @@ class Studio {
       else if ((e.key === '+' || e.key === '=' || e.key === '-') && this.camera) { e.preventDefault(); this.orbit(0, 0, e.key === '-' ? 1.1 : 1 / 1.1); }
       else if (e.key === 'Home') { e.preventDefault(); this.resetCamera(); }
       else if (e.key === '.') { e.preventDefault(); this.frameObject(); }
-      else if (e.key === 'Enter') { e.preventDefault(); e.stopPropagation(); this.pick(Math.floor(this.modelView.width / 2), Math.floor(this.modelView.height / 2)); }
+      else if (e.key === 'Enter') {
+        e.preventDefault(); e.stopPropagation();
+        this.pick(Math.floor(this.modelView.width / 2), Math.floor(this.modelView.height / 2), { forEyedropper: this.canEdit && !!this.eyedropperArmed });
+      }
     });
     $('camera-reset').addEventListener('click', () => this.resetCamera());
     $('camera-frame').addEventListener('click', () => this.frameObject());
@@ -1385,6 +1456,7 @@ class Studio {
     const k = e.key;
     if ((e.ctrlKey || e.metaKey) && k.toLowerCase() === 'z') { e.preventDefault(); this.undo(e.shiftKey); return; }
     if (e.ctrlKey || e.metaKey || e.altKey) return;
+    if (k === 'Escape' && this.eyedropperArmed) { e.preventDefault(); this.armEyedropper(false); return; }
     // Enter finishes a placed gradient (a focused button or list item keeps its own Enter).
     if (k === 'Enter') {
       if (this.colour.placed && !e.target.closest('button, a, li, [role=button], [role=separator]')) { e.preventDefault(); this.colour.finishGradient(); }
@@ -1394,6 +1466,7 @@ class Studio {
       s: () => this.setShapeTool('sketch'), a: () => this.setShapeTool('select-arc'), e: () => this.setShapeTool('edit'),
       b: () => this.shape.toggleBreak(), p: () => this.setColourTool('brush'), x: () => this.setColourTool('eraser'),
       g: () => this.setColourTool('gradient'), c: () => this.setLayer('color'), i: () => this.setLayer('intensity'),
+      o: () => { if (this.canEdit) this.armEyedropper(!this.eyedropperArmed); },
       k: () => $('key-add').click(), j: () => $('key-jump').click(), f: () => $('toggle-stats').click(),
       d: () => this.openDocList(), '?': () => $('help-sheet').showModal(),
       '[': () => { const s = $('brush-size'); s.value = String(Math.max(0.005, Number(s.value) / 1.25)); this.showValues(); },

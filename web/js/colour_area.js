@@ -91,6 +91,8 @@ export class ColourArea {
   /** Starts a stroke in layer space ("layer") or on the plane view ("plane", plane coordinates). */
   down(e, space, canvas = this.canvas, toPoint = (ev) => this.toLayer(ev)) {
     if (!this.studio.canEdit || !this.studio.selectedConfig) return;
+    // The eyedropper (armed, or Alt held) takes the colour there instead of painting.
+    if (this.studio.eyedropperWanted(e)) { e.preventDefault(); this.studio.eyedropLayer(space, toPoint(e)); return; }
     canvas.setPointerCapture(e.pointerId);
     const p = toPoint(e);
     this.stroke = { space, points: [p], toPoint, canvas, editHandle: this.handleAt(p, space) };
@@ -357,8 +359,8 @@ export class ColourArea {
 
   /**
    * The keyboard: arrow keys move the brush cursor (Shift: further), Space paints a dab there
-   * (a gradient: the first Space marks its start, the second places it), Enter finishes a placed
-   * gradient.
+   * (a gradient: the first Space marks its start, the second places it; the eyedropper, armed
+   * with O: takes the colour there), Enter finishes a placed gradient.
    */
   key(e, space) {
     const E = space === 'plane' ? this.studio.planeExtent : 1;
@@ -376,6 +378,7 @@ export class ColourArea {
     if (e.key === ' ') {
       e.preventDefault();
       if (!this.studio.canEdit || !this.studio.selectedConfig) return;
+      if (this.studio.eyedropperArmed) { this.studio.eyedropLayer(space, [...c]); return; }
       if (this.tool === 'gradient') {
         if (!this.keyStart || this.keyStart.space !== space) { this.keyStart = { space, at: [...c] }; this.redrawSpace(space); return; }
         const from = this.keyStart.at;
