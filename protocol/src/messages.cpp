@@ -64,6 +64,7 @@ void describe(Io& io, Like<ViewMessage> auto& m) {
   io.optional("planeSize", m.planeSize, kFrameSide);
   io.optional("quality", m.quality);
   io.optional("format", m.format);
+  io.optional("ladder", m.ladder);
 }
 
 /// A string field of at most `max` characters (bytes of UTF-8).

@@ -35,7 +35,7 @@ void writeFrameHeader(const FrameHeader& h, std::uint8_t* out) {
   out[0] = 1;
   out[1] = h.view;
   out[2] = static_cast<std::uint8_t>(h.format);
-  out[3] = h.exact ? 1 : 0;
+  out[3] = static_cast<std::uint8_t>((h.exact ? 1 : 0) | ((h.divisor - 1) & 3) << 1);
   putLe(out + 4, h.frameNumber);
   putLe(out + 8, h.documentVersion);
   putLe(out + 16, h.serverTimeUs);
@@ -123,6 +123,50 @@ void RenderThreadQueue::pickLater(std::function<void(const Picker&)> job) {
   });
 }
 
+// ---- the quality ladder -------------------------------------------------------------------------
+
+void QualityLadder::moveTo(int divisor) {
+  divisor_ = divisor;
+  fresh_ = true;
+  streak_ = 0;
+}
+
+void QualityLadder::record(int divisor, Micros cost) {
+  divisor = std::clamp(divisor, 1, kLastRung);
+  if (divisor != divisor_) {
+    moveTo(divisor);
+    sinceUp_ = -1;
+  }
+  const double sample = static_cast<double>(cost.count());
+  estimateUs_ = fresh_ ? sample : (estimateUs_ + sample) / 2;
+  fresh_ = false;
+  if (sinceUp_ >= 0) ++sinceUp_;
+  const double target = static_cast<double>(target_.count());
+  auto pixelsRatio = [](int from, int to) {  // pixels at rung `to` over pixels at rung `from`
+    return static_cast<double>(from * from) / static_cast<double>(to * to);
+  };
+  if (estimateUs_ > target) {
+    if (divisor_ == kLastRung) return;
+    if (sinceUp_ >= 0 && sinceUp_ <= kProbeWindow)
+      probeAfter_ = std::min(2 * probeAfter_, kMaxProbeAfter);  // the step up did not hold
+    int down = divisor_ + 1;
+    while (down < kLastRung && estimateUs_ * pixelsRatio(divisor_, down) > target) ++down;
+    moveTo(down);
+    sinceUp_ = -1;
+    return;
+  }
+  if (divisor_ == 1) return;
+  const bool aboveFits = estimateUs_ * pixelsRatio(divisor_, divisor_ - 1) <= kUpMargin * target;
+  const bool wellUnder = estimateUs_ <= target / 2;
+  streak_ = aboveFits || wellUnder ? streak_ + 1 : 0;
+  if (streak_ >= (aboveFits ? kUpAfter : probeAfter_)) {
+    moveTo(divisor_ - 1);
+    sinceUp_ = 0;
+  }
+  // A rung held for long after a step up was a step up that worked: probes are cheap again.
+  if (sinceUp_ > 4 * kProbeWindow) probeAfter_ = kFirstProbeAfter;
+}
+
 // ---- the scheduler ------------------------------------------------------------------------------
 
 /// One render of one stream's view, and who receives it.
@@ -133,7 +177,9 @@ struct FrameService::Job {
   protocol::ViewMessage viewParams;
   int view = 0;
   bool exactOnly = false;  ///< re-encode the last picture colour-exact; no render
-  bool lossless = false;   ///< encode this render colour-exact (quality "exact")
+  bool lossless = false;   ///< encode this render colour-exact (quality "exact", or at rest)
+  bool moving = false;     ///< a frame of a movement: its cost is a sample for the ladder
+  int divisor = 1;         ///< the ladder rung it is drawn at (1: full resolution)
   protocol::LossyFormat format = protocol::LossyFormat::Webp;
   std::shared_ptr<const Document> doc;
   renderer::RenderRequest request;
@@ -171,9 +217,9 @@ void FrameService::onDocumentEvent(const std::string& docId, const DocumentEvent
         else if constexpr (std::is_same_v<E, events::FollowChanged>)
           follow(e.client, e.target);
         else if constexpr (std::is_same_v<E, events::DocumentPending>)
-          documentPending(docId, e.doc);
+          documentPending(docId, e.doc, e.dragging);
         else if constexpr (std::is_same_v<E, events::DocumentCommitted>)
-          documentChanged(docId, e.doc, e.pixels);
+          documentChanged(docId, e.doc, e.pixels, e.dragging);
         else
           forgetDocument(docId);
       },
@@ -186,6 +232,7 @@ void FrameService::attach(std::int64_t client, const std::string& docId,
   Client& c = clients_[client];
   c.docId = docId;
   c.sink = std::move(sink);
+  for (ViewStream& stream : c.streams) stream.ladder = QualityLadder(options_.movingFrameTarget);
   if (!docs_.count(docId)) docs_[docId] = std::move(doc);
 }
 
@@ -206,8 +253,20 @@ void FrameService::setView(std::int64_t client, const protocol::ViewMessage& vie
   auto it = clients_.find(client);
   if (it == clients_.end()) return;
   if (it->second.view && *it->second.view == view) return;  // nothing visible changed
+  // A movement changes only where the light or the camera is (or the plane's extent, which a
+  // curve's drag may move): anything else is a new view, drawn at full resolution.
+  bool moved = false;
+  if (it->second.view) {
+    protocol::ViewMessage unmoved = view;
+    unmoved.camera = it->second.view->camera;
+    unmoved.light = it->second.view->light;
+    unmoved.localLight = it->second.view->localLight;
+    unmoved.planeExtent = it->second.view->planeExtent;
+    moved = unmoved == *it->second.view;
+  }
   it->second.view = view;
   ++it->second.viewRev;
+  if (!moved) it->second.settledViewRev = it->second.viewRev;
   dirty_ = true;
   wake_.notify_all();
 }
@@ -231,7 +290,7 @@ void FrameService::follow(std::int64_t client, std::optional<std::int64_t> targe
 }
 
 void FrameService::documentChanged(const std::string& docId, std::shared_ptr<const Document> doc,
-                                   bool pixels) {
+                                   bool pixels, bool dragging) {
   // Frames are handed to sinks under the lock (sendFrame only posts to the socket's strand), so
   // a socket gets them in the order this service decided, held ones included.
   std::lock_guard lock(mutex_);
@@ -251,6 +310,11 @@ void FrameService::documentChanged(const std::string& docId, std::shared_ptr<con
     }
     pending_.erase(p);
   }
+  if (dragging)
+    draggedVersion_[docId] = committed;
+  else if (auto d = draggedVersion_.find(docId);
+           d != draggedVersion_.end() && d->second <= committed)
+    draggedVersion_.erase(d);
   docs_[docId] = std::move(doc);
   // Held frames up to the committed version go now; newer ones (a failed commit's) are dropped.
   for (auto it = held_.begin(); it != held_.end();) {
@@ -261,6 +325,7 @@ void FrameService::documentChanged(const std::string& docId, std::shared_ptr<con
     if (it->version <= committed) {
       stats_.sent += it->watchers.size();
       for (auto& sink : it->watchers) sink->sendFrame(it->view, it->message);
+      startSendsLocked(it->sources, it->view, it->watchers);
     } else {
       ++stats_.dropped;
     }
@@ -272,8 +337,13 @@ void FrameService::documentChanged(const std::string& docId, std::shared_ptr<con
   }
 }
 
-void FrameService::documentPending(const std::string& docId, std::shared_ptr<const Document> doc) {
+void FrameService::documentPending(const std::string& docId, std::shared_ptr<const Document> doc,
+                                   bool dragging) {
   std::lock_guard lock(mutex_);
+  if (dragging)
+    draggedVersion_[docId] = doc->version;
+  else
+    draggedVersion_.erase(docId);
   pending_[docId] = std::move(doc);
   dirty_ = true;
   wake_.notify_all();
@@ -283,11 +353,13 @@ void FrameService::forgetDocument(const std::string& docId) {
   std::lock_guard lock(mutex_);
   docs_.erase(docId);
   pending_.erase(docId);
+  draggedVersion_.erase(docId);
   std::erase_if(held_, [&](const HeldFrame& h) { return h.docId == docId; });
 }
 
 void FrameService::wake() {
   std::lock_guard lock(mutex_);
+  endSendsLocked();
   dirty_ = true;
   wake_.notify_all();
 }
@@ -369,6 +441,41 @@ std::uint64_t FrameService::committedVersionLocked(const std::string& docId) con
   return it != docs_.end() && it->second ? it->second->version : 0;
 }
 
+Clock::time_point FrameService::measureNow() const {
+  return options_.clock ? options_.clock() : Clock::now();
+}
+
+void FrameService::startSendsLocked(const std::vector<std::int64_t>& sources, int view,
+                                    const std::vector<std::shared_ptr<ClientSink>>& watchers) {
+  const Clock::time_point now = measureNow();
+  for (std::int64_t source : sources) {
+    auto it = clients_.find(source);
+    if (it == clients_.end()) continue;
+    ViewStream& stream = it->second.streams[view];
+    stream.sendStartedAt = now;
+    stream.sendingTo.assign(watchers.begin(), watchers.end());
+  }
+}
+
+void FrameService::endSendsLocked() {
+  const Clock::time_point now = measureNow();
+  for (auto& [id, c] : clients_)
+    for (int v = 0; v < 2; ++v) {
+      ViewStream& stream = c.streams[v];
+      if (!stream.sendStartedAt) continue;
+      const bool taken =
+          std::any_of(stream.sendingTo.begin(), stream.sendingTo.end(), [&](auto& w) {
+            auto sink = w.lock();
+            return sink && sink->frameSlotFree(v);
+          });
+      if (!taken) continue;
+      stream.lastSend =
+          std::chrono::duration_cast<std::chrono::microseconds>(now - *stream.sendStartedAt);
+      stream.sendStartedAt.reset();
+      stream.sendingTo.clear();
+    }
+}
+
 std::int64_t FrameService::sourceOf(std::int64_t id) const {
   // Follow chains end at a client that follows nobody; a cycle (A follows B follows A) ends at
   // the client where it closes.
@@ -407,41 +514,59 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
       const bool someoneCanTake =
           std::any_of(sinks.begin(), sinks.end(), [&](auto& s) { return s->frameSlotFree(v); });
       if (!someoneCanTake) continue;
-      const bool changed =
-          stream.renderedVersion != doc->version || stream.renderedViewRev != c.viewRev;
+      const bool versionChanged = stream.renderedVersion != doc->version;
+      const bool viewChanged = stream.renderedViewRev != c.viewRev;
+      // The resting frame of a picture drawn at a reduced rung is drawn again at full size.
+      const bool restReduced = !versionChanged && !viewChanged && stream.lastRgba &&
+                               stream.lastDivisor > 1 && now >= stream.restAt &&
+                               stream.lastVersion <= committedVersionLocked(c.docId);
       Job job;
       job.source = source;
       job.docId = c.docId;
       job.view = v;
       job.watchers = sinks;
       job.format = c.view->format;
-      if (changed) {
+      if (versionChanged || viewChanged || restReduced) {
+        // Moving: only the light or the camera changed since the last picture (no other change
+        // of the view is still undrawn), or the document changed by a drag's step.
+        const auto dragged = draggedVersion_.find(c.docId);
+        const bool moving =
+            !restReduced && ((viewChanged && stream.renderedViewRev >= c.settledViewRev) ||
+                             (versionChanged && dragged != draggedVersion_.end() &&
+                              dragged->second == doc->version));
+        const bool ladder =
+            moving && c.view->ladder && c.view->quality != protocol::FrameQuality::Exact;
+        const bool lossless = c.view->quality == protocol::FrameQuality::Exact ||
+                              (restReduced && c.view->quality == protocol::FrameQuality::Auto);
         // Streams that show the same document through the same view (a review where everyone
-        // kept the default camera) share one render and one encode.
+        // kept the default camera) share one render and one encode, at the first one's rung.
         auto same = std::find_if(jobs.begin(), jobs.end(), [&](const Job& j) {
           return !j.exactOnly && j.view == v && j.docId == c.docId && j.viewParams == *c.view &&
-                 j.doc == doc;
+                 j.doc == doc && j.moving == ladder && j.lossless == lossless;
         });
+        stream.renderedVersion = doc->version;
+        stream.renderedViewRev = c.viewRev;
+        if (!restReduced) stream.restAt = now + options_.restDelay;
         if (same != jobs.end()) {
           same->alsoFor.push_back(source);
           for (auto& sink : sinks) same->watchers.push_back(sink);
-          stream.renderedVersion = doc->version;
-          stream.renderedViewRev = c.viewRev;
           stream.exactSent = same->lossless || c.view->quality == protocol::FrameQuality::Lossy;
-          stream.restAt = now + options_.restDelay;
           continue;
         }
-        job.docId = c.docId;
         job.viewParams = *c.view;
         job.doc = doc;
         job.request = renderRequestFor(*c.view, kind);
         job.viewRev = c.viewRev;
-        job.lossless = c.view->quality == protocol::FrameQuality::Exact;
-        stream.renderedVersion = doc->version;
-        stream.renderedViewRev = c.viewRev;
+        job.lossless = lossless;
+        job.moving = ladder;
+        job.divisor = ladder ? stream.ladder.divisor() : 1;
+        job.request.width = ladderSide(job.request.width, job.divisor);
+        job.request.height = ladderSide(job.request.height, job.divisor);
         stream.exactSent = job.lossless || c.view->quality == protocol::FrameQuality::Lossy;
-        stream.restAt = now + options_.restDelay;
         jobs.push_back(std::move(job));
+      } else if (stream.lastDivisor > 1 && stream.lastRgba) {
+        if (now < stream.restAt) nextWake = std::min(nextWake, stream.restAt);
+        // else the commit's documentChanged wakes the scheduler
       } else if (!stream.exactSent && stream.lastRgba) {
         // The resting frame of a picture whose version is being committed waits for the commit.
         if (now >= stream.restAt && stream.lastVersion <= committedVersionLocked(c.docId)) {
@@ -524,6 +649,9 @@ void FrameService::serveJobs(std::vector<Job>& jobs) {
       };
       return cost(a) < cost(b);
     });
+    // A frame's cost, for the ladder, runs from here (its draw may wait for the round's earlier
+    // draws, which is time it takes too) to its encode's end, plus the stream's last send.
+    const Clock::time_point roundStart = measureNow();
     // Queue every draw at once: the render thread draws job i+1 while this thread encodes job i.
     for (Job& job : jobs) {
       if (job.exactOnly) continue;
@@ -567,13 +695,20 @@ void FrameService::serveJobs(std::vector<Job>& jobs) {
       header.serverTimeUs = wallMicros();
       header.width = static_cast<std::uint16_t>(job.width);
       header.height = static_cast<std::uint16_t>(job.height);
+      header.divisor = static_cast<std::uint8_t>(job.exactOnly ? 1 : job.divisor);
       writeFrameHeader(header, message->data());
       std::memcpy(message->data() + kFrameHeaderBytes, bytes->data(), bytes->size());
+      const auto renderAndEncode =
+          std::chrono::duration_cast<std::chrono::microseconds>(measureNow() - roundStart);
       std::lock_guard lock(mutex_);
       if (job.exactOnly)
         ++stats_.exact;
       else
         ++stats_.rendered;
+      if (job.divisor > 1) ++stats_.reduced;
+      if (!job.exactOnly) job.alsoFor.push_back(job.source);
+      const std::vector<std::int64_t> sources =
+          job.exactOnly ? std::vector<std::int64_t>{job.source} : job.alsoFor;
       // A picture of the version being committed waits for documentChanged; one of a version
       // whose commit failed meanwhile (neither committed nor pending) is never shown.
       if (job.version > committedVersionLocked(job.docId)) {
@@ -583,13 +718,13 @@ void FrameService::serveJobs(std::vector<Job>& jobs) {
           continue;
         }
         ++stats_.held;
-        held_.push_back({job.docId, job.version, job.view, job.watchers, message});
+        held_.push_back({job.docId, job.version, job.view, job.watchers, message, sources});
       } else {
         stats_.sent += job.watchers.size();
         for (auto& sink : job.watchers) sink->sendFrame(job.view, message);
+        startSendsLocked(sources, job.view, job.watchers);
       }
       if (!job.exactOnly) {
-        job.alsoFor.push_back(job.source);
         for (std::int64_t source : job.alsoFor) {
           auto it = clients_.find(source);
           if (it == clients_.end()) continue;
@@ -598,6 +733,8 @@ void FrameService::serveJobs(std::vector<Job>& jobs) {
           stream.lastWidth = job.width;
           stream.lastHeight = job.height;
           stream.lastVersion = job.version;
+          stream.lastDivisor = job.divisor;
+          if (job.moving) stream.ladder.record(job.divisor, renderAndEncode + stream.lastSend);
         }
       }
     }

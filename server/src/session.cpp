@@ -1024,6 +1024,7 @@ void Session::flush() {
   std::vector<LogEntry> entries;
   std::vector<std::size_t> entryOf(replies.size());  // the log row of each staged reply
   bool pixels = false;
+  bool dragging = false;  // a drag's step among them: the frames take the quality ladder
   for (std::size_t i = 0; i < replies.size(); ++i) {
     const auto* s = std::get_if<Staged>(&replies[i]);
     if (!s) continue;
@@ -1044,13 +1045,14 @@ void Session::flush() {
     e.effect = s->effect == s->op ? e.op : protocol::dumpJson(protocol::encodeOp(s->effect));
     entries.push_back(std::move(e));
     pixels = pixels || opChangesPixels(s->op);
+    dragging = dragging || s->drag.has_value();
   }
   std::shared_ptr<const Document> committed;
   Result<bool> stored = true;
   if (!entries.empty()) {
     // Drawing starts before the commit; its frames wait for DocumentCommitted (frame_service.h).
     committed = std::make_shared<const Document>(doc_);
-    if (pixels) notify(events::DocumentPending{committed});
+    if (pixels) notify(events::DocumentPending{committed, dragging});
     stored = store_.appendLog(id_, entries, fence_);
     if (!stored) {
       // Not durable, so none of it happened: restore the document exactly, newest first.
@@ -1135,7 +1137,7 @@ void Session::flush() {
   }
   if (!stored && wasFenced(stored.problems())) loseOwnership();
   if (stored && committed) {
-    notify(events::DocumentCommitted{committed, pixels});
+    notify(events::DocumentCommitted{committed, pixels, dragging});
     maybeSnapshot();
   }
 }

@@ -77,7 +77,8 @@ json encodeMessage(const protocol::ClientMessage& message) {
                   {"localLight", vec3(m.localLight)},
                   {"planeExtent", m.planeExtent},
                   {"quality", qualityName(m.quality)},
-                  {"format", m.format == protocol::LossyFormat::Webp ? "webp" : "jpeg"}};
+                  {"format", m.format == protocol::LossyFormat::Webp ? "webp" : "jpeg"},
+                  {"ladder", m.ladder}};
       if (m.camera) out["camera"] = protocol::encodeCamera(*m.camera);
       if (m.light) out["light"] = vec3(*m.light);
       if (m.planeSize) out["planeSize"] = *m.planeSize;

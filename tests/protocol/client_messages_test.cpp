@@ -195,5 +195,26 @@ TEST(Directions, ViewsPicksAndWeightsTakeAnyLengthButNotZero) {
   }
 }
 
+// The quality ladder's switch (docs/protocol.md, "view" and "Binary frames"): on unless a view
+// says `"ladder": false`; anything but a boolean is refused, naming the field.
+TEST(ViewLadder, IsOnByDefaultAndTakesOnlyABoolean) {
+  const json view{{"type", "view"}, {"views", {"model"}}};
+  EXPECT_TRUE(messageOf<ViewMessage>(view).ladder);
+  json off = view;
+  off["ladder"] = false;
+  EXPECT_FALSE(messageOf<ViewMessage>(off).ladder);
+  json on = view;
+  on["ladder"] = true;
+  EXPECT_TRUE(messageOf<ViewMessage>(on).ladder);
+  EXPECT_FALSE(messageOf<ViewMessage>(off) == messageOf<ViewMessage>(on))
+      << "a switch of the ladder is a change of the view";
+  for (const json& bad : {json(1), json("false"), json(nullptr), json::array()}) {
+    json message = view;
+    message["ladder"] = bad;
+    EXPECT_TRUE(sameProblems(problemsOf(message), {{"/ladder", "must be true or false"}}))
+        << bad.dump();
+  }
+}
+
 }  // namespace
 }  // namespace glint::protocol

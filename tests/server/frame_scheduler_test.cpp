@@ -300,6 +300,219 @@ TEST_F(FrameSchedulerTest, AForgottenDocumentDropsItsHeldFrames) {
   EXPECT_TRUE(sink->framesOf(1).empty()) << "the held frame went with the document";
 }
 
+// ---- the quality ladder (frame_service.h) ------------------------------------------------------
+
+std::uint16_t frameWidth(const SentFrame& f) {
+  return static_cast<std::uint16_t>(f.bytes[24] | f.bytes[25] << 8);
+}
+/// The ladder rung of a frame: flags bits 1-2 hold divisor - 1.
+int frameDivisor(const SentFrame& f) {
+  return ((f.bytes[3] >> 1) & 3) + 1;
+}
+
+/// The service measures frame costs on a clock of the test's, which each draw advances by
+/// `drawCost`: a slow or a fast render queue without sleeps.
+class QualityLadderTest : public ::testing::Test {
+ protected:
+  QualityLadderTest() : frames(queue, optionsWithClock(), FrameService::Threading::Manual) {
+    queue.duringDraw = [this] { measured += drawCost; };
+  }
+  FrameOptions optionsWithClock() {
+    FrameOptions options;
+    options.clock = [this] { return measured; };
+    return options;
+  }
+  std::shared_ptr<RecordingSink> watcher(std::int64_t id, const protocol::ViewMessage& view) {
+    auto sink = std::make_shared<RecordingSink>();
+    frames.onDocumentEvent("d", events::ClientJoined{id, sink, doc0});
+    frames.setView(id, view);
+    return sink;
+  }
+  /// The light moves a step for client `id` (only the light: a movement); one round is served.
+  void moveLight(std::int64_t id, protocol::ViewMessage& view) {
+    ++step;
+    view.light = Vec3(std::cos(0.05 * step), std::sin(0.05 * step), 1);
+    frames.setView(id, view);
+    frames.serveDue(now += std::chrono::milliseconds(16));
+  }
+
+  const std::shared_ptr<const Document> doc0 = documentAt(0, {0.2, 0.4, 0.6});
+  PaintingQueue queue;
+  Clock::time_point measured = Clock::now();
+  Clock::duration drawCost = std::chrono::milliseconds(1);
+  FrameService frames;
+  Clock::time_point now = Clock::now();
+  int step = 0;
+};
+
+TEST_F(QualityLadderTest, ASlowStreamStepsDownWhileTheLightMovesAndAFastOneClimbsBackSlowly) {
+  protocol::ViewMessage view = modelView(120);
+  auto sink = watcher(1, view);
+  frames.serveDue(now);
+  ASSERT_EQ(sink->frames.size(), 1u);
+  EXPECT_EQ(frameWidth(sink->frames[0]), 120) << "a new view is not a movement: full size";
+
+  drawCost = std::chrono::milliseconds(40);  // well over the 16.7 ms target at any size
+  for (int i = 0; i < 4; ++i) moveLight(1, view);
+  // Each frame is a sample: the ladder comes down at once, from 1 to the rung predicted to
+  // fit (2), and since the fake cost does not shrink with the pixels, on to the last one (4).
+  ASSERT_EQ(sink->frames.size(), 5u);
+  EXPECT_EQ(frameDivisor(sink->frames[1]), 1) << "the first moving frame is at the rung held";
+  EXPECT_EQ(frameDivisor(sink->frames[2]), 2);
+  EXPECT_EQ(frameWidth(sink->frames[2]), 60);
+  EXPECT_EQ(frameDivisor(sink->frames[3]), 4);
+  EXPECT_EQ(frameWidth(sink->frames[3]), 30);
+  EXPECT_EQ(frameDivisor(sink->frames[4]), 4);
+
+  // A fast queue: the ladder climbs one rung per 8 frames, never skipping one, never down.
+  drawCost = std::chrono::milliseconds(1);
+  std::vector<int> divisors;
+  for (int i = 0; i < 40; ++i) {
+    moveLight(1, view);
+    divisors.push_back(frameDivisor(sink->frames.back()));
+  }
+  EXPECT_EQ(divisors[0], 4);
+  EXPECT_EQ(divisors[QualityLadder::kUpAfter - 1], 4) << "up slowly: not before 8 samples";
+  for (std::size_t i = 1; i < divisors.size(); ++i) {
+    EXPECT_LE(divisors[i], divisors[i - 1]) << "frame " << i << " went down on a fast queue";
+    EXPECT_GE(divisors[i], divisors[i - 1] - 1) << "frame " << i << " skipped a rung going up";
+  }
+  EXPECT_EQ(divisors.back(), 1) << "back at full resolution";
+  EXPECT_EQ(frameWidth(sink->frames.back()), 120);
+}
+
+TEST_F(QualityLadderTest, TheFrameAfterTheMovementRestsIsDrawnAgainAtFullSizeAndColourExact) {
+  protocol::ViewMessage view = modelView(120);
+  auto sink = watcher(1, view);
+  frames.serveDue(now);
+  drawCost = std::chrono::milliseconds(40);
+  for (int i = 0; i < 3; ++i) moveLight(1, view);
+  ASSERT_GT(frameDivisor(sink->frames.back()), 1);
+  const int draws = queue.draws;
+  const std::size_t sent = sink->frames.size();
+  EXPECT_EQ(frames.serveDue(now + FrameOptions{}.restDelay / 2), 0) << "not at rest yet";
+  EXPECT_EQ(frames.serveDue(now + FrameOptions{}.restDelay * 2), 1);
+  ASSERT_EQ(sink->frames.size(), sent + 1);
+  const SentFrame& rest = sink->frames.back();
+  EXPECT_TRUE(exactFrame(rest));
+  EXPECT_EQ(frameDivisor(rest), 1);
+  EXPECT_EQ(frameWidth(rest), 120);
+  EXPECT_EQ(firstPixel(rest), (std::array<int, 3>{51, 102, 153})) << "colour-exact";
+  EXPECT_EQ(queue.draws, draws + 1) << "drawn again: the reduced picture is not re-encoded";
+  EXPECT_EQ(frames.serveDue(now + FrameOptions{}.restDelay * 4), 0) << "sent once";
+
+  // With quality "lossy" the resting frame is full size too, and lossy.
+  view.quality = protocol::FrameQuality::Lossy;
+  frames.setView(1, view);
+  frames.serveDue(now += FrameOptions{}.restDelay * 8);
+  for (int i = 0; i < 3; ++i) moveLight(1, view);
+  ASSERT_GT(frameDivisor(sink->frames.back()), 1);
+  EXPECT_EQ(frames.serveDue(now + FrameOptions{}.restDelay * 2), 1);
+  EXPECT_FALSE(exactFrame(sink->frames.back()));
+  EXPECT_EQ(frameWidth(sink->frames.back()), 120);
+}
+
+TEST_F(QualityLadderTest, WithTheLadderOffOrQualityExactAMovingStreamIsNeverReduced) {
+  drawCost = std::chrono::milliseconds(40);
+  protocol::ViewMessage off = modelView(120);
+  off.ladder = false;
+  protocol::ViewMessage exact = modelView(100);
+  exact.quality = protocol::FrameQuality::Exact;
+  auto a = watcher(1, off);
+  auto b = watcher(2, exact);
+  frames.serveDue(now);
+  for (int i = 0; i < 20; ++i) {
+    moveLight(1, off);
+    moveLight(2, exact);
+  }
+  ASSERT_EQ(a->frames.size(), 21u);
+  ASSERT_EQ(b->frames.size(), 21u);
+  for (const SentFrame& f : a->frames) EXPECT_EQ(frameWidth(f), 120);
+  for (const SentFrame& f : b->frames) EXPECT_EQ(frameWidth(f), 100);
+  EXPECT_EQ(frames.stats().reduced, 0u);
+}
+
+TEST_F(QualityLadderTest, ADragsStepsAreAMovementAndOtherEditsAndViewChangesAreNot) {
+  protocol::ViewMessage view = modelView(120);
+  auto sink = watcher(1, view);
+  frames.serveDue(now);
+  drawCost = std::chrono::milliseconds(40);
+  std::uint64_t version = 0;
+  auto commit = [&](bool dragging) {
+    frames.onDocumentEvent(
+        "d", events::DocumentCommitted{documentAt(++version, {0.9, 0.1, 0.1}), true, dragging});
+    frames.serveDue(now += std::chrono::milliseconds(16));
+    return frameDivisor(sink->frames.back());
+  };
+  EXPECT_EQ(commit(false), 1);
+  EXPECT_EQ(commit(false), 1) << "an edit that is no drag is drawn at full size, however slow";
+  EXPECT_EQ(commit(true), 1) << "the ladder's rung: no movement measured yet";
+  EXPECT_EQ(commit(true), 2) << "a drag's steps take the ladder";
+  EXPECT_EQ(commit(false), 1);
+  // A resize is a new view, drawn at full size, and so is a move that comes with one.
+  view.width = 90;
+  view.light = Vec3(0, 1, 1);
+  frames.setView(1, view);
+  frames.serveDue(now += std::chrono::milliseconds(16));
+  EXPECT_EQ(frameDivisor(sink->frames.back()), 1);
+  EXPECT_EQ(frameWidth(sink->frames.back()), 90);
+  moveLight(1, view);
+  EXPECT_GT(frameDivisor(sink->frames.back()), 1) << "the next move only moves";
+}
+
+TEST_F(QualityLadderTest, StreamsShowingTheSameMovingViewShareEachReducedDraw) {
+  protocol::ViewMessage view = modelView(120);
+  auto a = watcher(1, view);
+  auto b = watcher(2, view);
+  auto follower = watcher(3, modelView(64));
+  frames.onDocumentEvent("d", events::FollowChanged{3, 1});
+  frames.serveDue(now);
+  drawCost = std::chrono::milliseconds(40);
+  for (int i = 0; i < 5; ++i) {
+    const int draws = queue.draws;
+    ++step;
+    view.light = Vec3(std::cos(0.05 * step), std::sin(0.05 * step), 1);
+    frames.setView(1, view);
+    frames.setView(2, view);
+    frames.serveDue(now += std::chrono::milliseconds(16));
+    EXPECT_EQ(queue.draws, draws + 1) << "one draw for the three watchers";
+    ASSERT_EQ(a->frames.back().bytes, b->frames.back().bytes);
+    ASSERT_EQ(a->frames.back().bytes, follower->frames.back().bytes);
+  }
+  EXPECT_GT(frameDivisor(b->frames.back()), 1);
+}
+
+// The ladder alone: where the rung above does not fit but the rung held costs under half the
+// target (the case the probe is for), it probes up and comes down again, each time waiting
+// twice as long as before: it does not flap.
+TEST(QualityLadder, AProbeThatFailsWaitsTwiceAsLongBeforeTheNext) {
+  using std::chrono::microseconds;
+  QualityLadder ladder(microseconds(16000));
+  auto costAt = [](int divisor) { return microseconds(divisor == 1 ? 20000 : 6000); };
+  ladder.record(1, costAt(1));
+  ASSERT_EQ(ladder.divisor(), 2);
+  std::vector<int> probesAt;
+  for (int i = 0; i < 2000; ++i) {
+    const int before = ladder.divisor();
+    ladder.record(before, costAt(before));
+    if (before == 2 && ladder.divisor() == 1) probesAt.push_back(i);
+  }
+  ASSERT_GE(probesAt.size(), 4u);
+  EXPECT_EQ(probesAt[0], QualityLadder::kFirstProbeAfter - 1);
+  EXPECT_EQ(probesAt[1] - probesAt[0], 1 + 2 * QualityLadder::kFirstProbeAfter);
+  EXPECT_EQ(probesAt[2] - probesAt[1], 1 + 4 * QualityLadder::kFirstProbeAfter);
+  for (std::size_t i = 2; i < probesAt.size(); ++i)
+    EXPECT_GE(probesAt[i] - probesAt[i - 1], probesAt[i - 1] - probesAt[i - 2]);
+  EXPECT_LE(probesAt.size(), 8u) << "2000 frames: a probe after 24, 48, 96, 192, then every 384";
+  // Where the rung above fits by its pixels, the climb needs no probe.
+  QualityLadder fits(microseconds(16000));
+  fits.record(1, microseconds(40000));
+  fits.record(fits.divisor(), microseconds(40000));
+  ASSERT_EQ(fits.divisor(), 4);
+  for (int i = 0; i < QualityLadder::kUpAfter; ++i) fits.record(4, microseconds(3000));
+  EXPECT_EQ(fits.divisor(), 3);
+}
+
 }  // namespace
 }  // namespace glint::server
 

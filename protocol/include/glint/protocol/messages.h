@@ -85,6 +85,10 @@ struct ViewMessage {
   std::optional<int> planeSize;
   FrameQuality quality = FrameQuality::Auto;
   LossyFormat format = LossyFormat::Webp;
+  /// "ladder": while the light, the camera or a drag moves, frames may be drawn at 1/2, 1/3 or
+  /// 1/4 of each side to hold the frame rate (docs/protocol.md, "Binary frames"); false: always
+  /// full size.
+  bool ladder = true;
   bool operator==(const ViewMessage&) const = default;
 };
 

@@ -47,12 +47,18 @@ struct FollowChanged {
 /// the commit failed and was rolled back).
 struct DocumentPending {
   std::shared_ptr<const Document> doc;
+  /// The ops applied include a step of a pointer drag (an op message's `drag` id,
+  /// docs/protocol.md "Drags"): the document is moving, and its frames take the quality ladder
+  /// (frame_service.h).
+  bool dragging = false;
 };
 
 /// The document as committed. `pixels` is false when nothing visible changed (a rename).
 struct DocumentCommitted {
   std::shared_ptr<const Document> doc;
   bool pixels = true;
+  /// As DocumentPending's: the version committed is a drag's step.
+  bool dragging = false;
 };
 
 /// The document left memory (evicted or deleted); its clients have left already.

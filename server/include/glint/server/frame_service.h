@@ -10,7 +10,14 @@
 // A client that follows another shares that client's stream: its frames are rendered and
 // encoded once and sent to every watcher. Streams whose views are identical (same document,
 // size, camera, light) share each render the same way. While a view changes, frames are lossy; once
-// it has rested for FrameOptions::restDelay the last picture is sent again, colour-exact. The
+// it has rested for FrameOptions::restDelay the last picture is sent again, colour-exact.
+//
+// The quality ladder: while a stream moves (its light, camera, local light or plane extent
+// changed, and nothing else of its view, or its document changed by a drag's step), its frames
+// are drawn at 1/1, 1/2, 1/3 or 1/4 of each side, the rung chosen by the stream's QualityLadder
+// from the measured time of its recent frames; the page scales them up. The frame after the
+// movement rests is drawn again at full resolution and sent colour-exact (lossy with quality
+// "lossy"). A view with `ladder` false, or quality "exact", is always drawn at full size. The
 // service's own thread schedules and encodes; the render queue only draws and reads back, so
 // encoding a frame overlaps drawing the next.
 //
@@ -67,14 +74,73 @@ struct FrameHeader {
   std::uint64_t serverTimeUs = 0;
   std::uint16_t width = 0;
   std::uint16_t height = 0;
+  /// The quality ladder's rung (1 full resolution; 2, 3, 4: each side divided by it, rounded
+  /// up): flags bits 1-2 hold divisor - 1.
+  std::uint8_t divisor = 1;
 };
 /// Writes the header into the first kFrameHeaderBytes of `out` (little-endian).
 void writeFrameHeader(const FrameHeader& header, std::uint8_t* out);
 /// Overwrites the frame number of an encoded frame (each connection numbers its own frames).
 void setFrameNumber(std::vector<std::uint8_t>& frame, std::uint32_t number);
 
+/// The side of a frame drawn at rung `divisor` of the quality ladder (1 full, 2, 3, 4): the
+/// view's side divided and rounded up, so the page scales it up by at most `divisor`.
+constexpr int ladderSide(int side, int divisor) {
+  return (side + divisor - 1) / divisor;
+}
+
+/// Chooses the rung of the quality ladder a moving stream is drawn at, as an adaptive bitrate
+/// does, from the measured cost of its recent frames (render + encode + send), to hold a frame
+/// time target:
+///  - the estimate is the mean of the last sample and the estimate before it (an exponential
+///    average with weight 1/2), restarted at the first sample of a new rung;
+///  - down, quickly: as soon as the estimate is over the target, to the first rung whose
+///    predicted cost is within it (cost taken as proportional to the pixels: at rung d' the
+///    estimate times (d/d')^2), or the last rung;
+///  - up, slowly: one rung after kUpAfter samples in a row whose prediction for the rung above
+///    is within kUpMargin of the target (the prediction ignores the costs that do not scale with
+///    the pixels, so it errs towards staying down), or, as a probe for those costs, after
+///    `probeAfter` samples in a row of at most half the target;
+///  - hysteresis: a probe that has to come down again within kProbeWindow samples doubles the
+///    wait before the next probe (up to kMaxProbeAfter), so the ladder does not flap between two
+///    rungs where the upper one does not fit.
+/// A sample drawn at another rung than the current one (a render shared with another stream)
+/// moves the ladder to that rung first.
+class QualityLadder {
+ public:
+  using Micros = std::chrono::microseconds;
+  static constexpr int kLastRung = 4;          ///< 1/4 of each side
+  static constexpr int kUpAfter = 8;           ///< samples predicting the rung above fits
+  static constexpr double kUpMargin = 0.85;    ///< of the target, for that prediction
+  static constexpr int kFirstProbeAfter = 24;  ///< samples at half the target before a probe
+  static constexpr int kMaxProbeAfter = 384;
+  static constexpr int kProbeWindow = 8;  ///< a step down this soon after a step up: it failed
+
+  explicit QualityLadder(Micros target = Micros{16667}) : target_(target) {}
+  /// The current rung: each side of the frame divided by it (1: full resolution).
+  int divisor() const { return divisor_; }
+  /// A frame drawn at rung `divisor` cost `cost` (render + encode + send).
+  void record(int divisor, Micros cost);
+
+ private:
+  void moveTo(int divisor);
+
+  Micros target_;
+  int divisor_ = 1;
+  double estimateUs_ = 0;
+  bool fresh_ = true;  ///< no sample at this rung yet
+  int streak_ = 0;     ///< samples in a row that allow a step up
+  int sinceUp_ = -1;   ///< samples since the last step up (-1: none since the last step down)
+  int probeAfter_ = kFirstProbeAfter;
+};
+
 struct FrameOptions {
   std::chrono::milliseconds restDelay{250};
+  /// The quality ladder's frame time target for moving streams (render + encode + send).
+  std::chrono::microseconds movingFrameTarget{16667};
+  /// The clock frame costs are measured with; unset: steady_clock. Tests set one that their
+  /// render queue advances, so that a draw can be slow without a sleep.
+  std::function<std::chrono::steady_clock::time_point()> clock;
   float lossyQuality = 75;
   int webpMethod = 0;     ///< fastest; docs/performance.md "Encoding"
   int losslessLevel = 0;  ///< WebP lossless preset for the resting frame
@@ -156,6 +222,7 @@ class FrameService final : public DocumentListener {
     std::uint64_t exact = 0;     ///< resting colour-exact frames encoded
     std::uint64_t held = 0;      ///< frames encoded before their version was committed
     std::uint64_t dropped = 0;   ///< held frames of a version whose commit failed
+    std::uint64_t reduced = 0;   ///< renders at a reduced rung of the quality ladder
   };
   Stats stats() const;
 
@@ -168,12 +235,22 @@ class FrameService final : public DocumentListener {
     std::shared_ptr<const std::vector<std::uint8_t>> lastRgba;  ///< for the resting frame
     int lastWidth = 0, lastHeight = 0;
     std::uint64_t lastVersion = 0;
+    int lastDivisor = 1;  ///< the ladder rung of the last picture (above 1: redrawn at rest)
+    QualityLadder ladder;
+    /// The send of the last frame handed to the sinks: when, to whom, and how long the last
+    /// measured one took (from the hand-over until a watcher's frame slot was free again).
+    std::optional<std::chrono::steady_clock::time_point> sendStartedAt;
+    std::vector<std::weak_ptr<ClientSink>> sendingTo;
+    std::chrono::microseconds lastSend{0};
   };
   struct Client {
     std::string docId;
     std::weak_ptr<ClientSink> sink;
     std::optional<protocol::ViewMessage> view;
     std::uint64_t viewRev = 1;
+    /// The revision of the last view change that was not a movement (the first view, a size,
+    /// the views, the quality or format, the ladder switch): later revisions only moved.
+    std::uint64_t settledViewRev = 1;
     std::optional<std::int64_t> following;
     ViewStream streams[2];
   };
@@ -185,14 +262,17 @@ class FrameService final : public DocumentListener {
     int view = 0;
     std::vector<std::shared_ptr<ClientSink>> watchers;
     std::shared_ptr<std::vector<std::uint8_t>> message;
+    std::vector<std::int64_t> sources;  ///< the streams it is a frame of (their sends are timed)
   };
 
   void attach(std::int64_t client, const std::string& docId, std::shared_ptr<const Document> doc,
               std::weak_ptr<ClientSink> sink);
   void detach(std::int64_t client);
   void follow(std::int64_t client, std::optional<std::int64_t> target);
-  void documentChanged(const std::string& docId, std::shared_ptr<const Document> doc, bool pixels);
-  void documentPending(const std::string& docId, std::shared_ptr<const Document> doc);
+  void documentChanged(const std::string& docId, std::shared_ptr<const Document> doc, bool pixels,
+                       bool dragging);
+  void documentPending(const std::string& docId, std::shared_ptr<const Document> doc,
+                       bool dragging);
   void forgetDocument(const std::string& docId);
 
   void run();
@@ -203,6 +283,12 @@ class FrameService final : public DocumentListener {
   /// The client whose stream `id` watches (itself, or whom it follows, transitively).
   std::int64_t sourceOf(std::int64_t id) const;
   std::uint64_t committedVersionLocked(const std::string& docId) const;
+  std::chrono::steady_clock::time_point measureNow() const;
+  /// The frames of `sources`' streams of view `view` were handed to `watchers` now.
+  void startSendsLocked(const std::vector<std::int64_t>& sources, int view,
+                        const std::vector<std::shared_ptr<ClientSink>>& watchers);
+  /// Ends the timing of each send whose frame a watcher has taken (its slot is free again).
+  void endSendsLocked();
   std::vector<Job> collectJobsLocked(std::chrono::steady_clock::time_point now,
                                      std::chrono::steady_clock::time_point& nextWake);
 
@@ -216,6 +302,8 @@ class FrameService final : public DocumentListener {
   std::map<std::int64_t, Client> clients_;
   std::map<std::string, std::shared_ptr<const Document>> docs_;     ///< committed
   std::map<std::string, std::shared_ptr<const Document>> pending_;  ///< committing (drawn)
+  /// The newest version of each document that a drag's step made (its frames are moving).
+  std::map<std::string, std::uint64_t> draggedVersion_;
   std::vector<HeldFrame> held_;
   /// A client's pick waiting for the render thread; the job takes it when it runs (`taken`), and
   /// until then a newer pick of that client replaces its contents.
