@@ -2,8 +2,9 @@
 // dragging a control point or a tangent handle (or turning the wheel to scale) streams its ops while the drag lasts (at most one
 // in flight, all with one `drag` id), the 3D view draws frames of the new versions before the
 // button is released, the handle stays under the pointer, and one undo after the drag puts the
-// curve back as it was before it (docs/protocol.md, "Drags"). Screenshots of every step go to
-// ARTIFACTS/drag/TEST/.
+// curve back as it was before it (docs/protocol.md, "Drags"). While the light moves, the 3D view
+// takes the quality ladder (issue 18): reduced frames drawn at the view's size, the resting frame
+// at full size. Screenshots of every step go to ARTIFACTS/drag/TEST/.
 //
 //   node tests/web/drag.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                [--only REGEX] [--keep]
@@ -311,6 +312,107 @@ runner.test('another person on the document sees the drag live too, and its one 
   await other.waitVersion(after.version + 1);
   const back = await other.page.evaluate(() => window.glintStudio.mirror.doc.highlight.configs[0].points);
   assert(JSON.stringify(back) === JSON.stringify(before.points), 'after the dragger\'s one undo the watcher does not see the curve as it was before the drag');
+});
+
+
+/**
+ * Records each frame #model-view draws: its header's rung and size, the canvas's size, and a
+ * 24 x 24 grid of the canvas's grey levels taken as it is drawn (the picture the page shows).
+ */
+async function recordModelFrames(s) {
+  await s.page.evaluate(() => {
+    window.__ladder = [];
+    const canvas = document.querySelector('#model-view');
+    const grid = document.createElement('canvas');
+    grid.width = grid.height = 24;
+    const g = grid.getContext('2d', { willReadFrequently: true });
+    canvas.addEventListener('frame', (e) => {
+      g.drawImage(canvas, 0, 0, 24, 24);
+      const px = g.getImageData(0, 0, 24, 24).data;
+      const grey = [];
+      for (let i = 0; i < px.length; i += 4) grey.push((px[i] + px[i + 1] + px[i + 2]) / 3);
+      const h = e.detail;
+      window.__ladder.push({ divisor: h.divisor, exact: h.exact, w: h.width, h: h.height, cw: canvas.width, ch: canvas.height,
+        shown: [window.glintStudio.modelView.width, window.glintStudio.modelView.height], grey });
+    });
+  });
+}
+
+/** Drags the light along an arc at 45 degrees of elevation, `moves` moves 16 ms apart. */
+async function dragLight(s, moves, { halfway } = {}) {
+  const box = await s.box('#light-widget');
+  const at = (k) => {
+    const az = ((-150 + (100 * k) / moves) * Math.PI) / 180, r = Math.cos(Math.PI / 4);
+    return [box.x + ((r * Math.cos(az) * 0.9 + 1) / 2) * box.width, box.y + ((1 - r * Math.sin(az) * 0.9) / 2) * box.height];
+  };
+  await s.page.mouse.move(...at(0));
+  await s.page.mouse.down();
+  for (let k = 1; k <= moves; k++) {
+    await s.page.mouse.move(...at(k));
+    await sleep(16);
+    if (k === moves / 2 && halfway) await halfway();
+  }
+  await s.page.mouse.up();
+}
+
+runner.test('while the light moves, reduced frames fill the 3D view at its size; the resting frame is full size; the switch turns it off and is kept', async (t) => {
+  const { s } = await openEditor(t, 'default');
+  await s.page.locator('#view-size').selectOption('1280x1024');
+  await s.page.waitForFunction(() => document.querySelector('#model-view').width === 1280, null, { timeout: 30000 });
+  await s.settle('#model-view', 0);
+  assert(await s.page.locator('#frame-ladder').isChecked(), 'the ladder is not on by default');
+  assert(s.sentOfType('view').at(-1).ladder === true, 'the view message does not ask for the ladder');
+  await recordModelFrames(s);
+  await dragLight(s, 60, {
+    halfway: async () => {
+      await s.shot('during-light-drag');  // a reduced frame scaled up, unless the drag rested
+      t.log(`the screenshot during the drag shows a frame of rung ${await s.attr('#model-view', 'data-rung')}`);
+    },
+  });
+  // The resting frame comes 250 ms after the last move (its lossless encode of 1280 x 1024 takes
+  // a while on a busy machine).
+  // A move the page sends late (a busy machine) may come after a resting frame: wait until an
+  // exact frame is the last for a second.
+  await waitUntil(async () => {
+    await s.page.waitForFunction(() => window.__ladder.at(-1)?.exact, null, { timeout: 15000 });
+    const count = await s.page.evaluate(() => window.__ladder.length);
+    await sleep(1000);
+    return s.page.evaluate((n) => window.__ladder.length === n, count);
+  }, { timeout: 30000, what: 'the resting frame' });
+  await s.shot('after-light-drag');
+  const frames = await s.page.evaluate(() => window.__ladder);
+  const reduced = frames.filter((f) => f.divisor > 1);
+  t.log(`${frames.length} frames: rungs ${frames.map((f) => f.divisor + (f.exact ? 'x' : '')).join(' ')} (x: exact); reduced sizes ${[...new Set(reduced.map((f) => `${f.w}x${f.h}`))].join(', ')}`);
+  assert(reduced.length > 0, 'no frame of the light drag came at a reduced rung (1280x1024 on llvmpipe is over the 16.7 ms target)');
+  for (const f of reduced) {
+    assert(f.w === Math.ceil(1280 / f.divisor) && f.h === Math.ceil(1024 / f.divisor), `a frame of rung ${f.divisor} is ${f.w}x${f.h}`);
+    assert(f.cw === 1280 && f.ch === 1024 && f.shown[0] === 1280 && f.shown[1] === 1024,
+      `a ${f.w}x${f.h} frame was drawn at ${f.shown.join('x')} on a ${f.cw}x${f.ch} canvas, not at the view's 1280x1024`);
+  }
+  const last = frames.at(-1);
+  assert(last.divisor === 1 && last.exact && last.w === 1280 && last.h === 1024, `the resting frame is ${JSON.stringify({ ...last, grey: undefined })}`);
+  // The last frame of the drag shows the same light as the resting one: scaled up, it is the same
+  // picture, a little softer (drawn unscaled it would fill a corner).
+  const before = frames.at(-2);
+  const meanDiff = before.grey.reduce((a, v, i) => a + Math.abs(v - last.grey[i]), 0) / before.grey.length;
+  t.log(`the drag's last frame (rung ${before.divisor}) against the resting one: mean grey difference ${meanDiff.toFixed(2)} of 255`);
+  assert(meanDiff < 4, `the drag's last frame differs from the resting frame by ${meanDiff.toFixed(2)} grey levels on average`);
+
+  // Off: every frame at full size; the choice is kept for the next visit.
+  await s.page.locator('#frame-ladder').uncheck();
+  await waitUntil(() => s.sentOfType('view').at(-1)?.ladder === false, { what: 'a view message with ladder false' });
+  await s.settle('#model-view', 0);
+  await recordModelFrames(s);
+  await dragLight(s, 40);
+  await s.settle('#model-view', 0);
+  const off = await s.page.evaluate(() => window.__ladder);
+  t.log(`ladder off: ${off.length} frames, rungs ${[...new Set(off.map((f) => f.divisor))].join(' ')}`);
+  assert(off.length > 0 && off.every((f) => f.divisor === 1 && f.w === 1280), 'a frame came reduced with the ladder off');
+  await s.page.reload({ waitUntil: 'load' });
+  await s.waitConnected();
+  assert(!(await s.page.locator('#frame-ladder').isChecked()), 'the ladder switch was not kept over a reload');
+  await waitUntil(() => s.sentOfType('view').at(-1)?.ladder === false, { what: 'the reloaded page asking for no ladder' });
+  await s.shot('ladder-off-after-reload');
 });
 
 process.exitCode = await runner.run();

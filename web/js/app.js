@@ -116,6 +116,8 @@ const DEFAULT_KEY_LOBE = [1, 0.9703, 0.8847, 0.7536, 0.5927, 0.4219, 0.2621, 0.1
 
 /** The localStorage key of this person's display name. */
 const NAME_STORAGE = 'glint-name';
+/** The localStorage key that holds 'off' when this person turned the quality ladder off. */
+const LADDER_STORAGE = 'glint-ladder';
 
 function knownDocs() {
   try { return JSON.parse(stored('glint-docs') || '{}'); } catch { return {}; }
@@ -630,6 +632,7 @@ class Studio {
         type: 'view', views: ['model', 'plane'], width, height,
         planeSize: Math.max(64, Math.min(1024, Math.round(planeBox.width || 300))),
         light: this.light, localLight: this.light, planeExtent: this.planeExtent, format: $('frame-format').value,
+        ladder: $('frame-ladder').checked,  // smaller frames while things move (docs/protocol.md)
       };
       if (this.camera) message.camera = this.camera;
       this.conn.send(message);
@@ -1189,6 +1192,12 @@ class Studio {
     $('camera-save').addEventListener('click', () => this.saveCamera());
     $('view-size').addEventListener('change', () => this.sendView(true));
     $('frame-format').addEventListener('change', () => this.sendView(true));
+    // The quality ladder, on unless this browser turned it off (kept as glint-ladder).
+    $('frame-ladder').checked = stored(LADDER_STORAGE) !== 'off';
+    $('frame-ladder').addEventListener('change', (e) => {
+      store(LADDER_STORAGE, e.target.checked ? null : 'off');
+      this.sendView(true);
+    });
     $('mesh-select').addEventListener('change', (e) => this.edit({ kind: 'set-mesh', mesh: e.target.value }).catch(() => {}));
     $('mesh-upload').addEventListener('change', async (e) => {
       const file = e.target.files[0];

@@ -29,6 +29,8 @@ export function parseFrameHeader(buffer) {
     view: v.getUint8(1),
     format: v.getUint8(2),
     exact: (v.getUint8(3) & 1) === 1,
+    // The quality ladder's rung (flags bits 1-2): the frame is 1/divisor of the view's sides.
+    divisor: ((v.getUint8(3) >> 1) & 3) + 1,
     frameNumber: v.getUint32(4, true),
     version: Number(v.getBigUint64(8, true)),
     serverTimeUs: Number(v.getBigUint64(16, true)),

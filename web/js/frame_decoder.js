@@ -6,11 +6,27 @@
 // draws each decoded frame of that view on it, and the browser shows it without a main-thread
 // frame. A view without a canvas here gets the ImageBitmap back instead.
 //
+// A frame of the quality ladder (drawn by the server at 1/2, 1/3 or 1/4 of each side while
+// things move) is scaled up to the size the page asks for (`width`, `height`: the view's), with
+// the browser's best smoothing, so the canvas keeps the view's size whatever rung arrives.
+//
 // Messages in: {view, surface (transferred OffscreenCanvas)}, or {id, view, buffer (transferred
-// ArrayBuffer), offset, type}. Messages out: {id, width, height, drawnAt} once drawn (drawnAt:
+// ArrayBuffer), offset, type, width, height (the size to draw at; the frame's own when left
+// out)}. Messages out: {id, width, height, drawnAt} once drawn, at that size (drawnAt:
 // performance.timeOrigin + performance.now(), a wall-clock time in ms), {id, bitmap}
 // (transferred) for a view without a canvas here, or {id, error}.
 const surfaces = new Map();  // view -> {canvas, ctx}
+
+/** Draws `bitmap` over the whole of a `width` x `height` canvas, smoothly when it is scaled. */
+function drawScaled(ctx, bitmap, width, height) {
+  if (bitmap.width === width && bitmap.height === height) {
+    ctx.drawImage(bitmap, 0, 0);
+    return;
+  }
+  ctx.imageSmoothingEnabled = true;  // a resized canvas forgets them: set for each frame
+  ctx.imageSmoothingQuality = 'high';
+  ctx.drawImage(bitmap, 0, 0, width, height);
+}
 
 self.onmessage = async (event) => {
   const m = event.data;
@@ -27,12 +43,12 @@ self.onmessage = async (event) => {
       return;
     }
     const { canvas, ctx } = surface;
-    const { width, height } = bitmap;
+    const width = m.width || bitmap.width, height = m.height || bitmap.height;
     if (canvas.width !== width || canvas.height !== height) {
       canvas.width = width;
       canvas.height = height;
     }
-    ctx.drawImage(bitmap, 0, 0);
+    drawScaled(ctx, bitmap, width, height);
     bitmap.close();
     self.postMessage({ id, width, height, drawnAt: performance.timeOrigin + performance.now() });
   } catch (e) {

@@ -8,6 +8,12 @@
 // transferred too, and the worker draws the decoded frame itself, so a frame reaches the screen
 // without waiting for the main thread. Where a worker or OffscreenCanvas is missing, the page
 // decodes with createImageBitmap and draws itself.
+//
+// The quality ladder: while things move the server may draw a frame at 1/2, 1/3 or 1/4 of each
+// side (the header's divisor, docs/protocol.md "Binary frames"); it is drawn scaled up, smoothly,
+// to the size of the view's last full-size frame when the sides match it (each side divided and
+// rounded up), else to its own size times the divisor. data-rung says the divisor of the frame
+// shown (1: full size).
 import { FRAME_FORMATS } from './connection.js';
 import { notify } from './ui.js';
 
@@ -54,14 +60,14 @@ class FrameDecoder {
    * height, drawnAt} once the worker has drawn it on the view's canvas, or with {bitmap} for a
    * view the worker has no canvas of.
    */
-  decode(view, buffer, type) {
+  decode(view, buffer, type, width, height) {
     if (!this.worker) {
       return createImageBitmap(new Blob([new Uint8Array(buffer, HEADER_BYTES)], { type })).then((bitmap) => ({ bitmap }));
     }
     const id = this.nextId++;
     return new Promise((resolve, reject) => {
       this.waiting.set(id, { resolve, reject });
-      this.worker.postMessage({ id, view, buffer, offset: HEADER_BYTES, type }, [buffer]);
+      this.worker.postMessage({ id, view, buffer, offset: HEADER_BYTES, type, width, height }, [buffer]);
     });
   }
 }
@@ -80,6 +86,8 @@ export class FrameView {
     this.width = canvas.width;  // the shown frame's size (the canvas's own may lag behind it)
     this.height = canvas.height;
     this.drawnAt = null;  // performance.now() of the drawing of the shown frame
+    this.fullWidth = 0;  // the last full-size frame's size (a reduced frame is scaled up to it)
+    this.fullHeight = 0;
     this.decoding = false;
     this.waiting = null;
     this.overlays = [];  // functions (ctx, width, height) drawing the marks over the frame
@@ -100,21 +108,28 @@ export class FrameView {
       const next = this.waiting;
       this.waiting = null;
       const bytes = next.buffer.byteLength;  // before the buffer is transferred
+      const [width, height] = this.drawSize(next.header);
       let shown;
       try {
-        shown = await this.decoder.decode(this.view, next.buffer, FRAME_FORMATS[next.header.format]);
+        shown = await this.decoder.decode(this.view, next.buffer, FRAME_FORMATS[next.header.format], width, height);
       } catch {
         continue;  // an undecodable frame is dropped; the next one replaces it
       }
       if (shown.bitmap) {
         const { bitmap } = shown;
-        if (this.canvas.width !== bitmap.width || this.canvas.height !== bitmap.height) {
-          this.canvas.width = bitmap.width;
-          this.canvas.height = bitmap.height;
+        if (this.canvas.width !== width || this.canvas.height !== height) {
+          this.canvas.width = width;
+          this.canvas.height = height;
         }
-        this.ctx.drawImage(bitmap, 0, 0);
+        this.ctx.imageSmoothingEnabled = true;
+        this.ctx.imageSmoothingQuality = 'high';
+        this.ctx.drawImage(bitmap, 0, 0, width, height);
         bitmap.close();
-        shown = { width: bitmap.width, height: bitmap.height, drawnAt: performance.timeOrigin + performance.now() };
+        shown = { width, height, drawnAt: performance.timeOrigin + performance.now() };
+      }
+      if (next.header.divisor === 1) {
+        this.fullWidth = next.header.width;
+        this.fullHeight = next.header.height;
       }
       this.drawnAt = shown.drawnAt - performance.timeOrigin;
       this.frames += 1;
@@ -127,10 +142,19 @@ export class FrameView {
         this.redraw();  // the marks are in frame pixels
       }
       this.canvas.dataset.frames = String(this.frames);
+      this.canvas.dataset.rung = String(next.header.divisor);
       this.canvas.dataset.version = String(this.version);
       this.canvas.dispatchEvent(new CustomEvent('frame', { detail: next.header }));
     }
     this.decoding = false;
+  }
+
+  /** The size a frame is drawn at: its own, or, for a rung of the ladder, the view's. */
+  drawSize({ width, height, divisor }) {
+    if (divisor <= 1) return [width, height];
+    const { fullWidth: w, fullHeight: h } = this;
+    if (w && Math.ceil(w / divisor) === width && Math.ceil(h / divisor) === height) return [w, h];
+    return [width * divisor, height * divisor];
   }
 
   /** Draws the marks again (the frame under them is the worker's). */
