@@ -6,6 +6,7 @@ add_library(glint_protocol
   src/json_writer.cpp
   src/schema.cpp
   src/codec.cpp
+  src/json_schema.cpp
   src/document_file.cpp
   src/messages.cpp
   src/server_messages.cpp

@@ -24,6 +24,8 @@ if [ "${1:-}" = "--test" ]; then
   packages+=(
     # server tests and benchmark: third-party clients (Debian's Python sees python3-websockets)
     python3-websockets curl
+    # every REST answer of the server tests is validated against /api/openapi.json's schemas
+    python3-jsonschema
     # docker/compose.yaml and docker/k8s/ are parsed by the docker and cluster tests
     python3-yaml
     # the cluster tests: a throwaway PostgreSQL server (run as an unprivileged user) behind the

@@ -152,20 +152,7 @@ Result<PolarCurve> decodeCurve(const nlohmann::json& json) {
 }
 
 nlohmann::json encodeFitReport(const FitReport& report) {
-  return {{"rms", report.rms},
-          {"max", report.max},
-          {"star_shaped", report.starShaped},
-          {"coverage", report.coverage},
-          {"overlap", report.overlap},
-          {"iterations", report.iterations},
-          {"solve_ms", report.solveMs},
-          {"samples", report.samples},
-          {"input_points", report.inputPoints},
-          {"converged", report.converged},
-          {"dropped", report.dropped},
-          {"dropped_points", report.droppedPoints},
-          {"jitter", report.jitter},
-          {"notes", report.notes}};
+  return detail::encode(report);
 }
 
 Result<std::vector<Vec2>> decodeStroke(const nlohmann::json& json) {

@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <string_view>
 #include <utility>
@@ -219,6 +220,31 @@ template <typename Io>
 void describe(Io& io, Like<PolarCurve> auto& c) {
   io.required("angles", c.angles, kMaxAngles);
   io.required("points", c.points, kMaxAngles);
+}
+
+/// A fit's report (the answer of /api/fit, a fit's ack), in the wire's snake_case names.
+inline constexpr IntRange kReportCount{0, std::numeric_limits<int>::max()};
+/// The report's lists: a bound a fit never reaches (it lists the first 64 dropped points and a
+/// few notes), so that a decoder never allocates without limit.
+inline constexpr MaxItems kMaxReportItems{1u << 16};
+
+template <typename Io>
+void describe(Io& io, Like<FitReport> auto& r) {
+  io.required("rms", r.rms);
+  io.required("max", r.max);
+  io.required("star_shaped", r.starShaped);
+  io.required("coverage", r.coverage);
+  io.required("overlap", r.overlap);
+  io.required("iterations", r.iterations, kReportCount);
+  io.required("solve_ms", r.solveMs);
+  io.required("samples", r.samples, kReportCount);
+  io.required("input_points", r.inputPoints, kReportCount);
+  io.required("converged", r.converged);
+  // Newer than the rest: a report written before stray points were looked for has none of them.
+  io.optional("dropped", r.dropped, kReportCount);
+  io.optional("dropped_points", r.droppedPoints, kMaxReportItems, kReportCount);
+  io.optional("jitter", r.jitter);
+  io.required("notes", r.notes, kMaxReportItems);
 }
 
 // ---- op parts -------------------------------------------------------------------------------

@@ -145,26 +145,6 @@ const T& present(const std::optional<T>& value) {
 
 // ---- parts ----------------------------------------------------------------------------------
 
-/// As encodeFitReport writes it (a test holds the two to the same JSON).
-template <typename Io>
-void describe(Io& io, Like<FitReport> auto& r) {
-  io.required("rms", r.rms);
-  io.required("max", r.max);
-  io.required("star_shaped", r.starShaped);
-  io.required("coverage", r.coverage);
-  io.required("overlap", r.overlap);
-  io.required("iterations", r.iterations, kNonNegativeInt);
-  io.required("solve_ms", r.solveMs);
-  io.required("samples", r.samples, kNonNegativeInt);
-  io.required("input_points", r.inputPoints, kNonNegativeInt);
-  io.required("converged", r.converged);
-  // Newer than the rest: a report written before stray points were looked for has none of them.
-  io.optional("dropped", r.dropped, kNonNegativeInt);
-  io.optional("dropped_points", r.droppedPoints, kMaxListed, kNonNegativeInt);
-  io.optional("jitter", r.jitter);
-  io.required("notes", r.notes, kMaxListed);
-}
-
 template <typename Io>
 void describe(Io& io, Like<ClientInfo> auto& c) {
   io.required("client", c.client, kClientId);

@@ -1,5 +1,8 @@
 // Property tests: decode(encode(x)) == x for random documents and random ops of every kind,
-// through JSON values and through JSON text (so doubles and floats must print exactly).
+// through JSON values and through JSON text (so doubles and floats must print exactly); every
+// encoded value is one the published schemas (wireSchemas()) accept, and a field the schema
+// requires is one the decoder cannot do without.
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -14,6 +17,7 @@
 #include "glint/core/examples.h"
 #include "glint/core/validate.h"
 #include "glint/protocol/codec.h"
+#include "json_schema_check.h"
 #include "protocol_test_util.h"
 
 namespace glint::protocol {
@@ -22,6 +26,20 @@ namespace {
 using nlohmann::json;
 
 constexpr int kIterations = 300;
+
+const test::SchemaChecker& schemas() {
+  static const test::SchemaChecker checker(wireSchemas());
+  return checker;
+}
+
+::testing::AssertionResult fitsSchema(const json& value, const std::string& name) {
+  const std::vector<std::string> problems = schemas().check(value, name);
+  if (problems.empty()) return ::testing::AssertionSuccess();
+  auto failure = ::testing::AssertionFailure();
+  failure << "not a " << name << " by the published schema:";
+  for (std::size_t i = 0; i < problems.size() && i < 5; ++i) failure << "\n  " << problems[i];
+  return failure;
+}
 
 /// Seeded random values. "any" values are valid at the type level only (what decodeOp checks);
 /// the document generator below keeps to what validateDocument accepts.
@@ -400,6 +418,7 @@ TEST(RoundTrip, EveryOpKindThroughJsonAndText) {
       const Op op = randomOp(r, kind);
       const json encoded = encodeOp(op);
       ASSERT_EQ(encoded.at("kind"), opKindName(op));
+      ASSERT_TRUE(fitsSchema(encoded, "Op")) << opKindName(op) << " #" << i;
 
       Result<Op> decoded = decodeOp(encoded);
       ASSERT_TRUE(decoded.ok()) << opKindName(op) << " #" << i << test::show(decoded.problems())
@@ -530,6 +549,7 @@ Document validDocument(Random& r) {
 void expectRoundTrip(const Document& doc, const std::string& what) {
   ASSERT_TRUE(validateDocument(doc).empty()) << what << test::show(validateDocument(doc));
   const json encoded = encodeDocument(doc);
+  ASSERT_TRUE(fitsSchema(encoded, "Document")) << what;
   Result<Document> decoded = decodeDocument(encoded);
   ASSERT_TRUE(decoded.ok()) << what << test::show(decoded.problems()) << "\n" << excerpt(encoded);
   ASSERT_TRUE(decoded.value() == doc) << what;
@@ -559,6 +579,7 @@ TEST(RoundTrip, Curves) {
     curve.angles.resize(r.count(12));
     for (double& a : curve.angles) a = r.anyDouble();
     curve.points = anyPoints(r, 12);
+    ASSERT_TRUE(fitsSchema(encodeCurve(curve), "PolarCurve"));
     Result<PolarCurve> back = decodeCurve(parseJson(encodeCurve(curve).dump()).value());
     ASSERT_TRUE(back.ok()) << back.error();
     ASSERT_TRUE(back.value() == curve);
@@ -571,10 +592,90 @@ TEST(RoundTrip, Strokes) {
     const std::vector<Vec2> stroke = anyStroke(r);
     json j = json::array();
     for (const Vec2& p : stroke) j.push_back({p.x, p.y});
+    ASSERT_TRUE(fitsSchema(j, "Stroke"));
     Result<std::vector<Vec2>> back = decodeStroke(parseJson(j.dump()).value());
     ASSERT_TRUE(back.ok()) << back.error();
     ASSERT_TRUE(back.value() == stroke);
   }
+}
+
+// ---- the schemas against the decoder ----------------------------------------------------------
+
+/// Each member of `object` (at `pointer` in `root`) taken out in turn, and a member no schema
+/// lists put in: the published schema and the decoder must agree. Without a member the decoder
+/// accepts the value, the schema accepts it too; without one the decoder says "is required", the
+/// schema refuses it. (The decoder may refuse for another reason: a layer's size no longer
+/// matches a layerSize taken away, which a schema cannot see; that is no claim either way.)
+template <typename Decode>
+void expectSchemaAgreesOnMembers(const json& root, const json::json_pointer& pointer,
+                                 const std::string& component, Decode decode,
+                                 const std::string& what) {
+  const json& object = root.at(pointer);
+  for (const auto& [key, member] : object.items()) {
+    json without = root;
+    without.at(pointer).erase(key);
+    const std::string removed = pointer.to_string() + "/" + key;
+    const bool schemaAccepts = schemas().check(without, component).empty();
+    const std::vector<Problem> problems = decode(without);
+    const bool decoderRequires = std::any_of(
+        problems.begin(), problems.end(),
+        [&](const Problem& p) { return p.pointer == removed && p.message == "is required"; });
+    if (problems.empty())
+      EXPECT_TRUE(schemaAccepts) << what << ": the decoder does without " << removed
+                                 << " but the schema requires it";
+    if (decoderRequires)
+      EXPECT_FALSE(schemaAccepts) << what << ": the decoder requires " << removed
+                                  << " but the schema does without it";
+  }
+  json extra = root;
+  extra.at(pointer)["notAField"] = 1;
+  EXPECT_FALSE(schemas().check(extra, component).empty()) << what << ": an unknown member";
+  EXPECT_FALSE(decode(extra).empty()) << what << ": an unknown member";
+}
+
+TEST(WireSchemas, EveryOpKindIsOneOfOpAndItsFieldsAreTheDecoders) {
+  Random r(77);
+  const json all = wireSchemas();
+  ASSERT_EQ(all.at("Op").at("oneOf").size(), std::variant_size_v<Op>);
+  auto decodes = [](const json& j) { return test::problemsOf(decodeOp(j)); };
+  for (std::size_t kind = 0; kind < std::variant_size_v<Op>; ++kind) {
+    for (int i = 0; i < 8; ++i) {
+      const json encoded = encodeOp(randomOp(r, kind));
+      const std::string what = encoded.at("kind").get<std::string>() + " #" + std::to_string(i);
+      expectSchemaAgreesOnMembers(encoded, json::json_pointer(""), "Op", decodes, what);
+      json unknownKind = encoded;
+      unknownKind["kind"] = "no-such-op";
+      EXPECT_FALSE(schemas().check(unknownKind, "Op").empty()) << what;
+      EXPECT_FALSE(decodes(unknownKind).empty()) << what;
+    }
+  }
+}
+
+TEST(WireSchemas, TheDocumentsFieldsAreTheDecoders) {
+  Random r(78);
+  auto decodes = [](const json& j) { return test::problemsOf(decodeDocument(j)); };
+  for (int i = 0; i < 8; ++i) {
+    const json encoded = encodeDocument(validDocument(r));
+    const std::string what = "document #" + std::to_string(i);
+    for (const char* at : {"", "/scene", "/scene/camera", "/highlight", "/highlight/configs/0",
+                           "/highlight/configs/0/points/0", "/highlight/configs/0/color",
+                           "/highlight/configs/0/intensity"})
+      if (encoded.contains(json::json_pointer(at)))
+        expectSchemaAgreesOnMembers(encoded, json::json_pointer(at), "Document", decodes,
+                                    what + " at " + at);
+  }
+}
+
+TEST(WireSchemas, AFitReportIsOneTheSchemaDescribes) {
+  FitReport report;
+  report.rms = 0.01;
+  report.droppedPoints = {3, 9};
+  report.dropped = 2;
+  report.notes = {"dropped 2 stray points far from their neighbours (points 3, 9)"};
+  EXPECT_TRUE(fitsSchema(encodeFitReport(report), "FitReport"));
+  json missing = encodeFitReport(report);
+  missing.erase("rms");
+  EXPECT_FALSE(schemas().check(missing, "FitReport").empty());
 }
 
 }  // namespace

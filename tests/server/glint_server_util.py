@@ -209,7 +209,7 @@ class Server:
             data = resp.read()
             got = resp.status, {k.lower(): v for k, v in resp.getheaders()}, data
             if self.openapi is not None:
-                self.openapi.check(method, path, *got)
+                self.openapi.check(method, path, *got, request_body=body)
             return got
         finally:
             conn.close()
@@ -262,8 +262,10 @@ class Server:
 
 class OpenApiChecker:
     """Checks answers against the server's own /api/openapi.json: the status is one the route
-    lists (or its `default`), an error's code is one of Error.code's, and a header the answer
-    promises (ETag) is there. Collects what it finds in `problems`."""
+    lists (or its `default`), an error's code is one of Error.code's, a header the answer
+    promises (ETag) is there, a JSON answer is valid by its schema (jsonschema), and the JSON
+    body of a request the server took (2xx) is valid by the route's request schema: the server
+    accepts nothing its description refuses. Collects what it finds in `problems`."""
 
     def __init__(self, description):
         import re
@@ -277,6 +279,8 @@ class OpenApiChecker:
                 self.routes.append((method, pattern, path, op))
         self.problems = []
         self.checked = 0
+        self.validated = 0  # JSON bodies checked against a schema
+        self.validators = {}
 
     def resolve(self, obj):
         while isinstance(obj, dict) and "$ref" in obj:
@@ -286,7 +290,37 @@ class OpenApiChecker:
             obj = node
         return obj
 
-    def check(self, method, target, status, headers, data):
+    def inline(self, schema, depth=0):
+        """`schema` with every $ref replaced by what it names (the schemas hold no cycles), so
+        that any jsonschema version validates it without a resolver."""
+        if depth > 64:
+            raise AssertionError("a $ref cycle in /api/openapi.json")
+        if isinstance(schema, dict):
+            if "$ref" in schema:
+                return self.inline(self.resolve(schema), depth + 1)
+            return {k: self.inline(v, depth + 1) for k, v in schema.items()}
+        if isinstance(schema, list):
+            return [self.inline(v, depth + 1) for v in schema]
+        return schema
+
+    def validate(self, where, schema, data):
+        """Problems of the JSON text `data` by `schema` (OpenAPI 3.0's Schema Object, checked as
+        JSON Schema draft 4, which it extends)."""
+        import jsonschema
+        try:
+            value = json.loads(data)
+        except ValueError:
+            self.problems.append(where + ": not JSON: %s" % short(data, 200))
+            return
+        key = id(schema)
+        if key not in self.validators:
+            self.validators[key] = jsonschema.Draft4Validator(self.inline(schema))
+        self.validated += 1
+        for error in list(self.validators[key].iter_errors(value))[:3]:
+            self.problems.append("%s: at /%s: %s" % (
+                where, "/".join(str(p) for p in error.absolute_path), short(error.message, 300)))
+
+    def check(self, method, target, status, headers, data, request_body=None):
         path = target.split("?", 1)[0]
         if not path.startswith("/api/"):
             return
@@ -314,10 +348,19 @@ class OpenApiChecker:
                 return
             if code not in self.codes:
                 self.problems.append(where + ": code %r is not in Error.code" % code)
+            self.validate(where, {"$ref": "#/components/schemas/Error"}, data)
         elif response is not None:
-            for name in self.resolve(response).get("headers", {}):
+            answer = self.resolve(response)
+            for name in answer.get("headers", {}):
                 if name.lower() not in headers:
                     self.problems.append(where + ": no %s header" % name)
+            kind = headers.get("content-type", "").split(";")[0].strip()
+            content = answer.get("content", {}).get(kind)
+            if kind == "application/json" and content and "schema" in content and data:
+                self.validate(where + " (answer)", content["schema"], data)
+            body = op.get("requestBody", {}).get("content", {}).get("application/json")
+            if body and "schema" in body and request_body:
+                self.validate(where + " (request)", body["schema"], request_body)
 
 
 class ServerCase(unittest.TestCase):

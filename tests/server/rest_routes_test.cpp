@@ -1,5 +1,5 @@
-// The OpenAPI description (server/openapi.json, hand-written) and the route table agree both
-// ways; exports hold what they promise.
+// The OpenAPI description (server/openapi.json's routes, the codec's generated schemas) and the
+// route table agree both ways; exports hold what they promise.
 #include <gtest/gtest.h>
 
 #include <set>
@@ -8,6 +8,7 @@
 
 #include "glint/core/examples.h"
 #include "glint/protocol/base64.h"
+#include "glint/protocol/codec.h"
 #include "glint/renderer/image.h"
 #include "glint/server/exports.h"
 #include "glint/server/rest_server.h"
@@ -31,6 +32,51 @@ TEST(OpenApi, DescribesExactlyTheRoutesThatExist) {
     EXPECT_TRUE(described.count(r)) << "undocumented: " << r.first << " " << r.second;
   for (const auto& r : described)
     EXPECT_TRUE(served.count(r)) << "no such route: " << r.first << " " << r.second;
+}
+
+// The schemas of documents, ops, curves, strokes and fit reports are the codec's own
+// (protocol::wireSchemas()), and the routes that carry those values refer to them.
+TEST(OpenApi, TheWireValuesAreTheCodecsGeneratedSchemas) {
+  const json doc = json::parse(openApiDocument());
+  const json& schemas = doc["components"]["schemas"];
+  const json generated = protocol::wireSchemas();
+  for (const auto& [name, schema] : generated.items())
+    EXPECT_EQ(schemas.value(name, json()), schema) << name;
+  auto body = [&](const char* path, const char* method, const char* status) -> const json& {
+    const json& op = doc["paths"][path][method];
+    const json& holder =
+        std::string(status) == "request" ? op["requestBody"] : op["responses"][status];
+    return holder["content"]["application/json"]["schema"]["properties"];
+  };
+  auto ref = [](const char* name) {
+    return json{{"$ref", std::string("#/components/schemas/") + name}};
+  };
+  EXPECT_EQ(body("/api/docs/{id}", "get", "200")["document"], ref("Document"));
+  EXPECT_EQ(body("/api/docs/{id}", "put", "request")["document"], ref("Document"));
+  EXPECT_EQ(body("/api/docs", "post", "request")["document"], ref("Document"));
+  EXPECT_EQ(body("/api/docs/{id}/versions/{version}", "get", "200")["document"], ref("Document"));
+  EXPECT_EQ(body("/api/docs/{id}/ops", "post", "request")["op"], ref("Op"));
+  EXPECT_EQ(body("/api/docs/{id}/ops", "post", "request")["ops"]["items"], ref("Op"));
+  EXPECT_EQ(body("/api/fit", "post", "request")["points"], ref("Stroke"));
+  EXPECT_EQ(body("/api/fit", "post", "200")["curve"], ref("PolarCurve"));
+  EXPECT_EQ(body("/api/fit", "post", "200")["report"], ref("FitReport"));
+  // Every $ref in the description names a schema it holds.
+  std::vector<const json*> todo{&doc};
+  while (!todo.empty()) {
+    const json* node = todo.back();
+    todo.pop_back();
+    if (node->is_object() && node->contains("$ref")) {
+      const std::string target = (*node)["$ref"];
+      const std::string prefix = "#/components/";
+      ASSERT_EQ(target.rfind(prefix, 0), 0u) << target;
+      const std::string rest = target.substr(prefix.size());
+      const std::size_t slash = rest.find('/');
+      EXPECT_TRUE(doc["components"][rest.substr(0, slash)].contains(rest.substr(slash + 1)))
+          << target;
+    }
+    if (node->is_structured())
+      for (const json& child : *node) todo.push_back(&child);
+  }
 }
 
 // The query parameters each route reads (any other is refused) are the ones the description

@@ -98,4 +98,13 @@ nlohmann::json encodeFitReport(const FitReport& report);
 /// A stroke given as a JSON array of [x, y] pairs, at most kMaxStrokePoints of them.
 Result<std::vector<Vec2>> decodeStroke(const nlohmann::json& json);
 
+/// The JSON Schemas of what the codec reads and writes, as OpenAPI 3.0 Schema Objects keyed by
+/// component name: "Document", "Op" (one of the op kinds, each a component such as
+/// "SketchFitOp"), "PolarCurve", "Stroke", "FitReport" and the parts they share ("Scene",
+/// "Camera", ...), referring to each other as "#/components/schemas/NAME". They are written from
+/// the same field lists (schema.h) that decodeDocument, decodeOp and their encoders walk, so a
+/// field cannot be renamed, added or made optional in one and not the other; /api/openapi.json
+/// serves them (docs/protocol.md, "The schemas").
+nlohmann::json wireSchemas();
+
 }  // namespace glint::protocol

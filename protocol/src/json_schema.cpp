@@ -1,0 +1,192 @@
+// wireSchemas(): the JSON Schemas of the wire values, from schema.h's describe() functions
+// (json_schema.h says how each C++ type becomes a schema).
+#include "json_schema.h"
+
+#include <cctype>
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <variant>
+
+#include "glint/protocol/codec.h"
+#include "schema.h"
+
+namespace glint::protocol::detail {
+
+// The structs whose schema does not depend on where they sit are shared components.
+template <>
+struct SchemaName<ControlPoint> {
+  static constexpr std::string_view kName = "ControlPoint";
+};
+template <>
+struct SchemaName<Highlight> {
+  static constexpr std::string_view kName = "Highlight";
+};
+template <>
+struct SchemaName<DirectionalLight> {
+  static constexpr std::string_view kName = "DirectionalLight";
+};
+template <>
+struct SchemaName<Camera> {
+  static constexpr std::string_view kName = "Camera";
+};
+template <>
+struct SchemaName<Scene> {
+  static constexpr std::string_view kName = "Scene";
+};
+template <>
+struct SchemaName<PolarCurve> {
+  static constexpr std::string_view kName = "PolarCurve";
+};
+template <>
+struct SchemaName<AngleArc> {
+  static constexpr std::string_view kName = "AngleArc";
+};
+template <>
+struct SchemaName<GradientStop> {
+  static constexpr std::string_view kName = "GradientStop";
+};
+template <>
+struct SchemaName<FitReport> {
+  static constexpr std::string_view kName = "FitReport";
+};
+
+// ---- float data and layers (the values read() decodes by hand in schema.cpp) -----------------
+
+nlohmann::json schema(SchemaRegistry&, const std::vector<float>&, const FloatShape& shape) {
+  std::string description = "base64 (RFC 4648, with padding) of little-endian float32 values, ";
+  description += std::to_string(shape.channels) + " per texel, all finite";
+  if (shape.texels)
+    description += ", " + std::to_string(*shape.texels) + " texels";
+  else
+    description += ", 1 to " + std::to_string(shape.maxTexels) + " texels";
+  return {{"type", "string"}, {"format", "byte"}, {"description", std::move(description)}};
+}
+
+namespace {
+
+/// {"fill": texel} (uniform) or {"width", "height", "encoding", "data"}, as readLayer reads it:
+/// inside a document the sides may be left out (they are highlight.layerSize); a layer that
+/// stands alone states them.
+template <typename Texel>
+nlohmann::json layerSchema(SchemaRegistry& registry, const LayerShape& shape) {
+  const nlohmann::json side = schema(registry, int{}, kLayerSide);
+  const bool sidesRequired = !shape.impliedSide;
+  nlohmann::json fill = {
+      {"type", "object"},
+      {"description", "a uniform layer: every texel is `fill`"},
+      {"properties", {{"fill", schema(registry, Texel{})}, {"width", side}, {"height", side}}},
+      {"additionalProperties", false},
+      {"required", {"fill"}}};
+  constexpr std::size_t kChannels = std::is_same_v<Texel, float> ? 1 : 3;
+  nlohmann::json data = {
+      {"type", "object"},
+      {"description", "texels row by row, row 0 at the top"},
+      {"properties",
+       {{"width", side},
+        {"height", side},
+        {"encoding", schema(registry, BlobEncoding{})},
+        {"data", schema(registry, std::vector<float>{},
+                        FloatShape::upTo(
+                            kChannels, static_cast<std::size_t>(kMaxLayerSize) * kMaxLayerSize))}}},
+      {"additionalProperties", false},
+      {"required", {"encoding", "data"}}};
+  if (sidesRequired) {
+    fill["required"] = {"fill", "width", "height"};
+    data["required"] = {"width", "height", "encoding", "data"};
+  } else {
+    data["description"] =
+        "texels row by row, row 0 at the top; width and height, when given, "
+        "equal highlight.layerSize";
+    fill["description"] =
+        "a uniform layer: every texel is `fill`; width and height, when given, "
+        "equal highlight.layerSize";
+  }
+  return {{"oneOf", {std::move(fill), std::move(data)}}};
+}
+
+}  // namespace
+
+nlohmann::json schema(SchemaRegistry& registry, const ColorLayer&, const LayerShape& shape) {
+  return layerSchema<ColorTexel>(registry, shape);
+}
+nlohmann::json schema(SchemaRegistry& registry, const IntensityLayer&, const LayerShape& shape) {
+  return layerSchema<float>(registry, shape);
+}
+
+namespace {
+
+// ---- ops ------------------------------------------------------------------------------------
+
+constexpr std::size_t kOpKinds = std::variant_size_v<Op>;
+
+/// "sketch-fit" -> "SketchFitOp": an op kind's component name.
+std::string componentName(const std::string& kind) {
+  std::string out;
+  bool upper = true;
+  for (const char c : kind) {
+    if (c == '-') {
+      upper = true;
+      continue;
+    }
+    out += upper ? static_cast<char>(std::toupper(static_cast<unsigned char>(c))) : c;
+    upper = false;
+  }
+  return out + "Op";
+}
+
+template <std::size_t I>
+void addOpKind(SchemaRegistry& registry, nlohmann::json& oneOf, nlohmann::json& mapping) {
+  using Alternative = std::variant_alternative_t<I, Op>;
+  const std::string kind = opKindName(Op(std::in_place_index<I>));
+  const std::string name = componentName(kind);
+  nlohmann::json ref = registry.ref(name, [&] {
+    SchemaWriter writer(registry);
+    writer.required("kind", nlohmann::json{{"type", "string"}, {"enum", {kind}}});
+    const Alternative sample{};
+    describe(writer, sample);
+    return writer.take();
+  });
+  mapping[kind] = ref["$ref"];
+  oneOf.push_back(std::move(ref));
+}
+
+template <std::size_t... I>
+void addOpKinds(SchemaRegistry& registry, nlohmann::json& oneOf, nlohmann::json& mapping,
+                std::index_sequence<I...>) {
+  (addOpKind<I>(registry, oneOf, mapping), ...);
+}
+
+}  // namespace
+
+}  // namespace glint::protocol::detail
+
+namespace glint::protocol {
+
+nlohmann::json wireSchemas() {
+  using namespace detail;
+  SchemaRegistry registry;
+  registry.ref("Document", [&] {
+    SchemaWriter writer(registry);
+    writer.required("v", nlohmann::json{{"type", "integer"},
+                                        {"enum", {kProtocolVersion}},
+                                        {"description", "the protocol version"}});
+    const Document sample{};
+    describe(writer, sample);
+    return writer.take();
+  });
+  nlohmann::json oneOf = nlohmann::json::array();
+  nlohmann::json mapping = nlohmann::json::object();
+  addOpKinds(registry, oneOf, mapping, std::make_index_sequence<kOpKinds>());
+  registry.define("Op", {{"description", "an op: its kind names which"},
+                         {"oneOf", std::move(oneOf)},
+                         {"discriminator", {{"propertyName", "kind"}, {"mapping", mapping}}}});
+  schema(registry, PolarCurve{});
+  schema(registry, FitReport{});
+  nlohmann::json stroke = schema(registry, std::vector<Vec2>{}, kMaxStroke);
+  stroke["description"] = "a stroke: the sketch's points on the plane, in order";
+  registry.define("Stroke", std::move(stroke));
+  return registry.take();
+}
+
+}  // namespace glint::protocol
