@@ -10,6 +10,8 @@ import { Layout, trackCanvasSize } from './layout.js';
 import { ShapeArea } from './shape_area.js';
 import { BLANK, ColourArea, hexToLinear, linearToHex, linearToSrgb } from './colour_area.js';
 import { layerPointOfPlane, layerTexel } from './eyedropper.js';
+import { Drawer } from './drawer.js';
+import { HistoryPanel } from './history_panel.js';
 import {
   cleanName, notify, plainError, pressed, requestDraw, setAttr, setText, setValue, skippedText, store, stored,
   undoConflictText,
@@ -185,6 +187,9 @@ class Studio {
     this.colour = new ColourArea($('colour-canvas'), this);
     this.lightWidget = new LightWidget($('light-widget'), this);
     this.layout = new Layout();
+    // The drawer beside the five areas, with the history (versions, preview, restore, compare).
+    this.drawer = new Drawer(this.layout);
+    this.history = new HistoryPanel(this, this.drawer, { personColor });
     trackCanvasSize($('shape-canvas'), this.shape);
     trackCanvasSize($('colour-canvas'), this.colour);
     trackCanvasSize($('light-widget'), this.lightWidget);
@@ -217,6 +222,7 @@ class Studio {
     this.conn.addEventListener('state', (e) => this.onState(e.detail));
     this.conn.addEventListener('message', (e) => this.onMessage(e.detail));
     this.conn.addEventListener('frame', (e) => this.onFrame(e.detail));
+    this.history.attach(this.conn);
     this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' || e.detail.code === 4005 ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
     this.conn.connect();
     new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
@@ -621,6 +627,7 @@ class Studio {
 
   sendView(now = false) {
     this.layoutModelView();
+    this.history.viewChanged();  // a version's preview follows the light, the camera and the size
     if (!this.conn || this.conn.state !== 'connected') return;
     if (this.viewQueued && !now) return;
     this.viewQueued = true;
@@ -1477,7 +1484,7 @@ class Studio {
       g: () => this.setColourTool('gradient'), c: () => this.setLayer('color'), i: () => this.setLayer('intensity'),
       o: () => { if (this.canEdit) this.armEyedropper(!this.eyedropperArmed); },
       k: () => $('key-add').click(), j: () => $('key-jump').click(), f: () => $('toggle-stats').click(),
-      d: () => this.openDocList(), '?': () => $('help-sheet').showModal(),
+      d: () => this.openDocList(), '?': () => $('help-sheet').showModal(), h: () => this.history.toggle(),
       '[': () => { const s = $('brush-size'); s.value = String(Math.max(0.005, Number(s.value) / 1.25)); this.showValues(); },
       ']': () => { const s = $('brush-size'); s.value = String(Math.min(0.3, Number(s.value) * 1.25)); this.showValues(); },
     };

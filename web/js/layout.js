@@ -36,9 +36,11 @@ export class Layout {
 
   save() { store(LAYOUT_STORAGE, JSON.stringify(this.sizes)); }
 
-  /** The widest a side column may be with the other one as it is. */
+  /** The widest a side column may be with the other one (and the drawer, when open) as it is. */
   maxWidth(name) {
-    const total = this.studio.clientWidth - 12 - 16;  // padding and the two splitters
+    // The drawer's column (js/drawer.js: its rail, or the drawer itself when open) and its margin.
+    const edge = ['drawer', 'drawer-rail'].map((id) => this.$(id)?.getBoundingClientRect().width ?? 0).reduce((a, b) => a + b, 0);
+    const total = this.studio.clientWidth - 12 - 16 - (edge ? edge + 6 : 0);  // padding and the two splitters
     const other = name === 'leftWidth' ? this.$('side-panel') : this.$('left-column');
     return Math.max(MIN_SIDE, total - MIN_MIDDLE - other.getBoundingClientRect().width);
   }
