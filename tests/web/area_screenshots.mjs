@@ -2,7 +2,8 @@
 // Screenshots of each area of the studio for docs/ (docs/studio.md): starts its own `glint serve`
 // and Chromium (as the browser tests do), opens a fresh copy of the Figure 10 example, moves the
 // light between two keys, sketches over the shape area (the stroke is shown with its fit), picks a
-// point of the 3D view, and saves one PNG per area, plus the document list and the help sheet.
+// point of the 3D view, and saves one PNG per area, plus the history with a version previewed,
+// the document list and the help sheet.
 //
 //   node tests/web/area_screenshots.mjs --glint build/cli/glint --out docs/images
 //
@@ -66,6 +67,20 @@ async function main() {
     }
     await s.page.screenshot({ path: path.join(out, 'studio.png') });
     console.log('studio.png: the whole studio');
+    // The history: a brush stroke after the sketch, the sketch's version named, and the version
+    // before the stroke previewed over the 3D view.
+    const sketched = await s.version();
+    await s.page.evaluate(() => window.glintStudio.sendOp({ kind: 'brush-stroke', config: 0, layer: 'color', points: [[0.15, 0.5], [0.45, 0.5]], radius: 0.12, hardness: 1, color: [0.1, 0.3, 1] }));
+    await s.settle('#model-view', sketched + 1);
+    await server.json('POST', `/api/docs/${d.id}/named-versions`, { token: d.edit_token, body: { name: 'approved for shot 12', version: sketched, author: 'Ada Lovelace' }, expect: 201 });
+    await s.page.locator('#drawer-open-history').click();
+    await s.page.locator(`#history-list li[data-version="${sketched}"] .history-entry`).click();
+    await s.page.waitForSelector(`#history-preview[data-state="shown"][data-version="${sketched}"]`, { timeout: 15000 });
+    await sleep(300);
+    await s.page.screenshot({ path: path.join(out, 'studio-history.png') });
+    console.log('studio-history.png: the history, a version previewed over the 3D view');
+    await s.page.keyboard.press('Escape');
+    await s.page.locator('#drawer-close').click();
     await s.page.locator('#help-button').click();
     await s.page.locator('#help-sheet').screenshot({ path: path.join(out, 'studio-help.png') });
     console.log('studio-help.png: keyboard shortcuts');
