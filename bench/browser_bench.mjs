@@ -31,7 +31,8 @@
 //
 // --drags: only the live drags (issue 13), written to their own section `browser-drag-bench`:
 // frames per second on the 3D view while a control point of the shape area is dragged (its ops
-// stream, web/js/op_stream.js) and while the light is dragged, at each size; how far the handle
+// stream, web/js/op_stream.js) and while the light is dragged, at each size, each with the quality
+// ladder on and off in the same run (issue 18: reduced frames while moving); how far the handle
 // is from the pointer when the page has handled each move; and how old the pointer position is
 // that each frame drawn during the drag shows (from the send of the op it reflects).
 //
@@ -43,12 +44,13 @@ import path from 'node:path';
 
 import {
   CHROMIUM, CHROMIUM_ARGS, GlintServer, Studio, assert, cpuSummary, gitSummary, launchBrowser,
-  parseArgs, sleep,
+  parseArgs, sleep, waitUntil,
 } from '../tests/web/harness.mjs';
 
 const SECTION = 'browser-bench';
 const DRAG_SECTION = 'browser-drag-bench';
-const DRAG_TARGET_FPS = { '512x512': 20, '1280x1024': 10 };
+const DRAG_TARGET_FPS = { '512x512': 20, '1280x1024': 10 };        // a control point (issue 13)
+const LIGHT_TARGET_FPS = { '512x512': 60, '1280x1024': 30 };       // the light (issue 18)
 const PERFORMANCE_HEAD =
   '# Performance\n' +
   '\n' +
@@ -109,7 +111,8 @@ async function installProbes(page) {
     new MutationObserver(() => {
       // When the frame decoder's worker drew the frame on the canvas (web/js/frames.js, drawnAt).
       const t = window.glintStudio?.modelView?.drawnAt ?? performance.now();
-      const entry = [t, Number(model.dataset.frames), Number(model.dataset.version), 0];
+      // [drawn, frames, version, next animation frame, ladder rung (1: full size)]
+      const entry = [t, Number(model.dataset.frames), Number(model.dataset.version), 0, Number(model.dataset.rung ?? 1)];
       b.model.push(entry);
       requestAnimationFrame(() => { entry[3] = performance.now(); });
     }).observe(model, { attributes: true, attributeFilter: ['data-version'] });
@@ -258,8 +261,8 @@ async function dragCell(s, seconds, log) {
   const mark = await s.page.evaluate(() => ({ model: window.__bench.model.length, moves: window.__bench.moves }));
   const { tStart, tEnd } = await dragAlong(s, (t) => at(path(t)), seconds);
   const r = await s.page.evaluate(([m, mv, a, b]) => {
-    const frames = window.__bench.model.slice(m).filter((e) => e[0] >= a && e[0] <= b).map((e) => e[0]);
-    return { frames, moves: window.__bench.moves - mv };
+    const drawn = window.__bench.model.slice(m).filter((e) => e[0] >= a && e[0] <= b);
+    return { frames: drawn.map((e) => e[0]), reduced: drawn.filter((e) => e[4] > 1).length, moves: window.__bench.moves - mv };
   }, [mark.model, mark.moves, tStart, tEnd]);
   const dur = (tEnd - tStart) / 1000;
   const views = s.sentOfType('view').length - views0;
@@ -269,8 +272,9 @@ async function dragCell(s, seconds, log) {
   const cell = {
     seconds: dur, frames: r.frames.length, fps: r.frames.length / dur, worst: perSecond.length ? Math.min(...perSecond) : NaN,
     views, moves: r.moves, gapP50: percentile(gaps, 50), gapP95: percentile(gaps, 95), gapMax: gaps.length ? Math.max(...gaps) : NaN,
+    reduced: r.reduced,
   };
-  log(`  light drag: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${views} view messages, ${r.moves} pointer moves)`);
+  log(`  light drag: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${views} view messages, ${r.moves} pointer moves, ${r.reduced} frames reduced)`);
   return cell;
 }
 
@@ -322,7 +326,7 @@ async function pointDragCell(s, seconds, log) {
     const versionSent = new Map();
     for (const [, seq, version] of B.acks.slice(m.acks)) if (sentAt.has(seq)) versionSent.set(version, sentAt.get(seq));
     const ages = frames.filter((e) => versionSent.has(e[2])).map((e) => e[0] - versionSent.get(e[2]));
-    return { frames: frames.map((e) => e[0]), ages, moves: B.moves - m.moves, handle: B.handle.slice(), ops: B.sent.length - m.sent };
+    return { frames: frames.map((e) => e[0]), reduced: frames.filter((e) => e[4] > 1).length, ages, moves: B.moves - m.moves, handle: B.handle.slice(), ops: B.sent.length - m.sent };
   }, [mark, tStart, tEnd]);
   const dur = (tEnd - tStart) / 1000;
   const ops = s.sentOfType('op').slice(sent0);
@@ -334,11 +338,19 @@ async function pointDragCell(s, seconds, log) {
     seconds: dur, frames: r.frames.length, fps: r.frames.length / dur, worst: perSecond.length ? Math.min(...perSecond) : NaN,
     moves: r.moves, ops: ops.length, dragIds: drags.size, gapP50: percentile(gaps, 50), gapP95: percentile(gaps, 95),
     gapMax: gaps.length ? Math.max(...gaps) : NaN, ageP50: percentile(r.ages, 50), ageP95: percentile(r.ages, 95),
-    handleMax: r.handle.length ? Math.max(...r.handle) : NaN, handleMoves: r.handle.length,
+    handleMax: r.handle.length ? Math.max(...r.handle) : NaN, handleMoves: r.handle.length, reduced: r.reduced,
   };
-  log(`  point drag: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${cell.ops} ops, ${cell.dragIds} drag id, ${r.moves} pointer moves); frame shows the pointer of ${fmt(cell.ageP50)} ms ago (p95 ${fmt(cell.ageP95)}); handle at most ${fmt(cell.handleMax)} px from the pointer`);
+  log(`  point drag: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${cell.ops} ops, ${cell.dragIds} drag id, ${r.moves} pointer moves, ${r.reduced} frames reduced); frame shows the pointer of ${fmt(cell.ageP50)} ms ago (p95 ${fmt(cell.ageP95)}); handle at most ${fmt(cell.handleMax)} px from the pointer`);
   await rest(s, 600);
   return cell;
+}
+
+/** Turns the studio's quality ladder (#frame-ladder) on or off and waits for the view to rest. */
+async function setLadder(s, on) {
+  const box = s.page.locator('#frame-ladder');
+  if ((await box.isChecked()) !== on) await box.setChecked(on);
+  await waitUntil(() => s.sentOfType('view').at(-1)?.ladder === on, { what: `a view with ladder ${on}` });
+  await rest(s, 600);
 }
 
 function dragReport(info, cells) {
@@ -350,6 +362,8 @@ function dragReport(info, cells) {
     `, software compositing: \`--disable-gpu\`); server GL: ${info.renderer}. ` +
     `One page of the studio (viewport ${VIEWPORT.width}x${VIEWPORT.height}) on a fresh copy of the \`${EXAMPLE}\` example, its frame size set with ` +
     `\`#view-size\`; it watches the 3D view and the plane view, so every op and light move costs the server two renders. ` +
+    'Each drag runs twice in a row, with the quality ladder on (`#frame-ladder`, the default: while things move the server draws ' +
+    '1/2, 1/3 or 1/4 of each side to hold 16.7 ms a frame, and the page scales it up) and off (every frame full size). ' +
     `Server, browser and the driving Node process share the ${info.cores} cores. Source tree at ${info.git}. ` +
     `1-minute load average ${info.load0} at the start and ${info.load1} at the end.` +
     (info.quick ? ' **Quick run (--quick): 2 s drags.**' : ''));
@@ -362,20 +376,22 @@ function dragReport(info, cells) {
     'the page draws and the pointer, taken right after the page handled each move (0: drawn under the pointer in the same task, ' +
     'never a frame behind). **Light**: the light widget\'s drag of the section above (a `view` per move; no op).');
   L.push('');
-  L.push('| target | size | frames/s | verdict |');
-  L.push('|---|---|---:|---|');
+  L.push('| target | size | frames/s, ladder on | ladder off | on / off | verdict (ladder on) |');
+  L.push('|---|---|---:|---:|---:|---|');
   for (const c of cells) {
     const key = `${c.w}x${c.h}`;
-    for (const [what, d] of [['control point', c.point], ['light', c.drag]])
-      L.push(`| >= ${DRAG_TARGET_FPS[key]} frames/s dragging the ${what} | ${key} | ${fmt(d.fps)} | ${d.fps >= DRAG_TARGET_FPS[key] ? 'met' : 'NOT met'} |`);
+    for (const [what, d, off, target] of [['control point', c.point, c.pointOff, DRAG_TARGET_FPS[key]], ['light', c.drag, c.dragOff, LIGHT_TARGET_FPS[key]]])
+      L.push(`| >= ${target} frames/s dragging the ${what} | ${key} | ${fmt(d.fps)} | ${fmt(off.fps)} | ${fmt(d.fps / off.fps)}x | ` +
+        `${d.fps >= target ? 'met' : `NOT met (${fmt(100 * d.fps / target)}% of it)`} |`);
   }
   L.push('');
-  L.push('| drag | size | seconds | pointer moves | ops sent | frames | frames/s | worst second | gap p50 ms | gap p95 ms | gap max ms | frame age p50 ms | frame age p95 ms | handle max px |');
-  L.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
+  L.push('| drag | ladder | size | seconds | pointer moves | ops sent | frames | frames reduced | frames/s | worst second | gap p50 ms | gap p95 ms | gap max ms | frame age p50 ms | frame age p95 ms | handle max px |');
+  L.push('|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
   for (const c of cells) {
-    const p = c.point, d = c.drag;
-    L.push(`| control point | ${c.w}x${c.h} | ${fmt(p.seconds)} | ${p.moves} | ${p.ops} | ${p.frames} | ${fmt(p.fps)} | ${p.worst} | ${fmt(p.gapP50)} | ${fmt(p.gapP95)} | ${fmt(p.gapMax)} | ${fmt(p.ageP50)} | ${fmt(p.ageP95)} | ${fmt(p.handleMax)} |`);
-    L.push(`| light | ${c.w}x${c.h} | ${fmt(d.seconds)} | ${d.moves} | - | ${d.frames} | ${fmt(d.fps)} | ${d.worst} | ${fmt(d.gapP50)} | ${fmt(d.gapP95)} | ${fmt(d.gapMax)} | - | - | - |`);
+    for (const [ladder, p] of [['on', c.point], ['off', c.pointOff]])
+      L.push(`| control point | ${ladder} | ${c.w}x${c.h} | ${fmt(p.seconds)} | ${p.moves} | ${p.ops} | ${p.frames} | ${p.reduced} | ${fmt(p.fps)} | ${p.worst} | ${fmt(p.gapP50)} | ${fmt(p.gapP95)} | ${fmt(p.gapMax)} | ${fmt(p.ageP50)} | ${fmt(p.ageP95)} | ${fmt(p.handleMax)} |`);
+    for (const [ladder, d] of [['on', c.drag], ['off', c.dragOff]])
+      L.push(`| light | ${ladder} | ${c.w}x${c.h} | ${fmt(d.seconds)} | ${d.moves} | - | ${d.frames} | ${d.reduced} | ${fmt(d.fps)} | ${d.worst} | ${fmt(d.gapP50)} | ${fmt(d.gapP95)} | ${fmt(d.gapMax)} | - | - | - |`);
   }
   L.push('');
   L.push('### What this means');
@@ -386,11 +402,29 @@ function dragReport(info, cells) {
       `(the point's ${fmt(100 * ratio)}% of the light's); each frame drawn during the point drag shows where the pointer was ${fmt(c.point.ageP50)} ms ` +
       `before (p95 ${fmt(c.point.ageP95)}), and the handle is ${fmt(c.point.handleMax)} px from the pointer at most, drawn in the task that handles the move.`);
   }
+  for (const c of cells) {
+    const key = `${c.w}x${c.h}`, target = LIGHT_TARGET_FPS[key], d = c.drag;
+    if (d.fps >= target) continue;
+    const movesPerSecond = d.moves / d.seconds;
+    L.push(`- **Light at ${key}: ${fmt(d.fps)} frames/s, ${fmt(100 * d.fps / target)}% of the ${target} targeted.** ` +
+      (movesPerSecond < 1.2 * target
+        ? `The driver moved the pointer only ${fmt(movesPerSecond)} times a second (${d.moves} moves), and a drag draws at most one frame per move, so the ` +
+          `page could not reach the target whatever the server did; `
+        : `The driver moved the pointer ${fmt(movesPerSecond)} times a second, enough for the target; `) +
+      `${fmt(100 * d.reduced / Math.max(1, d.frames))}% of the frames came at a reduced rung, and the machine's load average went from ${info.load0} ` +
+      `to ${info.load1} (the server's render thread, Chromium and the driver share ${info.cores} cores with other work).`);
+  }
+  for (const c of cells) {
+    const share = (d) => `${fmt(100 * d.reduced / Math.max(1, d.frames))}%`;
+    L.push(`- **The quality ladder at ${c.w}x${c.h}**: the light drag draws ${fmt(c.drag.fps / c.dragOff.fps)}x the frames with it as without ` +
+      `(${fmt(c.drag.fps)} against ${fmt(c.dragOff.fps)} frames/s, ${share(c.drag)} of them reduced), the control point ${fmt(c.point.fps / c.pointOff.fps)}x ` +
+      `(${fmt(c.point.fps)} against ${fmt(c.pointOff.fps)}, ${share(c.point)} reduced).`);
+  }
   L.push('- Both drags cost the server the same: a render of the 3D view and one of the plane view per change (an op of the point drag, a `view` of the ' +
     `light drag), on llvmpipe, on the ${info.cores} cores the browser and the driver share. The light drag never waits for an op (no commit, ` +
-    `no ack): across the sizes it gives ${fmt(100 * cells.reduce((x, c) => x + c.drag.fps / c.point.fps, 0) / cells.length)}% of the point drag's ` +
-    'frame rate, so what bounds both is the rendering, not the streaming of the ops. The load average says how much of the cores ' +
-    'other work took during the run.');
+    `no ack): with the ladder off, across the sizes it gives ${fmt(100 * cells.reduce((x, c) => x + c.dragOff.fps / c.pointOff.fps, 0) / cells.length)}% of the point drag's ` +
+    'frame rate. A drag can draw no more frames than it sends changes: *pointer moves* says how many the driver managed (about 60 a ' +
+    'second on an idle machine). The load average says how much of the cores other work took during the run.');
   return L.join('\n') + '\n';
 }
 
@@ -650,8 +684,17 @@ async function main() {
       await setSize(s, w, h);
       const cell = { w, h };
       if (drags) {
+        // Ladder on and off, each drag twice in a row, so that both see the same machine.
         cell.point = await pointDragCell(s, dragSeconds, log);
+        await setLadder(s, false);
+        log('  (ladder off)');
+        cell.pointOff = await pointDragCell(s, dragSeconds, log);
+        await setLadder(s, true);
         cell.drag = await dragCell(s, dragSeconds, log);
+        await setLadder(s, false);
+        log('  (ladder off)');
+        cell.dragOff = await dragCell(s, dragSeconds, log);
+        await setLadder(s, true);
         cells.push(cell);
         continue;
       }

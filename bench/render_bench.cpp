@@ -3,11 +3,13 @@
 //
 //   render_bench --markdown docs/performance.md [--reps N]
 //   render_bench --storage-markdown docs/performance.md [--reps N]   (the layer-storage price list)
+//   render_bench --ladder-markdown docs/performance.md [--reps N]    (the quality ladder's)
 //
 // Frame time is draw + readback (RGBA8) of the 35k-triangle sphere, median over repetitions taken
 // round-robin over all variants so that bursts of load on this shared machine spread evenly.
 // Every variant is also reported as a ratio to a plain Blinn-Phong shader on the same mesh,
 // measured in the same run (ratios survive a noisy machine better than milliseconds).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -189,10 +191,187 @@ int storagePriceList(Renderer& renderer, const std::string& markdown, int reps) 
   return 0;
 }
 
+/// The side of rung `divisor` of the frame service's quality ladder (server/frame_service.h's
+/// ladderSide: divided, rounded up).
+int ladderSide(int side, int divisor) {
+  return (side + divisor - 1) / divisor;
+}
+
+/// `small` scaled up to w x h, bilinear between pixel centres (edges clamped): what a browser's
+/// smoothed drawImage does at least (its "high" quality filters at least as well).
+ImageRgba8 upscaleBilinear(const ImageRgba8& small, int w, int h) {
+  ImageRgba8 out{w, h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * h * 4)};
+  const double sx = static_cast<double>(small.width) / w,
+               sy = static_cast<double>(small.height) / h;
+  auto at = [&](int x, int y, int c) {
+    x = std::clamp(x, 0, small.width - 1);
+    y = std::clamp(y, 0, small.height - 1);
+    return static_cast<double>(
+        small.pixels[(static_cast<std::size_t>(y) * small.width + x) * 4 + c]);
+  };
+  for (int y = 0; y < h; ++y) {
+    const double fy = (y + 0.5) * sy - 0.5;
+    const int y0 = static_cast<int>(std::floor(fy));
+    const double ty = fy - y0;
+    for (int x = 0; x < w; ++x) {
+      const double fx = (x + 0.5) * sx - 0.5;
+      const int x0 = static_cast<int>(std::floor(fx));
+      const double tx = fx - x0;
+      for (int c = 0; c < 4; ++c) {
+        const double v = (at(x0, y0, c) * (1 - tx) + at(x0 + 1, y0, c) * tx) * (1 - ty) +
+                         (at(x0, y0 + 1, c) * (1 - tx) + at(x0 + 1, y0 + 1, c) * tx) * ty;
+        out.pixels[(static_cast<std::size_t>(y) * w + x) * 4 + c] =
+            static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+      }
+    }
+  }
+  return out;
+}
+
+// The quality ladder's price list (issue 18, server/frame_service.h): for each rung of each
+// size, what a moving frame costs the server (draw + readback, the encode), the browser (the
+// decode, by libwebp here) and how far the page's upscaled picture is from the full-size one.
+int ladderPriceList(Renderer& renderer, const std::string& markdown, int reps) {
+  const Document doc = sphereExample("fig7-trefoil");
+  renderer.setDocument(doc);
+  const std::vector<Size> sizes = {{512, 512}, {1280, 1024}};
+  const EncodeOptions webp{FrameFormat::WebpLossy, 75, 0};  // FrameOptions' moving frames
+  const EncodeOptions jpeg{FrameFormat::Jpeg, 75, 0};
+  struct Cell {
+    std::vector<double> render, webpEncode, webpDecode, jpegEncode;
+    std::size_t webpBytes = 0, jpegBytes = 0;
+    double psnrRaw = 0, psnrWebp = 0;
+  };
+  std::map<std::string, Cell> cells;
+  std::map<std::string, ImageRgba8> full;
+  auto key = [](Size s, int d) { return s.label() + "/" + std::to_string(d); };
+  for (int rep = -1; rep < reps; ++rep)
+    for (const Size& s : sizes)
+      for (int d = 1; d <= 4; ++d) {
+        RenderRequest request = requestFor({"", "fig7-trefoil"}, s);
+        request.width = ladderSide(s.w, d);
+        request.height = ladderSide(s.h, d);
+        auto t = Clock::now();
+        auto f = renderer.render(request);
+        const double renderMs = msSince(t);
+        if (!f) {
+          std::fprintf(stderr, "render_bench: %s\n", f.error().c_str());
+          return 1;
+        }
+        const ImageRgba8 image{f->width, f->height, std::move(f->rgba8)};
+        t = Clock::now();
+        auto webpBytes = encodeFrame(image, webp);
+        const double webpMs = msSince(t);
+        t = Clock::now();
+        auto jpegBytes = encodeFrame(image, jpeg);
+        const double jpegMs = msSince(t);
+        if (!webpBytes || !jpegBytes) {
+          std::fprintf(stderr, "render_bench: an encode failed\n");
+          return 1;
+        }
+        t = Clock::now();
+        auto decoded = decodeWebp(webpBytes.value());
+        const double decodeMs = msSince(t);
+        if (!decoded) {
+          std::fprintf(stderr, "render_bench: %s\n", decoded.error().c_str());
+          return 1;
+        }
+        Cell& c = cells[key(s, d)];
+        if (rep == -1) {
+          if (d == 1) full[s.label()] = image;
+          c.webpBytes = webpBytes->size();
+          c.jpegBytes = jpegBytes->size();
+          const ImageRgba8& reference = full[s.label()];
+          c.psnrRaw = d == 1 ? INFINITY : psnr(upscaleBilinear(image, s.w, s.h), reference);
+          c.psnrWebp = psnr(d == 1 ? decoded.value() : upscaleBilinear(decoded.value(), s.w, s.h),
+                            reference);
+          continue;
+        }
+        c.render.push_back(renderMs);
+        c.webpEncode.push_back(webpMs);
+        c.webpDecode.push_back(decodeMs);
+        c.jpegEncode.push_back(jpegMs);
+      }
+
+  std::ostringstream o;
+  char buf[512];
+  o << "## The quality ladder: a moving frame's cost and picture per rung\n\n";
+  o << "Written by `bench/render_bench.cpp`, run as `build/bench/render_bench --ladder-markdown "
+       "docs/performance.md` from the repository root, on "
+    << bench::machineSummary() << "; GL: " << renderer.info().renderer << ", "
+    << renderer.info().version
+    << ". The paper's Figure 7 (three configurations) on the UV sphere, light (0.35, 0.55, 1), "
+       "drawn at each rung of the frame service's ladder (server/frame_service.h: each side "
+       "divided by the rung and rounded up); medians of "
+    << reps
+    << " frames per cell, round-robin over all cells. *render*: draw + readback (sRGB 8-bit); "
+       "*WebP*: the moving frames' encode (lossy q75, method 0, FrameOptions' defaults) and its "
+       "decode by libwebp's own decoder in C++ (`decodeWebp`, one thread: the browser's decoder "
+       "is libwebp too, and the browser bench measures the page's whole path); *JPEG*: the "
+       "studio's default stream, q75 (OpenImageIO, libjpeg). *PSNR* of the frame scaled up to "
+       "the full size (bilinear between pixel centres, as a smoothed drawImage does at least) "
+       "against the full-size render: of the render itself (what the rung loses), and of the "
+       "decoded WebP (what the page shows).\n\n";
+  o << "| size | rung | frame | render ms | WebP encode ms | WebP decode ms | render + encode + "
+       "decode ms | of full | JPEG encode ms | WebP bytes | JPEG bytes | PSNR, rung dB | PSNR, "
+       "WebP shown dB |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const Size& s : sizes) {
+    const Cell& f = cells[key(s, 1)];
+    const double fullTotal =
+        bench::median(f.render) + bench::median(f.webpEncode) + bench::median(f.webpDecode);
+    for (int d = 1; d <= 4; ++d) {
+      const Cell& c = cells[key(s, d)];
+      const double total =
+          bench::median(c.render) + bench::median(c.webpEncode) + bench::median(c.webpDecode);
+      const std::string rung = d == 1 ? "full" : "1/" + std::to_string(d);
+      std::string psnrRaw = "exact";
+      if (d > 1) {
+        std::snprintf(buf, sizeof buf, "%.1f", c.psnrRaw);
+        psnrRaw = buf;
+      }
+      std::snprintf(
+          buf, sizeof buf,
+          "| %s | %s | %dx%d | %.2f | %.2f | %.2f | %.2f | %.0f%% | %.2f | %zu | %zu | %s | "
+          "%.1f |\n",
+          s.label().c_str(), rung.c_str(), ladderSide(s.w, d), ladderSide(s.h, d),
+          bench::median(c.render), bench::median(c.webpEncode), bench::median(c.webpDecode), total,
+          100 * total / fullTotal, bench::median(c.jpegEncode), c.webpBytes, c.jpegBytes,
+          psnrRaw.c_str(), c.psnrWebp);
+      o << buf;
+    }
+  }
+  o << "\n";
+  for (const Size& s : sizes) {
+    auto totalAt = [&](int d) {
+      const Cell& c = cells[key(s, d)];
+      return bench::median(c.render) + bench::median(c.webpEncode) + bench::median(c.webpDecode);
+    };
+    auto firstWithin = [&](double ms) {
+      for (int d = 1; d <= 4; ++d)
+        if (totalAt(d) <= ms) return d == 1 ? std::string("full size") : "1/" + std::to_string(d);
+      return std::string("no rung");
+    };
+    std::snprintf(buf, sizeof buf,
+                  "- %s: the first rung whose render + encode + decode fits 16.7 ms (60 "
+                  "frames/s) is %s here, 33.3 ms (30 frames/s): %s; 1/4 of each side (1/16 of the "
+                  "pixels) costs %.0f%% of the full frame, since a draw's fixed part (the mesh's "
+                  "35k triangles, the passes' set-up, the readback's) does not shrink.\n",
+                  s.label().c_str(), firstWithin(16.7).c_str(), firstWithin(33.3).c_str(),
+                  100 * totalAt(4) / totalAt(1));
+    o << buf;
+  }
+  std::printf("%s", o.str().c_str());
+  if (!markdown.empty() && !bench::writeSection(markdown, "ladder-bench", o.str())) {
+    std::fprintf(stderr, "render_bench: cannot write %s\n", markdown.c_str());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string markdown, storageMarkdown;
+  std::string markdown, storageMarkdown, ladderMarkdown;
   int reps = 21;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -200,11 +379,14 @@ int main(int argc, char** argv) {
       markdown = argv[++i];
     else if (a == "--storage-markdown" && i + 1 < argc)
       storageMarkdown = argv[++i];
+    else if (a == "--ladder-markdown" && i + 1 < argc)
+      ladderMarkdown = argv[++i];
     else if (a == "--reps" && i + 1 < argc)
       reps = std::max(3, std::atoi(argv[++i]));
     else {
       std::fprintf(stderr,
-                   "usage: render_bench [--markdown FILE | --storage-markdown FILE] [--reps N]\n");
+                   "usage: render_bench [--markdown FILE | --storage-markdown FILE | "
+                   "--ladder-markdown FILE] [--reps N]\n");
       return 2;
     }
   }
@@ -216,6 +398,7 @@ int main(int argc, char** argv) {
   Renderer& renderer = *created.value();
   const GlInfo info = renderer.info();
   if (!storageMarkdown.empty()) return storagePriceList(renderer, storageMarkdown, reps);
+  if (!ladderMarkdown.empty()) return ladderPriceList(renderer, ladderMarkdown, reps);
 
   const std::vector<Variant> variants = {
       {"Blinn-Phong baseline", "default", ViewCode::Baseline},
