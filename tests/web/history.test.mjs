@@ -129,7 +129,12 @@ runner.test('the list: versions newest first with author, op and time, live, fro
   await ann.page.locator('#model-view').focus();
   await ann.page.keyboard.press('h');
   await waitUntil(() => ann.page.evaluate(() => document.getElementById('drawer').hidden), { timeout: 5000, what: 'H to close the drawer' });
-  await ann.page.keyboard.press('h');
+  // From the keyboard, the rail's button opens it with the focus on its tab (the rail hides).
+  await ann.page.locator('#drawer-open-history').focus();
+  await ann.page.keyboard.press('Enter');
+  await waitUntil(() => ann.page.evaluate(() => !document.getElementById('drawer').hidden), { timeout: 5000, what: 'the rail button to open the drawer' });
+  const focusAfterRail = await ann.page.evaluate(() => document.activeElement?.id);
+  t.check(focusAfterRail === 'drawer-tab-history', `after the rail's button the focus is on ${focusAfterRail || 'nothing'}, not the history's tab`);
   await ann.page.reload();
   await ann.waitConnected();
   await ann.page.waitForSelector(row(4), { timeout: 15000 });

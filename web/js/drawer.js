@@ -70,6 +70,8 @@ export class Drawer extends EventTarget {
   /** Opens the drawer on tab `id` (focus: move the keyboard focus to its tab). */
   show(id, { focus = false } = {}) {
     if (!this.tabs.has(id)) return;
+    // The rail hides while the drawer is open: a focus on its button goes to the tab shown.
+    const fromRail = this.rail.contains(document.activeElement);
     const was = this.open;
     this.open = id;
     this.el.hidden = false;
@@ -82,7 +84,7 @@ export class Drawer extends EventTarget {
     }
     store(DRAWER_STORAGE, id);
     this.layout?.apply();
-    if (focus) this.tabs.get(id).tab.focus();
+    if (focus || fromRail) this.tabs.get(id).tab.focus();
     if (was !== id) this.dispatchEvent(new CustomEvent('change', { detail: { open: id, was } }));
   }
 

@@ -187,7 +187,8 @@ export class HistoryPanel {
 
   /** Reads what the list lacks: the first page, or the versions after its newest entry. */
   async refresh() {
-    if (!this.stale || this.loading || !this.studio.docId || this.studio.mirror.version < 0) return;
+    if (!this.studio.docId) { setText(this.count, 'No document is open.'); return; }
+    if (!this.stale || this.loading || this.studio.mirror.version < 0) return;
     this.loading = true;
     this.stale = false;
     try {
