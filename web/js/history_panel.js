@@ -269,6 +269,8 @@ export class HistoryPanel {
     } finally {
       this.loading = false;
     }
+    // New versions that came while this page was read wait for no further change to be read.
+    if (this.stale) this.documentChanged({ kind: 'later' });
   }
 
   /** Log entries into rows, each where its version puts it (newest at the top). */
