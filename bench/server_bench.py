@@ -293,12 +293,19 @@ class Client:
             self.problem("%s: format %d" % (head, fmt_))
         elif not data[28:].startswith(FORMAT_MAGIC[fmt_]):
             self.problem("%s: payload starts %r, not %s" % (head, data[28:36], FORMAT_NAMES[fmt_]))
-        if flags & ~1:
+        if flags & ~7:
             self.problem("%s: unknown flag bits 0x%02x" % (head, flags))
         if bool(flags & 1) != (fmt_ == 1):
             self.problem("%s: flags %d with format %s" % (head, flags, FORMAT_NAMES.get(fmt_)))
-        if self.expect_size and (w, h) != self.expect_size:
-            self.problem("%s: %dx%d, the view asked %dx%d" % ((head, w, h) + self.expect_size))
+        # Bits 1-2: the quality ladder's rung; a moving frame may be 1/d of each side, rounded up.
+        divisor = ((flags >> 1) & 3) + 1
+        if divisor > 1 and flags & 1:
+            self.problem("%s: a colour-exact frame at rung 1/%d" % (head, divisor))
+        if self.expect_size:
+            want = tuple(-(-side // divisor) for side in self.expect_size)
+            if (w, h) != want:
+                self.problem("%s: %dx%d at rung 1/%d, the view asked %dx%d"
+                             % ((head, w, h, divisor) + self.expect_size))
         lag = wall - server_us / 1e6
         if lag < -0.005 or lag > 30:
             self.problem("%s: server time %.6f is %.1f ms from the client's clock at arrival"
