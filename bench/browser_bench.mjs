@@ -278,6 +278,40 @@ async function dragCell(s, seconds, log) {
   return cell;
 }
 
+// The light moved as dragCell's path, but from inside the page at every animation frame (about 60
+// a second: the studio's own setLight, which the light widget calls on each pointer move), so
+// that the driver's pace (Playwright's mouse.move, a round trip each) does not bound the frames.
+async function inPageLightCell(s, seconds, log) {
+  await rest(s, 600);
+  const mark = await s.page.evaluate(() => window.__bench.model.length);
+  const r = await s.page.evaluate(([m, sec]) => new Promise((resolve) => {
+    const t0 = performance.now();
+    let changes = 0;
+    const step = () => {
+      const t = (performance.now() - t0) / 1000;
+      if (t >= sec) {
+        const t1 = performance.now();
+        const drawn = window.__bench.model.slice(m).filter((e) => e[0] >= t0 && e[0] <= t1);
+        resolve({ tStart: t0, tEnd: t1, changes, frames: drawn.map((e) => e[0]), reduced: drawn.filter((e) => e[4] > 1).length });
+        return;
+      }
+      const az = ((-160 + 140 * (0.5 - 0.5 * Math.cos((2 * Math.PI * t) / 2.5))) * Math.PI) / 180;
+      const rad = Math.cos(Math.PI / 4);
+      window.glintStudio.setLight([rad * Math.cos(az), rad * Math.sin(az), Math.sqrt(1 - rad * rad)]);
+      changes += 1;
+      requestAnimationFrame(step);
+    };
+    requestAnimationFrame(step);
+  }), [mark, seconds]);
+  const dur = (r.tEnd - r.tStart) / 1000;
+  const gaps = r.frames.slice(1).map((t, i) => t - r.frames[i]);
+  const cell = { seconds: dur, frames: r.frames.length, fps: r.frames.length / dur, moves: r.changes, reduced: r.reduced,
+    gapP50: percentile(gaps, 50), gapP95: percentile(gaps, 95), gapMax: gaps.length ? Math.max(...gaps) : NaN };
+  log(`  light in the page: ${fmt(cell.fps)} frames/s over ${fmt(dur)} s (${r.changes} light changes, ${r.reduced} frames reduced)`);
+  await rest(s, 600);
+  return cell;
+}
+
 // A control point of the shape area dragged in and out along its own ray (Edit points), about 60
 // moves a second for `seconds`: its ops stream while the button is down. Frames as in dragCell;
 // `handlePx` is how far the handle the page draws is from the pointer once the page has handled
@@ -374,13 +408,16 @@ function dragReport(info, cells) {
     '`#model-view` drawings inside the drag, *worst second* those of its slowest whole second; *frame age* is, for each frame drawn ' +
     'during the drag, the time since the op whose version it shows was sent; *handle* is the largest distance between the handle ' +
     'the page draws and the pointer, taken right after the page handled each move (0: drawn under the pointer in the same task, ' +
-    'never a frame behind). **Light**: the light widget\'s drag of the section above (a `view` per move; no op).');
+    'never a frame behind). **Light**: the light widget\'s drag of the section above (a `view` per move; no op). **Light from inside ' +
+    'the page**: the same path, the light set by the studio\'s own `setLight` (what the widget calls on each move) at every animation ' +
+    'frame, about 60 a second, so that the driver\'s pace does not bound it (*pointer moves*: the light changes made).');
   L.push('');
   L.push('| target | size | frames/s, ladder on | ladder off | on / off | verdict (ladder on) |');
   L.push('|---|---|---:|---:|---:|---|');
   for (const c of cells) {
     const key = `${c.w}x${c.h}`;
-    for (const [what, d, off, target] of [['control point', c.point, c.pointOff, DRAG_TARGET_FPS[key]], ['light', c.drag, c.dragOff, LIGHT_TARGET_FPS[key]]])
+    for (const [what, d, off, target] of [['control point', c.point, c.pointOff, DRAG_TARGET_FPS[key]], ['light', c.drag, c.dragOff, LIGHT_TARGET_FPS[key]],
+      ['light from inside the page', c.inPage, c.inPageOff, LIGHT_TARGET_FPS[key]]])
       L.push(`| >= ${target} frames/s dragging the ${what} | ${key} | ${fmt(d.fps)} | ${fmt(off.fps)} | ${fmt(d.fps / off.fps)}x | ` +
         `${d.fps >= target ? 'met' : `NOT met (${fmt(100 * d.fps / target)}% of it)`} |`);
   }
@@ -390,6 +427,8 @@ function dragReport(info, cells) {
   for (const c of cells) {
     for (const [ladder, p] of [['on', c.point], ['off', c.pointOff]])
       L.push(`| control point | ${ladder} | ${c.w}x${c.h} | ${fmt(p.seconds)} | ${p.moves} | ${p.ops} | ${p.frames} | ${p.reduced} | ${fmt(p.fps)} | ${p.worst} | ${fmt(p.gapP50)} | ${fmt(p.gapP95)} | ${fmt(p.gapMax)} | ${fmt(p.ageP50)} | ${fmt(p.ageP95)} | ${fmt(p.handleMax)} |`);
+    for (const [ladder, d] of [['on', c.inPage], ['off', c.inPageOff]])
+      L.push(`| light, in the page | ${ladder} | ${c.w}x${c.h} | ${fmt(d.seconds)} | ${d.moves} | - | ${d.frames} | ${d.reduced} | ${fmt(d.fps)} | - | ${fmt(d.gapP50)} | ${fmt(d.gapP95)} | ${fmt(d.gapMax)} | - | - | - |`);
     for (const [ladder, d] of [['on', c.drag], ['off', c.dragOff]])
       L.push(`| light | ${ladder} | ${c.w}x${c.h} | ${fmt(d.seconds)} | ${d.moves} | - | ${d.frames} | ${d.reduced} | ${fmt(d.fps)} | ${d.worst} | ${fmt(d.gapP50)} | ${fmt(d.gapP95)} | ${fmt(d.gapMax)} | - | - | - |`);
   }
@@ -403,16 +442,18 @@ function dragReport(info, cells) {
       `before (p95 ${fmt(c.point.ageP95)}), and the handle is ${fmt(c.point.handleMax)} px from the pointer at most, drawn in the task that handles the move.`);
   }
   for (const c of cells) {
-    const key = `${c.w}x${c.h}`, target = LIGHT_TARGET_FPS[key], d = c.drag;
+    const key = `${c.w}x${c.h}`, target = LIGHT_TARGET_FPS[key];
+    for (const [how, d] of [['dragged', c.drag], ['moved from inside the page', c.inPage]]) {
     if (d.fps >= target) continue;
     const movesPerSecond = d.moves / d.seconds;
-    L.push(`- **Light at ${key}: ${fmt(d.fps)} frames/s, ${fmt(100 * d.fps / target)}% of the ${target} targeted.** ` +
+    L.push(`- **Light ${how} at ${key}: ${fmt(d.fps)} frames/s, ${fmt(100 * d.fps / target)}% of the ${target} targeted.** ` +
       (movesPerSecond < 1.2 * target
-        ? `The driver moved the pointer only ${fmt(movesPerSecond)} times a second (${d.moves} moves), and a drag draws at most one frame per move, so the ` +
-          `page could not reach the target whatever the server did; `
-        : `The driver moved the pointer ${fmt(movesPerSecond)} times a second, enough for the target; `) +
+        ? `The light changed only ${fmt(movesPerSecond)} times a second (${d.moves} changes, at ${d === c.drag ? 'the driver\'s pace' : 'the pace of the page\'s animation frames'}), and a view draws at most one frame per ` +
+          `change, so the page could not reach the target whatever the server did; `
+        : `The light changed ${fmt(movesPerSecond)} times a second, enough for the target; `) +
       `${fmt(100 * d.reduced / Math.max(1, d.frames))}% of the frames came at a reduced rung, and the machine's load average went from ${info.load0} ` +
       `to ${info.load1} (the server's render thread, Chromium and the driver share ${info.cores} cores with other work).`);
+    }
   }
   for (const c of cells) {
     const share = (d) => `${fmt(100 * d.reduced / Math.max(1, d.frames))}%`;
@@ -694,6 +735,11 @@ async function main() {
         await setLadder(s, false);
         log('  (ladder off)');
         cell.dragOff = await dragCell(s, dragSeconds, log);
+        await setLadder(s, true);
+        cell.inPage = await inPageLightCell(s, dragSeconds, log);
+        await setLadder(s, false);
+        log('  (ladder off)');
+        cell.inPageOff = await inPageLightCell(s, dragSeconds, log);
         await setLadder(s, true);
         cells.push(cell);
         continue;

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -231,7 +232,15 @@ ImageRgba8 upscaleBilinear(const ImageRgba8& small, int w, int h) {
 // The quality ladder's price list (issue 18, server/frame_service.h): for each rung of each
 // size, what a moving frame costs the server (draw + readback, the encode), the browser (the
 // decode, by libwebp here) and how far the page's upscaled picture is from the full-size one.
+/// The 1-minute load average (/proc/loadavg), as text; "?" where it cannot be read.
+std::string loadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string first;
+  return in >> first ? first : std::string("?");
+}
+
 int ladderPriceList(Renderer& renderer, const std::string& markdown, int reps) {
+  const std::string loadBefore = loadAverage();
   const Document doc = sphereExample("fig7-trefoil");
   renderer.setDocument(doc);
   const std::vector<Size> sizes = {{512, 512}, {1280, 1024}};
@@ -311,7 +320,9 @@ int ladderPriceList(Renderer& renderer, const std::string& markdown, int reps) {
        "studio's default stream, q75 (OpenImageIO, libjpeg). *PSNR* of the frame scaled up to "
        "the full size (bilinear between pixel centres, as a smoothed drawImage does at least) "
        "against the full-size render: of the render itself (what the rung loses), and of the "
-       "decoded WebP (what the page shows).\n\n";
+       "decoded WebP (what the page shows). 1-minute load average "
+    << loadBefore << " at the start and " << loadAverage()
+    << " at the end (the machine is shared: compare the rungs of one run).\n\n";
   o << "| size | rung | frame | render ms | WebP encode ms | WebP decode ms | render + encode + "
        "decode ms | of full | JPEG encode ms | WebP bytes | JPEG bytes | PSNR, rung dB | PSNR, "
        "WebP shown dB |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
