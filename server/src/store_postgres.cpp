@@ -167,6 +167,33 @@ CREATE TABLE named_versions (
   UNIQUE (doc_id, name)
 );
 )sql",
+    // 3: comments and comment_replies (SQLite's schema 6).
+    R"sql(
+CREATE TABLE comments (
+  id BIGSERIAL PRIMARY KEY,
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  version BIGINT NOT NULL,
+  author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
+  time_ms BIGINT NOT NULL,
+  text TEXT NOT NULL,
+  pin TEXT NOT NULL,
+  resolved BIGINT NOT NULL,
+  resolved_by TEXT NOT NULL,
+  resolved_by_name TEXT NOT NULL,
+  resolved_ms BIGINT NOT NULL
+);
+CREATE TABLE comment_replies (
+  id BIGSERIAL PRIMARY KEY,
+  comment_id BIGINT NOT NULL REFERENCES comments(id) ON DELETE CASCADE,
+  author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
+  time_ms BIGINT NOT NULL,
+  text TEXT NOT NULL
+);
+CREATE INDEX comments_by_doc ON comments (doc_id, id);
+CREATE INDEX replies_by_comment ON comment_replies (comment_id, id);
+)sql",
 };
 
 /// The database's clock in milliseconds since the epoch (clock_timestamp: now, not the
@@ -606,6 +633,157 @@ class PostgresStore final : public Store {
         Params().text(id).text(name));
     if (one.empty()) return std::nullopt;
     return std::move(one.front());
+  }
+
+  Result<std::int64_t> addComment(const std::string& id, const StoredComment& comment,
+                                  const Fence& fence) override {
+    std::int64_t added = 0;
+    Result<bool> done = transaction("comment on " + id, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      PgResult r = c.run(
+          "INSERT INTO comments (doc_id, version, author, author_name, time_ms, text, pin, "
+          "resolved, resolved_by, resolved_by_name, resolved_ms) "
+          "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) RETURNING id",
+          Params()
+              .text(id)
+              .integer(clamped(comment.version))
+              .text(comment.author)
+              .text(comment.authorName)
+              .integer(comment.timeMs ? comment.timeMs : nowMs())
+              .text(comment.text)
+              .text(comment.pin)
+              .integer(comment.resolved ? 1 : 0)
+              .text(comment.resolvedBy)
+              .text(comment.resolvedByName)
+              .integer(comment.resolvedMs));
+      if (!r.ok() || r.rows() != 1) return fail(r);
+      added = r.integer(0, 0);
+      for (const StoredReply& reply : comment.replies) {
+        PgResult row = c.run(
+            "INSERT INTO comment_replies (comment_id, author, author_name, time_ms, text) "
+            "VALUES ($1, $2, $3, $4, $5)",
+            Params()
+                .integer(added)
+                .text(reply.author)
+                .text(reply.authorName)
+                .integer(reply.timeMs ? reply.timeMs : nowMs())
+                .text(reply.text));
+        if (!row.ok()) return fail(row);
+      }
+      return true;
+    });
+    if (!done) return done.problems();
+    return added;
+  }
+
+  Result<bool> addCommentReply(const std::string& id, std::int64_t commentId,
+                               const StoredReply& reply, const Fence& fence) override {
+    bool added = false;
+    Result<bool> done = transaction("reply on " + id, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      // Only into a comment of this document: another document's id adds nothing.
+      PgResult r = c.run(
+          "INSERT INTO comment_replies (comment_id, author, author_name, time_ms, text) "
+          "SELECT id, $1, $2, $3, $4 FROM comments WHERE id = $5 AND doc_id = $6",
+          Params()
+              .text(reply.author)
+              .text(reply.authorName)
+              .integer(reply.timeMs ? reply.timeMs : nowMs())
+              .text(reply.text)
+              .integer(commentId)
+              .text(id));
+      if (!r.ok()) return fail(r);
+      added = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return added;
+  }
+
+  Result<bool> setCommentResolved(const std::string& id, std::int64_t commentId, bool resolved,
+                                  const std::string& author, const std::string& authorName,
+                                  std::int64_t timeMs, const Fence& fence) override {
+    bool changed = false;
+    Result<bool> done = transaction("resolve a comment on " + id, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      PgResult r = c.run(
+          "UPDATE comments SET resolved = $1, resolved_by = $2, resolved_by_name = $3, "
+          "resolved_ms = $4 WHERE id = $5 AND doc_id = $6",
+          Params()
+              .integer(resolved ? 1 : 0)
+              .text(author)
+              .text(authorName)
+              .integer(timeMs ? timeMs : nowMs())
+              .integer(commentId)
+              .text(id));
+      if (!r.ok()) return fail(r);
+      changed = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return changed;
+  }
+
+  Result<bool> deleteComment(const std::string& id, std::int64_t commentId,
+                             const Fence& fence) override {
+    bool deleted = false;
+    Result<bool> done = transaction("delete a comment on " + id, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      PgResult r = c.run("DELETE FROM comments WHERE id = $1 AND doc_id = $2",
+                         Params().integer(commentId).text(id));
+      if (!r.ok()) return fail(r);
+      deleted = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return deleted;
+  }
+
+  std::vector<StoredComment> comments(const std::string& id) override {
+    std::vector<StoredComment> out = readComments(
+        std::string(kCommentColumns) + "WHERE doc_id = $1 ORDER BY id", Params().text(id));
+    withConnection([&](Connection& c) {
+      PgResult r = c.run(
+          "SELECT r.comment_id, r.author, r.author_name, r.time_ms, r.text FROM comment_replies "
+          "r JOIN comments c ON c.id = r.comment_id WHERE c.doc_id = $1 ORDER BY r.comment_id, "
+          "r.id",
+          Params().text(id));
+      if (!r.ok()) return;
+      std::size_t at = 0;
+      for (int i = 0; i < r.rows(); ++i) {
+        const std::int64_t commentId = r.integer(i, 0);
+        while (at < out.size() && out[at].id != commentId) ++at;
+        if (at == out.size()) break;  // both sorted by comment id
+        out[at].replies.push_back({r.text(i, 1), r.text(i, 2), r.integer(i, 3), r.text(i, 4)});
+      }
+    });
+    return out;
+  }
+
+  std::optional<StoredComment> comment(const std::string& id, std::int64_t commentId) override {
+    std::vector<StoredComment> one =
+        readComments(std::string(kCommentColumns) + "WHERE id = $1 AND doc_id = $2",
+                     Params().integer(commentId).text(id));
+    if (one.empty()) return std::nullopt;
+    withConnection([&](Connection& c) {
+      PgResult r = c.run(
+          "SELECT author, author_name, time_ms, text FROM comment_replies WHERE comment_id = $1 "
+          "ORDER BY id",
+          Params().integer(commentId));
+      if (!r.ok()) return;
+      for (int i = 0; i < r.rows(); ++i)
+        one.front().replies.push_back({r.text(i, 0), r.text(i, 1), r.integer(i, 2), r.text(i, 3)});
+    });
+    return std::move(one.front());
+  }
+
+  std::size_t commentCount(const std::string& id) override {
+    std::size_t count = 0;
+    withConnection([&](Connection& c) {
+      PgResult r = c.run("SELECT count(*) FROM comments WHERE doc_id = $1", Params().text(id));
+      if (r.ok() && r.rows() == 1) count = static_cast<std::size_t>(r.integer(0, 0));
+    });
+    return count;
   }
 
   Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
@@ -1068,6 +1246,34 @@ class PostgresStore final : public Store {
       for (int i = 0; i < r.rows(); ++i)
         out.push_back({r.text(i, 0), static_cast<std::uint64_t>(r.integer(i, 1)), r.text(i, 2),
                        r.text(i, 3), r.integer(i, 4)});
+    });
+    return out;
+  }
+
+  static constexpr const char* kCommentColumns =
+      "SELECT id, version, author, author_name, time_ms, text, pin, resolved, resolved_by, "
+      "resolved_by_name, resolved_ms FROM comments ";
+
+  std::vector<StoredComment> readComments(const std::string& sql, const Params& params) {
+    std::vector<StoredComment> out;
+    withConnection([&](Connection& c) {
+      PgResult r = c.run(sql.c_str(), params);
+      if (!r.ok()) return;
+      for (int i = 0; i < r.rows(); ++i) {
+        StoredComment comment;
+        comment.id = r.integer(i, 0);
+        comment.version = static_cast<std::uint64_t>(r.integer(i, 1));
+        comment.author = r.text(i, 2);
+        comment.authorName = r.text(i, 3);
+        comment.timeMs = r.integer(i, 4);
+        comment.text = r.text(i, 5);
+        comment.pin = r.text(i, 6);
+        comment.resolved = r.integer(i, 7) != 0;
+        comment.resolvedBy = r.text(i, 8);
+        comment.resolvedByName = r.text(i, 9);
+        comment.resolvedMs = r.integer(i, 10);
+        out.push_back(std::move(comment));
+      }
     });
     return out;
   }

@@ -124,6 +124,30 @@ CREATE TABLE IF NOT EXISTS named_versions (
   time_ms INTEGER NOT NULL,
   UNIQUE (doc_id, name)
 );
+CREATE TABLE IF NOT EXISTS comments (
+  id INTEGER PRIMARY KEY,
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  version INTEGER NOT NULL,
+  author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  text TEXT NOT NULL,
+  pin TEXT NOT NULL,
+  resolved INTEGER NOT NULL,
+  resolved_by TEXT NOT NULL,
+  resolved_by_name TEXT NOT NULL,
+  resolved_ms INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS comment_replies (
+  id INTEGER PRIMARY KEY,
+  comment_id INTEGER NOT NULL REFERENCES comments(id) ON DELETE CASCADE,
+  author TEXT NOT NULL,
+  author_name TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  text TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS comments_by_doc ON comments (doc_id, id);
+CREATE INDEX IF NOT EXISTS replies_by_comment ON comment_replies (comment_id, id);
 CREATE INDEX IF NOT EXISTS images_by_doc ON images (doc_id);
 CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 )sql";
@@ -132,8 +156,9 @@ CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 /// ROWID, op and inverse inline in ops, no blobs) is rebuilt into it by migrateFromFirst;
 /// version 2 lacks images.parts and image_parts, which version 3 adds (its rows keep their
 /// bytes inline, parts 0); version 4 adds leases and settings; version 5 named_versions (an
-/// older database gets the table, empty, from kSchema's CREATE TABLE IF NOT EXISTS).
-constexpr int kSchemaVersion = 5;
+/// older database gets the table, empty, from kSchema's CREATE TABLE IF NOT EXISTS); version 6
+/// comments and comment_replies (the same way).
+constexpr int kSchemaVersion = 6;
 
 /// Takes a lease (Store::acquireLease): ?1 document, ?2 holder, ?3 URL, ?4 now, ?5 expiry (ms
 /// since the epoch). Inserts it, or takes it over when it is the holder's own or has expired;
@@ -611,6 +636,18 @@ class SqliteStore final : public Store {
                                   const Fence& fence) override;
   std::vector<NamedVersion> namedVersions(const std::string& id) override;
   std::optional<NamedVersion> namedVersion(const std::string& id, const std::string& name) override;
+  Result<std::int64_t> addComment(const std::string& id, const StoredComment& comment,
+                                  const Fence& fence) override;
+  Result<bool> addCommentReply(const std::string& id, std::int64_t commentId,
+                               const StoredReply& reply, const Fence& fence) override;
+  Result<bool> setCommentResolved(const std::string& id, std::int64_t commentId, bool resolved,
+                                  const std::string& author, const std::string& authorName,
+                                  std::int64_t timeMs, const Fence& fence) override;
+  Result<bool> deleteComment(const std::string& id, std::int64_t commentId,
+                             const Fence& fence) override;
+  std::vector<StoredComment> comments(const std::string& id) override;
+  std::optional<StoredComment> comment(const std::string& id, std::int64_t commentId) override;
+  std::size_t commentCount(const std::string& id) override;
   Result<std::int64_t> putImage(const std::string& docId, const std::string& name,
                                 const std::string& format, std::span<const std::uint8_t> bytes,
                                 const std::function<void()>& betweenParts) override;
@@ -929,6 +966,170 @@ std::optional<NamedVersion> SqliteStore::namedVersion(const std::string& id,
   s.bind(1, id).bind(2, name);
   if (s.step() != SQLITE_ROW) return std::nullopt;
   return readNamedVersion(s);
+}
+
+// ---- comments ----------------------------------------------------------------------------------
+
+Result<std::int64_t> SqliteStore::addComment(const std::string& id, const StoredComment& comment,
+                                             const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  std::int64_t added = 0;
+  Result<bool> done = impl_->transaction("comment on " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
+    Statement s(impl_->db,
+                "INSERT INTO comments (doc_id, version, author, author_name, time_ms, text, pin, "
+                "resolved, resolved_by, resolved_by_name, resolved_ms) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+    s.bind(1, id).bind(2, clamped(comment.version)).bind(3, comment.author);
+    s.bind(4, comment.authorName).bind(5, comment.timeMs ? comment.timeMs : nowMs());
+    s.bind(6, comment.text).bind(7, comment.pin).bind(8, std::int64_t{comment.resolved});
+    s.bind(9, comment.resolvedBy).bind(10, comment.resolvedByName).bind(11, comment.resolvedMs);
+    if (s.step() != SQLITE_DONE) return false;
+    added = sqlite3_last_insert_rowid(impl_->db);
+    Statement reply(impl_->db,
+                    "INSERT INTO comment_replies (comment_id, author, author_name, time_ms, text) "
+                    "VALUES (?, ?, ?, ?, ?)");
+    for (const StoredReply& r : comment.replies) {
+      reply.bind(1, added).bind(2, r.author).bind(3, r.authorName);
+      reply.bind(4, r.timeMs ? r.timeMs : nowMs()).bind(5, r.text);
+      if (reply.step() != SQLITE_DONE) return false;
+      reply.reset();
+    }
+    return true;
+  });
+  if (!done) return done.problems();
+  return added;
+}
+
+Result<bool> SqliteStore::addCommentReply(const std::string& id, std::int64_t commentId,
+                                          const StoredReply& reply, const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  bool added = false;
+  Result<bool> done = impl_->transaction("reply on " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
+    // Only into a comment of this document: another document's id adds nothing.
+    Statement s(impl_->db,
+                "INSERT INTO comment_replies (comment_id, author, author_name, time_ms, text) "
+                "SELECT id, ?, ?, ?, ? FROM comments WHERE id = ? AND doc_id = ?");
+    s.bind(1, reply.author).bind(2, reply.authorName);
+    s.bind(3, reply.timeMs ? reply.timeMs : nowMs()).bind(4, reply.text);
+    s.bind(5, commentId).bind(6, id);
+    if (s.step() != SQLITE_DONE) return false;
+    added = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return added;
+}
+
+Result<bool> SqliteStore::setCommentResolved(const std::string& id, std::int64_t commentId,
+                                             bool resolved, const std::string& author,
+                                             const std::string& authorName, std::int64_t timeMs,
+                                             const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  bool changed = false;
+  Result<bool> done = impl_->transaction("resolve a comment on " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
+    Statement s(impl_->db,
+                "UPDATE comments SET resolved = ?, resolved_by = ?, resolved_by_name = ?, "
+                "resolved_ms = ? WHERE id = ? AND doc_id = ?");
+    s.bind(1, std::int64_t{resolved}).bind(2, author).bind(3, authorName);
+    s.bind(4, timeMs ? timeMs : nowMs()).bind(5, commentId).bind(6, id);
+    if (s.step() != SQLITE_DONE) return false;
+    changed = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return changed;
+}
+
+Result<bool> SqliteStore::deleteComment(const std::string& id, std::int64_t commentId,
+                                        const Fence& fence) {
+  std::lock_guard lock(impl_->mutex);
+  bool deleted = false;
+  Result<bool> done = impl_->transaction("delete a comment on " + id, [&] {
+    if (!impl_->fencePassesLocked(id, fence)) return false;
+    Statement s(impl_->db, "DELETE FROM comments WHERE id = ? AND doc_id = ?");
+    s.bind(1, commentId).bind(2, id);
+    if (s.step() != SQLITE_DONE) return false;
+    deleted = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return deleted;
+}
+
+namespace {
+
+constexpr const char* kCommentColumns =
+    "SELECT id, version, author, author_name, time_ms, text, pin, resolved, resolved_by, "
+    "resolved_by_name, resolved_ms FROM comments ";
+
+StoredComment readComment(const Statement& s) {
+  StoredComment c;
+  c.id = s.integer(0);
+  c.version = static_cast<std::uint64_t>(s.integer(1));
+  c.author = s.text(2);
+  c.authorName = s.text(3);
+  c.timeMs = s.integer(4);
+  c.text = s.text(5);
+  c.pin = s.text(6);
+  c.resolved = s.integer(7) != 0;
+  c.resolvedBy = s.text(8);
+  c.resolvedByName = s.text(9);
+  c.resolvedMs = s.integer(10);
+  return c;
+}
+
+}  // namespace
+
+std::vector<StoredComment> SqliteStore::comments(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  std::vector<StoredComment> out;
+  {
+    Statement s(impl_->db, std::string(kCommentColumns) + "WHERE doc_id = ? ORDER BY id");
+    s.bind(1, id);
+    while (s.step() == SQLITE_ROW) out.push_back(readComment(s));
+  }
+  Statement r(impl_->db,
+              "SELECT r.comment_id, r.author, r.author_name, r.time_ms, r.text FROM "
+              "comment_replies r JOIN comments c ON c.id = r.comment_id WHERE c.doc_id = ? "
+              "ORDER BY r.comment_id, r.id");
+  r.bind(1, id);
+  std::size_t at = 0;
+  while (r.step() == SQLITE_ROW) {
+    const std::int64_t commentId = r.integer(0);
+    while (at < out.size() && out[at].id != commentId) ++at;
+    if (at == out.size()) break;  // both sorted by comment id
+    out[at].replies.push_back({r.text(1), r.text(2), r.integer(3), r.text(4)});
+  }
+  return out;
+}
+
+std::optional<StoredComment> SqliteStore::comment(const std::string& id, std::int64_t commentId) {
+  std::lock_guard lock(impl_->mutex);
+  std::optional<StoredComment> out;
+  {
+    Statement s(impl_->db, std::string(kCommentColumns) + "WHERE id = ? AND doc_id = ?");
+    s.bind(1, commentId).bind(2, id);
+    if (s.step() != SQLITE_ROW) return std::nullopt;
+    out = readComment(s);
+  }
+  Statement r(impl_->db,
+              "SELECT author, author_name, time_ms, text FROM comment_replies WHERE comment_id = "
+              "? ORDER BY id");
+  r.bind(1, commentId);
+  while (r.step() == SQLITE_ROW)
+    out->replies.push_back({r.text(0), r.text(1), r.integer(2), r.text(3)});
+  return out;
+}
+
+std::size_t SqliteStore::commentCount(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "SELECT count(*) FROM comments WHERE doc_id = ?");
+  s.bind(1, id);
+  if (s.step() != SQLITE_ROW) return 0;
+  return static_cast<std::size_t>(s.integer(0));
 }
 
 Result<std::int64_t> SqliteStore::putImage(const std::string& docId, const std::string& name,

@@ -404,6 +404,124 @@ TEST_P(StoreSuite, AStaleHolderCanNeitherNameNorUnnameAVersion) {
   EXPECT_EQ(store->namedVersions("a").size(), 2u);
 }
 
+// ---- comments (issue 15) -----------------------------------------------------------------------
+
+StoredComment comment(const std::string& text, std::uint64_t version) {
+  StoredComment c;
+  c.version = version;
+  c.author = "a-0123456789abcdef";
+  c.authorName = "Ann";
+  c.text = text;
+  c.pin = R"({"camera":{"distance":3.0,"fovY":40.0,"pitch":0.1,"yaw":0.2},"light":[0.0,1.0,1.0]})";
+  return c;
+}
+
+// Comments and their threads are kept across a reopen as written (the pin byte for byte),
+// numbered by the store, listed oldest first per document; replying to, resolving or deleting
+// another document's comment changes nothing; deleting a comment takes its thread, deleting the
+// document takes its comments.
+TEST_P(StoreSuite, CommentsAndThreadsAreKeptPerDocumentAndGoWithIt) {
+  const std::string location = freshLocation("comments");
+  std::int64_t first = 0;
+  std::int64_t second = 0;
+  std::int64_t onB = 0;
+  {
+    auto store = openAt(location);
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+    ASSERT_TRUE(store->createDocument(record("b"), "{}").ok());
+    first = store->addComment("a", comment("too sharp here", 3)).value();
+    StoredComment withThread = comment("\u00e9t\u00e9: warmer?", 4);
+    withThread.replies = {{"a-1", "Bob", 5, "agreed"}, {"t-2", "ci", 6, "done in v5"}};
+    second = store->addComment("a", withThread).value();
+    onB = store->addComment("b", comment("on b", 0)).value();
+    EXPECT_GT(second, first);
+    // No such document: a problem, nothing stored.
+    EXPECT_FALSE(store->addComment("nobody", comment("x", 0)).ok());
+    EXPECT_TRUE(store->comments("nobody").empty());
+    EXPECT_TRUE(store->addCommentReply("a", first, {"a-1", "Bob", 0, "softer?"}).value());
+    // Another document's comment, or none: false, nothing stored.
+    EXPECT_FALSE(store->addCommentReply("b", first, {"a-1", "Bob", 0, "misfiled"}).value());
+    EXPECT_FALSE(store->addCommentReply("a", 999999, {"a-1", "Bob", 0, "nowhere"}).value());
+    EXPECT_TRUE(store->setCommentResolved("a", first, true, "a-1", "Bob", 0).value());
+    EXPECT_FALSE(store->setCommentResolved("b", first, false, "a-1", "Bob", 0).value());
+  }
+  auto store = openAt(location);
+  ASSERT_TRUE(store);
+  const std::vector<StoredComment> all = store->comments("a");
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(store->commentCount("a"), 2u);
+  EXPECT_EQ(all[0].id, first);
+  EXPECT_EQ(all[0].text, "too sharp here");
+  EXPECT_EQ(all[0].version, 3u);
+  EXPECT_EQ(all[0].author, "a-0123456789abcdef");
+  EXPECT_EQ(all[0].authorName, "Ann");
+  EXPECT_GT(all[0].timeMs, 1'600'000'000'000);  // written as now
+  EXPECT_EQ(all[0].pin, comment("", 0).pin);
+  EXPECT_TRUE(all[0].resolved);
+  EXPECT_EQ(all[0].resolvedBy, "a-1");
+  EXPECT_EQ(all[0].resolvedByName, "Bob");
+  EXPECT_GT(all[0].resolvedMs, 1'600'000'000'000);
+  ASSERT_EQ(all[0].replies.size(), 1u);
+  EXPECT_EQ(all[0].replies[0].text, "softer?");
+  EXPECT_EQ(all[1].id, second);
+  EXPECT_FALSE(all[1].resolved);
+  EXPECT_EQ(all[1].resolvedBy, "");
+  EXPECT_EQ(all[1].replies, (std::vector<StoredReply>{{"a-1", "Bob", 5, "agreed"},
+                                                      {"t-2", "ci", 6, "done in v5"}}));
+  EXPECT_EQ(store->comment("a", second), all[1]);
+  EXPECT_FALSE(store->comment("b", second));  // the id is a's
+  // Reopened: who and when are the reopener's.
+  EXPECT_TRUE(store->setCommentResolved("a", first, false, "t-9", "pipeline", 77).value());
+  EXPECT_FALSE(store->comment("a", first)->resolved);
+  EXPECT_EQ(store->comment("a", first)->resolvedBy, "t-9");
+  EXPECT_EQ(store->comment("a", first)->resolvedMs, 77);
+
+  EXPECT_FALSE(store->deleteComment("b", second).value());
+  EXPECT_TRUE(store->deleteComment("a", second).value());
+  EXPECT_FALSE(store->deleteComment("a", second).value());
+  EXPECT_FALSE(store->comment("a", second));
+  EXPECT_EQ(store->comments("a").size(), 1u);
+  ASSERT_TRUE(store->deleteDocument("a").ok());
+  EXPECT_TRUE(store->comments("a").empty());
+  EXPECT_EQ(store->commentCount("a"), 0u);
+  EXPECT_EQ(store->comments("b").size(), 1u);
+  EXPECT_EQ(store->comment("b", onB)->text, "on b");
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
+// Commenting is a write of the document: a holder whose lease was taken over can do none of it.
+TEST_P(StoreSuite, AStaleHolderCanNeitherCommentReplyResolveNorDelete) {
+  auto store = openFresh("comment-fence");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+  Result<LeaseState> old = store->acquireLease("a", "node-1/x", "http://one", 150);
+  ASSERT_TRUE(old.ok() && old->held);
+  const Fence oldFence{"node-1/x", old->epoch};
+  const std::int64_t kept = store->addComment("a", comment("kept", 0), oldFence).value();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  Result<LeaseState> taken = store->acquireLease("a", "node-2/y", "http://two", 10'000);
+  ASSERT_TRUE(taken.ok() && taken->held);
+  Result<std::int64_t> stale = store->addComment("a", comment("stale", 0), oldFence);
+  ASSERT_FALSE(stale.ok());
+  EXPECT_TRUE(wasFenced(stale.problems())) << stale.error();
+  Result<bool> reply = store->addCommentReply("a", kept, {"a-1", "Bob", 0, "x"}, oldFence);
+  ASSERT_FALSE(reply.ok());
+  EXPECT_TRUE(wasFenced(reply.problems())) << reply.error();
+  Result<bool> resolved = store->setCommentResolved("a", kept, true, "a-1", "Bob", 0, oldFence);
+  ASSERT_FALSE(resolved.ok());
+  EXPECT_TRUE(wasFenced(resolved.problems())) << resolved.error();
+  Result<bool> deleted = store->deleteComment("a", kept, oldFence);
+  ASSERT_FALSE(deleted.ok());
+  EXPECT_TRUE(wasFenced(deleted.problems())) << deleted.error();
+  const std::vector<StoredComment> left = store->comments("a");
+  ASSERT_EQ(left.size(), 1u);
+  EXPECT_EQ(left[0].text, "kept");
+  EXPECT_FALSE(left[0].resolved);
+  EXPECT_TRUE(left[0].replies.empty());
+  EXPECT_TRUE(store->deleteComment("a", kept, {"node-2/y", taken->epoch}).value());
+}
+
 /// Runs `sql` on the database a store at `location` opens (SQLite: its glint.db).
 void runSql(Backend backend, const std::string& location, const std::string& sql) {
   if (backend == Backend::Sqlite) {
@@ -432,17 +550,43 @@ TEST_P(StoreSuite, AnOlderSchemaGainsNamedVersions) {
     ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
     ASSERT_TRUE(store->appendLog("a", {entry(1, "one")}).ok());
   }
-  // As Glint before named versions left it.
+  // As Glint before named versions (and comments, which came after them) left it.
   runSql(GetParam(), location,
          GetParam() == Backend::Sqlite
-             ? "DROP TABLE named_versions; PRAGMA user_version = 4;"
-             : "DROP TABLE named_versions; DELETE FROM schema_migrations WHERE version = 2;");
+             ? "DROP TABLE comment_replies; DROP TABLE comments; "
+               "DROP TABLE named_versions; PRAGMA user_version = 4;"
+             : "DROP TABLE comment_replies; DROP TABLE comments; "
+               "DROP TABLE named_versions; DELETE FROM schema_migrations WHERE version >= 2;");
   auto store = openAt(location);
   ASSERT_TRUE(store);
   EXPECT_EQ(store->log("a").size(), 1u);
   EXPECT_TRUE(store->namedVersions("a").empty());
   EXPECT_TRUE(store->addNamedVersion("a", named("one", 1)).value());
   EXPECT_EQ(store->namedVersion("a", "one")->version, 1u);
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
+TEST_P(StoreSuite, AnOlderSchemaGainsComments) {
+  const std::string location = freshLocation("schema-before-comments");
+  {
+    auto store = openAt(location);
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+    ASSERT_TRUE(store->addNamedVersion("a", named("kept", 0)).value());
+  }
+  // As Glint before comments left it.
+  runSql(GetParam(), location,
+         GetParam() == Backend::Sqlite ? "DROP TABLE comment_replies; DROP TABLE comments; "
+                                         "PRAGMA user_version = 5;"
+                                       : "DROP TABLE comment_replies; DROP TABLE comments; "
+                                         "DELETE FROM schema_migrations WHERE version >= 3;");
+  auto store = openAt(location);
+  ASSERT_TRUE(store);
+  EXPECT_EQ(store->namedVersions("a").size(), 1u);
+  EXPECT_TRUE(store->comments("a").empty());
+  const std::int64_t id = store->addComment("a", comment("first", 0)).value();
+  EXPECT_TRUE(store->addCommentReply("a", id, {"a-1", "Bob", 0, "second"}).value());
+  EXPECT_EQ(store->comment("a", id)->replies.size(), 1u);
   EXPECT_EQ(store->integrityCheck(), "ok");
 }
 

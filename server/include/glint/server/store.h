@@ -13,7 +13,9 @@
 // document frees the blobs no other one uses); images (the files uploaded into layers, kept as
 // sent); leases (which server process owns which document, and since which epoch); settings
 // (values every process of a cluster shares); named_versions (names given to versions of a
-// document, "approved for shot 12": unique per document, deleted with it).
+// document, "approved for shot 12": unique per document, deleted with it); comments and
+// comment_replies (review comments pinned to a light, a camera and a point, with their threads:
+// deleted with their document, replies with their comment).
 //
 // The API speaks protocol JSON text: what a caller writes is what it reads back, byte for byte;
 // the blobs are cut out on the way in and put back on the way out, inside the Store.
@@ -130,6 +132,34 @@ struct NamedVersion {
   bool operator==(const NamedVersion&) const = default;
 };
 
+/// A reply in a comment's thread (comment_replies).
+struct StoredReply {
+  std::string author;       ///< the author's public id (assigned by the server)
+  std::string authorName;   ///< their display name then
+  std::int64_t timeMs = 0;  ///< when (0 on a write: now)
+  std::string text;
+  bool operator==(const StoredReply&) const = default;
+};
+
+/// A comment on a document (comments), with its thread. The store keeps the pin as the protocol
+/// JSON text it is given (protocol::encodeCommentPin), byte for byte, and judges none of it.
+struct StoredComment {
+  std::int64_t id = 0;        ///< numbered by the store, unique in it (ignored on a write)
+  std::uint64_t version = 0;  ///< the document version it was written on
+  std::string author;         ///< the writer's public id
+  std::string authorName;     ///< their display name then
+  std::int64_t timeMs = 0;    ///< when (0 on a write: now)
+  std::string text;
+  std::string pin;  ///< protocol JSON text of the light, camera and point
+  bool resolved = false;
+  /// Who last resolved or reopened it, their name then and when; empty and 0 while nobody has.
+  std::string resolvedBy;
+  std::string resolvedByName;
+  std::int64_t resolvedMs = 0;
+  std::vector<StoredReply> replies;  ///< oldest first
+  bool operator==(const StoredComment&) const = default;
+};
+
 struct StoreOptions {
   /// SQLite: copy the WAL into the database on a background thread once it passes 1,000 pages
   /// (the server). Off: only checkpointNow() and the last close do (tests). No commit
@@ -222,6 +252,36 @@ class Store {
   /// One of them, by its name.
   virtual std::optional<NamedVersion> namedVersion(const std::string& id,
                                                    const std::string& name) = 0;
+
+  // ---- comments ----
+  //
+  // Writes carry the writer's fence as log writes do (a checked fence that is no longer the
+  // lease's answers a problem at kFencedPointer). The budgets (limits::kMaxComments,
+  // kMaxCommentReplies) are the caller's to check, before it writes.
+
+  /// Stores a comment of document `id` with the replies it holds (an import brings its threads;
+  /// a new comment has none): its id. A document that does not exist is a problem.
+  virtual Result<std::int64_t> addComment(const std::string& id, const StoredComment& comment,
+                                          const Fence& fence = {}) = 0;
+  /// Adds `reply` to the end of comment `commentId`'s thread: false, storing nothing, when
+  /// document `id` has no such comment.
+  virtual Result<bool> addCommentReply(const std::string& id, std::int64_t commentId,
+                                       const StoredReply& reply, const Fence& fence = {}) = 0;
+  /// Resolves (`resolved`) or reopens comment `commentId`, recording who (`author`, `authorName`)
+  /// and when (`timeMs`, 0: now); false when document `id` has no such comment.
+  virtual Result<bool> setCommentResolved(const std::string& id, std::int64_t commentId,
+                                          bool resolved, const std::string& author,
+                                          const std::string& authorName, std::int64_t timeMs,
+                                          const Fence& fence = {}) = 0;
+  /// Deletes a comment and its thread: false when document `id` has no such comment.
+  virtual Result<bool> deleteComment(const std::string& id, std::int64_t commentId,
+                                     const Fence& fence = {}) = 0;
+  /// The document's comments with their threads, oldest first (by id).
+  virtual std::vector<StoredComment> comments(const std::string& id) = 0;
+  /// One of them, when document `id` has it.
+  virtual std::optional<StoredComment> comment(const std::string& id, std::int64_t commentId) = 0;
+  /// How many comments document `id` holds (the kMaxComments budget).
+  virtual std::size_t commentCount(const std::string& id) = 0;
 
   /// Keeps a file as sent (an upload); its id. A file over 1 MiB is written a part of 1 MiB per
   /// transaction, so that other commits wait for one part at most; `betweenParts` runs before
