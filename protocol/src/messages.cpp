@@ -135,9 +135,9 @@ using detail::ObjectReader;
 using detail::Problems;
 using detail::Value;
 
-constexpr std::array<std::string_view, 12> kTypes{"hello", "op",      "undo",     "redo",
-                                                  "view",  "follow",  "presence", "pick",
-                                                  "ping",  "weights", "set-name", "restore"};
+constexpr std::array<std::string_view, 15> kTypes{
+    "hello", "op",      "undo",     "redo",    "view",    "follow", "presence", "pick",
+    "ping",  "weights", "set-name", "restore", "comment", "reply",  "resolve"};
 
 std::string typeList() {
   std::string out;
@@ -147,6 +147,22 @@ std::string typeList() {
 
 void checkDirection(Problems& problems, const std::string& pointer, Vec3 direction) {
   if (const char* problem = directionProblem(direction)) problems.add(pointer, problem);
+}
+
+/// A pin's own rules beyond its fields' types: its directions, and one point at most.
+void checkPin(Problems& problems, const std::string& pointer, const CommentPin& pin) {
+  checkDirection(problems, pointer + "/light", pin.light);
+  if (pin.point) checkDirection(problems, pointer + "/point/normal", pin.point->normal);
+  if (pin.point && pin.plane)
+    problems.add(pointer + "/plane",
+                 "a comment is pinned to a point of the model or one of the plane, not both");
+}
+
+/// A comment's or a reply's "text" (commentTextProblems).
+void readCommentText(ObjectReader& reader, Problems& problems, std::string& out) {
+  const std::optional<Value> member = reader.requiredMember("text");
+  if (!member || !read(*member, out)) return;
+  for (const Problem& p : commentTextProblems(out)) problems.add("/text", p.message);
 }
 
 /// Reads the fields of a message of type `type` (known to be one of kTypes).
@@ -197,6 +213,26 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
     RestoreMessage m;
     m.seq = readSeq();
     r.required("version", m.version, kDocumentVersion);
+    return m;
+  }
+  if (type == "comment") {
+    CommentMessage m;
+    m.seq = readSeq();
+    readCommentText(r, problems, m.text);
+    if (r.required("pin", m.pin) && problems.empty()) checkPin(problems, "/pin", m.pin);
+    return m;
+  }
+  if (type == "reply" || type == "resolve") {
+    std::int64_t seqRead = readSeq();
+    std::uint64_t comment = 0;
+    r.required("comment", comment, kWireInteger);
+    if (type == "reply") {
+      ReplyMessage m{seqRead, asInt64(comment), {}};
+      readCommentText(r, problems, m.text);
+      return m;
+    }
+    ResolveMessage m{seqRead, asInt64(comment), true};
+    r.required("resolved", m.resolved);
     return m;
   }
   if (type == "view") {
@@ -294,6 +330,32 @@ Result<Cursor> decodeCursor(const nlohmann::json& json) {
 
 nlohmann::json encodeCamera(const Camera& camera) {
   return detail::encode(camera);
+}
+
+nlohmann::json encodeCommentPin(const CommentPin& pin) {
+  return detail::encode(pin);
+}
+
+Result<CommentPin> decodeCommentPin(const nlohmann::json& json) {
+  Problems problems;
+  CommentPin pin;
+  detail::read(Value(json, problems), pin);
+  if (problems.empty()) checkPin(problems, "", pin);
+  if (!problems.empty()) return problems.take();
+  return pin;
+}
+
+std::vector<Problem> commentTextProblems(const std::string& text) {
+  constexpr std::size_t kMost = limits::kMaxCommentBytes;
+  if (text.size() > kMost)
+    return {{"", "must be at most " + std::to_string(kMost) + " bytes long (UTF-8), not " +
+                     std::to_string(text.size())}};
+  if (toValidUtf8(text) != text) return {{"", "must be valid UTF-8"}};
+  const bool blank = std::all_of(text.begin(), text.end(), [](char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+  });
+  if (blank) return {{"", "must not be empty (or only white space)"}};
+  return {};
 }
 
 }  // namespace glint::protocol

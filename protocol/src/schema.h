@@ -28,6 +28,7 @@
 #include "glint/core/ops.h"
 #include "glint/core/polar_curve.h"
 #include "glint/protocol/codec.h"
+#include "glint/protocol/messages.h"
 #include "json_reader.h"
 #include "json_writer.h"
 
@@ -450,6 +451,22 @@ void describe(Io& io, Like<SetDocumentOp> auto& op) {
   io.optional("description", op.description);
   io.required("scene", op.scene);
   io.required("highlight", op.highlight);
+}
+
+template <typename Io>
+void describe(Io& io, Like<SurfacePoint> auto& p) {
+  io.required("position", p.position);
+  io.required("normal", p.normal);
+}
+
+/// A comment's pin (messages.h): the same fields in a `comment` message, a REST body, a stored
+/// row and a broadcast comment.
+template <typename Io>
+void describe(Io& io, Like<CommentPin> auto& pin) {
+  io.required("light", pin.light);
+  io.required("camera", pin.camera);
+  io.optional("point", pin.point);
+  io.optional("plane", pin.plane);
 }
 
 }  // namespace glint::protocol::detail

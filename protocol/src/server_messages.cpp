@@ -317,6 +317,58 @@ void describe(Io& io, Like<VersionUnnamedMessage> auto& m) {
   io.required("version", m.version, kDocumentVersion);
 }
 
+/// A comment's ids: the store's row numbers, positive.
+inline constexpr IntRange kCommentId{1, kMaxWireInteger};
+inline constexpr MaxItems kMaxReplies{limits::kMaxCommentReplies};
+
+/// A CommentMark's fields, flat in the object that holds them.
+template <typename Io>
+void describeMark(Io& io, Like<CommentMark> auto& m) {
+  io.required("author", m.author);
+  io.required("author_name", m.authorName);
+  io.required("time_ms", m.timeMs, kTime);
+}
+
+template <typename Io>
+void describe(Io& io, Like<CommentMark> auto& m) {
+  describeMark(io, m);
+}
+
+template <typename Io>
+void describe(Io& io, Like<CommentReply> auto& r) {
+  describeMark(io, r.by);
+  io.required("text", r.text);
+}
+
+template <typename Io>
+void describe(Io& io, Like<Comment> auto& c) {
+  io.required("id", c.id, kCommentId);
+  io.required("version", c.version, kDocumentVersion);
+  describeMark(io, c.by);
+  io.required("text", c.text);
+  io.required("pin", c.pin);
+  io.required("resolved", c.resolved);
+  io.optional("resolution", c.resolution);
+  io.required("replies", c.replies, kMaxReplies);
+}
+
+template <typename Io>
+void describe(Io& io, Like<CommentAddedMessage> auto& m) {
+  io.required("comment", m.comment);
+  io.optional("seq", m.seq, kSeq);
+}
+
+template <typename Io>
+void describe(Io& io, Like<CommentUpdatedMessage> auto& m) {
+  io.required("comment", m.comment);
+  io.optional("seq", m.seq, kSeq);
+}
+
+template <typename Io>
+void describe(Io& io, Like<CommentDeletedMessage> auto& m) {
+  io.required("id", m.id, kCommentId);
+}
+
 }  // namespace detail
 
 namespace {
@@ -386,6 +438,21 @@ std::optional<std::int64_t> seqOf(const nlohmann::json& json) {
 }
 
 }  // namespace
+
+nlohmann::json encodeComment(const Comment& comment) {
+  return detail::encode(comment);
+}
+
+Result<Comment> decodeComment(const nlohmann::json& json) {
+  Problems problems;
+  Comment comment;
+  detail::read(Value(json, problems), comment);
+  if (!problems.empty()) return problems.take();
+  // The pin's own rules, as a comment message's.
+  Result<CommentPin> pin = decodeCommentPin(encodeCommentPin(comment.pin));
+  if (!pin) return prefixed(pin.problems(), "/pin");
+  return comment;
+}
 
 const char* clientRoleName(ClientRole role) {
   return role == ClientRole::Edit ? "edit" : "view";

@@ -98,7 +98,7 @@ void sendProblems(Response& res, int status, const std::string& code,
 
 /// The status for an op outcome's code.
 int statusFor(const std::string& code) {
-  if (code == "read-only") return 403;
+  if (code == "read-only" || code == "forbidden") return 403;
   if (code == "conflict" || code == kNameTaken) return 409;
   if (code == kNotFound) return 404;
   if (code == kPreconditionFailed) return 412;
@@ -387,10 +387,13 @@ void sendBusy(Response& res) {
 /// writes the error and returns null otherwise.
 /// In a cluster a read is answered here whoever owns the document; an edit only by its owner:
 /// another live owner's URL comes back as a 307 (the same method and body, there).
-std::shared_ptr<Session> openFor(Context& ctx, const Request& req, Response& res, Role needed) {
+/// `writes`: a request that writes with less than the edit token (a comment) is also served by
+/// the owner alone.
+std::shared_ptr<Session> openFor(Context& ctx, const Request& req, Response& res, Role needed,
+                                 bool writes = false) {
   const std::string id = req.matches[1];
   Result<std::shared_ptr<Session>> session =
-      needed == Role::Edit ? ctx.hub.open(id) : ctx.hub.openForReading(id);
+      needed == Role::Edit || writes ? ctx.hub.open(id) : ctx.hub.openForReading(id);
   if (!session) {
     if (session.error() == kNotFound) {
       sendError(res, 404, kNotFound, "no document with id " + id);
@@ -543,9 +546,10 @@ std::size_t bodyLimitFor(const std::string& method, const std::string& path, con
   constexpr std::size_t kSmallBody =
       protocol::limits::kMaxSmallBodyBytes;  // rename, duplicate, pick
   auto endsWith = [&](std::string_view tail) { return path.ends_with(tail); };
-  if (method == "POST" && (endsWith("/rename") || endsWith("/duplicate") || endsWith("/pick") ||
-                           endsWith("/named-versions") || endsWith("/restore") ||
-                           path.find("/tokens/") != std::string::npos))
+  if (method == "POST" &&
+      (endsWith("/rename") || endsWith("/duplicate") || endsWith("/pick") ||
+       endsWith("/named-versions") || endsWith("/restore") || endsWith("/comments") ||
+       endsWith("/replies") || endsWith("/resolve") || path.find("/tokens/") != std::string::npos))
     return kSmallBody;
   if (method == "POST" && path == "/api/fit") return limits.maxFitBodyBytes;
   if (method == "POST" && endsWith("/mesh")) return limits.maxObjBytes;
@@ -753,6 +757,9 @@ void getConfig(Context& ctx, const Request& req, Response& res) {
               {"max_display_name_bytes", protocol::limits::kMaxDisplayNameBytes},
               {"max_version_name_bytes", protocol::limits::kMaxVersionNameBytes},
               {"max_named_versions", protocol::limits::kMaxNamedVersions},
+              {"max_comment_bytes", protocol::limits::kMaxCommentBytes},
+              {"max_comments", protocol::limits::kMaxComments},
+              {"max_comment_replies", protocol::limits::kMaxCommentReplies},
               {"max_layer_size", protocol::limits::kMaxLayerSize},
               {"max_layer_texels", l.maxLayerTexels},
               {"max_configurations", protocol::limits::kMaxConfigurations},
@@ -781,18 +788,77 @@ void listDocs(Context& ctx, const Request& req, Response& res) {
 }
 
 /// A new document (from version 0, with new tokens): 201 with its record and tokens.
-void createAndAnswer(Context& ctx, Response& res, const std::string& name, Document doc) {
+/// An imported comment's author ids, marked so that they can never be an id this server
+/// assigns (`a-...`, `t-...`): nobody becomes a bundle's author by importing it.
+std::string importedAuthor(const std::string& id) {
+  return "imported:" + id;
+}
+
+/// The `comments` of an import (an export bundle's): each as decodeComment reads it, its texts
+/// judged as a new comment's, at most kMaxComments. Re-attributed with importedAuthor and put
+/// on version 0 (the only version the new document has). Nullopt with 400 or 413 written.
+std::optional<std::vector<StoredComment>> importedComments(const json& comments, Response& res) {
+  if (!comments.is_array()) {
+    sendError(res, 400, "bad-message", "must be an array of comments", "/comments");
+    return std::nullopt;
+  }
+  constexpr std::size_t kMost = protocol::limits::kMaxComments;
+  if (comments.size() > kMost) {
+    sendError(res, 413, "too-large",
+              "must hold at most " + std::to_string(kMost) + " comments, not " +
+                  std::to_string(comments.size()),
+              "/comments");
+    return std::nullopt;
+  }
+  std::vector<StoredComment> out;
+  std::vector<Problem> problems;
+  for (std::size_t i = 0; i < comments.size(); ++i) {
+    const std::string at = "/comments/" + std::to_string(i);
+    Result<protocol::Comment> decoded = protocol::decodeComment(comments[i]);
+    if (!decoded) {
+      for (Problem& p : prefixed(decoded.problems(), at)) problems.push_back(std::move(p));
+      continue;
+    }
+    protocol::Comment& c = decoded.value();
+    for (Problem& p : prefixed(protocol::commentTextProblems(c.text), at + "/text"))
+      problems.push_back(std::move(p));
+    for (std::size_t r = 0; r < c.replies.size(); ++r)
+      for (Problem& p : prefixed(protocol::commentTextProblems(c.replies[r].text),
+                                 at + "/replies/" + std::to_string(r) + "/text"))
+        problems.push_back(std::move(p));
+    c.version = 0;
+    c.by.author = importedAuthor(c.by.author);
+    if (c.resolution) c.resolution->author = importedAuthor(c.resolution->author);
+    for (protocol::CommentReply& r : c.replies) r.by.author = importedAuthor(r.by.author);
+    out.push_back(storedCommentOf(c));
+  }
+  if (!problems.empty()) {
+    sendProblems(res, 400, "bad-message", problems);
+    return std::nullopt;
+  }
+  return out;
+}
+
+void createAndAnswer(Context& ctx, Response& res, const std::string& name, Document doc,
+                     const std::vector<StoredComment>& comments = {}) {
   doc.version = 0;
   if (std::vector<Problem> over = checkDocumentBudget(doc, ctx.hub.limits()); !over.empty())
     return sendProblems(res, 413, "too-large", prefixed(over, "/document"));
   Result<DocumentRecord> made = ctx.hub.create(name, std::move(doc));
   if (!made) return sendProblems(res, 500, "storage", made.problems());
+  for (const StoredComment& c : comments) {
+    if (Result<std::int64_t> added = ctx.hub.store().addComment(made->id, c); !added) {
+      // All or nothing: a document without the comments it was imported with is not kept.
+      (void)ctx.hub.remove(made->id);
+      return sendProblems(res, 500, "storage", added.problems());
+    }
+  }
   sendJson(res, 201, recordJson(made.value(), true));
 }
 
 void createDoc(Context& ctx, const Request& req, Response& res) {
   std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
-  if (!body || !onlyFields(*body, {"name", "example", "document"}, res)) return;
+  if (!body || !onlyFields(*body, {"name", "example", "document", "comments"}, res)) return;
   std::optional<std::string> name =
       stringField(*body, "name", res, false, protocol::limits::kMaxNameBytes);
   std::optional<std::string> example = stringField(*body, "example", res, false);
@@ -812,6 +878,17 @@ void createDoc(Context& ctx, const Request& req, Response& res) {
       return;
     }
     doc = std::move(decoded.value());
+    if (body->contains("comments")) {
+      std::optional<std::vector<StoredComment>> comments =
+          importedComments((*body)["comments"], res);
+      if (!comments) return;
+      const std::string finalName = name->empty() ? doc.name : *name;
+      return createAndAnswer(ctx, res, finalName, std::move(doc), *comments);
+    }
+  } else if (body->contains("comments")) {
+    sendError(res, 400, "bad-message", "comments come with a document (an export's bundle)",
+              "/comments");
+    return;
   } else if (!example->empty()) {
     std::optional<ExampleRecipe> recipe = exampleRecipe(*example);
     if (!recipe) {
@@ -1250,6 +1327,134 @@ void restoreVersion(Context& ctx, const Request& req, Response& res) {
   setVersionTag(res, out.versions.back());
   sendJson(res, 200,
            {{"id", session->id()}, {"version", out.versions.back()}, {"restored", version}});
+}
+
+// ---- comments -----------------------------------------------------------------------------------
+
+/// The comment the route's second capture names: its id, or nullopt with 404 written (an id
+/// that cannot be one names no comment).
+std::optional<std::int64_t> commentIdOf(const Request& req, Response& res) {
+  const std::string text = req.matches[2];
+  std::int64_t id = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+  if (ec != std::errc() || end != text.data() + text.size() || id <= 0) {
+    sendError(res, 404, kNotFound, "this document has no comment " + text, "/comment");
+    return std::nullopt;
+  }
+  return id;
+}
+
+/// A comment write's body: its known fields only, its `text` (when `withText`) judged by
+/// commentTextProblems at /text, and the writer's display name from `author` (display only:
+/// the id is the token's). Nullopt with 400 written.
+struct CommentBody {
+  json body;
+  std::string text;
+  Author author;
+};
+std::optional<CommentBody> commentBodyOf(Context& ctx, const Request& req, Response& res,
+                                         std::initializer_list<const char*> fields, bool withText) {
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
+  if (!body || !onlyFields(*body, fields, res)) return std::nullopt;
+  CommentBody out;
+  if (withText) {
+    std::optional<std::string> text =
+        stringField(*body, "text", res, true, protocol::limits::kMaxCommentBytes);
+    if (!text) return std::nullopt;
+    if (std::vector<Problem> bad = protocol::commentTextProblems(*text); !bad.empty()) {
+      sendProblems(res, 400, "bad-message", prefixed(bad, "/text"));
+      return std::nullopt;
+    }
+    out.text = std::move(*text);
+  }
+  std::optional<std::string> author =
+      stringField(*body, "author", res, false, protocol::limits::kMaxDisplayNameBytes);
+  if (!author) return std::nullopt;
+  out.author = restAuthor(req, *author);
+  out.body = std::move(*body);
+  return out;
+}
+
+void sendComment(Response& res, int status, const CommentOutcome& out) {
+  sendJson(res, status, protocol::encodeComment(out.comment));
+}
+
+/// GET /api/docs/{id}/comments?state=open|resolved|all: the comments with their threads,
+/// oldest first.
+void listComments(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View);
+  if (!session) return;
+  const std::string state = req.has_param("state") ? req.get_param_value("state") : "all";
+  if (state != "all" && state != "open" && state != "resolved")
+    return sendError(res, 400, "bad-message", "must be open, resolved or all", "/state");
+  json comments = json::array();
+  for (const StoredComment& c : ctx.hub.store().comments(session->id())) {
+    if ((state == "open" && c.resolved) || (state == "resolved" && !c.resolved)) continue;
+    comments.push_back(protocol::encodeComment(commentOf(c)));
+  }
+  sendJson(res, 200,
+           {{"comments", std::move(comments)}, {"version", session->snapshot()->version}});
+}
+
+/// POST /api/docs/{id}/comments {"text", "pin", "author"?}: 201 with the comment. Any token of
+/// the document may comment (mayComment).
+void createComment(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View, true);
+  if (!session) return;
+  std::optional<CommentBody> body = commentBodyOf(ctx, req, res, {"text", "pin", "author"}, true);
+  if (!body) return;
+  if (!body->body.contains("pin")) return sendError(res, 400, "bad-message", "is required", "/pin");
+  Result<protocol::CommentPin> pin = protocol::decodeCommentPin(body->body["pin"]);
+  if (!pin) return sendProblems(res, 400, "bad-message", prefixed(pin.problems(), "/pin"));
+  CommentOutcome out = session->addComment(body->author, body->text, pin.value());
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  sendComment(res, 201, out);
+}
+
+/// POST /api/docs/{id}/comments/{comment}/replies {"text", "author"?}: 201 with the comment.
+void replyToComment(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View, true);
+  if (!session) return;
+  std::optional<std::int64_t> comment = commentIdOf(req, res);
+  if (!comment) return;
+  std::optional<CommentBody> body = commentBodyOf(ctx, req, res, {"text", "author"}, true);
+  if (!body) return;
+  CommentOutcome out = session->replyToComment(body->author, *comment, body->text);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  sendComment(res, 201, out);
+}
+
+/// POST /api/docs/{id}/comments/{comment}/resolve {"resolved"?: true, "author"?}: 200 with the
+/// comment (`"resolved": false` reopens it).
+void resolveComment(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View, true);
+  if (!session) return;
+  std::optional<std::int64_t> comment = commentIdOf(req, res);
+  if (!comment) return;
+  std::optional<CommentBody> body = commentBodyOf(ctx, req, res, {"resolved", "author"}, false);
+  if (!body) return;
+  bool resolved = true;
+  if (body->body.contains("resolved")) {
+    if (!body->body["resolved"].is_boolean())
+      return sendError(res, 400, "bad-message", "must be true or false", "/resolved");
+    resolved = body->body["resolved"].get<bool>();
+  }
+  CommentOutcome out = session->resolveComment(body->author, *comment, resolved);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  sendComment(res, 200, out);
+}
+
+/// DELETE /api/docs/{id}/comments/{comment}: 204. Its author (the same token), or the edit or
+/// owner token.
+void deleteComment(Context& ctx, const Request& req, Response& res) {
+  auto session = openFor(ctx, req, res, Role::View, true);
+  if (!session) return;
+  std::optional<std::int64_t> comment = commentIdOf(req, res);
+  if (!comment) return;
+  const Role role = session->roleFor(tokenOf(req), ctx.hub.ownerToken());
+  CommentOutcome out = session->deleteComment(restAuthor(req, ""), role, *comment);
+  if (!out.ok) return sendRefusal(res, *session, out.code, out.problems);
+  res.status = 204;
 }
 
 void renderStill(Context& ctx, const Request& req, Response& res) {
@@ -1776,6 +1981,11 @@ void exportBundle(Context& ctx, const Request& req, Response& res) {
   if (!doc) return;
   Result<json> bundle = documentBundle(*doc);
   if (!bundle) return sendProblems(res, 500, "export", bundle.problems());
+  // The document's comments, whichever version is exported (docs/export.md).
+  json comments = json::array();
+  for (const StoredComment& c : ctx.hub.store().comments(session->id()))
+    comments.push_back(protocol::encodeComment(commentOf(c)));
+  bundle.value()["comments"] = std::move(comments);
   res.set_header("Content-Disposition",
                  "attachment; filename=\"" + session->id() + ".glint.json\"");
   res.set_header("X-Glint-Version", std::to_string(doc->version));
@@ -1860,6 +2070,18 @@ const std::vector<Route>& routes() {
       // A name may hold any character but a control one, "/" included (sent as %2F).
       {"delete", "/api/docs/{id}/named-versions/{name}",
        R"(/api/docs/([A-Za-z0-9_-]+)/named-versions/(.+))", deleteNamedVersion},
+      {"get",
+       "/api/docs/{id}/comments",
+       R"(/api/docs/([A-Za-z0-9_-]+)/comments)",
+       listComments,
+       {"state"}},
+      {"post", "/api/docs/{id}/comments", R"(/api/docs/([A-Za-z0-9_-]+)/comments)", createComment},
+      {"post", "/api/docs/{id}/comments/{comment}/replies",
+       R"(/api/docs/([A-Za-z0-9_-]+)/comments/([^/]+)/replies)", replyToComment},
+      {"post", "/api/docs/{id}/comments/{comment}/resolve",
+       R"(/api/docs/([A-Za-z0-9_-]+)/comments/([^/]+)/resolve)", resolveComment},
+      {"delete", "/api/docs/{id}/comments/{comment}",
+       R"(/api/docs/([A-Za-z0-9_-]+)/comments/([^/]+))", deleteComment},
       {"get",
        "/api/docs/{id}/render",
        R"(/api/docs/([A-Za-z0-9_-]+)/render)",

@@ -753,6 +753,237 @@ NameOutcome Session::unnameVersion(const std::string& name,
   });
 }
 
+// ---- comments -------------------------------------------------------------------------------
+
+protocol::Comment commentOf(const StoredComment& stored) {
+  protocol::Comment c;
+  c.id = stored.id;
+  c.version = stored.version;
+  c.by = {stored.author, stored.authorName, stored.timeMs};
+  c.text = stored.text;
+  if (Result<json> parsed = protocol::parseJson(stored.pin); parsed)
+    if (Result<protocol::CommentPin> pin = protocol::decodeCommentPin(parsed.value()); pin)
+      c.pin = std::move(pin.value());
+  c.resolved = stored.resolved;
+  if (!stored.resolvedBy.empty())
+    c.resolution =
+        protocol::CommentMark{stored.resolvedBy, stored.resolvedByName, stored.resolvedMs};
+  for (const StoredReply& r : stored.replies)
+    c.replies.push_back({{r.author, r.authorName, r.timeMs}, r.text});
+  return c;
+}
+
+StoredComment storedCommentOf(const protocol::Comment& comment) {
+  StoredComment s;
+  s.version = comment.version;
+  s.author = comment.by.author;
+  s.authorName = comment.by.authorName;
+  s.timeMs = comment.by.timeMs;
+  s.text = comment.text;
+  s.pin = protocol::dumpJson(protocol::encodeCommentPin(comment.pin));
+  s.resolved = comment.resolved;
+  if (comment.resolution) {
+    s.resolvedBy = comment.resolution->author;
+    s.resolvedByName = comment.resolution->authorName;
+    s.resolvedMs = comment.resolution->timeMs;
+  }
+  for (const protocol::CommentReply& r : comment.replies)
+    s.replies.push_back({r.by.author, r.by.authorName, r.by.timeMs, r.text});
+  return s;
+}
+
+namespace {
+
+CommentOutcome commentFailure(std::string code, std::vector<Problem> problems) {
+  CommentOutcome out;
+  out.code = std::move(code);
+  out.problems = std::move(problems);
+  return out;
+}
+
+CommentOutcome commentSuccess(protocol::Comment comment) {
+  CommentOutcome out;
+  out.ok = true;
+  out.comment = std::move(comment);
+  return out;
+}
+
+std::vector<Problem> noSuchComment(std::int64_t commentId) {
+  return {{"/comment", "this document has no comment " + std::to_string(commentId) +
+                           " (GET /api/docs/{id}/comments lists them)"}};
+}
+
+}  // namespace
+
+void Session::tellComment(const protocol::Comment& comment, bool added,
+                          CommentRequester requester) {
+  auto tell = [&](std::optional<std::int64_t> seq) {
+    if (added) return protocol::ServerMessage(protocol::CommentAddedMessage{comment, seq});
+    return protocol::ServerMessage(protocol::CommentUpdatedMessage{comment, seq});
+  };
+  broadcast(tell(std::nullopt), requester.client);
+  if (requester.client >= 0) sendTo(requester.client, tell(requester.seq));
+}
+
+CommentOutcome Session::addCommentNow(const Author& author, const std::string& text,
+                                      const protocol::CommentPin& pin, CommentRequester requester) {
+  if (std::vector<Problem> bad = protocol::commentTextProblems(text); !bad.empty())
+    return commentFailure("bad-message", prefixed(bad, "/text"));
+  flush();  // the comment is on the version its writer sees, staged edits included
+  if (lost_) return commentFailure(kMoved, {{"", "this document moved to another server"}});
+  constexpr std::size_t kMost = protocol::limits::kMaxComments;
+  if (store_.commentCount(id_) >= kMost)
+    return commentFailure("too-large", {{"/comment", "this document has " + std::to_string(kMost) +
+                                                         " comments, the most it may hold; "
+                                                         "delete resolved ones first"}});
+  protocol::Comment comment;
+  comment.version = doc_.version;
+  comment.by = {author.id, author.name, nowMs()};
+  comment.text = text;
+  comment.pin = pin;
+  Result<std::int64_t> added = store_.addComment(id_, storedCommentOf(comment), fence_);
+  if (!added) {
+    const bool fenced = wasFenced(added.problems());
+    if (fenced) loseOwnership();
+    return commentFailure(fenced ? kMoved : "storage", added.problems());
+  }
+  comment.id = added.value();
+  tellComment(comment, true, requester);
+  return commentSuccess(std::move(comment));
+}
+
+CommentOutcome Session::replyNow(const Author& author, std::int64_t commentId,
+                                 const std::string& text, CommentRequester requester) {
+  if (std::vector<Problem> bad = protocol::commentTextProblems(text); !bad.empty())
+    return commentFailure("bad-message", prefixed(bad, "/text"));
+  flush();
+  if (lost_) return commentFailure(kMoved, {{"", "this document moved to another server"}});
+  std::optional<StoredComment> stored = store_.comment(id_, commentId);
+  if (!stored) return commentFailure(kNotFound, noSuchComment(commentId));
+  constexpr std::size_t kMost = protocol::limits::kMaxCommentReplies;
+  if (stored->replies.size() >= kMost)
+    return commentFailure("too-large",
+                          {{"/replies", "this comment's thread has " + std::to_string(kMost) +
+                                            " replies, the most it may hold"}});
+  const StoredReply reply{author.id, author.name, nowMs(), text};
+  Result<bool> added = store_.addCommentReply(id_, commentId, reply, fence_);
+  if (!added) {
+    const bool fenced = wasFenced(added.problems());
+    if (fenced) loseOwnership();
+    return commentFailure(fenced ? kMoved : "storage", added.problems());
+  }
+  if (!added.value()) return commentFailure(kNotFound, noSuchComment(commentId));
+  stored->replies.push_back(reply);
+  protocol::Comment comment = commentOf(*stored);
+  tellComment(comment, false, requester);
+  return commentSuccess(std::move(comment));
+}
+
+CommentOutcome Session::resolveNow(const Author& author, std::int64_t commentId, bool resolved,
+                                   CommentRequester requester) {
+  flush();
+  if (lost_) return commentFailure(kMoved, {{"", "this document moved to another server"}});
+  std::optional<StoredComment> stored = store_.comment(id_, commentId);
+  if (!stored) return commentFailure(kNotFound, noSuchComment(commentId));
+  const std::int64_t now = nowMs();
+  Result<bool> changed =
+      store_.setCommentResolved(id_, commentId, resolved, author.id, author.name, now, fence_);
+  if (!changed) {
+    const bool fenced = wasFenced(changed.problems());
+    if (fenced) loseOwnership();
+    return commentFailure(fenced ? kMoved : "storage", changed.problems());
+  }
+  if (!changed.value()) return commentFailure(kNotFound, noSuchComment(commentId));
+  stored->resolved = resolved;
+  stored->resolvedBy = author.id;
+  stored->resolvedByName = author.name;
+  stored->resolvedMs = now;
+  protocol::Comment comment = commentOf(*stored);
+  tellComment(comment, false, requester);
+  return commentSuccess(std::move(comment));
+}
+
+CommentOutcome Session::addComment(const Author& author, const std::string& text,
+                                   const protocol::CommentPin& pin) {
+  return call([&] { return addCommentNow(author, text, pin); });
+}
+
+CommentOutcome Session::replyToComment(const Author& author, std::int64_t commentId,
+                                       const std::string& text) {
+  return call([&] { return replyNow(author, commentId, text); });
+}
+
+CommentOutcome Session::resolveComment(const Author& author, std::int64_t commentId,
+                                       bool resolved) {
+  return call([&] { return resolveNow(author, commentId, resolved); });
+}
+
+CommentOutcome Session::deleteComment(const Author& author, Role role, std::int64_t commentId) {
+  return call([&]() -> CommentOutcome {
+    flush();
+    if (lost_) return commentFailure(kMoved, {{"", "this document moved to another server"}});
+    std::optional<StoredComment> stored = store_.comment(id_, commentId);
+    if (!stored) return commentFailure(kNotFound, noSuchComment(commentId));
+    if (stored->author != author.id && !mayDeleteAnyComment(role))
+      return commentFailure(
+          "forbidden", {{"/comment", "comment " + std::to_string(commentId) +
+                                         " is another person's: only its author, or the "
+                                         "holder of the document's edit token, may delete it"}});
+    Result<bool> deleted = store_.deleteComment(id_, commentId, fence_);
+    if (!deleted) {
+      const bool fenced = wasFenced(deleted.problems());
+      if (fenced) loseOwnership();
+      return commentFailure(fenced ? kMoved : "storage", deleted.problems());
+    }
+    if (!deleted.value()) return commentFailure(kNotFound, noSuchComment(commentId));
+    broadcast(protocol::CommentDeletedMessage{commentId}, -1);
+    return commentSuccess(commentOf(*stored));
+  });
+}
+
+void Session::postCommentCommand(
+    std::int64_t clientId, std::int64_t seq,
+    std::function<CommentOutcome(const Author&, CommentRequester)> work) {
+  post([this, clientId, seq, work = std::move(work)] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    const ClientEntry c = it->second;
+    CommentOutcome out;
+    if (!mayComment(c.role)) {
+      out = commentFailure("read-only", {{"", "this client's token may not comment"}});
+    } else {
+      out = work(c.author, CommentRequester{clientId, seq});
+    }
+    if (out.ok) return;  // its comment-added or comment-updated was the answer
+    flush();             // after the answers to what the client sent before
+    OpOutcome refused;
+    refused.code = out.code;
+    refused.problems = std::move(out.problems);
+    sendTo(clientId, rejectOf(seq, refused));
+  });
+}
+
+void Session::postComment(std::int64_t clientId, protocol::CommentMessage message) {
+  postCommentCommand(clientId, message.seq,
+                     [this, message](const Author& author, CommentRequester requester) {
+                       return addCommentNow(author, message.text, message.pin, requester);
+                     });
+}
+
+void Session::postReply(std::int64_t clientId, protocol::ReplyMessage message) {
+  postCommentCommand(clientId, message.seq,
+                     [this, message](const Author& author, CommentRequester requester) {
+                       return replyNow(author, message.comment, message.text, requester);
+                     });
+}
+
+void Session::postResolve(std::int64_t clientId, protocol::ResolveMessage message) {
+  postCommentCommand(clientId, message.seq,
+                     [this, message](const Author& author, CommentRequester requester) {
+                       return resolveNow(author, message.comment, message.resolved, requester);
+                     });
+}
+
 Result<std::string> Session::rotateToken(Grant which) {
   if (which != Grant::Edit && which != Grant::View)
     return Problem{"/token", "only a document's edit or view token can be replaced"};

@@ -109,12 +109,14 @@ class RateLimit {
   Clock::time_point last_ = Clock::now();
 };
 
-/// An op, undo, redo or restore message (answered by ack or reject, never by a bare error).
+/// An op, undo, redo or restore message (answered by ack or reject, never by a bare error), or
+/// a comment, reply or resolve (answered by a broadcast or a reject).
 inline bool isEdit(const json& message) {
   if (!message.is_object() || !message.contains("type") || !message["type"].is_string())
     return false;
   const std::string& type = message["type"].get_ref<const std::string&>();
-  return type == "op" || type == "undo" || type == "redo" || type == "restore";
+  return type == "op" || type == "undo" || type == "redo" || type == "restore" ||
+         type == "comment" || type == "reply" || type == "resolve";
 }
 
 /// A connection as the lobby sees it: one that may be asked to leave.
@@ -617,6 +619,35 @@ class Connection : public ClientSink,
   void handle(protocol::RestoreMessage& m) {
     if (!admitEdit(m.seq)) return;
     session_->postRestore(clientId_, m.seq, m.version);
+  }
+
+  /// A comment command: any joined client, held to the ops' rate whatever its role (a view
+  /// token's reviewer comments too; the session checks the capability).
+  bool admitComment(std::int64_t seq) {
+    if (!session_) {
+      sendReject(seq, "hello-first", {{"", "send hello first"}});
+      return false;
+    }
+    if (!opLimit_.take()) {
+      sendReject(seq, "rate-limited", {{"", "more than the ops per second this server allows"}});
+      return false;
+    }
+    return true;
+  }
+
+  void handle(protocol::CommentMessage& m) {
+    if (!admitComment(m.seq)) return;
+    session_->postComment(clientId_, std::move(m));
+  }
+
+  void handle(protocol::ReplyMessage& m) {
+    if (!admitComment(m.seq)) return;
+    session_->postReply(clientId_, std::move(m));
+  }
+
+  void handle(protocol::ResolveMessage& m) {
+    if (!admitComment(m.seq)) return;
+    session_->postResolve(clientId_, std::move(m));
   }
 
   void handle(protocol::SetNameMessage& m) {

@@ -108,6 +108,19 @@ json encodeMessage(const protocol::ClientMessage& message) {
     json operator()(const protocol::RestoreMessage& m) const {
       return {{"type", "restore"}, {"seq", m.seq}, {"version", m.version}};
     }
+    json operator()(const protocol::CommentMessage& m) const {
+      return {{"type", "comment"},
+              {"seq", m.seq},
+              {"text", m.text},
+              {"pin", protocol::encodeCommentPin(m.pin)}};
+    }
+    json operator()(const protocol::ReplyMessage& m) const {
+      return {{"type", "reply"}, {"seq", m.seq}, {"comment", m.comment}, {"text", m.text}};
+    }
+    json operator()(const protocol::ResolveMessage& m) const {
+      return {
+          {"type", "resolve"}, {"seq", m.seq}, {"comment", m.comment}, {"resolved", m.resolved}};
+    }
   };
   return std::visit(Encoder{}, message);
 }
@@ -156,6 +169,18 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     bool operator()(const protocol::RestoreMessage& m) const {
       const auto& o = std::get<protocol::RestoreMessage>(other);
       return m.seq == o.seq && m.version == o.version;
+    }
+    bool operator()(const protocol::CommentMessage& m) const {
+      const auto& o = std::get<protocol::CommentMessage>(other);
+      return m.seq == o.seq && m.text == o.text && m.pin == o.pin;
+    }
+    bool operator()(const protocol::ReplyMessage& m) const {
+      const auto& o = std::get<protocol::ReplyMessage>(other);
+      return m.seq == o.seq && m.comment == o.comment && m.text == o.text;
+    }
+    bool operator()(const protocol::ResolveMessage& m) const {
+      const auto& o = std::get<protocol::ResolveMessage>(other);
+      return m.seq == o.seq && m.comment == o.comment && m.resolved == o.resolved;
     }
   };
   return std::visit(Compare{b}, a);

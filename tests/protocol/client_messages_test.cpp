@@ -159,6 +159,80 @@ TEST(Restore, DecodesASeqAndAVersionAndRefusesOthersByPointer) {
   EXPECT_EQ(std::get<MessageError>(decoded).seq, 9);
 }
 
+// Comments (issue 15): a comment carries its text and its pin; a reply and a resolve name a
+// comment by id. Each problem names its field; the seq is still read (a reject by seq answers).
+TEST(Comments, DecodeTheirFieldsAndRefuseOthersByPointer) {
+  const json pin = {{"light", {0, 1, 1}},
+                    {"camera", {{"yaw", 0.5}, {"pitch", 0.2}}},
+                    {"point", {{"position", {0, 0, 1}}, {"normal", {0, 0, 2}}}}};
+  const CommentMessage c = messageOf<CommentMessage>(
+      {{"type", "comment"}, {"seq", 3}, {"text", "too hot"}, {"pin", pin}});
+  EXPECT_EQ(c.seq, 3);
+  EXPECT_EQ(c.text, "too hot");
+  EXPECT_EQ(c.pin.light, Vec3(0, 1, 1));
+  EXPECT_EQ(c.pin.camera.yaw, 0.5);
+  EXPECT_EQ(c.pin.camera.distance, Camera{}.distance);
+  ASSERT_TRUE(c.pin.point);
+  EXPECT_EQ(c.pin.point->normal, Vec3(0, 0, 2));
+  EXPECT_FALSE(c.pin.plane);
+  Result<CommentPin> back = decodeCommentPin(encodeCommentPin(c.pin));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back.value(), c.pin);
+
+  json planePin = pin;
+  planePin.erase("point");
+  planePin["plane"] = {0.25, -0.5};
+  EXPECT_EQ(*messageOf<CommentMessage>(
+                 {{"type", "comment"}, {"seq", 1}, {"text", "x"}, {"pin", planePin}})
+                 .pin.plane,
+            Vec2(0.25, -0.5));
+
+  auto comment = [&](json text, json p) {
+    return json{{"type", "comment"}, {"seq", 4}, {"text", std::move(text)}, {"pin", std::move(p)}};
+  };
+  EXPECT_TRUE(sameProblems(problemsOf(comment("", pin)),
+                           {{"/text", "must not be empty (or only white space)"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(comment(" \n ", pin)),
+                           {{"/text", "must not be empty (or only white space)"}}));
+  EXPECT_TRUE(sameProblems(problemsOf(comment(std::string(4001, 'x'), pin)),
+                           {{"/text", "must be at most 4000 bytes long (UTF-8), not 4001"}}));
+  EXPECT_EQ(messageOf<CommentMessage>(comment(std::string(4000, 'x'), pin)).text.size(), 4000u);
+  json zeroLight = pin;
+  zeroLight["light"] = {0, 0, 0};
+  EXPECT_TRUE(sameProblems(
+      problemsOf(comment("x", zeroLight)),
+      {{"/pin/light", "must not be the zero vector (a direction needs a non-zero component)"}}));
+  json both = pin;
+  both["plane"] = {0, 0};
+  EXPECT_TRUE(sameProblems(
+      problemsOf(comment("x", both)),
+      {{"/pin/plane",
+        "a comment is pinned to a point of the model or one of the plane, not both"}}));
+  json noCamera = pin;
+  noCamera.erase("camera");
+  noCamera["author"] = "someone else";  // identity is the server's: no such field
+  EXPECT_TRUE(sameProblems(problemsOf(comment("x", noCamera)),
+                           {{"/pin/author", "unknown field"}, {"/pin/camera", "is required"}}));
+  auto decoded = decodeClientMessage(comment("", pin));
+  ASSERT_TRUE(std::holds_alternative<MessageError>(decoded));
+  EXPECT_EQ(std::get<MessageError>(decoded).seq, 4);
+
+  const ReplyMessage r =
+      messageOf<ReplyMessage>({{"type", "reply"}, {"seq", 5}, {"comment", 12}, {"text", "agreed"}});
+  EXPECT_EQ(r.seq, 5);
+  EXPECT_EQ(r.comment, 12);
+  EXPECT_EQ(r.text, "agreed");
+  EXPECT_TRUE(sameProblems(problemsOf({{"type", "reply"}, {"seq", 5}, {"text", "x"}}),
+                           {{"/comment", "is required"}}));
+  const ResolveMessage done = messageOf<ResolveMessage>(
+      {{"type", "resolve"}, {"seq", 6}, {"comment", 12}, {"resolved", false}});
+  EXPECT_EQ(done.comment, 12);
+  EXPECT_FALSE(done.resolved);
+  EXPECT_TRUE(sameProblems(
+      problemsOf({{"type", "resolve"}, {"seq", 6}, {"comment", 12}, {"resolved", "yes"}}),
+      {{"/resolved", "must be true or false"}}));
+}
+
 TEST(DecodeCursor, IsTheInverseOfEncodeCursor) {
   const Cursor c{CursorArea::Model, 0.25, -3};
   Result<Cursor> back = decodeCursor(encodeCursor(c));

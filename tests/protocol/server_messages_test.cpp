@@ -92,6 +92,22 @@ PickHit sampleHit() {
 }
 
 /// One message of each kind with every optional field set, then the same kinds with none.
+/// A comment with every field set: a surface point, a thread, a resolution.
+Comment sampleComment() {
+  Comment c;
+  c.id = 42;
+  c.version = 17;
+  c.by = {"a-0123456789abcdef", "Ann", 1718000000123};
+  c.text = "the rim light is too hot here";
+  c.pin.light = {0, 1, 1};
+  c.pin.camera = Camera{0.5, 0.25, 2.5, 35};
+  c.pin.point = SurfacePoint{{0, 0.5, 0.8}, {0, 0.6, 0.8}};
+  c.resolved = true;
+  c.resolution = CommentMark{"t-fedcba9876543210", "pipeline", 1718000009000};
+  c.replies = {{{"a-1111222233334444", "Bob", 1718000005000}, "softer in v18"}};
+  return c;
+}
+
 std::vector<ServerMessage> fullSamples() {
   WelcomeMessage welcome = todaysWelcome();
   welcome.clients[1].author = "a-0123456789abcdef";
@@ -119,6 +135,9 @@ std::vector<ServerMessage> fullSamples() {
       VersionNamedMessage{"approved for shot 12", 17, "t-0123456789abcdef", "pipeline",
                           1718000000123},
       VersionUnnamedMessage{"approved for shot 12", 17},
+      CommentAddedMessage{sampleComment(), 7},
+      CommentUpdatedMessage{sampleComment(), -2},
+      CommentDeletedMessage{42},
   };
 }
 
@@ -142,6 +161,9 @@ std::vector<ServerMessage> minimalSamples() {
       PongMessage{0, 0},
       VersionNamedMessage{"v", 0, "", "", 0},
       VersionUnnamedMessage{"v", 0},
+      CommentAddedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
+      CommentUpdatedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
+      CommentDeletedMessage{1},
   };
 }
 
@@ -227,9 +249,10 @@ TEST(ServerMessages, EqualityNoticesEveryKindOfDifference) {
 
 TEST(ServerMessages, EveryKindHasItsWireType) {
   const std::vector<std::string> types = {
-      "welcome", "ack",      "reject",        "error",          "op",      "joined",
-      "left",    "presence", "name",          "document",       "renamed", "pick",
-      "weights", "pong",     "version-named", "version-unnamed"};
+      "welcome",         "ack",           "reject",          "error",          "op",
+      "joined",          "left",          "presence",        "name",           "document",
+      "renamed",         "pick",          "weights",         "pong",           "version-named",
+      "version-unnamed", "comment-added", "comment-updated", "comment-deleted"};
   const std::vector<ServerMessage> samples = fullSamples();
   ASSERT_EQ(samples.size(), types.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
@@ -393,6 +416,44 @@ TEST(ServerMessagesWire, VersionNamedAndUnnamed) {
   EXPECT_TRUE(hasProblem(errorOf(missing).problems, {"/author_name", "is required"}));
   json negative = {{"type", "version-unnamed"}, {"name", "x"}, {"version", -1}};
   EXPECT_EQ(errorOf(negative).problems.front().pointer, "/version");
+}
+
+// Comments (issue 15): the wire form docs/protocol.md gives.
+TEST(ServerMessagesWire, CommentAddedUpdatedAndDeleted) {
+  Comment c;
+  c.id = 7;
+  c.version = 3;
+  c.by = {"a-01", "Ann", 5};
+  c.text = "hot";
+  c.pin.plane = Vec2{0.25, -0.5};
+  EXPECT_EQ(
+      encodeServerMessage(CommentAddedMessage{c, std::nullopt}),
+      R"({"comment":{"author":"a-01","author_name":"Ann","id":7,"pin":{"camera":{"distance":3.0,)"
+      R"("fovY":40.0,"pitch":0.0,"yaw":0.0},"light":[0.0,0.0,1.0],"plane":[0.25,-0.5]},)"
+      R"("replies":[],"resolved":false,"text":"hot","time_ms":5,"version":3},)"
+      R"("type":"comment-added"})");
+  EXPECT_EQ(encodeServerMessage(CommentDeletedMessage{7}), R"({"id":7,"type":"comment-deleted"})");
+  c.resolved = true;
+  c.resolution = CommentMark{"t-02", "ci", 9};
+  c.replies = {{{"a-03", "Bob", 8}, "ok"}};
+  const json updated = json::parse(encodeServerMessage(CommentUpdatedMessage{c, 12}));
+  EXPECT_EQ(updated["seq"], 12);  // the writer's own copy
+  EXPECT_EQ(updated["comment"]["resolution"],
+            (json{{"author", "t-02"}, {"author_name", "ci"}, {"time_ms", 9}}));
+  EXPECT_EQ(updated["comment"]["replies"],
+            (json::array(
+                {{{"author", "a-03"}, {"author_name", "Bob"}, {"time_ms", 8}, {"text", "ok"}}})));
+  EXPECT_EQ(encodeComment(c), updated["comment"]);
+  Result<Comment> back = decodeComment(updated["comment"]);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back.value(), c);
+  // Ids are positive; a comment's pin follows the pin's rules.
+  json zero = {{"type", "comment-deleted"}, {"id", 0}};
+  EXPECT_EQ(errorOf(zero).problems.front().pointer, "/id");
+  json bad = updated["comment"];
+  bad["pin"]["light"] = {0, 0, 0};
+  ASSERT_FALSE(decodeComment(bad).ok());
+  EXPECT_EQ(decodeComment(bad).problems().front().pointer, "/pin/light");
 }
 
 TEST(ServerMessagesWire, PickAsToday) {

@@ -611,5 +611,129 @@ TEST_F(SessionTest, AClientsRestoreIsAckedHeardAndUndoneByItsAuthor) {
   EXPECT_TRUE(session->snapshot()->highlight == v0.highlight);
 }
 
+// ---- comments (issue 15) -----------------------------------------------------------------------
+
+protocol::CommentPin pinAt(Vec3 light) {
+  protocol::CommentPin pin;
+  pin.light = light;
+  pin.camera = Camera{0.5, 0.25, 2.5, 35};
+  pin.point = protocol::SurfacePoint{{0, 0, 1}, {0, 0, 1}};
+  return pin;
+}
+
+// A view-only reviewer comments over the socket; everyone hears the comment, with the author
+// the server knows (not a name the message gave), on the version it was written on; replies
+// and resolving reach everyone as the whole comment; none of it makes a version.
+TEST_F(SessionTest, AViewerCommentsAndEveryoneHearsTheThread) {
+  auto ann = std::make_shared<FakeSink>();
+  auto cy = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, Author{"a-ann", "ann"}, Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->join(3, Author{"a-cy", "cy"}, Role::View, cy, 8).ok());
+  ASSERT_TRUE(
+      session->apply(1, Author{"a-ann", "ann"}, 1, Role::Edit, SetDiffuseOp{{0.5, 0, 0}}).ok);
+  session->postComment(3, {4, "too hot at the rim", pinAt({0, 1, 1})});
+  session->call([] {});
+  for (auto* sink : {ann.get(), cy.get()}) {
+    const std::vector<json> heard = sink->ofType("comment-added");
+    ASSERT_EQ(heard.size(), 1u);
+    EXPECT_EQ(heard[0]["comment"]["author"], "a-cy");
+    EXPECT_EQ(heard[0]["comment"]["author_name"], "cy");
+    EXPECT_EQ(heard[0]["comment"]["version"], 1);
+    EXPECT_EQ(heard[0]["comment"]["text"], "too hot at the rim");
+    EXPECT_EQ(heard[0]["comment"]["pin"]["light"], json({0.0, 1.0, 1.0}));
+    EXPECT_EQ(heard[0]["comment"]["pin"]["camera"]["yaw"], 0.5);
+    EXPECT_EQ(heard[0]["comment"]["resolved"], false);
+  }
+  EXPECT_TRUE(cy->ofType("reject").empty());
+  // The writer's copy answers its request by seq; nobody else's carries one.
+  EXPECT_EQ(cy->ofType("comment-added")[0]["seq"], 4);
+  EXPECT_FALSE(ann->ofType("comment-added")[0].contains("seq"));
+  const std::int64_t id = cy->ofType("comment-added")[0]["comment"]["id"].get<std::int64_t>();
+  session->postReply(1, {5, id, "softer in the next version"});
+  session->postResolve(3, {5, id, true});
+  session->call([] {});
+  const std::vector<json> updates = ann->ofType("comment-updated");
+  ASSERT_EQ(updates.size(), 2u);
+  EXPECT_EQ(updates[0]["comment"]["replies"].size(), 1u);
+  EXPECT_EQ(updates[0]["comment"]["replies"][0]["author"], "a-ann");
+  EXPECT_EQ(updates[1]["comment"]["resolved"], true);
+  EXPECT_EQ(updates[1]["comment"]["resolution"]["author"], "a-cy");
+  EXPECT_EQ(updates[1]["comment"]["replies"].size(), 1u);
+  EXPECT_EQ(updates[0]["seq"], 5);  // ann's own reply
+  EXPECT_FALSE(updates[1].contains("seq"));
+  EXPECT_EQ(cy->ofType("comment-updated")[1]["seq"], 5);  // cy's own resolve
+  EXPECT_EQ(session->snapshot()->version, 1u);            // comments make no version
+  // Stored as heard.
+  const std::vector<StoredComment> stored = store->comments("doc");
+  ASSERT_EQ(stored.size(), 1u);
+  EXPECT_EQ(protocol::encodeComment(commentOf(stored[0])), updates[1]["comment"]);
+  // Reopened over REST's path, by a token.
+  CommentOutcome reopened = session->resolveComment(Author{"t-1", "pipeline"}, id, false);
+  ASSERT_TRUE(reopened.ok) << reopened.code;
+  EXPECT_FALSE(reopened.comment.resolved);
+  EXPECT_EQ(reopened.comment.resolution->author, "t-1");
+  EXPECT_EQ(cy->ofType("comment-updated").size(), 3u);
+}
+
+// Bad input, a missing comment, a full thread or document: refused by pointer, nothing stored,
+// nothing heard; only the author (or an editor) deletes a comment.
+TEST_F(SessionTest, CommentRefusalsStoreNothingAndOnlyTheAuthorOrAnEditorDeletes) {
+  auto ann = std::make_shared<FakeSink>();
+  auto cy = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, Author{"a-ann", "ann"}, Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->join(3, Author{"a-cy", "cy"}, Role::View, cy, 8).ok());
+  const Author dee{"a-dee", "dee"};
+  EXPECT_EQ(session->addComment(dee, " ", pinAt({0, 0, 1})).code, "bad-message");
+  EXPECT_EQ(session->addComment(dee, " ", pinAt({0, 0, 1})).problems.at(0).pointer, "/text");
+  EXPECT_EQ(session->replyToComment(dee, 99, "x").code, kNotFound);
+  EXPECT_EQ(session->replyToComment(dee, 99, "x").problems.at(0).pointer, "/comment");
+  EXPECT_EQ(session->resolveComment(dee, 99, true).code, kNotFound);
+  EXPECT_EQ(session->deleteComment(dee, Role::Edit, 99).code, kNotFound);
+  session->postReply(3, {8, 99, "x"});
+  session->call([] {});
+  ASSERT_EQ(cy->ofType("reject").size(), 1u);
+  EXPECT_EQ(cy->ofType("reject")[0]["seq"], 8);
+  EXPECT_EQ(cy->ofType("reject")[0]["code"], kNotFound);
+  EXPECT_EQ(cy->ofType("reject")[0]["pointer"], "/comment");
+  EXPECT_TRUE(store->comments("doc").empty());
+  EXPECT_TRUE(ann->ofType("comment-added").empty());
+  EXPECT_TRUE(ann->ofType("comment-updated").empty());
+
+  // Only its author, or an editor, deletes a comment.
+  const std::int64_t cys =
+      session->addComment(Author{"a-cy", "cy"}, "mine", pinAt({0, 0, 1})).comment.id;
+  CommentOutcome notYours = session->deleteComment(dee, Role::View, cys);
+  EXPECT_EQ(notYours.code, "forbidden");
+  EXPECT_EQ(notYours.problems.at(0).pointer, "/comment");
+  EXPECT_EQ(store->commentCount("doc"), 1u);
+  EXPECT_TRUE(session->deleteComment(Author{"a-cy", "cy"}, Role::View, cys).ok);
+  ASSERT_EQ(ann->ofType("comment-deleted").size(), 1u);
+  EXPECT_EQ(ann->ofType("comment-deleted")[0]["id"], cys);
+  const std::int64_t other = session->addComment(dee, "dee's", pinAt({0, 0, 1})).comment.id;
+  EXPECT_TRUE(session->deleteComment(Author{"a-ann", "ann"}, Role::Edit, other).ok);
+  EXPECT_EQ(store->commentCount("doc"), 0u);
+
+  // The thread's budget, checked before the write.
+  const std::int64_t full = session->addComment(dee, "long thread", pinAt({0, 0, 1})).comment.id;
+  for (std::size_t i = 0; i < protocol::limits::kMaxCommentReplies; ++i)
+    ASSERT_TRUE(store->addCommentReply("doc", full, {"a-1", "x", 0, "r"}).value());
+  CommentOutcome tooMany = session->replyToComment(dee, full, "one more");
+  EXPECT_EQ(tooMany.code, "too-large");
+  EXPECT_EQ(tooMany.problems.at(0).pointer, "/replies");
+  EXPECT_EQ(store->comment("doc", full)->replies.size(), protocol::limits::kMaxCommentReplies);
+  // And the document's.
+  for (std::size_t i = store->commentCount("doc"); i < protocol::limits::kMaxComments; ++i) {
+    StoredComment c;
+    c.author = "a-1";
+    c.text = "c";
+    c.pin = "{}";
+    ASSERT_TRUE(store->addComment("doc", c).ok());
+  }
+  CommentOutcome tooManyComments = session->addComment(dee, "one more", pinAt({0, 0, 1}));
+  EXPECT_EQ(tooManyComments.code, "too-large");
+  EXPECT_EQ(tooManyComments.problems.at(0).pointer, "/comment");
+  EXPECT_EQ(store->commentCount("doc"), protocol::limits::kMaxComments);
+}
+
 }  // namespace
 }  // namespace glint::server

@@ -226,6 +226,11 @@ class HttpHardening(U.SharedServerCase):
         named = s.new_doc("default", name="openapi named")
         s.json("POST", "/api/docs/%s/named-versions" % named["id"], {"name": "kept"},
                token=named["edit_token"], expect=201)
+        # And the comment routes one with a comment (its own document, for the same reason).
+        commented = s.new_doc("default", name="openapi commented")
+        _, comment = s.json("POST", "/api/docs/%s/comments" % commented["id"],
+                            {"text": "kept", "pin": {"light": [0, 0, 1], "camera": {}}},
+                            token=commented["edit_token"], expect=201)
 
         def fill(path):
             names = re.findall(r"\{([^}]*)\}", path)
@@ -234,6 +239,8 @@ class HttpHardening(U.SharedServerCase):
                 low = name.lower()
                 if "{name}" in path and (i == 0 or low == "name"):
                     value = named["id"] if i == 0 else "kept"
+                elif "{comment}" in path and (i == 0 or low == "comment"):
+                    value = commented["id"] if i == 0 else str(comment["id"])
                 elif path.startswith("/api/jobs/"):
                     value = job["id"]
                 elif "config" in low:
@@ -260,7 +267,8 @@ class HttpHardening(U.SharedServerCase):
             if url.endswith("/render"):
                 url += "?size=32x32"
             body = bodies.get(path, {} if method in ("post", "put", "patch") else None)
-            token = named["edit_token"] if "{name}" in path else scratch["edit_token"]
+            token = (named["edit_token"] if "{name}" in path else commented["edit_token"]
+                     if "{comment}" in path else scratch["edit_token"])
             st, hdrs, data = s.request(method.upper(), url, body=body, token=token, timeout=60)
             self.assertNotIn(st, (404, 405), "%s %s (from OpenAPI %s) answered %d: %r" % (
                 method.upper(), url, path, st, data[:200]))

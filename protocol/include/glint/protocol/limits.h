@@ -73,6 +73,11 @@ inline constexpr std::size_t kMaxDisplayNameBytes = 64;
 /// versions one document holds.
 inline constexpr std::size_t kMaxVersionNameBytes = 128;
 inline constexpr std::size_t kMaxNamedVersions = 1000;
+/// Bytes of UTF-8 in a comment's text or a reply's (1 at least); the comments one document
+/// holds (resolved ones count until deleted); the replies in one comment's thread.
+inline constexpr std::size_t kMaxCommentBytes = 4000;
+inline constexpr std::size_t kMaxComments = 1000;
+inline constexpr std::size_t kMaxCommentReplies = 200;
 
 static_assert(kMaxServedStrokePoints <= kMaxStrokePoints);
 static_assert(kMaxLayerTexels >= std::int64_t{kMaxLayerSize} * kMaxLayerSize);

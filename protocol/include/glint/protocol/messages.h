@@ -68,6 +68,48 @@ struct RestoreMessage {
   std::uint64_t version = 0;
 };
 
+/// A point of the model a comment is pinned to, as `pick` answers it (world space).
+struct SurfacePoint {
+  Vec3 position{0, 0, 0};  ///< "position"
+  Vec3 normal{0, 0, 1};    ///< "normal": a direction (non-zero, finite; types.h)
+  bool operator==(const SurfacePoint&) const = default;
+};
+
+/// Where a comment was written (docs/protocol.md, "Comments"): the light and the camera the
+/// writer saw the look under, and optionally the point they meant.
+struct CommentPin {
+  /// "light": the light in the local frame (normal z, tangent x), as a view's `localLight`;
+  /// a direction by core's rule (types.h).
+  Vec3 light{0, 0, 1};
+  Camera camera;  ///< "camera": the 3D view's orbit camera (yaw, pitch, distance, fovY)
+  /// "point": a point of the model (a pick's position and normal); at most one of point, plane.
+  std::optional<SurfacePoint> point;
+  /// "plane": a point [x, y] on the sketching plane (the plane view's coordinates).
+  std::optional<Vec2> plane;
+  bool operator==(const CommentPin&) const = default;
+};
+
+/// "comment": a new comment on the document, pinned to `pin`, by the client's author. Refused
+/// by `reject` (by seq); else every client, the sender too, gets `comment-added`.
+struct CommentMessage {
+  std::int64_t seq = 0;
+  std::string text;  ///< "text": 1 to limits::kMaxCommentBytes bytes of UTF-8
+  CommentPin pin;    ///< "pin"
+};
+/// "reply": a reply in the thread of comment `comment`; everyone gets `comment-updated`.
+struct ReplyMessage {
+  std::int64_t seq = 0;
+  std::int64_t comment = 0;  ///< "comment": the comment's id
+  std::string text;          ///< "text": as a comment's
+};
+/// "resolve": resolves (`resolved` true) or reopens (false) comment `comment`; everyone gets
+/// `comment-updated`.
+struct ResolveMessage {
+  std::int64_t seq = 0;
+  std::int64_t comment = 0;  ///< "comment"
+  bool resolved = true;      ///< "resolved"
+};
+
 enum class ViewKind { Model, Plane };
 enum class FrameQuality { Auto, Lossy, Exact };
 enum class LossyFormat { Webp, Jpeg };
@@ -127,7 +169,8 @@ struct WeightsMessage {
 
 using ClientMessage =
     std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage, PresenceMessage,
-                 PickMessage, PingMessage, WeightsMessage, SetNameMessage, RestoreMessage>;
+                 PickMessage, PingMessage, WeightsMessage, SetNameMessage, RestoreMessage,
+                 CommentMessage, ReplyMessage, ResolveMessage>;
 
 /// A decode failure: `code` is "unknown-type" for a type this version does not know, else
 /// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can
@@ -150,5 +193,13 @@ nlohmann::json encodeCursor(const Cursor& cursor);
 Result<Cursor> decodeCursor(const nlohmann::json& json);
 /// A camera as documents and view messages carry it.
 nlohmann::json encodeCamera(const Camera& camera);
+/// A comment's pin as JSON (the form the store keeps and the messages carry), and back; the
+/// decoder checks what a `comment` message's pin must satisfy (directions, at most one point),
+/// pointers relative to the pin.
+nlohmann::json encodeCommentPin(const CommentPin& pin);
+Result<CommentPin> decodeCommentPin(const nlohmann::json& json);
+/// Why `text` cannot be a comment's or reply's text (empty when it can): 1 to
+/// limits::kMaxCommentBytes bytes of valid UTF-8, not only white space. Pointers are "".
+std::vector<Problem> commentTextProblems(const std::string& text);
 
 }  // namespace glint::protocol

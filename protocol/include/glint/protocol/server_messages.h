@@ -17,7 +17,7 @@
 //   - to the document's other clients: joined, presence, and op (an edit by a client or over
 //     REST; the editing client gets its ack instead);
 //   - to every client of the document: left, name (the renamed client too), document, renamed,
-//     version-named, version-unnamed.
+//     version-named, version-unnamed, comment-added, comment-updated, comment-deleted.
 #pragma once
 
 #include <cstdint>
@@ -236,6 +236,72 @@ struct VersionUnnamedMessage {
   bool operator==(const VersionUnnamedMessage&) const = default;
 };
 
+/// Who did something to a comment, and when: an author's public id (a WebSocket client's `a-...`,
+/// a REST token's `t-...`: assigned by the server, never taken from the request), the display
+/// name they had then, and the time in ms since the Unix epoch.
+struct CommentMark {
+  std::string author;       ///< "author"
+  std::string authorName;   ///< "author_name"
+  std::int64_t timeMs = 0;  ///< "time_ms"
+  bool operator==(const CommentMark&) const = default;
+};
+
+/// One reply in a comment's thread.
+struct CommentReply {
+  CommentMark by;    ///< "author", "author_name", "time_ms" (flat, beside "text")
+  std::string text;  ///< "text"
+  bool operator==(const CommentReply&) const = default;
+};
+
+/// A comment on a document (docs/protocol.md, "Comments"), as REST lists it and the comment
+/// messages carry it.
+struct Comment {
+  std::int64_t id = 0;        ///< "id": unique in the server (the store numbers comments)
+  std::uint64_t version = 0;  ///< "version": the document version it was written on
+  CommentMark by;             ///< "author", "author_name", "time_ms" (flat)
+  std::string text;           ///< "text"
+  CommentPin pin;             ///< "pin": the light, camera and point it was written at
+  bool resolved = false;      ///< "resolved"
+  /// "resolution": who last resolved or reopened it, and when; unset while nobody has.
+  std::optional<CommentMark> resolution;
+  std::vector<CommentReply> replies;  ///< "replies": oldest first
+  bool operator==(const Comment&) const = default;
+};
+
+/// "comment-added": a comment was written (a `comment` message or POST .../comments); sent to
+/// every client of the document, the writer too. No document version is made.
+struct CommentAddedMessage {
+  static constexpr std::string_view kType = "comment-added";
+  Comment comment;  ///< "comment"
+  /// "seq": only in the copy the writer's own client gets, the seq of its `comment` message (so
+  /// that every request it sends is answered by its seq: this, or a reject).
+  std::optional<std::int64_t> seq;
+  bool operator==(const CommentAddedMessage&) const = default;
+};
+
+/// "comment-updated": a reply was added, or the comment resolved or reopened: the comment as it
+/// is now, to every client of the document.
+struct CommentUpdatedMessage {
+  static constexpr std::string_view kType = "comment-updated";
+  Comment comment;                  ///< "comment"
+  std::optional<std::int64_t> seq;  ///< "seq": as comment-added's (a `reply` or `resolve`)
+  bool operator==(const CommentUpdatedMessage&) const = default;
+};
+
+/// "comment-deleted": comment `id` and its thread are gone; to every client of the document.
+struct CommentDeletedMessage {
+  static constexpr std::string_view kType = "comment-deleted";
+  std::int64_t id = 0;  ///< "id"
+  bool operator==(const CommentDeletedMessage&) const = default;
+};
+
+/// Encodes a comment as REST lists it (the "comment" of the messages above), and decodes one
+/// (an export bundle's `comments`): every field's type and range, at most
+/// limits::kMaxCommentReplies replies, the pin as decodeCommentPin; pointers relative to the
+/// comment. Texts are not judged here (commentTextProblems).
+nlohmann::json encodeComment(const Comment& comment);
+Result<Comment> decodeComment(const nlohmann::json& json);
+
 /// What a picked pixel of the model view shows (its fields travel in the pick message itself).
 struct PickHit {
   Vec3 position{0, 0, 0};       ///< "position": world space
@@ -285,7 +351,8 @@ using ServerMessage =
     std::variant<WelcomeMessage, AckMessage, RejectMessage, ErrorMessage, PeerOpMessage,
                  JoinedMessage, LeftMessage, PeerPresenceMessage, NameMessage, DocumentMessage,
                  RenamedMessage, PickResultMessage, WeightsResultMessage, PongMessage,
-                 VersionNamedMessage, VersionUnnamedMessage>;
+                 VersionNamedMessage, VersionUnnamedMessage, CommentAddedMessage,
+                 CommentUpdatedMessage, CommentDeletedMessage>;
 
 /// The message's JSON text, as the server sends it. Never throws on any content (strings that
 /// are not valid UTF-8 are repaired by dumpJson), so it can run where nothing could answer.

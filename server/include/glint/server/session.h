@@ -171,6 +171,38 @@ inline constexpr const char* kNameTaken = "name-taken";
 /// `version=` query tells a version number from a name). Pointers are "" (the caller's field).
 std::vector<Problem> versionNameProblems(const std::string& name);
 
+/// How a comment command went (docs/protocol.md, "Comments").
+struct CommentOutcome {
+  bool ok = false;
+  protocol::Comment comment;      ///< the comment as stored now (as it was: deleting), when ok
+  std::string code;               ///< error code (docs/protocol.md), when !ok
+  std::vector<Problem> problems;  ///< when !ok; pointers name the request's fields
+};
+
+/// The `comment` capability (docs/protocol.md, "Capabilities"): writing comments and replies,
+/// resolving and reopening them, deleting one's own. Every token that opens a document holds it
+/// (its view token included: a view-only reviewer comments, and still cannot edit); deleting
+/// another person's comment takes the edit (or owner) token.
+inline bool mayComment(Role role) {
+  return role == Role::View || role == Role::Edit;
+}
+inline bool mayDeleteAnyComment(Role role) {
+  return role == Role::Edit;
+}
+
+/// The comment as the protocol carries it, from its stored row; a pin the store holds that no
+/// longer decodes reads as the default pin (it cannot: only decoded pins are written).
+protocol::Comment commentOf(const StoredComment& stored);
+/// The stored row of a comment (its id aside), its pin encoded as protocol JSON text.
+StoredComment storedCommentOf(const protocol::Comment& comment);
+
+/// Who asked for a comment command: a client's id and its message's seq (client -1: a REST
+/// request), so that its own copy of the broadcast answers it by seq.
+struct CommentRequester {
+  std::int64_t client = -1;
+  std::int64_t seq = 0;
+};
+
 struct ClientEntry {
   std::int64_t id = 0;
   Author author;
@@ -337,6 +369,33 @@ class Session : public std::enable_shared_from_this<Session> {
   /// Takes a name off its version: every client gets `version-unnamed`. `not-found` (/name)
   /// when the document has no such name.
   NameOutcome unnameVersion(const std::string& name, const VersionPrecondition& precondition = {});
+  // Comments (docs/protocol.md, "Comments"). Each is stored (with the lease's fence, after what
+  // is staged) and then told to every client of the document (comment-added, comment-updated,
+  // comment-deleted); no document version is made. `author` is the server's identity of the
+  // writer (a client's author, a REST token's `t-...`), never one a request named. Refused,
+  // storing nothing, with `bad-message` (/text: protocol::commentTextProblems), `not-found`
+  // (/comment: no such comment in this document), `too-large` (/comment or /replies: the
+  // kMaxComments or kMaxCommentReplies budget, checked before the write), `forbidden`
+  // (deleting another's comment without the edit token), kMoved or `storage`.
+
+  /// A new comment, written on the document's version now.
+  CommentOutcome addComment(const Author& author, const std::string& text,
+                            const protocol::CommentPin& pin);
+  /// A reply at the end of comment `commentId`'s thread.
+  CommentOutcome replyToComment(const Author& author, std::int64_t commentId,
+                                const std::string& text);
+  /// Resolves (`resolved`) or reopens a comment; who and when are recorded.
+  CommentOutcome resolveComment(const Author& author, std::int64_t commentId, bool resolved);
+  /// Deletes a comment and its thread: its own author may, and so may anyone whose `role`
+  /// mayDeleteAnyComment.
+  CommentOutcome deleteComment(const Author& author, Role role, std::int64_t commentId);
+  /// The WebSocket forms of the three above, for a joined client (its author and role): its
+  /// answer is the comment-added or comment-updated that everyone gets, its own copy carrying
+  /// its `seq`, or a `reject` by `seq` to it alone, after what it sent before.
+  void postComment(std::int64_t clientId, protocol::CommentMessage message);
+  void postReply(std::int64_t clientId, protocol::ReplyMessage message);
+  void postResolve(std::int64_t clientId, protocol::ResolveMessage message);
+
   /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
   /// replaces it in the store, and every client that joined with the old one is closed with
   /// kTokenRevokedCloseCode. Returns the new token.
@@ -370,6 +429,21 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
  private:
+  /// The comment commands' work, on the actor; what they change is told to every client (the
+  /// requester's copy with its seq: tellComment).
+  CommentOutcome addCommentNow(const Author& author, const std::string& text,
+                               const protocol::CommentPin& pin, CommentRequester requester = {});
+  CommentOutcome replyNow(const Author& author, std::int64_t commentId, const std::string& text,
+                          CommentRequester requester = {});
+  CommentOutcome resolveNow(const Author& author, std::int64_t commentId, bool resolved,
+                            CommentRequester requester = {});
+  /// comment-added (`added`) or comment-updated to every client, the requester's with its seq.
+  void tellComment(const protocol::Comment& comment, bool added, CommentRequester requester);
+  /// A client's comment command: runs `work` for its author unless its role may not comment,
+  /// and answers a refusal with a reject by `seq`.
+  void postCommentCommand(std::int64_t clientId, std::int64_t seq,
+                          std::function<CommentOutcome(const Author&, CommentRequester)> work);
+
   /// What the inverse of a drag's first op puts back, so that it also undoes the drag's later
   /// ops (docs/protocol.md, "Drags"): one control point (an edit-control-point's inverse sets
   /// all three of its numbers), every curve (a shape op whose inverse is set-curves), or some
