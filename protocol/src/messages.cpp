@@ -135,9 +135,9 @@ using detail::ObjectReader;
 using detail::Problems;
 using detail::Value;
 
-constexpr std::array<std::string_view, 15> kTypes{
+constexpr std::array<std::string_view, 16> kTypes{
     "hello", "op",      "undo",     "redo",    "view",    "follow", "presence", "pick",
-    "ping",  "weights", "set-name", "restore", "comment", "reply",  "resolve"};
+    "ping",  "weights", "set-name", "restore", "comment", "reply",  "resolve",  "present"};
 
 std::string typeList() {
   std::string out;
@@ -250,6 +250,11 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
     if (r.optionalMember("client")) {
       if (r.optional("client", client, kWireInteger)) m.client = asInt64(client);
     }
+    return m;
+  }
+  if (type == "present") {
+    PresentMessage m;
+    r.required("on", m.on);
     return m;
   }
   if (type == "presence") {

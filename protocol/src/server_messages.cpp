@@ -198,6 +198,7 @@ void describe(Io& io, Like<WelcomeMessage> auto& m) {
   io.required("limits", m.limits);
   io.optional("author", m.author);
   io.optional("selected", m.selected, kConfigIndex);
+  io.optional("presenter", m.presenter, kClientId);
 }
 
 template <typename Io>
@@ -259,6 +260,11 @@ void describe(Io& io, Like<PeerPresenceMessage> auto& m) {
   io.required("tool", m.tool);
   io.required("cursor", m.cursor, kOrNull, kByCodec);
   io.required("config", m.config, kOrNull, kConfigIndex);
+}
+
+template <typename Io>
+void describe(Io& io, Like<PresenterMessage> auto& m) {
+  io.optional("client", m.client, kClientId);
 }
 
 template <typename Io>

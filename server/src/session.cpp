@@ -355,6 +355,7 @@ void Session::postJoin(JoinRequest request, std::function<void(Result<bool>)> do
           {id, c.author.name, clientRoleOf(c.role), c.following, c.author.id, c.selected});
     welcome.limits = request.limits;
     welcome.author = request.identity;
+    welcome.presenter = presenter_;
     // The welcome goes first: every op after it reaches this client after it.
     request.sink->sendText(
         std::make_shared<const std::string>(protocol::encodeServerMessage(welcome)));
@@ -381,6 +382,12 @@ void Session::postLeave(std::int64_t clientId) {
       if (c.following == clientId) c.following.reset();
     notify(events::ClientLeft{clientId});
     broadcast(protocol::LeftMessage{clientId, gone.author.name, clientRoleOf(gone.role)}, -1);
+    // A presenter who leaves ends the presentation (their reconnect is a new client, who
+    // presents again by asking).
+    if (presenter_ == clientId) {
+      presenter_.reset();
+      broadcast(protocol::PresenterMessage{}, -1);
+    }
   });
 }
 
@@ -450,6 +457,33 @@ void Session::postFollow(std::int64_t clientId, std::optional<std::int64_t> targ
                                                      "/client", std::nullopt, std::nullopt});
     it->second.following = target;
     notify(events::FollowChanged{clientId, target});
+  });
+}
+
+void Session::postPresent(std::int64_t clientId, bool on) {
+  post([this, clientId, on] {
+    auto it = clients_.find(clientId);
+    if (it == clients_.end()) return;
+    if (!on) {
+      if (presenter_ != clientId) return;  // not presenting: nothing to stop
+      presenter_.reset();
+      return broadcast(protocol::PresenterMessage{}, -1);
+    }
+    if (it->second.role != Role::Edit)
+      return sendTo(clientId, protocol::ErrorMessage{"read-only",
+                                                     "presenting takes the edit capability; this "
+                                                     "client may view the document",
+                                                     "/on", std::nullopt, std::nullopt});
+    if (presenter_ == clientId) return;  // presenting already
+    if (presenter_) {
+      auto current = clients_.find(*presenter_);
+      const std::string who = current == clients_.end() ? "someone" : current->second.author.name;
+      return sendTo(clientId, protocol::ErrorMessage{
+                                  "conflict", who + " is presenting; one person presents at a time",
+                                  "/on", std::nullopt, std::nullopt});
+    }
+    presenter_ = clientId;
+    broadcast(protocol::PresenterMessage{clientId}, -1);
   });
 }
 

@@ -673,6 +673,11 @@ class Connection : public ClientSink,
     session_->postFollow(clientId_, m.client);
   }
 
+  void handle(protocol::PresentMessage& m) {
+    if (!requireSession()) return;
+    session_->postPresent(clientId_, m.on);
+  }
+
   void handle(protocol::PresenceMessage& m) {
     if (!requireSession()) return;
     protocol::PeerPresenceMessage presence;

@@ -121,6 +121,9 @@ json encodeMessage(const protocol::ClientMessage& message) {
       return {
           {"type", "resolve"}, {"seq", m.seq}, {"comment", m.comment}, {"resolved", m.resolved}};
     }
+    json operator()(const protocol::PresentMessage& m) const {
+      return {{"type", "present"}, {"on", m.on}};
+    }
   };
   return std::visit(Encoder{}, message);
 }
@@ -181,6 +184,9 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     bool operator()(const protocol::ResolveMessage& m) const {
       const auto& o = std::get<protocol::ResolveMessage>(other);
       return m.seq == o.seq && m.comment == o.comment && m.resolved == o.resolved;
+    }
+    bool operator()(const protocol::PresentMessage& m) const {
+      return m.on == std::get<protocol::PresentMessage>(other).on;
     }
   };
   return std::visit(Compare{b}, a);

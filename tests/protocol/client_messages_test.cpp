@@ -290,5 +290,19 @@ TEST(ViewLadder, IsOnByDefaultAndTakesOnlyABoolean) {
   }
 }
 
+// "present" (issue 15, presenter mode): on true starts, false stops; "on" is required and a
+// boolean, and nothing else is taken.
+TEST(Present, DecodesOnAndRefusesOthersByPointer) {
+  EXPECT_TRUE(messageOf<PresentMessage>({{"type", "present"}, {"on", true}}).on);
+  EXPECT_FALSE(messageOf<PresentMessage>({{"type", "present"}, {"on", false}}).on);
+  EXPECT_TRUE(sameProblems(problemsOf({{"type", "present"}}), {{"/on", "is required"}}));
+  for (const json& bad : {json(1), json("true"), json(nullptr)})
+    EXPECT_TRUE(sameProblems(problemsOf({{"type", "present"}, {"on", bad}}),
+                             {{"/on", "must be true or false"}}))
+        << bad.dump();
+  EXPECT_TRUE(sameProblems(problemsOf({{"type", "present"}, {"on", true}, {"client", 3}}),
+                           {{"/client", "unknown field"}}));
+}
+
 }  // namespace
 }  // namespace glint::protocol

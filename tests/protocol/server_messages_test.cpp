@@ -114,6 +114,7 @@ std::vector<ServerMessage> fullSamples() {
   welcome.clients[1].config = 2;
   welcome.author = AuthorIdentity{"a-fedcba9876543210", "k3y_-Secret"};
   welcome.selected = 1;
+  welcome.presenter = 5;
   return {
       welcome,
       AckMessage{12, 4, sampleCurves(), sampleFit(), std::vector<std::uint64_t>{2, 3}},
@@ -138,6 +139,7 @@ std::vector<ServerMessage> fullSamples() {
       CommentAddedMessage{sampleComment(), 7},
       CommentUpdatedMessage{sampleComment(), -2},
       CommentDeletedMessage{42},
+      PresenterMessage{5},
   };
 }
 
@@ -164,6 +166,7 @@ std::vector<ServerMessage> minimalSamples() {
       CommentAddedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
       CommentUpdatedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
       CommentDeletedMessage{1},
+      PresenterMessage{},
   };
 }
 
@@ -248,11 +251,26 @@ TEST(ServerMessages, EqualityNoticesEveryKindOfDifference) {
 }
 
 TEST(ServerMessages, EveryKindHasItsWireType) {
-  const std::vector<std::string> types = {
-      "welcome",         "ack",           "reject",          "error",          "op",
-      "joined",          "left",          "presence",        "name",           "document",
-      "renamed",         "pick",          "weights",         "pong",           "version-named",
-      "version-unnamed", "comment-added", "comment-updated", "comment-deleted"};
+  const std::vector<std::string> types = {"welcome",
+                                          "ack",
+                                          "reject",
+                                          "error",
+                                          "op",
+                                          "joined",
+                                          "left",
+                                          "presence",
+                                          "name",
+                                          "document",
+                                          "renamed",
+                                          "pick",
+                                          "weights",
+                                          "pong",
+                                          "version-named",
+                                          "version-unnamed",
+                                          "comment-added",
+                                          "comment-updated",
+                                          "comment-deleted",
+                                          "presenter"};
   const std::vector<ServerMessage> samples = fullSamples();
   ASSERT_EQ(samples.size(), types.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
@@ -454,6 +472,17 @@ TEST(ServerMessagesWire, CommentAddedUpdatedAndDeleted) {
   bad["pin"]["light"] = {0, 0, 0};
   ASSERT_FALSE(decodeComment(bad).ok());
   EXPECT_EQ(decodeComment(bad).problems().front().pointer, "/pin/light");
+}
+
+// Presenter mode (issue 15): who presents, in a broadcast and in a joiner's welcome.
+TEST(ServerMessagesWire, PresenterAndTheWelcomesPresenter) {
+  EXPECT_EQ(encodeServerMessage(PresenterMessage{4}), R"({"client":4,"type":"presenter"})");
+  EXPECT_EQ(encodeServerMessage(PresenterMessage{}), R"({"type":"presenter"})");
+  WelcomeMessage m = todaysWelcome();
+  m.presenter = 5;
+  EXPECT_EQ(json::parse(encodeServerMessage(m)).at("presenter"), 5);
+  EXPECT_FALSE(json::parse(encodeServerMessage(todaysWelcome())).contains("presenter"));
+  EXPECT_EQ(errorOf({{"type", "presenter"}, {"client", -1}}).problems.front().pointer, "/client");
 }
 
 TEST(ServerMessagesWire, PickAsToday) {

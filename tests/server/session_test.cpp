@@ -401,6 +401,57 @@ TEST_F(SessionTest, ADocumentTakesAtMostItsClientLimit) {
   EXPECT_TRUE(session->join(3, "c", Role::View, std::make_shared<FakeSink>(), 2).ok());
 }
 
+// Presenter mode (issue 15): an editor presents and everyone hears it; a joiner's welcome names
+// the presenter; a viewer may not present, nor a second editor while one does; stopping, or
+// leaving, ends the presentation for everyone.
+TEST_F(SessionTest, AnEditorPresentsEveryoneHearsItAndAJoinersWelcomeNamesThePresenter) {
+  auto ann = std::make_shared<FakeSink>();
+  auto bob = std::make_shared<FakeSink>();
+  auto cy = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, "ann", Role::Edit, ann, 8).ok());
+  ASSERT_TRUE(session->join(2, "bob", Role::Edit, bob, 8).ok());
+  ASSERT_TRUE(session->join(3, "cy", Role::View, cy, 8).ok());
+  EXPECT_FALSE(cy->ofType("welcome").at(0).contains("presenter"));
+
+  session->postPresent(3, true);  // a viewer
+  ASSERT_EQ(cy->ofType("error").size(), 1u);
+  EXPECT_EQ(cy->ofType("error")[0]["code"], "read-only");
+  EXPECT_EQ(cy->ofType("error")[0]["pointer"], "/on");
+  EXPECT_TRUE(ann->ofType("presenter").empty());
+
+  session->postPresent(1, true);
+  for (const auto& sink : {ann, bob, cy}) {
+    ASSERT_EQ(sink->ofType("presenter").size(), 1u);
+    EXPECT_EQ(sink->ofType("presenter")[0]["client"], 1);
+  }
+  session->postPresent(1, true);  // presenting already: nothing new
+  EXPECT_EQ(bob->ofType("presenter").size(), 1u);
+  session->postPresent(2, true);  // one at a time
+  ASSERT_EQ(bob->ofType("error").size(), 1u);
+  EXPECT_EQ(bob->ofType("error")[0]["code"], "conflict");
+  EXPECT_EQ(bob->ofType("error")[0]["pointer"], "/on");
+  session->postPresent(2, false);  // bob does not present: nothing to stop
+  EXPECT_EQ(cy->ofType("presenter").size(), 1u);
+
+  auto dee = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(4, "dee", Role::View, dee, 8).ok());
+  EXPECT_EQ(dee->ofType("welcome").at(0)["presenter"], 1);
+
+  session->postPresent(1, false);
+  for (const auto& sink : {ann, bob, cy, dee}) {
+    ASSERT_FALSE(sink->ofType("presenter").empty());
+    EXPECT_FALSE(sink->ofType("presenter").back().contains("client"));
+  }
+  // Bob presents now, then leaves: the presentation ends with him.
+  session->postPresent(2, true);
+  EXPECT_EQ(cy->ofType("presenter").back()["client"], 2);
+  session->leave(2);
+  EXPECT_FALSE(cy->ofType("presenter").back().contains("client"));
+  auto eve = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(5, "eve", Role::View, eve, 8).ok());
+  EXPECT_FALSE(eve->ofType("welcome").at(0).contains("presenter"));
+}
+
 TEST_F(SessionTest, SnapshotsCountVersionsSinceTheLastOneOnDiskNotSinceLoad) {
   // A server restarted every 150 ops must still write a snapshot every 200 versions, or a load
   // replays the whole log.

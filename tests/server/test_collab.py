@@ -346,6 +346,48 @@ class Collab(U.SharedServerCase):
         await leader.close()
         await fan.close()
 
+    # ---- presenting (issue 15) ---------------------------------------------------------------
+
+    def test_presenting_over_the_socket(self):
+        U.run_async(self._presenting(), timeout=90)
+
+    async def _presenting(self):
+        s = self.server
+        created = s.new_doc("default", name="presenting")
+        doc, edit, view = created["id"], created["edit_token"], created["view_token"]
+        ann = await U.WsClient.join(s, doc, edit, "ann")
+        viewer = await U.WsClient.join(s, doc, view, "viewer")
+        # Bad messages name the field, and change nothing.
+        for bad, pointer in (({"type": "present"}, "/on"),
+                             ({"type": "present", "on": "yes"}, "/on"),
+                             ({"type": "present", "on": True, "who": 1}, "/who")):
+            start = len(ann.messages)
+            await ann.send(bad)
+            e = await ann.wait_type("error", 10, start=start)
+            self.assertEqual((e.get("code"), e.get("pointer")), ("bad-message", pointer), bad)
+        # A viewer may not present.
+        await viewer.send({"type": "present", "on": True})
+        e = await viewer.wait_type("error", 10)
+        self.assertEqual((e.get("code"), e.get("pointer")), ("read-only", "/on"), U.strip(e))
+        await ann.ping()
+        self.assertFalse(ann.of_type("presenter"), "a refused present was broadcast")
+        # An editor presents: everyone hears it, and a late joiner's welcome names her.
+        await ann.send({"type": "present", "on": True})
+        for c in (ann, viewer):
+            p = await c.wait_type("presenter", 10)
+            self.assertEqual(p.get("client"), ann.id, U.strip(p))
+        late = await U.WsClient.join(s, doc, view, "late")
+        self.assertEqual(late.welcome.get("presenter"), ann.id)
+        # She leaves: the presentation ends for everyone.
+        start = len(late.messages)
+        await ann.close()
+        p = await late.wait_msg(lambda m: m.get("type") == "presenter", 10, start=start)
+        self.assertNotIn("client", p)
+        again = await U.WsClient.join(s, doc, view, "later")
+        self.assertNotIn("presenter", again.welcome)
+        for c in (viewer, late, again):
+            await c.close()
+
 
     # ---- presence, pick, document replaced -------------------------------------------------
 

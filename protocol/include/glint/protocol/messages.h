@@ -138,6 +138,12 @@ struct FollowMessage {
   std::optional<std::int64_t> client;  ///< unset: stop following
 };
 
+/// "present": the sender starts (`on` true) or stops (false) presenting (docs/protocol.md,
+/// "Presenting"). Only a client with the edit capability may present, and one at a time.
+struct PresentMessage {
+  bool on = true;  ///< "on": required
+};
+
 enum class CursorArea { Plane, Model };
 struct Cursor {
   CursorArea area = CursorArea::Plane;
@@ -170,7 +176,7 @@ struct WeightsMessage {
 using ClientMessage =
     std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage, PresenceMessage,
                  PickMessage, PingMessage, WeightsMessage, SetNameMessage, RestoreMessage,
-                 CommentMessage, ReplyMessage, ResolveMessage>;
+                 CommentMessage, ReplyMessage, ResolveMessage, PresentMessage>;
 
 /// A decode failure: `code` is "unknown-type" for a type this version does not know, else
 /// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can

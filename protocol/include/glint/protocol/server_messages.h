@@ -94,6 +94,9 @@ struct WelcomeMessage {
   std::optional<AuthorIdentity> author;
   /// "selected": the key (configuration index) a new client starts on.
   std::optional<int> selected;
+  /// "presenter": the client presenting now (docs/protocol.md, "Presenting"); unset when nobody
+  /// presents. A joiner follows it by default: the client sends `follow` itself.
+  std::optional<std::int64_t> presenter;
   bool operator==(const WelcomeMessage&) const = default;
 };
 
@@ -175,6 +178,15 @@ struct LeftMessage {
   std::string name;
   std::optional<ClientRole> role;
   bool operator==(const LeftMessage&) const = default;
+};
+
+/// "presenter": who presents now, sent to every client of the document (the presenter too) when
+/// a presentation starts or ends; `client` unset: nobody presents (the presenter stopped or
+/// left).
+struct PresenterMessage {
+  static constexpr std::string_view kType = "presenter";
+  std::optional<std::int64_t> client;  ///< "client": the presenter
+  bool operator==(const PresenterMessage&) const = default;
 };
 
 /// "presence": another client's cursor, tool and selected key, as its presence message gave
@@ -352,7 +364,7 @@ using ServerMessage =
                  JoinedMessage, LeftMessage, PeerPresenceMessage, NameMessage, DocumentMessage,
                  RenamedMessage, PickResultMessage, WeightsResultMessage, PongMessage,
                  VersionNamedMessage, VersionUnnamedMessage, CommentAddedMessage,
-                 CommentUpdatedMessage, CommentDeletedMessage>;
+                 CommentUpdatedMessage, CommentDeletedMessage, PresenterMessage>;
 
 /// The message's JSON text, as the server sends it. Never throws on any content (strings that
 /// are not valid UTF-8 are repaired by dumpJson), so it can run where nothing could answer.

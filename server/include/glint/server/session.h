@@ -326,6 +326,14 @@ class Session : public std::enable_shared_from_this<Session> {
   void postPresence(std::int64_t clientId, protocol::PeerPresenceMessage presence);
   /// Whom a client follows (unset: nobody); a target not in this document answers `not-found`.
   void postFollow(std::int64_t clientId, std::optional<std::int64_t> target);
+  /// Presenting (docs/protocol.md, "Presenting"): `on` makes the client the document's presenter,
+  /// and every client (it too) gets `presenter`; a joiner's welcome names the presenter. Only a
+  /// client with the edit role may present (a viewer gets `error` `read-only`), and one at a time
+  /// (another's `on` while someone presents gets `error` `conflict`, at /on). `on` false from the
+  /// presenter, or the presenter leaving, ends the presentation: everyone gets `presenter`
+  /// without a client. Who follows the presenter is each client's own `follow`; the session
+  /// starts and ends no follow for it (a follow of a client that left ends as always).
+  void postPresent(std::int64_t clientId, bool on);
   /// A client's new display name: everyone gets `name`.
   void postSetName(std::int64_t clientId, std::string name);
   /// Closes every client (the document was deleted).
@@ -601,6 +609,7 @@ class Session : public std::enable_shared_from_this<Session> {
   Document doc_;
   std::vector<Reply> staged_;
   std::map<std::int64_t, ClientEntry> clients_;
+  std::optional<std::int64_t> presenter_;  ///< the client presenting now (postPresent)
   std::map<std::string, std::vector<UndoEntry>> done_, undone_;  ///< by author id
   std::size_t undoBytes_ = 0;
   std::vector<Touch> touches_;  ///< footprints of recent ops, oldest first
