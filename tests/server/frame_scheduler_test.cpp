@@ -460,6 +460,45 @@ TEST_F(QualityLadderTest, ADragsStepsAreAMovementAndOtherEditsAndViewChangesAreN
   EXPECT_GT(frameDivisor(sink->frames.back()), 1) << "the next move only moves";
 }
 
+// The session says which versions a drag's steps made (an op message's `drag` id): through a
+// real actor, a drag's ops are drawn on the ladder and an op without a drag at full size.
+TEST_F(QualityLadderTest, ASessionsDragStepsReachTheFramesAsAMovement) {
+  const std::string dir = freshTestDir("ladder");
+  {
+    std::unique_ptr<Store> store = std::move(Store::open(dir).value());
+    ManualRunner actors;
+    Hub hub(*store, &frames, Limits{}, "owner-token-owner-token-owner-tok", &actors);
+    ASSERT_TRUE(hub.create("d", makeDefaultDocument(), "d").ok());
+    actors.runAll();
+    std::shared_ptr<Session> session = hub.open("d").value();
+    auto sink = std::make_shared<RecordingSink>();
+    Session::JoinRequest request;
+    request.clientId = 1;
+    request.author = "ann";
+    request.role = Role::Edit;
+    request.sink = sink;
+    session->postJoin(std::move(request), [](Result<bool>) {});
+    actors.runAll();
+    frames.setView(1, modelView(120));
+    frames.serveDue(now);
+    ASSERT_EQ(sink->frames.size(), 1u);
+    drawCost = std::chrono::milliseconds(40);
+    auto edit = [&](std::int64_t seq, std::optional<std::string> drag) {
+      session->postOp(1, seq, SetDiffuseOp{{0.1 * static_cast<double>(seq), 0.2, 0.3}}, drag);
+      actors.runAll();
+      frames.serveDue(now += std::chrono::milliseconds(16));
+      return frameDivisor(sink->frames.back());
+    };
+    EXPECT_EQ(edit(1, "d-test-1"), 1) << "the rung held: nothing measured yet";
+    EXPECT_EQ(edit(2, "d-test-1"), 2) << "a drag's steps take the ladder";
+    EXPECT_EQ(edit(3, "d-test-1"), 4);
+    EXPECT_EQ(edit(4, std::nullopt), 1) << "an op that is no drag's is drawn at full size";
+    session->postLeave(1);
+    actors.runAll();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST_F(QualityLadderTest, StreamsShowingTheSameMovingViewShareEachReducedDraw) {
   protocol::ViewMessage view = modelView(120);
   auto a = watcher(1, view);
