@@ -11,7 +11,7 @@ import {
   Runner, Studio, assert, describeDiff, environment, gridDiff, parseArgs, sleep, waitUntil,
 } from './harness.mjs';
 import {
-  SKETCH_R, VIEWPORT, chooseTool, layerOf, layerToFrac, nextAck, planeExtent, planeToFrac,
+  SKETCH_R, VIEWPORT, axeScan, chooseTool, layerOf, layerToFrac, nextAck, planeExtent, planeToFrac,
   polarStroke, radii, sameJSON,
 } from './common.mjs';
 
@@ -377,6 +377,84 @@ runner.test('following survives reconnects of either side', async (t) => {
   await waitUntil(async () => (await c.page.evaluate((id) => window.glintStudio.clients.get(id)?.following ?? null, bob)) === alice1,
     { what: 'carol to be told bob follows alice', timeout: 10000 });
   await b.shot('following-after-reconnects');
+});
+
+// ---- presenter mode (issue 15) -----------------------------------------------------------------
+
+runner.test('presenter mode: a late joiner follows at once, breaks away and comes back with one click', async (t) => {
+  const d = await env.server.newDoc('fig7-trefoil', 'presenting');
+  const a = await open(t, d, d.edit_token, 'alice');
+  const state = (s) => s.page.evaluate(() => ({ me: window.glintStudio.me, following: window.glintStudio.following, presenter: window.glintStudio.presenter }));
+  const orbit = async (keys) => {
+    await a.page.locator('#model-view').focus();
+    for (const k of keys) await a.page.keyboard.press(k);
+  };
+  // How far apart two pictures of the 3D view are (a coarse grid of mean colours).
+  const apart = async () => gridDiff(await a.grid('#model-view', 32), await b.grid('#model-view', 32), { threshold: 8 });
+  await a.waitConnected();
+  await a.page.locator('#present').click();
+  await waitUntil(async () => { const s = await state(a); return s.presenter !== null && s.presenter === s.me; }, { what: 'alice to present', timeout: 10000 });
+  assert(await a.attr('#present', 'aria-pressed') === 'true', 'the Present button is not pressed while alice presents');
+  await orbit(['ArrowLeft', 'ArrowLeft', 'ArrowLeft', 'ArrowLeft', 'ArrowUp', 'ArrowUp']);
+  await a.settle('#model-view');
+
+  // Bob joins late, with the view link (a reviewer): he follows alice at once.
+  const b = await open(t, d, d.view_token, 'bob');
+  const alice = (await state(a)).me;
+  await waitUntil(async () => (await state(b)).following === alice, { what: 'bob, who joined late, to follow the presenter', timeout: 10000 });
+  await waitUntil(async () => (await b.attr('#presenter-banner', 'hidden')) === null, { what: 'the banner on bob\'s page', timeout: 5000 });
+  const bannerText = await b.page.locator('#presenter-text').textContent();
+  assert(/alice is presenting/.test(bannerText), `bob's banner says "${bannerText}"`);
+  assert((await b.page.locator('#presenter-follow').textContent()) === 'Stop following', 'the banner offers no way to break away');
+  assert(!(await b.page.locator('#present').isVisible()), 'a viewer is offered Present');
+  await b.settle('#model-view');
+  const d0 = await apart();
+  t.log(`bob follows alice: ${describeDiff(d0)}`);
+  await b.shot('late-joiner-follows');
+  await a.shot('presenting');
+  assert(d0.changed === 0, `bob's 3D view is not alice's: ${describeDiff(d0)}`);
+  const before = await b.grid('#model-view', 32);
+  // Alice turns her view: bob's moves with it.
+  await orbit(['ArrowRight', 'ArrowRight', 'ArrowRight', 'ArrowRight', 'ArrowRight', 'ArrowRight', 'ArrowRight', 'ArrowRight', 'ArrowDown', 'ArrowDown', 'ArrowDown', 'ArrowDown']);
+  await a.settle('#model-view');
+  await b.settle('#model-view');
+  const moved = gridDiff(before, await b.grid('#model-view', 32), { threshold: 8 });
+  t.log(`bob's view after alice's orbit: ${describeDiff(moved)}; against alice's ${describeDiff(await apart())}`);
+  assert(moved.changed > 0, 'bob\'s view did not move with alice\'s');
+  assert((await apart()).changed === 0, 'bob\'s view moved, but not to alice\'s');
+  await axeScan(t, b.page, 'following the presenter');
+
+  // He breaks away with one click: his own view again, and it stays his while alice moves.
+  await b.page.locator('#presenter-follow').click();
+  await waitUntil(async () => (await state(b)).following === null, { what: 'bob to break away', timeout: 5000 });
+  assert((await b.attr('#presenter-banner', 'data-following')) === 'false', 'the banner still says bob follows');
+  await b.settle('#model-view');
+  const away = await apart();
+  t.log(`bob broke away: ${describeDiff(away)}`);
+  assert(away.changed > 0, 'bob broke away but still sees alice\'s view');
+  await b.shot('broke-away');
+  // A reconnect of his page keeps him away.
+  const bob0 = (await state(b)).me;
+  await b.page.evaluate(() => window.glintStudio.conn.drop());
+  await waitUntil(async () => { const now = (await state(b)).me; return now !== bob0 && now !== null; }, { what: 'bob to be welcomed again', timeout: 15000 });
+  await b.waitConnected(15000);
+  await sleep(500);
+  const again = await state(b);
+  assert(again.presenter === alice && again.following === null, `after his reconnect bob ${again.following === null ? '' : 'follows again'} (presenter ${again.presenter})`);
+  // One click brings him back.
+  await b.page.locator('#presenter-follow').click();
+  await waitUntil(async () => (await state(b)).following === alice, { what: 'bob to follow alice again', timeout: 5000 });
+  await b.settle('#model-view');
+  const back = await apart();
+  t.log(`bob came back: ${describeDiff(back)}`);
+  assert(back.changed === 0, `bob follows alice again but does not see her view: ${describeDiff(back)}`);
+  await b.shot('came-back');
+
+  // Alice stops: the presentation ends for everyone, and bob follows nobody.
+  await a.page.locator('#present').click();
+  await waitUntil(async () => (await state(b)).presenter === null && (await state(b)).following === null, { what: 'the presentation to end on bob\'s page', timeout: 5000 });
+  assert((await b.attr('#presenter-banner', 'hidden')) !== null, 'the banner stays after the presentation ended');
+  assert((await a.attr('#present', 'aria-pressed')) === 'false', 'the Present button stays pressed');
 });
 
 process.exitCode = await runner.run();

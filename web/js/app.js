@@ -174,6 +174,14 @@ class Studio {
     this.me = null;
     this.following = null;
     this.followingAuthor = null;  // whom `following` is, across reconnects
+    // Presenting (docs/protocol.md, "Presenting"): who presents now (a client id), their author
+    // id, whether this person asked to present (asked again after this page's reconnect), and
+    // the author id of the presenter this person broke away from (they stay away, across
+    // reconnects of either side, until they click Follow presenter or another person presents).
+    this.presenter = null;
+    this.presenterAuthor = null;
+    this.wantsToPresent = false;
+    this.brokeAwayFrom = null;
     this.weights = [];
     this.pendingEdits = 0;
     this.pendingSince = 0;
@@ -196,6 +204,7 @@ class Studio {
     this.planeView.overlays.push((ctx, w) => this.colour.planeOverlay(ctx, w));
     this.modelView.overlays.push((ctx) => this.drawModelCursors(ctx));
     this.bindControls();
+    this.bindPresenting();
     this.mirror.addEventListener('change', (e) => this.onDocumentChange(e.detail));
     setInterval(() => this.updateStats(), 500);
     this.showLight();
@@ -268,6 +277,9 @@ class Studio {
           const again = [...this.clients].find(([, c]) => !c.me && c.author === this.followingAuthor);
           if (again) this.resumeFollow(again[0]);
         }
+        this.presenterIs(m.presenter ?? null);
+        // This page's person was presenting before its reconnect (which ended that presentation).
+        if (this.wantsToPresent && this.presenter === null && this.canEdit) this.conn.send({ type: 'present', on: true });
         this.requestWeights();
         this.presence({});  // the others see which key this person is on
         break;
@@ -288,6 +300,13 @@ class Studio {
       case 'error':
         // `moved`: the document is on another server; the connection goes there by itself.
         if (m.code === 'moved') break;
+        if (m.pointer === '/on') {
+          // A present refused: someone else presents (`conflict`), or this is a view link.
+          this.wantsToPresent = false;
+          this.renderPresenter();
+          notify(m.code === 'conflict' ? `${m.message}; you can present once they stop.` : 'Presenting takes an edit link; this link may only view.', 'info', 8000);
+          break;
+        }
         if (m.code === 'not-found' && m.pointer === '/client') {
           // A follow of someone who is not here (any more): the document is fine. They are
           // followed again when they come back (the same author).
@@ -323,6 +342,9 @@ class Studio {
         // person is typing in it).
         if ($('doc-list').open) this.openDocList();
         this.onDocumentChange({ kind: 'renamed' });
+        break;
+      case 'presenter':
+        this.presenterIs(m.client ?? null);
         break;
       case 'left':
         this.clients.delete(m.client);
@@ -848,11 +870,18 @@ class Studio {
   }
 
   follow(id) {
+    // Leaving the presenter's view is breaking away (until Follow presenter); following them is
+    // coming back.
+    if (this.presenter !== null && this.presenter !== this.me) {
+      if (id === this.presenter) this.brokeAwayFrom = null;
+      else if (this.following === this.presenter) this.brokeAwayFrom = this.presenterAuthor;
+    }
     this.following = id;
     this.followingAuthor = id === null ? null : (this.clients.get(id)?.author ?? null);
     this.followingName = id === null ? null : (this.clients.get(id)?.name ?? null);
     this.conn.send(id === null ? { type: 'follow' } : { type: 'follow', client: id });
     this.renderPresence();
+    this.renderPresenter();
     if (id !== null && this.clients.has(id)) notify(`Following ${this.clients.get(id).name}'s view; click their avatar again to stop.`, 'info');
   }
 
@@ -861,7 +890,99 @@ class Studio {
     this.following = id;
     this.conn.send({ type: 'follow', client: id });
     this.renderPresence();
+    this.renderPresenter();
   }
+
+  // ---- presenting (docs/protocol.md, "Presenting") ----
+
+  bindPresenting() {
+    // The banner sits over the top of the 3D view, where the presenter's view shows.
+    const banner = document.createElement('div');
+    banner.id = 'presenter-banner';
+    banner.className = 'presenter-banner';
+    banner.hidden = true;
+    banner.setAttribute('role', 'group');
+    banner.setAttribute('aria-label', 'Presentation');
+    const text = document.createElement('span');
+    text.id = 'presenter-text';
+    text.setAttribute('role', 'status');
+    const follow = document.createElement('button');
+    follow.id = 'presenter-follow';
+    follow.type = 'button';
+    banner.append(text, follow);
+    $('model-stack').append(banner);
+    $('present').addEventListener('click', () => {
+      if (!this.conn || !this.canEdit) return;
+      const on = this.presenter !== this.me;
+      this.wantsToPresent = on;
+      this.conn.send({ type: 'present', on });
+    });
+    // One click: back to the presenter's view, or away from it.
+    $('presenter-follow').addEventListener('click', () => {
+      if (this.presenter === null || this.presenter === this.me) return;
+      if (this.following === this.presenter) this.follow(null);
+      else this.follow(this.presenter);
+    });
+  }
+
+  /**
+   * Who presents now (a client id, or null: nobody), from the welcome or a `presenter` message.
+   * A page follows a new presenter at once unless its person broke away from them; the end of a
+   * presentation ends its follow (the page shows its own view again). A presenter who stopped
+   * (still here) ends a break-away too; one who left may be back in a moment (a reconnect) and
+   * present again, and the break-away holds for them.
+   */
+  presenterIs(id) {
+    const before = this.presenter;
+    this.presenter = id;
+    this.presenterAuthor = id === null ? null : (this.clients.get(id)?.author ?? null);
+    if (id === this.me) this.wantsToPresent = true;
+    else if (id !== null || before === this.me) this.wantsToPresent = false;  // stopped, or taken over
+    if (id === null) {
+      if (before !== null && this.clients.has(before)) this.brokeAwayFrom = null;
+      if (before !== null && this.following === before) {
+        this.following = null;
+        this.followingAuthor = null;
+        this.conn.send({ type: 'follow' });
+        notify(`${this.clients.get(before)?.name ?? 'The presenter'} stopped presenting; you see your own view again.`, 'info');
+      }
+    } else if (id !== this.me) {
+      if (this.brokeAwayFrom !== null && this.brokeAwayFrom !== this.presenterAuthor) this.brokeAwayFrom = null;
+      if (this.brokeAwayFrom === null && this.following !== id) {
+        this.following = id;
+        this.followingAuthor = this.presenterAuthor;
+        this.followingName = this.clients.get(id)?.name ?? null;
+        this.conn.send({ type: 'follow', client: id });
+      }
+    }
+    this.renderPresence();
+    this.renderPresenter();
+  }
+
+  /** The Present button and the banner over the 3D view: who presents, Follow / Stop following. */
+  renderPresenter() {
+    const button = $('present');
+    const mine = this.presenter !== null && this.presenter === this.me;
+    const other = this.presenter !== null && !mine;
+    const name = other ? (this.clients.get(this.presenter)?.name ?? 'Someone') : '';
+    setText(button, mine ? 'Stop presenting' : 'Present');
+    setAttr(button, 'aria-pressed', String(mine));
+    button.disabled = other;
+    button.title = mine ? 'Stop presenting: the others keep following nobody and see their own view again'
+      : other ? `${name} is presenting; one person presents at a time`
+        : 'Present: everyone here, and everyone who joins, follows your view (they can break away)';
+    const banner = $('presenter-banner');
+    banner.hidden = this.presenter === null;
+    setAttr(banner, 'data-presenter', String(this.presenter ?? -1));
+    const following = other && this.following === this.presenter;
+    setAttr(banner, 'data-following', String(following));
+    setText($('presenter-text'), mine ? 'You are presenting: the others follow your view.' : other ? `${name} is presenting` + (following ? '' : ' (you see your own view)') : '');
+    const follow = $('presenter-follow');
+    follow.hidden = !other;
+    setText(follow, following ? 'Stop following' : 'Follow presenter');
+    follow.title = following ? `Break away: see your own view (you stay away until you click Follow presenter)` : `Follow ${name}'s view again`;
+  }
+
 
   // ---- document ----
   onDocumentChange(detail) {
