@@ -103,7 +103,8 @@ constexpr int ladderSide(int side, int divisor) {
 ///    `probeAfter` samples in a row of at most half the target;
 ///  - hysteresis: a probe that has to come down again within kProbeWindow samples doubles the
 ///    wait before the next probe (up to kMaxProbeAfter), so the ladder does not flap between two
-///    rungs where the upper one does not fit.
+///    rungs where the upper one does not fit; a step up that holds for 4 kProbeWindow samples
+///    makes probes cheap again.
 /// A sample drawn at another rung than the current one (a render shared with another stream)
 /// moves the ladder to that rung first.
 class QualityLadder {
