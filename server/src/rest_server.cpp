@@ -1635,10 +1635,55 @@ void contactSheet(Context& ctx, const Request& req, Response& res) {
       });
 }
 
-/// GET /api/docs/{id}/compare: versions a and b of the document under one light and camera.
+/// The other document of a compare (`b_doc`), opened for reading once the caller has shown it may
+/// view it: with `b_token`, that document's own edit or view token, or else with the request's
+/// token (the owner's opens every document). Nobody compares against a document they cannot view.
+/// Null with the answer written: 400 for an id no document can have (/b_doc), 404 for no such
+/// document (/b_doc), 401 when the token opens nothing there (/b_token).
+std::shared_ptr<Session> otherDocumentFor(Context& ctx, const Request& req, Response& res) {
+  const std::string id = req.get_param_value("b_doc");
+  const bool plain =
+      !id.empty() && id.size() <= 128 && std::all_of(id.begin(), id.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_';
+      });
+  if (!plain) {
+    sendError(res, 400, "bad-message", "must be a document id: 1 to 128 letters, digits, - and _",
+              "/b_doc");
+    return nullptr;
+  }
+  Result<std::shared_ptr<Session>> other = ctx.hub.openForReading(id);
+  if (!other) {
+    if (other.error() == kNotFound)
+      sendError(res, 404, kNotFound, "no document with id " + id, "/b_doc");
+    else
+      sendProblems(res, 500, "storage", other.problems());
+    return nullptr;
+  }
+  const std::string token =
+      req.has_param("b_token") ? req.get_param_value("b_token") : tokenOf(req);
+  if (token.empty() || other.value()->roleFor(token, ctx.hub.ownerToken()) == Role::None) {
+    sendError(res, 401, "unauthorized",
+              "this token opens nothing in document " + id +
+                  ": give b_token, that document's edit or view token",
+              "/b_token");
+    return nullptr;
+  }
+  return other.value();
+}
+
+/// GET /api/docs/{id}/compare: versions a and b of the document under one light and camera, or
+/// version a of it and version b of another document (`b_doc`: otherDocumentFor).
 void compareVersions(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::View);
   if (!session) return;
+  if (req.has_param("b_token") && !req.has_param("b_doc"))
+    return sendError(res, 400, "bad-message",
+                     "is the token of the document b_doc names; give b_doc too", "/b_token");
+  std::shared_ptr<Session> other = session;
+  if (req.has_param("b_doc")) {
+    other = otherDocumentFor(ctx, req, res);
+    if (!other) return;
+  }
   protocol::ViewKind kind{};
   std::optional<protocol::ViewMessage> view = viewFromQuery(req, res, kind);
   if (!view) return;
@@ -1646,7 +1691,7 @@ void compareVersions(Context& ctx, const Request& req, Response& res) {
   std::uint64_t versions[2] = {0, 0};
   const char* names[2] = {"a", "b"};
   for (int k = 0; k < 2; ++k) {
-    docs[k] = documentFromQuery(ctx, req, res, *session, names[k]);
+    docs[k] = documentFromQuery(ctx, req, res, k == 0 ? *session : *other, names[k]);
     if (!docs[k]) return;
     versions[k] = docs[k]->version;
   }
@@ -2096,7 +2141,8 @@ const std::vector<Route>& routes() {
        "/api/docs/{id}/compare",
        R"(/api/docs/([A-Za-z0-9_-]+)/compare)",
        compareVersions,
-       {"a", "b", "light", "camera", "size", "view", "layout", "wipe", "format"}},
+       {"a", "b", "b_doc", "b_token", "light", "camera", "size", "view", "layout", "wipe",
+        "format"}},
       {"get",
        "/api/docs/{id}/contact-sheet",
        R"(/api/docs/([A-Za-z0-9_-]+)/contact-sheet)",

@@ -194,6 +194,63 @@ class CompareCase(U.SharedServerCase):
             self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)
 
 
+    def test_a_version_against_another_document_the_caller_may_view(self):
+        """b_doc takes b from another document, whose own token (b_token) proves the caller may
+        view it; every way of asking for a document one cannot view is refused."""
+        first = self.server.new_doc("fig7-trefoil", name="look A")
+        second = self.server.new_doc("fig7-trefoil", name="look B")
+        other = self.server.new_doc("fig7-trefoil", name="not shared")
+        a_id, a_view = first["id"], first["view_token"]
+        b_id, b_edit, b_view = second["id"], second["edit_token"], second["view_token"]
+
+        def compare(query, token=a_view):
+            return self.server.request("GET", "/api/docs/%s/compare?%s" % (a_id, query),
+                                       token=token, timeout=120)
+        size = "size=64x64&layout=heat"
+        # Two documents made from one example: the same picture.
+        status, headers, data = compare("b_doc=%s&b_token=%s&%s" % (b_id, b_view, size))
+        self.assertEqual(status, 200, data[:300])
+        self.assertEqual(headers["x-glint-versions"], "%d,%d" % (
+            self.server.document(a_id, token=a_view)["version"],
+            self.server.document(b_id, token=b_view)["version"]))
+        self.assertEqual(float(headers["x-glint-diff-max"]), 0)
+        # Paint the other one: they differ now, and b (a number or a name) is b_doc's version.
+        self.server.json("POST", "/api/docs/%s/ops" % b_id, token=b_edit, expect=200,
+                         body={"op": {"kind": "brush-stroke", "config": 0, "layer": "intensity",
+                                      "points": [[0.1, 0.5], [0.4, 0.5]], "radius": 0.2,
+                                      "value": 0.0}})
+        b_now = self.server.document(b_id, token=b_view)["version"]
+        status, headers, data = compare("b_doc=%s&b_token=%s&%s" % (b_id, b_view, size))
+        self.assertEqual(status, 200, data[:300])
+        self.assertTrue(headers["x-glint-versions"].endswith(",%d" % b_now))
+        self.assertGreater(float(headers["x-glint-diff-max"]), 0.01)
+        status, headers, _ = compare("b=%d&b_doc=%s&b_token=%s&%s" % (b_now - 1, b_id, b_view,
+                                                                        size))
+        self.assertEqual((status, float(headers["x-glint-diff-max"])), (200, 0))
+        # The owner's token opens every document: no b_token needed.
+        status, headers, _ = compare("b_doc=%s&%s" % (b_id, size), token=self.server.owner_token)
+        self.assertEqual(status, 200)
+        self.assertGreater(float(headers["x-glint-diff-max"]), 0.01)
+        # Refusals, each naming its parameter.
+        for query, code, pointer in (
+                ("b_doc=no-such-doc&b_token=%s" % b_view, 404, "/b_doc"),
+                ("b_doc=%s" % b_id, 401, "/b_token"),                    # a's token opens a only
+                ("b_doc=%s&b_token=%s" % (other["id"], b_view), 401, "/b_token"),
+                ("b_doc=%s&b_token=%s" % (b_id, a_view), 401, "/b_token"),
+                ("b_doc=%s&b_token=" % b_id, 401, "/b_token"),
+                ("b_doc=%s&b_token=guess" % b_id, 401, "/b_token"),
+                ("b_token=%s" % b_view, 400, "/b_token"),                # without b_doc
+                ("b_doc=not%%20an%%20id&b_token=%s" % b_view, 400, "/b_doc"),
+                ("b_doc=&b_token=%s" % b_view, 400, "/b_doc"),
+                ("b_doc=%s&b_token=%s" % ("x" * 129, b_view), 400, "/b_doc"),
+                ("b=999&b_doc=%s&b_token=%s" % (b_id, b_view), 404, "/b"),
+                ("b=nope&b_doc=%s&b_token=%s" % (b_id, b_view), 404, "/b")):
+            status, _, data = compare(query + "&size=32x32")
+            self.assertEqual(status, code, query)
+            self.assertEqual(json.loads(data)["error"]["pointer"], pointer, query)
+        # Nor does a token of b open a itself.
+        self.assertEqual(compare("b_doc=%s&b_token=%s" % (b_id, b_view), token=b_view)[0], 401)
+
 class JobsCase(U.SharedServerCase):
     @classmethod
     def setUpClass(cls):
