@@ -50,6 +50,13 @@ add_test(NAME web_history_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/history.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+# Comments pinned to a look (issue 15): two editors and a reviewer; a comment written at a light,
+# a view and a point appears for the others, a click moves their view, replies and resolve are
+# live, and the comments survive a restart; layout and an axe-core scan.
+add_test(NAME web_comments_test
+         COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/comments.test.mjs
+                 --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
 # The artist's tools (issue 13): keys named from the key list (live on another page and in the
 # light widget), a key added as a copy, blank or the default key, the 3D view's camera reset,
 # framed and saved, the eyedropper on the colour area, the plane view and the 3D view.
@@ -57,7 +64,7 @@ add_test(NAME web_artist_tools_test
          COMMAND ${GLINT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/artist_tools.test.mjs
                  --glint $<TARGET_FILE:glint> --source ${PROJECT_SOURCE_DIR}
                  --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test web_drag_test web_artist_tools_test web_history_test PROPERTIES
+set_tests_properties(web_studio_test web_collab_test web_people_test web_comfort_test web_drag_test web_artist_tools_test web_history_test web_comments_test PROPERTIES
                      LABELS web RUN_SERIAL TRUE TIMEOUT 300)
 
 # Screenshots of each area of the studio for docs/studio.md (not a test: run it after a UI change,

@@ -12,6 +12,7 @@ import { BLANK, ColourArea, hexToLinear, linearToHex, linearToSrgb } from './col
 import { layerPointOfPlane, layerTexel } from './eyedropper.js';
 import { Drawer } from './drawer.js';
 import { HistoryPanel } from './history_panel.js';
+import { CommentsPanel } from './comments_panel.js';
 import {
   cleanName, notify, plainError, pressed, requestDraw, setAttr, setText, setValue, skippedText, store, stored,
   undoConflictText,
@@ -198,6 +199,7 @@ class Studio {
     // The drawer beside the five areas, with the history (versions, preview, restore, compare).
     this.drawer = new Drawer(this.layout);
     this.history = new HistoryPanel(this, this.drawer, { personColor });
+    this.comments = new CommentsPanel(this, this.drawer, { personColor });  // comments pinned to a look
     trackCanvasSize($('shape-canvas'), this.shape);
     trackCanvasSize($('colour-canvas'), this.colour);
     trackCanvasSize($('light-widget'), this.lightWidget);
@@ -232,6 +234,7 @@ class Studio {
     this.conn.addEventListener('message', (e) => this.onMessage(e.detail));
     this.conn.addEventListener('frame', (e) => this.onFrame(e.detail));
     this.history.attach(this.conn);
+    this.comments.attach(this.conn);
     this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' || e.detail.code === 4005 ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
     this.conn.connect();
     new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
@@ -650,6 +653,7 @@ class Studio {
   sendView(now = false) {
     this.layoutModelView();
     this.history.viewChanged();  // a version's preview follows the light, the camera and the size
+    this.comments?.viewChanged();  // the pin readout and a comment's mark follow too
     if (!this.conn || this.conn.state !== 'connected') return;
     if (this.viewQueued && !now) return;
     this.viewQueued = true;
