@@ -144,6 +144,13 @@ void checkCamera(const Checker& c, const Camera& camera) {
   c.at("pitch").number(camera.pitch, -90, 90);
   c.at("distance").number(camera.distance, 0.1, 1000);
   c.at("fovY").number(camera.fovY, 1, 170);
+  const Checker target = c.at("target");
+  if (!isFinite(camera.target)) {
+    target.fail("must be finite numbers");
+  } else if (!(glm::length(camera.target) <= kMaxCameraTarget)) {
+    target.fail("must be at most " + std::to_string(static_cast<int>(kMaxCameraTarget)) +
+                " from the origin (every mesh lies within 1 of it)");
+  }
 }
 
 void checkMesh(const Checker& c, const std::string& mesh) {

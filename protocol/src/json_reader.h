@@ -245,6 +245,14 @@ class ObjectReader {
     return !member || read(*member, out, extra...);
   }
 
+  /// An optional field that the writer leaves out when it holds `omitted` (a field added to a
+  /// struct later, so that values which do not use it encode as they did before it existed).
+  /// Read exactly as optional().
+  template <typename T>
+  bool optionalUnless(std::string_view key, T& out, const T& /*omitted*/) {
+    return optional(key, out);
+  }
+
   /// Marks a field known without judging it (it is meaningless given another field's value).
   void skip(std::string_view key) { optionalMember(key); }
   /// Marks every field known: used when the object's schema is unknown (an unknown op kind), so

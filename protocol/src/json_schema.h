@@ -141,6 +141,11 @@ class SchemaWriter {
     properties_[std::string(key)] = schema(registry_, value, extra...);
     return true;
   }
+  /// An optional field the writer omits when it holds its default (ObjectReader::optionalUnless).
+  template <typename T>
+  bool optionalUnless(std::string_view key, const T& value, const T& /*omitted*/) {
+    return optional(key, value);
+  }
   /// A field the reader marks known without judging it: any value.
   void skip(std::string_view key) { properties_[std::string(key)] = nlohmann::json::object(); }
 

@@ -94,6 +94,13 @@ class ObjectWriter {
     return true;
   }
 
+  /// Written unless it equals `omitted` (ObjectReader::optionalUnless).
+  template <typename T>
+  bool optionalUnless(std::string_view key, const T& value, const T& omitted) {
+    if (!(value == omitted)) json_[key] = encode(value);
+    return true;
+  }
+
   void skip(std::string_view) {}
 
   nlohmann::json take() { return std::move(json_); }

@@ -10,7 +10,9 @@
 // Rule of thumb for required vs optional: a field without which the value would be guessed
 // (a target index, the payload of an op, a curve's radius) is required; a field with a natural
 // default (a tool setting, a camera angle, a tangent of 0) is optional and takes the default of
-// the C++ struct. Optional fields are nevertheless always written, except empty std::optionals.
+// the C++ struct. Optional fields are nevertheless always written, except empty std::optionals
+// and io.optionalUnless fields that hold the value it names (a field added later, so that values
+// that do not use it encode byte for byte as before: a camera's target).
 #pragma once
 
 #include <array>
@@ -195,6 +197,8 @@ void describe(Io& io, Like<Camera> auto& c) {
   io.optional("pitch", c.pitch);
   io.optional("distance", c.distance);
   io.optional("fovY", c.fovY);
+  // Written only when panned: documents, examples and messages without a pan stay as they were.
+  io.optionalUnless("target", c.target, Vec3(0, 0, 0));
 }
 
 template <typename Io>

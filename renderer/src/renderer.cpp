@@ -14,6 +14,7 @@
 #include <glm/mat4x4.hpp>
 
 #include "glint/core/blend.h"
+#include "glint/core/camera.h"
 #include "glint/renderer/gpu_data.h"
 #include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
@@ -337,7 +338,7 @@ struct Renderer::Impl {
     glUseProgram(p);
     glUniformMatrix4fv(glGetUniformLocation(p, "uClipFromWorld"), 1, GL_FALSE,
                        glm::value_ptr(clipFromWorld));
-    uniform3f(p, "uEye", orbitEye(camera));
+    uniform3f(p, "uEye", cameraEye(camera));
     uniform1i(p, "uLightCount", f.lightCount);
     for (int i = 0; i < f.lightCount; ++i) {
       const std::string idx = "[" + std::to_string(i) + "]";
@@ -411,13 +412,12 @@ struct Renderer::Impl {
 
     const Camera camera = r.camera.value_or(doc.scene.camera);
     const double aspect = static_cast<double>(r.width) / r.height;
-    glm::mat4 projection = glm::perspective(static_cast<float>(glm::radians(camera.fovY)),
-                                            static_cast<float>(aspect), 0.05f, 100.f);
+    // The camera's matrices are core's (camera.h), which the CPU side shares.
+    glm::mat4 projection(clipFromView(camera, aspect));
     // Y flipped so that glReadPixels' first row is the image's top row; that mirrors the
     // winding, so the front faces are clockwise in window space.
     projection = glm::scale(glm::mat4(1), glm::vec3(1, -1, 1)) * projection;
-    const glm::mat4 view =
-        glm::lookAt(glm::vec3(orbitEye(camera)), glm::vec3(0), glm::vec3(0, 1, 0));
+    const glm::mat4 view(viewFromWorld(camera));
     setUniforms(p.value(), f, r, camera, lights, projection * view);
 
     if (r.view == ViewCode::Plane) {
@@ -583,12 +583,6 @@ Result<GBuffer> Renderer::renderGBuffer(const RenderRequest& request) {
     glReadPixels(0, 0, g.width, g.height, GL_RGBA, GL_FLOAT, outs[i]->data());
   }
   return g;
-}
-
-Vec3 orbitEye(const Camera& camera) {
-  const double yaw = glm::radians(camera.yaw), pitch = glm::radians(camera.pitch);
-  return camera.distance *
-         Vec3(std::sin(yaw) * std::cos(pitch), std::sin(pitch), std::cos(yaw) * std::cos(pitch));
 }
 
 }  // namespace glint::renderer

@@ -13,6 +13,7 @@ glint_add_gtest(core_tests core
   validate_test.cpp
   examples_test.cpp
   layer_storage_test.cpp
+  camera_test.cpp
 )
 target_link_libraries(core_tests PRIVATE glint_core)
 # curve_table_test.cpp reads and writes tests/data/polar_curve_table.json.

@@ -12,6 +12,7 @@
 
 #include "glint/core/validate.h"
 #include "glint/protocol/base64.h"
+#include "glint/protocol/messages.h"
 #include "protocol_test_util.h"
 
 namespace glint::protocol {
@@ -558,6 +559,60 @@ TEST(EncodeFitReport, UsesTheCliFieldNames) {
       "iterations": 7, "solve_ms": 3.5, "samples": 2000, "input_points": 150,
       "converged": true, "dropped": 1, "dropped_points": [37], "jitter": 0.003,
       "notes": ["not star-shaped about the centre"]})"));
+}
+
+// ---- the camera's target --------------------------------------------------------------------
+
+TEST(CameraTarget, IsWrittenOnlyWhenPannedAndRoundTrips) {
+  Document doc = test::smallDocument();
+  const json unpanned = encodeDocument(doc);
+  EXPECT_FALSE(unpanned["scene"]["camera"].contains("target")) << unpanned["scene"]["camera"];
+  EXPECT_EQ(decodeDocument(unpanned).value(), doc);
+  doc.scene.camera.target = Vec3(0.25, -0.5, 1.5);
+  const json panned = encodeDocument(doc);
+  EXPECT_EQ(panned["scene"]["camera"]["target"], json::parse("[0.25, -0.5, 1.5]"));
+  EXPECT_EQ(decodeDocument(panned).value(), doc);
+  // set-camera carries it the same way.
+  SetCameraOp op{doc.scene.camera};
+  EXPECT_EQ(encodeOp(op)["camera"]["target"], json::parse("[0.25, -0.5, 1.5]"));
+  EXPECT_EQ(std::get<SetCameraOp>(decodeOp(encodeOp(op)).value()), op);
+  EXPECT_FALSE(encodeOp(SetCameraOp{})["camera"].contains("target"));
+}
+
+TEST(CameraTarget, TheViewMessagesCameraCarriesIt) {
+  const json message = {{"type", "view"},
+                        {"views", {"model"}},
+                        {"camera", {{"yaw", 10}, {"target", {0.1, 0.2, -0.3}}}}};
+  auto decoded = decodeClientMessage(message);
+  ASSERT_TRUE(std::holds_alternative<ClientMessage>(decoded));
+  const auto& view = std::get<ViewMessage>(std::get<ClientMessage>(decoded));
+  ASSERT_TRUE(view.camera);
+  EXPECT_EQ(view.camera->target, Vec3(0.1, 0.2, -0.3));
+  EXPECT_EQ(view.camera->yaw, 10);
+  EXPECT_EQ(encodeCamera(*view.camera)["target"], message["camera"]["target"]);
+}
+
+TEST(CameraTarget, BadTargetsNameTheField) {
+  EXPECT_TRUE(sameProblems(documentProblems([](json& d) {
+                             d[at("/scene/camera/target")] = {1, 2};
+                           }),
+                           {{"/scene/camera/target", "must be an array of 3 numbers"}}));
+  EXPECT_TRUE(sameProblems(documentProblems([](json& d) {
+                             d[at("/scene/camera/target")] = {1, nullptr, 0};
+                           }),
+                           {{"/scene/camera/target/1", "must be a finite number"}}));
+  // Core's bound, after the types are right.
+  const std::vector<Problem> far = documentProblems([](json& d) {
+    d[at("/scene/camera/target")] = {0, 12, 0};
+  });
+  ASSERT_EQ(far.size(), 1u) << test::show(far);
+  EXPECT_EQ(far[0].pointer, "/scene/camera/target");
+  EXPECT_TRUE(hasProblem(opProblems(R"({"kind": "set-camera", "camera": {"target": "middle"}})"),
+                         {"/camera/target", "must be an array of 3 numbers"}));
+  auto decoded = decodeClientMessage(
+      json{{"type", "view"}, {"views", {"model"}}, {"camera", {{"target", {0, "up", 0}}}}});
+  ASSERT_TRUE(std::holds_alternative<MessageError>(decoded));
+  EXPECT_EQ(std::get<MessageError>(decoded).problems.at(0).pointer, "/camera/target/1");
 }
 
 }  // namespace

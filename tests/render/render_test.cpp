@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "glint/core/camera.h"
 #include "glint/core/evaluator.h"
 #include "glint/core/examples.h"
 #include "glint/core/layer_storage.h"
@@ -427,6 +428,124 @@ double planeViewError(Renderer& renderer, const Document& doc, Vec3 localLight, 
       ++*checked;
     }
   return worst;
+}
+
+// Where the unit sphere (radius 1 at the origin) covers the frame, ray-cast on the CPU through
+// core's camera (camera.h) at every pixel centre: the twin of the sphere mesh's coverage.
+struct Coverage {
+  int covered = 0;
+  double meanX = 0, meanY = 0;  ///< the covered pixels' centroid (pixel units, row 0 on top)
+};
+
+Coverage sphereCoverageOnTheCpu(const Camera& camera, int width, int height,
+                                std::vector<bool>& mask) {
+  const glm::dmat4 worldFromClip = glm::inverse(
+      clipFromView(camera, static_cast<double>(width) / height) * viewFromWorld(camera));
+  const Vec3 eye = cameraEye(camera);
+  Coverage c;
+  mask.assign(static_cast<std::size_t>(width) * height, false);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      // Row 0 is the top row (the renderer flips y for its readback).
+      const glm::dvec4 far =
+          worldFromClip * glm::dvec4((x + 0.5) / width * 2 - 1, 1 - (y + 0.5) / height * 2, 1, 1);
+      const Vec3 d = glm::normalize(Vec3(far) / far.w - eye);
+      // |eye + t d| = 1 has a real root when (eye . d)^2 - (|eye|^2 - 1) >= 0.
+      const double b = glm::dot(eye, d);
+      if (b * b - (glm::dot(eye, eye) - 1) < 0) continue;
+      mask[static_cast<std::size_t>(y) * width + x] = true;
+      ++c.covered;
+      c.meanX += x;
+      c.meanY += y;
+    }
+  }
+  if (c.covered) c.meanX /= c.covered, c.meanY /= c.covered;
+  return c;
+}
+
+// Issue 13's pan: a camera with a target looks at it. The sphere's picture moves by the pixels
+// core's projection says, its coverage is the CPU ray-cast's (the mesh is a tessellation of the
+// unit sphere, so they differ only along the outline), the G-buffer's view directions come from
+// the panned eye, and the shading still matches the reference evaluator.
+TEST_F(RenderTest, APannedCameraMovesThePictureWhereTheCpuTwinPutsIt) {
+  const Document doc = example("fig7-trefoil");
+  ASSERT_EQ(doc.scene.mesh, "sphere");
+  ASSERT_TRUE(renderer_->setDocument(doc).ok());
+  constexpr int kSide = 128;
+  // Far enough that the panned sphere stays inside the frame (its outline is 36 pixels round).
+  const Camera unpanned{0, 0, 5, 40};
+  Camera panned = unpanned;
+  panned.target = Vec3(0.3, 0.2, 0);
+  Coverage gpu[2];
+  for (int k = 0; k < 2; ++k) {
+    const Camera& camera = k == 0 ? unpanned : panned;
+    SCOPED_TRACE(k == 0 ? "unpanned" : "panned");
+    RenderRequest r;
+    r.width = r.height = kSide;
+    r.camera = camera;
+    r.light = glm::normalize(Vec3(0.35, 0.55, 1.0));
+    auto g = renderer_->renderGBuffer(r);
+    ASSERT_TRUE(g.ok()) << g.error();
+    std::vector<bool> cpuMask;
+    const Coverage cpu = sphereCoverageOnTheCpu(camera, kSide, kSide, cpuMask);
+    int differ = 0;
+    double worstView = 0;
+    const Vec3 eye = cameraEye(camera);
+    for (int i = 0; i < kSide * kSide; ++i) {
+      const std::size_t j = static_cast<std::size_t>(i) * 4;
+      const bool covered = g->normal[j + 3] != 0;
+      if (covered != cpuMask[static_cast<std::size_t>(i)]) ++differ;
+      if (!covered) continue;
+      ++gpu[k].covered;
+      gpu[k].meanX += i % kSide;
+      gpu[k].meanY += i / kSide;
+      const Vec3 position(g->position[j], g->position[j + 1], g->position[j + 2]);
+      const Vec3 view(g->view[j], g->view[j + 1], g->view[j + 2]);
+      worstView = std::max(worstView, glm::length(view - glm::normalize(eye - position)));
+    }
+    gpu[k].meanX /= gpu[k].covered;
+    gpu[k].meanY /= gpu[k].covered;
+    std::printf(
+        "%s: %d covered (CPU %d), %d differ, centroid (%.2f, %.2f) (CPU %.2f, %.2f), "
+        "view error %.1e\n",
+        k == 0 ? "unpanned" : "panned", gpu[k].covered, cpu.covered, differ, gpu[k].meanX,
+        gpu[k].meanY, cpu.meanX, cpu.meanY, worstView);
+    // The outline: about 2 pi r pixels for a disc of radius r = sqrt(covered / pi); the mesh's
+    // facets sit inside the sphere by at most 1 - cos(pi / segments), under a pixel here.
+    const double outline = 2 * std::sqrt(kPi * cpu.covered);
+    EXPECT_LT(differ, outline);
+    EXPECT_NEAR(gpu[k].meanX, cpu.meanX, 0.25);
+    EXPECT_NEAR(gpu[k].meanY, cpu.meanY, 0.25);
+    // float32 positions and directions against double: 1e-5 is hundreds of float ulps.
+    EXPECT_LT(worstView, 1e-5);
+    const Comparison shading = compareWithReference(*renderer_, doc, r, {});
+    EXPECT_GT(shading.lit, 30);
+    EXPECT_LE(shading.outliers, shading.covered / 100);
+  }
+  // The origin (the sphere's centre) is at the target's depth: it moves by the target's offset
+  // over the size of a pixel there, 2 d tan(fovY / 2) / side, left and down for a target right
+  // and up of it: 0.3 / (2 * 5 * tan 20 deg / 128) = 10.6 pixels and 7.0. The picture of the
+  // sphere moves further, as perspective says (its outline spans tan(a - b) to tan(a + b) for
+  // its centre at angle a off the axis and its half-angle b = asin(1 / 5)): 4% here, which the
+  // CPU ray-cast above has too; checked against it.
+  const double pixel = 2 * unpanned.distance * std::tan(glm::radians(unpanned.fovY) / 2) / kSide;
+  std::vector<bool> mask;
+  const Coverage cpuUnpanned = sphereCoverageOnTheCpu(unpanned, kSide, kSide, mask);
+  const Coverage cpuPanned = sphereCoverageOnTheCpu(panned, kSide, kSide, mask);
+  const double cpuShiftX = cpuPanned.meanX - cpuUnpanned.meanX;
+  const double cpuShiftY = cpuPanned.meanY - cpuUnpanned.meanY;
+  std::printf(
+      "the picture moved (%.2f, %.2f) pixels, the CPU's (%.2f, %.2f); the origin's %.2f, "
+      "%.2f\n",
+      gpu[1].meanX - gpu[0].meanX, gpu[1].meanY - gpu[0].meanY, cpuShiftX, cpuShiftY,
+      -panned.target.x / pixel, panned.target.y / pixel);
+  EXPECT_NEAR(gpu[1].meanX - gpu[0].meanX, cpuShiftX, 0.25);
+  EXPECT_NEAR(gpu[1].meanY - gpu[0].meanY, cpuShiftY, 0.25);
+  // Left and down, by 1 to 1.2 times the origin's move.
+  EXPECT_LT(cpuShiftX, -panned.target.x / pixel);
+  EXPECT_GT(cpuShiftX, -panned.target.x / pixel * 1.2);
+  EXPECT_GT(cpuShiftY, panned.target.y / pixel);
+  EXPECT_LT(cpuShiftY, panned.target.y / pixel * 1.2);
 }
 
 TEST_F(RenderTest, PlaneViewShowsTheHighlightOnThePlane) {

@@ -57,14 +57,25 @@ struct DirectionalLight {
   bool operator==(const DirectionalLight&) const = default;
 };
 
-/// Orbit camera around the origin, angles in degrees.
+/// Orbit camera around a look-at point, angles in degrees. The eye sits at
+/// target + distance * (sin yaw cos pitch, sin pitch, cos yaw cos pitch) and looks at `target`
+/// with +Y up (camera.h has the eye and the matrices).
 struct Camera {
   double yaw = 0;
   double pitch = 0;
   double distance = 3;
   double fovY = 40;
+  /// The point the camera orbits and looks at (world space); the origin unless the view was
+  /// panned. Every mesh is scaled into the unit sphere at the origin (renderer/mesh.h), so a
+  /// target further than kMaxCameraTarget from the origin only ever shows the background:
+  /// validation refuses it.
+  Vec3 target{0, 0, 0};
   bool operator==(const Camera&) const = default;
 };
+
+/// The farthest a camera's target may be from the origin: 10 radii of the unit sphere that holds
+/// every mesh (Camera::target).
+inline constexpr double kMaxCameraTarget = 10;
 
 inline constexpr int kMaxLights = 8;
 

@@ -130,8 +130,4 @@ class Renderer {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The world-from-clip transform's inverse pieces, shared with the CPU (picking, tests): the
-/// camera's eye position for an orbit camera (yaw about +Y, pitch up, looking at the origin).
-Vec3 orbitEye(const Camera& camera);
-
 }  // namespace glint::renderer
