@@ -519,12 +519,19 @@ std::optional<protocol::ViewMessage> viewFromQuery(const Request& req, Response&
       view.light = light;
   }
   if (req.has_param("camera")) {
-    auto c = numberList(req.get_param_value("camera"), 3, 4);
-    if (!c) {
-      sendError(res, 400, "bad-message", "must be yaw,pitch,distance[,fovY]", "/camera");
+    // yaw,pitch,distance[,fovY[,x,y,z]]: x,y,z the target a panned view looks at.
+    auto c = numberList(req.get_param_value("camera"), 3, 7);
+    if (!c || c->size() == 5 || c->size() == 6) {
+      sendError(res, 400, "bad-message",
+                "must be yaw,pitch,distance[,fovY[,x,y,z]]: 3, 4 or 7 finite numbers", "/camera");
       return std::nullopt;
     }
-    Camera camera{(*c)[0], (*c)[1], (*c)[2], c->size() > 3 ? (*c)[3] : 40.0};
+    Camera camera;
+    camera.yaw = (*c)[0];
+    camera.pitch = (*c)[1];
+    camera.distance = (*c)[2];
+    if (c->size() > 3) camera.fovY = (*c)[3];
+    if (c->size() > 4) camera.target = Vec3((*c)[4], (*c)[5], (*c)[6]);
     std::vector<Problem> problems = validateOp(Document{}, SetCameraOp{camera});
     if (!problems.empty()) {
       sendProblems(res, 400, "bad-message", problems);

@@ -473,6 +473,23 @@ class RestBadInput(BadInputCase):
         st, got = s.json("GET", "/api/docs/%s/render?size=99999x5" % DOC, token=self.edit)
         self.check_rest_error(st, got, 400, None, "render of 99999 x 5")
 
+    def test_a_render_camera_is_3_4_or_7_numbers(self):
+        # camera=yaw,pitch,distance[,fovY[,x,y,z]]: x,y,z the target of a panned view.
+        s = self.server
+        for route in ("render", "compare"):
+            path = "/api/docs/%s/%s?size=32x32&camera=" % (DOC, route)
+            st, _, data = s.request("GET", path + "10,5,3,40,0.5,-0.25,0", token=self.edit)
+            self.assertEqual(st, 200, "%s with a target: %s" % (route, data[:200]))
+            for camera, pointer, words in (
+                    ("10,5,3,40,0.5", "/camera", "3, 4 or 7"),
+                    ("10,5,3,40,0.5,1", "/camera", "3, 4 or 7"),
+                    ("10,5,3,40,1,2,3,4", "/camera", "3, 4 or 7"),
+                    ("10,5,3,40,0,nan,0", "/camera", "finite"),
+                    ("10,5,3,40,0,11,0", "/camera/target", "at most 10")):
+                st, got = s.json("GET", path + camera, token=self.edit)
+                self.check_rest_error(st, got, 400, pointer, "%s camera=%s" % (route, camera))
+                self.assertIn(words, got["error"]["message"], camera)
+
     def test_image_uploads(self):
         s = self.server
         path = "/api/docs/%s/layers/0/color" % DOC
