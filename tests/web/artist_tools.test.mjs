@@ -1,7 +1,8 @@
 // The artist's tools around the keys, the camera and the brush colour (issue 13), against a real
 // `glint serve` on free loopback ports: keys named and renamed from the key list (live on another
 // page and in the light widget), a new key added as a copy, blank or the default key, the 3D
-// view's camera reset and framed (buttons and keys), and the eyedropper on the plane view and the
+// view's camera reset and framed (buttons and keys) and panned (Shift+drag, the middle button,
+// Shift+arrows; the grabbed point stays under the pointer), and the eyedropper on the plane view and the
 // 3D view. Screenshots of every step go to ARTIFACTS/artist-tools/TEST/.
 //
 //   node tests/web/artist_tools.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
@@ -372,6 +373,164 @@ runner.test('eyedropper: the brush takes the colour and grey under the pointer i
   assert(await s.page.evaluate(() => JSON.stringify(window.glintStudio.camera)) === camera, 'the Alt-click orbited the camera');
   t.check(paintOps() === 0, `the eyedropper painted: ${paintOps()} paint ops sent`);
   await s.shot('eyedropper from the 3D view');
+});
+
+// ---- the camera: pan ---------------------------------------------------------------------------
+
+/**
+ * Where the object is along one line of a picture of the 3D view: the first and last pixel (frame
+ * pixels) along the row (axis 'x') or column ('y') through `at` that differ from the picture's
+ * corner (the background). `sel` is the 3D view's canvas or the history's preview image.
+ */
+const objectEdges = (s, axis, at, sel = '#model-view') => s.page.evaluate(([ax, at, sel]) => {
+  const e = document.querySelector(sel);
+  const c = document.createElement('canvas');
+  c.width = e.naturalWidth || e.width; c.height = e.naturalHeight || e.height;
+  const cx = c.getContext('2d');
+  cx.drawImage(e, 0, 0, c.width, c.height);
+  const { data } = cx.getImageData(0, 0, c.width, c.height);
+  const px = (x, y) => { const i = (y * c.width + x) * 4; return [data[i], data[i + 1], data[i + 2]]; };
+  const bg = px(1, 1);
+  const n = ax === 'x' ? c.width : c.height;
+  const line = Math.round(at ?? (ax === 'x' ? c.height : c.width) / 2);
+  let first = -1, last = -1;
+  for (let i = 0; i < n; ++i) {
+    const p = ax === 'x' ? px(i, line) : px(line, i);
+    if (p.some((v, k) => Math.abs(v - bg[k]) > 8)) { if (first < 0) first = i; last = i; }
+  }
+  return { first, last, width: c.width, height: c.height };
+}, [axis, at, sel]);
+
+/**
+ * Where the unit sphere's outline crosses the line through the picture of its centre, for a
+ * centre `offset` world units off the view's axis at depth `depth` (along that line, positive
+ * right or down): the tangents from the eye, at atan(offset / depth) -+ asin(1 / |centre|),
+ * through a focal length of (height / 2) / tan(fovY / 2) frame pixels from the middle `centre`.
+ */
+const sphereEdges = ({ offset, depth, fovY, height, centre }) => {
+  const f = height / 2 / Math.tan((fovY * Math.PI) / 360);
+  const a = Math.atan2(offset, depth), b = Math.asin(1 / Math.hypot(offset, depth));
+  return { first: centre + f * Math.tan(a - b), last: centre + f * Math.tan(a + b) };
+};
+
+const sameTarget = (a, b, eps = 1e-9) => [0, 1, 2].every((k) => Math.abs((a?.[k] ?? 0) - (b?.[k] ?? 0)) <= eps);
+
+runner.test('camera: Shift+drag and the middle button pan with the pointer; Shift+arrows; Frame, Reset view and Save view handle the target; a viewer is unaffected; a preview is panned too', async (t) => {
+  const d = await env.server.newDoc('fig7-trefoil', 'pan');
+  const s = await open(t, d, 'ann');
+  const viewer = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.view_token, label: 'viewer', viewport: VIEWPORT, name: 'viewer' });
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  const v0 = await s.version();
+  await viewer.settle('#model-view', v0);
+  // Zoomed out (to distance 3 x 1.1^4 = 4.39) so that the panned sphere stays inside the frame.
+  await s.page.locator('#model-view').focus();
+  for (let k = 0; k < 4; k++) await s.page.keyboard.press('-');
+  await sleep(300);
+  await s.settle('#model-view', v0);
+  const camera0 = await s.page.evaluate(() => ({ ...window.glintStudio.camera }));
+  const viewerBefore = await objectEdges(viewer, 'x');
+  const rowBefore = await objectEdges(s, 'x');
+  const colBefore = await objectEdges(s, 'y');
+  const box = await s.box('#model-view');
+  const framePerCss = rowBefore.height / box.height;  // frame pixels per CSS pixel
+  // A world unit at the target's depth, in CSS pixels of the view (core/camera.h).
+  const cssPerWorld = box.height / (2 * camera0.distance * Math.tan((camera0.fovY * Math.PI) / 360));
+  t.log(`camera ${JSON.stringify(camera0)}; frame ${rowBefore.width}x${rowBefore.height} shown at ${box.width.toFixed(0)}x${box.height.toFixed(0)}; the sphere spans ${rowBefore.first}..${rowBefore.last} of the middle row`);
+  assert(sameTarget(camera0.target, [0, 0, 0]), `the page starts looking at ${JSON.stringify(camera0.target)}, not the origin`);
+  // Shift+drag from the middle (where the origin, the target, is) 80 CSS pixels to the right.
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2, dx = 80;
+  await s.page.keyboard.down('Shift');
+  await s.page.mouse.move(cx, cy);
+  await s.page.mouse.down();
+  await s.page.mouse.move(cx + dx, cy, { steps: 8 });
+  await s.page.mouse.up();
+  await s.page.keyboard.up('Shift');
+  await waitUntil(() => Math.abs(lastViewCamera(s)?.target?.[0] ?? 0) > 0, { timeout: 5000, what: 'a view message with a target after Shift+drag' });
+  const panned = lastViewCamera(s);
+  await sleep(200);
+  await s.settle('#model-view', v0);
+  const rowPanned = await objectEdges(s, 'x');
+  const wantTarget = [-dx / cssPerWorld, 0, 0];
+  const offset = (dx * framePerCss) / (rowBefore.height / (2 * camera0.distance * Math.tan((camera0.fovY * Math.PI) / 360)));
+  const want = sphereEdges({ offset, depth: camera0.distance, fovY: camera0.fovY, height: rowBefore.height, centre: rowBefore.width / 2 });
+  const wantBefore = sphereEdges({ offset: 0, depth: camera0.distance, fovY: camera0.fovY, height: rowBefore.height, centre: rowBefore.width / 2 });
+  t.log(`Shift+drag ${dx} px: target ${JSON.stringify(panned.target)} (want ${JSON.stringify(wantTarget)}); the sphere spans ${rowPanned.first}..${rowPanned.last}, want ${want.first.toFixed(1)}..${want.last.toFixed(1)} (unpanned: ${wantBefore.first.toFixed(1)}..${wantBefore.last.toFixed(1)}, measured ${rowBefore.first}..${rowBefore.last})`);
+  assert(panned.yaw === camera0.yaw && panned.pitch === camera0.pitch && panned.distance === camera0.distance, `Shift+drag orbited: ${JSON.stringify(panned)}`);
+  assert(sameTarget(panned.target, wantTarget, 1e-6), `Shift+drag moved the target to ${JSON.stringify(panned.target)}, not ${JSON.stringify(wantTarget)}`);
+  // The origin was under the pointer and stays under it: the outline is where the sphere seen
+  // with its centre under the pointer has it, within 2 frame pixels (measured against the
+  // unpanned picture's own offset from the formula, the mesh's facets and the pixel grid).
+  for (const k of ['first', 'last']) {
+    const moved = rowPanned[k] - rowBefore[k], wantMoved = want[k] - wantBefore[k];
+    assert(Math.abs(moved - wantMoved) <= 2, `the sphere's ${k} edge moved ${moved} frame pixels, not ${wantMoved.toFixed(1)}: the grabbed point left the pointer`);
+  }
+  await s.shot('panned right by Shift+drag');
+  // The viewer's page has its own view: no pan there.
+  await sleep(300);
+  const viewerAfter = await objectEdges(viewer, 'x');
+  const viewerCamera = lastViewCamera(viewer);
+  t.log(`the viewer: ${JSON.stringify(viewerCamera)}, sphere ${viewerAfter.first}..${viewerAfter.last} (before ${viewerBefore.first}..${viewerBefore.last})`);
+  assert(sameTarget(viewerCamera?.target, [0, 0, 0]) && viewerAfter.first === viewerBefore.first && viewerAfter.last === viewerBefore.last,
+    'the viewer\'s view moved when the editor panned');
+  // The middle button pans too: back left and down by 40; the picture moves down with it.
+  await s.page.mouse.move(cx + dx, cy);
+  await s.page.mouse.down({ button: 'middle' });
+  await s.page.mouse.move(cx, cy + 40, { steps: 8 });
+  await s.page.mouse.up({ button: 'middle' });
+  await waitUntil(() => Math.abs(lastViewCamera(s)?.target?.[1] ?? 0) > 0, { timeout: 5000, what: 'a view message after the middle-button drag' });
+  const middle = lastViewCamera(s);
+  await sleep(200);
+  await s.settle('#model-view', v0);
+  const colDown = await objectEdges(s, 'y', rowBefore.width / 2);
+  const wantDown = sphereEdges({ offset: 40 / cssPerWorld, depth: camera0.distance, fovY: camera0.fovY, height: rowBefore.height, centre: rowBefore.height / 2 });
+  const wantUp = sphereEdges({ offset: 0, depth: camera0.distance, fovY: camera0.fovY, height: rowBefore.height, centre: rowBefore.height / 2 });
+  t.log(`middle-drag back and down 40 px: target ${JSON.stringify(middle.target)}; the sphere spans rows ${colDown.first}..${colDown.last}, want ${wantDown.first.toFixed(1)}..${wantDown.last.toFixed(1)} (unpanned: ${wantUp.first.toFixed(1)}..${wantUp.last.toFixed(1)}, measured ${colBefore.first}..${colBefore.last})`);
+  assert(sameTarget(middle.target, [0, 40 / cssPerWorld, 0], 1e-6), `the middle button moved the target to ${JSON.stringify(middle.target)}`);
+  for (const k of ['first', 'last'])
+    assert(Math.abs(colDown[k] - colBefore[k] - (wantDown[k] - wantUp[k])) <= 2, `after the middle-button drag the sphere's ${k} row is ${colDown[k]}, ${colBefore[k]} unpanned: not ${(wantDown[k] - wantUp[k]).toFixed(1)} further`);
+  await s.shot('panned down by the middle button');
+  // Shift+ArrowRight: the picture moves right by 5% of the view's height.
+  await s.page.locator('#model-view').focus();
+  await s.page.keyboard.press('Shift+ArrowRight');
+  await waitUntil(() => (lastViewCamera(s)?.target?.[0] ?? 0) < -1e-3, { timeout: 5000, what: 'a view message after Shift+ArrowRight' });
+  const keyed = lastViewCamera(s);
+  t.log(`Shift+ArrowRight: target ${JSON.stringify(keyed.target)}`);
+  assert(sameTarget(keyed.target, [-(0.05 * box.height) / cssPerWorld, middle.target[1], 0], 1e-6) && keyed.yaw === camera0.yaw,
+    `Shift+ArrowRight set the camera to ${JSON.stringify(keyed)}`);
+  // Save view: the target goes to the document; Reset view comes back to it after another pan.
+  let from = s.sent.length;
+  await s.page.locator('#camera-save').click();
+  const saved = await nextAck(s, from, { kind: 'set-camera' });
+  const doc = await env.server.doc(d.id, d.edit_token);
+  t.log(`Save view: ${JSON.stringify(saved.op.camera)}; the document's camera ${JSON.stringify(doc.document.scene.camera)}`);
+  assert(sameTarget(saved.op.camera.target, keyed.target) && sameTarget(doc.document.scene.camera.target, keyed.target),
+    'Save view did not give the document this view\'s target');
+  // A preview of the version before is drawn with the same (panned) camera: the sphere where the
+  // live view has it.
+  const live = await objectEdges(s, 'x', rowBefore.height / 2 + 40 * framePerCss);
+  await s.page.evaluate((v) => window.glintStudio.history.preview(v), saved.ack.version - 1);
+  await s.page.waitForSelector('#history-preview[data-state=shown]', { timeout: 10000, state: 'attached' });
+  const preview = await objectEdges(s, 'x', rowBefore.height / 2 + 40 * framePerCss, '#history-preview');
+  const src = await s.page.evaluate(() => window.glintStudio.history.viewQuery(...window.glintStudio.frameSize()));
+  t.log(`the preview of version ${saved.ack.version - 1} (${src}): the sphere spans ${preview.first}..${preview.last}, the live view ${live.first}..${live.last}`);
+  assert(/camera=(-?[\d.]+,){6}-?[\d.]+&/.test(src), `the preview asked for camera=${src}: no target`);
+  assert(Math.abs(preview.first - live.first) <= 1 && Math.abs(preview.last - live.last) <= 1, 'the preview is not panned as the view is');
+  await s.shot('a preview of the panned view');
+  await s.page.keyboard.press('Escape');
+  await s.page.locator('#model-view').focus();
+  for (let k = 0; k < 3; k++) await s.page.keyboard.press('Shift+ArrowUp');
+  await waitUntil(() => !sameTarget(lastViewCamera(s)?.target, keyed.target), { timeout: 5000, what: 'a pan after Save view' });
+  await s.page.locator('#camera-reset').click();
+  await waitUntil(() => sameTarget(lastViewCamera(s)?.target, keyed.target), { timeout: 5000, what: 'Reset view to the saved target' });
+  // Frame: the origin in the middle again.
+  await s.page.locator('#camera-frame').click();
+  await waitUntil(() => sameTarget(lastViewCamera(s)?.target, [0, 0, 0], 0), { timeout: 5000, what: 'Frame to look at the origin' });
+  await sleep(200);
+  await s.settle('#model-view', saved.ack.version);
+  const framed = await objectEdges(s, 'x');
+  t.log(`Frame: ${JSON.stringify(lastViewCamera(s))}; the sphere spans ${framed.first}..${framed.last} of ${framed.width}`);
+  assert(Math.abs(framed.first + framed.last - (framed.width - 1)) <= 2, 'after Frame the sphere is not in the middle of the view');
+  await s.shot('framed');
 });
 
 process.exitCode = await runner.run();

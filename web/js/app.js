@@ -97,7 +97,21 @@ function tidyKeyName(raw) {
 }
 
 /** The protocol's Camera defaults (docs/protocol.md, Document): an orbit about the origin. */
-const CAMERA_DEFAULTS = { yaw: 0, pitch: 0, distance: 3, fovY: 40 };
+const CAMERA_DEFAULTS = { yaw: 0, pitch: 0, distance: 3, fovY: 40, target: [0, 0, 0] };
+/** The farthest a camera's target may be from the origin (core's kMaxCameraTarget, document.h). */
+const MAX_CAMERA_TARGET = 10;
+/** Shift+arrow keys pan the 3D view by this share of its height. */
+const KEY_PAN_SHARE = 0.05;
+
+/**
+ * A camera as the page keeps it: the document's (or the protocol's defaults for what it leaves
+ * out), with a target of its own (an array, never shared with the document's).
+ */
+function cameraFrom(camera) {
+  const c = { ...CAMERA_DEFAULTS, ...(camera ?? {}) };
+  c.target = [...(c.target ?? CAMERA_DEFAULTS.target)];
+  return c;
+}
 /** How near and how far the page's orbit goes (the unit sphere's surface is at distance 1). */
 const MIN_ORBIT_DISTANCE = 1.2;
 const MAX_ORBIT_DISTANCE = 20;
@@ -261,7 +275,7 @@ class Studio {
         this.clients.set(m.client, { name: this.name, role: m.role, me: true, author: m.author?.id ?? null, config: null });
         for (const c of m.clients)
           this.clients.set(c.client, { name: c.name, role: c.role, following: c.following, author: c.author ?? null, config: c.config ?? null });
-        if (!this.camera) this.camera = { ...CAMERA_DEFAULTS, ...(m.document.scene?.camera ?? {}) };
+        if (!this.camera) this.camera = cameraFrom(m.document.scene?.camera);
         this.showCamera();
         // A first welcome starts on the document's saved key; after a reconnect this person stays
         // where they were (as far as the document still has it).
@@ -506,7 +520,10 @@ class Studio {
 
   showCamera() {
     const c = this.camera;
-    if (c) setText($('camera-readout'), `· yaw ${(((c.yaw % 360) + 360) % 360).toFixed(0)}°, pitch ${c.pitch.toFixed(0)}°, distance ${c.distance.toFixed(2)}`);
+    if (!c) return;
+    // A pan says where the camera looks (to 2 decimals, -0.00 written 0.00).
+    const panned = c.target.some((v) => v !== 0) ? `, looking at (${c.target.map((v) => (Math.abs(v) < 0.005 ? 0 : v).toFixed(2)).join(', ')})` : '';
+    setText($('camera-readout'), `· yaw ${(((c.yaw % 360) + 360) % 360).toFixed(0)}°, pitch ${c.pitch.toFixed(0)}°, distance ${c.distance.toFixed(2)}${panned}`);
   }
 
   showLight() {
@@ -690,6 +707,33 @@ class Studio {
     this.sendView();
   }
 
+  /**
+   * Pans the 3D view by (dx, dy) of its on-screen pixels (CSS pixels, y down): the camera's target
+   * (and its eye with it) moves in the camera's screen plane, the other way, by the size of one of
+   * those pixels at the target's depth, so that a point at that depth under the pointer stays
+   * under it (core/camera.h). That size is 2 d tan(fovY / 2) / H for the view's on-screen height
+   * H: the frame's vertical field of view spans its height. The camera's right and up are the
+   * rows of core's viewFromWorld: for yaw psi and pitch theta, right = (cos psi, 0, -sin psi) and
+   * up = (-sin psi sin theta, cos theta, -cos psi sin theta).
+   */
+  pan(dx, dy) {
+    const c = this.camera;
+    const box = $('model-view').getBoundingClientRect();
+    if (!box.height) return;
+    this.cameraMoved();
+    const perPixel = (2 * c.distance * Math.tan((c.fovY * Math.PI) / 360)) / box.height;
+    const yaw = (c.yaw * Math.PI) / 180, pitch = (c.pitch * Math.PI) / 180;
+    const right = [Math.cos(yaw), 0, -Math.sin(yaw)];
+    const up = [-Math.sin(yaw) * Math.sin(pitch), Math.cos(pitch), -Math.cos(yaw) * Math.sin(pitch)];
+    const next = c.target.map((t, k) => t + (-dx * right[k] + dy * up[k]) * perPixel);
+    // Core refuses a target beyond MAX_CAMERA_TARGET (nothing but background is there): stop at it.
+    const length = Math.hypot(...next);
+    const scale = length > MAX_CAMERA_TARGET ? MAX_CAMERA_TARGET / length : 1;
+    c.target = next.map((v) => v * scale);
+    this.showCamera();
+    this.sendView();
+  }
+
   /** The camera moved: a pick's readout was for the old view. */
   cameraMoved() {
     if (this.pickAt) { this.pickAt = null; this.stalePick('The view moved: click the surface to inspect a point.'); }
@@ -703,14 +747,15 @@ class Studio {
   resetCamera() {
     if (!this.camera) return;
     this.cameraMoved();
-    this.camera = { ...CAMERA_DEFAULTS, ...(this.mirror.doc?.scene?.camera ?? {}) };
+    this.camera = cameraFrom(this.mirror.doc?.scene?.camera);
     this.showCamera();
     this.sendView();
   }
 
   /**
-   * Frame the object: the yaw, pitch and field of view stay, and the distance becomes the one at
-   * which the object's bounding sphere fills the frame with FRAME_MARGIN to spare. Every mesh is
+   * Frame the object: the yaw, pitch and field of view stay, the camera looks at the origin again
+   * (a pan is undone), and the distance becomes the one at which the object's bounding sphere
+   * fills the frame with FRAME_MARGIN to spare. Every mesh is
    * centred and scaled into the unit sphere (renderer/mesh.h), so that sphere (radius 1, at the
    * origin the camera orbits) bounds any of them: seen from distance d it spans a half-angle of
    * asin(1 / d), which is the frame's narrower half-angle over the margin when
@@ -724,6 +769,7 @@ class Studio {
     const halfY = (this.camera.fovY * Math.PI) / 360;
     const half = Math.min(halfY, Math.atan(Math.tan(halfY) * (w / h)));
     const d = FRAME_MARGIN / Math.sin(half);
+    this.camera.target = [0, 0, 0];
     this.camera.distance = Math.round(Math.max(MIN_ORBIT_DISTANCE, Math.min(MAX_ORBIT_DISTANCE, d)) * 1000) / 1000;
     this.showCamera();
     this.sendView();
@@ -732,8 +778,8 @@ class Studio {
   /** Save view: the page's camera becomes the document's (set-camera, an edit like any other). */
   saveCamera() {
     if (!this.camera) return;
-    const { yaw, pitch, distance, fovY } = this.camera;
-    this.edit({ kind: 'set-camera', camera: { yaw: ((yaw % 360) + 360) % 360, pitch, distance, fovY } })
+    const { yaw, pitch, distance, fovY, target } = this.camera;
+    this.edit({ kind: 'set-camera', camera: { yaw: ((yaw % 360) + 360) % 360, pitch, distance, fovY, target: [...target] } })
       .then(() => notify('This view is now the document\'s camera: renders, turntables and Reset view use it; Ctrl+Z puts the old one back.', 'info'), () => {});
   }
 
@@ -1278,14 +1324,18 @@ class Studio {
     plane.addEventListener('focus', () => this.planeView.redraw());
     plane.addEventListener('blur', () => this.planeView.redraw());
 
-    // The 3D view: drag to orbit, wheel to zoom, click to pick.
+    // The 3D view: drag to orbit, Shift+drag or the middle button to pan, wheel to zoom, click to pick.
     const model = $('model-view');
     let drag = null;
     model.addEventListener('pointerdown', (e) => {
+      if (e.button === 1) e.preventDefault();  // no autoscroll: the middle button pans
       model.setPointerCapture(e.pointerId);
       // The eyedropper (armed, or Alt held) samples where the press lets go; it never orbits.
-      drag = { x: e.clientX, y: e.clientY, moved: false, eyedropper: this.eyedropperWanted(e) };
+      const pan = e.button === 1 || e.shiftKey;
+      drag = { x: e.clientX, y: e.clientY, moved: false, pan, eyedropper: !pan && this.eyedropperWanted(e) };
     });
+    model.addEventListener('mousedown', (e) => { if (e.button === 1) e.preventDefault(); });
+    model.addEventListener('auxclick', (e) => { if (e.button === 1) e.preventDefault(); });
     model.addEventListener('pointermove', (e) => {
       const r = model.getBoundingClientRect();
       const sx = this.modelView.width / r.width;
@@ -1295,10 +1345,11 @@ class Studio {
       if (Math.abs(dx) + Math.abs(dy) > 2 && !drag.eyedropper) drag.moved = true;
       if (!drag.moved) return;
       drag.x = e.clientX; drag.y = e.clientY;
-      this.orbit(-dx * 0.4, dy * 0.3);
+      if (drag.pan) this.pan(dx, dy);
+      else this.orbit(-dx * 0.4, dy * 0.3);
     });
     model.addEventListener('pointerup', (e) => {
-      if (drag && !drag.moved) {
+      if (drag && !drag.moved && !drag.pan) {
         const r = model.getBoundingClientRect();
         const x = Math.floor(((e.clientX - r.left) / r.width) * this.modelView.width);
         const y = Math.floor(((e.clientY - r.top) / r.height) * this.modelView.height);
@@ -1307,10 +1358,16 @@ class Studio {
       drag = null;
     });
     model.addEventListener('wheel', (e) => { e.preventDefault(); if (this.camera) this.orbit(0, 0, e.deltaY > 0 ? 1.1 : 1 / 1.1); }, { passive: false });
-    // The keyboard: arrow keys orbit, + and - zoom, Enter inspects the point in the middle.
+    // The keyboard: arrow keys orbit (with Shift: pan), + and - zoom, Enter inspects the point in the middle.
     model.addEventListener('keydown', (e) => {
       const moves = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] };
-      if (moves[e.key] && this.camera) { e.preventDefault(); this.orbit(...moves[e.key]); }
+      if (moves[e.key] && this.camera && e.shiftKey) {
+        // The picture moves the way the arrow points, by KEY_PAN_SHARE of the view's height.
+        e.preventDefault();
+        const step = model.getBoundingClientRect().height * KEY_PAN_SHARE;
+        const [x, y] = moves[e.key];
+        this.pan(Math.sign(x) * step, -Math.sign(y) * step);
+      } else if (moves[e.key] && this.camera) { e.preventDefault(); this.orbit(...moves[e.key]); }
       else if ((e.key === '+' || e.key === '=' || e.key === '-') && this.camera) { e.preventDefault(); this.orbit(0, 0, e.key === '-' ? 1.1 : 1 / 1.1); }
       else if (e.key === 'Home') { e.preventDefault(); this.resetCamera(); }
       else if (e.key === '.') { e.preventDefault(); this.frameObject(); }

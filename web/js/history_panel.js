@@ -466,11 +466,16 @@ export class HistoryPanel {
     }
   }
 
-  /** The light, camera and size of this page's 3D view as render and compare take them. */
+  /**
+   * The light, camera and size of this page's 3D view as render and compare take them: camera is
+   * yaw,pitch,distance,fovY and, for a panned view, the target's x,y,z (docs/protocol.md, REST).
+   */
   viewQuery(w, h) {
     const c = this.studio.camera ?? { yaw: 0, pitch: 0, distance: 3, fovY: 40 };
     const light = this.studio.light.map((x) => x.toFixed(6)).join(',');
-    const camera = [c.yaw, c.pitch, c.distance, c.fovY ?? 40].map((x) => Number(x).toFixed(4)).join(',');
+    const target = c.target ?? [0, 0, 0];
+    const numbers = [c.yaw, c.pitch, c.distance, c.fovY ?? 40, ...(target.some((v) => v !== 0) ? target : [])];
+    const camera = numbers.map((x) => Number(x).toFixed(4)).join(',');
     return `light=${light}&camera=${camera}&size=${w}x${h}&view=model`;
   }
 
