@@ -1,7 +1,8 @@
 # glint_server: sessions, storage, frames, REST and WebSocket (docs/architecture.md).
 # Depends on protocol and renderer. Each heavy library stays in its own translation unit:
 # SQLite in store_sqlite.cpp, libpq in store_postgres.cpp, zstd and zlib in blob_codec.cpp, Boost.Beast in ws_server.cpp (and the
-# private ws_connection.h it shares with its test), cpp-httplib in rest_server.cpp.
+# private ws_connection.h it shares with its test), cpp-httplib in rest_server.cpp and (its client)
+# webhooks.cpp.
 find_package(SQLite3 REQUIRED)
 # libpq: the PostgreSQL store of a cluster (store_postgres.cpp).
 find_package(PostgreSQL REQUIRED)
@@ -28,6 +29,7 @@ add_library(glint_server
   src/ws_server.cpp
   src/rest_server.cpp
   src/exports.cpp
+  src/webhooks.cpp
   src/serve.cpp
   src/unexpected.cpp
   src/task_runner.cpp

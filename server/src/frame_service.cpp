@@ -220,8 +220,9 @@ void FrameService::onDocumentEvent(const std::string& docId, const DocumentEvent
           documentPending(docId, e.doc, e.dragging);
         else if constexpr (std::is_same_v<E, events::DocumentCommitted>)
           documentChanged(docId, e.doc, e.pixels, e.dragging);
-        else
+        else if constexpr (std::is_same_v<E, events::DocumentForgotten>)
           forgetDocument(docId);
+        // A version named or a comment resolved shows nothing new.
       },
       event);
 }

@@ -59,6 +59,7 @@
 #include "glint/server/session.h"
 #include "glint/server/task_runner.h"
 #include "glint/server/tokens.h"
+#include "glint/server/webhooks.h"
 #include "render_cache.h"
 #include "render_jobs.h"
 #include "unexpected.h"
@@ -558,6 +559,7 @@ std::size_t bodyLimitFor(const std::string& method, const std::string& path, con
        endsWith("/named-versions") || endsWith("/restore") || endsWith("/comments") ||
        endsWith("/replies") || endsWith("/resolve") || path.find("/tokens/") != std::string::npos))
     return kSmallBody;
+  if (method == "POST" && endsWith("/webhooks")) return kSmallBody;
   if (method == "POST" && path == "/api/fit") return limits.maxFitBodyBytes;
   if (method == "POST" && endsWith("/mesh")) return limits.maxObjBytes;
   if (method == "GET" || method == "DELETE" || method == "HEAD") return 0;
@@ -1005,6 +1007,99 @@ void rotateToken(Context& ctx, const Request& req, Response& res) {
   Result<std::string> fresh = session->rotateToken(which == "edit" ? Grant::Edit : Grant::View);
   if (!fresh) return sendProblems(res, 500, "storage", fresh.problems());
   sendJson(res, 200, recordJson(session->record(), true));
+}
+
+// ---- webhooks (docs/protocol.md, "Webhooks") ------------------------------------------------
+
+/// A document's webhooks are its owner's: the server's owner token, and the document. Null with
+/// the answer written otherwise.
+std::shared_ptr<Session> openForWebhooks(Context& ctx, const Request& req, Response& res) {
+  const std::string token = tokenOf(req);
+  if (token.empty() || !constantTimeEqual(ctx.hub.ownerToken(), token)) {
+    sendError(res, 401, "unauthorized", "webhooks need the server's owner token");
+    return nullptr;
+  }
+  if (!ctx.options.webhooks) {
+    sendError(res, 404, "not-found", "this server keeps no webhooks");
+    return nullptr;
+  }
+  // Any node of a cluster answers: a hook is not the document's state (no lease needed).
+  return openFor(ctx, req, res, Role::View);
+}
+
+json webhookJson(const Webhook& hook, const Webhooks& hooks, bool withSecret) {
+  const WebhookStatus status = hooks.sender().status(hook.id).value_or(WebhookStatus{});
+  json out = {{"id", hook.id},
+              {"url", hook.url},
+              {"events", hook.events},
+              {"created_ms", hook.createdMs},
+              // This process's deliveries since it started (not kept in the store).
+              {"deliveries",
+               {{"delivered", status.deliveries},
+                {"failed", status.failures},
+                {"last_status", status.lastStatus},
+                {"last_error", status.lastError},
+                {"last_ms", status.lastMs}}}};
+  if (withSecret) out["secret"] = hook.secret;
+  return out;
+}
+
+void listWebhooks(Context& ctx, const Request& req, Response& res) {
+  auto session = openForWebhooks(ctx, req, res);
+  if (!session) return;
+  json hooks = json::array();
+  for (const Webhook& hook : ctx.options.webhooks->list(session->id()))
+    hooks.push_back(webhookJson(hook, *ctx.options.webhooks, false));
+  sendJson(res, 200, {{"webhooks", std::move(hooks)}});
+}
+
+void createWebhook(Context& ctx, const Request& req, Response& res) {
+  auto session = openForWebhooks(ctx, req, res);
+  if (!session) return;
+  std::optional<json> body = bodyJson(req, res, ctx.hub.limits());
+  if (!body || !onlyFields(*body, {"url", "events"}, res)) return;
+  std::optional<std::string> url =
+      stringField(*body, "url", res, true, protocol::limits::kMaxWebhookUrlBytes);
+  if (!url) return;
+  if (!body->contains("events"))
+    return sendError(res, 400, "bad-message", "is required", "/events");
+  const json& list = (*body)["events"];
+  if (!list.is_array() || list.size() > std::size(kWebhookEvents))
+    return sendError(
+        res, 400, "bad-message",
+        "must be an array of at most " + std::to_string(std::size(kWebhookEvents)) + " event names",
+        "/events");
+  std::vector<std::string> events;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    if (!list[i].is_string())
+      return sendError(res, 400, "bad-message", "must be a string", "/events/" + std::to_string(i));
+    events.push_back(list[i].get<std::string>());
+  }
+  Webhooks::Added made = ctx.options.webhooks->add(session->id(), *url, events);
+  switch (made.refusal) {
+    case Webhooks::Refusal::None:
+      return sendJson(res, 201, webhookJson(made.hook, *ctx.options.webhooks, true));
+    case Webhooks::Refusal::BadField:
+      return sendProblems(res, 400, "bad-message", made.problems);
+    case Webhooks::Refusal::Budget:
+      return sendProblems(res, 413, "too-large", made.problems);
+    case Webhooks::Refusal::Storage:
+      return sendProblems(res, 500, "storage", made.problems);
+  }
+}
+
+void deleteWebhook(Context& ctx, const Request& req, Response& res) {
+  auto session = openForWebhooks(ctx, req, res);
+  if (!session) return;
+  std::int64_t hookId = 0;
+  const std::string v = req.matches[2];
+  if (std::from_chars(v.data(), v.data() + v.size(), hookId).ec != std::errc())
+    return sendError(res, 404, "not-found", "no such webhook", "/webhook");
+  Result<bool> removed = ctx.options.webhooks->remove(session->id(), hookId);
+  if (!removed) return sendProblems(res, 500, "storage", removed.problems());
+  if (!removed.value())
+    return sendError(res, 404, "not-found", "this document has no webhook " + v, "/webhook");
+  res.status = 204;
 }
 
 void duplicateDoc(Context& ctx, const Request& req, Response& res) {
@@ -2105,6 +2200,10 @@ const std::vector<Route>& routes() {
       {"post", "/api/docs/{id}/duplicate", R"(/api/docs/([A-Za-z0-9_-]+)/duplicate)", duplicateDoc},
       {"post", "/api/docs/{id}/tokens/{kind}", R"(/api/docs/([A-Za-z0-9_-]+)/tokens/([a-z]+))",
        rotateToken},
+      {"get", "/api/docs/{id}/webhooks", R"(/api/docs/([A-Za-z0-9_-]+)/webhooks)", listWebhooks},
+      {"post", "/api/docs/{id}/webhooks", R"(/api/docs/([A-Za-z0-9_-]+)/webhooks)", createWebhook},
+      {"delete", "/api/docs/{id}/webhooks/{webhook}",
+       R"(/api/docs/([A-Za-z0-9_-]+)/webhooks/([0-9]{1,18}))", deleteWebhook},
       {"post", "/api/docs/{id}/ops", R"(/api/docs/([A-Za-z0-9_-]+)/ops)", postOps},
       {"get",
        "/api/docs/{id}/ops",

@@ -22,6 +22,7 @@
 #include "glint/server/session.h"
 #include "glint/server/store.h"
 #include "glint/server/tokens.h"
+#include "glint/server/webhooks.h"
 #include "glint/server/ws_server.h"
 #include "unexpected.h"
 
@@ -158,7 +159,11 @@ int runServer(const ServeOptions& options) {
   // In a cluster a load may wait up to a lease for a dead owner's lease to run out (Hub::claim):
   // enough loaders that the documents of a dead node, asked for at once, wait side by side.
   auto loaders = std::make_unique<ComputePool>(cluster ? 32 : 4, "loader");
-  auto hub = std::make_unique<Hub>(*store.value(), frames.get(), options.limits, owner.value(),
+  // Pipelines' hooks hear the documents' events beside the frame service (webhooks.h).
+  auto webhooks = std::make_unique<Webhooks>(*store.value());
+  auto listeners = std::make_unique<DocumentListeners>(
+      std::vector<DocumentListener*>{frames.get(), webhooks.get()});
+  auto hub = std::make_unique<Hub>(*store.value(), listeners.get(), options.limits, owner.value(),
                                    actors.get(), loaders.get(), heavyActors.get());
   const std::string nodeId = options.nodeId.empty() ? hostName() : options.nodeId;
   if (cluster) {
@@ -206,6 +211,7 @@ int runServer(const ServeOptions& options) {
   restOptions.publicWsUrl = options.publicWsUrl;
   restOptions.webDir = options.webDir;
   restOptions.foreground = foreground.get();
+  restOptions.webhooks = webhooks.get();
   Result<std::unique_ptr<RestServer>> rest = RestServer::start(*hub, *render.value(), restOptions);
   if (!rest) return failed("REST", rest.problems());
 

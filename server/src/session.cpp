@@ -752,6 +752,8 @@ NameOutcome Session::nameVersion(const std::string& name, std::optional<std::uin
     broadcast(protocol::VersionNamedMessage{named.name, named.version, named.author,
                                             named.authorName, named.timeMs},
               -1);
+    notify(events::VersionNamed{named.name, named.version, named.author, named.authorName,
+                                named.timeMs});
     NameOutcome out;
     out.ok = true;
     out.named = std::move(named);
@@ -934,6 +936,8 @@ CommentOutcome Session::resolveNow(const Author& author, std::int64_t commentId,
   stored->resolvedMs = now;
   protocol::Comment comment = commentOf(*stored);
   tellComment(comment, false, requester);
+  // Pipelines hear a resolution (a reopening is no event of theirs): webhooks.h.
+  if (resolved) notify(events::CommentResolved{commentId, author.id, author.name, now});
   return commentSuccess(std::move(comment));
 }
 

@@ -62,6 +62,25 @@ std::optional<LogKind> logKindFromName(const std::string& name) {
   return std::nullopt;
 }
 
+std::string joinWebhookEvents(const std::vector<std::string>& events) {
+  std::string out;
+  for (const std::string& e : events) out += (out.empty() ? "" : ",") + e;
+  return out;
+}
+
+std::vector<std::string> splitWebhookEvents(const std::string& column) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= column.size() && !column.empty()) {
+    const std::size_t comma = column.find(',', start);
+    out.push_back(
+        column.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
 Problem fencedProblem(const std::string& id, const Fence& fence) {
   return Problem{kFencedPointer, "document " + id + " is no longer held by " + fence.holder +
                                      " at epoch " + std::to_string(fence.epoch) +

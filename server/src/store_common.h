@@ -22,6 +22,10 @@ std::int64_t nowMs();
 /// A version or count as SQL's signed 64-bit integer.
 std::int64_t clamped(std::uint64_t v);
 std::optional<LogKind> logKindFromName(const std::string& name);
+/// A webhook's events as one column: "version-named,comment-resolved" (event names hold no
+/// comma), and back.
+std::string joinWebhookEvents(const std::vector<std::string>& events);
+std::vector<std::string> splitWebhookEvents(const std::string& column);
 /// What a write whose fence no longer holds the lease answers (pointer kFencedPointer).
 Problem fencedProblem(const std::string& id, const Fence& fence);
 

@@ -194,6 +194,17 @@ CREATE TABLE comment_replies (
 CREATE INDEX comments_by_doc ON comments (doc_id, id);
 CREATE INDEX replies_by_comment ON comment_replies (comment_id, id);
 )sql",
+    // 4: webhooks (SQLite's schema 7).
+    R"sql(
+CREATE TABLE webhooks (
+  id BIGSERIAL PRIMARY KEY,
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  url TEXT NOT NULL,
+  events TEXT NOT NULL,
+  secret TEXT NOT NULL,
+  created_ms BIGINT NOT NULL
+);
+)sql",
 };
 
 /// The database's clock in milliseconds since the epoch (clock_timestamp: now, not the
@@ -576,6 +587,54 @@ class PostgresStore final : public Store {
                                         Params().text(id).integer(clamped(version)));
     if (one.empty()) return std::nullopt;
     return std::move(one.front());
+  }
+
+  Result<std::int64_t> addWebhook(const std::string& id, const Webhook& hook) override {
+    std::int64_t added = 0;
+    Result<bool> done = transaction("register a webhook on " + id, [&](Connection& c) -> bool {
+      PgResult r = c.run(
+          "INSERT INTO webhooks (doc_id, url, events, secret, created_ms) VALUES ($1, $2, $3, "
+          "$4, $5) RETURNING id",
+          Params()
+              .text(id)
+              .text(hook.url)
+              .text(joinWebhookEvents(hook.events))
+              .text(hook.secret)
+              .integer(hook.createdMs ? hook.createdMs : nowMs()));
+      if (!r.ok() || r.rows() != 1) return fail(r);
+      added = r.integer(0, 0);
+      return true;
+    });
+    if (!done) return done.problems();
+    return added;
+  }
+
+  Result<bool> deleteWebhook(const std::string& id, std::int64_t hookId) override {
+    bool deleted = false;
+    Result<bool> done = transaction("delete a webhook of " + id, [&](Connection& c) -> bool {
+      PgResult r = c.run("DELETE FROM webhooks WHERE doc_id = $1 AND id = $2",
+                         Params().text(id).integer(hookId));
+      if (!r.ok()) return fail(r);
+      deleted = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return deleted;
+  }
+
+  std::vector<Webhook> webhooks(const std::string& id) override {
+    std::vector<Webhook> out;
+    withConnection([&](Connection& c) {
+      PgResult r = c.run(
+          "SELECT id, url, events, secret, created_ms FROM webhooks WHERE doc_id = $1 ORDER BY "
+          "id",
+          Params().text(id));
+      if (!r.ok()) return;
+      for (int i = 0; i < r.rows(); ++i)
+        out.push_back({r.integer(i, 0), id, r.text(i, 1), splitWebhookEvents(r.text(i, 2)),
+                       r.text(i, 3), r.integer(i, 4)});
+    });
+    return out;
   }
 
   Result<bool> addNamedVersion(const std::string& id, const NamedVersion& named,

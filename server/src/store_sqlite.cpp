@@ -114,6 +114,14 @@ CREATE TABLE IF NOT EXISTS settings (
   key TEXT PRIMARY KEY,
   value TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS webhooks (
+  id INTEGER PRIMARY KEY,
+  doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
+  url TEXT NOT NULL,
+  events TEXT NOT NULL,
+  secret TEXT NOT NULL,
+  created_ms INTEGER NOT NULL
+);
 CREATE TABLE IF NOT EXISTS named_versions (
   id INTEGER PRIMARY KEY,
   doc_id TEXT NOT NULL REFERENCES documents(id) ON DELETE CASCADE,
@@ -157,8 +165,8 @@ CREATE INDEX IF NOT EXISTS images_by_format ON images (format, id);
 /// version 2 lacks images.parts and image_parts, which version 3 adds (its rows keep their
 /// bytes inline, parts 0); version 4 adds leases and settings; version 5 named_versions (an
 /// older database gets the table, empty, from kSchema's CREATE TABLE IF NOT EXISTS); version 6
-/// comments and comment_replies (the same way).
-constexpr int kSchemaVersion = 6;
+/// comments and comment_replies (the same way); version 7 webhooks (the same way).
+constexpr int kSchemaVersion = 7;
 
 /// Takes a lease (Store::acquireLease): ?1 document, ?2 holder, ?3 URL, ?4 now, ?5 expiry (ms
 /// since the epoch). Inserts it, or takes it over when it is the holder's own or has expired;
@@ -630,6 +638,9 @@ class SqliteStore final : public Store {
   std::vector<LogEntry> log(const std::string& id, std::uint64_t since, std::uint64_t until,
                             std::size_t limit, LogColumns columns) override;
   std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) override;
+  Result<std::int64_t> addWebhook(const std::string& id, const Webhook& hook) override;
+  Result<bool> deleteWebhook(const std::string& id, std::int64_t hookId) override;
+  std::vector<Webhook> webhooks(const std::string& id) override;
   Result<bool> addNamedVersion(const std::string& id, const NamedVersion& named,
                                const Fence& fence) override;
   Result<bool> deleteNamedVersion(const std::string& id, const std::string& name,
@@ -901,6 +912,52 @@ std::optional<LogEntry> SqliteStore::logEntry(const std::string& id, std::uint64
                      [&](Statement& s) { s.bind(1, id).bind(2, clamped(version)); });
   if (one.empty()) return std::nullopt;
   return std::move(one.front());
+}
+
+// ---- webhooks ---------------------------------------------------------------------------------
+
+Result<std::int64_t> SqliteStore::addWebhook(const std::string& id, const Webhook& hook) {
+  std::lock_guard lock(impl_->mutex);
+  std::int64_t added = 0;
+  Result<bool> done = impl_->transaction("register a webhook on " + id, [&] {
+    Statement s(impl_->db,
+                "INSERT INTO webhooks (doc_id, url, events, secret, created_ms) VALUES (?, ?, ?, "
+                "?, ?)");
+    s.bind(1, id).bind(2, hook.url).bind(3, joinWebhookEvents(hook.events)).bind(4, hook.secret);
+    s.bind(5, hook.createdMs ? hook.createdMs : nowMs());
+    if (s.step() != SQLITE_DONE) return false;
+    added = sqlite3_last_insert_rowid(impl_->db);
+    return true;
+  });
+  if (!done) return done.problems();
+  return added;
+}
+
+Result<bool> SqliteStore::deleteWebhook(const std::string& id, std::int64_t hookId) {
+  std::lock_guard lock(impl_->mutex);
+  bool deleted = false;
+  Result<bool> done = impl_->transaction("delete a webhook of " + id, [&] {
+    Statement s(impl_->db, "DELETE FROM webhooks WHERE doc_id = ? AND id = ?");
+    s.bind(1, id).bind(2, hookId);
+    if (s.step() != SQLITE_DONE) return false;
+    deleted = sqlite3_changes(impl_->db) == 1;
+    return true;
+  });
+  if (!done) return done.problems();
+  return deleted;
+}
+
+std::vector<Webhook> SqliteStore::webhooks(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT id, url, events, secret, created_ms FROM webhooks WHERE doc_id = ? ORDER "
+              "BY id");
+  s.bind(1, id);
+  std::vector<Webhook> out;
+  while (s.step() == SQLITE_ROW)
+    out.push_back(
+        {s.integer(0), id, s.text(1), splitWebhookEvents(s.text(2)), s.text(3), s.integer(4)});
+  return out;
 }
 
 Result<bool> SqliteStore::addNamedVersion(const std::string& id, const NamedVersion& named,

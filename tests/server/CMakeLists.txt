@@ -21,6 +21,7 @@ glint_server_test(server_identity_test test_identity.py 300)
 glint_server_test(server_contract_test test_contract.py 180)
 glint_server_test(server_review_test test_review.py 180)
 glint_server_test(server_named_versions_test test_named_versions.py 240)
+glint_server_test(server_webhooks_test test_webhooks.py 240)
 glint_server_test(server_comments_test test_comments.py 240)
 # Heavy ones (hundreds of ops, kill -9, latency measured): alone, so timings mean something.
 set_tests_properties(server_collab_test server_crash_test server_slow_client_test

@@ -657,11 +657,12 @@ TEST(BlobStore, MigratesADatabaseOfTheFirstSchema) {
     }
     EXPECT_EQ(store->integrityCheck(), "ok");
   }
-  EXPECT_EQ(queryInt(dbPath, "PRAGMA user_version"), 6);
+  EXPECT_EQ(queryInt(dbPath, "PRAGMA user_version"), 7);
   EXPECT_EQ(queryInt(dbPath, "SELECT parts FROM images WHERE id = 1"), 0);
   EXPECT_EQ(queryInt(dbPath, "SELECT COUNT(*) FROM named_versions"), 0);
   EXPECT_EQ(queryInt(dbPath, "SELECT COUNT(*) FROM comments"), 0);
   EXPECT_EQ(queryInt(dbPath, "SELECT COUNT(*) FROM comment_replies"), 0);
+  EXPECT_EQ(queryInt(dbPath, "SELECT COUNT(*) FROM webhooks"), 0);
   EXPECT_EQ(queryInt(dbPath, "SELECT COUNT(*) FROM sqlite_schema WHERE name LIKE '%_v0'"), 0);
   // An op on one document no longer reads another's layers (the first schema's B-trees
   // compared keys against whole rows: every op read the fat document's rows).

@@ -331,6 +331,49 @@ NamedVersion named(const std::string& name, std::uint64_t version) {
 
 // Names are kept across a reopen, unique per document (a taken name stores nothing), listed by
 // version then name, and go with their document.
+TEST_P(StoreSuite, WebhooksAreKeptPerDocumentAndGoWithIt) {
+  const std::string location = freshLocation("webhooks");
+  std::int64_t first = 0;
+  {
+    auto store = openAt(location);
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+    ASSERT_TRUE(store->createDocument(record("b"), "{}").ok());
+    Result<std::int64_t> added = store->addWebhook(
+        "a", {0, "a", "http://127.0.0.1:9/hook", {"version-named", "comment-resolved"}, "s1", 0});
+    ASSERT_TRUE(added.ok());
+    first = added.value();
+    ASSERT_TRUE(
+        store->addWebhook("a", {0, "a", "https://ci.example/x", {"version-named"}, "s2", 5}).ok());
+    ASSERT_TRUE(
+        store->addWebhook("b", {0, "b", "https://ci.example/b", {"comment-resolved"}, "s3", 5})
+            .ok());
+    // No such document: a problem, nothing stored.
+    EXPECT_FALSE(
+        store->addWebhook("nobody", {0, "nobody", "http://x/", {"version-named"}, "s", 0}).ok());
+    EXPECT_TRUE(store->webhooks("nobody").empty());
+  }
+  auto store = openAt(location);
+  ASSERT_TRUE(store);
+  const std::vector<Webhook> hooks = store->webhooks("a");
+  ASSERT_EQ(hooks.size(), 2u);
+  EXPECT_EQ(hooks[0].id, first);
+  EXPECT_EQ(hooks[0].docId, "a");
+  EXPECT_EQ(hooks[0].url, "http://127.0.0.1:9/hook");
+  EXPECT_EQ(hooks[0].events, (std::vector<std::string>{"version-named", "comment-resolved"}));
+  EXPECT_EQ(hooks[0].secret, "s1");
+  EXPECT_GT(hooks[0].createdMs, 1'600'000'000'000);  // written as now
+  EXPECT_EQ(hooks[1].createdMs, 5);
+  EXPECT_FALSE(store->deleteWebhook("b", first).value());  // another document's
+  EXPECT_TRUE(store->deleteWebhook("a", first).value());
+  EXPECT_FALSE(store->deleteWebhook("a", first).value());
+  EXPECT_EQ(store->webhooks("a").size(), 1u);
+  ASSERT_TRUE(store->deleteDocument("a").ok());
+  EXPECT_TRUE(store->webhooks("a").empty());
+  EXPECT_EQ(store->webhooks("b").size(), 1u);
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
 TEST_P(StoreSuite, NamedVersionsAreKeptUniquePerDocumentAndGoWithIt) {
   const std::string location = freshLocation("named");
   {
@@ -550,12 +593,12 @@ TEST_P(StoreSuite, AnOlderSchemaGainsNamedVersions) {
     ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
     ASSERT_TRUE(store->appendLog("a", {entry(1, "one")}).ok());
   }
-  // As Glint before named versions (and comments, which came after them) left it.
+  // As Glint before named versions (and comments and webhooks, which came after them) left it.
   runSql(GetParam(), location,
          GetParam() == Backend::Sqlite
-             ? "DROP TABLE comment_replies; DROP TABLE comments; "
+             ? "DROP TABLE webhooks; DROP TABLE comment_replies; DROP TABLE comments; "
                "DROP TABLE named_versions; PRAGMA user_version = 4;"
-             : "DROP TABLE comment_replies; DROP TABLE comments; "
+             : "DROP TABLE webhooks; DROP TABLE comment_replies; DROP TABLE comments; "
                "DROP TABLE named_versions; DELETE FROM schema_migrations WHERE version >= 2;");
   auto store = openAt(location);
   ASSERT_TRUE(store);
@@ -574,12 +617,13 @@ TEST_P(StoreSuite, AnOlderSchemaGainsComments) {
     ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
     ASSERT_TRUE(store->addNamedVersion("a", named("kept", 0)).value());
   }
-  // As Glint before comments left it.
+  // As Glint before comments (and webhooks, which came after them) left it.
   runSql(GetParam(), location,
-         GetParam() == Backend::Sqlite ? "DROP TABLE comment_replies; DROP TABLE comments; "
-                                         "PRAGMA user_version = 5;"
-                                       : "DROP TABLE comment_replies; DROP TABLE comments; "
-                                         "DELETE FROM schema_migrations WHERE version >= 3;");
+         GetParam() == Backend::Sqlite
+             ? "DROP TABLE webhooks; DROP TABLE comment_replies; DROP TABLE comments; "
+               "PRAGMA user_version = 5;"
+             : "DROP TABLE webhooks; DROP TABLE comment_replies; DROP TABLE comments; "
+               "DELETE FROM schema_migrations WHERE version >= 3;");
   auto store = openAt(location);
   ASSERT_TRUE(store);
   EXPECT_EQ(store->namedVersions("a").size(), 1u);
@@ -587,6 +631,29 @@ TEST_P(StoreSuite, AnOlderSchemaGainsComments) {
   const std::int64_t id = store->addComment("a", comment("first", 0)).value();
   EXPECT_TRUE(store->addCommentReply("a", id, {"a-1", "Bob", 0, "second"}).value());
   EXPECT_EQ(store->comment("a", id)->replies.size(), 1u);
+  EXPECT_EQ(store->integrityCheck(), "ok");
+}
+
+TEST_P(StoreSuite, AnOlderSchemaGainsWebhooks) {
+  const std::string location = freshLocation("schema-before-webhooks");
+  {
+    auto store = openAt(location);
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->createDocument(record("a"), "{}").ok());
+    ASSERT_TRUE(store->addNamedVersion("a", named("kept", 0)).value());
+  }
+  // As Glint before webhooks left it.
+  runSql(GetParam(), location,
+         GetParam() == Backend::Sqlite
+             ? "DROP TABLE webhooks; PRAGMA user_version = 6;"
+             : "DROP TABLE webhooks; DELETE FROM schema_migrations WHERE version = 4;");
+  auto store = openAt(location);
+  ASSERT_TRUE(store);
+  EXPECT_EQ(store->namedVersions("a").size(), 1u);
+  EXPECT_TRUE(store->webhooks("a").empty());
+  ASSERT_TRUE(store->addWebhook("a", {0, "a", "http://127.0.0.1:9/", {"version-named"}, "s", 0})
+                  .ok());
+  EXPECT_EQ(store->webhooks("a").size(), 1u);
   EXPECT_EQ(store->integrityCheck(), "ok");
 }
 

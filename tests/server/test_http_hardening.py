@@ -232,6 +232,12 @@ class HttpHardening(U.SharedServerCase):
                             {"text": "kept", "pin": {"light": [0, 0, 1], "camera": {}}},
                             token=commented["edit_token"], expect=201)
 
+        # And the webhook routes one with a hook (the owner's to see and delete).
+        hooked = s.new_doc("default", name="openapi hooked")
+        _, hook = s.json("POST", "/api/docs/%s/webhooks" % hooked["id"],
+                         {"url": "http://127.0.0.1:9/hook", "events": ["version-named"]},
+                         token=s.owner_token, expect=201)
+
         def fill(path):
             names = re.findall(r"\{([^}]*)\}", path)
             out = path
@@ -241,6 +247,8 @@ class HttpHardening(U.SharedServerCase):
                     value = named["id"] if i == 0 else "kept"
                 elif "{comment}" in path and (i == 0 or low == "comment"):
                     value = commented["id"] if i == 0 else str(comment["id"])
+                elif "/webhooks" in path and (i == 0 or low == "webhook"):
+                    value = hooked["id"] if i == 0 else str(hook["id"])
                 elif path.startswith("/api/jobs/"):
                     value = job["id"]
                 elif "config" in low:
@@ -268,7 +276,8 @@ class HttpHardening(U.SharedServerCase):
                 url += "?size=32x32"
             body = bodies.get(path, {} if method in ("post", "put", "patch") else None)
             token = (named["edit_token"] if "{name}" in path else commented["edit_token"]
-                     if "{comment}" in path else scratch["edit_token"])
+                     if "{comment}" in path else s.owner_token if "/webhooks" in path
+                     else scratch["edit_token"])
             st, hdrs, data = s.request(method.upper(), url, body=body, token=token, timeout=60)
             self.assertNotIn(st, (404, 405), "%s %s (from OpenAPI %s) answered %d: %r" % (
                 method.upper(), url, path, st, data[:200]))

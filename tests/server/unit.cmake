@@ -19,6 +19,7 @@ glint_add_gtest(server_unit_tests server
   ${CMAKE_CURRENT_LIST_DIR}/painting_queue.h
   ${CMAKE_CURRENT_LIST_DIR}/ws_connection_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/render_jobs_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/webhooks_test.cpp
 )
 # The frame service test injects a failing commit with an SQLite trigger.
 find_package(SQLite3 REQUIRED)

@@ -65,6 +65,9 @@ inline constexpr int kMaxImageSide = 4096;
 inline constexpr std::size_t kMaxBatchOps = 1000;
 /// Entries of one page of GET /api/docs/{id}/ops.
 inline constexpr std::uint64_t kMaxOpsPage = 10'000;
+/// Webhooks registered on one document, and bytes of a hook's URL.
+inline constexpr std::size_t kMaxWebhooks = 10;
+inline constexpr std::size_t kMaxWebhookUrlBytes = 2048;
 /// A document's layers: configurations x layerSize^2 texels.
 inline constexpr std::int64_t kMaxLayerTexels = std::int64_t{4} << 20;
 /// Bytes of a display name (hello, set-name) and of a REST op's `author`.

@@ -5,6 +5,9 @@
 // said (the session checks the target), so there is one list of clients and followers, the
 // session's.
 //
+// The last two (a version named, a comment resolved) are for pipelines: the webhooks
+// (webhooks.h) listen to them; the frame service ignores them.
+//
 // Events of one document arrive in the order the actor produced them, on the actor's thread
 // (or the Hub's, for DocumentForgotten, after the actor has gone quiet). A listener must return
 // quickly and never call back into the session.
@@ -15,6 +18,7 @@
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "glint/core/document.h"
 
@@ -63,18 +67,48 @@ struct DocumentCommitted {
 
 /// The document left memory (evicted or deleted); its clients have left already.
 struct DocumentForgotten {};
+/// A version was given a name (stored); what the version-named message carries.
+struct VersionNamed {
+  std::string name;
+  std::uint64_t version = 0;
+  std::string author;      ///< the author's public id
+  std::string authorName;  ///< their display name
+  std::int64_t timeMs = 0;
+};
+/// A comment was resolved (stored): its id, who resolved it and when.
+struct CommentResolved {
+  std::int64_t comment = 0;
+  std::string author;
+  std::string authorName;
+  std::int64_t timeMs = 0;
+};
 
 }  // namespace events
 
 using DocumentEvent =
     std::variant<events::ClientJoined, events::ClientLeft, events::FollowChanged,
-                 events::DocumentPending, events::DocumentCommitted, events::DocumentForgotten>;
+                 events::DocumentPending, events::DocumentCommitted, events::DocumentForgotten,
+                 events::VersionNamed, events::CommentResolved>;
 
 /// Subscribes to every live document's events (the Hub hands one listener to each session).
 class DocumentListener {
  public:
   virtual ~DocumentListener() = default;
   virtual void onDocumentEvent(const std::string& docId, const DocumentEvent& event) = 0;
+};
+
+/// Several listeners as one (the frame service and the webhooks), told in the order given.
+class DocumentListeners : public DocumentListener {
+ public:
+  explicit DocumentListeners(std::vector<DocumentListener*> listeners)
+      : listeners_(std::move(listeners)) {}
+  void onDocumentEvent(const std::string& docId, const DocumentEvent& event) override {
+    for (DocumentListener* l : listeners_)
+      if (l) l->onDocumentEvent(docId, event);
+  }
+
+ private:
+  std::vector<DocumentListener*> listeners_;
 };
 
 }  // namespace glint::server

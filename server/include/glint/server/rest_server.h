@@ -17,6 +17,7 @@ namespace glint::server {
 
 class Hub;
 class ForegroundGate;
+class Webhooks;
 
 struct RestServerOptions {
   std::string host = "127.0.0.1";
@@ -30,6 +31,9 @@ struct RestServerOptions {
   /// What background work (imports' decodes, stills' encodes) yields to: the frame service's
   /// rounds (task_runner.h). None: it never waits.
   const ForegroundGate* foreground = nullptr;
+  /// The documents' webhooks (GET/POST/DELETE /api/docs/{id}/webhooks); none: those routes
+  /// answer 503.
+  Webhooks* webhooks = nullptr;
 };
 
 /// One route: its method, its path in OpenAPI form ("/api/docs/{id}") and the query parameters

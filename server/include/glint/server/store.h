@@ -122,6 +122,17 @@ struct StoredImage {
   std::vector<std::uint8_t> bytes;
 };
 
+/// A pipeline's hook on a document (webhooks; webhooks.h delivers its events).
+struct Webhook {
+  std::int64_t id = 0;  ///< numbered by the store (ignored on a write)
+  std::string docId;
+  std::string url;                  ///< where its events are POSTed
+  std::vector<std::string> events;  ///< the events it asks for (kWebhookEvents)
+  std::string secret;               ///< the key of its deliveries' signatures
+  std::int64_t createdMs = 0;       ///< when it was registered (0 on a write: now)
+  bool operator==(const Webhook&) const = default;
+};
+
 /// A name given to a version of a document (named_versions).
 struct NamedVersion {
   std::string name;           ///< unique within its document
@@ -235,6 +246,15 @@ class Store {
                                     LogColumns columns = LogColumns::All) = 0;
   /// One whole log row (every payload), or nullopt when there is none at that version.
   virtual std::optional<LogEntry> logEntry(const std::string& id, std::uint64_t version) = 0;
+
+  // ---- webhooks ----
+
+  /// Registers a hook on document `id` (whose record must exist): its id.
+  virtual Result<std::int64_t> addWebhook(const std::string& id, const Webhook& hook) = 0;
+  /// Deletes hook `hookId` of document `id`: false when the document has no such hook.
+  virtual Result<bool> deleteWebhook(const std::string& id, std::int64_t hookId) = 0;
+  /// The document's hooks, oldest first.
+  virtual std::vector<Webhook> webhooks(const std::string& id) = 0;
 
   // ---- named versions ----
 
