@@ -967,9 +967,12 @@ void deleteDoc(Context& ctx, const Request& req, Response& res) {
   auto session = openFor(ctx, req, res, Role::Edit);
   if (!session) return;
   const std::optional<VersionPrecondition> precondition = ifMatchOf(req, res);
-  if (!precondition || !preconditionHoldsNow(*session, *precondition, res)) return;
-  Result<bool> removed = ctx.hub.remove(session->id());
+  if (!precondition) return;
+  OpOutcome refused;
+  Result<bool> removed = ctx.hub.remove(session->id(), *precondition, &refused);
   if (!removed) return sendProblems(res, 500, "storage", removed.problems());
+  if (!refused.ok && !refused.code.empty())
+    return sendRefusal(res, *session, refused.code, refused.problems);
   res.status = 204;
 }
 

@@ -569,6 +569,11 @@ Session::BatchOutcome Session::applyBatch(const Author& author, const std::vecto
           out.problems = precondition.problemsAt(doc_.version);
           return out;
         }
+        if (lost_) {
+          out.code = kMoved;
+          out.problems = {{"", "this document moved to another server"}};
+          return out;
+        }
         const std::uint64_t before = doc_.version;
         auto rollBack = [&] {
           for (auto it = staged_.rbegin(); it != staged_.rend(); ++it)
@@ -679,6 +684,20 @@ OpOutcome Session::rename(const std::string& name, const VersionPrecondition& pr
     doc_.name = name;
     setSnapshot(std::make_shared<const Document>(doc_));
     broadcast(protocol::RenamedMessage{name}, -1);
+    OpOutcome out;
+    out.ok = true;
+    out.version = doc_.version;
+    return out;
+  });
+}
+
+OpOutcome Session::retireForDeletion(const VersionPrecondition& precondition) {
+  return call([&]() -> OpOutcome {
+    flush();
+    if (!precondition.holds(doc_.version))
+      return failure(kPreconditionFailed, precondition.problemsAt(doc_.version));
+    // From here every write is refused before it is applied, as a moved document's are.
+    lost_ = true;
     OpOutcome out;
     out.ok = true;
     out.version = doc_.version;
@@ -1898,8 +1917,20 @@ Result<DocumentRecord> Hub::create(const std::string& name, Document doc,
   return record;
 }
 
-Result<bool> Hub::remove(const std::string& id) {
+Result<bool> Hub::remove(const std::string& id, const VersionPrecondition& precondition,
+                         OpOutcome* refused) {
   std::shared_ptr<Session> session;
+  if (precondition.anyOf) {
+    // Checked on the session's actor (loaded for it when nobody has the document open), where
+    // no write can come between the check and the removal.
+    Result<std::shared_ptr<Session>> live = open(id);
+    if (!live) return live.problems();
+    OpOutcome checked = live.value()->retireForDeletion(precondition);
+    if (!checked.ok) {
+      if (refused) *refused = std::move(checked);
+      return false;
+    }
+  }
   {
     std::lock_guard lock(mutex_);
     if (auto it = sessions_.find(id); it != sessions_.end()) {

@@ -142,6 +142,34 @@ TEST_F(SessionTest, AStaleVersionPreconditionRefusesTheWholeWrite) {
   EXPECT_EQ(fresh.versions, (std::vector<std::uint64_t>{2}));
 }
 
+// DELETE's If-Match is checked on the actor: a stale one deletes nothing; one that holds takes
+// the session out of service first, so no write lands between the check and the removal.
+TEST_F(SessionTest, ADeletesPreconditionIsCheckedWhereNoWriteCanComeBetween) {
+  ASSERT_TRUE(session->applyBatch("rest", {SetDiffuseOp{{0.5, 0.5, 0.5}}}).ok);  // version 1
+  OpOutcome refused;
+  Result<bool> stale = hub->remove("doc", VersionPrecondition{{{0}}}, &refused);
+  ASSERT_TRUE(stale.ok());
+  EXPECT_FALSE(stale.value());
+  EXPECT_EQ(refused.code, kPreconditionFailed);
+  ASSERT_TRUE(store->findDocument("doc"));
+  ASSERT_TRUE(session->applyBatch("rest", {ScaleCurveOp{0, 0.8}}).ok);  // still in service: 2
+
+  // Retired: every later write is refused, and the document stays at the version checked.
+  ASSERT_TRUE(session->retireForDeletion(VersionPrecondition{{{2}}}).ok);
+  Session::BatchOutcome late = session->applyBatch("rest", {ScaleCurveOp{0, 0.8}});
+  EXPECT_FALSE(late.ok);
+  EXPECT_EQ(late.code, kMoved);
+  EXPECT_EQ(session->snapshot()->version, 2u);
+  EXPECT_EQ(store->log("doc").size(), 2u);
+
+  // A holding precondition deletes.
+  OpOutcome none;
+  Result<bool> removed = hub->remove("doc", VersionPrecondition{{{2}}}, &none);
+  ASSERT_TRUE(removed.ok());
+  EXPECT_TRUE(none.code.empty());
+  EXPECT_FALSE(store->findDocument("doc"));
+}
+
 // The list's name and the document's own name are one: a rename changes both (and survives a
 // reload), a replacement's name renames the record.
 TEST_F(SessionTest, TheListsNameAndTheDocumentsNameNeverDiffer) {

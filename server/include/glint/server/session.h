@@ -367,6 +367,11 @@ class Session : public std::enable_shared_from_this<Session> {
   /// Renames the document: the record (the list's name) and the document's own `name`, which
   /// never differ; no new version. Its clients get `renamed`.
   OpOutcome rename(const std::string& name, const VersionPrecondition& precondition = {});
+  /// DELETE's If-Match, checked where nothing can come between it and the removal: on the actor,
+  /// after every staged write is committed. When it holds, the session takes no write again
+  /// (each is refused as a moved document's are; a retry finds the document gone) and Hub::remove
+  /// may delete it; otherwise kPreconditionFailed and nothing changes.
+  OpOutcome retireForDeletion(const VersionPrecondition& precondition);
   /// Names version `version` (at most the document's version now) for `author`: stored, then
   /// every client gets `version-named`; no version is made. Refused, storing nothing, with
   /// `bad-message` (/name: versionNameProblems), `not-found` (/version), kNameTaken (/name: names
@@ -657,8 +662,11 @@ class Hub {
   /// Creates a document (new id and tokens unless `id` is given).
   Result<DocumentRecord> create(const std::string& name, Document doc,
                                 std::optional<std::string> id = std::nullopt);
-  /// Deletes a document and closes its clients; its session leaves memory at once.
-  Result<bool> remove(const std::string& id);
+  /// Deletes a document and closes its clients; its session leaves memory at once. With a
+  /// precondition (DELETE's If-Match), a live session checks it first (retireForDeletion) and a
+  /// stale one answers its refusal (`refused`), deleting nothing.
+  Result<bool> remove(const std::string& id, const VersionPrecondition& precondition = {},
+                      OpOutcome* refused = nullptr);
   /// On an empty store: creates the examples under their ids. Returns how many were created.
   Result<int> seedExamples();
   /// The document as it was at `version`: the newest snapshot at or below it plus the log.
