@@ -13,43 +13,23 @@
 
 namespace glint::protocol::detail {
 
-// The structs whose schema does not depend on where they sit are shared components.
-template <>
-struct SchemaName<ControlPoint> {
-  static constexpr std::string_view kName = "ControlPoint";
-};
-template <>
-struct SchemaName<Highlight> {
-  static constexpr std::string_view kName = "Highlight";
-};
-template <>
-struct SchemaName<DirectionalLight> {
-  static constexpr std::string_view kName = "DirectionalLight";
-};
-template <>
-struct SchemaName<Camera> {
-  static constexpr std::string_view kName = "Camera";
-};
-template <>
-struct SchemaName<Scene> {
-  static constexpr std::string_view kName = "Scene";
-};
-template <>
-struct SchemaName<PolarCurve> {
-  static constexpr std::string_view kName = "PolarCurve";
-};
-template <>
-struct SchemaName<AngleArc> {
-  static constexpr std::string_view kName = "AngleArc";
-};
-template <>
-struct SchemaName<GradientStop> {
-  static constexpr std::string_view kName = "GradientStop";
-};
-template <>
-struct SchemaName<FitReport> {
-  static constexpr std::string_view kName = "FitReport";
-};
+// The structs whose schema does not depend on where they sit are shared components, under the
+// struct's own name.
+#define GLINT_SCHEMA_COMPONENT(Type)                 \
+  template <>                                        \
+  struct SchemaName<Type> {                          \
+    static constexpr std::string_view kName = #Type; \
+  };
+GLINT_SCHEMA_COMPONENT(ControlPoint)
+GLINT_SCHEMA_COMPONENT(Highlight)
+GLINT_SCHEMA_COMPONENT(DirectionalLight)
+GLINT_SCHEMA_COMPONENT(Camera)
+GLINT_SCHEMA_COMPONENT(Scene)
+GLINT_SCHEMA_COMPONENT(PolarCurve)
+GLINT_SCHEMA_COMPONENT(AngleArc)
+GLINT_SCHEMA_COMPONENT(GradientStop)
+GLINT_SCHEMA_COMPONENT(FitReport)
+#undef GLINT_SCHEMA_COMPONENT
 
 // ---- float data and layers (the values read() decodes by hand in schema.cpp) -----------------
 

@@ -610,16 +610,9 @@ class PostgresStore final : public Store {
   }
 
   Result<bool> deleteWebhook(const std::string& id, std::int64_t hookId) override {
-    bool deleted = false;
-    Result<bool> done = transaction("delete a webhook of " + id, [&](Connection& c) -> bool {
-      PgResult r = c.run("DELETE FROM webhooks WHERE doc_id = $1 AND id = $2",
-                         Params().text(id).integer(hookId));
-      if (!r.ok()) return fail(r);
-      deleted = r.affected() == "1";
-      return true;
-    });
-    if (!done) return done.problems();
-    return deleted;
+    return changeOneRow("delete a webhook of " + id, id, Fence{},
+                        "DELETE FROM webhooks WHERE doc_id = $1 AND id = $2",
+                        Params().text(id).integer(hookId));
   }
 
   std::vector<Webhook> webhooks(const std::string& id) override {
@@ -639,40 +632,24 @@ class PostgresStore final : public Store {
 
   Result<bool> addNamedVersion(const std::string& id, const NamedVersion& named,
                                const Fence& fence) override {
-    bool added = false;
-    Result<bool> done = transaction("name a version of " + id, [&](Connection& c) -> bool {
-      if (!fencePasses(c, id, fence)) return false;
-      PgResult r = c.run(
-          "INSERT INTO named_versions (doc_id, name, version, author, author_name, time_ms) "
-          "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (doc_id, name) DO NOTHING",
-          Params()
-              .text(id)
-              .text(named.name)
-              .integer(clamped(named.version))
-              .text(named.author)
-              .text(named.authorName)
-              .integer(named.timeMs ? named.timeMs : nowMs()));
-      if (!r.ok()) return fail(r);
-      added = r.affected() == "1";
-      return true;
-    });
-    if (!done) return done.problems();
-    return added;
+    return changeOneRow(
+        "name a version of " + id, id, fence,
+        "INSERT INTO named_versions (doc_id, name, version, author, author_name, time_ms) "
+        "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (doc_id, name) DO NOTHING",
+        Params()
+            .text(id)
+            .text(named.name)
+            .integer(clamped(named.version))
+            .text(named.author)
+            .text(named.authorName)
+            .integer(named.timeMs ? named.timeMs : nowMs()));
   }
 
   Result<bool> deleteNamedVersion(const std::string& id, const std::string& name,
                                   const Fence& fence) override {
-    bool deleted = false;
-    Result<bool> done = transaction("unname a version of " + id, [&](Connection& c) -> bool {
-      if (!fencePasses(c, id, fence)) return false;
-      PgResult r = c.run("DELETE FROM named_versions WHERE doc_id = $1 AND name = $2",
-                         Params().text(id).text(name));
-      if (!r.ok()) return fail(r);
-      deleted = r.affected() == "1";
-      return true;
-    });
-    if (!done) return done.problems();
-    return deleted;
+    return changeOneRow("unname a version of " + id, id, fence,
+                        "DELETE FROM named_versions WHERE doc_id = $1 AND name = $2",
+                        Params().text(id).text(name));
   }
 
   std::vector<NamedVersion> namedVersions(const std::string& id) override {
@@ -762,40 +739,23 @@ class PostgresStore final : public Store {
   Result<bool> setCommentResolved(const std::string& id, std::int64_t commentId, bool resolved,
                                   const std::string& author, const std::string& authorName,
                                   std::int64_t timeMs, const Fence& fence) override {
-    bool changed = false;
-    Result<bool> done = transaction("resolve a comment on " + id, [&](Connection& c) -> bool {
-      if (!fencePasses(c, id, fence)) return false;
-      PgResult r = c.run(
-          "UPDATE comments SET resolved = $1, resolved_by = $2, resolved_by_name = $3, "
-          "resolved_ms = $4 WHERE id = $5 AND doc_id = $6",
-          Params()
-              .integer(resolved ? 1 : 0)
-              .text(author)
-              .text(authorName)
-              .integer(timeMs ? timeMs : nowMs())
-              .integer(commentId)
-              .text(id));
-      if (!r.ok()) return fail(r);
-      changed = r.affected() == "1";
-      return true;
-    });
-    if (!done) return done.problems();
-    return changed;
+    return changeOneRow("resolve a comment on " + id, id, fence,
+                        "UPDATE comments SET resolved = $1, resolved_by = $2, "
+                        "resolved_by_name = $3, resolved_ms = $4 WHERE id = $5 AND doc_id = $6",
+                        Params()
+                            .integer(resolved ? 1 : 0)
+                            .text(author)
+                            .text(authorName)
+                            .integer(timeMs ? timeMs : nowMs())
+                            .integer(commentId)
+                            .text(id));
   }
 
   Result<bool> deleteComment(const std::string& id, std::int64_t commentId,
                              const Fence& fence) override {
-    bool deleted = false;
-    Result<bool> done = transaction("delete a comment on " + id, [&](Connection& c) -> bool {
-      if (!fencePasses(c, id, fence)) return false;
-      PgResult r = c.run("DELETE FROM comments WHERE id = $1 AND doc_id = $2",
-                         Params().integer(commentId).text(id));
-      if (!r.ok()) return fail(r);
-      deleted = r.affected() == "1";
-      return true;
-    });
-    if (!done) return done.problems();
-    return deleted;
+    return changeOneRow("delete a comment on " + id, id, fence,
+                        "DELETE FROM comments WHERE id = $1 AND doc_id = $2",
+                        Params().integer(commentId).text(id));
   }
 
   std::vector<StoredComment> comments(const std::string& id) override {
@@ -1283,6 +1243,23 @@ class PostgresStore final : public Store {
       expander.supply(*h, PackedBlob{static_cast<blob::Codec>(r.integer(i, 1)),
                                      static_cast<std::uint64_t>(r.integer(i, 2)), r.bytes(i, 3)});
     }
+  }
+
+  /// One statement that changes at most one row, in a transaction behind `fence`: whether it
+  /// changed one (an INSERT ... DO NOTHING that found its key taken, a DELETE or UPDATE that
+  /// found no such row: false, and nothing written).
+  Result<bool> changeOneRow(const std::string& what, const std::string& id, const Fence& fence,
+                            const char* sql, const Params& params) {
+    bool changed = false;
+    Result<bool> done = transaction(what, [&](Connection& c) -> bool {
+      if (!fencePasses(c, id, fence)) return false;
+      PgResult r = c.run(sql, params);
+      if (!r.ok()) return fail(r);
+      changed = r.affected() == "1";
+      return true;
+    });
+    if (!done) return done.problems();
+    return changed;
   }
 
   /// In a transaction: true when `fence` is unchecked or still holds the lease of `id` (the row

@@ -568,6 +568,24 @@ struct SqliteDb {
     refusal = fencedProblem(id, fence);
     return false;
   }
+  /// One statement that changes at most one row, in a transaction behind `fence` (the caller
+  /// holds `mutex`): whether it changed one (an INSERT ... DO NOTHING that found its key taken,
+  /// a DELETE or UPDATE that found no such row: false, and nothing written).
+  template <typename Bind>
+  Result<bool> changeOneRow(const std::string& what, const std::string& id, const Fence& fence,
+                            const char* sql, Bind bind) {
+    bool changed = false;
+    Result<bool> done = transaction(what, [&] {
+      if (!fencePassesLocked(id, fence)) return false;
+      Statement s(db, sql);
+      bind(s);
+      if (s.step() != SQLITE_DONE) return false;
+      changed = sqlite3_changes(db) == 1;
+      return true;
+    });
+    if (!done) return done.problems();
+    return changed;
+  }
 
   /// Under the lock: inserts a snapshot row (its blobs already stored).
   bool insertSnapshotLocked(const std::string& id, std::uint64_t version,
@@ -935,16 +953,9 @@ Result<std::int64_t> SqliteStore::addWebhook(const std::string& id, const Webhoo
 
 Result<bool> SqliteStore::deleteWebhook(const std::string& id, std::int64_t hookId) {
   std::lock_guard lock(impl_->mutex);
-  bool deleted = false;
-  Result<bool> done = impl_->transaction("delete a webhook of " + id, [&] {
-    Statement s(impl_->db, "DELETE FROM webhooks WHERE doc_id = ? AND id = ?");
-    s.bind(1, id).bind(2, hookId);
-    if (s.step() != SQLITE_DONE) return false;
-    deleted = sqlite3_changes(impl_->db) == 1;
-    return true;
-  });
-  if (!done) return done.problems();
-  return deleted;
+  return impl_->changeOneRow("delete a webhook of " + id, id, Fence{},
+                             "DELETE FROM webhooks WHERE doc_id = ? AND id = ?",
+                             [&](Statement& s) { s.bind(1, id).bind(2, hookId); });
 }
 
 std::vector<Webhook> SqliteStore::webhooks(const std::string& id) {
@@ -963,36 +974,22 @@ std::vector<Webhook> SqliteStore::webhooks(const std::string& id) {
 Result<bool> SqliteStore::addNamedVersion(const std::string& id, const NamedVersion& named,
                                           const Fence& fence) {
   std::lock_guard lock(impl_->mutex);
-  bool added = false;
-  Result<bool> done = impl_->transaction("name a version of " + id, [&] {
-    if (!impl_->fencePassesLocked(id, fence)) return false;
-    Statement s(impl_->db,
-                "INSERT INTO named_versions (doc_id, name, version, author, author_name, time_ms) "
-                "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (doc_id, name) DO NOTHING");
-    s.bind(1, id).bind(2, named.name).bind(3, clamped(named.version)).bind(4, named.author);
-    s.bind(5, named.authorName).bind(6, named.timeMs ? named.timeMs : nowMs());
-    if (s.step() != SQLITE_DONE) return false;
-    added = sqlite3_changes(impl_->db) == 1;
-    return true;
-  });
-  if (!done) return done.problems();
-  return added;
+  return impl_->changeOneRow(
+      "name a version of " + id, id, fence,
+      "INSERT INTO named_versions (doc_id, name, version, author, author_name, time_ms) "
+      "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (doc_id, name) DO NOTHING",
+      [&](Statement& s) {
+        s.bind(1, id).bind(2, named.name).bind(3, clamped(named.version)).bind(4, named.author);
+        s.bind(5, named.authorName).bind(6, named.timeMs ? named.timeMs : nowMs());
+      });
 }
 
 Result<bool> SqliteStore::deleteNamedVersion(const std::string& id, const std::string& name,
                                              const Fence& fence) {
   std::lock_guard lock(impl_->mutex);
-  bool deleted = false;
-  Result<bool> done = impl_->transaction("unname a version of " + id, [&] {
-    if (!impl_->fencePassesLocked(id, fence)) return false;
-    Statement s(impl_->db, "DELETE FROM named_versions WHERE doc_id = ? AND name = ?");
-    s.bind(1, id).bind(2, name);
-    if (s.step() != SQLITE_DONE) return false;
-    deleted = sqlite3_changes(impl_->db) == 1;
-    return true;
-  });
-  if (!done) return done.problems();
-  return deleted;
+  return impl_->changeOneRow("unname a version of " + id, id, fence,
+                             "DELETE FROM named_versions WHERE doc_id = ? AND name = ?",
+                             [&](Statement& s) { s.bind(1, id).bind(2, name); });
 }
 
 namespace {
@@ -1084,36 +1081,22 @@ Result<bool> SqliteStore::setCommentResolved(const std::string& id, std::int64_t
                                              const std::string& authorName, std::int64_t timeMs,
                                              const Fence& fence) {
   std::lock_guard lock(impl_->mutex);
-  bool changed = false;
-  Result<bool> done = impl_->transaction("resolve a comment on " + id, [&] {
-    if (!impl_->fencePassesLocked(id, fence)) return false;
-    Statement s(impl_->db,
-                "UPDATE comments SET resolved = ?, resolved_by = ?, resolved_by_name = ?, "
-                "resolved_ms = ? WHERE id = ? AND doc_id = ?");
-    s.bind(1, std::int64_t{resolved}).bind(2, author).bind(3, authorName);
-    s.bind(4, timeMs ? timeMs : nowMs()).bind(5, commentId).bind(6, id);
-    if (s.step() != SQLITE_DONE) return false;
-    changed = sqlite3_changes(impl_->db) == 1;
-    return true;
-  });
-  if (!done) return done.problems();
-  return changed;
+  return impl_->changeOneRow(
+      "resolve a comment on " + id, id, fence,
+      "UPDATE comments SET resolved = ?, resolved_by = ?, resolved_by_name = ?, resolved_ms = ? "
+      "WHERE id = ? AND doc_id = ?",
+      [&](Statement& s) {
+        s.bind(1, std::int64_t{resolved}).bind(2, author).bind(3, authorName);
+        s.bind(4, timeMs ? timeMs : nowMs()).bind(5, commentId).bind(6, id);
+      });
 }
 
 Result<bool> SqliteStore::deleteComment(const std::string& id, std::int64_t commentId,
                                         const Fence& fence) {
   std::lock_guard lock(impl_->mutex);
-  bool deleted = false;
-  Result<bool> done = impl_->transaction("delete a comment on " + id, [&] {
-    if (!impl_->fencePassesLocked(id, fence)) return false;
-    Statement s(impl_->db, "DELETE FROM comments WHERE id = ? AND doc_id = ?");
-    s.bind(1, commentId).bind(2, id);
-    if (s.step() != SQLITE_DONE) return false;
-    deleted = sqlite3_changes(impl_->db) == 1;
-    return true;
-  });
-  if (!done) return done.problems();
-  return deleted;
+  return impl_->changeOneRow("delete a comment on " + id, id, fence,
+                             "DELETE FROM comments WHERE id = ? AND doc_id = ?",
+                             [&](Statement& s) { s.bind(1, commentId).bind(2, id); });
 }
 
 namespace {
