@@ -2,15 +2,16 @@
 // `glint serve` on free loopback ports: keys named and renamed from the key list (live on another
 // page and in the light widget), a new key added as a copy, blank or the default key, the 3D
 // view's camera reset and framed (buttons and keys) and panned (Shift+drag, the middle button,
-// Shift+arrows; the grabbed point stays under the pointer), and the eyedropper on the plane view and the
-// 3D view. Screenshots of every step go to ARTIFACTS/artist-tools/TEST/.
+// Shift+arrows; the grabbed point stays under the pointer), the turntable dialog (the server's
+// animation of the page's version, for an editor and a viewer), and the eyedropper on the plane
+// view and the 3D view. Screenshots of every step go to ARTIFACTS/artist-tools/TEST/.
 //
 //   node tests/web/artist_tools.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                        [--only REGEX] [--keep]
 import {
   Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
 } from './harness.mjs';
-import { VIEWPORT, nextAck } from './common.mjs';
+import { VIEWPORT, axeScan, nextAck } from './common.mjs';
 
 const args = parseArgs();
 const runner = new Runner('artist-tools', args);
@@ -531,6 +532,123 @@ runner.test('camera: Shift+drag and the middle button pan with the pointer; Shif
   t.log(`Frame: ${JSON.stringify(lastViewCamera(s))}; the sphere spans ${framed.first}..${framed.last} of ${framed.width}`);
   assert(Math.abs(framed.first + framed.last - (framed.width - 1)) <= 2, 'after Frame the sphere is not in the middle of the view');
   await s.shot('framed');
+});
+
+// ---- the turntable ------------------------------------------------------------------------------
+
+/**
+ * The turntable dialog's picture, decoded in the page (ImageDecoder, from the same object URL the
+ * image shows): its frame count, whether it is animated, each frame's size, and the mean absolute
+ * difference (0 to 255) between its first frame and the one half a turn later.
+ */
+const turntablePicture = (s) => s.page.evaluate(async () => {
+  const dialog = document.getElementById('turntable-dialog');
+  const image = document.getElementById('turntable-image');
+  const blob = await (await fetch(image.src)).blob();
+  const decoder = new ImageDecoder({ data: await blob.arrayBuffer(), type: blob.type || 'image/webp' });
+  await decoder.tracks.ready;
+  await decoder.completed;
+  const track = decoder.tracks.selectedTrack;
+  const pixels = async (index) => {
+    const { image: frame } = await decoder.decode({ frameIndex: index });
+    const canvas = new OffscreenCanvas(frame.displayWidth, frame.displayHeight);
+    const ctx = canvas.getContext('2d');
+    ctx.drawImage(frame, 0, 0);
+    const size = [frame.displayWidth, frame.displayHeight];
+    frame.close();
+    return { size, data: ctx.getImageData(0, 0, size[0], size[1]).data };
+  };
+  const first = await pixels(0), half = await pixels(Math.floor(track.frameCount / 2));
+  let diff = 0;
+  for (let i = 0; i < first.data.length; ++i) diff += Math.abs(first.data[i] - half.data[i]);
+  return {
+    type: blob.type, frames: track.frameCount, animated: track.animated, sizes: [first.size, half.size],
+    change: diff / first.data.length, shown: [image.naturalWidth, image.naturalHeight], visible: !image.hidden && image.complete,
+    download: { href: document.getElementById('turntable-download').href === image.src, name: document.getElementById('turntable-download').download },
+    asked: { ...dialog.dataset }, open: dialog.open, status: document.getElementById('turntable-status').textContent,
+  };
+});
+
+/** The `get` of every render job the page submits (POST /api/jobs), as it goes. */
+function watchJobs(s) {
+  const gets = [];
+  s.page.on('request', (r) => {
+    if (r.method() === 'POST' && new URL(r.url()).pathname === '/api/jobs') gets.push(JSON.parse(r.postData() ?? '{}').get);
+  });
+  return gets;
+}
+
+runner.test('turntable: a dialog plays the server\'s animation of the page\'s version (camera or light orbit, the frames asked for, at the 3D view\'s size capped), downloads it, closes on Escape; a viewer too; errors in words', async (t) => {
+  const d = await env.server.newDoc('fig7-trefoil', 'turntable');
+  const s = await open(t, d, 'ann', { viewport: { width: 1280, height: 800 } });
+  const viewer = await Studio.open(t, env.browser, env.server, { doc: d.id, token: d.view_token, label: 'viewer', viewport: { width: 1280, height: 800 }, name: 'viewer' });
+  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+  // An edit first, so that the version asked for is not one any other default would give.
+  const posted = await env.server.postOps(d.id, d.edit_token, { kind: 'set-diffuse', color: [0.05, 0.1, 0.3] });
+  await s.waitVersion(posted.version);
+  const version = await s.version();
+  const jobs = watchJobs(s);
+  assert(await s.page.locator('#turntable').count() === 1, 'the 3D view\'s camera tools have no Turntable button');
+  await s.page.locator('#turntable').click();
+  await s.page.waitForFunction(() => document.getElementById('turntable-dialog')?.open, null, { timeout: 5000 });
+  // A turn of 24 frames (not the default 36: the count is the one asked for).
+  await s.page.locator('#turntable-frames').selectOption('24');
+  await s.page.waitForFunction(() => { const d = document.getElementById('turntable-dialog'); return d.dataset.state === 'shown' && d.dataset.frames === '24'; }, null, { timeout: 60000 });
+  const frame = await s.page.evaluate(() => window.glintStudio.frameSize());
+  const scale = Math.min(1, 512 / Math.max(...frame));
+  const want = frame.map((v) => Math.max(16, Math.round(v * scale)));
+  const camera = await turntablePicture(s);
+  t.log(`3D view frames ${frame.join('x')}, turntable asked ${want.join('x')}; jobs ${JSON.stringify(jobs)}; decoded ${JSON.stringify({ ...camera, asked: undefined })}; dialog ${JSON.stringify(camera.asked)}`);
+  assert(jobs.length >= 1 && jobs.every((g) => g.startsWith(`/api/docs/${d.id}/turntable?`)), `the dialog submitted ${JSON.stringify(jobs)}, not turntable jobs`);
+  const last = new URLSearchParams(jobs.at(-1).split('?')[1]);
+  assert(last.get('version') === String(version), `the job asked for version ${last.get('version')}, the page shows ${version}`);
+  assert(last.get('orbit') === 'camera' && last.get('frames') === '24' && last.get('size') === want.join('x'), `the job asked for ${jobs.at(-1)}`);
+  assert(camera.type === 'image/webp' && camera.animated && camera.frames === 24, `the picture is ${camera.type}, animated ${camera.animated}, ${camera.frames} frames: not a 24-frame animation`);
+  assert(camera.sizes.every(([w, h]) => w === want[0] && h === want[1]) && camera.shown[0] === want[0] && camera.shown[1] === want[1],
+    `the frames are ${JSON.stringify(camera.sizes)} (shown ${camera.shown}), not ${want.join('x')}`);
+  assert(camera.change > 0.5, `the first frame and the one half a turn later differ by ${camera.change.toFixed(2)} on average: no turn`);
+  assert(camera.visible && camera.asked.version === String(version) && camera.status.includes(`Version ${version}`), `the dialog shows ${JSON.stringify(camera.asked)}: ${camera.status}`);
+  assert(camera.download.href && camera.download.name.endsWith('.webp'), `the download link is ${JSON.stringify(camera.download)}`);
+  await s.shot('turntable, camera orbit');
+  await axeScan(t, s.page, 'turntable dialog');
+  // The light orbits instead: a new job for the same version.
+  const before = jobs.length;
+  await s.page.locator('#turntable-orbit-light').click();
+  await s.page.waitForFunction(() => { const d = document.getElementById('turntable-dialog'); return d.dataset.state === 'shown' && d.dataset.orbit === 'light'; }, null, { timeout: 60000 });
+  const light = await turntablePicture(s);
+  t.log(`light orbit: jobs ${JSON.stringify(jobs.slice(before))}; ${light.frames} frames of ${JSON.stringify(light.sizes[0])}, change ${light.change.toFixed(2)}`);
+  assert(jobs.length > before && /[?&]orbit=light(&|$)/.test(jobs.at(-1)) && jobs.at(-1).includes(`version=${version}`), `Light orbits asked for ${JSON.stringify(jobs.slice(before))}`);
+  assert(light.frames === 24 && light.animated && light.change > 0.5, `the light's turntable is ${light.frames} frames, change ${light.change}`);
+  assert(await s.page.locator('#turntable-orbit-light').getAttribute('aria-pressed') === 'true', 'Light orbits is not shown pressed');
+  await s.shot('turntable, light orbit');
+  // Escape closes it.
+  await s.page.keyboard.press('Escape');
+  await s.page.waitForFunction(() => !document.getElementById('turntable-dialog').open, null, { timeout: 3000 });
+  // A viewer has the button and the dialog too (a job takes the view token).
+  await viewer.page.waitForFunction(() => document.body.dataset.role === 'view', null, { timeout: 10000 });
+  const viewerJobs = watchJobs(viewer);
+  await viewer.page.locator('#turntable').click();
+  await viewer.page.waitForFunction(() => document.getElementById('turntable-dialog').dataset.state === 'shown', null, { timeout: 60000 });
+  const seen = await turntablePicture(viewer);
+  const viewerVersion = await viewer.version();
+  const viewerFrame = await viewer.page.evaluate(() => window.glintStudio.frameSize());
+  const viewerWant = viewerFrame.map((v) => Math.max(16, Math.round(v * Math.min(1, 512 / Math.max(...viewerFrame)))));
+  t.log(`the viewer: 3D view frames ${viewerFrame.join('x')}, jobs ${JSON.stringify(viewerJobs)}, ${seen.frames} frames of ${JSON.stringify(seen.sizes[0])}, version ${seen.asked.version} (page ${viewerVersion})`);
+  assert(seen.frames === 36 && seen.animated && viewerJobs.at(-1)?.includes(`version=${viewerVersion}`), `the viewer's turntable: ${seen.frames} frames, jobs ${JSON.stringify(viewerJobs)}`);
+  assert(seen.sizes.every(([w, h]) => w === viewerWant[0] && h === viewerWant[1]), `the viewer's frames are ${JSON.stringify(seen.sizes)}, not ${viewerWant.join('x')}`);
+  await viewer.shot('turntable for a viewer');
+  await viewer.page.keyboard.press('Escape');
+  await viewer.page.waitForFunction(() => !document.getElementById('turntable-dialog').open, null, { timeout: 3000 });
+  // A refusal is said in words (here: this token's render jobs are full).
+  await viewer.page.route('**/api/jobs', (route) => route.request().method() === 'POST'
+    ? route.fulfill({ status: 429, contentType: 'application/json', body: JSON.stringify({ error: { code: 'rate-limited', message: 'this token already has 4 jobs queued or running', pointer: '' } }) })
+    : route.continue());
+  await viewer.page.locator('#turntable').click();
+  await viewer.page.waitForFunction(() => document.getElementById('turntable-dialog').dataset.state === 'failed', null, { timeout: 10000 });
+  const refused = await viewer.page.evaluate(() => ({ status: document.getElementById('turntable-status').textContent, image: !document.getElementById('turntable-image').hidden }));
+  t.log(`a refused job: "${refused.status}"`);
+  assert(refused.status.startsWith('No turntable: the server is still drawing your other renders') && !refused.image, `a refused job shows "${refused.status}" (image shown: ${refused.image})`);
+  await viewer.shot('turntable refused');
 });
 
 process.exitCode = await runner.run();

@@ -13,6 +13,7 @@ import { layerPointOfPlane, layerTexel } from './eyedropper.js';
 import { Drawer } from './drawer.js';
 import { HistoryPanel } from './history_panel.js';
 import { CommentsPanel } from './comments_panel.js';
+import { TurntableDialog } from './turntable.js';
 import {
   cleanName, notify, plainError, pressed, requestDraw, setAttr, setText, setValue, skippedText, store, stored,
   undoConflictText,
@@ -214,6 +215,7 @@ class Studio {
     this.drawer = new Drawer(this.layout);
     this.history = new HistoryPanel(this, this.drawer, { personColor });
     this.comments = new CommentsPanel(this, this.drawer, { personColor });  // comments pinned to a look
+    this.turntable = new TurntableDialog(this);  // the server's turntable of this version
     trackCanvasSize($('shape-canvas'), this.shape);
     trackCanvasSize($('colour-canvas'), this.colour);
     trackCanvasSize($('light-widget'), this.lightWidget);
@@ -1379,6 +1381,7 @@ class Studio {
     $('camera-reset').addEventListener('click', () => this.resetCamera());
     $('camera-frame').addEventListener('click', () => this.frameObject());
     $('camera-save').addEventListener('click', () => this.saveCamera());
+    $('turntable').addEventListener('click', () => this.turntable.open());
     $('view-size').addEventListener('change', () => this.sendView(true));
     $('frame-format').addEventListener('change', () => this.sendView(true));
     // The quality ladder, on unless this browser turned it off (kept as glint-ladder).
