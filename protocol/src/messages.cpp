@@ -135,9 +135,10 @@ using detail::ObjectReader;
 using detail::Problems;
 using detail::Value;
 
-constexpr std::array<std::string_view, 16> kTypes{
-    "hello", "op",      "undo",     "redo",    "view",    "follow", "presence", "pick",
-    "ping",  "weights", "set-name", "restore", "comment", "reply",  "resolve",  "present"};
+constexpr std::array<std::string_view, 17> kTypes{
+    "hello",    "op",    "undo",    "redo",    "view",          "follow",
+    "presence", "pick",  "ping",    "weights", "set-name",      "restore",
+    "comment",  "reply", "resolve", "present", "delete-comment"};
 
 std::string typeList() {
   std::string out;
@@ -222,7 +223,7 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
     if (r.required("pin", m.pin) && problems.empty()) checkPin(problems, "/pin", m.pin);
     return m;
   }
-  if (type == "reply" || type == "resolve") {
+  if (type == "reply" || type == "resolve" || type == "delete-comment") {
     std::int64_t seqRead = readSeq();
     std::uint64_t comment = 0;
     r.required("comment", comment, kWireInteger);
@@ -231,6 +232,7 @@ ClientMessage readFields(std::string_view type, ObjectReader& r, Problems& probl
       readCommentText(r, problems, m.text);
       return m;
     }
+    if (type == "delete-comment") return DeleteCommentMessage{seqRead, asInt64(comment)};
     ResolveMessage m{seqRead, asInt64(comment), true};
     r.required("resolved", m.resolved);
     return m;

@@ -373,6 +373,7 @@ void describe(Io& io, Like<CommentUpdatedMessage> auto& m) {
 template <typename Io>
 void describe(Io& io, Like<CommentDeletedMessage> auto& m) {
   io.required("id", m.id, kCommentId);
+  io.optional("seq", m.seq, kSeq);
 }
 
 }  // namespace detail

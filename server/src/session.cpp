@@ -976,26 +976,31 @@ CommentOutcome Session::resolveComment(const Author& author, std::int64_t commen
 }
 
 CommentOutcome Session::deleteComment(const Author& author, Role role, std::int64_t commentId) {
-  return call([&]() -> CommentOutcome {
-    flush();
-    if (lost_) return commentFailure(kMoved, {{"", "this document moved to another server"}});
-    std::optional<StoredComment> stored = store_.comment(id_, commentId);
-    if (!stored) return commentFailure(kNotFound, noSuchComment(commentId));
-    if (stored->author != author.id && !mayDeleteAnyComment(role))
-      return commentFailure(
-          "forbidden", {{"/comment", "comment " + std::to_string(commentId) +
-                                         " is another person's: only its author, or the "
-                                         "holder of the document's edit token, may delete it"}});
-    Result<bool> deleted = store_.deleteComment(id_, commentId, fence_);
-    if (!deleted) {
-      const bool fenced = wasFenced(deleted.problems());
-      if (fenced) loseOwnership();
-      return commentFailure(fenced ? kMoved : "storage", deleted.problems());
-    }
-    if (!deleted.value()) return commentFailure(kNotFound, noSuchComment(commentId));
-    broadcast(protocol::CommentDeletedMessage{commentId}, -1);
-    return commentSuccess(commentOf(*stored));
-  });
+  return call([&] { return deleteNow(author, role, commentId); });
+}
+
+CommentOutcome Session::deleteNow(const Author& author, Role role, std::int64_t commentId,
+                                  CommentRequester requester) {
+  flush();
+  if (lost_) return commentFailure(kMoved, {{"", "this document moved to another server"}});
+  std::optional<StoredComment> stored = store_.comment(id_, commentId);
+  if (!stored) return commentFailure(kNotFound, noSuchComment(commentId));
+  if (stored->author != author.id && !mayDeleteAnyComment(role))
+    return commentFailure("forbidden",
+                          {{"/comment", "comment " + std::to_string(commentId) +
+                                            " is another person's: only its author, or the "
+                                            "holder of the document's edit token, may delete it"}});
+  Result<bool> deleted = store_.deleteComment(id_, commentId, fence_);
+  if (!deleted) {
+    const bool fenced = wasFenced(deleted.problems());
+    if (fenced) loseOwnership();
+    return commentFailure(fenced ? kMoved : "storage", deleted.problems());
+  }
+  if (!deleted.value()) return commentFailure(kNotFound, noSuchComment(commentId));
+  broadcast(protocol::CommentDeletedMessage{commentId, std::nullopt}, requester.client);
+  if (requester.client >= 0)
+    sendTo(requester.client, protocol::CommentDeletedMessage{commentId, requester.seq});
+  return commentSuccess(commentOf(*stored));
 }
 
 void Session::postCommentCommand(
@@ -1031,6 +1036,15 @@ void Session::postReply(std::int64_t clientId, protocol::ReplyMessage message) {
   postCommentCommand(clientId, message.seq,
                      [this, message](const Author& author, CommentRequester requester) {
                        return replyNow(author, message.comment, message.text, requester);
+                     });
+}
+
+void Session::postDeleteComment(std::int64_t clientId, protocol::DeleteCommentMessage message) {
+  postCommentCommand(clientId, message.seq,
+                     [this, message](const Author& author, CommentRequester requester) {
+                       const auto it = clients_.find(requester.client);
+                       const Role role = it == clients_.end() ? Role::None : it->second.role;
+                       return deleteNow(author, role, message.comment, requester);
                      });
 }
 

@@ -116,7 +116,7 @@ inline bool isEdit(const json& message) {
     return false;
   const std::string& type = message["type"].get_ref<const std::string&>();
   return type == "op" || type == "undo" || type == "redo" || type == "restore" ||
-         type == "comment" || type == "reply" || type == "resolve";
+         type == "comment" || type == "reply" || type == "resolve" || type == "delete-comment";
 }
 
 /// A connection as the lobby sees it: one that may be asked to leave.
@@ -648,6 +648,11 @@ class Connection : public ClientSink,
   void handle(protocol::ResolveMessage& m) {
     if (!admitComment(m.seq)) return;
     session_->postResolve(clientId_, std::move(m));
+  }
+
+  void handle(protocol::DeleteCommentMessage& m) {
+    if (!admitComment(m.seq)) return;
+    session_->postDeleteComment(clientId_, m);
   }
 
   void handle(protocol::SetNameMessage& m) {

@@ -117,6 +117,9 @@ json encodeMessage(const protocol::ClientMessage& message) {
     json operator()(const protocol::ReplyMessage& m) const {
       return {{"type", "reply"}, {"seq", m.seq}, {"comment", m.comment}, {"text", m.text}};
     }
+    json operator()(const protocol::DeleteCommentMessage& m) const {
+      return {{"type", "delete-comment"}, {"seq", m.seq}, {"comment", m.comment}};
+    }
     json operator()(const protocol::ResolveMessage& m) const {
       return {
           {"type", "resolve"}, {"seq", m.seq}, {"comment", m.comment}, {"resolved", m.resolved}};
@@ -180,6 +183,10 @@ bool same(const protocol::ClientMessage& a, const protocol::ClientMessage& b) {
     bool operator()(const protocol::ReplyMessage& m) const {
       const auto& o = std::get<protocol::ReplyMessage>(other);
       return m.seq == o.seq && m.comment == o.comment && m.text == o.text;
+    }
+    bool operator()(const protocol::DeleteCommentMessage& m) const {
+      const auto& o = std::get<protocol::DeleteCommentMessage>(other);
+      return m.seq == o.seq && m.comment == o.comment;
     }
     bool operator()(const protocol::ResolveMessage& m) const {
       const auto& o = std::get<protocol::ResolveMessage>(other);

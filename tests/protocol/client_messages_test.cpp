@@ -228,6 +228,13 @@ TEST(Comments, DecodeTheirFieldsAndRefuseOthersByPointer) {
       {{"type", "resolve"}, {"seq", 6}, {"comment", 12}, {"resolved", false}});
   EXPECT_EQ(done.comment, 12);
   EXPECT_FALSE(done.resolved);
+  const DeleteCommentMessage gone =
+      messageOf<DeleteCommentMessage>({{"type", "delete-comment"}, {"seq", 7}, {"comment", 12}});
+  EXPECT_EQ(gone.seq, 7);
+  EXPECT_EQ(gone.comment, 12);
+  EXPECT_TRUE(sameProblems(
+      problemsOf({{"type", "delete-comment"}, {"seq", 7}, {"comment", 12}, {"text", "x"}}),
+      {{"/text", "unknown field"}}));
   EXPECT_TRUE(sameProblems(
       problemsOf({{"type", "resolve"}, {"seq", 6}, {"comment", 12}, {"resolved", "yes"}}),
       {{"/resolved", "must be true or false"}}));

@@ -138,7 +138,7 @@ std::vector<ServerMessage> fullSamples() {
       VersionUnnamedMessage{"approved for shot 12", 17},
       CommentAddedMessage{sampleComment(), 7},
       CommentUpdatedMessage{sampleComment(), -2},
-      CommentDeletedMessage{42},
+      CommentDeletedMessage{42, 3},
       PresenterMessage{5},
   };
 }
@@ -165,7 +165,7 @@ std::vector<ServerMessage> minimalSamples() {
       VersionUnnamedMessage{"v", 0},
       CommentAddedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
       CommentUpdatedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
-      CommentDeletedMessage{1},
+      CommentDeletedMessage{1, std::nullopt},
       PresenterMessage{},
   };
 }
@@ -450,7 +450,8 @@ TEST(ServerMessagesWire, CommentAddedUpdatedAndDeleted) {
       R"("fovY":40.0,"pitch":0.0,"yaw":0.0},"light":[0.0,0.0,1.0],"plane":[0.25,-0.5]},)"
       R"("replies":[],"resolved":false,"text":"hot","time_ms":5,"version":3},)"
       R"("type":"comment-added"})");
-  EXPECT_EQ(encodeServerMessage(CommentDeletedMessage{7}), R"({"id":7,"type":"comment-deleted"})");
+  EXPECT_EQ(encodeServerMessage(CommentDeletedMessage{7, std::nullopt}),
+            R"({"id":7,"type":"comment-deleted"})");
   c.resolved = true;
   c.resolution = CommentMark{"t-02", "ci", 9};
   c.replies = {{{"a-03", "Bob", 8}, "ok"}};

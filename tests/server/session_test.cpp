@@ -752,6 +752,20 @@ TEST_F(SessionTest, AViewerCommentsAndEveryoneHearsTheThread) {
   EXPECT_FALSE(reopened.comment.resolved);
   EXPECT_EQ(reopened.comment.resolution->author, "t-1");
   EXPECT_EQ(cy->ofType("comment-updated").size(), 3u);
+  // A viewer deletes their own comment over the socket, never another's.
+  const std::int64_t anns =
+      session->addComment(Author{"a-ann", "ann"}, "ann's", pinAt({0, 0, 1})).comment.id;
+  session->postDeleteComment(3, {9, anns});
+  session->postDeleteComment(3, {10, id});
+  session->call([] {});
+  ASSERT_EQ(cy->ofType("reject").size(), 1u);
+  EXPECT_EQ(cy->ofType("reject")[0]["seq"], 9);
+  EXPECT_EQ(cy->ofType("reject")[0]["code"], "forbidden");
+  ASSERT_EQ(cy->ofType("comment-deleted").size(), 1u);
+  EXPECT_EQ(cy->ofType("comment-deleted")[0]["id"], id);
+  EXPECT_EQ(cy->ofType("comment-deleted")[0]["seq"], 10);
+  EXPECT_FALSE(ann->ofType("comment-deleted")[0].contains("seq"));
+  EXPECT_EQ(store->commentCount("doc"), 1u);
 }
 
 // Bad input, a missing comment, a full thread or document: refused by pointer, nothing stored,

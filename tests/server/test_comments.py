@@ -263,14 +263,30 @@ class CommentsCase(U.SharedServerCase):
                 reply = await cy.wait_reply(seq)
                 self.assertEqual((reply["type"], reply["code"], reply["pointer"]),
                                  ("reject", code, pointer), U.short(reply))
+            # A reviewer's delete-comment: another's is refused, their own goes for everyone.
+            start = len(ann.messages)
+            self.server.json("POST", "/api/docs/%s/comments" % doc, {"text": "by rest",
+                                                                     "pin": PIN},
+                             token=edit, expect=201)
+            other = (await ann.wait_type("comment-added", start=start))["comment"]
+            await cy.send({"type": "delete-comment", "seq": 8, "comment": other["id"]})
+            reply = await cy.wait_reply(8)
+            self.assertEqual((reply["type"], reply["code"]), ("reject", "forbidden"))
+            start = len(ann.messages)
+            await cy.send({"type": "delete-comment", "seq": 9, "comment": heard["id"]})
+            own_gone = await cy.wait_msg(lambda m: m.get("type") == "comment-deleted"
+                                         and m.get("seq") == 9)
+            self.assertEqual(own_gone["id"], heard["id"])
+            self.assertEqual((await ann.wait_type("comment-deleted", start=start))["id"],
+                             heard["id"])
             # Deleting over REST: everyone hears it.
             start = len(cy.messages)
-            self.server.json("DELETE", "/api/docs/%s/comments/%d" % (doc, heard["id"]),
+            self.server.json("DELETE", "/api/docs/%s/comments/%d" % (doc, other["id"]),
                              token=edit, expect=204)
             gone = await cy.wait_type("comment-deleted", start=start)
-            self.assertEqual(gone["id"], heard["id"])
+            self.assertEqual(gone["id"], other["id"])
             await ann.ping()
-            self.assertEqual(len(ann.of_type("comment-added")), 1)
+            self.assertEqual(len(ann.of_type("comment-added")), 2)
             self.assertEqual(len(ann.of_type("comment-updated")), 3)
             self.assertEqual(self.listed(doc, edit)["comments"], [])
             await ann.close()

@@ -133,6 +133,15 @@ runner.test('two editors and a reviewer: a comment written at a light, a view an
   await cy.page.locator('#comments-list .comment-resolve').first().click();
   await waitUntil(async () => (await listed(bob)).length === 0, { timeout: 10000, what: 'the reopened comment leaving Bob\'s resolved list' });
 
+  // The reviewer deletes a comment of their own (never another's: no Delete is shown on Ann's).
+  await cy.page.locator('#comment-text').fill('A second thought');
+  await cy.page.locator('#comment-send').click();
+  await waitUntil(async () => (await listed(ann)).length === 2, { timeout: 10000, what: 'the second comment on Ann\'s page' });
+  const deletable = await cy.page.evaluate(() => [...document.querySelectorAll('#comments-list .comment')].map((li) => !!li.querySelector('.comment-delete')));
+  t.check(deletable.filter(Boolean).length === 2, `the reviewer's own comments have no Delete: ${JSON.stringify(deletable)}`);
+  await cy.page.locator('#comments-list .comment', { hasText: 'A second thought' }).locator('.comment-delete').click();
+  await waitUntil(async () => (await listed(ann)).length === 1, { timeout: 10000, what: 'the deleted comment leaving Ann\'s page' });
+
   // The layout at 1280 x 800 with the comments open, and axe-core.
   await cy.page.selectOption('#comments-filter', 'all');
   await sleep(300);

@@ -1,14 +1,14 @@
 // The comments panel (a tab of the drawer, js/drawer.js): comments pinned to a look. Writing one
 // pins it to this page's light (local frame) and camera and, when a point of the 3D view was
 // picked (a click on the model), to that point; the list shows every comment of the document
-// with its thread, open ones first by default; a click on a comment puts this page's light and
+// with its thread, the open ones by default; a click on a comment puts this page's light and
 // camera where it was written and marks its point in the 3D view (or on the plane view, for a
-// point of the plane), as long as the camera stays there. Replies, resolve and reopen are the
-// WebSocket's `comment`, `reply` and `resolve` messages (docs/protocol.md, "Comments"), so they
-// are this person's (their author id), and any token may send them: a view-only reviewer
-// comments too. Other people's comments arrive live (comment-added, comment-updated,
-// comment-deleted); the list is read again (GET .../comments) at every welcome. Deleting is the
-// editors' (REST DELETE with the page's edit token).
+// point of the plane), as long as the camera stays there. Writing, replying, resolving,
+// reopening and deleting are the WebSocket's `comment`, `reply`, `resolve` and `delete-comment`
+// messages (docs/protocol.md, "Comments"), so they are this person's (their author id), and any
+// token may send them: a view-only reviewer comments too. Other people's comments arrive live (comment-added, comment-updated,
+// comment-deleted); the list is read again (GET .../comments) at every welcome. Delete is shown
+// for this person's own comments and to editors (`delete-comment`: the server checks the same).
 import { notify, plainError, setText } from './ui.js';
 
 /** The longest text a comment or a reply may have, in bytes of UTF-8 (protocol/limits.h). */
@@ -111,7 +111,7 @@ export class CommentsPanel {
       case 'welcome': this.me = m.author?.id ?? this.me; this.picked = null; this.reload(); break;
       case 'pick': this.picked = m.hit ? { position: m.position, normal: m.normal } : null; this.showPin(); break;
       case 'comment-added': case 'comment-updated': this.put(m.comment); this.answered(m.seq, m.comment); break;
-      case 'comment-deleted': this.comments.delete(m.id); if (this.marked?.id === m.id) this.mark(null); this.render(); break;
+      case 'comment-deleted': this.comments.delete(m.id); if (this.marked?.id === m.id) this.mark(null); this.render(); this.answered(m.seq, null); break;
       case 'reject': this.refused(m); break;
       default: break;
     }
@@ -217,7 +217,7 @@ export class CommentsPanel {
     const resolve = el('button', { type: 'button', class: 'comment-resolve', text: c.resolved ? 'Reopen' : 'Resolve', title: c.resolved ? 'Open this comment again' : 'Mark this comment resolved' });
     resolve.addEventListener('click', () => this.resolve(c.id, !c.resolved));
     const actions = el('div', { class: 'comment-actions' }, resolve);
-    if (this.studio.canEdit) {
+    if (this.studio.canEdit || (this.me && c.author === this.me)) {
       const del = el('button', { type: 'button', class: 'comment-delete', text: 'Delete', title: 'Delete this comment and its replies' });
       del.addEventListener('click', () => this.remove(c.id));
       actions.append(del);
@@ -341,7 +341,7 @@ export class CommentsPanel {
 
   async remove(id) {
     try {
-      await this.studio.api(`${this.docPath}/comments/${id}`, { method: 'DELETE' });
+      await this.request('delete-comment', { comment: id });
     } catch (e) {
       notify(`The comment was not deleted: ${plainError(e)}`);
     }

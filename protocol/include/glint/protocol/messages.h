@@ -102,6 +102,12 @@ struct ReplyMessage {
   std::int64_t comment = 0;  ///< "comment": the comment's id
   std::string text;          ///< "text": as a comment's
 };
+/// "delete-comment": deletes comment `comment` and its thread: the client's author's own, or
+/// any with the edit capability; everyone gets `comment-deleted`.
+struct DeleteCommentMessage {
+  std::int64_t seq = 0;
+  std::int64_t comment = 0;  ///< "comment"
+};
 /// "resolve": resolves (`resolved` true) or reopens (false) comment `comment`; everyone gets
 /// `comment-updated`.
 struct ResolveMessage {
@@ -173,10 +179,10 @@ struct WeightsMessage {
   Vec3 light{0, 0, 1};
 };
 
-using ClientMessage =
-    std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage, PresenceMessage,
-                 PickMessage, PingMessage, WeightsMessage, SetNameMessage, RestoreMessage,
-                 CommentMessage, ReplyMessage, ResolveMessage, PresentMessage>;
+using ClientMessage = std::variant<HelloMessage, OpMessage, UndoMessage, ViewMessage, FollowMessage,
+                                   PresenceMessage, PickMessage, PingMessage, WeightsMessage,
+                                   SetNameMessage, RestoreMessage, CommentMessage, ReplyMessage,
+                                   ResolveMessage, DeleteCommentMessage, PresentMessage>;
 
 /// A decode failure: `code` is "unknown-type" for a type this version does not know, else
 /// "bad-message"; `seq` is set when the message carried a readable one (so an op's reject can

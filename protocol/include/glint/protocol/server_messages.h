@@ -303,7 +303,8 @@ struct CommentUpdatedMessage {
 /// "comment-deleted": comment `id` and its thread are gone; to every client of the document.
 struct CommentDeletedMessage {
   static constexpr std::string_view kType = "comment-deleted";
-  std::int64_t id = 0;  ///< "id"
+  std::int64_t id = 0;              ///< "id"
+  std::optional<std::int64_t> seq;  ///< "seq": as comment-added's (a `delete-comment`)
   bool operator==(const CommentDeletedMessage&) const = default;
 };
 

@@ -408,6 +408,9 @@ class Session : public std::enable_shared_from_this<Session> {
   void postComment(std::int64_t clientId, protocol::CommentMessage message);
   void postReply(std::int64_t clientId, protocol::ReplyMessage message);
   void postResolve(std::int64_t clientId, protocol::ResolveMessage message);
+  /// A client's delete-comment: its author's own comment, or any for a client with the edit
+  /// capability (mayDeleteAnyComment); everyone gets comment-deleted, its own copy with its seq.
+  void postDeleteComment(std::int64_t clientId, protocol::DeleteCommentMessage message);
 
   /// Revokes the document's edit or view token (Grant::Edit or Grant::View): a new random one
   /// replaces it in the store, and every client that joined with the old one is closed with
@@ -450,6 +453,8 @@ class Session : public std::enable_shared_from_this<Session> {
                           CommentRequester requester = {});
   CommentOutcome resolveNow(const Author& author, std::int64_t commentId, bool resolved,
                             CommentRequester requester = {});
+  CommentOutcome deleteNow(const Author& author, Role role, std::int64_t commentId,
+                           CommentRequester requester = {});
   /// comment-added (`added`) or comment-updated to every client, the requester's with its seq.
   void tellComment(const protocol::Comment& comment, bool added, CommentRequester requester);
   /// A client's comment command: runs `work` for its author unless its role may not comment,
