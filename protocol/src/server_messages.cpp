@@ -267,6 +267,16 @@ void describe(Io& io, Like<PresenterMessage> auto& m) {
   io.optional("client", m.client, kClientId);
 }
 
+/// An HTTP status, as a job's GET answered it.
+inline constexpr IntRange kHttpStatus{100, 599};
+
+template <typename Io>
+void describe(Io& io, Like<JobFinishedMessage> auto& m) {
+  io.required("id", m.id);
+  io.required("status", m.status);
+  io.required("http_status", m.httpStatus, kHttpStatus);
+}
+
 template <typename Io>
 void describe(Io& io, Like<NameMessage> auto& m) {
   io.required("client", m.client, kClientId);

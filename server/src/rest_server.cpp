@@ -1937,9 +1937,15 @@ void submitJob(Context& ctx, const Request& req, Response& res) {
     std::map<std::string, std::string> headers;
     for (const auto& [name, value] : answer.headers)
       if (name.rfind("X-Glint-", 0) == 0 || name == "Retry-After") headers[name] = value;
-    ctx.jobs.finish(id, answer.status <= 0 ? 200 : answer.status,
-                    answer.get_header_value("Content-Type"), std::move(headers),
+    const int status = answer.status <= 0 ? 200 : answer.status;
+    ctx.jobs.finish(id, status, answer.get_header_value("Content-Type"), std::move(headers),
                     std::make_shared<const std::string>(std::move(answer.body)), wallMs());
+    // The document's clients that joined with the submitting token hear it at once (a job is
+    // told to nobody else); a document nobody has open is not loaded for it.
+    if (route && run.matches.size() > 1)
+      if (std::shared_ptr<Session> live = ctx.hub.liveSession(run.matches[1].str()))
+        live->postJobFinished(live->grantFor(token, ctx.hub.ownerToken()),
+                              {id, status >= 200 && status < 300 ? "done" : "failed", status});
   });
   res.status = 202;
   res.set_header("Location", "/api/jobs/" + job->id);

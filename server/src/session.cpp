@@ -1055,6 +1055,18 @@ void Session::postResolve(std::int64_t clientId, protocol::ResolveMessage messag
                      });
 }
 
+void Session::postJobFinished(Grant grant, protocol::JobFinishedMessage message) {
+  if (grant == Grant::None) return;
+  post([this, grant, message = std::move(message)] {
+    std::shared_ptr<const std::string> text;
+    for (auto& [id, c] : clients_) {
+      if (c.grant != grant) continue;
+      if (!text) text = std::make_shared<const std::string>(protocol::encodeServerMessage(message));
+      c.sink->sendText(text);
+    }
+  });
+}
+
 Result<std::string> Session::rotateToken(Grant which) {
   if (which != Grant::Edit && which != Grant::View)
     return Problem{"/token", "only a document's edit or view token can be replaced"};
@@ -1911,6 +1923,16 @@ int Hub::evictIdle(std::chrono::steady_clock::duration idleFor) {
 std::size_t Hub::liveCount() const {
   std::lock_guard lock(mutex_);
   return sessions_.size();
+}
+
+std::shared_ptr<Session> Hub::liveSession(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end() ||
+      it->second.loaded.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return nullptr;
+  const auto& loaded = it->second.loaded.get();
+  return loaded ? loaded.value() : nullptr;
 }
 
 Result<DocumentRecord> Hub::create(const std::string& name, Document doc,

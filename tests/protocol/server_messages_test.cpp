@@ -140,6 +140,7 @@ std::vector<ServerMessage> fullSamples() {
       CommentUpdatedMessage{sampleComment(), -2},
       CommentDeletedMessage{42, 3},
       PresenterMessage{5},
+      JobFinishedMessage{"Vq3mBq8r1t2p0kq0mXW7oZ0d5v1c2e3f", "done", 200},
   };
 }
 
@@ -167,6 +168,7 @@ std::vector<ServerMessage> minimalSamples() {
       CommentUpdatedMessage{Comment{1, 0, {}, "", {}, false, std::nullopt, {}}, std::nullopt},
       CommentDeletedMessage{1, std::nullopt},
       PresenterMessage{},
+      JobFinishedMessage{"j", "failed", 404},
   };
 }
 
@@ -270,7 +272,8 @@ TEST(ServerMessages, EveryKindHasItsWireType) {
                                           "comment-added",
                                           "comment-updated",
                                           "comment-deleted",
-                                          "presenter"};
+                                          "presenter",
+                                          "job-finished"};
   const std::vector<ServerMessage> samples = fullSamples();
   ASSERT_EQ(samples.size(), types.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
@@ -479,6 +482,8 @@ TEST(ServerMessagesWire, CommentAddedUpdatedAndDeleted) {
 TEST(ServerMessagesWire, PresenterAndTheWelcomesPresenter) {
   EXPECT_EQ(encodeServerMessage(PresenterMessage{4}), R"({"client":4,"type":"presenter"})");
   EXPECT_EQ(encodeServerMessage(PresenterMessage{}), R"({"type":"presenter"})");
+  EXPECT_EQ(encodeServerMessage(JobFinishedMessage{"j1", "failed", 404}),
+            R"({"http_status":404,"id":"j1","status":"failed","type":"job-finished"})");
   WelcomeMessage m = todaysWelcome();
   m.presenter = 5;
   EXPECT_EQ(json::parse(encodeServerMessage(m)).at("presenter"), 5);

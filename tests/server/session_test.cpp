@@ -170,6 +170,30 @@ TEST_F(SessionTest, ADeletesPreconditionIsCheckedWhereNoWriteCanComeBetween) {
   EXPECT_FALSE(store->findDocument("doc"));
 }
 
+// A render job's end is told to the clients that joined with the token that submitted it, and
+// to nobody else (a job's id is that token's).
+TEST_F(SessionTest, AJobsEndReachesOnlyTheClientsOfItsToken) {
+  auto viewer = std::make_shared<FakeSink>();
+  auto editor = std::make_shared<FakeSink>();
+  auto unknown = std::make_shared<FakeSink>();
+  ASSERT_TRUE(session->join(1, "vi", Role::View, viewer, 8, Grant::View).ok());
+  ASSERT_TRUE(session->join(2, "ed", Role::Edit, editor, 8, Grant::Edit).ok());
+  ASSERT_TRUE(session->join(3, "un", Role::View, unknown, 8).ok());
+  const DocumentRecord r = session->record();
+  ASSERT_EQ(session->grantFor(r.viewToken, hub->ownerToken()), Grant::View);
+  session->postJobFinished(session->grantFor(r.viewToken, hub->ownerToken()),
+                           {"job-1", "done", 200});
+  session->postJobFinished(Grant::None, {"job-2", "failed", 404});
+  ASSERT_EQ(viewer->ofType("job-finished").size(), 1u);
+  EXPECT_EQ(viewer->ofType("job-finished")[0]["id"], "job-1");
+  EXPECT_EQ(viewer->ofType("job-finished")[0]["status"], "done");
+  EXPECT_EQ(viewer->ofType("job-finished")[0]["http_status"], 200);
+  EXPECT_TRUE(editor->ofType("job-finished").empty());
+  EXPECT_TRUE(unknown->ofType("job-finished").empty());
+  EXPECT_EQ(hub->liveSession("doc"), session);
+  EXPECT_EQ(hub->liveSession("nobody"), nullptr);
+}
+
 // The list's name and the document's own name are one: a rename changes both (and survives a
 // reload), a replacement's name renames the record.
 TEST_F(SessionTest, TheListsNameAndTheDocumentsNameNeverDiffer) {

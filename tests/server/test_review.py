@@ -7,6 +7,7 @@ animated WebP of the asked size and frame count (read from the file's own RIFF c
 of the asked grid (its PNG header), the view capability, the cache by document version and
 parameters, and bad input refused with the field named.
 """
+import asyncio
 import json
 import os
 import struct
@@ -289,6 +290,31 @@ class JobsCase(U.SharedServerCase):
         status, headers, direct = self.server.request("GET", get, token=self.view)
         self.assertEqual((status, headers["x-glint-cache"]), (200, "hit"))
         self.assertEqual(direct, data)
+
+    def test_a_jobs_end_reaches_the_websocket_clients_of_its_token_only(self):
+        edit = self.docs[DOC]["edit_token"]
+
+        async def run():
+            viewer = await U.WsClient.join(self.server, DOC, self.view, "pipeline")
+            editor = await U.WsClient.join(self.server, DOC, edit, "artist")
+            try:
+                done = self.submit("/api/docs/%s/render?size=32x32" % DOC)
+                failed = self.submit("/api/docs/%s/compare?a=99999&size=32x32" % DOC)
+                def finished():
+                    return [m for m in viewer.messages if m["type"] == "job-finished"]
+                await viewer.wait_until(lambda: len(finished()) >= 2, 60, "two job-finished")
+                await asyncio.sleep(0.5)  # the editor's copy, were one sent, would be here too
+                return done, failed, finished(), editor
+            finally:
+                await viewer.close()
+                await editor.close()
+
+        done, failed, heard, editor = U.run_async(run())
+        got = {m["id"]: (m["status"], m["http_status"]) for m in heard}
+        self.assertEqual(got, {done["id"]: ("done", 200), failed["id"]: ("failed", 404)})
+        self.assertEqual([m for m in editor.messages if m["type"] == "job-finished"], [])
+        # What the event said is what polling says.
+        self.assertEqual(self.wait(done["id"])["status"], "done")
 
     def test_a_failing_get_is_a_failed_job_with_its_error(self):
         # A version that does not exist: the compare GET's own 404, kept as the job's answer.

@@ -189,6 +189,17 @@ struct PresenterMessage {
   bool operator==(const PresenterMessage&) const = default;
 };
 
+/// "job-finished": a render job (POST /api/jobs) of this document finished; sent only to the
+/// clients that joined with the token that submitted it (a job is told to nobody else), so that
+/// a pipeline holding a WebSocket need not poll GET /api/jobs/{id}.
+struct JobFinishedMessage {
+  static constexpr std::string_view kType = "job-finished";
+  std::string id;      ///< "id": the job's
+  std::string status;  ///< "status": "done" (its GET answered 2xx) or "failed"
+  int httpStatus = 0;  ///< "http_status": the GET's status
+  bool operator==(const JobFinishedMessage&) const = default;
+};
+
 /// "presence": another client's cursor, tool and selected key, as its presence message gave
 /// them (sent to the others, at most 20 a second per client).
 struct PeerPresenceMessage {
@@ -365,7 +376,8 @@ using ServerMessage =
                  JoinedMessage, LeftMessage, PeerPresenceMessage, NameMessage, DocumentMessage,
                  RenamedMessage, PickResultMessage, WeightsResultMessage, PongMessage,
                  VersionNamedMessage, VersionUnnamedMessage, CommentAddedMessage,
-                 CommentUpdatedMessage, CommentDeletedMessage, PresenterMessage>;
+                 CommentUpdatedMessage, CommentDeletedMessage, PresenterMessage,
+                 JobFinishedMessage>;
 
 /// The message's JSON text, as the server sends it. Never throws on any content (strings that
 /// are not valid UTF-8 are repaired by dumpJson), so it can run where nothing could answer.

@@ -416,6 +416,9 @@ class Session : public std::enable_shared_from_this<Session> {
   /// replaces it in the store, and every client that joined with the old one is closed with
   /// kTokenRevokedCloseCode. Returns the new token.
   Result<std::string> rotateToken(Grant which);
+  /// Tells the clients that joined with `grant` (the token that submitted a render job) that
+  /// the job finished (`job-finished`); nobody else hears of it. Grant::None tells nobody.
+  void postJobFinished(Grant grant, protocol::JobFinishedMessage message);
   /// Blocking join for tests: as postJoin.
   Result<bool> join(std::int64_t clientId, const Author& author, Role role,
                     std::shared_ptr<ClientSink> sink, int maxClients, Grant grant = Grant::None);
@@ -681,6 +684,8 @@ class Hub {
   int evictIdle(std::chrono::steady_clock::duration idleFor);
   /// Sessions in memory now.
   std::size_t liveCount() const;
+  /// The session of `id` when it is in memory and loaded, else null (nothing is loaded for it).
+  std::shared_ptr<Session> liveSession(const std::string& id) const;
 
   // ---- ownership (a cluster: docs/cluster.md) ----
 
