@@ -1154,6 +1154,12 @@ bool oneLayerOnly(const Footprint& f) {
   return f.parts == 0 && f.configFields.empty() && f.layers.size() == 1;
 }
 
+/// Only configuration `config`'s key direction (a set-key-direction's footprint).
+bool keyDirectionOnly(const Footprint& f, int config) {
+  return f.parts == 0 && f.layers.empty() && f.configFields.size() == 1 &&
+         f.configFields.front().config == config && f.configFields.front().parts == Footprint::kKey;
+}
+
 }  // namespace
 
 std::optional<std::uint64_t> Session::foldsInto(const std::string& authorId,
@@ -1179,6 +1185,12 @@ std::optional<std::uint64_t> Session::foldsInto(const std::string& authorId,
     // every tile the drag changed as it was before the drag.
     const Footprint::LayerTiles& changed = footprint.layers.front();
     covered = changed.config == cover.config && changed.layer == cover.layer;
+  } else if (const auto* key = std::get_if<SetKeyDirectionOp>(&op)) {
+    // A key dragged over the hemisphere: the drag's first op was a set-key-direction of the
+    // same key (the entry's footprint is that key's direction alone), whose inverse sets the
+    // key back where it was before the drag.
+    covered =
+        keyDirectionOnly(footprint, key->config) && keyDirectionOnly(last.footprint, key->config);
   }
   if (!covered) return std::nullopt;
   // Someone else changed that part since: undoing the whole drag would undo theirs too.

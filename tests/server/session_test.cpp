@@ -400,6 +400,36 @@ TEST_F(SessionTest, AGradientHandlesDragIsOneUndoStep) {
             makeDefaultDocument().highlight.configs[0].intensity);
 }
 
+// A key dragged over the light widget's hemisphere: its set-key-direction ops are one undo
+// step, redone as one; a step of the drag after someone else moved the key is a step of its own.
+TEST_F(SessionTest, AKeysDirectionDraggedIsOneUndoStep) {
+  const Vec3 start = session->snapshot()->highlight.configs[0].key;
+  for (int i = 0; i < 5; ++i)
+    ASSERT_TRUE(session
+                    ->apply(1, "ann", 1 + i, Role::Edit,
+                            SetKeyDirectionOp{0, glm::normalize(Vec3(0.1 * (i + 1), 0.05, 1))},
+                            std::string("k"))
+                    .ok);
+  const Vec3 dragged = session->snapshot()->highlight.configs[0].key;
+  EXPECT_NE(dragged, start);
+  OpOutcome undone = session->undo(1, "ann", 6, Role::Edit, false);
+  ASSERT_TRUE(undone.ok) << undone.code;
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].key, start);
+  EXPECT_EQ(session->undo(1, "ann", 7, Role::Edit, false).code, "nothing-to-undo");
+  // Redo brings the whole drag back: the key where the drag left it.
+  ASSERT_TRUE(session->undo(1, "ann", 8, Role::Edit, true).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].key, dragged);
+  // Bob moves the key; Ann's next step of a drag with the same id is a step of its own.
+  const Vec3 bobs = glm::normalize(Vec3(0, 0.3, 1));
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, SetKeyDirectionOp{0, bobs}).ok);
+  ASSERT_TRUE(session
+                  ->apply(1, "ann", 9, Role::Edit,
+                          SetKeyDirectionOp{0, glm::normalize(Vec3(-0.2, 0, 1))}, std::string("k"))
+                  .ok);
+  ASSERT_TRUE(session->undo(1, "ann", 10, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].key, bobs);
+}
+
 // A radial gradient's end dragged outwards: each step changes tiles the first did not (outside
 // its radius the layer is the last stop's colour), and the drag is still one step, live and
 // after a reload (the undo composes the tiles from the drag's rows).
