@@ -1,5 +1,6 @@
 // Live direct manipulation (issue 13), against a real `glint serve` on free loopback ports:
-// dragging a control point or a tangent handle (or turning the wheel to scale) streams its ops while the drag lasts (at most one
+// dragging a control point or a tangent handle (or turning the wheel to scale, or Shift-dragging a
+// key in the light widget) streams its ops while the drag lasts (at most one
 // in flight, all with one `drag` id), the 3D view draws frames of the new versions before the
 // button is released, the handle stays under the pointer, and one undo after the drag puts the
 // curve back as it was before it (docs/protocol.md, "Drags"). While the light moves, the 3D view
@@ -281,6 +282,64 @@ runner.test('dragging a placed gradient\'s end handle streams its revisions, the
   t.log(`after one undo the placed gradient ends at ${JSON.stringify(back)} (placed at ${JSON.stringify(end)})`);
   assert(back && JSON.stringify(back) === JSON.stringify(end), `after one undo the placed gradient is ${JSON.stringify(back)}, not the one placed`);
   await s.shot('handle-undone');
+});
+
+/** The keys' directions on the server. */
+async function serverKeys(d) {
+  const doc = await env.server.doc(d.id, d.view_token);
+  return { version: doc.version, keys: doc.document.highlight.configs.map((c) => c.key) };
+}
+
+runner.test('Shift-dragging a key in the light widget streams its set-key-direction ops, the 3D view follows, one Ctrl+Z puts the key back', async (t) => {
+  const { d, s } = await openEditor(t, 'fig10-colours');
+  const before = await serverKeys(d);
+  await s.settle('#model-view', before.version);
+  // The tangent key (on the rim at T), dragged in towards the light (web/js/light_widget.js: a
+  // direction (x, y, z) sits at (x, y) of the disk, whose radius is 0.45 of the canvas).
+  const k = before.keys.findIndex(([x, y]) => x > 0.9 && Math.abs(y) < 0.1);
+  assert(k >= 0, `no key at the tangent: ${JSON.stringify(before.keys)}`);
+  const b = await s.box('#light-widget');
+  const pixel = ([x, y]) => [b.x + b.width * (0.5 + 0.45 * x), b.y + b.height * (0.5 - 0.45 * y)];
+  const from = before.keys[k].slice(0, 2), to = [0.45, 0.35];
+  const m = s.page.mouse;
+  await m.move(...pixel(from));
+  const sent0 = s.sent.length;
+  const model0 = await s.frameState('#model-view');
+  await s.page.keyboard.down('Shift');
+  await m.down();
+  const t0 = Date.now();
+  for (let i = 1; i <= MOVES; i++) {
+    const f = i / MOVES;
+    await m.move(...pixel([from[0] + (to[0] - from[0]) * f, from[1] + (to[1] - from[1]) * f]));
+    await sleep(MOVE_MS);
+  }
+  const during = await s.frameState('#model-view');
+  const sentDuring = s.sent.slice(sent0).map((e) => e.msg).filter((msg) => msg.type === 'op');
+  const ackedDuring = s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length;
+  const ms = Date.now() - t0;
+  await s.shot('key dragged, button still down');
+  await m.up();
+  await s.page.keyboard.up('Shift');
+  checkStreamed(t, { model0, during, sentDuring, ackedDuring, ms }, 'key direction');
+  assert(sentDuring.every((msg) => msg.op.kind === 'set-key-direction' && msg.op.config === k),
+    `the drag sent ${JSON.stringify([...new Set(sentDuring.map((msg) => `${msg.op.kind} ${msg.op.config}`))])}, not set-key-direction of key ${k + 1}`);
+  await waitAnswered(s, sent0);
+  const after = await serverKeys(d);
+  t.log(`key ${k + 1}: ${JSON.stringify(before.keys[k])} -> ${JSON.stringify(after.keys[k])} (pointer stopped at ${JSON.stringify(to)}); versions ${before.version} -> ${after.version}`);
+  assert(Math.hypot(after.keys[k][0] - to[0], after.keys[k][1] - to[1]) < 0.02, `the server holds key ${k + 1} at ${JSON.stringify(after.keys[k])}, the pointer stopped at ${JSON.stringify(to)}`);
+  await s.settle('#model-view', after.version);
+  await s.shot('key dragged');
+  // One Ctrl+Z takes the whole drag back: every key where it was, in one new version.
+  const undoFrom = s.sent.length;
+  await s.page.keyboard.press('Control+z');
+  await waitAnswered(s, undoFrom);
+  await waitUntil(async () => (await serverKeys(d)).version > after.version, { timeout: 10000, what: 'the undo' });
+  const undone = await serverKeys(d);
+  t.log(`after one undo: version ${undone.version}, key ${k + 1} at ${JSON.stringify(undone.keys[k])} (before the drag ${JSON.stringify(before.keys[k])})`);
+  assert(undone.version === after.version + 1, `the undo made versions ${after.version} -> ${undone.version}`);
+  assert(JSON.stringify(undone.keys) === JSON.stringify(before.keys), `one undo did not put the keys back: ${JSON.stringify(undone.keys)}, were ${JSON.stringify(before.keys)}`);
+  await s.settle('#model-view', undone.version);
+  await s.shot('undone');
 });
 
 runner.test('another person on the document sees the drag live too, and its one undo', async (t) => {

@@ -3,7 +3,10 @@
 // configurations are dots, each with its name ("key N" when it has none; the one this page has
 // selected ringed), the current light a sun.
 // Dragging moves the light; clicking a key selects its configuration for this page only (others
-// see it in presence); dragging a key (edit mode) moves it.
+// see it in presence); Shift- or Alt-dragging a key (edit mode) moves it, live: its
+// set-key-direction ops stream while the button is down (js/op_stream.js, one `drag` id), so the
+// views follow the key and one undo takes the whole drag back (docs/protocol.md, "Drags").
+import { OpStream } from './op_stream.js';
 
 export class LightWidget {
   constructor(canvas, studio) {
@@ -11,6 +14,9 @@ export class LightWidget {
     this.ctx = canvas.getContext('2d');
     this.studio = studio;
     this.drag = null;
+    // The key being moved ({key, at}), drawn where the pointer put it until the drag's last op
+    // is answered (the mirror has it then).
+    this.movingKey = null;
     canvas.addEventListener('pointerdown', (e) => this.down(e));
     canvas.addEventListener('pointermove', (e) => this.move(e));
     canvas.addEventListener('pointerup', (e) => this.up(e));
@@ -47,7 +53,9 @@ export class LightWidget {
     this.canvas.setPointerCapture(e.pointerId);
     const p = this.toDisk(e);
     const key = this.keyAt(p);
-    if (key >= 0 && (e.shiftKey || e.altKey) && this.studio.canEdit) this.drag = { kind: 'key', key, moved: false };
+    if (key >= 0 && (e.shiftKey || e.altKey) && this.studio.canEdit) {
+      this.drag = { kind: 'key', key, stream: new OpStream((op, drag) => this.studio.edit(op, { drag })) };
+    }
     else if (key >= 0 && !e.ctrlKey) this.drag = { kind: 'maybe-select', key, start: p };
     else { this.drag = { kind: 'light' }; this.studio.setLight(LightWidget.direction(p)); }
   }
@@ -58,7 +66,7 @@ export class LightWidget {
     if (this.drag.kind === 'maybe-select' && Math.hypot(p[0] - this.drag.start[0], p[1] - this.drag.start[1]) > 0.03)
       this.drag = { kind: 'light' };
     if (this.drag.kind === 'light') this.studio.setLight(LightWidget.direction(p));
-    if (this.drag.kind === 'key') { this.drag.moved = true; this.drag.at = LightWidget.direction(p); this.draw(); }
+    if (this.drag.kind === 'key') this.moveKey(this.drag, LightWidget.direction(p));
   }
 
   up(e) {
@@ -66,8 +74,23 @@ export class LightWidget {
     this.drag = null;
     if (!d) return;
     if (d.kind === 'maybe-select') this.studio.selectConfig(d.key);
-    if (d.kind === 'key' && d.moved) this.studio.edit({ kind: 'set-key-direction', config: d.key, key: d.at });
+    if (d.kind === 'key') {
+      d.stream.end().then(() => {
+        if (this.movingKey?.stream === d.stream) this.movingKey = null;
+        this.draw();
+      });
+    }
     this.draw();
+  }
+
+  /**
+   * Key drag `d` is at direction `at`: drawn there at once, and its op streamed (a later move
+   * before the op's turn replaces it: OpStream sends at most one at a time).
+   */
+  moveKey(d, at) {
+    this.movingKey = { key: d.key, at, stream: d.stream };
+    this.draw();
+    d.stream.push(() => ({ kind: 'set-key-direction', config: d.key, key: at }));
   }
 
   key(e) {
@@ -98,7 +121,7 @@ export class LightWidget {
     if (doc) {
       const weights = this.studio.weights ?? [];
       doc.highlight.configs.forEach((c, k) => {
-        const key = this.drag?.kind === 'key' && this.drag.key === k && this.drag.at ? this.drag.at : c.key;
+        const key = this.movingKey?.key === k ? this.movingKey.at : c.key;
         const [x, y] = at(key);
         ctx.fillStyle = this.studio.configColor(k);
         ctx.beginPath(); ctx.arc(x, y, 5 + 6 * (weights[k] ?? 0), 0, 2 * Math.PI); ctx.fill();

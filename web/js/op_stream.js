@@ -1,6 +1,7 @@
 // Live direct manipulation (docs/protocol.md, "Drags"): the ops of one pointer drag (a control
-// point, a tangent handle, the wheel's scale) stream to the server while it lasts, so the views'
-// frames follow the pointer, and go as one undo step. At most one op of the drag is in flight:
+// point, a tangent handle, the wheel's scale, a gradient's handle, a key in the light widget)
+// stream to the server while it lasts, so the views' frames follow the pointer, and go as one
+// undo step. At most one op of the drag is in flight:
 // the newest pointer position replaces the one waiting, so the server never falls behind, and
 // ops go at most every MIN_INTERVAL_MS (well under the server's ops per second). The page draws
 // the handle from its own copy at once; it never waits for an ack to move it.
