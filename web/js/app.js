@@ -1035,7 +1035,6 @@ class Studio {
     follow.title = following ? `Break away: see your own view (you stay away until you click Follow presenter)` : `Follow ${name}'s view again`;
   }
 
-
   // ---- document ----
   onDocumentChange(detail) {
     const doc = this.mirror.doc;

@@ -9,24 +9,12 @@
 // token may send them: a view-only reviewer comments too. Other people's comments arrive live (comment-added, comment-updated,
 // comment-deleted); the list is read again (GET .../comments) at every welcome. Delete is shown
 // for this person's own comments and to editors (`delete-comment`: the server checks the same).
-import { notify, plainError, setText } from './ui.js';
+import { el, notify, plainError, setText } from './ui.js';
 
 /** The longest text a comment or a reply may have, in bytes of UTF-8 (protocol/limits.h). */
 export const COMMENT_MAX_BYTES = 4000;
 
 const FILTERS = { open: 'Open', resolved: 'Resolved', all: 'All' };
-
-function el(tag, props = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'text') e.textContent = v;
-    else if (k.startsWith('data-') || k.startsWith('aria-') || ['role', 'for'].includes(k)) e.setAttribute(k, v);
-    else e[k] = v;
-  }
-  e.append(...children.filter((c) => c !== null && c !== undefined));
-  return e;
-}
 
 /** A light in the local frame as words: azimuth from the tangent, elevation above the surface. */
 export function lightWords(l) {

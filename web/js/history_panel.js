@@ -11,7 +11,7 @@
 // each version the page's mirror reaches makes it read the log after its newest entry. Names
 // come from GET .../named-versions and then from the `version-named` and `version-unnamed`
 // broadcasts. A view-only page previews and compares; restoring and naming are edit-only.
-import { notify, plainError, setAttr, setText } from './ui.js';
+import { answerError, el, notify, plainError, setAttr, setText } from './ui.js';
 
 /** Versions read from the log per page (a document may have thousands). */
 export const HISTORY_PAGE = 50;
@@ -92,21 +92,6 @@ export function historyError(e, version) {
 }
 
 /** The error a failed REST answer carries (its JSON `error`), or one made from its status. */
-async function answerError(res) {
-  try { return (await res.json()).error ?? { message: `HTTP ${res.status}` }; } catch { return { message: `HTTP ${res.status}` }; }
-}
-
-function el(tag, props = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'text') e.textContent = v;
-    else if (k.startsWith('data-') || k.startsWith('aria-') || ['role', 'for', 'list'].includes(k)) e.setAttribute(k, v);
-    else e[k] = v;
-  }
-  e.append(...children.filter((c) => c !== null && c !== undefined));
-  return e;
-}
 
 export class HistoryPanel {
   /**

@@ -8,7 +8,7 @@
 // draws); the dialog polls the job, says whether it waits or is being drawn, and shows the
 // answer with a link to download it, or says in words why there is none. Viewers use it too:
 // a job takes the view token. Escape (the dialog's own cancel) closes it and stops the polling.
-import { plainError, setAttr, setText } from './ui.js';
+import { answerError, el, plainError, setAttr, setText } from './ui.js';
 
 /** The longer side of a turntable's frames, at most (the server takes up to 1024). */
 export const TURNTABLE_MAX_SIDE = 512;
@@ -23,18 +23,6 @@ const ORBIT_WORDS = {
   light: 'the document\'s first light turning once about the vertical axis, seen from the document\'s camera',
 };
 
-function el(tag, props = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'text') e.textContent = v;
-    else if (k.startsWith('data-') || k.startsWith('aria-') || ['role', 'for'].includes(k)) e.setAttribute(k, v);
-    else e[k] = v;
-  }
-  e.append(...children);
-  return e;
-}
-
 /** The frame size of a turntable for a 3D view of w x h: the same shape, its longer side capped. */
 export function turntableSize([w, h]) {
   const scale = Math.min(1, TURNTABLE_MAX_SIDE / Math.max(w, h));
@@ -48,10 +36,6 @@ export function turntableError(e) {
   if (e?.code === 'not-found' && e.pointer === '/version') return 'that version is not in this document (any more).';
   if (e?.code === 'busy') return 'the server stopped before it drew it; try again.';
   return plainError(e);
-}
-
-async function answerError(res) {
-  try { return (await res.json()).error ?? { message: `HTTP ${res.status}` }; } catch { return { message: `HTTP ${res.status}` }; }
 }
 
 export class TurntableDialog {

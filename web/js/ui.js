@@ -129,3 +129,25 @@ export function setAttr(el, name, value) {
 export function setValue(el, value) {
   if (el.value !== value) el.value = value;
 }
+
+/**
+ * A new element: `props` sets `class`, `text` (its text), attributes (`data-*`, `aria-*`, `role`,
+ * `for`, `list`) and any other property (`type`, `value`, `onclick`, ...); `children` are
+ * appended, null and undefined left out. The panels and dialogs build their DOM with it.
+ */
+export function el(tag, props = {}, ...children) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(props)) {
+    if (k === 'class') e.className = v;
+    else if (k === 'text') e.textContent = v;
+    else if (k.startsWith('data-') || k.startsWith('aria-') || ['role', 'for', 'list'].includes(k)) e.setAttribute(k, v);
+    else e[k] = v;
+  }
+  e.append(...children.filter((c) => c !== null && c !== undefined));
+  return e;
+}
+
+/** The error object of a failed REST answer (docs/protocol.md, "Errors"), or one that says its status. */
+export async function answerError(res) {
+  try { return (await res.json()).error ?? { message: `HTTP ${res.status}` }; } catch { return { message: `HTTP ${res.status}` }; }
+}
