@@ -651,8 +651,8 @@ TEST_P(StoreSuite, AnOlderSchemaGainsWebhooks) {
   ASSERT_TRUE(store);
   EXPECT_EQ(store->namedVersions("a").size(), 1u);
   EXPECT_TRUE(store->webhooks("a").empty());
-  ASSERT_TRUE(store->addWebhook("a", {0, "a", "http://127.0.0.1:9/", {"version-named"}, "s", 0})
-                  .ok());
+  ASSERT_TRUE(
+      store->addWebhook("a", {0, "a", "http://127.0.0.1:9/", {"version-named"}, "s", 0}).ok());
   EXPECT_EQ(store->webhooks("a").size(), 1u);
   EXPECT_EQ(store->integrityCheck(), "ok");
 }
