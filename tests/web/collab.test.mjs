@@ -454,7 +454,8 @@ runner.test('presenter mode: a late joiner follows at once, breaks away and come
   await a.page.locator('#present').click();
   await waitUntil(async () => (await state(b)).presenter === null && (await state(b)).following === null, { what: 'the presentation to end on bob\'s page', timeout: 5000 });
   assert((await b.attr('#presenter-banner', 'hidden')) !== null, 'the banner stays after the presentation ended');
-  assert((await a.attr('#present', 'aria-pressed')) === 'false', 'the Present button stays pressed');
+  // Alice's page learns it from the same broadcast, which may reach her after bob.
+  await waitUntil(async () => (await a.attr('#present', 'aria-pressed')) === 'false', { what: 'the Present button to be released on alice\'s page', timeout: 5000 });
 });
 
 process.exitCode = await runner.run();
