@@ -167,10 +167,20 @@ runner.test('panes: dragging a splitter resizes them, and a reload keeps the siz
 /** The ops a live drag sent since `from`, once every one is answered (the last: where it ended). */
 async function lastOfDrag(s, from) {
   await nextAck(s, from, { kind: 'gradient' });
-  await waitUntil(() => {
+  // Every op sent answered, and still so a while later: the drag's stream sends its last
+  // position only once the op in flight is answered (and at most every 20 ms), so a moment when
+  // all sent ops are answered may come before the last one is sent.
+  const allAnswered = () => {
     const seqs = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op').map((m) => m.seq);
     const answered = new Set(s.received.filter((e) => e.msg.type === 'ack' || e.msg.type === 'reject').map((e) => e.msg.seq));
-    return seqs.every((q) => answered.has(q));
+    return seqs.every((q) => answered.has(q)) ? seqs.length : -1;
+  };
+  await waitUntil(async () => {
+    const n = allAnswered();
+    if (n < 0) return false;
+    await sleep(250);
+    if (allAnswered() !== n) return false;
+    return true;
   }, { timeout: 10000, what: 'the answers to the handle drag\'s revisions' });
   // ... and the page has taken in the last one (its version shown).
   const ops = s.sent.slice(from).map((e) => e.msg).filter((m) => m.type === 'op');
