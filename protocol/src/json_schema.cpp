@@ -40,7 +40,9 @@ nlohmann::json schema(SchemaRegistry&, const std::vector<float>&, const FloatSha
     description += ", " + std::to_string(*shape.texels) + " texels";
   else
     description += ", 1 to " + std::to_string(shape.maxTexels) + " texels";
-  return {{"type", "string"}, {"format", "byte"}, {"description", std::move(description)}};
+  nlohmann::json out = {{"type", "string"}, {"format", "byte"}};
+  out["description"] = std::move(description);
+  return out;
 }
 
 namespace {
@@ -52,28 +54,35 @@ template <typename Texel>
 nlohmann::json layerSchema(SchemaRegistry& registry, const LayerShape& shape) {
   const nlohmann::json side = schema(registry, int{}, kLayerSide);
   const bool sidesRequired = !shape.impliedSide;
-  nlohmann::json fill = {
-      {"type", "object"},
-      {"description", "a uniform layer: every texel is `fill`"},
-      {"properties", {{"fill", schema(registry, Texel{})}, {"width", side}, {"height", side}}},
-      {"additionalProperties", false},
-      {"required", {"fill"}}};
+  // Built member by member: a temporary json inside a nested initializer list leaks in
+  // nlohmann 3.11 (LeakSanitizer found it).
+  nlohmann::json fillProperties = nlohmann::json::object();
+  fillProperties["fill"] = schema(registry, Texel{});
+  fillProperties["width"] = side;
+  fillProperties["height"] = side;
+  nlohmann::json fill = nlohmann::json::object();
+  fill["type"] = "object";
+  fill["description"] = "a uniform layer: every texel is `fill`";
+  fill["properties"] = std::move(fillProperties);
+  fill["additionalProperties"] = false;
+  fill["required"] = nlohmann::json::array({"fill"});
   constexpr std::size_t kChannels = std::is_same_v<Texel, float> ? 1 : 3;
-  nlohmann::json data = {
-      {"type", "object"},
-      {"description", "texels row by row, row 0 at the top"},
-      {"properties",
-       {{"width", side},
-        {"height", side},
-        {"encoding", schema(registry, BlobEncoding{})},
-        {"data", schema(registry, std::vector<float>{},
-                        FloatShape::upTo(
-                            kChannels, static_cast<std::size_t>(kMaxLayerSize) * kMaxLayerSize))}}},
-      {"additionalProperties", false},
-      {"required", {"encoding", "data"}}};
+  nlohmann::json dataProperties = nlohmann::json::object();
+  dataProperties["width"] = side;
+  dataProperties["height"] = side;
+  dataProperties["encoding"] = schema(registry, BlobEncoding{});
+  dataProperties["data"] =
+      schema(registry, std::vector<float>{},
+             FloatShape::upTo(kChannels, static_cast<std::size_t>(kMaxLayerSize) * kMaxLayerSize));
+  nlohmann::json data = nlohmann::json::object();
+  data["type"] = "object";
+  data["description"] = "texels row by row, row 0 at the top";
+  data["properties"] = std::move(dataProperties);
+  data["additionalProperties"] = false;
+  data["required"] = nlohmann::json::array({"encoding", "data"});
   if (sidesRequired) {
-    fill["required"] = {"fill", "width", "height"};
-    data["required"] = {"width", "height", "encoding", "data"};
+    fill["required"] = nlohmann::json::array({"fill", "width", "height"});
+    data["required"] = nlohmann::json::array({"width", "height", "encoding", "data"});
   } else {
     data["description"] =
         "texels row by row, row 0 at the top; width and height, when given, "
@@ -82,7 +91,12 @@ nlohmann::json layerSchema(SchemaRegistry& registry, const LayerShape& shape) {
         "a uniform layer: every texel is `fill`; width and height, when given, "
         "equal highlight.layerSize";
   }
-  return {{"oneOf", {std::move(fill), std::move(data)}}};
+  nlohmann::json alternatives = nlohmann::json::array();
+  alternatives.push_back(std::move(fill));
+  alternatives.push_back(std::move(data));
+  nlohmann::json out = nlohmann::json::object();
+  out["oneOf"] = std::move(alternatives);
+  return out;
 }
 
 }  // namespace
@@ -158,9 +172,10 @@ nlohmann::json wireSchemas() {
   nlohmann::json oneOf = nlohmann::json::array();
   nlohmann::json mapping = nlohmann::json::object();
   addOpKinds(registry, oneOf, mapping, std::make_index_sequence<kOpKinds>());
-  registry.define("Op", {{"description", "an op: its kind names which"},
-                         {"oneOf", std::move(oneOf)},
-                         {"discriminator", {{"propertyName", "kind"}, {"mapping", mapping}}}});
+  nlohmann::json op = {{"description", "an op: its kind names which"}};
+  op["oneOf"] = std::move(oneOf);
+  op["discriminator"] = {{"propertyName", "kind"}, {"mapping", mapping}};
+  registry.define("Op", std::move(op));
   schema(registry, PolarCurve{});
   schema(registry, FitReport{});
   nlohmann::json stroke = schema(registry, std::vector<Vec2>{}, kMaxStroke);

@@ -102,7 +102,9 @@ template <NamedEnum E>
 nlohmann::json schema(SchemaRegistry&, E) {
   nlohmann::json names = nlohmann::json::array();
   for (const auto& [value, name] : EnumNames<E>::kValues) names.push_back(std::string(name));
-  return {{"type", "string"}, {"enum", std::move(names)}};
+  nlohmann::json out = {{"type", "string"}};
+  out["enum"] = std::move(names);
+  return out;
 }
 
 class SchemaWriter;
@@ -156,9 +158,9 @@ class SchemaWriter {
   }
 
   nlohmann::json take() {
-    nlohmann::json out = {{"type", "object"},
-                          {"properties", std::move(properties_)},
-                          {"additionalProperties", false}};
+    nlohmann::json out = {{"type", "object"}};
+    out["properties"] = std::move(properties_);
+    out["additionalProperties"] = false;
     if (!required_.empty()) out["required"] = std::move(required_);
     return out;
   }
