@@ -620,12 +620,14 @@ void expectSchemaAgreesOnMembers(const json& root, const json::json_pointer& poi
     const bool decoderRequires = std::any_of(
         problems.begin(), problems.end(),
         [&](const Problem& p) { return p.pointer == removed && p.message == "is required"; });
-    if (problems.empty())
+    if (problems.empty()) {
       EXPECT_TRUE(schemaAccepts) << what << ": the decoder does without " << removed
                                  << " but the schema requires it";
-    if (decoderRequires)
+    }
+    if (decoderRequires) {
       EXPECT_FALSE(schemaAccepts) << what << ": the decoder requires " << removed
                                   << " but the schema does without it";
+    }
   }
   json extra = root;
   extra.at(pointer)["notAField"] = 1;
