@@ -1123,15 +1123,18 @@ std::string markdownSection(const Results& r) {
   // Memory.
   o << "### GPU memory per example\n\n";
   o << "`gpuMemory()`: curve segments as one vec4 of floats each per configuration, plus one "
-       "per angle (a storage buffer); layers in one texture array, one slice per configuration, "
-       "in the size and format `chooseLayerStorage()` picks (layer_storage.h: reduced sides and "
-       "8 bits where one 8-bit sRGB step holds everywhere in layer space), none when every layer "
-       "is uniform. These are the bytes the renderer uploads. The paper quotes \"less than 40 "
-       "KB\" for 20 to 60 control points and 3 configurations; the layer-storage section below "
-       "prices the other layouts.\n\n";
+       "per angle (a storage buffer); a layer that has a vector description (a fill and at most "
+       "4 layer-space gradients: layer_description.h) as its gradients' parameters in a storage "
+       "buffer (32 bytes a gradient and 16 a stop), evaluated in the shader; a uniform layer as "
+       "its constant; the other layers in one texture array, one slice per configuration that "
+       "has one of them, in the size and format `chooseLayerStorage()` picks (layer_storage.h: "
+       "reduced sides and 8 bits where one 8-bit sRGB step holds everywhere in layer space). "
+       "These are the bytes the renderer uploads. The paper quotes \"less than 40 KB\" for 20 "
+       "to 60 control points and 3 configurations; the layer-storage section below prices the "
+       "other layouts.\n\n";
   o << "| example | configurations | control points | layer size | stored layers | curve bytes | "
-       "layer bytes | total bytes | textured layers "
-       "|\n|---|---:|---:|---:|---|---:|---:|---:|---|\n";
+       "layer bytes | parameter bytes | total bytes | textured layers "
+       "|\n|---|---:|---:|---:|---|---:|---:|---:|---:|---|\n";
   for (const MemoryRow& m : r.memory) {
     std::string textured;
     if (m.memory.colorTextured) textured = "colour";
@@ -1142,10 +1145,11 @@ std::string markdownSection(const Results& r) {
     if (st.channels != glint::LayerChannels::None)
       stored = std::string(st.channels == glint::LayerChannels::Intensity ? "R" : "RGBA") +
                (st.precision == glint::TexelPrecision::Half ? " half, " : " 8-bit, ") +
-               std::to_string(st.width) + " x " + std::to_string(st.height);
+               std::to_string(st.width) + " x " + std::to_string(st.height) + ", " +
+               std::to_string(st.sliceCount()) + (st.sliceCount() == 1 ? " slice" : " slices");
     o << "| " << m.example << " | " << m.configs << " | " << m.controlPoints << " | " << m.layerSize
       << " | " << stored << " | " << m.memory.curveBytes << " | " << m.memory.layerBytes << " | "
-      << m.memory.totalBytes() << " ("
+      << m.memory.parameterBytes << " | " << m.memory.totalBytes() << " ("
       << format("%.1f", static_cast<double>(m.memory.totalBytes()) / 1024.0) << " KiB) | "
       << textured << " |\n";
   }

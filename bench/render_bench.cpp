@@ -81,12 +81,18 @@ int storagePriceList(Renderer& renderer, const std::string& markdown, int reps) 
     std::string name;
     StorageOptions options;
   };
+  // The first two rungs are the texture path (describe off: every layer that is not uniform is
+  // texels); the others evaluate described layers from their parameters.
   const std::vector<Rung> rungs = {
-      {"full size, half", {kDefaultStorageTolerance, false, false}},
-      {"reduced, half, E <= 1 step", {kDefaultStorageTolerance, true, false}},
-      {"reduced + 8-bit, E <= 1 step (default)", {kDefaultStorageTolerance, true, true}},
-      {"reduced + 8-bit, E <= 4 steps", {4.0 / 255, true, true}},
-      {"reduced + 8-bit, E <= 16 steps", {16.0 / 255, true, true}},
+      {"texels: full size, half", {kDefaultStorageTolerance, false, false, false}},
+      {"texels: reduced + 8-bit, E <= 1 step", {kDefaultStorageTolerance, true, true, false}},
+      {"described, texels full size, half", {kDefaultStorageTolerance, false, false, true}},
+      {"described, texels reduced, half, E <= 1 step",
+       {kDefaultStorageTolerance, true, false, true}},
+      {"described, texels reduced + 8-bit, E <= 1 step (default)",
+       {kDefaultStorageTolerance, true, true, true}},
+      {"described, texels reduced + 8-bit, E <= 4 steps", {4.0 / 255, true, true, true}},
+      {"described, texels reduced + 8-bit, E <= 16 steps", {16.0 / 255, true, true, true}},
   };
   const std::vector<std::string> ids = exampleIds();
   std::map<std::string, Document> docs;
@@ -124,18 +130,24 @@ int storagePriceList(Renderer& renderer, const std::string& markdown, int reps) 
        "(0.35, 0.55, 1), sRGB 8-bit frames; medians of "
     << reps
     << " frames per cell (draw + readback), round-robin over all cells. A rung is the "
-       "`StorageOptions` given to `chooseLayerStorage()` (layer_storage.h): the layout it picks, "
-       "the bytes the renderer uploads for it (= `gpuMemory()`), E its layer error bound in "
-       "8-bit sRGB steps (over the layer space a lookup reads), and the frame's difference from "
-       "the "
-       "full-size Half frame: the largest 8-bit code difference of any channel, and the number "
-       "of pixels that differ at all. Before issue 18 every highlight with a textured layer took "
-       "RGBA16F at full size (8 bytes per texel whatever the layers held: 131072 layer bytes "
-       "for one configuration, 393216 for three); the full-size Half rung here already stores "
-       "one channel (R16F) where only the intensity is textured.\n\n";
-  o << "| example | rung | layout | layer bytes | total bytes | E, steps | max frame difference | "
-       "pixels differing | ms | ms / full size "
-       "|\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+       "`StorageOptions` given to `chooseLayerStorage()` (layer_storage.h): *texels* rungs "
+       "(`describe` off) texture every layer that is not uniform, one slice per configuration; "
+       "*described* rungs evaluate each layer that has a vector description (a fill and "
+       "layer-space gradients, layer_description.h) in the shader from its parameters and "
+       "texture only the rest, in the slices of the configurations that need one. The columns: "
+       "the layout picked for the texture, the texture's bytes, the described layers' parameter "
+       "bytes, the total the renderer uploads (= `gpuMemory()`), E the texture's error bound in "
+       "8-bit sRGB steps (over the layer space a lookup reads; a described layer has none: it is "
+       "evaluated exactly), and the frame's difference from the first rung's frame (full-size "
+       "Half texels): the largest 8-bit code difference of any channel, and the number of pixels "
+       "that differ at all. A described layer differs from its texels' bilinear lookup by the "
+       "reconstruction error of the texels (a radial gradient's tip, a stop's kink), which the "
+       "frame difference of the described rungs shows. Before issue 18 every highlight with a "
+       "textured layer took RGBA16F at full size (131072 layer bytes for one configuration, "
+       "393216 for three).\n\n";
+  o << "| example | rung | layout | layer bytes | parameter bytes | total bytes | E, steps | max "
+       "frame difference | pixels differing | ms | ms / first rung "
+       "|\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const std::string& id : ids) {
     const Highlight& h = docs[id].highlight;
     const std::vector<std::uint8_t>& reference = frames[id + rungs[0].name];
@@ -157,12 +169,14 @@ int storagePriceList(Renderer& renderer, const std::string& markdown, int reps) 
       std::string layout = toString(st.channels);
       if (st.channels != LayerChannels::None)
         layout += std::string(", ") + (st.precision == TexelPrecision::Half ? "half" : "8-bit") +
-                  ", " + std::to_string(st.width) + " x " + std::to_string(st.height);
-      std::snprintf(buf, sizeof buf,
-                    "| %s | %s | %s | %zu | %zu (%.1f KiB) | %.2f | %d | %ld | %.2f | %.2f |\n",
-                    id.c_str(), rung.name.c_str(), layout.c_str(), m.layerBytes, m.totalBytes(),
-                    static_cast<double>(m.totalBytes()) / 1024.0, storageError(h, st) * 255, worst,
-                    differing, ms, ms / before);
+                  ", " + std::to_string(st.width) + " x " + std::to_string(st.height) + " x " +
+                  std::to_string(st.sliceCount());
+      std::snprintf(
+          buf, sizeof buf,
+          "| %s | %s | %s | %zu | %zu | %zu (%.1f KiB) | %.2f | %d | %ld | %.2f | %.2f |\n",
+          id.c_str(), rung.name.c_str(), layout.c_str(), m.layerBytes, m.parameterBytes,
+          m.totalBytes(), static_cast<double>(m.totalBytes()) / 1024.0, storageError(h, st) * 255,
+          worst, differing, ms, ms / before);
       o << buf;
     }
   }

@@ -4,6 +4,7 @@ add_library(glint_core
   src/frame.cpp
   src/polar_curve.cpp
   src/layer.cpp
+  src/layer_description.cpp
   src/blend.cpp
   src/document.cpp
   src/evaluator.cpp

@@ -112,9 +112,67 @@ uniform int uLutSize;
 uniform sampler2DArray uLayersPolar;      // wrap S: repeat, T: clamp
 uniform sampler2DArray uLayersCartesian;  // wrap S and T: clamp
 #endif
-uniform vec4 uConstantLayer[GLINT_CONFIGS];  // per configuration: rgb colour, a intensity
+// Per configuration: rgb colour, a intensity (a uniform layer's value, a described one's fill).
+uniform vec4 uConstantLayer[GLINT_CONFIGS];
 #if GLINT_ANY_POLAR && GLINT_ANY_CARTESIAN
 uniform uint uCartesianMask;  // bit k: configuration k's layers are Cartesian
+#endif
+#if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED || GLINT_DESCRIBED_LAYERS
+// Per configuration (gpu_data.h layerSources): x its texture slice (-1: none); y, z where its
+// colour and intensity come from: -1 the slice, -2 the constant, >= 0 the first vec4 of its
+// gradients in uLayerParameters; w the colour's gradient count + 8 x the intensity's.
+uniform ivec4 uLayerSource[GLINT_CONFIGS];
+#endif
+
+#if GLINT_DESCRIBED_LAYERS
+// ---- described layers (core/gradient.h, layer_description.h) ----------------------------------
+// Each gradient: vec4(kind 0 linear 1 radial 2 angular, stop count n, opacity, 0),
+// vec4(start, end), then n x vec4(position, rgb) (layer_storage.h encodeLayerParameters).
+layout(std430, binding = 2) readonly buffer LayerParameterBuffer { vec4 uLayerParameters[]; };
+
+// gradientParameter: t at layer-space point p.
+float gradientParameter(int kind, vec2 start, vec2 end, vec2 p) {
+  vec2 axis = end - start;
+  if (kind == 0) return dot(p - start, axis) / dot(axis, axis);
+  if (kind == 1) return distance(p, start) / sqrt(dot(axis, axis));
+  vec2 d = p - start;
+  if (!(dot(d, d) > 0.0)) return 0.0;
+  // wrapAngle of the angle from the axis, into [0, 2pi), over 2pi.
+  float a = mod(atan(d.y, d.x) - atan(axis.y, axis.x), kTwoPi);
+  return a >= kTwoPi ? 0.0 : a / kTwoPi;
+}
+
+// gradientColor: the stops at uLayerParameters[first .. first + count) at t.
+vec3 gradientColor(int first, int count, float t) {
+  vec4 front = uLayerParameters[first];
+  if (t <= front.x) return front.yzw;
+  vec4 back = uLayerParameters[first + count - 1];
+  if (t >= back.x) return back.yzw;
+  for (int i = first; i + 1 < first + count; ++i) {
+    vec4 a = uLayerParameters[i], b = uLayerParameters[i + 1];
+    if (t <= b.x) {
+      float span = b.x - a.x;
+      float f = span > 0.0 ? (t - a.x) / span : 1.0;
+      return a.yzw + (b.yzw - a.yzw) * f;
+    }
+  }
+  return back.yzw;
+}
+
+// evaluateDescription: the fill, then each gradient blended over it with its opacity. An
+// intensity layer passes its fill in x and reads x (a stop's grey is its red).
+vec3 describedLayer(vec3 fill, int offset, int count, vec2 p) {
+  vec3 v = fill;
+  for (int g = 0; g < count; ++g) {
+    vec4 head = uLayerParameters[offset];
+    vec4 ends = uLayerParameters[offset + 1];
+    int stops = int(head.y);
+    float t = gradientParameter(int(head.x), ends.xy, ends.zw, p);
+    v += (gradientColor(offset + 2, stops, t) - v) * head.z;
+    offset += 2 + stops;
+  }
+  return v;
+}
 #endif
 
 // ---- blend -------------------------------------------------------------------------------------
@@ -287,23 +345,40 @@ vec3 highlightOnPlane(float r, float theta) {
     float w = weights[k];
     if (w == 0.0) continue;
     vec4 layer = uConstantLayer[k];
-#if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED
-    vec4 fetched;
+#if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED || GLINT_DESCRIBED_LAYERS
+    ivec4 source = uLayerSource[k];
+    // layerFromTexture: where this configuration's lookup lands in layer space.
 #if GLINT_ANY_POLAR && GLINT_ANY_CARTESIAN
     bool isCartesian = ((uCartesianMask >> uint(k)) & 1u) != 0u;
-    fetched = isCartesian ? texture(uLayersCartesian, vec3(cartesian, float(k)))
-                          : texture(uLayersPolar, vec3(polar, float(k)));
+    vec2 at = isCartesian ? cartesian : polar;
 #elif GLINT_ANY_CARTESIAN
-    fetched = texture(uLayersCartesian, vec3(cartesian, float(k)));
+    vec2 at = cartesian;
 #else
-    fetched = texture(uLayersPolar, vec3(polar, float(k)));
+    vec2 at = polar;
+#endif
+#endif
+#if GLINT_COLOR_TEXTURED || GLINT_INTENSITY_TEXTURED
+    if (source.x >= 0) {
+      vec4 fetched;
+#if GLINT_ANY_POLAR && GLINT_ANY_CARTESIAN
+      fetched = isCartesian ? texture(uLayersCartesian, vec3(at, float(source.x)))
+                            : texture(uLayersPolar, vec3(at, float(source.x)));
+#elif GLINT_ANY_CARTESIAN
+      fetched = texture(uLayersCartesian, vec3(at, float(source.x)));
+#else
+      fetched = texture(uLayersPolar, vec3(at, float(source.x)));
 #endif
 #if GLINT_COLOR_TEXTURED
-    layer.rgb = fetched.rgb;
+      if (source.y == -1) layer.rgb = fetched.rgb;
 #endif
 #if GLINT_INTENSITY_TEXTURED
-    layer.a = fetched.a;
+      if (source.z == -1) layer.a = fetched.a;
 #endif
+    }
+#endif
+#if GLINT_DESCRIBED_LAYERS
+    if (source.y >= 0) layer.rgb = describedLayer(layer.rgb, source.y, source.w & 7, at);
+    if (source.z >= 0) layer.a = describedLayer(vec3(layer.a), source.z, source.w >> 3, at).x;
 #endif
     color += w * layer.rgb;
     intensity += w * layer.a;

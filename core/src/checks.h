@@ -1,5 +1,5 @@
-// Shared field checks for validate.cpp (documents) and ops.cpp (ops), so that a value is judged
-// the same way wherever it appears. Internal to core.
+// Shared field checks for validate.cpp (documents), ops.cpp (ops) and layer_description.cpp, so
+// that a value is judged the same way wherever it appears. Internal to core.
 #pragma once
 
 #include <string>
@@ -64,5 +64,10 @@ Vec3 storedKey(Vec3 key);
 void checkKey(const Checker& c, Vec3 key);
 /// `key` differs from every other configuration's key (excluding `self`).
 void checkKeyDistinct(const Checker& c, const Highlight& h, Vec3 key, int self);
+/// A gradient's parameters (a gradient op's, or one of a layer description's: gradient.h):
+/// finite ends that differ, 1 to maxStops stops sorted by position in [0, 1], colours, opacity
+/// in [0, 1]. Defined in layer_description.cpp.
+void checkGradient(const Checker& c, Vec2 start, Vec2 end, const std::vector<GradientStop>& stops,
+                   std::size_t maxStops, double opacity);
 
 }  // namespace glint::checks

@@ -5,6 +5,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "glint/core/layer_description.h"
+
 namespace glint {
 
 namespace {
@@ -76,10 +78,18 @@ HighlightEvaluator::HighlightEvaluator(const Highlight& highlight, EvaluatorOpti
 HighlightEvaluator::HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options,
                                        const LayerStorage& storage)
     : HighlightEvaluator(highlight, options) {
-  if (!consistent_ || storage.channels == LayerChannels::None) return;
+  if (!consistent_) return;
+  twin_ = true;
+  storage_ = storage;
+  if (storage.channels == LayerChannels::None) return;
   const std::vector<std::uint8_t> bytes = encodeLayers(highlight, storage);
-  for (std::size_t k = 0; k < highlight.configs.size(); ++k)
-    stored_.push_back(decodeSlice(bytes.data() + k * storage.sliceBytes(), storage));
+  for (std::size_t k = 0; k < highlight.configs.size(); ++k) {
+    const int slice = storage.sliceOf(static_cast<int>(k));
+    stored_.push_back(slice < 0 ? DecodedSlice{}
+                                : decodeSlice(bytes.data() + static_cast<std::size_t>(slice) *
+                                                                 storage.sliceBytes(),
+                                              storage));
+  }
   storedWidth_ = storage.width;
   storedHeight_ = storage.height;
 }
@@ -148,6 +158,36 @@ void HighlightEvaluator::shadeOnPlane(HighlightSample& out, bool withPickInfo) c
           c.parameterisation, textureCoordinates(c.parameterisation, out.s, out.plane.theta));
       taps[p] = bilinearTaps(width, height, ab.x, ab.y, layerWrap(c.parameterisation));
       haveTaps[p] = true;
+    }
+    if (twin_ && storage_.anyDescribed()) {
+      // The GPU's sources (layer_storage.h): a description evaluated where the lookup lands, the
+      // slice's texels, or the constant.
+      const int config = static_cast<int>(k);
+      const Vec2 ab = layerFromTexture(
+          c.parameterisation, textureCoordinates(c.parameterisation, out.s, out.plane.theta));
+      switch (storage_.source(config, LayerKind::Color)) {
+        case LayerSource::Description:
+          color += w * evaluateDescription(*c.color.description(), ab);
+          break;
+        case LayerSource::Texture:
+          color += w * sampleTaps(stored_[k].color, taps[p]);
+          break;
+        case LayerSource::Constant:
+          color += w * plan.color;
+          break;
+      }
+      switch (storage_.source(config, LayerKind::Intensity)) {
+        case LayerSource::Description:
+          intensity += w * evaluateDescription(*c.intensity.description(), ab);
+          break;
+        case LayerSource::Texture:
+          intensity += w * sampleTaps(stored_[k].intensity, taps[p]);
+          break;
+        case LayerSource::Constant:
+          intensity += w * plan.intensity;
+          break;
+      }
+      continue;
     }
     // A stored channel is read for every configuration, uniform or not, as the shader does.
     const ColorLayer* colorLayer =

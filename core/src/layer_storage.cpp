@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -57,16 +58,38 @@ bool layersMatch(const Highlight& h) {
   return h.layerSize > 0;
 }
 
-LayerChannels channelsOf(const Highlight& h) {
+// The sources of every layer, the channels the textured ones need and the sliced
+// configurations (layer_storage.h), at full size and Half: the floor of the search.
+LayerStorage baseStorage(const Highlight& h, bool describe) {
+  LayerStorage s;
   bool color = false, intensity = false;
-  for (const Configuration& c : h.configs) {
-    color = color || !c.color.isUniform();
-    intensity = intensity || !c.intensity.isUniform();
+  for (std::size_t k = 0; k < h.configs.size() && k < 32; ++k) {
+    const Configuration& c = h.configs[k];
+    const std::uint32_t bit = 1u << k;
+    const bool colorUniform = c.color.isUniform();
+    const bool intensityUniform = c.intensity.isUniform();
+    if (describe && !colorUniform && c.color.description()) s.colorDescribed |= bit;
+    if (describe && !intensityUniform && c.intensity.description()) s.intensityDescribed |= bit;
+    color = color || (!colorUniform && !(s.colorDescribed & bit));
+    intensity = intensity || (!intensityUniform && !(s.intensityDescribed & bit));
   }
-  return color && intensity ? LayerChannels::ColorIntensity
-         : color            ? LayerChannels::Color
-         : intensity        ? LayerChannels::Intensity
-                            : LayerChannels::None;
+  s.channels = color && intensity ? LayerChannels::ColorIntensity
+               : color            ? LayerChannels::Color
+               : intensity        ? LayerChannels::Intensity
+                                  : LayerChannels::None;
+  if (s.channels == LayerChannels::None) return s;
+  s.width = s.height = h.layerSize;
+  for (std::size_t k = 0; k < h.configs.size() && k < 32; ++k) {
+    const std::uint32_t bit = 1u << k;
+    const Configuration& c = h.configs[k];
+    const bool colorTextured =
+        hasColor(s.channels) && !c.color.isUniform() && !(s.colorDescribed & bit);
+    const bool intensityTextured =
+        hasIntensity(s.channels) && !c.intensity.isUniform() && !(s.intensityDescribed & bit);
+    // Without descriptions every configuration has its slice (the layout before them).
+    if (!s.anyDescribed() || colorTextured || intensityTextured) s.sliced |= bit;
+  }
+  return s;
 }
 
 // One configuration's texels at the storage's size, before rounding: the full layers' bilinear
@@ -139,9 +162,14 @@ double errorOf(const Highlight& h, const LayerStorage& s, double stop) {
   const std::vector<double> as = unionCentres(h.layerSize, s.width);
   const std::vector<double> bs = unionCentres(h.layerSize, s.height);
   std::vector<std::uint8_t> slice(s.sliceBytes());
-  const bool color = hasColor(s.channels), intensity = hasIntensity(s.channels);
   double worst = 0;
-  for (const Configuration& c : h.configs) {
+  for (std::size_t k = 0; k < h.configs.size(); ++k) {
+    const Configuration& c = h.configs[k];
+    if (s.sliceOf(static_cast<int>(k)) < 0) continue;
+    // Only the layers the shader reads from the slice count.
+    const bool color = s.source(static_cast<int>(k), LayerKind::Color) == LayerSource::Texture;
+    const bool intensity =
+        s.source(static_cast<int>(k), LayerKind::Intensity) == LayerSource::Texture;
     encodeSlice(c, s, slice.data());
     const DecodedSlice stored = decodeSlice(slice.data(), s);
     const HorizontalWrap wrap = layerWrap(c.parameterisation);
@@ -238,16 +266,33 @@ double perceptualValue(double linear) {
   return linear > 1 ? linear : srgbEncode(linear);
 }
 
+LayerSource LayerStorage::source(int config, LayerKind layer) const {
+  const std::uint32_t bit = config >= 0 && config < 32 ? 1u << config : 0;
+  const bool described = (layer == LayerKind::Color ? colorDescribed : intensityDescribed) & bit;
+  if (described) return LayerSource::Description;
+  const bool stored = layer == LayerKind::Color ? hasColor(channels) : hasIntensity(channels);
+  return stored && (sliced & bit) ? LayerSource::Texture : LayerSource::Constant;
+}
+
+int LayerStorage::sliceOf(int config) const {
+  if (config < 0 || config >= 32 || !(sliced & (1u << config))) return -1;
+  return std::popcount(sliced & ((1u << config) - 1u));
+}
+
+int LayerStorage::sliceCount() const {
+  return channels == LayerChannels::None ? 0 : std::popcount(sliced);
+}
+
 LayerStorage fullLayerStorage(const Highlight& h) {
-  LayerStorage s;
-  s.channels = channelsOf(h);
-  if (s.channels == LayerChannels::None) return s;
-  s.width = s.height = h.layerSize;
-  return s;
+  return baseStorage(h, false);
+}
+
+LayerStorage fullLayerStorage(const Highlight& h, bool describe) {
+  return baseStorage(h, describe);
 }
 
 LayerStorage chooseLayerStorage(const Highlight& h, const StorageOptions& options) {
-  const LayerStorage full = fullLayerStorage(h);
+  const LayerStorage full = baseStorage(h, options.describe);
   if (full.channels == LayerChannels::None || !layersMatch(h)) return full;
   const double tolerance = options.tolerance;
   LayerStorage best = full;
@@ -296,10 +341,68 @@ LayerStorage chooseLayerStorage(const Highlight& h, const StorageOptions& option
 }
 
 std::vector<std::uint8_t> encodeLayers(const Highlight& h, const LayerStorage& s) {
-  std::vector<std::uint8_t> out(s.sliceBytes() * h.configs.size());
+  std::vector<std::uint8_t> out(s.sliceBytes() * static_cast<std::size_t>(s.sliceCount()));
   if (s.channels == LayerChannels::None) return out;
   for (std::size_t k = 0; k < h.configs.size(); ++k)
-    encodeSlice(h.configs[k], s, out.data() + k * s.sliceBytes());
+    if (const int slice = s.sliceOf(static_cast<int>(k)); slice >= 0)
+      encodeSlice(h.configs[k], s, out.data() + static_cast<std::size_t>(slice) * s.sliceBytes());
+  return out;
+}
+
+namespace {
+
+void appendGradients(const std::vector<Gradient>& gradients, std::vector<float>& out) {
+  for (const Gradient& g : gradients) {
+    out.insert(out.end(), {static_cast<float>(g.kind), static_cast<float>(g.stops.size()),
+                           static_cast<float>(g.opacity), 0.f});
+    out.insert(out.end(), {static_cast<float>(g.start.x), static_cast<float>(g.start.y),
+                           static_cast<float>(g.end.x), static_cast<float>(g.end.y)});
+    for (const GradientStop& stop : g.stops)
+      out.insert(out.end(), {static_cast<float>(stop.position), static_cast<float>(stop.color.r),
+                             static_cast<float>(stop.color.g), static_cast<float>(stop.color.b)});
+  }
+}
+
+std::size_t gradientsVec4s(const std::vector<Gradient>& gradients) {
+  std::size_t n = 0;
+  for (const Gradient& g : gradients) n += 2 + g.stops.size();
+  return n;
+}
+
+}  // namespace
+
+std::vector<LayerParameterIndex> layerParameterIndex(const Highlight& h, const LayerStorage& s) {
+  std::vector<LayerParameterIndex> out(h.configs.size());
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < h.configs.size(); ++k) {
+    const Configuration& c = h.configs[k];
+    const int config = static_cast<int>(k);
+    if (s.source(config, LayerKind::Color) == LayerSource::Description && c.color.description()) {
+      out[k].colorOffset = static_cast<int>(at);
+      out[k].colorCount = static_cast<int>(c.color.description()->gradients.size());
+      at += gradientsVec4s(c.color.description()->gradients);
+    }
+    if (s.source(config, LayerKind::Intensity) == LayerSource::Description &&
+        c.intensity.description()) {
+      out[k].intensityOffset = static_cast<int>(at);
+      out[k].intensityCount = static_cast<int>(c.intensity.description()->gradients.size());
+      at += gradientsVec4s(c.intensity.description()->gradients);
+    }
+  }
+  return out;
+}
+
+std::vector<float> encodeLayerParameters(const Highlight& h, const LayerStorage& s) {
+  std::vector<float> out;
+  for (std::size_t k = 0; k < h.configs.size(); ++k) {
+    const Configuration& c = h.configs[k];
+    const int config = static_cast<int>(k);
+    if (s.source(config, LayerKind::Color) == LayerSource::Description && c.color.description())
+      appendGradients(c.color.description()->gradients, out);
+    if (s.source(config, LayerKind::Intensity) == LayerSource::Description &&
+        c.intensity.description())
+      appendGradients(c.intensity.description()->gradients, out);
+  }
   return out;
 }
 

@@ -7,12 +7,14 @@ GpuMemoryReport gpuMemory(const Highlight& highlight, const LayerStorage& storag
   const std::size_t configs = highlight.configs.size();
   // One vec4 of floats per segment and configuration, and one per angle.
   r.curveBytes = highlight.angles.size() * (configs + 1) * 4 * sizeof(float);
-  for (const Configuration& c : highlight.configs) {
-    r.colorTextured = r.colorTextured || !c.color.isUniform();
-    r.intensityTextured = r.intensityTextured || !c.intensity.isUniform();
-  }
+  // What the texture holds (a described layer is not textured).
+  r.colorTextured =
+      storage.channels == LayerChannels::Color || storage.channels == LayerChannels::ColorIntensity;
+  r.intensityTextured = storage.channels == LayerChannels::Intensity ||
+                        storage.channels == LayerChannels::ColorIntensity;
   r.storage = storage;
-  r.layerBytes = configs * storage.sliceBytes();
+  r.layerBytes = static_cast<std::size_t>(storage.sliceCount()) * storage.sliceBytes();
+  r.parameterBytes = encodeLayerParameters(highlight, storage).size() * sizeof(float);
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <glm/geometric.hpp>
 
 #include "checks.h"
+#include "glint/core/layer_description.h"
 #include "paint.h"
 
 namespace glint {
@@ -109,22 +110,7 @@ struct Validator {
   }
   void operator()(const GradientOp& op) const {
     c.at("config").configIndex(doc, op.config);
-    if (!isFinite(op.start)) c.at("start").fail("must be finite numbers");
-    if (!isFinite(op.end)) c.at("end").fail("must be finite numbers");
-    if (isFinite(op.start) && isFinite(op.end) && !(glm::distance(op.start, op.end) > 1e-9))
-      c.at("end").fail("must differ from start (the gradient needs a direction and a length)");
-    if (op.stops.empty() || op.stops.size() > kMaxGradientStops) {
-      c.at("stops").fail("must hold between 1 and " + std::to_string(kMaxGradientStops) + " stops");
-    } else {
-      for (std::size_t i = 0; i < op.stops.size(); ++i) {
-        const Checker s = c.at("stops").at(i);
-        if (s.at("position").number(op.stops[i].position, 0, 1) && i > 0 &&
-            op.stops[i].position < op.stops[i - 1].position)
-          s.at("position").fail("must not be less than the previous stop's position");
-        s.at("color").color(op.stops[i].color);
-      }
-    }
-    c.at("opacity").number(op.opacity, 0, 1);
+    checks::checkGradient(c, op.start, op.end, op.stops, kMaxGradientStops, op.opacity);
   }
   void operator()(const FilterOp& op) const {
     c.at("config").configIndex(doc, op.config);
@@ -161,6 +147,18 @@ struct Validator {
   void operator()(const RestoreTilesOp& op) const {
     if (!c.at("config").configIndex(doc, op.config)) return;
     c.at("tiles").absorb(paint::validateTiles(doc.highlight.layerSize, op.layer, op.tiles));
+    if (op.colorDescription) {
+      if (op.layer != LayerKind::Color)
+        c.at("colorDescription").fail("is only allowed with layer \"color\"");
+      else
+        c.at("colorDescription").absorb(validateDescription(*op.colorDescription));
+    }
+    if (op.intensityDescription) {
+      if (op.layer != LayerKind::Intensity)
+        c.at("intensityDescription").fail("is only allowed with layer \"intensity\"");
+      else
+        c.at("intensityDescription").absorb(validateDescription(*op.intensityDescription));
+    }
   }
   void operator()(const AddConfigurationOp& op) const {
     const Highlight& h = doc.highlight;
@@ -246,6 +244,34 @@ void keepChangedTiles(const Configuration& c, RestoreTilesOp& saved) {
   saved.tiles.resize(kept);
 }
 
+/// Records in an inverse the vector description a layer has before a paint op (none: the
+/// restored layer is texels only, as it was).
+void saveDescription(const Configuration& c, RestoreTilesOp& into) {
+  if (into.layer == LayerKind::Color) {
+    if (const ColorDescription* d = c.color.description()) into.colorDescription = *d;
+  } else if (const IntensityDescription* d = c.intensity.description()) {
+    into.intensityDescription = *d;
+  }
+}
+
+/// Sets the description a restore-tiles names, once its tiles are written (ops.h).
+void restoreDescription(Configuration& c, const RestoreTilesOp& op) {
+  if (op.layer == LayerKind::Color && op.colorDescription)
+    describeIfExact(c.color, *op.colorDescription);
+  if (op.layer == LayerKind::Intensity && op.intensityDescription)
+    describeIfExact(c.intensity, *op.intensityDescription);
+}
+
+/// A layer-space gradient appended to the description a layer has, or the fill of a uniform
+/// one: the layer's description after the op (nullopt: texels only).
+template <typename Texel>
+std::optional<LayerDescription<Texel>> appended(const Layer<Texel>& layer, const GradientOp& op) {
+  if (op.space != PaintSpace::Layer) return std::nullopt;
+  std::optional<LayerDescription<Texel>> d = extensibleDescription(layer);
+  if (d) d->gradients.push_back(Gradient{op.kind, op.start, op.end, op.stops, op.opacity});
+  return d;
+}
+
 struct Applier {
   Document& doc;
   const FitOptions& fitOptions;
@@ -297,6 +323,7 @@ struct Applier {
     Configuration& c = configOf(doc, op.config);
     const paint::Coverage coverage = paint::brushCoverage(doc.highlight, c, op);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveTiles(c, op.layer, coverage.tiles)};
+    saveDescription(c, inverse);
     paint::applyBrush(c, op, coverage);
     keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
@@ -304,7 +331,18 @@ struct Applier {
   Result<AppliedOp> operator()(const GradientOp& op) const {
     Configuration& c = configOf(doc, op.config);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveAllTiles(c, op.layer)};
-    paint::applyGradient(doc.highlight, c, op);
+    saveDescription(c, inverse);
+    // The texels are the old description's; the loop blends the gradient over them exactly as
+    // rasterising the longer description does (layer_description.h), so it may be adopted.
+    if (op.layer == LayerKind::Color) {
+      std::optional<ColorDescription> next = appended(c.color, op);
+      paint::applyGradient(doc.highlight, c, op);
+      if (next) adoptDescription(c.color, std::move(*next));
+    } else {
+      std::optional<IntensityDescription> next = appended(c.intensity, op);
+      paint::applyGradient(doc.highlight, c, op);
+      if (next) adoptDescription(c.intensity, std::move(*next));
+    }
     keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
   }
@@ -312,6 +350,7 @@ struct Applier {
     Configuration& c = configOf(doc, op.config);
     RestoreTilesOp inverse{op.config, LayerKind::Intensity,
                            paint::saveAllTiles(c, LayerKind::Intensity)};
+    saveDescription(c, inverse);
     paint::applyFilter(c, op);
     keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
@@ -319,6 +358,7 @@ struct Applier {
   Result<AppliedOp> operator()(const SetLayerOp& op) const {
     Configuration& c = configOf(doc, op.config);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveAllTiles(c, op.layer)};
+    saveDescription(c, inverse);
     paint::applySetLayer(c, doc.highlight.layerSize, op);
     keepChangedTiles(c, inverse);
     return AppliedOp{std::move(inverse), {}};
@@ -328,7 +368,9 @@ struct Applier {
     std::vector<std::pair<int, int>> which;
     for (const LayerTile& t : op.tiles) which.emplace_back(t.x, t.y);
     RestoreTilesOp inverse{op.config, op.layer, paint::saveTiles(c, op.layer, which)};
+    saveDescription(c, inverse);
     paint::restoreTiles(c, op.layer, op.tiles);
+    restoreDescription(c, op);
     return AppliedOp{std::move(inverse), {}};
   }
   Result<AppliedOp> operator()(const AddConfigurationOp& op) const {
@@ -489,9 +531,11 @@ Op effectOf(const Document& after, const Op& op, const Op& inverse) {
     std::vector<std::pair<int, int>> which;
     which.reserve(tiles->tiles.size());
     for (const LayerTile& t : tiles->tiles) which.emplace_back(t.x, t.y);
-    return RestoreTilesOp{
-        tiles->config, tiles->layer,
-        paint::saveTiles(after.highlight.configs[tiles->config], tiles->layer, which)};
+    const Configuration& c = after.highlight.configs[tiles->config];
+    RestoreTilesOp effect{tiles->config, tiles->layer, paint::saveTiles(c, tiles->layer, which)};
+    // The description the layer has after the op, so that applying the effect keeps it.
+    saveDescription(c, effect);
+    return effect;
   }
   if (std::holds_alternative<SetCurvesOp>(inverse)) return snapshotCurves(after.highlight);
   if (const auto* add = std::get_if<AddConfigurationOp>(&op); add && !add->source) {

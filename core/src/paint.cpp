@@ -9,6 +9,8 @@
 #include <glm/geometric.hpp>
 
 #include "glint/core/evaluator.h"
+#include "glint/core/gradient.h"
+#include "glint/core/layer_description.h"
 
 namespace glint::paint {
 
@@ -38,21 +40,6 @@ double distanceToSegment(Vec2 p, Vec2 a, Vec2 b) {
   const double len2 = glm::dot(ab, ab);
   const double t = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
   return glm::distance(p, a + t * ab);
-}
-
-Rgb gradientColor(const std::vector<GradientStop>& stops, double t) {
-  if (t <= stops.front().position) return stops.front().color;
-  if (t >= stops.back().position) return stops.back().color;
-  for (std::size_t i = 0; i + 1 < stops.size(); ++i) {
-    const GradientStop& a = stops[i];
-    const GradientStop& b = stops[i + 1];
-    if (t <= b.position) {
-      const double span = b.position - a.position;
-      const double f = span > 0 ? (t - a.position) / span : 1.0;
-      return a.color + (b.color - a.color) * f;
-    }
-  }
-  return stops.back().color;
 }
 
 // The plane point where a texel of a configuration's layer lands, through its own curve.
@@ -305,40 +292,24 @@ void applyBrush(Configuration& c, const BrushStrokeOp& op, const Coverage& cover
 
 void applyGradient(const Highlight& h, Configuration& c, const GradientOp& op) {
   const int size = h.layerSize;
-  const Vec2 axis = op.end - op.start;
-  const double len2 = glm::dot(axis, axis);
-  const double len = std::sqrt(len2);
-  const double axisAngle = std::atan2(axis.y, axis.x);
   const std::span<glm::vec3> colors =
       op.layer == LayerKind::Color ? c.color.texels() : std::span<glm::vec3>();
   const std::span<float> intensities =
       op.layer == LayerKind::Intensity ? c.intensity.texels() : std::span<float>();
-  // The layer as it was, so plane-space gradients read the curve, not half-painted texels.
+  // The per-texel code is layer_description.h's rasteriser's (gradient.h's t and stop colour,
+  // blendGradient), so a layer-space gradient gives the texels of its description exactly.
+  // Plane-space gradients read the curve, which the loop does not change.
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
       Vec2 p((x + 0.5) / size, (y + 0.5) / size);
       if (op.space == PaintSpace::Plane) p = planeFromLayer(h, c, p);
-      double t = 0;
-      switch (op.kind) {
-        case GradientKind::Linear:
-          t = glm::dot(p - op.start, axis) / len2;
-          break;
-        case GradientKind::Radial:
-          t = glm::distance(p, op.start) / len;
-          break;
-        case GradientKind::Angular: {
-          const Vec2 d = p - op.start;
-          t = glm::dot(d, d) > 0 ? wrapAngle(std::atan2(d.y, d.x) - axisAngle) / kTwoPi : 0.0;
-          break;
-        }
-      }
-      const Rgb g = gradientColor(op.stops, t);
+      const Rgb g = gradientColor(op.stops, gradientParameter(op.kind, op.start, op.end, p));
       if (op.layer == LayerKind::Color) {
         glm::vec3& texel = colors[texelIndex(size, x, y)];
-        texel = glm::vec3(Rgb(texel) + (g - Rgb(texel)) * op.opacity);
+        texel = blendGradient(texel, g, op.opacity);
       } else {
         float& texel = intensities[texelIndex(size, x, y)];
-        texel = static_cast<float>(texel + (g.r - texel) * op.opacity);
+        texel = blendGradient(texel, g, op.opacity);
       }
     }
 }

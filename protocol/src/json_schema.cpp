@@ -28,6 +28,9 @@ GLINT_SCHEMA_COMPONENT(Scene)
 GLINT_SCHEMA_COMPONENT(PolarCurve)
 GLINT_SCHEMA_COMPONENT(AngleArc)
 GLINT_SCHEMA_COMPONENT(GradientStop)
+GLINT_SCHEMA_COMPONENT(Gradient)
+GLINT_SCHEMA_COMPONENT(ColorDescription)
+GLINT_SCHEMA_COMPONENT(IntensityDescription)
 GLINT_SCHEMA_COMPONENT(FitReport)
 #undef GLINT_SCHEMA_COMPONENT
 
@@ -47,7 +50,9 @@ nlohmann::json schema(SchemaRegistry&, const std::vector<float>&, const FloatSha
 
 namespace {
 
-/// {"fill": texel} (uniform) or {"width", "height", "encoding", "data"}, as readLayer reads it:
+/// {"fill": texel} (uniform) or {"width", "height", "encoding", "data"}, either with an optional
+/// "description" (the layer's vector description, kept when it rasterises to the texels), as
+/// readLayer reads it:
 /// inside a document the sides may be left out (they are highlight.layerSize); a layer that
 /// stands alone states them.
 template <typename Texel>
@@ -60,6 +65,7 @@ nlohmann::json layerSchema(SchemaRegistry& registry, const LayerShape& shape) {
   fillProperties["fill"] = schema(registry, Texel{});
   fillProperties["width"] = side;
   fillProperties["height"] = side;
+  fillProperties["description"] = schema(registry, LayerDescription<Texel>{});
   nlohmann::json fill = nlohmann::json::object();
   fill["type"] = "object";
   fill["description"] = "a uniform layer: every texel is `fill`";
@@ -71,6 +77,7 @@ nlohmann::json layerSchema(SchemaRegistry& registry, const LayerShape& shape) {
   dataProperties["width"] = side;
   dataProperties["height"] = side;
   dataProperties["encoding"] = schema(registry, BlobEncoding{});
+  dataProperties["description"] = schema(registry, LayerDescription<Texel>{});
   dataProperties["data"] =
       schema(registry, std::vector<float>{},
              FloatShape::upTo(kChannels, static_cast<std::size_t>(kMaxLayerSize) * kMaxLayerSize));

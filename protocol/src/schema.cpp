@@ -144,6 +144,17 @@ bool readLayer(const Value& v, Layer<Texel>& out, const LayerShape& shape) {
       v.fail("must hold \"fill\" (a uniform layer) or \"data\"");
       o.skipRest();
     }
+    // The vector description, beside the texels: judged as a value (its fields named), then
+    // kept only when the texels are exactly its rasterisation (layer_description.h).
+    if (const std::optional<Value> member = o.optionalMember("description")) {
+      LayerDescription<Texel> description;
+      const std::size_t at = v.problems().count();
+      if (read(*member, description) && v.problems().count() == at) {
+        for (const Problem& p : validateDescription(description))
+          v.problems().add(member->pointer() + p.pointer, p.message);
+        if (v.problems().count() == before && !out.empty()) describeIfExact(out, description);
+      }
+    }
   }
   return v.problems().count() == before;
 }
@@ -165,6 +176,9 @@ nlohmann::json encodeLayer(const Layer<Texel>& layer, const LayerShape& shape) {
     out["height"] = layer.height();
     out["encoding"] = encode(BlobEncoding::F32LeBase64);
     out["data"] = encodeFloats(flatten(layer));
+  }
+  if (const LayerDescription<Texel>* d = layer.description()) {
+    out["description"] = encode(*d);
   }
   return out;
 }

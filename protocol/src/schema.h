@@ -27,6 +27,7 @@
 #include "glint/core/document.h"
 #include "glint/core/fit.h"
 #include "glint/core/layer.h"
+#include "glint/core/layer_description.h"
 #include "glint/core/ops.h"
 #include "glint/core/polar_curve.h"
 #include "glint/protocol/codec.h"
@@ -152,7 +153,10 @@ struct LayerShape {
   bool compareSide = true;
 };
 
-/// {"fill": texel} (uniform) or {"width", "height", "encoding", "data"}.
+/// {"fill": texel} (uniform) or {"width", "height", "encoding", "data"}, either with an optional
+/// "description": the layer's vector description (layer_description.h). The texels stay on the
+/// wire (the studio's mirror and scripts read them and never rasterise) and are authoritative: a
+/// decoded description is kept only when rasterising it gives exactly those texels.
 bool read(const Value& v, ColorLayer& out, const LayerShape& shape);
 bool read(const Value& v, IntensityLayer& out, const LayerShape& shape);
 nlohmann::json encode(const ColorLayer& layer, const LayerShape& shape);
@@ -264,6 +268,29 @@ template <typename Io>
 void describe(Io& io, Like<GradientStop> auto& s) {
   io.required("position", s.position);
   io.required("color", s.color);
+}
+
+/// A gradient of a layer's vector description (gradient.h): a gradient op's parameters, under
+/// the op's own names ("gradient" is its kind).
+template <typename Io>
+void describe(Io& io, Like<Gradient> auto& g) {
+  io.required("gradient", g.kind);
+  io.required("start", g.start);
+  io.required("end", g.end);
+  io.required("stops", g.stops, MaxItems{kMaxDescribedStops});
+  io.optional("opacity", g.opacity);
+}
+
+/// A layer's vector description (layer_description.h): the fill and the gradients over it.
+template <typename Io>
+void describe(Io& io, Like<ColorDescription> auto& d) {
+  io.required("fill", d.fill);
+  io.optional("gradients", d.gradients, MaxItems{kMaxDescribedGradients});
+}
+template <typename Io>
+void describe(Io& io, Like<IntensityDescription> auto& d) {
+  io.required("fill", d.fill);
+  io.optional("gradients", d.gradients, MaxItems{kMaxDescribedGradients});
 }
 
 /// Values per texel of a layer kind.
@@ -378,6 +405,9 @@ void describe(Io& io, Like<RestoreTilesOp> auto& op) {
   io.required("config", op.config, kConfigIndex);
   const bool layerOk = io.required("layer", op.layer);
   io.required("tiles", op.tiles, kMaxTiles, TileShape{op.layer, layerOk});
+  // The restored layer's vector description (ops.h); written only when the op has one.
+  io.optional("colorDescription", op.colorDescription);
+  io.optional("intensityDescription", op.intensityDescription);
 }
 
 template <typename Io>

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "glint/core/blend.h"
+#include "glint/core/layer_storage.h"
 #include "glint/core/polar_curve.h"
 
 namespace glint::renderer {
@@ -51,9 +52,14 @@ FeatureSet featuresOf(const Document& doc, const RenderKnobs& knobs) {
     const Configuration& c = h.configs[k];
     keys.push_back(c.key);
     if (c.parameterisation == Parameterisation::Cartesian) f.cartesianMask |= 1u << k;
-    f.colorTextured = f.colorTextured || !c.color.isUniform();
-    f.intensityTextured = f.intensityTextured || !c.intensity.isUniform();
   }
+  // Core's sources (layer_storage.h): what is textured, and whether any layer is described.
+  const LayerStorage layout = fullLayerStorage(h, knobs.describedLayers);
+  f.colorTextured =
+      layout.channels == LayerChannels::Color || layout.channels == LayerChannels::ColorIntensity;
+  f.intensityTextured = layout.channels == LayerChannels::Intensity ||
+                        layout.channels == LayerChannels::ColorIntensity;
+  f.describedLayers = layout.anyDescribed();
   switch (KeyBlender(keys).mode()) {
     case BlendMode::Single:
       // Several keys closer than kKeyMergeAngle share one weight (blend.h): the general code
@@ -113,6 +119,7 @@ std::string describe(const FeatureSet& f) {
     << (f.curve == CurveCode::Exact ? "exact" : "lut") << "/c" << f.configCount << "/cart"
     << f.cartesianMask << "/ct" << f.colorTextured << "/it" << f.intensityTextured << "/d"
     << f.diffuse << "/l" << f.lightCount << "/u" << f.uniformAngles;
+  if (f.describedLayers) s << "/v1";
   return s.str();
 }
 
@@ -123,10 +130,12 @@ ShaderVariant variantOf(const FeatureSet& f) {
   v.curve = f.curve;
   v.colorTextured = f.colorTextured;
   v.intensityTextured = f.intensityTextured;
+  v.describedLayers = f.describedLayers;
   v.diffuse = f.diffuse;
   v.severalLights = f.lightCount > 1;
   v.uniformAngles = f.uniformAngles;
-  if (f.colorTextured || f.intensityTextured) {
+  // A described layer is evaluated at the lookup's layer-space point: it needs the lookup too.
+  if (f.colorTextured || f.intensityTextured || f.describedLayers) {
     const std::uint32_t all = f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1;
     v.lookup = f.cartesianMask == 0     ? LayerLookup::Polar
                : f.cartesianMask == all ? LayerLookup::Cartesian
@@ -145,7 +154,7 @@ std::vector<ShaderVariant> enumerateShaderVariants() {
       for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
         for (int configs = 1; configs <= 3; ++configs)
           for (std::uint32_t mask : {0u, 1u, (1u << configs) - 1})
-            for (int textured = 0; textured < 4; ++textured)
+            for (int textured = 0; textured < 8; ++textured)
               for (bool uniform : {true, false})
                 for (int lights : {1, 2})
                   for (bool diffuse : {true, false}) {
@@ -157,6 +166,7 @@ std::vector<ShaderVariant> enumerateShaderVariants() {
                     f.cartesianMask = mask;
                     f.colorTextured = textured & 1;
                     f.intensityTextured = textured & 2;
+                    f.describedLayers = textured & 4;
                     f.uniformAngles = uniform;
                     f.lightCount = lights;
                     f.diffuse = diffuse;
@@ -176,6 +186,7 @@ std::string cacheKey(const ShaderVariant& v) {
     << kLookupNames[static_cast<int>(v.lookup)] << "/ct" << v.colorTextured << "/it"
     << v.intensityTextured << "/d" << v.diffuse << (v.severalLights ? "/l+" : "/l1") << "/u"
     << v.uniformAngles;
+  if (v.describedLayers) s << "/v1";
   return s.str();
 }
 
@@ -205,6 +216,7 @@ std::string shaderDefines(const ShaderVariant& v) {
     << (v.lookup == LayerLookup::Polar || v.lookup == LayerLookup::Mixed) << "\n"
     << "#define GLINT_COLOR_TEXTURED " << v.colorTextured << "\n"
     << "#define GLINT_INTENSITY_TEXTURED " << v.intensityTextured << "\n"
+    << "#define GLINT_DESCRIBED_LAYERS " << v.describedLayers << "\n"
     << "#define GLINT_DIFFUSE " << v.diffuse << "\n"
     << "#define GLINT_LIGHTS " << (v.severalLights ? kMaxLights : 1) << "\n"
     << "#define GLINT_LIGHT_COUNT " << (v.severalLights ? "uLightCount" : "GLINT_LIGHTS") << "\n"

@@ -14,7 +14,8 @@ bool layersShared(const Highlight& a, const Highlight& b) {
     const Configuration& x = a.configs[k];
     const Configuration& y = b.configs[k];
     if (x.parameterisation != y.parameterisation || !x.color.sharesStorageWith(y.color) ||
-        !x.intensity.sharesStorageWith(y.intensity))
+        !x.intensity.sharesStorageWith(y.intensity) || !x.color.sharesDescriptionWith(y.color) ||
+        !x.intensity.sharesDescriptionWith(y.intensity))
       return false;
   }
   return true;
@@ -76,8 +77,14 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions
     const auto intensity = c.intensity.texels();
     for (std::size_t i = 0; i < slice; ++i)
       g.layerTexels.insert(g.layerTexels.end(), {color[i].x, color[i].y, color[i].z, intensity[i]});
-    g.constantLayers.push_back(
-        {color.empty() ? glm::vec3(0) : color[0], intensity.empty() ? 0.f : intensity[0]});
+    // A described layer's constant is its fill, the start of its gradients' blend.
+    const glm::vec3 colorConstant = c.color.description() ? c.color.description()->fill
+                                    : color.empty()       ? glm::vec3(0)
+                                                          : color[0];
+    const float intensityConstant = c.intensity.description() ? c.intensity.description()->fill
+                                    : intensity.empty()       ? 0.f
+                                                              : intensity[0];
+    g.constantLayers.push_back({colorConstant, intensityConstant});
   }
 
   if (sameLayers) {
@@ -86,6 +93,26 @@ GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions
   } else {
     g.layerStorage = chooseLayerStorage(h, storage);
     g.storedLayers = encodeLayers(h, g.layerStorage);
+  }
+  g.layerParameters = encodeLayerParameters(h, g.layerStorage);
+  const std::vector<LayerParameterIndex> index = layerParameterIndex(h, g.layerStorage);
+  for (int k = 0; k < g.configCount; ++k) {
+    const LayerStorage& st = g.layerStorage;
+    auto source = [&](LayerKind layer, int offset) {
+      switch (st.source(k, layer)) {
+        case LayerSource::Description:
+          return offset;
+        case LayerSource::Texture:
+          return -1;
+        case LayerSource::Constant:
+          break;
+      }
+      return -2;
+    };
+    const LayerParameterIndex& i = index[static_cast<std::size_t>(k)];
+    g.layerSources.push_back({st.sliceOf(k), source(LayerKind::Color, i.colorOffset),
+                              source(LayerKind::Intensity, i.intensityOffset),
+                              i.colorCount + 8 * i.intensityCount});
   }
 
   std::vector<Vec3> keys;

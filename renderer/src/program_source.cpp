@@ -53,6 +53,18 @@ std::vector<UniformValue> documentUniforms(const GpuHighlight& packed, const Fea
     out.push_back(
         {indexed("uConstantLayer", static_cast<std::size_t>(k)), "vec4", {c.x, c.y, c.z, c.w}});
   }
+  // Where each configuration's layers come from (gpu_data.h layerSources). Without the vector
+  // path the layout is one slice per configuration, both layers from it where textured.
+  for (int k = 0; k < packed.configCount && k < f.configCount; ++k) {
+    const glm::ivec4 s =
+        variant.describedLayers && static_cast<std::size_t>(k) < packed.layerSources.size()
+            ? packed.layerSources[static_cast<std::size_t>(k)]
+            : glm::ivec4(k, -1, -1, 0);
+    out.push_back({indexed("uLayerSource", static_cast<std::size_t>(k)),
+                   "ivec4",
+                   {static_cast<double>(s.x), static_cast<double>(s.y), static_cast<double>(s.z),
+                    static_cast<double>(s.w)}});
+  }
   for (std::size_t k = 0; k < 3; ++k)
     out.push_back(
         {indexed("uCanonicalAxis", k), "int", {static_cast<double>(packed.canonicalAxis[k])}});

@@ -76,6 +76,14 @@ void uniform3f(GLuint p, const char* name, Vec3 v) {
               static_cast<float>(v.z));
 }
 
+/// The document's features as the renderer draws them: described layers from their parameters
+/// unless the storage options turn that off.
+RenderKnobs modelKnobs(const StorageOptions& options) {
+  RenderKnobs knobs;
+  knobs.describedLayers = options.describe;
+  return knobs;
+}
+
 /// Sets one entry of documentUniforms (a missing uniform, optimised out, is ignored by GL).
 void setUniform(GLuint p, const UniformValue& u) {
   const GLint at = glGetUniformLocation(p, u.name.c_str());
@@ -98,6 +106,8 @@ void setUniform(GLuint p, const UniformValue& u) {
     glUniform2i(at, i(0), i(1));
   else if (u.type == "ivec3")
     glUniform3i(at, i(0), i(1), i(2));
+  else if (u.type == "ivec4")
+    glUniform4i(at, i(0), i(1), i(2), i(3));
 }
 
 }  // namespace
@@ -113,8 +123,9 @@ struct Renderer::Impl {
   GpuHighlight packed;       // what the GPU holds now
   FeatureSet modelFeatures;  // of the current document, for the model view
   int packedLut = 0;
+  bool firstUpload = true;        // nothing uploaded yet: every buffer and the texture are made
   StorageOptions storageOptions;  // how layers are stored (layer_storage.h)
-  GLuint curveBuffer = 0, lutBuffer = 0, layerTexture = 0;
+  GLuint curveBuffer = 0, lutBuffer = 0, layerParameterBuffer = 0, layerTexture = 0;
   GLuint polarSampler = 0, cartesianSampler = 0;
   GLuint emptyVao = 0;
   Target target;
@@ -128,7 +139,7 @@ struct Renderer::Impl {
       glDeleteBuffers(1, &m.vbo);
       glDeleteBuffers(1, &m.ibo);
     }
-    GLuint buffers[] = {curveBuffer, lutBuffer};
+    GLuint buffers[] = {curveBuffer, lutBuffer, layerParameterBuffer};
     glDeleteBuffers(2, buffers);
     glDeleteTextures(1, &layerTexture);
     GLuint samplers[] = {polarSampler, cartesianSampler};
@@ -291,11 +302,29 @@ struct Renderer::Impl {
       ++uploads.lut;
       packedLut = lutSize;
     }
+    // The described layers' gradients (encodeLayerParameters), exactly; never empty on the GPU
+    // (a buffer of one zero vec4 while nothing is described keeps the binding valid).
+    if (firstUpload || next.layerParameters != packed.layerParameters) {
+      static const float kZero[4] = {0, 0, 0, 0};
+      glBindBuffer(GL_SHADER_STORAGE_BUFFER, layerParameterBuffer);
+      if (next.layerParameters.empty())
+        glBufferData(GL_SHADER_STORAGE_BUFFER, sizeof kZero, kZero, GL_DYNAMIC_DRAW);
+      else
+        glBufferData(GL_SHADER_STORAGE_BUFFER,
+                     static_cast<GLsizeiptr>(next.layerParameters.size() * sizeof(float)),
+                     next.layerParameters.data(), GL_DYNAMIC_DRAW);
+      uploads.layerParameterBytes = next.layerParameters.size() * sizeof(float);
+      ++uploads.layerParameters;
+    }
     // The layers as chooseLayerStorage() stores them (layer_storage.h): one slice per
-    // configuration, in the chosen size and format; nothing while every layer is uniform.
+    // configuration that has one, in the chosen size and format; nothing while no layer is
+    // textured.
     const LayerStorage& storage = next.layerStorage;
     const std::size_t slice = storage.sliceBytes();
-    const bool reshaped = storage != packed.layerStorage || next.configCount != packed.configCount;
+    const int slices = storage.sliceCount();
+    const bool reshaped =
+        firstUpload || storage != packed.layerStorage || next.configCount != packed.configCount;
+    firstUpload = false;
     glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
     const bool half = storage.precision == TexelPrecision::Half;
     const bool single = storage.channels == LayerChannels::Intensity;
@@ -310,15 +339,15 @@ struct Renderer::Impl {
       } else {
         const GLint internal =
             single ? (half ? GL_R16F : GL_R8) : (half ? GL_RGBA16F : GL_SRGB8_ALPHA8);
-        glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, internal, storage.width, storage.height,
-                     next.configCount, 0, format, type, nullptr);
-        uploads.layerTextureBytes = slice * static_cast<std::size_t>(next.configCount);
+        glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, internal, storage.width, storage.height, slices, 0,
+                     format, type, nullptr);
+        uploads.layerTextureBytes = slice * static_cast<std::size_t>(slices);
       }
       // One channel is read as alpha (the intensity) by the shaders' `fetched.a`.
       glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_SWIZZLE_A, single ? GL_RED : GL_ALPHA);
     }
     if (storage.channels != LayerChannels::None)
-      for (int k = 0; k < next.configCount; ++k) {
+      for (int k = 0; k < slices; ++k) {
         const std::uint8_t* now = next.storedLayers.data() + slice * static_cast<std::size_t>(k);
         const bool same = !reshaped && std::equal(now, now + slice,
                                                   packed.storedLayers.data() +
@@ -352,6 +381,7 @@ struct Renderer::Impl {
     uniform3f(p, "uLocalLight", safeNormalize(r.localLight, Vec3(0, 0, 1)));
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, curveBuffer);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, lutBuffer);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, layerParameterBuffer);
     glActiveTexture(GL_TEXTURE2);
     glBindTexture(GL_TEXTURE_2D_ARRAY, layerTexture);
     glBindSampler(2, polarSampler);
@@ -478,9 +508,10 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const GlContextOptions& conte
   impl->context = std::move(context.value());
   glGenBuffers(1, &impl->curveBuffer);
   glGenBuffers(1, &impl->lutBuffer);
+  glGenBuffers(1, &impl->layerParameterBuffer);
   // Storage buffers must exist with some size before a draw binds them.
   const float zero[4] = {0, 0, 0, 0};
-  for (GLuint b : {impl->curveBuffer, impl->lutBuffer}) {
+  for (GLuint b : {impl->curveBuffer, impl->lutBuffer, impl->layerParameterBuffer}) {
     glBindBuffer(GL_SHADER_STORAGE_BUFFER, b);
     glBufferData(GL_SHADER_STORAGE_BUFFER, sizeof zero, zero, GL_DYNAMIC_DRAW);
   }
@@ -520,7 +551,7 @@ Result<bool> Renderer::setDocument(const Document& doc) {
   const bool sameLayers = impl_->haveDocument && layersShared(impl_->doc.highlight, doc.highlight);
   impl_->doc = doc;
   impl_->haveDocument = true;
-  impl_->modelFeatures = featuresOf(doc, RenderKnobs{});
+  impl_->modelFeatures = featuresOf(doc, modelKnobs(impl_->storageOptions));
   impl_->upload(packHighlight(doc.highlight, impl_->packedLut, impl_->storageOptions,
                               sameLayers ? &impl_->packed : nullptr),
                 impl_->packedLut);
@@ -529,8 +560,10 @@ Result<bool> Renderer::setDocument(const Document& doc) {
 
 void Renderer::setLayerStorage(const StorageOptions& options) {
   impl_->storageOptions = options;
-  if (impl_->haveDocument)
+  if (impl_->haveDocument) {
+    impl_->modelFeatures = featuresOf(impl_->doc, modelKnobs(options));
     impl_->upload(packHighlight(impl_->doc.highlight, impl_->packedLut, options), impl_->packedLut);
+  }
 }
 
 void Renderer::setMeshSource(MeshSource source) {

@@ -3,6 +3,7 @@ glint_add_gtest(core_tests core
   curve_test.cpp
   curve_table_test.cpp
   layer_test.cpp
+  layer_description_test.cpp
   document_copy_test.cpp
   blend_test.cpp
   direction_test.cpp

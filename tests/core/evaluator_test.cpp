@@ -251,8 +251,15 @@ TEST(Memory, ReportsWhatTheGpuHolds) {
   EXPECT_TRUE(r.colorTextured);
   // The full-size Half layout: one RGBA16F texel per layer texel and configuration.
   EXPECT_EQ(r.layerBytes, 3u * 128 * 128 * 8);
-  // What the renderer stores (layer_storage.h): fig7's layers vary along b only, one column.
-  EXPECT_EQ(gpuMemory(fig7.highlight).layerBytes, 3u * 1 * 128 * 8);
+  // As texels (layer_storage.h, describe off): fig7's layers vary along b only, one column.
+  StorageOptions texels;
+  texels.describe = false;
+  EXPECT_EQ(gpuMemory(fig7.highlight, chooseLayerStorage(fig7.highlight, texels)).layerBytes,
+            3u * 1 * 128 * 8);
+  // What the renderer stores: they are linear gradients over fills, evaluated from their
+  // parameters (a gradient of 2 or 3 stops on each of the six layers, 16 bytes a vec4).
+  EXPECT_EQ(gpuMemory(fig7.highlight).layerBytes, 0u);
+  EXPECT_EQ(gpuMemory(fig7.highlight).parameterBytes, 3u * ((2 + 2) + (2 + 3)) * 16);
   // The paper's layout at 20 to 60 control points and 3 configurations, 32x32 layers: < 40 KB.
   Highlight small = fig7.highlight;
   small.layerSize = 32;

@@ -64,10 +64,18 @@ glm::vec3 white(double, double) {
   return glm::vec3(1);
 }
 
+// The texture path for every layer (described layers as texels too).
+StorageOptions texelsOnly() {
+  StorageOptions o;
+  o.describe = false;
+  return o;
+}
+
 TEST(LayerStorage, LayersThatVaryAlongOneAxisTakeOneColumn) {
-  // fig7: linear gradients in b on every layer.
+  // fig7: linear gradients in b on every layer, as texels (described, they take no texture).
   const Highlight h = built("fig7-trefoil").highlight;
-  const LayerStorage s = chooseLayerStorage(h);
+  EXPECT_EQ(chooseLayerStorage(h).channels, LayerChannels::None);
+  const LayerStorage s = chooseLayerStorage(h, texelsOnly());
   EXPECT_EQ(s.channels, LayerChannels::ColorIntensity);
   EXPECT_EQ(s.width, 1);
   EXPECT_EQ(s.height, 128);
@@ -133,8 +141,8 @@ TEST(LayerStorage, TheErrorBoundHoldsEverywhereInLayerSpace) {
   for (const char* id : {"fig7-trefoil", "fig8-dispersion", "default"}) {
     SCOPED_TRACE(id);
     const Highlight h = built(id).highlight;
-    LayerStorage s = chooseLayerStorage(h);
-    s.width = std::max(1, s.width / 2);  // a reduced layout with a visible error
+    LayerStorage s = chooseLayerStorage(h, texelsOnly());  // their layers as texels
+    s.width = std::max(1, s.width / 2);                    // a reduced layout with a visible error
     s.height = 48;
     const double bound = storageError(h, s);
     EXPECT_GT(bound, 0);
@@ -190,7 +198,7 @@ TEST(LayerStorage, EncodingRoundTripsWithinHalfAStep) {
 // addressing; the document's evaluator reads the full layers.
 TEST(LayerStorage, TheTwinSamplesTheStoredTexels) {
   const Highlight h = built("default").highlight;
-  LayerStorage s = chooseLayerStorage(h);
+  LayerStorage s = chooseLayerStorage(h, texelsOnly());
   s.height = 16;  // coarse, so that the two evaluators differ visibly
   const HighlightEvaluator document(h), twin(h, {}, s);
   const DecodedSlice d = decodeSlice(encodeLayers(h, s).data(), s);
@@ -209,17 +217,23 @@ TEST(LayerStorage, TheTwinSamplesTheStoredTexels) {
   EXPECT_GT(largest, 1e-3);
 }
 
-// Issue 18's target, each paper example <= 40 KB on the GPU. Met by default, fig7 and fig9;
-// fig8 and fig10 paint sharp features (a layer-space radial gradient across the polar seam, hard
-// brush dabs, 8 colour stripes), so no halving of either axis stays within one 8-bit step and
-// their layers keep the full size: this test pins the miss and its cause.
+// Issue 18's target, each paper example <= 40 KB on the GPU. With described layers evaluated
+// from their parameters, default, fig7 and fig8 need no texture at all and fig9 keeps its brush
+// dabs as texels; fig10's one painted colour layer (a radial gradient with a brush stroke over
+// it) is its only texture slice, and the pinned miss is that slice: its dabs and the gradient's
+// tip keep it at the full size (halving either axis moves them by more than 10 steps).
 TEST(LayerStorage, PaperExamplesAgainstTheFortyKilobyteBudget) {
   for (const std::string& id : exampleIds()) {
     SCOPED_TRACE(id);
     const Highlight h = built(id).highlight;
     const GpuMemoryReport m = gpuMemory(h);
-    if (id == "fig8-dispersion" || id == "fig10-colours") {
-      EXPECT_EQ(m.storage, fullLayerStorage(h));
+    std::printf("%s: %zu bytes (curves %zu, texture %zu, parameters %zu)\n", id.c_str(),
+                m.totalBytes(), m.curveBytes, m.layerBytes, m.parameterBytes);
+    if (id == "fig10-colours") {
+      EXPECT_GT(m.totalBytes(), 40u * 1024);
+      EXPECT_EQ(m.storage.sliceCount(), 1);
+      EXPECT_EQ(m.storage.width, h.layerSize);
+      EXPECT_EQ(m.storage.height, h.layerSize);
       for (bool widthHalved : {true, false}) {
         LayerStorage half = m.storage;
         (widthHalved ? half.width : half.height) /= 2;
@@ -227,6 +241,12 @@ TEST(LayerStorage, PaperExamplesAgainstTheFortyKilobyteBudget) {
       }
     } else {
       EXPECT_LE(m.totalBytes(), 40u * 1024);
+    }
+    // The texture path alone missed it for fig8 and fig10 (the layout before descriptions).
+    const GpuMemoryReport texels = gpuMemory(h, chooseLayerStorage(h, texelsOnly()));
+    EXPECT_LE(m.totalBytes(), texels.totalBytes());
+    if (id == "fig8-dispersion" || id == "fig10-colours") {
+      EXPECT_EQ(texels.storage, fullLayerStorage(h));
     }
   }
 }

@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "glint/core/examples.h"
+#include "glint/core/layer_description.h"
+#include "glint/core/ops.h"
 #include "glint/core/validate.h"
 #include "glint/protocol/codec.h"
 #include "json_schema_check.h"
@@ -678,6 +680,130 @@ TEST(WireSchemas, AFitReportIsOneTheSchemaDescribes) {
   json missing = encodeFitReport(report);
   missing.erase("rms");
   EXPECT_FALSE(schemas().check(missing, "FitReport").empty());
+}
+
+// ---- layers' vector descriptions (layer_description.h) ---------------------------------------
+
+Document exampleDocument(const char* id) {
+  return buildRecipe(*exampleRecipe(id)).value();
+}
+
+TEST(LayerDescriptionWire, ADescribedLayerRoundTripsWithItsDescription) {
+  for (const char* id : {"fig8-dispersion", "fig10-colours", "fig7-trefoil", "default"}) {
+    SCOPED_TRACE(id);
+    const Document doc = exampleDocument(id);
+    const json encoded = encodeDocument(doc);
+    ASSERT_TRUE(fitsSchema(encoded, "Document"));
+    // The texels stay on the wire; the description sits beside them.
+    const json& colour = encoded.at("/highlight/configs/0/color"_json_pointer);
+    if (doc.highlight.configs[0].color.description()) {
+      ASSERT_TRUE(colour.contains("description"));
+      EXPECT_TRUE(colour.contains("data") || colour.contains("fill"));
+    }
+    // Through JSON text, as the stores keep it: the same document, descriptions included.
+    Result<Document> back = decodeDocument(parseJson(encoded.dump()).value());
+    ASSERT_TRUE(back.ok()) << back.error();
+    EXPECT_TRUE(back.value() == doc);
+    for (std::size_t k = 0; k < doc.highlight.configs.size(); ++k) {
+      EXPECT_EQ(back->highlight.configs[k].color.description() != nullptr,
+                doc.highlight.configs[k].color.description() != nullptr);
+      EXPECT_EQ(back->highlight.configs[k].intensity.description() != nullptr,
+                doc.highlight.configs[k].intensity.description() != nullptr);
+    }
+  }
+  // fig8: every layer is described on the wire.
+  const json fig8 = encodeDocument(exampleDocument("fig8-dispersion"));
+  for (const json& c : fig8.at("highlight").at("configs")) {
+    EXPECT_EQ(c.at("color").at("description").at("gradients").size(), 1u);
+    EXPECT_EQ(c.at("intensity").at("description").at("gradients").size(), 1u);
+  }
+}
+
+TEST(LayerDescriptionWire, TheTexelsAreAuthoritative) {
+  const Document doc = exampleDocument("fig8-dispersion");
+  json encoded = encodeDocument(doc);
+  // An old document (no description): the same texels, texels only.
+  json old = encoded;
+  for (json& c : old.at("highlight").at("configs")) {
+    c.at("color").erase("description");
+    c.at("intensity").erase("description");
+  }
+  Result<Document> plain = decodeDocument(old);
+  ASSERT_TRUE(plain.ok()) << plain.error();
+  for (std::size_t k = 0; k < doc.highlight.configs.size(); ++k) {
+    EXPECT_EQ(plain->highlight.configs[k].color.description(), nullptr);
+    const auto& a = plain->highlight.configs[k].color.texels();
+    const auto& b = doc.highlight.configs[k].color.texels();
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end()));
+  }
+  // A description that is not the texels' rasterisation is dropped, the texels kept.
+  json other = encoded;
+  other["/highlight/configs/1/color/description/gradients/0/stops/0/color"_json_pointer] =
+      json::array({0.5, 0.5, 0.5});
+  Result<Document> dropped = decodeDocument(other);
+  ASSERT_TRUE(dropped.ok()) << dropped.error();
+  EXPECT_EQ(dropped->highlight.configs[1].color.description(), nullptr);
+  EXPECT_NE(dropped->highlight.configs[1].intensity.description(), nullptr);
+  // A bad one is refused, naming the field.
+  json bad = encoded;
+  bad["/highlight/configs/1/color/description/gradients/0/end"_json_pointer] =
+      bad["/highlight/configs/1/color/description/gradients/0/start"_json_pointer];
+  EXPECT_TRUE(
+      test::hasProblem(test::problemsOf(decodeDocument(bad)),
+                       {"/highlight/configs/1/color/description/gradients/0/end",
+                        "must differ from start (the gradient needs a direction and a length)"}));
+  json tooMany = encoded;
+  json& gradients = tooMany["/highlight/configs/0/intensity/description/gradients"_json_pointer];
+  while (gradients.size() <= kMaxDescribedGradients) gradients.push_back(gradients[0]);
+  const std::vector<Problem> problems = test::problemsOf(decodeDocument(tooMany));
+  ASSERT_FALSE(problems.empty());
+  EXPECT_EQ(problems[0].pointer, "/highlight/configs/0/intensity/description/gradients");
+  EXPECT_FALSE(schemas().check(tooMany, "Document").empty());
+}
+
+TEST(LayerDescriptionWire, RestoreTilesCarriesTheDescriptionBothWays) {
+  // A gradient's effect and inverse, through the wire, restore the description.
+  const Document before = exampleDocument("fig8-dispersion");
+  Document after = before;
+  GradientOp g;
+  g.config = 2;
+  g.layer = LayerKind::Intensity;
+  g.kind = GradientKind::Angular;
+  g.start = {0.5, 0.5};
+  g.end = {1, 0.5};
+  g.stops = {{0, Rgb(0.2)}, {1, Rgb(0.9)}};
+  g.opacity = 0.5;
+  Result<AppliedOp> applied = applyOp(after, g);
+  ASSERT_TRUE(applied.ok());
+  for (const Op& op : {effectOf(after, g, applied->inverse), applied->inverse}) {
+    const json encoded = encodeOp(op);
+    ASSERT_TRUE(fitsSchema(encoded, "Op"));
+    ASSERT_TRUE(encoded.contains("intensityDescription"));
+    EXPECT_FALSE(encoded.contains("colorDescription"));
+    Result<Op> back = decodeOp(parseJson(encoded.dump()).value());
+    ASSERT_TRUE(back.ok()) << back.error();
+    EXPECT_TRUE(back.value() == op);
+  }
+  Document mirror = before;
+  ASSERT_TRUE(
+      applyOp(mirror, decodeOp(encodeOp(effectOf(after, g, applied->inverse))).value()).ok());
+  EXPECT_TRUE(mirror == after);
+  EXPECT_EQ(mirror.highlight.configs[2].intensity.description()->gradients.size(), 2u);
+}
+
+TEST(WireSchemas, TheDescriptionsFieldsAreTheDecoders) {
+  const json encoded = encodeDocument(exampleDocument("fig8-dispersion"));
+  auto decodes = [](const json& j) { return test::problemsOf(decodeDocument(j)); };
+  for (const char* at : {"/highlight/configs/1/color/description",
+                         "/highlight/configs/1/color/description/gradients/0",
+                         "/highlight/configs/1/intensity/description/gradients/0"})
+    expectSchemaAgreesOnMembers(encoded, json::json_pointer(at), "Document", decodes, at);
+  RestoreTilesOp restore{0, LayerKind::Color, {}};
+  restore.colorDescription =
+      *exampleDocument("fig8-dispersion").highlight.configs[0].color.description();
+  auto decodesOp = [](const json& j) { return test::problemsOf(decodeOp(j)); };
+  expectSchemaAgreesOnMembers(encodeOp(restore), json::json_pointer(""), "Op", decodesOp,
+                              "restore-tiles");
 }
 
 }  // namespace

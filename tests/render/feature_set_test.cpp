@@ -8,7 +8,10 @@
 #include <gtest/gtest.h>
 
 #include "glint/core/examples.h"
+#include "glint/core/memory.h"
 #include "glint/renderer/feature_set.h"
+#include "glint/renderer/gpu_data.h"
+#include "glint/renderer/program_source.h"
 
 namespace glint::renderer {
 namespace {
@@ -31,6 +34,36 @@ TEST(FeatureSet, ExamplesGetOnlyWhatTheyUse) {
   Document general = example("fig7-trefoil");
   general.highlight.configs[1].key = {0.7, 0, 0.7};
   EXPECT_EQ(featuresOf(general, {}).blend, BlendCode::General);
+}
+
+// Issue 18: with described layers evaluated from their parameters (the renderer's default), a
+// layer that is only gradients over a fill is not textured; fig10's painted colour still is.
+TEST(FeatureSet, DescribedLayersAreNotTextured) {
+  RenderKnobs knobs;
+  knobs.describedLayers = true;
+  const FeatureSet fig8 = featuresOf(example("fig8-dispersion"), knobs);
+  EXPECT_TRUE(fig8.describedLayers);
+  EXPECT_FALSE(fig8.colorTextured);
+  EXPECT_FALSE(fig8.intensityTextured);
+  const FeatureSet fig10 = featuresOf(example("fig10-colours"), knobs);
+  EXPECT_TRUE(fig10.describedLayers);
+  EXPECT_TRUE(fig10.colorTextured);
+  EXPECT_FALSE(fig10.intensityTextured);
+  const FeatureSet fig9 = featuresOf(example("fig9-smiley"), knobs);
+  EXPECT_FALSE(fig9.describedLayers);
+  EXPECT_TRUE(fig9.intensityTextured);
+  // The vector path has programs of its own, and a lookup (the layer-space point it needs).
+  const ShaderVariant v = variantOf(fig8);
+  EXPECT_TRUE(v.describedLayers);
+  EXPECT_EQ(v.lookup, LayerLookup::Cartesian);
+  EXPECT_NE(shaderDefines(v).find("#define GLINT_DESCRIBED_LAYERS 1"), std::string::npos);
+  EXPECT_NE(cacheKey(v), cacheKey(variantOf(featuresOf(example("fig8-dispersion"), {}))));
+  EXPECT_NE(std::find(enumerateShaderVariants().begin(), enumerateShaderVariants().end(), v),
+            enumerateShaderVariants().end());
+  // Without the knob (a shader export ships texels): every layer that is not uniform is textured.
+  const FeatureSet texels = featuresOf(example("fig8-dispersion"), {});
+  EXPECT_FALSE(texels.describedLayers);
+  EXPECT_TRUE(texels.colorTextured && texels.intensityTextured);
 }
 
 TEST(FeatureSet, ViewsDropWhatTheyDoNotDraw) {
@@ -131,6 +164,7 @@ TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
       f.cartesianMask = mask;
       f.colorTextured = rng() % 2;
       f.intensityTextured = rng() % 2;
+      f.describedLayers = rng() % 2;
       f.diffuse = rng() % 2;
       f.lightCount = 1 + static_cast<int>(rng() % kMaxLights);
       f.uniformAngles = rng() % 2;
@@ -143,7 +177,7 @@ TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
   for (ViewCode view : views)
     for (BlendCode blend : blends)
       for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
-        for (int textured = 0; textured < 4; ++textured)
+        for (int textured = 0; textured < 8; ++textured)
           for (bool diffuse : {true, false})
             for (int lights = 1; lights <= kMaxLights; ++lights)
               for (bool uniformAngles : {true, false})
@@ -159,6 +193,7 @@ TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
                   f.cartesianMask = static_cast<std::uint32_t>(rng()) & ((1u << f.configCount) - 1);
                   f.colorTextured = textured & 1;
                   f.intensityTextured = textured & 2;
+                  f.describedLayers = textured & 4;
                   f.diffuse = diffuse;
                   f.lightCount = lights;
                   f.uniformAngles = uniformAngles;
@@ -167,7 +202,7 @@ TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
                   ASSERT_TRUE(enumerated(f)) << describe(f);
                   ++checked;
                 }
-  EXPECT_GT(checked, 131070);
+  EXPECT_GT(checked, 192509);
 }
 
 TEST(FeatureSet, InvalidSetsAreRejected) {
@@ -183,11 +218,51 @@ TEST(FeatureSet, InvalidSetsAreRejected) {
   EXPECT_FALSE(isValid(f));
 }
 
+// Issue 18: fig10's described layers go to the parameter buffer, its one painted colour layer to
+// the texture's only slice; the uniforms say where each layer comes from.
+TEST(GpuData, DescribedLayersAreParametersAndOnlyPaintedOnesTakeASlice) {
+  const Document fig10 = buildRecipe(*exampleRecipe("fig10-colours")).value();
+  const GpuHighlight g = packHighlight(fig10.highlight, 0);
+  EXPECT_EQ(g.layerStorage.sliceCount(), 1);
+  EXPECT_EQ(g.layerStorage.channels, LayerChannels::Color);
+  EXPECT_EQ(g.storedLayers.size(), g.layerStorage.sliceBytes());
+  EXPECT_EQ(g.layerParameters, encodeLayerParameters(fig10.highlight, g.layerStorage));
+  EXPECT_EQ(g.layerParameters.size() * sizeof(float), gpuMemory(fig10.highlight).parameterBytes);
+  ASSERT_EQ(g.layerSources.size(), 3u);
+  // Configurations 0 and 1: colour and intensity described, no slice.
+  EXPECT_EQ(g.layerSources[0].x, -1);
+  EXPECT_EQ(g.layerSources[0].y, 0);  // the angular gradient's first vec4
+  EXPECT_GE(g.layerSources[0].z, 0);
+  EXPECT_EQ(g.layerSources[0].w, 1 + 8 * 1);
+  EXPECT_EQ(g.layerSources[1].x, -1);
+  // Configuration 2: its painted colour from slice 0, its intensity described.
+  EXPECT_EQ(g.layerSources[2].x, 0);
+  EXPECT_EQ(g.layerSources[2].y, -1);
+  EXPECT_GE(g.layerSources[2].z, 0);
+  EXPECT_EQ(g.layerSources[2].w, 8);
+  // A described layer's constant is its fill.
+  EXPECT_EQ(g.constantLayers[0], glm::vec4(1, 1, 1, 1));
+  // The program's uniforms carry them, for the vector path only.
+  RenderKnobs knobs;
+  knobs.describedLayers = true;
+  const FeatureSet f = featuresOf(fig10, knobs);
+  bool found = false;
+  for (const UniformValue& u : documentUniforms(g, f, fig10.scene))
+    if (u.name == "uLayerSource[2]") {
+      found = true;
+      EXPECT_EQ(u.values,
+                (std::vector<double>{0, -1, static_cast<double>(g.layerSources[2].z), 8}));
+    }
+  EXPECT_TRUE(found);
+}
+
 }  // namespace
 }  // namespace glint::renderer
 
 #include "glint/core/evaluator.h"
+#include "glint/core/memory.h"
 #include "glint/renderer/gpu_data.h"
+#include "glint/renderer/program_source.h"
 
 namespace glint::renderer {
 namespace {

@@ -592,10 +592,15 @@ TEST_F(RenderTest, LayerTextureHoldsWhatGpuMemoryReports) {
     ASSERT_TRUE(renderer_->setDocument(doc).ok());
     EXPECT_EQ(renderer_->uploads().layerTextureBytes, gpuMemory(doc.highlight).layerBytes);
   }
+  // fig7's layers are linear gradients over fills: described, no texture at all. A dab on one
+  // colour layer makes that layer texels: one slice (its configuration's) goes up.
   Document doc = example("fig7-trefoil");
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
   const LayerStorage before = chooseLayerStorage(doc.highlight);
-  EXPECT_EQ(before.width, 1);
+  EXPECT_EQ(before.channels, LayerChannels::None);
+  EXPECT_TRUE(before.anyDescribed());
+  EXPECT_EQ(renderer_->uploads().layerTextureBytes, 0u);
+  EXPECT_EQ(renderer_->uploads().layerParameterBytes, gpuMemory(doc.highlight).parameterBytes);
   const int slices = renderer_->uploads().layerSlices;
   BrushStrokeOp brush;
   brush.config = 2;
@@ -605,9 +610,11 @@ TEST_F(RenderTest, LayerTextureHoldsWhatGpuMemoryReports) {
   ASSERT_TRUE(renderer_->setDocument(doc).ok());
   const LayerStorage after = chooseLayerStorage(doc.highlight);
   EXPECT_GT(after.width, 1);
-  EXPECT_EQ(renderer_->uploads().layerSlices, slices + 3);
+  EXPECT_EQ(after.sliceCount(), 1);
+  EXPECT_EQ(renderer_->uploads().layerSlices, slices + 1);
   EXPECT_EQ(renderer_->uploads().layerTextureBytes, gpuMemory(doc.highlight).layerBytes);
-  EXPECT_EQ(renderer_->uploads().layerTextureBytes, 3 * after.sliceBytes());
+  EXPECT_EQ(renderer_->uploads().layerTextureBytes, after.sliceBytes());
+  EXPECT_EQ(renderer_->uploads().layerParameterBytes, gpuMemory(doc.highlight).parameterBytes);
   // And the GPU still draws what its twin computes from the new layout.
   RenderRequest r;
   r.width = r.height = 128;
@@ -626,6 +633,7 @@ TEST_F(RenderTest, LayerTextureHoldsWhatGpuMemoryReports) {
 TEST_F(RenderTest, EightBitAndReducedLayersMatchTheirTwin) {
   StorageOptions loose;
   loose.tolerance = 16.0 / 255;
+  loose.describe = false;  // the texture path for every layer (described ones have no texels)
   renderer_->setLayerStorage(loose);
   for (const std::string& id : exampleIds()) {
     SCOPED_TRACE(id);
@@ -645,6 +653,79 @@ TEST_F(RenderTest, EightBitAndReducedLayersMatchTheirTwin) {
     EXPECT_LE(c.outliers, c.covered / 100) << c.outliers << " of " << c.covered;
   }
   renderer_->setLayerStorage({});
+}
+
+// Issue 18: described layers are evaluated in the shader from their parameters (no texel), as
+// the CPU twin evaluates them (evaluateDescription). Tolerance: the examples' 2e-3 holds with room
+// to spare: nothing is rounded to half floats or filtered; what remains is float32 against
+// double in t(p) (relative ~1e-7 of a parameter of order 1, times a stop slope of at most a
+// few units per unit t), in the stops' interpolation and the blend (~1e-7 each), and the frame
+// math as before (~1e-6). Pixels where float and double disagree about being inside the curve,
+// on which side of a stop of two colours at one position, or about an angular gradient's seam
+// (t jumps from 1 to 0 there) differ by a step: they are the outliers, at most 1% as elsewhere.
+// fig8 and fig10 on the vase (their mesh) and the sphere, and random descriptions of every kind
+// on polar and Cartesian configurations.
+TEST_F(RenderTest, DescribedLayersMatchTheirTwin) {
+  std::vector<std::pair<std::string, Document>> docs;
+  for (const char* id : {"fig8-dispersion", "fig10-colours"}) {
+    Document doc = example(id);
+    docs.emplace_back(std::string(id) + " on its mesh", doc);
+    doc.scene.mesh = "sphere";
+    docs.emplace_back(std::string(id) + " on the sphere", doc);
+  }
+  std::mt19937 rng(1818);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 4; ++trial) {
+    Document doc = example("fig7-trefoil");  // three configurations, canonical keys
+    for (int k = 0; k < 3; ++k) {
+      Configuration& c = doc.highlight.configs[static_cast<std::size_t>(k)];
+      c.parameterisation = (trial + k) % 2 ? Parameterisation::Cartesian : Parameterisation::Polar;
+      const Configuration fresh = makeConfiguration(
+          c.name, c.key, static_cast<int>(c.points.size()), 0.3, doc.highlight.layerSize,
+          Rgb(u(rng), u(rng), u(rng)), 0.5 + 0.5 * u(rng));
+      c.color = fresh.color;
+      c.intensity = fresh.intensity;
+      for (int g = 0; g < 1 + (trial + k) % 4; ++g)
+        for (LayerKind layer : {LayerKind::Color, LayerKind::Intensity}) {
+          GradientOp op;
+          op.config = k;
+          op.layer = layer;
+          op.kind = static_cast<GradientKind>((trial + g) % 3);
+          op.start = {0.2 + 0.6 * u(rng), 0.2 + 0.6 * u(rng)};
+          op.end = op.start + Vec2(0.3 + 0.5 * u(rng), 0.6 * u(rng) - 0.3);
+          op.stops = {{0, Rgb(u(rng), u(rng), u(rng))},
+                      {0.3 + 0.4 * u(rng), Rgb(u(rng), u(rng), u(rng))},
+                      {1, Rgb(u(rng), u(rng), u(rng))}};
+          op.opacity = 0.3 + 0.7 * u(rng);
+          ASSERT_TRUE(applyOp(doc, op).ok());
+        }
+      ASSERT_NE(c.color.description(), nullptr);
+      ASSERT_NE(c.intensity.description(), nullptr);
+    }
+    docs.emplace_back("random #" + std::to_string(trial), doc);
+  }
+  for (const auto& [what, doc] : docs) {
+    SCOPED_TRACE(what);
+    const LayerStorage s = chooseLayerStorage(doc.highlight);
+    EXPECT_TRUE(s.anyDescribed());
+    ASSERT_TRUE(renderer_->setDocument(doc).ok());
+    EXPECT_EQ(renderer_->uploads().layerTextureBytes, gpuMemory(doc.highlight).layerBytes);
+    EXPECT_EQ(renderer_->uploads().layerParameterBytes, gpuMemory(doc.highlight).parameterBytes);
+    for (Vec3 light : {Vec3(0.35, 0.55, 1.0), Vec3(-0.6, 0.2, 0.5), Vec3(0.9, 0.1, 0.3)}) {
+      RenderRequest r;
+      r.width = r.height = 128;
+      r.light = glm::normalize(light);
+      const Comparison c = compareWithReference(*renderer_, doc, r, {});
+      std::printf("%s light (%.2f %.2f %.2f): %d covered, %d lit, %d outliers, max error %.2e\n",
+                  what.c_str(), r.light->x, r.light->y, r.light->z, c.covered, c.lit, c.outliers,
+                  c.maxError);
+      EXPECT_LE(c.outliers, c.covered / 100) << c.outliers << " of " << c.covered;
+    }
+  }
+  // fig8 needs no texture; the paper's budget.
+  const Document fig8 = example("fig8-dispersion");
+  EXPECT_EQ(gpuMemory(fig8.highlight).layerBytes, 0u);
+  EXPECT_LE(gpuMemory(fig8.highlight).totalBytes(), 40960u);
 }
 
 // Issue 11: a local light of 1e20,0,1e20 (or 1e300, 1e-30) drew no highlight, because the shader

@@ -71,8 +71,10 @@ class HighlightEvaluator {
   explicit HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options = {});
   /// The twin of the GPU's layers: samples the texels `storage` keeps (layer_storage.h: the
   /// reduced, rounded slices encodeLayers() uploads, decoded as the GPU decodes them, with the
-  /// same bilinear addressing at their own size) instead of the document's full layers. Pass
-  /// chooseLayerStorage(highlight) for what the renderer draws.
+  /// same bilinear addressing at their own size) instead of the document's full layers, and
+  /// evaluates the layers it describes from their descriptions at the lookup's layer-space point
+  /// (evaluateDescription, as the shader does: no texel). Pass chooseLayerStorage(highlight) for
+  /// what the renderer draws.
   HighlightEvaluator(const Highlight& highlight, EvaluatorOptions options,
                      const LayerStorage& storage);
 
@@ -108,8 +110,10 @@ class HighlightEvaluator {
   KeyBlender blender_;
   /// With a storage: the decoded slices (per configuration) and their size; a channel the
   /// storage does not hold is sampled from the document (it is uniform there).
-  std::vector<DecodedSlice> stored_;
+  std::vector<DecodedSlice> stored_;  ///< per configuration (empty: no slice)
   int storedWidth_ = 0, storedHeight_ = 0;
+  bool twin_ = false;  ///< constructed with a storage
+  LayerStorage storage_;
   bool uniformAngles_ = true;
   std::vector<LayerPlan> plans_;
   int lutSize_ = 0;

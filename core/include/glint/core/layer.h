@@ -23,6 +23,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "glint/core/gradient.h"
 #include "glint/core/types.h"
 
 namespace glint {
@@ -74,6 +75,15 @@ enum class HorizontalWrap { Clamp, Repeat };
 ///    this path is a false positive.)
 ///  - When the count is above 1, the shared texels are only read (by this copy and by the others'
 ///    readers); whoever writes first gets a buffer of its own.
+///
+/// The vector description (gradient.h). A layer may carry one beside its texels, shared as the
+/// texels are (an immutable value behind a shared_ptr: copying a layer stays O(1)). Invariant:
+/// whenever description() is set, the texels are exactly what rasterising it gives
+/// (layer_description.h, rasterise(): paint.cpp's gradient over the fill), so whatever reads
+/// texels (the eyedropper, exports, the fit, the texture path) sees the same layer with or
+/// without it. Every non-const member that can write a texel (`at()`, `texels()`) drops it
+/// first, so no write can leave a description that disagrees; only layer_description.h's
+/// functions set one, after rasterising or checking.
 template <typename Texel>
 class Layer {
  public:
@@ -92,13 +102,15 @@ class Layer {
       : width_(std::exchange(other.width_, 0)),
         height_(std::exchange(other.height_, 0)),
         size_(std::exchange(other.size_, 0)),
-        texels_(std::move(other.texels_)) {}
+        texels_(std::move(other.texels_)),
+        description_(std::move(other.description_)) {}
   Layer& operator=(Layer&& other) noexcept {
     if (this != &other) {
       width_ = std::exchange(other.width_, 0);
       height_ = std::exchange(other.height_, 0);
       size_ = std::exchange(other.size_, 0);
       texels_ = std::move(other.texels_);
+      description_ = std::move(other.description_);
     }
     return *this;
   }
@@ -128,19 +140,37 @@ class Layer {
   /// True when every texel equals the first: the renderer then needs no texture fetch.
   bool isUniform() const;
 
-  /// Same size and the same texels, compared element by element, or at once when both share one
-  /// buffer. (So a layer holding NaN equals its copies, where element by element it would not.)
+  using Description = LayerDescription<Texel>;
+  /// The vector description the texels are the rasterisation of (the class comment), or null.
+  const Description* description() const { return description_.get(); }
+  /// Sets the description without checking it. Only for layer_description.h, whose functions
+  /// guarantee the invariant (they rasterise or compare first); null clears it.
+  void setDescriptionUnchecked(std::shared_ptr<const Description> description) {
+    description_ = std::move(description);
+  }
+  /// The same description object (or both none): an O(1) check for the renderer's re-upload.
+  bool sharesDescriptionWith(const Layer& other) const {
+    return description_ == other.description_;
+  }
+
+  /// Same size, the same texels (compared element by element, or at once when both share one
+  /// buffer: so a layer holding NaN equals its copies, where element by element it would not) and
+  /// the same description (both none, or equal values).
   bool operator==(const Layer& other) const {
     return width_ == other.width_ && height_ == other.height_ && size_ == other.size_ &&
            (texels_ == other.texels_ ||
-            std::equal(texels_.get(), texels_.get() + size_, other.texels_.get()));
+            std::equal(texels_.get(), texels_.get() + size_, other.texels_.get())) &&
+           (description_ == other.description_ ||
+            (description_ && other.description_ && *description_ == *other.description_));
   }
 
  private:
   std::size_t index(int x, int y) const { return static_cast<std::size_t>(y) * width_ + x; }
 
-  /// The texels, made this layer's own first (the class comment says why this is race-free).
+  /// The texels, made this layer's own first (the class comment says why this is race-free),
+  /// and the description dropped (the caller may write them).
   Texel* ownTexels() {
+    description_.reset();
     if (texels_.use_count() > 1) {
       detach();
     } else {
@@ -155,6 +185,7 @@ class Layer {
   int height_ = 0;
   std::size_t size_ = 0;
   std::shared_ptr<Texel[]> texels_;
+  std::shared_ptr<const Description> description_;
 };
 
 using ColorTexel = glm::vec3;

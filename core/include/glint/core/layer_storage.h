@@ -37,6 +37,17 @@
 // |p(stored) - p(full)| can exceed the corners' by the change of p's slope across one cell, a
 // second-order term (a test samples 20,000 random points per layer and finds none above E).
 //
+// Which layers reach the texture at all. Each layer of each configuration is one of three
+// sources (layerSource): a constant (a uniform layer: its value is a uniform, as always), a
+// description (a layer whose Layer::description() is set: the shader evaluates gradient.h's
+// fill and gradients from their parameters, encodeLayerParameters below, no texel at all), or
+// the texture. Only textured layers decide the channels and are measured by E, and, as soon as
+// one layer is described, only the configurations with a textured layer in a stored channel get
+// a slice (`sliced`; slice i is the i-th of them): fig10's one painted colour layer takes one
+// slice, not three. With no described layer the layout is the one before descriptions existed
+// (a slice per configuration). StorageOptions::describe = false turns descriptions off (the
+// price list's texture rungs).
+//
 // The choice: the candidate of fewest bytes with E <= tolerance (default one 8-bit step, 1/255),
 // searched per precision by halving one axis while the bound holds, then the other, both
 // orders, ties to Half. The full-size Half texture (the layout before this choice) is always
@@ -67,11 +78,31 @@ enum class TexelPrecision : std::uint8_t {
   Unorm8,  ///< 8 bits: colour sRGB-encoded, intensity linear
 };
 
+/// Where the shader takes one layer of one configuration from (see the header comment).
+enum class LayerSource : std::uint8_t {
+  Constant,     ///< the uniform layer's value (GpuHighlight::constantLayers)
+  Texture,      ///< the configuration's texture slice
+  Description,  ///< evaluated from its vector description (encodeLayerParameters)
+};
+
 struct LayerStorage {
   LayerChannels channels = LayerChannels::None;
   TexelPrecision precision = TexelPrecision::Half;
   int width = 0;   ///< texels along a (0 without a texture)
   int height = 0;  ///< texels along b
+  /// Bit k: configuration k's colour (intensity) layer is evaluated from its description.
+  std::uint32_t colorDescribed = 0;
+  std::uint32_t intensityDescribed = 0;
+  /// Bit k: configuration k has a texture slice (all configurations when none is described and
+  /// a channel is stored); its slice is the number of set bits below k.
+  std::uint32_t sliced = 0;
+  /// Where configuration k's layer comes from.
+  LayerSource source(int config, LayerKind layer) const;
+  /// Configuration k's slice, or -1 without one.
+  int sliceOf(int config) const;
+  int sliceCount() const;
+  /// True when some layer is evaluated from its description (the shader's vector path).
+  bool anyDescribed() const { return (colorDescribed | intensityDescribed) != 0; }
   /// Channels per texel as uploaded: 1 for Intensity, 4 for the RGBA layouts, 0 for None.
   int channelCount() const;
   std::size_t bytesPerTexel() const;
@@ -87,6 +118,7 @@ struct StorageOptions {
   double tolerance = kDefaultStorageTolerance;  ///< bound on E (see above), in p units
   bool reduce = true;                           ///< allow sides below layerSize
   bool eightBit = true;                         ///< allow Unorm8
+  bool describe = true;  ///< evaluate described layers from their parameters (else: texels)
 };
 
 /// What the layers need on the GPU (see the header comment). A highlight whose layers disagree
@@ -96,10 +128,33 @@ LayerStorage chooseLayerStorage(const Highlight& h, const StorageOptions& option
 /// The full-size Half layout: what every highlight took before the choice (the price list's
 /// reference rung), or None when every layer is uniform.
 LayerStorage fullLayerStorage(const Highlight& h);
+/// The same with the sources and slices of `describe` (described layers evaluated from their
+/// parameters): what the search starts from. Its channels, described masks and slices are the
+/// choice's (only sides and precision are searched), so the renderer's feature set reads them
+/// here without the search.
+LayerStorage fullLayerStorage(const Highlight& h, bool describe);
 
-/// The bytes uploaded for `storage`: configuration after configuration (one slice each), row 0
+/// The bytes uploaded for `storage`: the sliced configurations in order (one slice each), row 0
 /// first, channels interleaved; Half as IEEE binary16 in host byte order, Unorm8 as bytes.
 std::vector<std::uint8_t> encodeLayers(const Highlight& h, const LayerStorage& storage);
+
+/// The shader's parameters of the described layers (a storage buffer of vec4, as floats):
+/// configuration after configuration, colour then intensity, each described layer's gradients
+/// in order, each gradient as
+///   vec4(kind (0 linear, 1 radial, 2 angular), stop count n, opacity, 0),
+///   vec4(start.x, start.y, end.x, end.y), then n x vec4(position, r, g, b)
+/// (a layer's fill is its constant, GpuHighlight::constantLayers). Empty when nothing is
+/// described. LayerParameterIndex says where each layer's gradients start.
+std::vector<float> encodeLayerParameters(const Highlight& h, const LayerStorage& storage);
+struct LayerParameterIndex {
+  int colorOffset = -1;  ///< first vec4 of the colour layer's gradients; -1: not described
+  int colorCount = 0;    ///< its gradients
+  int intensityOffset = -1;
+  int intensityCount = 0;
+};
+/// One entry per configuration, for encodeLayerParameters' layout.
+std::vector<LayerParameterIndex> layerParameterIndex(const Highlight& h,
+                                                     const LayerStorage& storage);
 
 /// One configuration's slice as the GPU's filter reads it: the texels decoded to linear values
 /// (sRGB to linear for Unorm8 colour, /255 for Unorm8 intensity, binary16 to float). A channel

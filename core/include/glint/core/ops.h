@@ -98,18 +98,13 @@ struct BrushStrokeOp {
   bool operator==(const BrushStrokeOp&) const = default;
 };
 
-enum class GradientKind { Linear, Radial, Angular };
-
-struct GradientStop {
-  double position = 0;  ///< 0 .. 1 along the gradient
-  Rgb color{1, 1, 1};   ///< on the intensity layer, the grey value is color.r
-  bool operator==(const GradientStop&) const = default;
-};
-
-/// A vectorial gradient rasterised into a layer. Linear: position = projection onto start->end;
-/// radial: distance from start over |end - start|; angular: angle about start, measured from the
-/// direction start->end, over 2pi. Stops are sorted by position; colours interpolate linearly in
-/// linear RGB and clamp beyond the ends. The result blends over the layer with `opacity`.
+/// A vectorial gradient rasterised into a layer (GradientKind, GradientStop and the math:
+/// gradient.h). Linear: position = projection onto start->end; radial: distance from start over
+/// |end - start|; angular: angle about start, measured from the direction start->end, over 2pi.
+/// Stops are sorted by position; colours interpolate linearly in linear RGB and clamp beyond the
+/// ends. The result blends over the layer with `opacity`. A layer-space gradient on a layer that
+/// is uniform or described appends itself to the layer's description (layer_description.h);
+/// a plane-space one leaves the layer as texels only.
 struct GradientOp {
   int config = 0;
   LayerKind layer = LayerKind::Color;
@@ -152,10 +147,19 @@ struct LayerTile {
   bool operator==(const LayerTile&) const = default;
 };
 
+/// Writes saved tiles back. Writing a tile drops the layer's vector description (layer.h); the
+/// description of the layer `layer` names (colorDescription for colour, intensityDescription
+/// for intensity; the other must be unset) is then set when given and, the tiles written, the
+/// layer's texels are exactly its rasterisation (layer_description.h describeIfExact: else the
+/// layer stays texels only, the same texels). Paint ops' inverses carry the description the
+/// layer had before them, a gradient's effect the one it has after, so undo and a document
+/// loaded from its log keep the description.
 struct RestoreTilesOp {
   int config = 0;
   LayerKind layer = LayerKind::Color;
   std::vector<LayerTile> tiles;
+  std::optional<LayerDescription<glm::vec3>> colorDescription = std::nullopt;
+  std::optional<LayerDescription<float>> intensityDescription = std::nullopt;
   bool operator==(const RestoreTilesOp&) const = default;
 };
 

@@ -53,11 +53,14 @@ struct FeatureSet {
   CurveCode curve = CurveCode::Exact;
   int configCount = 1;              ///< 1..kMaxConfigurations (1 for Single, 3 for Canonical)
   std::uint32_t cartesianMask = 0;  ///< bit k: configuration k uses the Cartesian lookup
-  bool colorTextured = false;       ///< some configuration's colour layer is not uniform
-  bool intensityTextured = false;   ///< some configuration's intensity layer is not uniform
-  bool diffuse = true;              ///< the diffuse term (off when the diffuse colour is black)
-  int lightCount = 1;               ///< 1..kMaxLights (Model view); Plane views use one light
-  bool uniformAngles = true;        ///< control points at 2pi i / n: O(1) segment lookup
+  bool colorTextured = false;       ///< some configuration's colour layer is in the texture
+  bool intensityTextured = false;   ///< some configuration's intensity layer is in the texture
+  /// Some layer is evaluated from its vector description (layer_storage.h LayerSource): the
+  /// shader's parameter buffer, and per-configuration sources and slices (uLayerSource).
+  bool describedLayers = false;
+  bool diffuse = true;        ///< the diffuse term (off when the diffuse colour is black)
+  int lightCount = 1;         ///< 1..kMaxLights (Model view); Plane views use one light
+  bool uniformAngles = true;  ///< control points at 2pi i / n: O(1) segment lookup
 
   bool operator==(const FeatureSet&) const = default;
 };
@@ -65,6 +68,10 @@ struct FeatureSet {
 struct RenderKnobs {
   ViewCode view = ViewCode::Model;
   CurveCode curve = CurveCode::Exact;
+  /// Evaluate described layers from their parameters (StorageOptions::describe, the renderer's
+  /// choice); false: every layer that is not uniform is textured, one slice per configuration
+  /// (the layout a shader export ships with the full texels).
+  bool describedLayers = false;
 };
 
 /// The features of a document for a view. The result is canonical.
@@ -78,7 +85,7 @@ FeatureSet canonical(FeatureSet f);
 bool isValid(const FeatureSet& f);
 
 /// A stable text description of a feature set, counts included, e.g.
-/// "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1".
+/// "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1" ("/v1" appended when layers are described).
 std::string describe(const FeatureSet& f);
 
 /// How a program fetches its configurations' layers.
@@ -100,6 +107,7 @@ struct ShaderVariant {
   LayerLookup lookup = LayerLookup::None;
   bool colorTextured = false;
   bool intensityTextured = false;
+  bool describedLayers = false;  ///< GLINT_DESCRIBED_LAYERS: the vector path (FeatureSet)
   bool diffuse = true;
   bool severalLights = false;
   bool uniformAngles = true;
@@ -112,13 +120,15 @@ ShaderVariant variantOf(const FeatureSet& f);
 
 /// Every program a valid feature set can need, each once: the variantOf image of every valid
 /// canonical FeatureSet (views, blend and curve codes, every configuration count from 1 to
-/// kMaxConfigurations with every Cartesian mask, each layer textured or not, diffuse on and off,
+/// kMaxConfigurations with every Cartesian mask, each layer textured or not, described layers or
+/// not, diffuse on and off,
 /// 1 to kMaxLights lights, uniform angles or not). What the variant tests compile and key; the
 /// feature-set tests check that every valid FeatureSet lands in it.
 std::vector<ShaderVariant> enumerateShaderVariants();
 
 /// A stable text key of a program, the program cache's key, e.g.
-/// "model/canonical/exact/polar/ct1/it1/d1/l1/u1" ("l+" for several lights).
+/// "model/canonical/exact/polar/ct1/it1/d1/l1/u1" ("l+" for several lights, "/v1" appended for
+/// the vector path).
 std::string cacheKey(const ShaderVariant& v);
 
 /// The #define block for a variant: the only place features become shader source.

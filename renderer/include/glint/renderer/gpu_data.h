@@ -41,12 +41,20 @@ struct GpuHighlight {
   /// gpuMemory() reports the same choice.
   LayerStorage layerStorage;
   std::vector<std::uint8_t> storedLayers;
+  /// The described layers' gradients (encodeLayerParameters: a storage buffer of vec4, binding
+  /// 2; empty when none is), and per configuration the shader's uLayerSource: (its texture
+  /// slice or -1, the colour's source, the intensity's source, colour gradients + 8 x intensity
+  /// gradients), a source being the first vec4 of its gradients in layerParameters, -1 for the
+  /// texture or -2 for the constant (layer_storage.h LayerSource).
+  std::vector<float> layerParameters;
+  std::vector<glm::ivec4> layerSources;
   /// An upper bound of every configuration's d(theta), so of any blend of them: each Hermite
   /// segment is a cubic Bezier with control values rho_i, rho_i + h tr_i / 3, rho_{i+1} -
   /// h tl_{i+1} / 3, rho_{i+1}, and lies below the largest. A view farther than this from R is
   /// outside the curve for every light: the shader skips the blend and the curve there.
   float maxCurveRadius = 0;
-  /// Per configuration: the uniform colour and intensity (used where a layer is not textured).
+  /// Per configuration: the uniform colour and intensity (used where a layer is not textured),
+  /// or, for a described layer, its fill.
   std::vector<glm::vec4> constantLayers;
   /// Canonical blend: the local axis of each key.
   std::array<int, 3> canonicalAxis{0, 1, 2};
@@ -72,8 +80,9 @@ inline constexpr int kMaxBlendTriangles = 32;
 GpuHighlight packHighlight(const Highlight& h, int lutSize, const StorageOptions& storage = {},
                            const GpuHighlight* sameLayers = nullptr);
 
-/// True when every layer of `a` shares its texels with the same layer of `b` (layer.h) and the
-/// parameterisations and layer size agree: the stored layers of one serve the other.
+/// True when every layer of `a` shares its texels and its description with the same layer of
+/// `b` (layer.h) and the parameterisations and layer size agree: the stored layers of one serve
+/// the other.
 bool layersShared(const Highlight& a, const Highlight& b);
 
 /// Bytes of one layer slice: the unit of re-upload when a paint op changes one configuration.

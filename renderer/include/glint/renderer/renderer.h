@@ -87,6 +87,10 @@ struct UploadCounters {
   /// height x slices x bytes per texel of its format (0 while every layer is uniform). What
   /// gpuMemory() reports as layerBytes (a render test checks they agree).
   std::size_t layerTextureBytes = 0;
+  int layerParameters = 0;  ///< uploads of the described layers' parameter buffer
+  /// Bytes of the described layers' parameters the buffer holds now (gpuMemory()'s
+  /// parameterBytes; 0 while nothing is described, a 16-byte placeholder aside).
+  std::size_t layerParameterBytes = 0;
 };
 
 class Renderer {
