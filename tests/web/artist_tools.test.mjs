@@ -8,21 +8,10 @@
 //
 //   node tests/web/artist_tools.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                        [--only REGEX] [--keep]
-import {
-  Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
-} from './harness.mjs';
+import { Studio, assert, sleep, studioSuite, waitUntil } from './harness.mjs';
 import { VIEWPORT, axeScan, nextAck } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('artist-tools', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('artist-tools');
 
 const open = (t, d, label, extra = {}) =>
   Studio.open(t, env.browser, env.server, { doc: d.id, token: d.edit_token, label, viewport: VIEWPORT, name: label, ...extra });

@@ -8,23 +8,14 @@
 //   node tests/web/collab.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                  [--only REGEX] [--keep]
 import {
-  Runner, Studio, assert, describeDiff, environment, gridDiff, parseArgs, sleep, waitUntil,
+  Studio, assert, describeDiff, gridDiff, sleep, studioSuite, waitUntil,
 } from './harness.mjs';
 import {
   SKETCH_R, VIEWPORT, axeScan, chooseTool, layerOf, layerToFrac, nextAck, planeExtent, planeToFrac,
   polarStroke, radii, sameJSON,
 } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('collab', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('collab');
 
 const open = (t, d, token, label, extra = {}) =>
   Studio.open(t, env.browser, env.server, { doc: d.id, token, label, viewport: VIEWPORT, name: label, ...extra });

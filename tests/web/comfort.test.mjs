@@ -10,23 +10,12 @@
 //                                   [--only REGEX] [--keep]
 import path from 'node:path';
 
-import {
-  Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
-} from './harness.mjs';
+import { Studio, assert, sleep, studioSuite, waitUntil } from './harness.mjs';
 import {
   VIEWPORT, areaReport, axeScan, chooseTool, layerToFrac, nextAck, planeExtent, planeToFrac, polarStroke, SKETCH_R,
 } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('comfort', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('comfort');
 
 async function openEditor(t, example, { label = 'editor', viewport = VIEWPORT, doc = null, context = null } = {}) {
   const d = doc ?? await env.server.newDoc(example, `${t.name.slice(0, 60)} (${label})`);

@@ -8,19 +8,10 @@
 //
 //   node tests/web/comments.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                    [--only REGEX] [--keep]
-import { Runner, Studio, assert, environment, parseArgs, sleep, waitUntil } from './harness.mjs';
+import { Studio, assert, sleep, studioSuite, waitUntil } from './harness.mjs';
 import { areaReport, axeScan } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('comments', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('comments');
 
 const SMALL = { width: 1280, height: 800 };
 

@@ -9,21 +9,10 @@
 //
 //   node tests/web/drag.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                [--only REGEX] [--keep]
-import {
-  Runner, Studio, assert, environment, parseArgs, sleep, waitUntil,
-} from './harness.mjs';
+import { Studio, assert, sleep, studioSuite, waitUntil } from './harness.mjs';
 import { VIEWPORT, chooseTool, layerToFrac, nextAck, planeExtent, planeToFrac } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('drag', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('drag');
 
 const HANDLE = 0.25;  // web/js/shape_area.js: a tangent handle's angular offset from its point
 const MOVES = 40;     // pointer moves in a drag

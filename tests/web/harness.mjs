@@ -822,6 +822,25 @@ export class Runner {
 }
 
 // The usual set-up of a test file: a server with the studio, one browser.
+/**
+ * The set-up every browser test file shares: its command line (parseArgs), a Runner named
+ * `name`, and `env`, which holds environment()'s fields (a `glint serve` serving the studio on
+ * free loopback ports and a Chromium) from before the first test until after the last. `env` is
+ * the same object throughout, so tests may take it at module level and read it when they run.
+ */
+export function studioSuite(name, { serverArgs = [] } = {}) {
+  const args = parseArgs();
+  const runner = new Runner(name, args);
+  const env = {};
+  runner.beforeAll = async () => {
+    Object.assign(env, await environment(args, { serverArgs }));
+    console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
+    assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
+  };
+  runner.afterAll = async () => env.close?.();
+  return { args, runner, env };
+}
+
 export async function environment(args, { serverArgs = [] } = {}) {
   const env = { args };
   env.server = new GlintServer({ glint: args.glint, source: args.source, extraArgs: serverArgs });

@@ -9,21 +9,10 @@
 //
 //   node tests/web/history.test.mjs --glint build/cli/glint [--source .] [--artifacts DIR]
 //                                   [--only REGEX] [--keep]
-import {
-  Runner, Studio, assert, environment, gridDiff, parseArgs, sleep, waitUntil,
-} from './harness.mjs';
+import { Studio, assert, gridDiff, sleep, studioSuite, waitUntil } from './harness.mjs';
 import { areaReport, axeScan, sameJSON } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('history', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('history');
 
 const SMALL = { width: 1280, height: 800 };
 

@@ -10,24 +10,15 @@ import fs from 'node:fs';
 import path from 'node:path';
 
 import {
-  Runner, Studio, assert, controlsWithNames, describeDiff, environment, gridDiff, parseArgs,
-  regionDiff, sleep, tabSequence,
+  Studio, assert, controlsWithNames, describeDiff, gridDiff, regionDiff, sleep, studioSuite,
+  tabSequence,
 } from './harness.mjs';
 import {
   SKETCH_R, VIEWPORT, angularDistance, chooseTool, curveRadius, inArc, layerOf, layerToFrac,
   nextAck, planeExtent, planeToFrac, polarStroke, radii,
 } from './common.mjs';
 
-const args = parseArgs();
-const runner = new Runner('studio', args);
-let env;
-
-runner.beforeAll = async () => {
-  env = await environment(args);
-  console.log(`# glint serve ${env.server.base} (ws ${env.server.wsPort}), Chromium ${env.chromiumVersion}`);
-  assert(env.indexStatus === 200, `GET / answered ${env.indexStatus}: the server does not serve the studio from ${env.server.web}`);
-};
-runner.afterAll = async () => env?.close();
+const { args, runner, env } = studioSuite('studio');
 
 async function openEditor(t, example, label = 'editor') {
   const d = await env.server.newDoc(example, `${t.name} (${label})`);
