@@ -158,4 +158,38 @@ runner.test('two editors and a reviewer: a comment written at a light, a view an
   await axeScan(t, ann.page, 'comments open on an editor\'s page');
 });
 
+// A comment's point is marked where the 3D view shows it, also in a panned view: the mark's
+// projection (comments_panel.js projectToFrame) must place the eye as core/camera.h does, about
+// the camera's target, or the pin lands beside the point it names.
+runner.test('a picked point projects back onto the pixel it was picked at, in a panned and orbited view', async (t) => {
+  const d = await env.server.newDoc('default', 'comment mark in a panned view');
+  const s = await openStudio(t, d, { label: 'Ann' });
+  await s.page.evaluate(() => {
+    const st = window.glintStudio;
+    st.camera.yaw = 30; st.camera.pitch = 15; st.camera.distance = 2.6; st.camera.target = [0.3, -0.2, 0.1];
+    st.showCamera();
+    st.sendView();
+  });
+  const [w, h] = await s.page.evaluate(() => window.glintStudio.frameSize());
+  let worst = 0;
+  for (const [fx, fy] of [[0.5, 0.5], [0.38, 0.45], [0.6, 0.62]]) {
+    const px = [Math.round(w * fx), Math.round(h * fy)];
+    await s.page.evaluate(() => { window.glintStudio.comments.picked = null; });
+    await s.page.evaluate(([x, y]) => window.glintStudio.pick(x, y), px);
+    await waitUntil(() => s.page.evaluate(() => !!window.glintStudio.comments.picked), { timeout: 20000, what: `the pick at ${px}` });
+    const at = await s.page.evaluate(async ([wd, ht]) => {
+      const { projectToFrame } = await import('/js/comments_panel.js');
+      const st = window.glintStudio;
+      return projectToFrame(st.comments.picked.position, st.camera, wd, ht);
+    }, [w, h]);
+    assert(at, `the picked point at ${px} projects behind the eye`);
+    const miss = Math.hypot(at[0] - px[0] - 0.5, at[1] - px[1] - 0.5);
+    t.log(`picked pixel ${px} in a ${w}x${h} frame: the mark lands at ${at.map((v) => v.toFixed(1))}, ${miss.toFixed(2)} px from its centre`);
+    worst = Math.max(worst, miss);
+  }
+  // The pick reads the pixel's centre; the mark is computed in floating point: within 1.5 px.
+  assert(worst <= 1.5, `a comment's mark lands ${worst.toFixed(1)} px from the point it was picked at in a panned view`);
+  await s.shot('panned-marks');
+});
+
 runner.run();

@@ -39,8 +39,9 @@ export function pinWords(pin) {
  */
 export function projectToFrame(p, camera, width, height) {
   const yaw = (camera.yaw * Math.PI) / 180, pitch = (camera.pitch * Math.PI) / 180;
-  const eye = [Math.sin(yaw) * Math.cos(pitch), Math.sin(pitch), Math.cos(yaw) * Math.cos(pitch)].map((v) => v * camera.distance);
+  // As core/camera.h places it: the eye orbits the look-at target, not the origin.
   const target = camera.target ?? [0, 0, 0];
+  const eye = [Math.sin(yaw) * Math.cos(pitch), Math.sin(pitch), Math.cos(yaw) * Math.cos(pitch)].map((v, i) => target[i] + v * camera.distance);
   const sub = (a, b) => a.map((v, i) => v - b[i]);
   const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
   const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
@@ -58,7 +59,9 @@ export function projectToFrame(p, camera, width, height) {
 
 function sameCamera(a, b) {
   if (!a || !b) return false;
-  return ['yaw', 'pitch', 'distance', 'fovY'].every((k) => Math.abs((a[k] ?? 0) - (b[k] ?? 0)) < 1e-6);
+  const near = (x, y) => Math.abs((x ?? 0) - (y ?? 0)) < 1e-6;
+  const at = (c, i) => (c.target ?? [0, 0, 0])[i];
+  return ['yaw', 'pitch', 'distance', 'fovY'].every((k) => near(a[k], b[k])) && [0, 1, 2].every((i) => near(at(a, i), at(b, i)));
 }
 
 function timeWords(ms) {
