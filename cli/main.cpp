@@ -20,8 +20,9 @@ commands:
         validate documents; every problem is printed with its JSON pointer
   example NAME | --list
         print the recipe of a built-in example (the files in examples/)
-  render DOC.json -o OUT.png|.webp|.jpg|.exr [--light x,y,z] [--camera yaw,pitch,dist]
-      [--size WxH] [--view model|plane] [--local-light x,y,z] [--lut K] [--obj MESH.obj]
+  render DOC.json -o OUT.png|.webp|.jpg|.exr [--light x,y,z] [--size WxH]
+      [--camera yaw,pitch,dist[,fovY[,x,y,z]]] [--view model|plane] [--local-light x,y,z]
+      [--lut K] [--obj MESH.obj]
         a still through the headless OpenGL renderer (EXR: linear, half float)
   render DOC.json --features [--view model|plane] [--light x,y,z] [--lut K]
         print the feature set and #defines the document's shader program is compiled with

@@ -1,10 +1,12 @@
 // glint render: a still of a document through the renderer, written by OpenImageIO.
+#include <algorithm>
 #include <iostream>
 
 #include <glm/geometric.hpp>
 
 #include "args.h"
 #include "commands.h"
+#include "glint/core/ops.h"
 #include "glint/renderer/feature_set.h"
 #include "glint/renderer/image.h"
 #include "glint/renderer/mesh.h"
@@ -96,14 +98,30 @@ int runRender(const std::vector<std::string>& argv) {
   auto doc = loadDocumentFile(args->positionals()[0], code);
   if (!doc) return code;
   if (args->has("--camera")) {
-    auto c = args->vec3("--camera");
-    if (!c) return fail(c.problems()[0]);
+    // yaw,pitch,distance[,fovY[,x,y,z]], as REST's camera= (the target: a panned view).
+    const std::string text = *args->value("--camera");
+    const std::size_t count =
+        static_cast<std::size_t>(std::count(text.begin(), text.end(), ',')) + 1;
+    auto c = parseNumbers(text, count);
+    if (!c) return fail({"--camera", c.problems()[0].message});
+    const std::vector<double>& n = c.value();
+    if (n.size() != 3 && n.size() != 4 && n.size() != 7)
+      return fail(
+          {"--camera", "must be yaw,pitch,distance[,fovY[,x,y,z]]: 3, 4 or 7 numbers, got " +
+                           std::to_string(n.size())});
     Camera camera = doc->scene.camera;
-    camera.yaw = c->x;
-    camera.pitch = c->y;
-    camera.distance = c->z;
-    if (!(camera.distance >= 0.1 && camera.distance <= 1000) || std::abs(camera.pitch) > 90)
-      return fail({"--camera", "pitch must be within +-90 degrees and distance 0.1 to 1000"});
+    camera.yaw = n[0];
+    camera.pitch = n[1];
+    camera.distance = n[2];
+    if (n.size() > 3) camera.fovY = n[3];
+    if (n.size() > 4) camera.target = Vec3(n[4], n[5], n[6]);
+    // The document's own rule for a camera (what a set-camera op and REST's camera= obey).
+    const std::vector<Problem> problems = validateOp(*doc, SetCameraOp{camera});
+    if (!problems.empty()) {
+      const std::string& pointer = problems[0].pointer;
+      const std::string field = pointer.substr(pointer.rfind('/') + 1);
+      return fail({"--camera", (field.empty() ? "" : field + " ") + problems[0].message});
+    }
     request.camera = camera;
   }
 

@@ -303,6 +303,36 @@ class CliRender(CliCase):
             self.assertEqual(proc.returncode, 2, args)
             self.assertIn(needle, proc.stderr)
 
+    def test_render_camera_takes_a_field_of_view_and_a_target(self):
+        # --camera yaw,pitch,distance[,fovY[,x,y,z]], as REST's camera=: a panned view from the
+        # command line is the same picture as the document's own camera with that target.
+        with open(self.example("fig7-trefoil")) as f:
+            recipe = json.load(f)
+        camera = {"yaw": 25.0, "pitch": 12.0, "distance": 2.8, "fovY": 35.0,
+                  "target": [0.4, -0.25, 0.1]}
+        recipe["document"]["scene"]["camera"] = camera
+        stored = self.write("panned.json", recipe)
+        out = {name: os.path.join(self.tmp.name, name + ".png") for name in ("flag", "doc", "orbit")}
+        run("render", self.example("fig7-trefoil"), "--size", "96x64", "--camera",
+            "25,12,2.8,35,0.4,-0.25,0.1", "-o", out["flag"], check=0)
+        run("render", stored, "--size", "96x64", "-o", out["doc"], check=0)
+        run("render", self.example("fig7-trefoil"), "--size", "96x64", "--camera", "25,12,2.8,35",
+            "-o", out["orbit"], check=0)
+        pixels = {}
+        for name, path in out.items():
+            with open(path, "rb") as f:
+                pixels[name] = f.read()
+        self.assertEqual(pixels["flag"], pixels["doc"],
+                         "--camera with a target renders another picture than the document's camera")
+        self.assertNotEqual(pixels["flag"], pixels["orbit"], "--camera's target changed nothing")
+        for value, needle in (("0,0,3,40,1", "3, 4 or 7"), ("0,0,3,40,20,0,0", "target"),
+                              ("0,0,3,200", "fovY"), ("0,0,x", "not a number")):
+            proc = run("render", self.example("default"), "-o",
+                       os.path.join(self.tmp.name, "bad.png"), "--camera", value)
+            self.assertEqual(proc.returncode, 2, value)
+            self.assertIn("--camera", proc.stderr, value)
+            self.assertIn(needle, proc.stderr, value)
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("--glint", required=True)
