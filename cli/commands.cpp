@@ -204,10 +204,14 @@ namespace {
 
 // How the renderer stores the layers (layer_storage.h), e.g. "RGBA half 1x128" or "uniforms".
 std::string storageSummary(const LayerStorage& s) {
-  if (s.channels == LayerChannels::None) return "uniforms";
-  return std::string(s.channels == LayerChannels::Intensity ? "R" : "RGBA") +
-         (s.precision == TexelPrecision::Half ? " half " : " 8-bit ") + std::to_string(s.width) +
-         "x" + std::to_string(s.height);
+  // Described layers are their gradients' parameters (layer_storage.h), uniform ones uniforms.
+  const std::string described = s.anyDescribed() ? "gradient parameters" : "";
+  if (s.channels == LayerChannels::None) return s.anyDescribed() ? described : "uniforms";
+  std::string out = std::string(s.channels == LayerChannels::Intensity ? "R" : "RGBA") +
+                    (s.precision == TexelPrecision::Half ? " half " : " 8-bit ") +
+                    std::to_string(s.width) + "x" + std::to_string(s.height) + " x " +
+                    std::to_string(s.sliceCount()) + (s.sliceCount() == 1 ? " slice" : " slices");
+  return s.anyDescribed() ? out + " and " + described : out;
 }
 
 }  // namespace
