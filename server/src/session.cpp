@@ -1124,8 +1124,37 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
         failure("read-only", {{"", "this client may view the document but not edit it"}}));
   if (std::vector<Problem> over = budgetOf(op); !over.empty())
     return refuse(failure("too-large", prefixed(over, "/op")));
+  // A gradient drag's document before this step (a copy shares the layers: O(configurations)).
+  std::optional<Document> beforeStep;
+  if (drag && std::holds_alternative<GradientOp>(op)) beforeStep = doc_;
   Result<AppliedOp> applied = applyToDocument(op);
   if (!applied) return refuse(failure("invalid-op", prefixed(applied.problems(), "/op")));
+  std::optional<std::uint64_t> amends;
+  if (drag) amends = foldsInto(author.id, *drag, op, applied->inverse);
+  if (amends && beforeStep) {
+    // A later step of a gradient's drag moves the one gradient the drag placed (docs/protocol.md,
+    // "Drags"): it is drawn over the layer as it was before the drag, not over the previous step,
+    // so that a translucent gradient does not pile up on itself. The drag's undo entry holds that
+    // layer (its inverse puts back every tile the drag changed).
+    Result<const Op*> base = entryInverse(done_[author.id].back());
+    Document over = *beforeStep;
+    const std::uint64_t version = over.version;
+    std::vector<Problem> problems;
+    if (!base) {
+      problems = base.problems();
+    } else if (Result<AppliedOp> restored = applyOp(over, *base.value()); !restored) {
+      problems = prefixed(restored.problems(), "/op");
+    } else {
+      over.version = version;  // the restore is part of this step, not a version of its own
+      if (Result<AppliedOp> redrawn = applyOp(over, op); !redrawn)
+        problems = prefixed(redrawn.problems(), "/op");
+    }
+    if (!problems.empty()) {
+      doc_ = std::move(*beforeStep);  // nothing of this step stays
+      return refuse(failure("storage", std::move(problems)));
+    }
+    doc_ = std::move(over);
+  }
   Staged s;
   s.clientId = clientId;
   s.seq = seq;
@@ -1136,7 +1165,7 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
   s.fit = std::move(applied->fit);
   s.version = doc_.version;
   s.done = std::move(done);
-  if (drag) s.amends = foldsInto(author.id, *drag, op, s.inverse);
+  s.amends = amends;
   s.drag = std::move(drag);
   staged_.push_back(std::move(s));
   if (staged_.size() >= kMaxGroupedOps) flush();
@@ -1258,6 +1287,32 @@ std::optional<std::string> Session::conflictOf(const std::vector<UndoEntry>& lis
   return std::nullopt;
 }
 
+Result<const Op*> Session::entryInverse(UndoEntry& entry) {
+  if (entry.inverse) return &*entry.inverse;
+  // Not in memory (loaded from the log's metadata, or let go for the budget): its row has it.
+  // A drag's entry: the row of the drag's first op, whose inverse undoes the whole drag.
+  auto unreadable = [](std::uint64_t v) {
+    return Problem{"", "the log row of version " + std::to_string(v) + " could not be read back"};
+  };
+  std::optional<LogEntry> row = store_.logEntry(id_, entry.inverseVersion);
+  std::optional<Op> inverse = row ? decodeStoredOp(row->inverse) : std::nullopt;
+  if (!inverse) return unreadable(entry.inverseVersion);
+  // A paint drag's entry: the later ops' rows add the tiles the first op did not save.
+  if (auto* tiles = std::get_if<RestoreTilesOp>(&*inverse); tiles && !entry.folded.empty()) {
+    std::vector<std::uint64_t> later(entry.folded.begin() + 1, entry.folded.end());
+    later.push_back(entry.version);
+    for (std::uint64_t v : later) {
+      std::optional<LogEntry> more = store_.logEntry(id_, v);
+      std::optional<Op> moreInverse = more ? decodeStoredOp(more->inverse) : std::nullopt;
+      const auto* moreTiles = moreInverse ? std::get_if<RestoreTilesOp>(&*moreInverse) : nullptr;
+      if (!moreTiles) return unreadable(v);
+      addMissingTiles(*tiles, *moreTiles);
+    }
+  }
+  entry.inverse = std::move(inverse);
+  return &*entry.inverse;
+}
+
 void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
                         bool redo, std::function<void(const OpOutcome&)> done) {
   flush();  // the lists must be those of every op before this one
@@ -1300,32 +1355,9 @@ void Session::stageUndo(std::int64_t clientId, std::int64_t seq, const Author& a
                 {{"", std::string("cannot ") + verb + ": every op of yours left (" +
                           std::to_string(from.size()) + ") touches what others changed since"}}));
   UndoEntry& entry = from[*target];
-  if (!entry.inverse) {
-    // Not in memory (loaded from the log's metadata, or let go for the budget): its row has it.
-    // A drag's entry: the row of the drag's first op, whose inverse undoes the whole drag.
-    std::optional<LogEntry> row = store_.logEntry(id_, entry.inverseVersion);
-    std::optional<Op> inverse = row ? decodeStoredOp(row->inverse) : std::nullopt;
-    if (!inverse)
-      return refuse(failure("storage",
-                            {{"", "the log row of version " + std::to_string(entry.inverseVersion) +
-                                      " could not be read back"}}));
-    // A paint drag's entry: the later ops' rows add the tiles the first op did not save.
-    if (auto* tiles = std::get_if<RestoreTilesOp>(&*inverse); tiles && !entry.folded.empty()) {
-      std::vector<std::uint64_t> later(entry.folded.begin() + 1, entry.folded.end());
-      later.push_back(entry.version);
-      for (std::uint64_t v : later) {
-        std::optional<LogEntry> more = store_.logEntry(id_, v);
-        std::optional<Op> moreInverse = more ? decodeStoredOp(more->inverse) : std::nullopt;
-        const auto* moreTiles = moreInverse ? std::get_if<RestoreTilesOp>(&*moreInverse) : nullptr;
-        if (!moreTiles)
-          return refuse(failure("storage", {{"", "the log row of version " + std::to_string(v) +
-                                                     " could not be read back"}}));
-        addMissingTiles(*tiles, *moreTiles);
-      }
-    }
-    entry.inverse = std::move(inverse);
-  }
-  Result<AppliedOp> applied = applyToDocument(*entry.inverse);
+  Result<const Op*> inverse = entryInverse(entry);
+  if (!inverse) return refuse(failure("storage", inverse.problems()));
+  Result<AppliedOp> applied = applyToDocument(*inverse.value());
   if (!applied) return refuse(failure("conflict", prefixed(applied.problems(), "/op")));
   Staged s;
   s.clientId = clientId;

@@ -400,6 +400,47 @@ TEST_F(SessionTest, AGradientHandlesDragIsOneUndoStep) {
             makeDefaultDocument().highlight.configs[0].intensity);
 }
 
+// A translucent gradient's handle dragged: each step is drawn over the layer as it was before
+// the drag (the drag moves one gradient), so the layer after N steps is the last step's
+// gradient over that layer, not N gradients piled up, also after someone else's edit of another
+// layer; one undo puts the layer back.
+TEST_F(SessionTest, ATranslucentGradientsDragMovesOneGradientInsteadOfPilingThemUp) {
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, brushAt(0.3, 0.4)).ok);  // something under it
+  const Document under = *session->snapshot();
+  auto translucent = [](double endY) {
+    GradientOp op = gradientTo(endY);
+    op.opacity = 0.4;
+    return op;
+  };
+  auto alone = [&](const Document& base, const GradientOp& op) {
+    Document d = base;
+    EXPECT_TRUE(applyOp(d, op));
+    return d.highlight.configs[0].color;
+  };
+  std::int64_t seq = 2;
+  for (int i = 0; i < 4; ++i)
+    ASSERT_TRUE(
+        session->apply(1, "ann", seq++, Role::Edit, translucent(0.9 - 0.1 * i), std::string("t"))
+            .ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color, alone(under, translucent(0.6)));
+  // Bob paints the intensity layer meanwhile: the drag goes on over Ann's layer as before.
+  BrushStrokeOp bobs = brushAt(0.7, 0.7);
+  bobs.layer = LayerKind::Intensity;
+  ASSERT_TRUE(session->apply(2, "bob", 1, Role::Edit, bobs).ok);
+  ASSERT_TRUE(session->apply(1, "ann", seq++, Role::Edit, translucent(0.4), std::string("t")).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color, alone(under, translucent(0.4)));
+  // One undo puts back the layer as it was before the drag, also after a reload.
+  Hub again(*store, nullptr, Limits{}, hub->ownerToken());
+  std::shared_ptr<Session> restored = again.open("doc").value();
+  ASSERT_TRUE(restored->undo(1, "ann", seq++, Role::Edit, false).ok);
+  EXPECT_EQ(restored->snapshot()->highlight.configs[0].color, under.highlight.configs[0].color);
+  // A gradient placed outside a drag blends over what is there, as always.
+  ASSERT_TRUE(restored->apply(1, "ann", seq++, Role::Edit, translucent(0.5)).ok);
+  const Document once = *restored->snapshot();
+  ASSERT_TRUE(restored->apply(1, "ann", seq++, Role::Edit, translucent(0.5)).ok);
+  EXPECT_EQ(restored->snapshot()->highlight.configs[0].color, alone(once, translucent(0.5)));
+}
+
 // A key dragged over the light widget's hemisphere: its set-key-direction ops are one undo
 // step, redone as one; a step of the drag after someone else moved the key is a step of its own.
 TEST_F(SessionTest, AKeysDirectionDraggedIsOneUndoStep) {

@@ -273,6 +273,84 @@ runner.test('dragging a placed gradient\'s end handle streams its revisions, the
   await s.shot('handle-undone');
 });
 
+// A translucent gradient blends over what was under it, so a revision cannot simply replace
+// it: the drag first undoes it, and the server draws each later step of the drag over the layer
+// as it was before the drag (docs/protocol.md, "Drags"). The layer after the drag is the last
+// position's gradient over the layer before it was placed, exactly: not a pile of the drag's steps.
+runner.test('dragging a translucent gradient\'s handle is live too, and leaves one gradient where the pointer let go', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  await s.page.locator('#colour-tools [data-layer=color]').click();
+  // Something under the gradient, so that a piled-up drag would show.
+  await chooseTool(s, '#colour-tools', 'brush');
+  let from = s.sent.length;
+  await s.stroke('#colour-canvas', [[0.3, 0.4], [0.7, 0.6]].map(layerToFrac), { steps: 6 });
+  await nextAck(s, from, { kind: 'brush-stroke' });
+  await waitAnswered(s, from);
+  const before = (await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color;
+  await chooseTool(s, '#colour-tools', 'gradient');
+  await s.page.locator('#brush-opacity').fill('0.5');
+  await s.page.locator('#gradient-from').fill('#ff0000');
+  await s.page.locator('#gradient-to').fill('#0000ff');
+  let box = await s.box('#colour-canvas');
+  const px = ([a, b]) => { const [fx, fy] = layerToFrac([a, b]); return [box.x + fx * box.width, box.y + fy * box.height]; };
+  from = s.sent.length;
+  const m = s.page.mouse;
+  await m.move(...px([0.2, 0.5]));
+  await m.down();
+  for (let k = 1; k <= 6; k++) await m.move(...px([0.2 + (0.25 * k) / 6, 0.5]));
+  await m.up();
+  const placed = await nextAck(s, from, { kind: 'gradient' });
+  assert(placed.op.opacity === 0.5, `the gradient was placed at opacity ${placed.op.opacity}`);
+  await waitAnswered(s, from);
+  await s.settle('#model-view', (await env.server.doc(d.id, d.view_token)).version);
+  from = s.sent.length;
+  const model0 = await s.frameState('#model-view');
+  const end = placed.op.end;
+  box = await s.box('#colour-canvas');
+  await m.move(...px(end));
+  await m.down();
+  const t0 = Date.now();
+  for (let k = 1; k <= MOVES; k++) {
+    await m.move(...px([end[0] + ((0.9 - end[0]) * k) / MOVES, end[1] + ((0.7 - end[1]) * k) / MOVES]));
+    await sleep(MOVE_MS);
+  }
+  const during = await s.frameState('#model-view');
+  const sentDuring = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op');
+  const ms = Date.now() - t0;
+  await m.up();
+  await s.shot('translucent-released');
+  checkStreamed(t, { model0, during, sentDuring, ackedDuring: s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length, ms }, 'translucent gradient end handle');
+  const undos = s.sent.slice(from).filter((e) => e.msg.type === 'undo').length;
+  assert(undos === 1, `the drag sent ${undos} undos (one: the placed gradient's, before the drag)`);
+  await waitAnswered(s, from);
+  await sleep(300);
+  await waitAnswered(s, from);
+  const last = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op').at(-1).op;
+  // What the layer must be: that last gradient, once, over the layer before the first was placed.
+  const check = await env.server.newDoc('default', `${t.name} (expected)`);
+  const r1 = await env.server.request('POST', `/api/docs/${check.id}/ops`, { token: check.edit_token, body: { op: { kind: 'set-layer', config: 0, layer: 'color', width: before.width, height: before.height, encoding: 'f32le-base64', data: before.data } } });
+  assert(r1.status === 200, `setting up the expected layer answered ${r1.status}: ${r1.text.slice(0, 300)}`);
+  const r2 = await env.server.request('POST', `/api/docs/${check.id}/ops`, { token: check.edit_token, body: { op: last } });
+  assert(r2.status === 200, `the expected gradient answered ${r2.status}: ${r2.text.slice(0, 300)}`);
+  const want = (await env.server.doc(check.id, check.view_token)).document.highlight.configs[0].color;
+  const got = (await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color;
+  const floats = (l) => new Float32Array(Uint8Array.from(Buffer.from(l.data, 'base64')).buffer);
+  const [a, b] = [floats(got), floats(want)];
+  let worst = 0;
+  for (let i = 0; i < a.length; ++i) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+  t.log(`${sentDuring.length} steps; the layer against the last step's gradient once over the layer before: largest difference ${worst.toExponential(2)}`);
+  assert(a.length === b.length && worst < 1e-6, `the drag left the layer ${worst} from one gradient at the last position: its steps piled up`);
+  const still = await s.page.evaluate(() => window.glintStudio.colour.placed?.op ?? null);
+  assert(still && Math.hypot(still.end[0] - 0.9, still.end[1] - 0.7) < 0.02 && still.opacity === 0.5, `after the drag the placed gradient is ${JSON.stringify(still)}`);
+  // One undo takes the moved gradient away: the layer as it was before it was placed.
+  const fromUndo = s.sent.length;
+  await s.page.locator('#undo').click();
+  await waitAnswered(s, fromUndo);
+  await waitUntil(async () => JSON.stringify((await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color) === JSON.stringify(before),
+    { timeout: 10000, what: 'one undo putting back the layer as it was before the gradient' });
+  await s.shot('translucent-undone');
+});
+
 /** The keys' directions on the server. */
 async function serverKeys(d) {
   const doc = await env.server.doc(d.id, d.view_token);

@@ -97,10 +97,20 @@ export class ColourArea {
     const p = toPoint(e);
     this.stroke = { space, points: [p], toPoint, canvas, editHandle: this.handleAt(p, space) };
     const placed = this.placed;
-    if (this.stroke.editHandle && placed && placed.op.opacity >= 1) {
-      // A full-opacity gradient's handle drag is live: its revisions stream (one drag id, one
-      // undo step: js/op_stream.js), and the whole drag is one revision for Ctrl+Z (afterUndo).
-      const live = { base: placed.op, history: [...placed.history, placed.op], sent: null };
+    if (this.stroke.editHandle && placed) {
+      // A placed gradient's handle drag is live: its revisions stream (one drag id, one undo
+      // step: js/op_stream.js), and the whole drag is one revision for Ctrl+Z (afterUndo). Each
+      // step replaces the last: a full-opacity gradient sets every texel of its layer, and the
+      // server draws a translucent one's later steps over the layer as it was before the drag
+      // (docs/protocol.md, "Drags"); so a translucent one is undone first, and the drag streams
+      // once that undo is answered.
+      const live = { base: placed.op, history: [...placed.history, placed.op], sent: null, failed: false };
+      if (placed.op.opacity < 1) {
+        live.undone = this.studio.conn.request('undo').catch((e) => {
+          live.failed = true;
+          this.studio.notify(`The gradient could not be moved: ${e.message || e.code}`);
+        });
+      }
       live.stream = new OpStream((op, drag) => this.sendRevision(live, op, drag));
       this.stroke.live = live;
     }
@@ -129,8 +139,9 @@ export class ColourArea {
 
   /** One revision of a live handle drag: once acknowledged it is the placed gradient. */
   sendRevision(live, op, drag) {
-    return this.studio.edit(op, { drag }).then((ack) => {
-      if (this.placed && live) {
+    const send = () => (live.failed ? Promise.resolve(null) : this.studio.edit(op, { drag }));
+    return (live.undone ? live.undone.then(send) : send()).then((ack) => {
+      if (ack && this.placed && live) {
         this.placed = { op, version: ack.version, history: live.history };
         this.showPlaced();
         this.requestDraw();
@@ -156,11 +167,6 @@ export class ColourArea {
       // The last position goes (if it has not), then the drag ends.
       this.streamHandle(s);
       s.live.stream.end().then(() => this.requestDraw());
-      return;
-    }
-    if (s.editHandle && this.placed) {
-      // A handle of a translucent gradient moved: it is undone and placed again with it there.
-      this.revise(this.handleChanges(s.editHandle, this.placed.op, s.points[s.points.length - 1]));
       return;
     }
     this.paint(s, s.points);

@@ -555,6 +555,10 @@ class Session : public std::enable_shared_from_this<Session> {
   void foldTiles(UndoEntry& entry, const Footprint& footprint, const Op* inverse);
   /// Forgets the touches of a drag's folded ops (an undo of the whole drag hands them back).
   void forgetFolded(const UndoEntry& entry);
+  /// `entry`'s inverse, read back from the log first when it is not in memory (a drag's: its
+  /// first row's, with the tiles its later rows saved that the first did not); a problem when a
+  /// row cannot be read back.
+  Result<const Op*> entryInverse(UndoEntry& entry);
   void stageUndo(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
                  bool redo, std::function<void(const OpOutcome&)> done);
   /// Commits what is staged in one transaction, then publishes it (or restores and refuses).
