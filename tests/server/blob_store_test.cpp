@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "glint/core/examples.h"
+#include "glint/core/memory.h"
 #include "glint/core/ops.h"
 #include "glint/protocol/base64.h"
 #include "glint/protocol/codec.h"
@@ -765,6 +766,54 @@ TEST_P(LoadDocumentSuite, ReadsTheNewestSnapshotAndTheLogAfterIt) {
   Result<Document> gap = loadDocument(*store, "a", UINT64_MAX, nullptr);
   ASSERT_FALSE(gap.ok());
   EXPECT_NE(gap.error().find("log entry 40 out of sequence"), std::string::npos) << gap.error();
+}
+
+// Issue 18: a layer's vector description survives the store (snapshots and effects go through
+// the codec), so what the GPU holds after a restart is what it held before: fig8's layers stay
+// described, a gradient logged after the snapshot extends one, and undoing a brush stroke that
+// dropped one brings it back.
+TEST_P(LoadDocumentSuite, LayersKeepTheirVectorDescriptionAcrossARestart) {
+  auto store = openFresh("load-descriptions");
+  ASSERT_TRUE(store);
+  Document doc = buildRecipe(*exampleRecipe("fig8-dispersion")).value();
+  ASSERT_TRUE(store->createDocument(record("a"), dump(doc)).ok());
+  GradientOp gradient;
+  gradient.config = 1;
+  gradient.layer = LayerKind::Intensity;
+  gradient.kind = GradientKind::Angular;
+  gradient.start = {0.5, 0.5};
+  gradient.end = {1, 0.5};
+  gradient.stops = {{0, Rgb(0.2)}, {1, Rgb(0.9)}};
+  gradient.opacity = 0.5;
+  BrushStrokeOp brush;
+  brush.config = 2;
+  brush.layer = LayerKind::Color;
+  brush.points = {{0.4, 0.5}};
+  std::vector<LogEntry> rows = {applyAndLog(doc, gradient)};
+  Result<AppliedOp> painted = applyOp(doc, brush);
+  ASSERT_TRUE(painted.ok());
+  rows.push_back(
+      logRow(doc.version, brush, painted->inverse, effectOf(doc, brush, painted->inverse)));
+  ASSERT_EQ(doc.highlight.configs[2].color.description(), nullptr);
+  rows.push_back(applyAndLog(doc, painted->inverse));  // its undo
+  ASSERT_NE(doc.highlight.configs[2].color.description(), nullptr);
+  ASSERT_TRUE(store->appendLog("a", rows).ok());
+  Result<Document> loaded = loadDocument(*store, "a", UINT64_MAX, nullptr);
+  ASSERT_TRUE(loaded.ok()) << loaded.error();
+  EXPECT_TRUE(loaded.value() == doc);
+  ASSERT_NE(loaded->highlight.configs[1].intensity.description(), nullptr);
+  EXPECT_EQ(loaded->highlight.configs[1].intensity.description()->gradients.size(), 2u);
+  EXPECT_NE(loaded->highlight.configs[2].color.description(), nullptr);
+  EXPECT_EQ(gpuMemory(loaded->highlight).totalBytes(), gpuMemory(doc.highlight).totalBytes());
+  EXPECT_EQ(gpuMemory(loaded->highlight).layerBytes, 0u);
+  // And from a snapshot of that state.
+  ASSERT_TRUE(store->writeSnapshot("a", {doc.version, dump(doc)}).ok());
+  std::uint64_t from = 0;
+  Result<Document> again = loadDocument(*store, "a", UINT64_MAX, &from);
+  ASSERT_TRUE(again.ok()) << again.error();
+  EXPECT_EQ(from, doc.version);
+  EXPECT_TRUE(again.value() == doc);
+  EXPECT_EQ(gpuMemory(again->highlight).layerBytes, 0u);
 }
 
 GLINT_ON_BOTH_STORES(BlobStoreSuite);
