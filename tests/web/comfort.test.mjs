@@ -77,6 +77,54 @@ runner.test('layout: the five areas of Figure 3 on screen at 1280x800, 1600x1000
   }
 });
 
+// The top bar is one line at the smallest size, however many people are in the document and
+// however long the document's name: a second line would take the height from every area below.
+runner.test('the top bar stays one line at 1280x800 with four people and a long name, and every canvas keeps 150 px', async (t) => {
+  const d = await env.server.newDoc('fig10-colours', 'A rather long document name for the shot 12 review of the car paint');
+  const people = [];
+  for (const name of ['Alexandra Montgomery', 'Bartholomew Fitzgerald', 'Cy', 'Dominique de la Fontaine']) {
+    const { s } = await openEditor(t, null, { doc: d, label: name, viewport: { width: 1280, height: 800 } });
+    people.push(s);
+  }
+  const s = people[0];
+  await waitUntil(() => s.page.evaluate(() => document.querySelectorAll('#presence > *').length >= 4), { timeout: 15000, what: 'four people in the presence list' });
+  await s.settle('#model-view', await s.version());
+  await sleep(300);
+  await s.shot('four people');
+  const bar = await s.page.evaluate(() => {
+    const b = document.getElementById('topbar').getBoundingClientRect();
+    const rows = new Set();
+    for (const e of document.getElementById('topbar').children) {
+      const r = e.getBoundingClientRect();
+      if (r.width > 0 && r.height > 0 && getComputedStyle(e).visibility !== 'hidden') rows.add(Math.round(r.top + r.height / 2));
+    }
+    return { height: Math.round(b.height), centres: [...rows].sort((x, y) => x - y), overflow: document.getElementById('topbar').scrollWidth - document.getElementById('topbar').clientWidth };
+  });
+  t.log(`top bar ${bar.height} px high; its items' vertical centres ${JSON.stringify(bar.centres)}; horizontal overflow ${bar.overflow} px`);
+  t.check(bar.centres.at(-1) - bar.centres[0] <= 4, `the top bar wraps onto another line: its items' centres are at ${JSON.stringify(bar.centres)}`);
+  t.check(bar.overflow <= 0, `the top bar's items run ${bar.overflow} px past its right edge`);
+  // Four people fit: each chip whole inside the people's row, none scrolled out of sight.
+  const chips = await s.page.evaluate(() => {
+    const row = document.getElementById('presence').getBoundingClientRect();
+    return [...document.querySelectorAll('#presence .avatar')].map((c) => {
+      const r = c.getBoundingClientRect();
+      return { name: c.title.split(' (')[0], whole: r.left >= row.left - 0.5 && r.right <= row.right + 0.5, label: c.textContent };
+    });
+  });
+  t.log(`chips: ${chips.map((c) => `${c.name}${c.whole ? '' : ' (CUT)'}`).join(', ')}`);
+  t.check(chips.length === 4 && chips.every((c) => c.whole), `not every person's chip is whole in the top bar: ${JSON.stringify(chips)}`);
+  const rep = await areaReport(s.page);
+  for (const a of rep.areas) {
+    t.check(!a.missing && a.inWindow && a.covered === 0, `${a.name} (${a.sel}) is cut off: ${JSON.stringify(a)}`);
+    if (a.sel.includes('canvas') || a.sel.includes('view') || a.sel.includes('widget'))
+      t.check(Math.min(a.w, a.h) >= 150, `${a.name} is only ${a.w}x${a.h} with four people present`);
+  }
+  // What a narrow bar leaves out stays within reach: the name field and the title say it whole.
+  const title = await s.page.locator('#doc-title').getAttribute('title');
+  t.check(title && title.includes('car paint'), `the shortened title does not carry the whole name (title attribute ${JSON.stringify(title)})`);
+  for (const p of people) await p.close();
+});
+
 runner.test('the top bar stays; the wheel scrolls panels unless a canvas uses it, and the canvas says so', async (t) => {
   const { s } = await openEditor(t, 'default', { viewport: { width: 1280, height: 800 } });
   const bar0 = await s.box('#topbar');
@@ -198,7 +246,10 @@ runner.test('a placed gradient stays an object: the next gradient\'s settings ne
   t.log(`placed: ${first.op.gradient} at version ${first.ack.version}`);
   const layer0 = JSON.stringify((await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color);
   // Preparing the next gradient: kind, colours, a middle stop. Nothing is sent, nothing changes.
+  // While a gradient is placed its settings are folded into one button, which opens them.
   let from = s.sent.length;
+  assert(!(await s.page.locator('#gradient-kind').isVisible()), 'the next gradient\'s settings take room while a gradient is placed');
+  await s.page.locator('#gradient-next-toggle').click();
   await s.page.locator('#gradient-kind').selectOption('linear');
   await s.page.locator('#gradient-from').fill('#00ff00');
   await s.page.locator('#gradient-mid-on').check();

@@ -350,11 +350,6 @@ runner.test('brush stroke and gradient change the plane view there', async (t) =
 
 // ---- the paper's Figure 7, from nothing -------------------------------------------------------
 
-// Issue 5's "done": from a blank document, with the mouse alone (clicks, drags, and colour
-// pickers), an artist makes the Figure 7 trefoil: three keys (normal, tangent, bitangent), a
-// trefoil at each (larger toward the tangent keys), green, blue and red colour gradients from the
-// centre out, intensity falling off to the outline; halfway between the normal and bitangent keys
-// the green and red blend to yellow on the sketching plane.
 // An import is a set-layer at the layer's size, whose effect (issue 16) is the op itself, not
 // its texels cut into tiles: the studio's mirror must take it as it took restore-tiles.
 runner.test('an image imported over REST reaches the open studio: its mirror holds the layer the server holds', async (t) => {
@@ -383,22 +378,62 @@ runner.test('an image imported over REST reaches the open studio: its mirror hol
   await s.shot('imported');
 });
 
-runner.test('Figure 7 from a blank document, with the mouse alone', async (t) => {
-  const s = await Studio.open(t, env.browser, env.server, { doc: '', token: '', label: 'artist', viewport: VIEWPORT, waitConnected: false });
-  await s.page.goto(`${env.server.base}/#owner=${env.server.owner}`);
-  await s.page.locator('#doc-new').click();
-  await s.page.waitForURL(/[?&]doc=/, { timeout: 20000 });
-  await s.waitConnected();
-  await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
-  const url = new URL(s.page.url());
-  const id = url.searchParams.get('doc');
-  const token = decodeURIComponent(url.hash.replace(/^#token=/, ''));
+/**
+ * The artist's actions in a from-nothing test, counted: `act(promise)` counts one click, drag,
+ * choice or colour and, once it is done, checks that neither the page nor any panel is scrolled
+ * (Playwright scrolls a control into view before it uses it, so a scrolled panel means the artist
+ * would have had to scroll). `open()` starts a blank document from the document list.
+ */
+function artistActions(s) {
+  const log = { count: 0, scrolled: [] };
+  log.act = async (what) => {
+    log.count++;
+    const r = await what;
+    const scrolled = await s.page.evaluate(() => [...document.querySelectorAll('body *')]
+      .filter((e) => e.scrollTop > 0 || e.scrollLeft > 0).map((e) => e.id || e.className)
+      .concat(window.scrollY > 0 ? ['window'] : []));
+    if (scrolled.length) log.scrolled.push(`action ${log.count}: ${scrolled.join(', ')}`);
+    return r;
+  };
+  log.open = async () => {
+    await s.page.goto(`${env.server.base}/#owner=${env.server.owner}`);
+    // One action; it navigates, so the scroll check waits for the studio (the next action's).
+    log.count++;
+    await s.page.locator('#doc-new').click();
+    await s.page.waitForURL(/[?&]doc=/, { timeout: 20000 });
+    await s.waitConnected();
+    await s.page.waitForFunction(() => document.body.dataset.role === 'edit', null, { timeout: 10000 });
+    const url = new URL(s.page.url());
+    return { id: url.searchParams.get('doc'), token: decodeURIComponent(url.hash.replace(/^#token=/, '')) };
+  };
+  /** A double click on the light widget at unit-disk point `at` (a key there): one action. */
+  log.keyAt = async (at) => {
+    const widget = await s.box('#light-widget');
+    const [x, y] = [widget.x + ((at[0] * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - at[1] * 0.9) / 2) * widget.height];
+    const from = s.sent.length;
+    await log.act(s.page.mouse.dblclick(x, y));
+    return nextAck(s, from, { kind: 'add-configuration' });
+  };
+  return log;
+}
+
+// Issue 5's "done": from a blank document, with the mouse alone (clicks, drags, and colour
+// pickers), an artist makes the Figure 7 trefoil: three keys (normal, tangent, bitangent), a
+// trefoil at each (larger toward the tangent keys), green, blue and red colour gradients from the
+// centre out, intensity falling off to the outline; halfway between the normal and bitangent keys
+// the green and red blend to yellow on the sketching plane.
+// At 1280x800 (the smallest window the layout promises every area in), counting the actions:
+// the issue found Figure 7 took about 22 in the studio it was filed against.
+runner.test('Figure 7 from a blank document at 1280x800, with the mouse alone, in fewer than 22 actions', async (t) => {
+  const s = await Studio.open(t, env.browser, env.server, { doc: '', token: '', label: 'artist', viewport: { width: 1280, height: 800 }, waitConnected: false });
+  const artist = artistActions(s);
+  const { act } = artist;
+  const { id, token } = await artist.open();
   let rest = await env.server.doc(id, token);
   assert(rest.document.highlight.configs.length === 1, `a blank document has ${rest.document.highlight.configs.length} configurations`);
   assert(rest.name === 'untitled', `a new blank document is called "${rest.name}", not "untitled"`);
   await s.shot('blank');
 
-  // Keys: drag the light towards the tangent, add a key there; the same towards the bitangent.
   const widget = await s.box('#light-widget');
   const atDisk = ([x, y]) => [widget.x + ((x * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - y * 0.9) / 2) * widget.height];
   const dragLight = async (to) => {
@@ -409,55 +444,60 @@ runner.test('Figure 7 from a blank document, with the mouse alone', async (t) =>
     await s.page.mouse.move(x1, y1, { steps: 8 });
     await s.page.mouse.up();
   };
-  for (const to of [[0.97, 0], [0, 0.97]]) {
-    await dragLight(to);
-    const from = s.sent.length;
-    await s.page.locator('#key-add').click();
-    await nextAck(s, from, { kind: 'add-configuration' });
-  }
-  rest = await env.server.doc(id, token);
-  const keys = rest.document.highlight.configs.map((c) => c.key);
-  t.log(`keys: ${JSON.stringify(keys.map((k) => k.map((v) => +v.toFixed(2))))}`);
-  assert(keys.length === 3 && keys[1][0] > 0.9 && keys[2][1] > 0.9, `the keys are not normal, tangent, bitangent: ${JSON.stringify(keys)}`);
-
-  // Each key: select it in the key list, sketch its trefoil, paint its colour and intensity.
   const looks = [
     { size: 0.24, color: '#00ff00', name: 'green' },
     { size: 0.36, color: '#0000ff', name: 'blue' },
     { size: 0.36, color: '#ff0000', name: 'red' },
   ];
   const trefoil = (size) => (th) => size * (0.62 + 0.38 * Math.cos(3 * th));
-  for (let k = 0; k < 3; k++) {
-    await s.page.locator(`#key-list li:nth-child(${k + 1})`).click();
-    await s.page.waitForFunction((k) => window.glintStudio.selected === k, k, { timeout: 10000 });
-    await chooseTool(s, '#shape-tools', 'sketch');
+  const ramp = [];
+  for (let j = 0; j <= 10; j++) ramp.push([0.5, 0.02 + 0.096 * j]);
+  const sketchTrefoil = async (size) => {
     const E = await planeExtent(s);
-    const size = Math.min(looks[k].size, 0.95 * E / 1.0);
-    const stroke = polarStroke(trefoil(size), 0, 2 * Math.PI, 90).map(planeToFrac(E));
+    const stroke = polarStroke(trefoil(Math.min(size, 0.95 * E)), 0, 2 * Math.PI, 90).map(planeToFrac(E));
     stroke.push(stroke[0]);
-    let from = s.sent.length;
-    await s.stroke('#shape-canvas', stroke, { steps: 2 });
+    const from = s.sent.length;
+    await act(s.stroke('#shape-canvas', stroke, { steps: 2 }));
     await nextAck(s, from, { kind: 'sketch-fit' });
-    // Colour: a linear gradient from the centre (b = 0) to the outline (b = 1), full colour to 45%.
-    await s.page.locator('#colour-tools [data-layer=color]').click();
-    await chooseTool(s, '#colour-tools', 'gradient');
-    await s.page.locator('#gradient-kind').selectOption('linear');
-    await s.page.locator('#gradient-from').fill(looks[k].color);
-    await s.page.locator('#gradient-to').fill(looks[k].color.replace(/ff/g, '73'));
-    const ramp = [];
-    for (let j = 0; j <= 10; j++) ramp.push([0.5, 0.02 + 0.096 * j]);
-    from = s.sent.length;
-    await s.stroke('#colour-canvas', ramp.map(layerToFrac), { steps: 2 });
+  };
+  // Colour: a linear gradient from the centre (b = 0) to the outline (b = 1), full colour to 45%.
+  const colourRamp = async (look) => {
+    await act(s.page.locator('#gradient-from').fill(look.color));
+    await act(s.page.locator('#gradient-to').fill(look.color.replace(/ff/g, '73')));
+    const from = s.sent.length;
+    await act(s.stroke('#colour-canvas', ramp.map(layerToFrac), { steps: 2 }));
     await nextAck(s, from, { kind: 'gradient' });
-    // Intensity: white at the centre to black at the outline.
-    await s.page.locator('#colour-tools [data-layer=intensity]').click();
-    await s.page.locator('#gradient-from').fill('#ffffff');
-    await s.page.locator('#gradient-to').fill('#000000');
-    from = s.sent.length;
-    await s.stroke('#colour-canvas', ramp.map(layerToFrac), { steps: 2 });
-    await nextAck(s, from, { kind: 'gradient' });
+  };
+
+  // The normal key: its trefoil, the green ramp, and the intensity from white at the centre to
+  // black at the outline (the intensity layer's own next-gradient settings start white to black).
+  await sketchTrefoil(looks[0].size);
+  await act(chooseTool(s, '#colour-tools', 'gradient'));
+  await colourRamp(looks[0]);
+  await act(s.page.locator('#colour-tools [data-layer=intensity]').click());
+  const intensityStops = await s.page.evaluate(() => [document.getElementById('gradient-from').value, document.getElementById('gradient-to').value]);
+  t.check(JSON.stringify(intensityStops) === JSON.stringify(['#ffffff', '#000000']), `the intensity layer's next gradient is ${intensityStops}, not its own white to black`);
+  let from = s.sent.length;
+  await act(s.stroke('#colour-canvas', ramp.map(layerToFrac), { steps: 2 }));
+  await nextAck(s, from, { kind: 'gradient' });
+  await s.shot('key-0-green');
+  // The tangent and bitangent keys: a double click on the light widget adds each as a copy of
+  // the key before (its trefoil, its intensity), then a larger trefoil and its own colour.
+  for (const [k, at] of [[1, [0.97, 0]], [2, [0, 0.97]]]) {
+    await artist.keyAt(at);
+    await s.page.waitForFunction((k) => window.glintStudio.selected === k, k, { timeout: 10000 });
+    await sketchTrefoil(looks[k].size);
+    await act(s.page.locator('#colour-tools [data-layer=color]').click());
+    await colourRamp(looks[k]);
     await s.shot(`key-${k}-${looks[k].name}`);
   }
+  t.log(`${artist.count} actions (clicks, drags, colours and choices) from a blank document to Figure 7`);
+  assert(artist.scrolled.length === 0, `the artist would have had to scroll: ${artist.scrolled.join('; ')}`);
+  assert(artist.count < 22, `Figure 7 took ${artist.count} actions`);
+  rest = await env.server.doc(id, token);
+  const keys = rest.document.highlight.configs.map((c) => c.key);
+  t.log(`keys: ${JSON.stringify(keys.map((k) => k.map((v) => +v.toFixed(2))))}`);
+  assert(keys.length === 3 && keys[1][0] > 0.9 && keys[2][1] > 0.9, `the keys are not normal, tangent, bitangent: ${JSON.stringify(keys)}`);
 
   // The document is Figure 7's: three trefoils, the tangent keys' larger, the colours in place.
   rest = await env.server.doc(id, token);
@@ -512,6 +552,188 @@ runner.test('Figure 7 from a blank document, with the mouse alone', async (t) =>
   t.log(`plane view centre halfway between the normal and bitangent keys: rgb ${centre.map((x) => x.toFixed(0))}`);
   assert(centre[0] > 100 && centre[1] > 100 && centre[2] < 0.5 * Math.min(centre[0], centre[1]),
     `the centre is not yellow (green and red blended): rgb ${centre.map((x) => x.toFixed(0))}`);
+});
+
+// ---- the paper's Figure 8, from nothing -------------------------------------------------------
+
+// Issue 13's "done": the dispersion example (paper section 5, Figure 8) from a blank document,
+// with the mouse alone and counting the artist's actions: a circle at the normal key with a white
+// radial gradient, a rectangle at the grazing keys with a rainbow across it, Cartesian lookups
+// throughout. The rainbow takes five stops: the placed gradient's "+ stop" inserts one in the
+// widest gap (in the colour the gradient has there), and its colour is set like any other's.
+runner.test('Figure 8 from a blank document at 1280x800, with the mouse alone, in fewer than 40 actions', async (t) => {
+  // The smallest window the layout promises every area of Figure 3 in: nothing here may scroll.
+  const s = await Studio.open(t, env.browser, env.server, { doc: '', token: '', label: 'artist', viewport: { width: 1280, height: 800 }, waitConnected: false });
+  const artist = artistActions(s);
+  const { act } = artist;
+  const { id, token } = await artist.open();
+
+  const widget = await s.box('#light-widget');
+  const atDisk = ([x, y]) => [widget.x + ((x * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - y * 0.9) / 2) * widget.height];
+  const dragLight = async (to) => {
+    const [x0, y0] = atDisk([-0.3, -0.3]);
+    const [x1, y1] = atDisk(to);
+    await s.page.mouse.move(x0, y0);
+    await s.page.mouse.down();
+    await s.page.mouse.move(x1, y1, { steps: 8 });
+    await s.page.mouse.up();
+    artist.count++;
+  };
+  const sketch = async (points) => {
+    const E = await planeExtent(s);
+    const from = s.sent.length;
+    await act(s.stroke('#shape-canvas', points.map(planeToFrac(E)), { steps: 2 }));
+    await nextAck(s, from, { kind: 'sketch-fit' });
+  };
+  const placeGradient = async (a, b) => {
+    const from = s.sent.length;
+    const line = [];
+    for (let j = 0; j <= 10; j++) line.push([a[0] + ((b[0] - a[0]) * j) / 10, a[1] + ((b[1] - a[1]) * j) / 10]);
+    await act(s.stroke('#colour-canvas', line.map(layerToFrac), { steps: 2 }));
+    await nextAck(s, from, { kind: 'gradient' });
+  };
+  const reviseAnd = async (what) => {
+    const from = s.sent.length;
+    await act(what());
+    await nextAck(s, from, { kind: 'gradient' });
+  };
+  const pickLayer = (layer) => act(s.page.locator(`#colour-tools [data-layer=${layer}]`).click());
+  const cartesian = async () => {
+    const from = s.sent.length;
+    await act(s.page.locator('#param-cartesian').click());
+    await nextAck(s, from, { kind: 'set-parameterisation' });
+  };
+
+  // The normal key: a circle, Cartesian, a white-to-grey radial colour, intensity to black.
+  await act(chooseTool(s, '#shape-tools', 'sketch'));
+  const circle = polarStroke(() => 0.2, 0, 2 * Math.PI, 72);
+  circle.push(circle[0]);
+  await sketch(circle);
+  await cartesian();
+  await pickLayer('color');
+  await act(chooseTool(s, '#colour-tools', 'gradient'));
+  await act(s.page.locator('#gradient-kind').selectOption('radial'));
+  await act(s.page.locator('#gradient-to').fill('#a0a0a0'));
+  await placeGradient([0.5, 0.5], [1, 0.5]);
+  await pickLayer('intensity');
+  await act(s.page.locator('#gradient-to').fill('#000000'));
+  await placeGradient([0.5, 0.5], [1, 0.5]);
+  await s.shot('normal-key');
+
+  // The tangent key, a copy of the normal one (a double click on the light widget): a rectangle,
+  // and a rainbow across it.
+  await artist.keyAt([0.97, 0]);
+  await s.page.waitForFunction(() => window.glintStudio.selected === 1, null, { timeout: 10000 });
+  const rectangle = [];
+  const corners = [[0.42, -0.2], [0.42, 0.2], [-0.42, 0.2], [-0.42, -0.2], [0.42, -0.2]];
+  for (let c = 0; c < 4; c++)
+    for (let j = 0; j < 12; j++) {
+      const [a, b] = [corners[c], corners[c + 1]];
+      rectangle.push([a[0] + ((b[0] - a[0]) * j) / 12, a[1] + ((b[1] - a[1]) * j) / 12]);
+    }
+  rectangle.push(rectangle[0]);
+  await sketch(rectangle);
+  await pickLayer('color');
+  await act(s.page.locator('#gradient-kind').selectOption('linear'));
+  await act(s.page.locator('#gradient-from').fill('#b300e7'));
+  await act(s.page.locator('#gradient-mid-on').check());
+  await act(s.page.locator('#gradient-mid').fill('#00e633'));
+  await act(s.page.locator('#gradient-to').fill('#ff0000'));
+  await placeGradient([0.05, 0.5], [0.95, 0.5]);
+  // Two more stops: blue between violet and green, yellow between green and red.
+  await reviseAnd(() => s.page.locator('#placed-stop-add').click());
+  await reviseAnd(() => s.page.locator('#placed-stops input[type=color][data-stop="1"]').fill('#1a33ff'));
+  await reviseAnd(() => s.page.locator('#placed-stop-add').click());
+  await reviseAnd(() => s.page.locator('#placed-stops input[type=color][data-stop="3"]').fill('#ffee00'));
+  await s.shot('rainbow-placed');
+  // With a five-stop gradient placed, its controls leave the colour area its canvas.
+  const canvas = await s.page.evaluate(() => {
+    const r = document.getElementById('colour-canvas').getBoundingClientRect();
+    return { w: Math.round(r.width), h: Math.round(r.height), bottom: Math.round(r.bottom), window: window.innerHeight };
+  });
+  t.log(`colour canvas with the rainbow placed: ${canvas.w}x${canvas.h}, bottom at ${canvas.bottom} of ${canvas.window}`);
+  assert(Math.min(canvas.w, canvas.h) >= 150 && canvas.bottom <= canvas.window, `the placed gradient's controls leave the colour canvas ${JSON.stringify(canvas)}`);
+  // The intensity layer keeps its own stops (white to black, as placed on the normal key).
+  await pickLayer('intensity');
+  await act(s.page.locator('#gradient-kind').selectOption('radial'));
+  await act(s.page.locator('#gradient-to').fill('#959595'));
+  await placeGradient([0.5, 0.5], [1, 0.5]);
+  await s.shot('tangent-key');
+
+  // The bitangent key: a copy of the tangent one.
+  await artist.keyAt([0, 0.97]);
+  t.log(`${artist.count} actions (clicks, drags, colours and choices) from a blank document to Figure 8`);
+
+  // The document is Figure 8's.
+  const rest = await env.server.doc(id, token);
+  const h = rest.document.highlight;
+  assert(h.configs.length === 3, `${h.configs.length} keys, not three`);
+  const keys = h.configs.map((c) => c.key);
+  assert(keys[0][2] > 0.99 && keys[1][0] > 0.9 && keys[2][1] > 0.9, `the keys are not normal, tangent, bitangent: ${JSON.stringify(keys)}`);
+  assert(h.configs.every((c) => c.parameterisation === 'cartesian'), `not every key looks its layers up in Cartesian coordinates: ${h.configs.map((c) => c.parameterisation)}`);
+  const spread = (c) => {
+    const r = [];
+    for (let j = 0; j < 360; j++) r.push(curveRadius(h.angles, c.points, (2 * Math.PI * j) / 360));
+    return Math.max(...r) / Math.min(...r);
+  };
+  const spreads = h.configs.map(spread);
+  t.log(`outline max / min radius: ${spreads.map((x) => x.toFixed(2)).join(', ')}`);
+  assert(spreads[0] < 1.1, `the normal key's outline is not a circle (max / min radius ${spreads[0]})`);
+  assert(spreads[1] > 1.8 && spreads[2] > 1.8, 'the grazing keys\' outlines are not the rectangle');
+  const texel = (layer, a, b, channels) => {
+    if ('fill' in layer) return Array.isArray(layer.fill) ? layer.fill : [layer.fill];
+    const n = layer.width;
+    const bytes = Buffer.from(layer.data, 'base64');
+    const f = new Float32Array(bytes.buffer, bytes.byteOffset, bytes.length / 4);
+    const i = (Math.round(b * (n - 1)) * n + Math.round(a * (n - 1))) * channels;
+    return Array.from(f.slice(i, i + channels));
+  };
+  const hue = ([r, g, b]) => {
+    const mx = Math.max(r, g, b), mn = Math.min(r, g, b);
+    if (mx - mn < 1e-6) return NaN;
+    const hh = mx === r ? ((g - b) / (mx - mn)) % 6 : mx === g ? (b - r) / (mx - mn) + 2 : (r - g) / (mx - mn) + 4;
+    return (60 * hh + 360) % 360;
+  };
+  const across = [0.1, 0.3, 0.5, 0.7, 0.92].map((a) => hue(texel(h.configs[1].color, a, 0.5, 3)));
+  t.log(`the tangent key's colour across the rectangle: hues ${across.map((x) => x.toFixed(0)).join(', ')} degrees`);
+  assert(across.every((x, k) => k === 0 || x < across[k - 1] - 20) && across[0] > 245 && across.at(-1) < 30,
+    `the tangent key's colour is not a rainbow from violet to red: hues ${across.map((x) => x.toFixed(0))}`);
+  assert(JSON.stringify(h.configs[2].color) === JSON.stringify(h.configs[1].color), 'the bitangent key is not the tangent key\'s copy');
+  const white = texel(h.configs[0].color, 0.5, 0.5, 3);
+  assert(white.every((v) => v > 0.9), `the normal key is not white at its centre: ${white}`);
+  const fall = [0.5, 0.95].map((b) => texel(h.configs[0].intensity, 0.5, b, 1)[0]);
+  assert(fall[0] > 0.9 && fall[1] < 0.2, `the normal key's intensity does not fall off to its edge: ${fall}`);
+
+  // At a grazing light the plane view shows the rainbow: violet or blue to the left, red to the right.
+  await dragLight([0.97, 0]);
+  const v = await s.version();
+  await sleep(300);
+  await s.settle('#plane-view', v);
+  const row = await s.page.evaluate(() => {
+    const c = document.querySelector('#plane-view');
+    const copy = document.createElement('canvas');
+    copy.width = c.width; copy.height = c.height;
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(c, 0, 0);
+    return [0.3, 0.7].map((fx) => {
+      const d = ctx.getImageData(Math.floor(c.width * fx) - 2, Math.floor(c.height / 2) - 2, 4, 4).data;
+      const m = [0, 0, 0];
+      for (let i = 0; i < d.length; i += 4) for (let k = 0; k < 3; k++) m[k] += d[i + k] / (d.length / 4);
+      return m;
+    });
+  });
+  await s.shot('grazing-light');
+  t.log(`plane view at the tangent key, 30% and 70% across: rgb ${row.map((m) => m.map((x) => x.toFixed(0)).join('/')).join(', ')}`);
+  assert(row[0][2] > row[0][0] && row[1][0] > row[1][2], `the plane view does not show the rainbow across the rectangle: ${JSON.stringify(row)}`);
+  // Nothing of it needed a scroll: not the page, and no panel (Playwright scrolls a control into
+  // view before it clicks it; a panel scrolled from 0 would show that it had to).
+  const scrolled = await s.page.evaluate(() => ({
+    y: window.scrollY, over: document.scrollingElement.scrollHeight - window.innerHeight,
+    panels: [...document.querySelectorAll('body *')].filter((e) => e.scrollTop > 0 || e.scrollLeft > 0).map((e) => e.id || e.className),
+  }));
+  assert(scrolled.y === 0 && scrolled.over <= 0 && scrolled.panels.length === 0, `the page or a panel scrolled (${JSON.stringify(scrolled)})`);
+  assert(artist.scrolled.length === 0, `the artist would have had to scroll: ${artist.scrolled.join('; ')}`);
+  assert(artist.count < 40, `Figure 8 took ${artist.count} actions`);
 });
 
 // ---- light -------------------------------------------------------------------------------------

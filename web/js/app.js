@@ -254,6 +254,7 @@ class Studio {
     this.conn.addEventListener('closed', (e) => notify(e.detail.reason === 'unauthorized' || e.detail.code === 4005 ? plainError({ code: 'unauthorized' }) : `The server closed the connection: ${e.detail.reason || e.detail.code}.`));
     this.conn.connect();
     new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
+    new ResizeObserver(() => this.fitPresence()).observe($('topbar'));
   }
 
   // ---- server messages ----
@@ -492,9 +493,11 @@ class Studio {
     const v = this.mirror.version;
     setAttr(el, 'data-version', String(v));
     const slow = this.pendingEdits > 0 && performance.now() - this.pendingSince >= SAVING_SHOWN_AFTER_MS - 1;
-    if (!this.conn || this.conn.state !== 'connected') setText(el, this.mirror.doc ? `offline, showing version ${v}` : 'not connected');
-    else if (slow) setText(el, 'saving…');
-    else setText(el, `saved, version ${v}`);
+    let text = `saved, version ${v}`;
+    if (!this.conn || this.conn.state !== 'connected') text = this.mirror.doc ? `offline, showing version ${v}` : 'not connected';
+    else if (slow) text = 'saving…';
+    setText(el, text);
+    setAttr(el, 'title', text);  // a narrow top bar shortens it
   }
 
   // ---- views ----
@@ -892,6 +895,22 @@ class Studio {
       else b.addEventListener('click', () => this.follow(this.following === id ? null : id));
       box.append(b);
     }
+    this.fitPresence();
+  }
+
+  /**
+   * The people's chips show names while the top bar has room for them; when it has not, only
+   * their initials, "you" and key badges (the names stay in the chips' tooltips and accessible
+   * names), so that the bar stays one line (studio.css) and nobody is hidden.
+   */
+  fitPresence() {
+    const box = $('presence'), bar = $('topbar');
+    box.classList.remove('compact', 'crowded');
+    if (box.scrollWidth <= box.clientWidth + 1) return;
+    box.classList.add('compact');
+    // Compact chips take their whole width; with more people than that leaves room for, the
+    // row gives way and scrolls sideways.
+    if (bar.scrollWidth > bar.clientWidth + 1) box.classList.add('crowded');
   }
 
   /** Shows this person's name in the name field (unless they are typing in it). */
@@ -1046,6 +1065,7 @@ class Studio {
     }
     this.selected = this.clampSelection(this.selected, doc.highlight.configs.length);
     setText($('doc-title'), doc.name);
+    setAttr($('doc-title'), 'title', doc.name);  // a narrow top bar shortens the name; this says it whole
     if (document.title !== `${doc.name} · Glint`) document.title = `${doc.name} · Glint`;
     const c = this.selectedConfig;
     setText($('colour-hint'), `${this.keyLabel(this.selected)} · ${c.parameterisation}`);
@@ -1307,6 +1327,13 @@ class Studio {
     // The placed gradient's own controls (the tool's settings above are for the next one).
     $('placed-kind').addEventListener('change', (e) => this.colour.editPlaced({ gradient: e.target.value }));
     $('placed-done').addEventListener('click', () => this.colour.finishGradient());
+    // The next gradient's settings, folded while a gradient is placed: the button opens them.
+    $('gradient-next-toggle').addEventListener('click', () => {
+      const open = !$('gradient-next').classList.contains('open');
+      $('gradient-next').classList.toggle('open', open);
+      $('gradient-next-toggle').setAttribute('aria-expanded', String(open));
+      $('gradient-next-toggle').textContent = open ? 'next gradient ▾' : 'next gradient ▸';
+    });
     $('eyedropper').addEventListener('click', () => this.armEyedropper(!this.eyedropperArmed));
     const param = (p) => () => this.edit({ kind: 'set-parameterisation', config: this.selected, parameterisation: p }).catch(() => {});
     $('param-polar').addEventListener('click', param('polar'));
@@ -1534,7 +1561,10 @@ class Studio {
   setLayer(layer) {
     // The last gradient was placed on the other layer: stop colours picked from now on are for
     // the next gradient, not a revision of that one.
-    if (layer !== this.colour.layer) this.colour.finishGradient();
+    if (layer !== this.colour.layer) {
+      this.colour.finishGradient();
+      this.colour.swapGradientSettings(this.colour.layer, layer);
+    }
     this.colour.layer = layer;
     $('colour-tools').dataset.layer = layer;
     pressed($('colour-tools'), '[data-layer]', layer, 'layer');

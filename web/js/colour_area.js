@@ -45,6 +45,24 @@ function srgb8(l) {
   return SRGB_TABLE[Math.round(Math.min(Math.max(l, 0), 1) * SRGB_STEPS)];
 }
 
+/** The most stops a gradient may have (core/ops.h kMaxGradientStops). */
+export const MAX_GRADIENT_STOPS = 64;
+
+/**
+ * `stops` with one more, in the middle of the widest gap between neighbours, in the colour the
+ * gradient has there (linear interpolation in linear RGB, as core rasterises it): the picture
+ * does not change until the artist gives the new stop another colour or place.
+ */
+export function withStopAdded(stops) {
+  let widest = 0;
+  for (let k = 1; k < stops.length - 1; ++k)
+    if (stops[k + 1].position - stops[k].position > stops[widest + 1].position - stops[widest].position) widest = k;
+  const a = stops[widest], b = stops[widest + 1];
+  const position = Math.round(((a.position + b.position) / 2) * 1000) / 1000;
+  const color = a.color.map((v, i) => Math.round(((v + b.color[i]) / 2) * 1e6) / 1e6);
+  return [...stops.slice(0, widest + 1), { position, color }, ...stops.slice(widest + 1)];
+}
+
 /** The blank layer a new key starts with: white colour, full intensity. */
 export const BLANK = { color: [1, 1, 1], intensity: 1 };
 
@@ -223,6 +241,30 @@ export class ColourArea {
     return sent;
   }
 
+  /**
+   * The next gradient's stops are each layer's own: a grey ramp for the intensity stays white to
+   * black while the colour layer's gradients are green, and switching layers never makes the
+   * artist pick the stops again (the kind, the gradient's shape, is the same for both). Keeps the
+   * stops of layer `from` and shows `to`'s (the page's defaults until `to` has its own).
+   */
+  swapGradientSettings(from, to) {
+    const ids = ['gradient-from', 'gradient-mid-on', 'gradient-mid-pos', 'gradient-mid', 'gradient-to'];
+    const read = (id) => { const e = document.getElementById(id); return e.type === 'checkbox' ? e.checked : e.value; };
+    this.gradientSettings ??= {};
+    this.gradientSettings[from] = Object.fromEntries(ids.map((id) => [id, read(id)]));
+    // What the page starts with (the markup's values).
+    const initial = (e) => (e.type === 'checkbox' ? e.defaultChecked
+      : e.tagName === 'SELECT' ? (e.querySelector('option[selected]') ?? e.options[0]).value : e.defaultValue);
+    this.gradientDefaults ??= Object.fromEntries(ids.map((id) => [id, initial(document.getElementById(id))]));
+    const next = this.gradientSettings[to] ?? this.gradientDefaults;
+    for (const id of ids) {
+      const e = document.getElementById(id);
+      const v = next[id];
+      if (e.type === 'checkbox') { if (e.checked !== v) { e.checked = v; e.dispatchEvent(new Event('change', { bubbles: true })); } }
+      else if (e.value !== v) { e.value = v; e.dispatchEvent(new Event('input', { bubbles: true })); e.dispatchEvent(new Event('change', { bubbles: true })); }
+    }
+  }
+
   /** The gradient op of the tool's settings: its kind, two or three stops, the opacity. */
   gradientOp(config, space, start, end) {
     const value = (id) => document.getElementById(id).value;
@@ -289,7 +331,8 @@ export class ColourArea {
         stops[k].color = hexToLinear(colour.value);
         this.revise({ stops });
       });
-      label.append(`stop ${k + 1}`, colour);
+      label.title = `Stop ${k + 1} of ${g.stops.length}, at ${stop.position.toFixed(2)}`;
+      label.append(colour);
       if (k > 0 && k < g.stops.length - 1) {
         const at = document.createElement('input');
         at.type = 'range'; at.min = '0'; at.max = '1'; at.step = '0.01'; at.value = String(stop.position);
@@ -301,9 +344,25 @@ export class ColourArea {
           this.revise({ stops });
         });
         label.append(at);
+        const remove = document.createElement('button');
+        remove.type = 'button';
+        remove.className = 'stop-remove';
+        remove.textContent = '\u00d7';
+        remove.title = `Remove stop ${k + 1}`;
+        remove.setAttribute('aria-label', `Remove stop ${k + 1} of the placed gradient`);
+        remove.addEventListener('click', () => this.revise({ stops: this.placed.op.stops.filter((_, j) => j !== k) }));
+        label.append(remove);
       }
       box.append(label);
     });
+    const add = document.createElement('button');
+    add.type = 'button';
+    add.id = 'placed-stop-add';
+    add.textContent = '+ stop';
+    add.disabled = g.stops.length >= MAX_GRADIENT_STOPS;
+    add.title = 'Add a stop in the middle of the widest gap between two stops, in the colour the gradient has there (then set its colour and place)';
+    add.addEventListener('click', () => this.revise({ stops: withStopAdded(this.placed.op.stops) }));
+    box.append(add);
   }
 
   editPlaced(changes) { this.revise(changes); }

@@ -2,8 +2,8 @@
 // above N (orthographic: a direction (x, y, z) sits at (x, y) in the unit disk). Keys of the
 // configurations are dots, each with its name ("key N" when it has none; the one this page has
 // selected ringed), the current light a sun.
-// Dragging moves the light; clicking a key selects its configuration for this page only (others
-// see it in presence); Shift- or Alt-dragging a key (edit mode) moves it, live: its
+// Dragging moves the light; double-clicking away from the keys adds a key there; clicking a key
+// selects its configuration for this page only (others see it in presence); Shift- or Alt-dragging a key (edit mode) moves it, live: its
 // set-key-direction ops stream while the button is down (js/op_stream.js, one `drag` id), so the
 // views follow the key and one undo takes the whole drag back (docs/protocol.md, "Drags").
 import { OpStream } from './op_stream.js';
@@ -21,6 +21,20 @@ export class LightWidget {
     canvas.addEventListener('pointermove', (e) => this.move(e));
     canvas.addEventListener('pointerup', (e) => this.up(e));
     canvas.addEventListener('keydown', (e) => this.key(e));
+    canvas.addEventListener('dblclick', (e) => this.doubleClick(e));
+  }
+
+  /**
+   * A double click away from the keys adds a key there (as "Add key" does, with its choice of
+   * copy, blank or default): the first click of it already moved the light there.
+   */
+  doubleClick(e) {
+    if (!this.studio.canEdit) return;
+    const p = this.toDisk(e);
+    if (this.keyAt(p) >= 0) return;  // on a key the clicks selected it
+    e.preventDefault();
+    this.studio.setLight(LightWidget.direction(p));
+    this.studio.addKey();
   }
 
   /** Canvas pixel -> unit-disk point, clamped inside the disk. */
