@@ -4,13 +4,14 @@
 // The document keeps every layer at layerSize x layerSize float texels (layer.h). The GPU needs
 // less: a layer that varies along one axis only (the linear gradients of the paper's examples)
 // loses nothing at width 1; a smooth one survives halving; values <= 1 fit in 8 bits where their
-// rounding is invisible. chooseLayerStorage() picks, per highlight, one texture for every
-// configuration (one texture-array slice each, as the shaders read them):
+// rounding is invisible, and a described layer needs no texel at all (below). chooseLayerStorage()
+// picks, per highlight, one texture for the configurations that need one (one texture-array
+// slice each, as the shaders read them):
 //
 //   channels   what the texture holds: colour and intensity (RGBA), colour only (RGBA, alpha
 //              the configuration's constant intensity) or intensity only (one channel, read as
-//              alpha through the texture swizzle); none when every layer is uniform (the
-//              values are uniforms, as before).
+//              alpha through the texture swizzle); none when no layer is textured (uniform
+//              layers' values are uniforms, described layers' gradients parameters).
 //   precision  Half: 16-bit floats (RGBA16F, R16F; HDR values kept). Unorm8: 8 bits per
 //              channel, colour sRGB-encoded (SRGB8_ALPHA8: the GPU decodes to linear before it
 //              filters), intensity linear (the alpha of SRGB8_ALPHA8, or R8).
@@ -20,7 +21,8 @@
 //              height) (layer.h's addressing, the configuration's wrap), then rounded to the
 //              precision.
 //
-// The error bound. For a candidate, every configuration and every stored channel, the error is
+// The error bound. For a candidate and every layer the shader reads from the texture (the stored
+// channels of the sliced configurations whose source is the texture: see below), the error is
 //   E = max over the layer space a lookup reads of |p(stored(a, b)) - p(full(a, b))|,
 // stored and full being the two bilinear lookups (the stored one of the decoded texels, as the
 // GPU filters them), and p the sRGB encoding extended above 1 with slope 1 (p(x) = srgb(x) for
@@ -165,8 +167,8 @@ struct DecodedSlice {
 };
 DecodedSlice decodeSlice(const std::uint8_t* slice, const LayerStorage& storage);
 
-/// E of the header comment for `storage`, the largest over every configuration and stored
-/// channel (0 for None).
+/// E of the header comment for `storage`, the largest over every layer read from the texture
+/// (0 for None).
 double storageError(const Highlight& h, const LayerStorage& storage);
 
 /// p of the header comment: sRGB encoding, continued with slope 1 above 1.
