@@ -219,27 +219,26 @@ runner.test('a turn of the wheel scales the curve live (the ops stream as it tur
   assert(JSON.stringify(undone.points) === JSON.stringify(before.points), `one undo did not take back the whole turn of the wheel: radius ${undone.points[0].radius}, was ${before.points[0].radius}`);
 });
 
-runner.test('dragging a placed gradient\'s end handle streams its revisions, the 3D view follows, one undo puts the layer back', async (t) => {
-  const { d, s } = await openEditor(t, 'default');
-  await s.page.locator('#colour-tools [data-layer=color]').click();
-  await chooseTool(s, '#colour-tools', 'gradient');
-  // The canvas moves when the placed gradient's controls show: its box is taken each time.
+/**
+ * Places a gradient on the colour area from (0.2, 0.5) to (0.45, 0.5) with the tool's settings,
+ * then drags its end handle to (0.9, 0.7) in MOVES moves, reading what the page sent and drew
+ * before the button went up. Returns the placing's {op, ack}, the drag's `from` (sent index) and
+ * what checkStreamed needs. (The canvas moves when the placed gradient's controls show: its box
+ * is taken each time.)
+ */
+async function placeAndDragEnd(s, what) {
+  const m = s.page.mouse;
   let box = await s.box('#colour-canvas');
   const px = ([a, b]) => { const [fx, fy] = layerToFrac([a, b]); return [box.x + fx * box.width, box.y + fy * box.height]; };
-  // Place a gradient from (0.2, 0.5) to (0.45, 0.5).
   let from = s.sent.length;
-  const m = s.page.mouse;
   await m.move(...px([0.2, 0.5]));
   await m.down();
   for (let k = 1; k <= 6; k++) await m.move(...px([0.2 + (0.25 * k) / 6, 0.5]));
   await m.up();
   const placed = await nextAck(s, from, { kind: 'gradient' });
   await waitAnswered(s, from);
-  const layerOf = async () => JSON.stringify((await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color);
-  const layerPlaced = await layerOf();
-  const v0 = (await env.server.doc(d.id, d.view_token)).version;
-  await s.settle('#model-view', v0);
-  // Drag its end handle from where it was placed to (0.9, 0.7), in MOVES moves.
+  const afterPlacing = await what(placed);
+  await s.settle('#model-view', await s.version());
   from = s.sent.length;
   const model0 = await s.frameState('#model-view');
   const end = placed.op.end;
@@ -255,8 +254,19 @@ runner.test('dragging a placed gradient\'s end handle streams its revisions, the
   const sentDuring = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op');
   const ms = Date.now() - t0;
   await m.up();
+  const ackedDuring = s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length;
+  return { placed, afterPlacing, from, streamed: { model0, during, sentDuring, ackedDuring, ms } };
+}
+
+runner.test('dragging a placed gradient\'s end handle streams its revisions, the 3D view follows, one undo puts the layer back', async (t) => {
+  const { d, s } = await openEditor(t, 'default');
+  await s.page.locator('#colour-tools [data-layer=color]').click();
+  await chooseTool(s, '#colour-tools', 'gradient');
+  const layerOf = async () => JSON.stringify((await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color);
+  const { placed, afterPlacing: layerPlaced, from, streamed } = await placeAndDragEnd(s, () => layerOf());
+  const end = placed.op.end;
   await s.shot('handle-released');
-  checkStreamed(t, { model0, during, sentDuring, ackedDuring: s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length, ms }, 'gradient end handle');
+  checkStreamed(t, streamed, 'gradient end handle');
   await waitAnswered(s, from);
   const last = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op').at(-1);
   t.log(`the last revision: end ${JSON.stringify(last.op.end)}`);
@@ -282,44 +292,21 @@ runner.test('dragging a translucent gradient\'s handle is live too, and leaves o
   await s.page.locator('#colour-tools [data-layer=color]').click();
   // Something under the gradient, so that a piled-up drag would show.
   await chooseTool(s, '#colour-tools', 'brush');
-  let from = s.sent.length;
+  const painted = s.sent.length;
   await s.stroke('#colour-canvas', [[0.3, 0.4], [0.7, 0.6]].map(layerToFrac), { steps: 6 });
-  await nextAck(s, from, { kind: 'brush-stroke' });
-  await waitAnswered(s, from);
+  await nextAck(s, painted, { kind: 'brush-stroke' });
+  await waitAnswered(s, painted);
   const before = (await env.server.doc(d.id, d.view_token)).document.highlight.configs[0].color;
   await chooseTool(s, '#colour-tools', 'gradient');
   await s.page.locator('#brush-opacity').fill('0.5');
   await s.page.locator('#gradient-from').fill('#ff0000');
   await s.page.locator('#gradient-to').fill('#0000ff');
-  let box = await s.box('#colour-canvas');
-  const px = ([a, b]) => { const [fx, fy] = layerToFrac([a, b]); return [box.x + fx * box.width, box.y + fy * box.height]; };
-  from = s.sent.length;
-  const m = s.page.mouse;
-  await m.move(...px([0.2, 0.5]));
-  await m.down();
-  for (let k = 1; k <= 6; k++) await m.move(...px([0.2 + (0.25 * k) / 6, 0.5]));
-  await m.up();
-  const placed = await nextAck(s, from, { kind: 'gradient' });
-  assert(placed.op.opacity === 0.5, `the gradient was placed at opacity ${placed.op.opacity}`);
-  await waitAnswered(s, from);
-  await s.settle('#model-view', (await env.server.doc(d.id, d.view_token)).version);
-  from = s.sent.length;
-  const model0 = await s.frameState('#model-view');
-  const end = placed.op.end;
-  box = await s.box('#colour-canvas');
-  await m.move(...px(end));
-  await m.down();
-  const t0 = Date.now();
-  for (let k = 1; k <= MOVES; k++) {
-    await m.move(...px([end[0] + ((0.9 - end[0]) * k) / MOVES, end[1] + ((0.7 - end[1]) * k) / MOVES]));
-    await sleep(MOVE_MS);
-  }
-  const during = await s.frameState('#model-view');
-  const sentDuring = s.sent.slice(from).map((e) => e.msg).filter((msg) => msg.type === 'op');
-  const ms = Date.now() - t0;
-  await m.up();
+  const { placed, from, streamed } = await placeAndDragEnd(s, async (p) => {
+    assert(p.op.opacity === 0.5, `the gradient was placed at opacity ${p.op.opacity}`);
+  });
+  const sentDuring = streamed.sentDuring;
   await s.shot('translucent-released');
-  checkStreamed(t, { model0, during, sentDuring, ackedDuring: s.received.filter((e) => e.t >= t0 && e.msg.type === 'ack').length, ms }, 'translucent gradient end handle');
+  checkStreamed(t, streamed, 'translucent gradient end handle');
   const undos = s.sent.slice(from).filter((e) => e.msg.type === 'undo').length;
   assert(undos === 1, `the drag sent ${undos} undos (one: the placed gradient's, before the drag)`);
   await waitAnswered(s, from);

@@ -406,13 +406,27 @@ function artistActions(s) {
     const url = new URL(s.page.url());
     return { id: url.searchParams.get('doc'), token: decodeURIComponent(url.hash.replace(/^#token=/, '')) };
   };
+  // Unit-disk point -> page pixel of the light widget (web/js/light_widget.js: the disk is 0.9 of
+  // the half side).
+  const atDisk = async ([x, y]) => {
+    const widget = await s.box('#light-widget');
+    return [widget.x + ((x * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - y * 0.9) / 2) * widget.height];
+  };
   /** A double click on the light widget at unit-disk point `at` (a key there): one action. */
   log.keyAt = async (at) => {
-    const widget = await s.box('#light-widget');
-    const [x, y] = [widget.x + ((at[0] * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - at[1] * 0.9) / 2) * widget.height];
+    const [x, y] = await atDisk(at);
     const from = s.sent.length;
     await log.act(s.page.mouse.dblclick(x, y));
     return nextAck(s, from, { kind: 'add-configuration' });
+  };
+  /** Drags the light to unit-disk point `to` to look at the result (not counted). */
+  log.dragLight = async (to) => {
+    const [x0, y0] = await atDisk([-0.3, -0.3]);
+    const [x1, y1] = await atDisk(to);
+    await s.page.mouse.move(x0, y0);
+    await s.page.mouse.down();
+    await s.page.mouse.move(x1, y1, { steps: 8 });
+    await s.page.mouse.up();
   };
   return log;
 }
@@ -434,16 +448,6 @@ runner.test('Figure 7 from a blank document at 1280x800, with the mouse alone, i
   assert(rest.name === 'untitled', `a new blank document is called "${rest.name}", not "untitled"`);
   await s.shot('blank');
 
-  const widget = await s.box('#light-widget');
-  const atDisk = ([x, y]) => [widget.x + ((x * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - y * 0.9) / 2) * widget.height];
-  const dragLight = async (to) => {
-    const [x0, y0] = atDisk([-0.3, -0.3]);
-    const [x1, y1] = atDisk(to);
-    await s.page.mouse.move(x0, y0);
-    await s.page.mouse.down();
-    await s.page.mouse.move(x1, y1, { steps: 8 });
-    await s.page.mouse.up();
-  };
   const looks = [
     { size: 0.24, color: '#00ff00', name: 'green' },
     { size: 0.36, color: '#0000ff', name: 'blue' },
@@ -532,7 +536,7 @@ runner.test('Figure 7 from a blank document at 1280x800, with the mouse alone, i
   }
 
   // Halfway between the normal and bitangent keys, the plane view shows yellow at the centre.
-  await dragLight([0, Math.SQRT1_2]);
+  await artist.dragLight([0, Math.SQRT1_2]);
   const v = await s.version();
   await sleep(300);
   await s.settle('#plane-view', v);
@@ -568,17 +572,6 @@ runner.test('Figure 8 from a blank document at 1280x800, with the mouse alone, i
   const { act } = artist;
   const { id, token } = await artist.open();
 
-  const widget = await s.box('#light-widget');
-  const atDisk = ([x, y]) => [widget.x + ((x * 0.9 + 1) / 2) * widget.width, widget.y + ((1 - y * 0.9) / 2) * widget.height];
-  const dragLight = async (to) => {
-    const [x0, y0] = atDisk([-0.3, -0.3]);
-    const [x1, y1] = atDisk(to);
-    await s.page.mouse.move(x0, y0);
-    await s.page.mouse.down();
-    await s.page.mouse.move(x1, y1, { steps: 8 });
-    await s.page.mouse.up();
-    artist.count++;
-  };
   const sketch = async (points) => {
     const E = await planeExtent(s);
     const from = s.sent.length;
@@ -705,7 +698,7 @@ runner.test('Figure 8 from a blank document at 1280x800, with the mouse alone, i
   assert(fall[0] > 0.9 && fall[1] < 0.2, `the normal key's intensity does not fall off to its edge: ${fall}`);
 
   // At a grazing light the plane view shows the rainbow: violet or blue to the left, red to the right.
-  await dragLight([0.97, 0]);
+  await artist.dragLight([0.97, 0]);
   const v = await s.version();
   await sleep(300);
   await s.settle('#plane-view', v);
