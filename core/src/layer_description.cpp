@@ -85,13 +85,23 @@ bool describeImpl(Layer<Texel>& layer, const LayerDescription<Texel>& d) {
     layer.setDescriptionUnchecked(nullptr);
     return false;
   }
-  const Layer<Texel> raster = rasteriseImpl(d, layer.width());
-  const std::span<const Texel> a = raster.texels();
-  const std::span<const Texel> b = std::as_const(layer).texels();
-  if (!std::equal(a.begin(), a.end(), b.begin(), b.end())) {
-    layer.setDescriptionUnchecked(nullptr);
-    return false;
-  }
+  // The rasterisation texel by texel, each compared at once (a texel's value depends on its own
+  // earlier values only, so this is rasteriseImpl's result bit for bit): a description that is
+  // not the texels' is refused at its first differing texel, without a layer of its own.
+  const int size = layer.width();
+  const std::span<const Texel> texels = std::as_const(layer).texels();
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const Vec2 p((x + 0.5) / size, (y + 0.5) / size);
+      Texel v = d.fill;
+      for (const Gradient& g : d.gradients)
+        v = blendGradient(v, gradientColor(g.stops, gradientParameter(g.kind, g.start, g.end, p)),
+                          g.opacity);
+      if (!(v == texels[static_cast<std::size_t>(y) * size + x])) {
+        layer.setDescriptionUnchecked(nullptr);
+        return false;
+      }
+    }
   layer.setDescriptionUnchecked(std::make_shared<const LayerDescription<Texel>>(d));
   return true;
 }

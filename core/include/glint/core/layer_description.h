@@ -61,7 +61,8 @@ std::optional<IntensityDescription> extensibleDescription(const IntensityLayer& 
 
 /// Gives the layer `description` when it is within the limits and its rasterisation equals the
 /// layer's texels exactly (the layer square); otherwise the layer keeps no description. True
-/// when it was set. The check rasterises once (size^2 texels times the gradients' stops).
+/// when it was set. The check rasterises texel by texel and stops at the first that differs
+/// (size^2 texels times the gradients' stops when it holds).
 bool describeIfExact(ColorLayer& layer, const ColorDescription& description);
 bool describeIfExact(IntensityLayer& layer, const IntensityDescription& description);
 
