@@ -170,8 +170,25 @@ void QualityLadder::record(int divisor, Micros cost) {
 // ---- the scheduler ------------------------------------------------------------------------------
 
 /// One render of one stream's view, and who receives it.
+namespace {
+
+/// `b` is `a` with its views listed in another order (and nothing else changed).
+bool sameViewsReordered(const protocol::ViewMessage& a, const protocol::ViewMessage& b) {
+  if (a.views == b.views ||
+      !std::is_permutation(a.views.begin(), a.views.end(), b.views.begin(), b.views.end()))
+    return false;
+  protocol::ViewMessage reordered = a;
+  reordered.views = b.views;
+  return reordered == b;
+}
+
+}  // namespace
+
 struct FrameService::Job {
   std::int64_t source = 0;
+  /// Where its view stands in its stream's `views` (0: the one the artist looks at): drawn and
+  /// sent in that order, before the size decides.
+  int rank = 0;
   std::vector<std::int64_t> alsoFor;  ///< other streams with an identical view: one render for all
   std::string docId;
   protocol::ViewMessage viewParams;
@@ -254,6 +271,12 @@ void FrameService::setView(std::int64_t client, const protocol::ViewMessage& vie
   auto it = clients_.find(client);
   if (it == clients_.end()) return;
   if (it->second.view && *it->second.view == view) return;  // nothing visible changed
+  if (it->second.view && sameViewsReordered(*it->second.view, view)) {
+    // Only the order of the views changed (the artist looks at the other one now): it decides
+    // which is drawn and sent first from the next round on; nothing is drawn for it.
+    it->second.view = view;
+    return;
+  }
   // A movement changes only where the light or the camera is (or the plane's extent, which a
   // curve's drag may move): anything else is a new view, drawn at full resolution.
   bool moved = false;
@@ -507,7 +530,8 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
     if (docIt == pending_.end()) docIt = docs_.find(c.docId);
     if (docIt == docs_.end() || !docIt->second) continue;
     const std::shared_ptr<const Document>& doc = docIt->second;
-    for (protocol::ViewKind kind : c.view->views) {
+    for (std::size_t rank = 0; rank < c.view->views.size(); ++rank) {
+      const protocol::ViewKind kind = c.view->views[rank];
       const int v = kind == protocol::ViewKind::Model ? 0 : 1;
       ViewStream& stream = c.streams[v];
       // One frame in flight per socket: a stream whose every watcher still has a frame waiting
@@ -523,6 +547,7 @@ std::vector<FrameService::Job> FrameService::collectJobsLocked(Clock::time_point
                                stream.lastVersion <= committedVersionLocked(c.docId);
       Job job;
       job.source = source;
+      job.rank = static_cast<int>(rank);
       job.docId = c.docId;
       job.view = v;
       job.watchers = sinks;
@@ -640,14 +665,18 @@ void FrameService::serveJobs(std::vector<Job>& jobs) {
   std::optional<ForegroundGate::Scope> foreground;
   if (foreground_ && !jobs.empty()) foreground.emplace(foreground_);
   {
-    // Shortest first: the render thread and this one serve jobs in order, and serving the
-    // smallest picture first (a plane view of a few hundred pixels beside a 1280 x 1024 model
-    // view) gives the least mean wait over all frames; the big one waits for a draw of a few
-    // milliseconds. Resting re-encodes (no draw, the slowest encode) go last.
+    // The render thread and this one serve jobs in order. First the view each stream lists
+    // first (the one its artist looks at: the studio lists the 3D view first while the pointer
+    // works there or on the light, the plane view while it sketches or paints), then shortest
+    // first: serving the smallest picture first (a plane view of a few hundred pixels beside a
+    // 1280 x 1024 model view) gives the least mean wait over all frames; the big one waits for a
+    // draw of a few milliseconds. Resting re-encodes (no draw, the slowest encode) go last.
     std::stable_sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) {
       auto cost = [](const Job& j) {
         return j.exactOnly ? INT64_MAX : std::int64_t{j.request.width} * j.request.height;
       };
+      if (a.exactOnly != b.exactOnly) return b.exactOnly;
+      if (a.rank != b.rank) return a.rank < b.rank;
       return cost(a) < cost(b);
     });
     // A frame's cost, for the ladder, runs from here (its draw may wait for the round's earlier

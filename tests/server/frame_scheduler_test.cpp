@@ -112,6 +112,33 @@ TEST_F(FrameSchedulerTest, AFrameIsDrawnOnlyWhenSomethingVisibleChangedAndSomeon
   EXPECT_EQ(queue.draws, 2);
 }
 
+// The view a stream lists first is the one its artist looks at: it is drawn and sent first,
+// even when the other is smaller; listing them in the other order draws nothing by itself and
+// turns the order round from the next change on.
+TEST_F(FrameSchedulerTest, TheViewListedFirstIsDrawnAndSentFirstAndReorderingAloneDrawsNothing) {
+  protocol::ViewMessage both = modelView(64);
+  both.views = {protocol::ViewKind::Model, protocol::ViewKind::Plane};
+  both.planeSize = 16;  // the plane view is the smaller picture
+  auto sink = watcher(1, documentAt(0, {0.2, 0.4, 0.6}), both);
+  ASSERT_EQ(frames.serveDue(t0), 2);
+  ASSERT_EQ(queue.requests.size(), 2u);
+  EXPECT_EQ(queue.requests[0].view, renderer::ViewCode::Model) << "the 3D view, listed first";
+  ASSERT_EQ(sink->frames.size(), 2u);
+  EXPECT_EQ(sink->frames[0].view, 0);
+  EXPECT_EQ(sink->frames[1].view, 1);
+  protocol::ViewMessage planeFirst = both;
+  planeFirst.views = {protocol::ViewKind::Plane, protocol::ViewKind::Model};
+  frames.setView(1, planeFirst);
+  EXPECT_EQ(frames.serveDue(t0), 0) << "only the order changed: nothing to draw";
+  frames.onDocumentEvent("d", events::DocumentCommitted{documentAt(1, {0.9, 0.1, 0.1}), true});
+  ASSERT_EQ(frames.serveDue(t0), 2);
+  ASSERT_EQ(queue.requests.size(), 4u);
+  EXPECT_EQ(queue.requests[2].view, renderer::ViewCode::Plane) << "the plane view, listed first";
+  ASSERT_EQ(sink->frames.size(), 4u);
+  EXPECT_EQ(sink->frames[2].view, 1);
+  EXPECT_EQ(sink->frames[3].view, 0);
+}
+
 TEST_F(FrameSchedulerTest, AViewAtRestGetsOneColourExactFrameAfterTheRestDelay) {
   const auto doc0 = documentAt(0, {0.2, 0.4, 0.6});
   auto sink = watcher(1, doc0);

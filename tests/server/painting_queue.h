@@ -18,6 +18,7 @@ class PaintingQueue final : public RenderQueue {
   std::future<Result<renderer::Frame>> draw(std::shared_ptr<const Document> doc,
                                             renderer::RenderRequest request) override {
     ++draws;
+    requests.push_back(request);
     if (duringDraw) duringDraw();
     renderer::Frame frame;
     frame.width = request.width;
@@ -50,6 +51,7 @@ class PaintingQueue final : public RenderQueue {
   }
 
   int draws = 0;
+  std::vector<renderer::RenderRequest> requests;  ///< every draw's, in the order drawn
   std::vector<std::function<void(const Picker&)>> picks;
 };
 

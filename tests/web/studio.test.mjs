@@ -11,7 +11,7 @@ import path from 'node:path';
 
 import {
   Studio, assert, controlsWithNames, describeDiff, gridDiff, regionDiff, sleep, studioSuite,
-  tabSequence,
+  tabSequence, waitUntil,
 } from './harness.mjs';
 import {
   SKETCH_R, VIEWPORT, angularDistance, chooseTool, curveRadius, inArc, layerOf, layerToFrac,
@@ -727,6 +727,31 @@ runner.test('Figure 8 from a blank document at 1280x800, with the mouse alone, i
   assert(scrolled.y === 0 && scrolled.over <= 0 && scrolled.panels.length === 0, `the page or a panel scrolled (${JSON.stringify(scrolled)})`);
   assert(artist.scrolled.length === 0, `the artist would have had to scroll: ${artist.scrolled.join('; ')}`);
   assert(artist.count < 40, `Figure 8 took ${artist.count} actions`);
+});
+
+// The server draws and sends first the view a page lists first (docs/protocol.md, "view"): the
+// studio lists the one the artist works in.
+runner.test('the view the artist works in is listed first: the plane view while sketching, the 3D view while orbiting', async (t) => {
+  const { s } = await openEditor(t, 'default');
+  const lastViews = () => s.sentOfType('view').at(-1)?.views;
+  await waitUntil(() => lastViews(), { timeout: 10000, what: 'a view message' });
+  t.log(`at the start: ${JSON.stringify(lastViews())}`);
+  assert(lastViews()[0] === 'model', `a fresh page lists ${JSON.stringify(lastViews())}`);
+  await chooseTool(s, '#shape-tools', 'sketch');
+  const E = await planeExtent(s);
+  const stroke = polarStroke(SKETCH_R, 0, 2 * Math.PI, 40).map(planeToFrac(E));
+  stroke.push(stroke[0]);
+  const from = s.sent.length;
+  await s.stroke('#shape-canvas', stroke, { steps: 1 });
+  await nextAck(s, from, { kind: 'sketch-fit' });
+  await waitUntil(() => lastViews()[0] === 'plane', { timeout: 5000, what: `the plane view listed first after a sketch (${JSON.stringify(lastViews())})` });
+  const m = await s.box('#model-view');
+  await s.page.mouse.move(m.x + m.width * 0.3, m.y + m.height * 0.5);
+  await s.page.mouse.down();
+  await s.page.mouse.move(m.x + m.width * 0.4, m.y + m.height * 0.5, { steps: 3 });
+  await s.page.mouse.up();
+  await waitUntil(() => lastViews()[0] === 'model', { timeout: 5000, what: `the 3D view listed first after an orbit (${JSON.stringify(lastViews())})` });
+  t.log(`after a sketch: plane first; after an orbit: ${JSON.stringify(lastViews())}`);
 });
 
 // ---- light -------------------------------------------------------------------------------------

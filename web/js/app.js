@@ -255,6 +255,15 @@ class Studio {
     this.conn.connect();
     new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
     new ResizeObserver(() => this.fitPresence()).observe($('topbar'));
+    // Where the artist works is the view they look at: its frames are drawn and sent first
+    // (the view message lists it first; docs/protocol.md, "view"). The 3D view and the light
+    // widget: the 3D view; sketching and painting: the plane view (the result on the plane).
+    this.focusView = 'model';
+    document.addEventListener('pointerdown', (e) => {
+      const area = e.target.closest?.('#model-panel, #light-widget') ? 'model'
+        : e.target.closest?.('#shape-panel, #colour-panel, #plane-view') ? 'plane' : null;
+      if (area && area !== this.focusView) { this.focusView = area; this.sendView(); }
+    }, true);
   }
 
   // ---- server messages ----
@@ -684,7 +693,7 @@ class Studio {
       const [width, height] = this.frameSize();
       const planeBox = $('plane-view').getBoundingClientRect();
       const message = {
-        type: 'view', views: ['model', 'plane'], width, height,
+        type: 'view', views: this.focusView === 'plane' ? ['plane', 'model'] : ['model', 'plane'], width, height,
         planeSize: Math.max(64, Math.min(1024, Math.round(planeBox.width || 300))),
         light: this.light, localLight: this.light, planeExtent: this.planeExtent, format: $('frame-format').value,
         ladder: $('frame-ladder').checked,  // smaller frames while things move (docs/protocol.md)
