@@ -156,11 +156,14 @@ function floatsToBase64(floats) {
 }
 
 /** A mirrored layer as protocol JSON: a fill when every texel is the same, else its texels. */
-function layerJSON(data, channels, size) {
+/** A mirror layer as the wire's Layer, with its vector description when the mirror has one. */
+function layerJSON(data, channels, size, description = null) {
   let uniform = true;
   for (let i = channels; i < data.length && uniform; ++i) uniform = data[i] === data[i % channels];
-  if (uniform) return { fill: channels === 1 ? data[0] : Array.from(data.subarray(0, channels)), width: size, height: size };
-  return { width: size, height: size, encoding: 'f32le-base64', data: floatsToBase64(data) };
+  const out = uniform ? { fill: channels === 1 ? data[0] : Array.from(data.subarray(0, channels)), width: size, height: size }
+    : { width: size, height: size, encoding: 'f32le-base64', data: floatsToBase64(data) };
+  if (description) out.description = description;
+  return out;
 }
 
 class Studio {
@@ -1524,7 +1527,7 @@ class Studio {
       source: copy ? {
         name, key: this.light, parameterisation: mine.parameterisation,
         points: mine.points.map((p) => ({ radius: p.radius, tangentLeft: p.tangentLeft, tangentRight: p.tangentRight })),
-        color: layerJSON(mine.color, 3, size), intensity: layerJSON(mine.intensity, 1, size),
+        color: layerJSON(mine.color, 3, size, mine.colorDescription), intensity: layerJSON(mine.intensity, 1, size, mine.intensityDescription),
       } : {
         name, key: this.light, parameterisation: 'polar',
         points: doc.highlight.angles.map(() => ({ radius: DEFAULT_KEY_RADIUS, tangentLeft: 0, tangentRight: 0 })),

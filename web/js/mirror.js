@@ -36,6 +36,11 @@ function decodeConfig(json, size) {
     parameterisation: json.parameterisation ?? 'polar',
     color: decodeLayer(json.color, json.color.width ?? size, 3),
     intensity: decodeLayer(json.intensity, json.intensity.width ?? size, 1),
+    // The layers' vector descriptions as the server sent them (docs/protocol.md, "Layers"): the
+    // page never rasterises them; it hands them back with a copy of the key (Add key), and the
+    // server keeps one only when it is exactly the texels it comes with.
+    colorDescription: json.color.description ?? null,
+    intensityDescription: json.intensity.description ?? null,
   };
 }
 
@@ -92,6 +97,8 @@ export class Mirror extends EventTarget {
       }
       case 'restore-tiles': {
         const c = h.configs[e.config];
+        // Written tiles drop a description; the effect names the one the layer has after them.
+        c[`${e.layer}Description`] = (e.layer === 'color' ? e.colorDescription : e.intensityDescription) ?? null;
         const channels = e.layer === 'color' ? 3 : 1;
         const target = e.layer === 'color' ? c.color : c.intensity;
         const n = h.layerSize;
@@ -113,6 +120,7 @@ export class Mirror extends EventTarget {
         const c = h.configs[e.config];
         const target = e.layer === 'color' ? c.color : c.intensity;
         const pixels = decodeFloats(e.data);
+        c[`${e.layer}Description`] = null;
         if (e.width === 1 && e.height === 1) {
           const channels = e.layer === 'color' ? 3 : 1;
           for (let i = 0; i < target.length; i += channels)
