@@ -254,12 +254,24 @@ void saveDescription(const Configuration& c, RestoreTilesOp& into) {
   }
 }
 
-/// Sets the description a restore-tiles names, once its tiles are written (ops.h).
+/// Sets the description a restore-tiles names, once its tiles are written (ops.h), and drops the
+/// layer's description when it names none: the layer then is texels only, as it was when the op
+/// was saved. Written tiles drop it already; this also holds for an op that writes no tile (the
+/// inverse of a paint op that changed no texel, such as a gradient of opacity 0 that still
+/// lengthened the layer's description; the fuzzer found it).
 void restoreDescription(Configuration& c, const RestoreTilesOp& op) {
-  if (op.layer == LayerKind::Color && op.colorDescription)
-    describeIfExact(c.color, *op.colorDescription);
-  if (op.layer == LayerKind::Intensity && op.intensityDescription)
-    describeIfExact(c.intensity, *op.intensityDescription);
+  if (op.layer == LayerKind::Color) {
+    if (op.colorDescription)
+      describeIfExact(c.color, *op.colorDescription);
+    else
+      c.color.setDescriptionUnchecked(nullptr);  // clearing never breaks the invariant
+  }
+  if (op.layer == LayerKind::Intensity) {
+    if (op.intensityDescription)
+      describeIfExact(c.intensity, *op.intensityDescription);
+    else
+      c.intensity.setDescriptionUnchecked(nullptr);
+  }
 }
 
 /// A layer-space gradient appended to the description a layer has, or the fill of a uniform
