@@ -21,6 +21,18 @@ const float kPrepassBoundMargin = 1.01;
 #if GLINT_VIEW_PLANE
 in vec2 vPlane;
 uniform vec3 uLocalLight;  // the light in the local frame (T, B, N): chooses the blend
+#elif GLINT_FROM_SURFACES
+// The model view shaded from its surfaces (renderer.h, renderUnderLights): a full-screen pass
+// reads, at its own pixel, what the G-buffer view wrote there from the mesh's interpolated
+// attributes (float32, so exactly the values the mesh pass's inputs would hold). main() fills
+// these from the textures before anything reads them.
+uniform sampler2D uSurfaceNormal;    // rgb the normal, a 1 where the mesh covers the pixel
+uniform sampler2D uSurfaceTangent;   // rgb the tangent
+uniform sampler2D uSurfacePosition;  // rgb the world position
+vec3 vPosition;
+vec3 vNormal;
+vec3 vTangent;
+uniform vec3 uEye;
 #else
 in vec3 vPosition;
 in vec3 vNormal;
@@ -452,6 +464,15 @@ void main() {
   float theta = radius > 0.0 ? angleOf(vPlane) : 0.0;
   outColor = vec4(encode(highlightOnPlane(radius, theta)), 1.0);
 #else
+#if GLINT_FROM_SURFACES
+  ivec2 pixel = ivec2(gl_FragCoord.xy);
+  vec4 surfaceNormal = texelFetch(uSurfaceNormal, pixel, 0);
+  // No mesh here: the target keeps its clear (the background, no stencil mark), as in the mesh pass.
+  if (surfaceNormal.a == 0.0) discard;
+  vNormal = surfaceNormal.xyz;
+  vTangent = texelFetch(uSurfaceTangent, pixel, 0).xyz;
+  vPosition = texelFetch(uSurfacePosition, pixel, 0).xyz;
+#endif
   vec3 n = safeNormalize(vNormal);
   vec3 v = safeNormalize(uEye - vPosition);
   vec3 color = vec3(0.0);

@@ -57,6 +57,9 @@ Result<std::vector<std::uint8_t>> encodeAnimatedWebp(std::span<const ImageRgba8>
   if (!WebPConfigInit(&config)) return Problem{"", "libwebp: version mismatch"};
   config.quality = options.quality;
   config.method = options.webpMethod;
+  // A second thread for the encoder's analysis: the same bytes, about a fifth less time on 2
+  // cores (docs/performance.md, review renders).
+  config.thread_level = 1;
   int timestamp = 0;
   for (const ImageRgba8& frame : frames) {
     Picture picture;

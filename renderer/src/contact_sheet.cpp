@@ -52,33 +52,42 @@ Result<ImageRgba8> renderContactSheet(Renderer& renderer, const Document& doc,
   if (Result<bool> set = renderer.setDocument(doc); !set) return set.problems();
   const int rowHeight = spec.cellHeight + kContactSheetLabelHeight;
   const int width = spec.views * spec.cellWidth, height = spec.lights * rowHeight;
-  OIIO::ImageBuf sheet(OIIO::ImageSpec(width, height, 4, OIIO::TypeDesc::UINT8));
-  const float strip[4] = {0.08f, 0.08f, 0.09f, 1.f};
-  OIIO::ImageBufAlgo::fill(sheet, strip);
+  const std::size_t rowBytes = static_cast<std::size_t>(width) * 4;
+  ImageRgba8 out{width, height, std::vector<std::uint8_t>(rowBytes * height)};
+  // The label strips' dark grey; the cells cover the rest. Rows are copied whole: the sheet is
+  // plain memory that OpenImageIO only wraps to draw the labels' text into.
+  const std::uint8_t strip[4] = {20, 20, 23, 255};
+  for (int row = 0; row < spec.lights; ++row)
+    for (int y = row * rowHeight + spec.cellHeight; y < (row + 1) * rowHeight; ++y)
+      for (int x = 0; x < width; ++x)
+        std::memcpy(&out.pixels[static_cast<std::size_t>(y) * rowBytes + x * 4], strip, 4);
+  OIIO::ImageBuf labels(OIIO::ImageSpec(width, height, 4, OIIO::TypeDesc::UINT8),
+                        out.pixels.data());
   const std::vector<RenderRequest> requests = contactSheetRequests(doc, spec);
   const float white[4] = {0.92f, 0.92f, 0.92f, 1.f};
   const int fontSize = std::clamp(spec.cellWidth / 16, 9, 15);
+  // A column shares its camera: its mesh is drawn once and each row's light shades it.
+  std::vector<Vec3> rowLights;
   for (int row = 0; row < spec.lights; ++row)
-    for (int column = 0; column < spec.views; ++column) {
-      Result<Frame> f =
-          renderer.render(requests[static_cast<std::size_t>(row * spec.views + column)]);
-      if (!f) return f.problems();
+    rowLights.push_back(*requests[static_cast<std::size_t>(row * spec.views)].light);
+  const std::size_t cellRowBytes = static_cast<std::size_t>(spec.cellWidth) * 4;
+  for (int column = 0; column < spec.views; ++column) {
+    Result<std::vector<Frame>> cells =
+        renderer.renderUnderLights(requests[static_cast<std::size_t>(column)], rowLights);
+    if (!cells) return cells.problems();
+    for (int row = 0; row < spec.lights; ++row) {
+      const Frame& f = cells.value()[static_cast<std::size_t>(row)];
       const int x0 = column * spec.cellWidth, y0 = row * rowHeight;
       for (int y = 0; y < spec.cellHeight; ++y)
-        sheet.set_pixels(OIIO::ROI(x0, x0 + spec.cellWidth, y0 + y, y0 + y + 1, 0, 1, 0, 4),
-                         OIIO::TypeDesc::UINT8,
-                         f->rgba8.data() + static_cast<std::size_t>(y) * spec.cellWidth * 4);
+        std::memcpy(&out.pixels[static_cast<std::size_t>(y0 + y) * rowBytes + x0 * 4],
+                    f.rgba8.data() + static_cast<std::size_t>(y) * cellRowBytes, cellRowBytes);
       if (!OIIO::ImageBufAlgo::render_text(
-              sheet, x0 + 4, y0 + spec.cellHeight + kContactSheetLabelHeight - 6,
+              labels, x0 + 4, y0 + spec.cellHeight + kContactSheetLabelHeight - 6,
               contactSheetLabel(spec, row, column), fontSize, "DejaVuSans", white))
         return Problem{"", "cannot draw the cell labels (is fonts-dejavu-core installed?): " +
-                               sheet.geterror()};
+                               labels.geterror()};
     }
-  ImageRgba8 out{width, height,
-                 std::vector<std::uint8_t>(static_cast<std::size_t>(width) * height * 4)};
-  if (!sheet.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 4), OIIO::TypeDesc::UINT8,
-                        out.pixels.data()))
-    return Problem{"", "cannot read the sheet back: " + sheet.geterror()};
+  }
   return out;
 }
 

@@ -87,15 +87,20 @@ FeatureSet canonical(FeatureSet f) {
     const ViewCode view = f.view;
     const int lights = f.lightCount;
     const bool diffuse = f.diffuse;
+    const bool fromSurfaces = f.fromSurfaces;
     f = FeatureSet{};
     f.view = view;
     f.lightCount = view == ViewCode::GBuffer ? 1 : lights;
-    if (view == ViewCode::Prepass) f.diffuse = diffuse;
+    if (view == ViewCode::Prepass) {
+      f.diffuse = diffuse;
+      f.fromSurfaces = fromSurfaces;
+    }
     return f;
   }
   if (f.view == ViewCode::Plane) {
     f.diffuse = false;
     f.lightCount = 1;
+    f.fromSurfaces = false;
   }
   if (f.blend == BlendCode::Single) f.configCount = 1;
   const std::uint32_t all = f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1;
@@ -120,6 +125,7 @@ std::string describe(const FeatureSet& f) {
     << f.cartesianMask << "/ct" << f.colorTextured << "/it" << f.intensityTextured << "/d"
     << f.diffuse << "/l" << f.lightCount << "/u" << f.uniformAngles;
   if (f.describedLayers) s << "/v1";
+  if (f.fromSurfaces) s << "/s1";
   return s.str();
 }
 
@@ -134,6 +140,7 @@ ShaderVariant variantOf(const FeatureSet& f) {
   v.diffuse = f.diffuse;
   v.severalLights = f.lightCount > 1;
   v.uniformAngles = f.uniformAngles;
+  v.fromSurfaces = f.fromSurfaces;
   // A described layer is evaluated at the lookup's layer-space point: it needs the lookup too.
   if (f.colorTextured || f.intensityTextured || f.describedLayers) {
     const std::uint32_t all = f.configCount >= 32 ? ~0u : (1u << f.configCount) - 1;
@@ -157,24 +164,26 @@ std::vector<ShaderVariant> enumerateShaderVariants() {
             for (int textured = 0; textured < 8; ++textured)
               for (bool uniform : {true, false})
                 for (int lights : {1, 2})
-                  for (bool diffuse : {true, false}) {
-                    FeatureSet f;
-                    f.view = view;
-                    f.blend = blend;
-                    f.curve = curve;
-                    f.configCount = configs;
-                    f.cartesianMask = mask;
-                    f.colorTextured = textured & 1;
-                    f.intensityTextured = textured & 2;
-                    f.describedLayers = textured & 4;
-                    f.uniformAngles = uniform;
-                    f.lightCount = lights;
-                    f.diffuse = diffuse;
-                    const FeatureSet c = canonical(f);
-                    if (!isValid(c)) continue;
-                    const ShaderVariant v = variantOf(c);
-                    if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
-                  }
+                  for (bool diffuse : {true, false})
+                    for (bool fromSurfaces : {false, true}) {
+                      FeatureSet f;
+                      f.view = view;
+                      f.blend = blend;
+                      f.curve = curve;
+                      f.configCount = configs;
+                      f.cartesianMask = mask;
+                      f.colorTextured = textured & 1;
+                      f.intensityTextured = textured & 2;
+                      f.describedLayers = textured & 4;
+                      f.uniformAngles = uniform;
+                      f.lightCount = lights;
+                      f.diffuse = diffuse;
+                      f.fromSurfaces = fromSurfaces;
+                      const FeatureSet c = canonical(f);
+                      if (!isValid(c)) continue;
+                      const ShaderVariant v = variantOf(c);
+                      if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
+                    }
   return out;
 }
 
@@ -187,6 +196,7 @@ std::string cacheKey(const ShaderVariant& v) {
     << v.intensityTextured << "/d" << v.diffuse << (v.severalLights ? "/l+" : "/l1") << "/u"
     << v.uniformAngles;
   if (v.describedLayers) s << "/v1";
+  if (v.fromSurfaces) s << "/s1";
   return s.str();
 }
 
@@ -220,7 +230,8 @@ std::string shaderDefines(const ShaderVariant& v) {
     << "#define GLINT_DIFFUSE " << v.diffuse << "\n"
     << "#define GLINT_LIGHTS " << (v.severalLights ? kMaxLights : 1) << "\n"
     << "#define GLINT_LIGHT_COUNT " << (v.severalLights ? "uLightCount" : "GLINT_LIGHTS") << "\n"
-    << "#define GLINT_UNIFORM_ANGLES " << v.uniformAngles << "\n";
+    << "#define GLINT_UNIFORM_ANGLES " << v.uniformAngles << "\n"
+    << "#define GLINT_FROM_SURFACES " << v.fromSurfaces << "\n";
   return s.str();
 }
 

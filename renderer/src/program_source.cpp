@@ -22,7 +22,9 @@ std::string stage(const char* path, const std::string& defines) {
 ProgramSource programSource(const ShaderVariant& variant) {
   const std::string defines = shaderDefines(variant);
   ProgramSource out;
-  out.vertexPath = variant.view == ViewCode::Plane ? "shaders/plane.vert" : "shaders/mesh.vert";
+  // The plane view and the model view shaded from surfaces are full-screen triangles.
+  const bool fullScreen = variant.view == ViewCode::Plane || variant.fromSurfaces;
+  out.vertexPath = fullScreen ? "shaders/plane.vert" : "shaders/mesh.vert";
   out.vertex = stage(out.vertexPath.c_str(), defines);
   out.fragmentPath = "shaders/highlight.frag";
   out.fragment = stage(out.fragmentPath.c_str(), defines);

@@ -128,7 +128,8 @@ struct Renderer::Impl {
   GLuint curveBuffer = 0, lutBuffer = 0, layerParameterBuffer = 0, layerTexture = 0;
   GLuint polarSampler = 0, cartesianSampler = 0;
   GLuint emptyVao = 0;
-  Target target;
+  Target frameTarget;    // what render() reads back
+  Target surfaceTarget;  // the G-buffer renderUnderLights shades from
 
   ~Impl() {
     if (!context) return;
@@ -145,22 +146,24 @@ struct Renderer::Impl {
     GLuint samplers[] = {polarSampler, cartesianSampler};
     glDeleteSamplers(2, samplers);
     glDeleteVertexArrays(1, &emptyVao);
-    releaseTarget();
+    releaseTarget(frameTarget);
+    releaseTarget(surfaceTarget);
   }
 
-  void releaseTarget() {
+  static void releaseTarget(Target& target) {
     if (target.fbo) glDeleteFramebuffers(1, &target.fbo);
     if (target.depth) glDeleteRenderbuffers(1, &target.depth);
     glDeleteTextures(4, target.color);
     target = Target{};
   }
 
-  // One framebuffer, re-created when the size or format changes.
-  Result<bool> ensureTarget(int width, int height, bool srgb8, int attachments) {
+  // A framebuffer, re-created when the size or format changes.
+  static Result<bool> ensureTarget(Target& target, int width, int height, bool srgb8,
+                                   int attachments) {
     if (target.fbo && target.width == width && target.height == height && target.srgb8 == srgb8 &&
         target.colorAttachments == attachments)
       return true;
-    releaseTarget();
+    releaseTarget(target);
     target.width = width;
     target.height = height;
     target.srgb8 = srgb8;
@@ -400,8 +403,8 @@ struct Renderer::Impl {
     return passes == HighlightPasses::Masked;
   }
 
-  // Draws one view into the current target.
-  Result<bool> draw(const RenderRequest& r, int attachments) {
+  // Checks what a request asks for before anything is drawn, and uploads the LUT it names.
+  Result<bool> prepare(const RenderRequest& r) {
     if (!haveDocument) return Problem{"", "no document set"};
     if (r.width < 1 || r.height < 1 || r.width > kMaxFrameSide || r.height > kMaxFrameSide)
       return Problem{"/size", "must be between 1x1 and 8192x8192"};
@@ -414,22 +417,34 @@ struct Renderer::Impl {
     const int lutSize = r.curve == CurveCode::Lut ? r.lutSize : 0;
     if (lutSize > 0 && lutSize != packed.lutSize)
       upload(packHighlight(doc.highlight, lutSize, storageOptions, &packed), lutSize);
+    return true;
+  }
 
-    std::vector<DirectionalLight> lights = doc.scene.lights;
-    if (r.light) lights = {DirectionalLight{*r.light, lights.empty() ? Rgb(1) : lights[0].color}};
-    // The document's features were computed once by setDocument; a per-request light changes
-    // only the light count. canonical() then drops what the view does not use.
+  // The lights a request draws with: the document's, or its one light of the first one's colour.
+  std::vector<DirectionalLight> lightsOf(const RenderRequest& r) const {
+    if (!r.light) return doc.scene.lights;
+    return {
+        DirectionalLight{*r.light, doc.scene.lights.empty() ? Rgb(1) : doc.scene.lights[0].color}};
+  }
+
+  // The program of a view for the current document. The document's features were computed once
+  // by setDocument; a per-request light changes only the light count. canonical() then drops
+  // what the view does not use.
+  FeatureSet featuresFor(ViewCode view, const RenderRequest& r, int lightCount,
+                         bool fromSurfaces) const {
     FeatureSet f = modelFeatures;
-    f.view = r.view;
+    f.view = view;
     f.curve = r.curve;
-    f.lightCount = static_cast<int>(lights.size());
-    f = canonical(f);
-    auto p = program(f);
-    if (!p) return p.problems();
+    f.lightCount = lightCount;
+    f.fromSurfaces = fromSurfaces;
+    return canonical(f);
+  }
 
-    auto ok = ensureTarget(r.width, r.height, r.srgb8 && attachments == 1, attachments);
+  // Binds `into` (made to the request's size) and clears it to the view's background.
+  Result<bool> bindCleared(const RenderRequest& r, Target& into, int attachments) {
+    auto ok = ensureTarget(into, r.width, r.height, r.srgb8 && attachments == 1, attachments);
     if (!ok) return ok.problems();
-    glBindFramebuffer(GL_FRAMEBUFFER, target.fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, into.fbo);
     glViewport(0, 0, r.width, r.height);
     const Rgb bg = r.view == ViewCode::GBuffer ? Rgb(0) : doc.scene.background;
     // The clear colour is written as the shader writes pixels: sRGB-encoded for 8-bit frames.
@@ -439,16 +454,31 @@ struct Renderer::Impl {
     };
     glClearColor(encode(bg.r), encode(bg.g), encode(bg.b), r.view == ViewCode::GBuffer ? 0.f : 1.f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    return true;
+  }
 
+  // Clip from world for the request's camera: core's matrices (camera.h), which the CPU side
+  // shares, with Y flipped so that glReadPixels' first row is the image's top row; that mirrors
+  // the winding, so the front faces are clockwise in window space.
+  glm::mat4 clipFromWorldOf(const RenderRequest& r) const {
     const Camera camera = r.camera.value_or(doc.scene.camera);
     const double aspect = static_cast<double>(r.width) / r.height;
-    // The camera's matrices are core's (camera.h), which the CPU side shares.
     glm::mat4 projection(clipFromView(camera, aspect));
-    // Y flipped so that glReadPixels' first row is the image's top row; that mirrors the
-    // winding, so the front faces are clockwise in window space.
     projection = glm::scale(glm::mat4(1), glm::vec3(1, -1, 1)) * projection;
-    const glm::mat4 view(viewFromWorld(camera));
-    setUniforms(p.value(), f, r, camera, lights, projection * view);
+    return projection * glm::mat4(viewFromWorld(camera));
+  }
+
+  // Draws one view into `into`.
+  Result<bool> draw(const RenderRequest& r, Target& into, int attachments) {
+    if (auto ok = prepare(r); !ok) return ok.problems();
+    const std::vector<DirectionalLight> lights = lightsOf(r);
+    const FeatureSet f = featuresFor(r.view, r, static_cast<int>(lights.size()), false);
+    auto p = program(f);
+    if (!p) return p.problems();
+    if (auto ok = bindCleared(r, into, attachments); !ok) return ok.problems();
+    const Camera camera = r.camera.value_or(doc.scene.camera);
+    const glm::mat4 clipFromWorld = clipFromWorldOf(r);
+    setUniforms(p.value(), f, r, camera, lights, clipFromWorld);
 
     if (r.view == ViewCode::Plane) {
       glDisable(GL_DEPTH_TEST);
@@ -466,12 +496,10 @@ struct Renderer::Impl {
       const GLsizei indices = m.value()->indexCount;
       if (r.view == ViewCode::Model && maskedPasses(r.passes)) {
         // The prepass: diffuse everywhere, stencil 1 where the highlight may be non-zero.
-        FeatureSet pre = f;
-        pre.view = ViewCode::Prepass;
-        pre = canonical(pre);
+        const FeatureSet pre = featuresFor(ViewCode::Prepass, r, f.lightCount, false);
         auto prepass = program(pre);
         if (!prepass) return prepass.problems();
-        setUniforms(prepass.value(), pre, r, camera, lights, projection * view);
+        setUniforms(prepass.value(), pre, r, camera, lights, clipFromWorld);
         glEnable(GL_STENCIL_TEST);
         glStencilMask(0xff);
         glStencilFunc(GL_ALWAYS, 0, 0xff);
@@ -495,6 +523,76 @@ struct Renderer::Impl {
     if (GLenum e = glGetError(); e != GL_NO_ERROR)
       return Problem{"", "OpenGL error " + std::to_string(e) + " while drawing"};
     return true;
+  }
+
+  // The model view of `r` under `light` alone, shaded full-screen from the surfaces in
+  // surfaceTarget (drawn by renderUnderLights for the same camera and size), into frameTarget:
+  // the same passes as draw()'s model view, with the mesh's attributes read from the G-buffer.
+  Result<bool> shadeSurfaces(const RenderRequest& r, Vec3 light) {
+    RenderRequest lit = r;
+    lit.light = light;
+    const std::vector<DirectionalLight> lights = lightsOf(lit);
+    const FeatureSet f = featuresFor(ViewCode::Model, lit, 1, true);
+    auto p = program(f);
+    if (!p) return p.problems();
+    if (auto ok = bindCleared(lit, frameTarget, 1); !ok) return ok.problems();
+    const Camera camera = r.camera.value_or(doc.scene.camera);
+    const glm::mat4 clipFromWorld = clipFromWorldOf(r);
+    auto use = [&](GLuint program, const FeatureSet& features) {
+      setUniforms(program, features, lit, camera, lights, clipFromWorld);
+      // G-buffer attachments 0 normal, 1 tangent, 3 position (draw()'s ViewCode::GBuffer).
+      const std::pair<const char*, int> surfaces[] = {
+          {"uSurfaceNormal", 0}, {"uSurfaceTangent", 1}, {"uSurfacePosition", 3}};
+      for (int unit = 0; unit < 3; ++unit) {
+        glActiveTexture(GL_TEXTURE4 + static_cast<GLenum>(unit));
+        glBindTexture(GL_TEXTURE_2D, surfaceTarget.color[surfaces[unit].second]);
+        glBindSampler(static_cast<GLuint>(4 + unit), 0);
+        uniform1i(program, surfaces[unit].first, 4 + unit);
+      }
+    };
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glBindVertexArray(emptyVao);
+    if (maskedPasses(r.passes)) {
+      const FeatureSet pre = featuresFor(ViewCode::Prepass, lit, 1, true);
+      auto prepass = program(pre);
+      if (!prepass) return prepass.problems();
+      use(prepass.value(), pre);
+      glEnable(GL_STENCIL_TEST);
+      glStencilMask(0xff);
+      glStencilFunc(GL_ALWAYS, 0, 0xff);
+      glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      use(p.value(), f);
+      glStencilFunc(GL_EQUAL, 1, 0xff);
+      glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glDisable(GL_STENCIL_TEST);
+    } else {
+      use(p.value(), f);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindVertexArray(0);
+    if (GLenum e = glGetError(); e != GL_NO_ERROR)
+      return Problem{"", "OpenGL error " + std::to_string(e) + " while shading surfaces"};
+    return true;
+  }
+
+  // Reads frameTarget back as the request asks (8-bit sRGB or linear float, row 0 on top).
+  Frame readFrame(const RenderRequest& r) const {
+    Frame f;
+    f.width = r.width;
+    f.height = r.height;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, frameTarget.fbo);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    if (r.srgb8) {
+      f.rgba8.resize(static_cast<std::size_t>(f.width) * f.height * 4);
+      glReadPixels(0, 0, f.width, f.height, GL_RGBA, GL_UNSIGNED_BYTE, f.rgba8.data());
+    } else {
+      f.rgbaF.resize(static_cast<std::size_t>(f.width) * f.height * 4);
+      glReadPixels(0, 0, f.width, f.height, GL_RGBA, GL_FLOAT, f.rgbaF.data());
+    }
+    return f;
   }
 };
 
@@ -584,27 +682,41 @@ Result<bool> Renderer::prepareProgram(const ShaderVariant& variant) {
 
 Result<Frame> Renderer::render(const RenderRequest& request) {
   if (request.view == ViewCode::GBuffer) return Problem{"/view", "use renderGBuffer"};
-  auto drawn = impl_->draw(request, 1);
+  auto drawn = impl_->draw(request, impl_->frameTarget, 1);
   if (!drawn) return drawn.problems();
-  Frame f;
-  f.width = request.width;
-  f.height = request.height;
-  glReadBuffer(GL_COLOR_ATTACHMENT0);
-  if (request.srgb8) {
-    f.rgba8.resize(static_cast<std::size_t>(f.width) * f.height * 4);
-    glReadPixels(0, 0, f.width, f.height, GL_RGBA, GL_UNSIGNED_BYTE, f.rgba8.data());
-  } else {
-    f.rgbaF.resize(static_cast<std::size_t>(f.width) * f.height * 4);
-    glReadPixels(0, 0, f.width, f.height, GL_RGBA, GL_FLOAT, f.rgbaF.data());
+  return impl_->readFrame(request);
+}
+
+Result<std::vector<Frame>> Renderer::renderUnderLights(const RenderRequest& request,
+                                                       const std::vector<Vec3>& lights) {
+  if (request.view != ViewCode::Model)
+    return Problem{"/view", "only the model view is drawn under several lights"};
+  for (std::size_t i = 0; i < lights.size(); ++i)
+    if (const char* problem = directionProblem(lights[i]))
+      return Problem{"/lights/" + std::to_string(i), problem};
+  if (auto ok = impl_->prepare(request); !ok) return ok.problems();
+  std::vector<Frame> frames;
+  if (lights.empty()) return frames;
+  RenderRequest surfaces = request;
+  surfaces.view = ViewCode::GBuffer;
+  surfaces.srgb8 = false;
+  surfaces.light.reset();
+  auto drawn = impl_->draw(surfaces, impl_->surfaceTarget, 4);
+  if (!drawn) return drawn.problems();
+  frames.reserve(lights.size());
+  for (const Vec3& light : lights) {
+    auto shaded = impl_->shadeSurfaces(request, light);
+    if (!shaded) return shaded.problems();
+    frames.push_back(impl_->readFrame(request));
   }
-  return f;
+  return frames;
 }
 
 Result<GBuffer> Renderer::renderGBuffer(const RenderRequest& request) {
   RenderRequest r = request;
   r.view = ViewCode::GBuffer;
   r.srgb8 = false;
-  auto drawn = impl_->draw(r, 4);
+  auto drawn = impl_->draw(r, impl_->frameTarget, 4);
   if (!drawn) return drawn.problems();
   GBuffer g;
   g.width = r.width;

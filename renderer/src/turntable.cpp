@@ -30,8 +30,19 @@ std::vector<RenderRequest> turntableRequests(const Document& doc, const Turntabl
 Result<std::vector<ImageRgba8>> renderTurntable(Renderer& renderer, const Document& doc,
                                                 const TurntableSpec& spec) {
   if (Result<bool> set = renderer.setDocument(doc); !set) return set.problems();
+  const std::vector<RenderRequest> requests = turntableRequests(doc, spec);
   std::vector<ImageRgba8> frames;
-  for (const RenderRequest& r : turntableRequests(doc, spec)) {
+  if (spec.orbit == TurntableOrbit::Light && !requests.empty()) {
+    // One camera: the mesh is drawn once and every light shades its surfaces.
+    std::vector<Vec3> lights;
+    for (const RenderRequest& r : requests) lights.push_back(*r.light);
+    Result<std::vector<Frame>> drawn = renderer.renderUnderLights(requests.front(), lights);
+    if (!drawn) return drawn.problems();
+    for (Frame& f : drawn.value())
+      frames.push_back(ImageRgba8{f.width, f.height, std::move(f.rgba8)});
+    return frames;
+  }
+  for (const RenderRequest& r : requests) {
     Result<Frame> f = renderer.render(r);
     if (!f) return f.problems();
     frames.push_back(ImageRgba8{f->width, f->height, std::move(f->rgba8)});

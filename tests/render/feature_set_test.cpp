@@ -87,6 +87,25 @@ TEST(FeatureSet, ViewsDropWhatTheyDoNotDraw) {
   EXPECT_EQ(
       cacheKey(variantOf(featuresOf(example("default"), {ViewCode::Prepass, CurveCode::Exact}))),
       cacheKey(variantOf(featuresOf(doc, {ViewCode::Prepass, CurveCode::Exact}))));
+  // Shading from surfaces is a program of its own for the model view and its prepass, and means
+  // nothing to the views that draw no lit mesh.
+  for (ViewCode view : {ViewCode::Model, ViewCode::Prepass}) {
+    FeatureSet mesh = featuresOf(doc, {view, CurveCode::Exact});
+    FeatureSet surfaces = mesh;
+    surfaces.fromSurfaces = true;
+    ASSERT_TRUE(isValid(surfaces));
+    EXPECT_NE(cacheKey(variantOf(surfaces)), cacheKey(variantOf(mesh)));
+    EXPECT_NE(cacheKey(variantOf(surfaces)).find("/s1"), std::string::npos);
+    EXPECT_NE(shaderDefines(variantOf(surfaces)).find("#define GLINT_FROM_SURFACES 1"),
+              std::string::npos);
+    EXPECT_EQ(programSource(variantOf(surfaces)).vertexPath, "shaders/plane.vert");
+    EXPECT_EQ(programSource(variantOf(mesh)).vertexPath, "shaders/mesh.vert");
+  }
+  for (ViewCode view : {ViewCode::Plane, ViewCode::GBuffer, ViewCode::Baseline}) {
+    FeatureSet f = featuresOf(doc, {view, CurveCode::Exact});
+    f.fromSurfaces = true;
+    EXPECT_FALSE(canonical(f).fromSurfaces);
+  }
   // Different sliders, same structure: the same key.
   Document moved = doc;
   moved.scene.lights[0].direction = {1, 2, 3};
@@ -168,6 +187,7 @@ TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
       f.diffuse = rng() % 2;
       f.lightCount = 1 + static_cast<int>(rng() % kMaxLights);
       f.uniformAngles = rng() % 2;
+      f.fromSurfaces = rng() % 2;
       f = canonical(f);
       ASSERT_TRUE(isValid(f)) << describe(f);
       ASSERT_TRUE(enumerated(f)) << describe(f);
@@ -197,6 +217,7 @@ TEST(FeatureSet, EveryValidFeatureSetHasAnEnumeratedProgram) {
                   f.diffuse = diffuse;
                   f.lightCount = lights;
                   f.uniformAngles = uniformAngles;
+                  f.fromSurfaces = draw % 2;
                   f = canonical(f);
                   ASSERT_TRUE(isValid(f)) << describe(f);
                   ASSERT_TRUE(enumerated(f)) << describe(f);
@@ -260,9 +281,6 @@ TEST(GpuData, DescribedLayersAreParametersAndOnlyPaintedOnesTakeASlice) {
 }  // namespace glint::renderer
 
 #include "glint/core/evaluator.h"
-#include "glint/core/memory.h"
-#include "glint/renderer/gpu_data.h"
-#include "glint/renderer/program_source.h"
 
 namespace glint::renderer {
 namespace {

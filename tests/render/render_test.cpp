@@ -1,6 +1,7 @@
 // The renderer on llvmpipe (or a GPU): every variant compiles, the GPU matches the reference
 // evaluator pixel by pixel, hard cases stay finite, and only changes are uploaded.
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <random>
 #include <thread>
@@ -875,6 +876,89 @@ TEST_F(RenderTest, SeededFeatureCombinationsMatchTheReference) {
     EXPECT_GT(c.covered, 500);
     EXPECT_LE(c.outliers, c.covered / 50) << c.outliers << " of " << c.covered;
   }
+}
+
+// renderUnderLights shades a G-buffer drawn once instead of drawing the mesh per light. The
+// G-buffer holds the interpolated normal, tangent and position as float32, so each full-screen
+// pass starts from exactly the values the mesh pass's inputs hold at that pixel and runs the
+// same shader code on them: the frames must equal render()'s for the same light, with no
+// difference allowed, for every example on several meshes, lights from overhead to grazing and
+// below the horizon, one pass and two, exact and LUT curves, 8-bit and float frames.
+TEST_F(RenderTest, FramesUnderLightsAreTheStillsOfEachLight) {
+  const std::vector<Vec3> lights = {glm::normalize(Vec3(0.35, 0.55, 1.0)),
+                                    glm::normalize(Vec3(-0.6, 0.2, 0.5)),
+                                    glm::normalize(Vec3(1, 0, 0.02)), Vec3(0, 0, -1)};
+  int lit = 0;
+  for (const std::string& id : exampleIds()) {
+    Document doc = example(id);
+    for (const char* mesh : {"sphere", "torus", "plane"}) {
+      doc.scene.mesh = mesh;
+      ASSERT_TRUE(renderer_->setDocument(doc).ok());
+      for (HighlightPasses passes : {HighlightPasses::Single, HighlightPasses::Masked})
+        for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
+          for (bool srgb8 : {true, false}) {
+            SCOPED_TRACE(
+                id + " " + mesh + (passes == HighlightPasses::Single ? " one pass" : " two") +
+                (curve == CurveCode::Lut ? " lut" : " exact") + (srgb8 ? " 8-bit" : " float"));
+            RenderRequest r;
+            r.width = 80;
+            r.height = 64;
+            r.camera = doc.scene.camera;
+            r.camera->yaw += 30;
+            r.passes = passes;
+            r.curve = curve;
+            r.srgb8 = srgb8;
+            auto frames = renderer_->renderUnderLights(r, lights);
+            ASSERT_TRUE(frames.ok()) << frames.error();
+            ASSERT_EQ(frames->size(), lights.size());
+            for (std::size_t i = 0; i < lights.size(); ++i) {
+              r.light = lights[i];
+              auto still = renderer_->render(r);
+              ASSERT_TRUE(still.ok()) << still.error();
+              const Frame& got = frames.value()[i];
+              EXPECT_EQ(got.width, 80);
+              EXPECT_EQ(got.height, 64);
+              if (srgb8) {
+                EXPECT_TRUE(got.rgba8 == still->rgba8) << "light " << i;
+              } else {
+                ASSERT_EQ(got.rgbaF.size(), still->rgbaF.size());
+                std::size_t differ = 0;
+                for (std::size_t k = 0; k < got.rgbaF.size(); ++k)
+                  differ += std::memcmp(&got.rgbaF[k], &still->rgbaF[k], sizeof(float)) != 0;
+                EXPECT_EQ(differ, 0u) << "light " << i;
+                for (std::size_t k = 0; k < got.rgbaF.size(); k += 4) lit += got.rgbaF[k] > 0.5f;
+              }
+            }
+            r.light.reset();
+          }
+    }
+  }
+  EXPECT_GT(lit, 1000);  // the frames show highlights, not only background
+}
+
+TEST_F(RenderTest, FramesUnderLightsRefuseWhatTheyCannotDraw) {
+  ASSERT_TRUE(renderer_->setDocument(example("fig7-trefoil")).ok());
+  RenderRequest r;
+  r.width = r.height = 32;
+  auto bad = renderer_->renderUnderLights(r, {Vec3(0, 0, 1), Vec3(0, 0, 0)});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.problems()[0].pointer, "/lights/1");
+  auto infinite = renderer_->renderUnderLights(r, {Vec3(0, 0, INFINITY)});
+  ASSERT_FALSE(infinite.ok());
+  EXPECT_EQ(infinite.problems()[0].pointer, "/lights/0");
+  r.view = ViewCode::Plane;
+  auto plane = renderer_->renderUnderLights(r, {Vec3(0, 0, 1)});
+  ASSERT_FALSE(plane.ok());
+  EXPECT_EQ(plane.problems()[0].pointer, "/view");
+  r.view = ViewCode::Model;
+  r.width = 0;
+  auto empty = renderer_->renderUnderLights(r, {Vec3(0, 0, 1)});
+  ASSERT_FALSE(empty.ok());
+  EXPECT_EQ(empty.problems()[0].pointer, "/size");
+  r.width = 32;
+  auto none = renderer_->renderUnderLights(r, {});
+  ASSERT_TRUE(none.ok()) << none.error();
+  EXPECT_TRUE(none->empty());
 }
 
 TEST_F(RenderTest, BadRequestsAreErrors) {

@@ -1,7 +1,8 @@
 // Contact sheets: a grid of a highlight under several lights (rows) from several views (columns),
 // each cell labelled with its light and view, as one image (the review REST route
 // GET /api/docs/{id}/contact-sheet, docs/protocol.md). One document upload and one program serve
-// every cell, as for turntables (turntable.h).
+// every cell, as for turntables (turntable.h), and each column draws its mesh once: its cells
+// share the camera, so its lights shade one G-buffer (Renderer::renderUnderLights).
 #pragma once
 
 #include <string>

@@ -61,6 +61,9 @@ struct FeatureSet {
   bool diffuse = true;        ///< the diffuse term (off when the diffuse colour is black)
   int lightCount = 1;         ///< 1..kMaxLights (Model view); Plane views use one light
   bool uniformAngles = true;  ///< control points at 2pi i / n: O(1) segment lookup
+  /// Model view and its prepass only: shaded full-screen from the surfaces a G-buffer view drew
+  /// before (renderer.h, renderUnderLights) instead of from the mesh's interpolated attributes.
+  bool fromSurfaces = false;
 
   bool operator==(const FeatureSet&) const = default;
 };
@@ -85,7 +88,8 @@ FeatureSet canonical(FeatureSet f);
 bool isValid(const FeatureSet& f);
 
 /// A stable text description of a feature set, counts included, e.g.
-/// "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1" ("/v1" appended when layers are described).
+/// "model/canonical/exact/c3/cart0/ct1/it1/d1/l1/u1" ("/v1" appended when layers are described,
+/// "/s1" when shaded from surfaces).
 std::string describe(const FeatureSet& f);
 
 /// How a program fetches its configurations' layers.
@@ -111,6 +115,7 @@ struct ShaderVariant {
   bool diffuse = true;
   bool severalLights = false;
   bool uniformAngles = true;
+  bool fromSurfaces = false;  ///< GLINT_FROM_SURFACES: a full-screen pass over a G-buffer
 
   bool operator==(const ShaderVariant&) const = default;
 };
@@ -122,13 +127,14 @@ ShaderVariant variantOf(const FeatureSet& f);
 /// canonical FeatureSet (views, blend and curve codes, every configuration count from 1 to
 /// kMaxConfigurations with every Cartesian mask, each layer textured or not, described layers or
 /// not, diffuse on and off,
-/// 1 to kMaxLights lights, uniform angles or not). What the variant tests compile and key; the
+/// 1 to kMaxLights lights, uniform angles or not, the model view and its prepass from the mesh or
+/// from surfaces). What the variant tests compile and key; the
 /// feature-set tests check that every valid FeatureSet lands in it.
 std::vector<ShaderVariant> enumerateShaderVariants();
 
 /// A stable text key of a program, the program cache's key, e.g.
 /// "model/canonical/exact/polar/ct1/it1/d1/l1/u1" ("l+" for several lights, "/v1" appended for
-/// the vector path).
+/// the vector path, "/s1" for shading from surfaces).
 std::string cacheKey(const ShaderVariant& v);
 
 /// The #define block for a variant: the only place features become shader source.

@@ -111,6 +111,18 @@ class Renderer {
   Result<Frame> render(const RenderRequest& request);
   Result<GBuffer> renderGBuffer(const RenderRequest& request);
 
+  /// The model view of `request` (its camera, size, format, curve code and passes) under each of
+  /// `lights` alone, as render() draws it with RenderRequest::light set to that light (the colour
+  /// of the document's first light): the same pixels, bit for bit on the same GL. Deferred: the
+  /// mesh is drawn once into a G-buffer (the GBuffer view's four float targets, 64 bytes a pixel
+  /// beside the frame) and each light shades it in full-screen passes that read the surface at
+  /// their pixel, so N lights cost one pass over the geometry instead of N (two on software
+  /// rasterisers, HighlightPasses). Contact sheets draw their columns this way, light-orbit
+  /// turntables their frames. request.light is ignored; an invalid light is refused, by index
+  /// ("/lights/2"), before anything is drawn.
+  Result<std::vector<Frame>> renderUnderLights(const RenderRequest& request,
+                                               const std::vector<Vec3>& lights);
+
   /// Registers a mesh under a name (an imported OBJ, or a test's own); a document whose
   /// scene.mesh names it draws it. Replaces a mesh of that name, procedural ones included.
   Result<bool> addMesh(const std::string& name, const Mesh& mesh);

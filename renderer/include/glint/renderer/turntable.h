@@ -28,7 +28,8 @@ struct TurntableSpec {
 /// The still of each frame: what GET /render with the same camera or light draws.
 std::vector<RenderRequest> turntableRequests(const Document& doc, const TurntableSpec& spec);
 
-/// Draws every frame (8-bit sRGB, row 0 on top) of a turntable of `doc` with `renderer`.
+/// Draws every frame (8-bit sRGB, row 0 on top) of a turntable of `doc` with `renderer`. A light
+/// orbit draws the mesh once and shades it under each light (Renderer::renderUnderLights).
 Result<std::vector<ImageRgba8>> renderTurntable(Renderer& renderer, const Document& doc,
                                                 const TurntableSpec& spec);
 
