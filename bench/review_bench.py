@@ -7,7 +7,7 @@ One `glint serve` on free loopback ports with the examples; fig7-trefoil. Each r
   another (the turntable's 36 cameras), wall time of all 36;
 - turntable: one GET /api/docs/{id}/turntable?frames=36&size=512x512 (a fresh `quality` each
   round, 75 to 85, so that nothing comes from the cache), wall time;
-- the same turntable asked again (a cache hit);
+- the same turntable asked again (a cache hit), then its light orbit (`orbit=light`, not cached);
 - sheet stills: the 25 stills of a 5 x 5 contact sheet of 256x256 cells (format=png), one after
   another; then the sheet, GET .../contact-sheet?lights=5&views=5&size=256x256 (a fresh document
   version each round, from a set-diffuse op, so that nothing comes from the cache).
@@ -59,7 +59,7 @@ def main():
             return time.perf_counter() - t, headers, data
 
         stills, turntables, hits, sizes = [], [], [], []
-        sheet_stills, sheets = [], []
+        sheet_stills, sheets, light_turntables = [], [], []
         light0 = doc["scene"]["lights"][0]["direction"]
         load_before = B.loadavg()
         png_stills = []
@@ -78,6 +78,8 @@ def main():
             assert headers["x-glint-cache"] == "miss"
             hit, headers2, _ = timed("/api/docs/%s/turntable?%s" % (DOC, query))
             assert headers2["x-glint-cache"] == "hit"
+            light_dt, headers3, _ = timed("/api/docs/%s/turntable?orbit=light&%s" % (DOC, query))
+            assert headers3["x-glint-cache"] == "miss"
             # The contact sheet's cells as stills: light j turned about y, camera i turned.
             server.json("POST", "/api/docs/%s/ops" % DOC, token=edit, expect=200,
                         body={"op": {"kind": "set-diffuse", "color": [0.18, 0.18, 0.18 + 0.001 * (rnd + 2)]}})
@@ -99,6 +101,7 @@ def main():
                 stills.append(total)
                 png_stills.append(png_total)
                 turntables.append(dt)
+                light_turntables.append(light_dt)
                 hits.append(hit)
                 sizes.append(len(data))
                 sheet_stills.append(sheet_total)
@@ -132,6 +135,8 @@ def main():
         "| one turntable, `GET .../turntable?frames=%d&size=%dx%d` (not cached) | %s s | %s ms |"
         % (FRAMES, SIZE, SIZE, B.fmt(t), B.fmt(1000 * t / FRAMES)),
         "| the same turntable again (cached) | %s ms | |" % B.fmt(1000 * h),
+        "| one light-orbit turntable, `...&orbit=light` (not cached) | %s s | %s ms |"
+        % (B.fmt(B.median(light_turntables)), B.fmt(1000 * B.median(light_turntables) / FRAMES)),
         "| 25 stills, `GET .../render?camera=...&light=...&size=256x256&format=png` | %s s | %s ms |"
         % (B.fmt(ss), B.fmt(1000 * ss / 25)),
         "| one contact sheet, `GET .../contact-sheet?lights=5&views=5&size=256x256` (not cached) | %s s | %s ms |"
@@ -151,10 +156,18 @@ def main():
         "readback and its own WebP; the turntable uploads once and encodes the frames as one "
         "animation (libwebp's encoder keeps only what changed between frames). A WebP still is "
         "lossless (exact, and about 3x slower to write than its PNG), so the PNG row is the "
-        "fairer yardstick. A contact sheet saves little: on llvmpipe drawing the cells' pixels "
-        "is most of the work (a profile of the server during sheets: 60%% in the rasteriser and "
-        "its JIT shaders), and a still's own overhead on loopback is a few milliseconds; the "
-        "sheet draws the same pixels and writes them as one PNG." % B.fmt(B.median(sizes) / 1024),
+        "fairer yardstick. A camera orbit draws the mesh for every frame; a light orbit and a "
+        "contact sheet draw it once per camera (`Renderer::renderUnderLights`: the mesh into a "
+        "G-buffer, then each light in full-screen passes that read it), which on llvmpipe is "
+        "two thirds of a 256x256 cell's time: the sheet's 25 cells take 5 passes over the "
+        "35k-triangle sphere instead of 50 (two per still on a software rasteriser), and each "
+        "cell equals its still bit for bit. The rest of a sheet is its labels (OpenImageIO text, "
+        "under 1 ms each) and one PNG of 1280x1390 at zlib level 1 (about 40 ms). Against PNG "
+        "stills a camera-orbit turntable is short of the target by what its encode costs: it "
+        "draws all frames, then encodes them (in-process at 512x512, about 9 ms a frame of "
+        "render and 5 of WebP, one after the other); encoding each frame while the next is "
+        "drawn is the step left."
+        % B.fmt(B.median(sizes) / 1024),
     ]
     body = "\n".join(lines) + "\n"
     print(body)
