@@ -64,7 +64,7 @@ endif()
 add_executable(render_bench render_bench.cpp)
 target_link_libraries(render_bench PRIVATE glint_renderer glint_core glint_warnings)
 add_custom_target(bench-render
-  COMMAND render_bench --markdown "${PROJECT_SOURCE_DIR}/docs/performance.md"
+  COMMAND render_bench --reps 61 --runs 3 --markdown "${PROJECT_SOURCE_DIR}/docs/performance.md"
   DEPENDS render_bench
   WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
   USES_TERMINAL

@@ -398,6 +398,7 @@ int ladderPriceList(Renderer& renderer, const std::string& markdown, int reps) {
 int main(int argc, char** argv) {
   std::string markdown, storageMarkdown, ladderMarkdown;
   int reps = 21;
+  int runs = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--markdown" && i + 1 < argc)
@@ -408,10 +409,12 @@ int main(int argc, char** argv) {
       ladderMarkdown = argv[++i];
     else if (a == "--reps" && i + 1 < argc)
       reps = std::max(3, std::atoi(argv[++i]));
+    else if (a == "--runs" && i + 1 < argc)
+      runs = std::clamp(std::atoi(argv[++i]), 1, 10);
     else {
       std::fprintf(stderr,
                    "usage: render_bench [--markdown FILE | --storage-markdown FILE | "
-                   "--ladder-markdown FILE] [--reps N]\n");
+                   "--ladder-markdown FILE] [--reps N] [--runs N]\n");
       return 2;
     }
   }
@@ -439,6 +442,8 @@ int main(int argc, char** argv) {
        HighlightPasses::Single},
       {"3 configurations, polar, exact, one pass", "fig7-trefoil", ViewCode::Model,
        CurveCode::Exact, 0, HighlightPasses::Single},
+      {"3 configurations, polar, exact, masked over the whole frame", "fig7-trefoil",
+       ViewCode::Model, CurveCode::Exact, 0, HighlightPasses::MaskedFullFrame},
   };
   const bool masked = info.software && info.stencilExport;  // what HighlightPasses::Auto draws
   const std::vector<Size> sizes = {{256, 256}, {512, 512}, {1280, 1024}};
@@ -450,29 +455,42 @@ int main(int argc, char** argv) {
   std::map<std::string, std::map<std::string, std::vector<double>>> times;
   std::map<std::string, std::vector<double>> endToEnd, encodeOnly;
   const EncodeOptions streaming{FrameFormat::WebpLossy, 75, 0};
-  for (int rep = -1; rep < reps; ++rep) {  // rep -1 warms up (shader compilation, JIT)
-    for (const Size& s : sizes)
-      for (const Variant& v : variants) {
-        renderer.setDocument(docs[v.example]);
-        const auto t = Clock::now();
-        auto f = renderer.render(requestFor(v, s));
-        const double ms = msSince(t);
-        if (!f) {
-          std::fprintf(stderr, "render_bench: %s: %s\n", v.name.c_str(), f.error().c_str());
-          return 1;
-        }
-        if (rep >= 0) times[s.label()][v.name].push_back(ms);
-        if (v.name == "3 configurations, polar, exact" && s.w >= 512) {
-          ImageRgba8 image{f->width, f->height, std::move(f->rgba8)};
-          const auto e = Clock::now();
-          auto bytes = encodeFrame(image, streaming);
-          const double encodeMs = msSince(e);
-          if (rep >= 0 && bytes) {
-            endToEnd[s.label()].push_back(ms + encodeMs);
-            encodeOnly[s.label()].push_back(encodeMs);
+  // Each run measures every cell afresh; the tables show the last run, the targets every run's
+  // ratio (issue 18 asks for its targets in three runs in a row).
+  std::vector<std::pair<double, double>> runRatios;  // (512x512, 1280x1024) of each run
+  for (int run = 0; run < runs; ++run) {
+    times.clear();
+    endToEnd.clear();
+    encodeOnly.clear();
+    for (int rep = -1; rep < reps; ++rep) {  // rep -1 warms up (shader compilation, JIT)
+      for (const Size& s : sizes)
+        for (const Variant& v : variants) {
+          renderer.setDocument(docs[v.example]);
+          const auto t = Clock::now();
+          auto f = renderer.render(requestFor(v, s));
+          const double ms = msSince(t);
+          if (!f) {
+            std::fprintf(stderr, "render_bench: %s: %s\n", v.name.c_str(), f.error().c_str());
+            return 1;
+          }
+          if (rep >= 0) times[s.label()][v.name].push_back(ms);
+          if (v.name == "3 configurations, polar, exact" && s.w >= 512) {
+            ImageRgba8 image{f->width, f->height, std::move(f->rgba8)};
+            const auto e = Clock::now();
+            auto bytes = encodeFrame(image, streaming);
+            const double encodeMs = msSince(e);
+            if (rep >= 0 && bytes) {
+              endToEnd[s.label()].push_back(ms + encodeMs);
+              encodeOnly[s.label()].push_back(encodeMs);
+            }
           }
         }
-      }
+    }
+    auto ratioAt = [&](const char* size) {
+      return bench::median(times[size]["3 configurations, polar, exact"]) /
+             bench::median(times[size]["Blinn-Phong baseline"]);
+    };
+    runRatios.emplace_back(ratioAt("512x512"), ratioAt("1280x1024"));
   }
 
   // LUT accuracy: d(theta) against the exact curve, and shaded pixels (linear float) against the
@@ -528,19 +546,26 @@ int main(int argc, char** argv) {
   std::ostringstream o;
   char buf[256];
   o << "## Renderer: frame time per feature, LUT accuracy, end to end\n\n";
-  o << "Written by `bench/render_bench.cpp`, run as `cmake --build build-bench --target "
-       "bench-render` from the repository root, on "
-    << bench::machineSummary() << "; GL: " << info.renderer << ", " << info.version << " ("
-    << info.platform << "). Medians of " << reps
-    << " frames per cell, taken round-robin over all cells. Frame = draw + readback (RGBA8) of "
+  o << "Written by `bench/render_bench.cpp`, run as `cmake --build build --target "
+       "bench-render` (`render_bench --reps "
+    << reps << " --runs " << runs << "`) from the repository root, on " << bench::machineSummary()
+    << "; GL: " << info.renderer << ", " << info.version << " (" << info.platform
+    << "). Medians of " << reps << " frames per cell, taken round-robin over all cells; " << runs
+    << (runs == 1 ? " run" : " runs, one after the other, each measuring every cell afresh")
+    << " (the tables are the last run's, the targets give every run's ratio). Frame = draw + "
+       "readback (RGBA8) of "
        "the 35k-triangle UV sphere filling the frame, one light. The model view is drawn as the "
        "renderer draws it by default (renderer.h, `HighlightPasses::Auto`), which on this "
        "renderer is "
     << (masked ? "**masked**: a cheap prepass writes the diffuse term and marks in the stencil "
                  "buffer where the highlight may be non-zero, and the full shader runs only there"
                : "**one pass**")
-    << "; the rows marked *one pass* force a single pass of the full shader (the same pixels: "
-       "render tests check it).\n\n";
+    << (masked ? ", scissored to the bounding box of the marked pixels (read back from the "
+                 "stencil between the passes)"
+               : "")
+    << "; the rows marked *one pass* force a single pass of the full shader, *masked over the "
+       "whole frame* the second pass without the box (the same pixels: render tests check "
+       "it).\n\n";
   o << "| variant |";
   for (const Size& s : sizes) o << " " << s.label() << " ms | ratio |";
   o << "\n|---|";
@@ -566,6 +591,24 @@ int main(int argc, char** argv) {
                 "%s |\n",
                 ratio1280, ratio1280 <= 1.5 ? "met" : "NOT met");
   o << buf;
+  for (int at = 0; at < 2; ++at) {
+    std::string measured;
+    int met = 0;
+    for (const auto& [r512, r1280] : runRatios) {
+      const double ratio = at == 0 ? r512 : r1280;
+      std::snprintf(buf, sizeof buf, "%s%.2fx", measured.empty() ? "" : ", ", ratio);
+      measured += buf;
+      met += ratio <= 1.2;
+    }
+    std::snprintf(buf, sizeof buf,
+                  "| issue 18: the same <= 1.2x the baseline at %s, in each of %zu runs | %s | "
+                  "%s |\n",
+                  at == 0 ? "512x512" : "1280x1024", runRatios.size(), measured.c_str(),
+                  met == static_cast<int>(runRatios.size())
+                      ? "met"
+                      : ("NOT met in " + std::to_string(runRatios.size() - met) + " runs").c_str());
+    o << buf;
+  }
   std::snprintf(buf, sizeof buf,
                 "| 512x512 frame, three configurations, rendered, read back and encoded (WebP q75 "
                 "method 0) <= 20 ms | %.1f ms (encode %.1f ms) | %s |\n",
@@ -603,6 +646,16 @@ int main(int argc, char** argv) {
                 at1280("1 configuration, polar, exact, one pass"),
                 at1280("1 configuration, polar, exact"));
   o << buf;
+  std::snprintf(
+      buf, sizeof buf,
+      "The masked view's second pass, scissored to the marked pixels' box: %.2f ms "
+      "against %.2f over the whole frame at 512x512, %.2f against %.2f at 1280x1024. ",
+      bench::median(times["512x512"]["3 configurations, polar, exact"]),
+      bench::median(
+          times["512x512"]["3 configurations, polar, exact, masked over the whole frame"]),
+      at1280("3 configurations, polar, exact"),
+      at1280("3 configurations, polar, exact, masked over the whole frame"));
+  o << buf;
   o << "llvmpipe runs a fragment shader on a block of pixels at once and executes both sides of "
        "every branch under a mask, so in one pass the shader's early outs (light below the "
        "horizon, view outside every curve) save nothing: every pixel pays for the plane frame, "
@@ -612,8 +665,12 @@ int main(int argc, char** argv) {
        "the baseline's, and the full shader then runs only on blocks near the highlight. A "
        "`discard` of those pixels does not do it (an ablation in the session that made the masked "
        "view: 6% less time for three configurations, 20% more for one), because llvmpipe "
-       "skips a block only when its pixels fail the tests before the shader runs. At 256x256 "
-       "the second pass over the mesh costs about as much as it saves. A GPU skips the early outs "
+       "skips a block only when its pixels fail the tests before the shader runs. The second "
+       "pass over the mesh costs mostly its triangles (binning and rasterising 35k triangles "
+       "that a scissor rejects before either: with the scissor reduced to an empty corner the "
+       "pass costs about 1.3 ms at 512x512), so the renderer reads the prepass's stencil back "
+       "and scissors the second pass to the box of the marked pixels, which outside the "
+       "highlight changes nothing. A GPU skips the early outs "
        "per warp and needs no "
        "prepass, so `Auto` draws one pass there; this page has no GPU measurement yet (no machine "
        "with one was lent to the sessions that wrote it).\n"

@@ -154,21 +154,22 @@ float gradientParameter(int kind, vec2 start, vec2 end, vec2 p) {
   return a >= kTwoPi ? 0.0 : a / kTwoPi;
 }
 
-// gradientColor: the stops at uLayerParameters[first .. first + count) at t.
+// gradientColor: the stops at uLayerParameters[first .. first + count) at t, as the first stop's
+// colour plus each segment's change times how far t has come through it (0 before it, 1 after
+// it; a segment of zero length steps after its position). That is core's search for the segment
+// holding t, without the early returns: a pixel block whose pixels lie in different segments
+// runs the loop once instead of once per segment (llvmpipe runs both sides of a branch).
 vec3 gradientColor(int first, int count, float t) {
-  vec4 front = uLayerParameters[first];
-  if (t <= front.x) return front.yzw;
-  vec4 back = uLayerParameters[first + count - 1];
-  if (t >= back.x) return back.yzw;
-  for (int i = first; i + 1 < first + count; ++i) {
-    vec4 a = uLayerParameters[i], b = uLayerParameters[i + 1];
-    if (t <= b.x) {
-      float span = b.x - a.x;
-      float f = span > 0.0 ? (t - a.x) / span : 1.0;
-      return a.yzw + (b.yzw - a.yzw) * f;
-    }
+  vec4 a = uLayerParameters[first];
+  vec3 c = a.yzw;
+  for (int i = first + 1; i < first + count; ++i) {
+    vec4 b = uLayerParameters[i];
+    float span = b.x - a.x;
+    float f = span > 0.0 ? clamp((t - a.x) / span, 0.0, 1.0) : (t > b.x ? 1.0 : 0.0);
+    c += (b.yzw - a.yzw) * f;
+    a = b;
   }
-  return back.yzw;
+  return c;
 }
 
 // evaluateDescription: the fill, then each gradient blended over it with its opacity. An

@@ -2,7 +2,9 @@
 
 #include "glint/renderer/program_source.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <map>
 #include <string>
 
@@ -128,8 +130,9 @@ struct Renderer::Impl {
   GLuint curveBuffer = 0, lutBuffer = 0, layerParameterBuffer = 0, layerTexture = 0;
   GLuint polarSampler = 0, cartesianSampler = 0;
   GLuint emptyVao = 0;
-  Target frameTarget;    // what render() reads back
-  Target surfaceTarget;  // the G-buffer renderUnderLights shades from
+  Target frameTarget;                        // what render() reads back
+  std::vector<std::uint8_t> stencilScratch;  // scissorToMarked's read-back
+  Target surfaceTarget;                      // the G-buffer renderUnderLights shades from
 
   ~Impl() {
     if (!context) return;
@@ -400,7 +403,37 @@ struct Renderer::Impl {
   bool maskedPasses(HighlightPasses passes) const {
     if (!context->info().stencilExport) return false;
     if (passes == HighlightPasses::Auto) return context->info().software;
-    return passes == HighlightPasses::Masked;
+    return passes == HighlightPasses::Masked || passes == HighlightPasses::MaskedFullFrame;
+  }
+
+  // Scissors what follows to the bounding box of the pixels the prepass marked in the bound
+  // target's stencil (none marked: an empty box), unless `passes` asks for the full frame. The
+  // pass after it draws only where the mark is, so the box changes no pixel; it spares llvmpipe
+  // the binning and rasterising of every triangle outside it. Costs one stencil read-back.
+  void scissorToMarked(HighlightPasses passes, int width, int height) {
+    if (passes == HighlightPasses::MaskedFullFrame) return;
+    stencilScratch.resize(static_cast<std::size_t>(width) * height);
+    glReadPixels(0, 0, width, height, GL_STENCIL_INDEX, GL_UNSIGNED_BYTE, stencilScratch.data());
+    int left = width, right = -1, bottom = height, top = -1;
+    for (int y = 0; y < height; ++y) {
+      const std::uint8_t* row = stencilScratch.data() + static_cast<std::size_t>(y) * width;
+      const std::uint8_t* end = row + width;
+      const std::uint8_t* first = std::find_if(row, end, [](std::uint8_t v) { return v != 0; });
+      if (first == end) continue;
+      const std::uint8_t* last =
+          std::find_if(std::make_reverse_iterator(end), std::make_reverse_iterator(first),
+                       [](std::uint8_t v) { return v != 0; })
+              .base();
+      left = std::min(left, static_cast<int>(first - row));
+      right = std::max(right, static_cast<int>(last - row) - 1);
+      bottom = std::min(bottom, y);
+      top = y;
+    }
+    glEnable(GL_SCISSOR_TEST);
+    if (right < 0)
+      glScissor(0, 0, 0, 0);
+    else
+      glScissor(left, bottom, right - left + 1, top - bottom + 1);
   }
 
   // Checks what a request asks for before anything is drawn, and uploads the LUT it names.
@@ -511,7 +544,9 @@ struct Renderer::Impl {
         glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
         glDepthFunc(GL_EQUAL);
         glDepthMask(GL_FALSE);
+        scissorToMarked(r.passes, r.width, r.height);
         glDrawElements(GL_TRIANGLES, indices, GL_UNSIGNED_INT, nullptr);
+        glDisable(GL_SCISSOR_TEST);
         glDepthMask(GL_TRUE);
         glDepthFunc(GL_LESS);
         glDisable(GL_STENCIL_TEST);
@@ -566,7 +601,9 @@ struct Renderer::Impl {
       use(p.value(), f);
       glStencilFunc(GL_EQUAL, 1, 0xff);
       glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+      scissorToMarked(r.passes, r.width, r.height);
       glDrawArrays(GL_TRIANGLES, 0, 3);
+      glDisable(GL_SCISSOR_TEST);
       glDisable(GL_STENCIL_TEST);
     } else {
       use(p.value(), f);

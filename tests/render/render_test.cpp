@@ -330,7 +330,9 @@ TEST_F(RenderTest, HardCasesRenderFinitePixels) {
 // runs only there) gives the single pass's pixels: on every example, every procedural mesh, and
 // lights from overhead to grazing and below the horizon, in 8-bit frames and in linear float.
 // Where the mark is missing the full shader adds exactly zero, and where it is present the same
-// program computes the same value, so the frames are equal; the test allows no difference.
+// program computes the same value, so the frames are equal; the test allows no difference. The
+// second pass is scissored to the marked pixels' bounding box (and, as MaskedFullFrame, not):
+// a box one pixel too small fails here.
 TEST_F(RenderTest, MaskedModelViewEqualsTheSinglePass) {
   if (!renderer_->info().stencilExport)
     GTEST_SKIP() << "no GL_ARB_shader_stencil_export: the masked view draws one pass";
@@ -350,22 +352,26 @@ TEST_F(RenderTest, MaskedModelViewEqualsTheSinglePass) {
           r.srgb8 = srgb8;
           r.passes = HighlightPasses::Single;
           auto single = renderer_->render(r);
-          r.passes = HighlightPasses::Masked;
-          auto masked = renderer_->render(r);
-          ASSERT_TRUE(single.ok() && masked.ok());
-          if (srgb8) {
-            ASSERT_EQ(single->rgba8.size(), masked->rgba8.size());
-            std::size_t differ = 0;
-            for (std::size_t i = 0; i < single->rgba8.size(); ++i)
-              differ += single->rgba8[i] != masked->rgba8[i];
-            EXPECT_EQ(differ, 0u);
-          } else {
-            ASSERT_EQ(single->rgbaF.size(), masked->rgbaF.size());
-            std::size_t differ = 0;
-            for (std::size_t i = 0; i < single->rgbaF.size(); ++i)
-              differ += single->rgbaF[i] != masked->rgbaF[i];
-            EXPECT_EQ(differ, 0u);
-            for (float v : masked->rgbaF) ASSERT_TRUE(std::isfinite(v));
+          // The second pass scissored to the marked pixels' box, and over the whole frame.
+          for (HighlightPasses passes :
+               {HighlightPasses::Masked, HighlightPasses::MaskedFullFrame}) {
+            r.passes = passes;
+            auto masked = renderer_->render(r);
+            ASSERT_TRUE(single.ok() && masked.ok());
+            if (srgb8) {
+              ASSERT_EQ(single->rgba8.size(), masked->rgba8.size());
+              std::size_t differ = 0;
+              for (std::size_t i = 0; i < single->rgba8.size(); ++i)
+                differ += single->rgba8[i] != masked->rgba8[i];
+              EXPECT_EQ(differ, 0u);
+            } else {
+              ASSERT_EQ(single->rgbaF.size(), masked->rgbaF.size());
+              std::size_t differ = 0;
+              for (std::size_t i = 0; i < single->rgbaF.size(); ++i)
+                differ += single->rgbaF[i] != masked->rgbaF[i];
+              EXPECT_EQ(differ, 0u);
+              for (float v : masked->rgbaF) ASSERT_TRUE(std::isfinite(v));
+            }
           }
           ++marked;
         }
@@ -894,7 +900,8 @@ TEST_F(RenderTest, FramesUnderLightsAreTheStillsOfEachLight) {
     for (const char* mesh : {"sphere", "torus", "plane"}) {
       doc.scene.mesh = mesh;
       ASSERT_TRUE(renderer_->setDocument(doc).ok());
-      for (HighlightPasses passes : {HighlightPasses::Single, HighlightPasses::Masked})
+      for (HighlightPasses passes :
+           {HighlightPasses::Single, HighlightPasses::Masked, HighlightPasses::MaskedFullFrame})
         for (CurveCode curve : {CurveCode::Exact, CurveCode::Lut})
           for (bool srgb8 : {true, false}) {
             SCOPED_TRACE(

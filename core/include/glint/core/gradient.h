@@ -2,7 +2,8 @@
 // painted"), written once: the parameter t(p) of a gradient at a layer-space point and the colour
 // of its stops at t. The rasteriser (paint.cpp, the gradient op), the reference evaluator's
 // analytic lookup of a described layer (evaluator.cpp) and the shader (shaders/highlight.frag,
-// gradientParameter and gradientColor, a line-by-line GLSL copy) all call these.
+// gradientParameter, a line-by-line GLSL copy, and gradientColor, the same interpolation summed
+// segment by segment without an early return) all call these.
 //
 // A layer's vector description (LayerDescription) is its fill and an ordered list of layer-space
 // gradients, each blended over what is below it with its opacity:

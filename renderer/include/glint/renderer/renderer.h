@@ -36,7 +36,13 @@ namespace glint::renderer {
 /// configurations at 1280x1024 takes a third less time (docs/performance.md, "Renderer").
 /// Auto: Masked on software rasterisers that have GL_ARB_shader_stencil_export, Single
 /// elsewhere. Masked without that extension draws Single.
-enum class HighlightPasses : std::uint8_t { Auto, Single, Masked };
+///
+/// Between the passes the renderer reads the stencil back and scissors the second pass to the
+/// bounding box of the marked pixels: outside it the second pass would change nothing, and
+/// llvmpipe rejects a triangle outside the scissor before it bins or rasterises it, which is
+/// most of a pass over a 35k-triangle mesh at 512x512 (docs/performance.md, "Renderer").
+/// MaskedFullFrame skips that (the benchmark's comparison); the pixels are the same.
+enum class HighlightPasses : std::uint8_t { Auto, Single, Masked, MaskedFullFrame };
 
 struct RenderRequest {
   ViewCode view = ViewCode::Model;
