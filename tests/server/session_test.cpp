@@ -441,6 +441,34 @@ TEST_F(SessionTest, ATranslucentGradientsDragMovesOneGradientInsteadOfPilingThem
   EXPECT_EQ(restored->snapshot()->highlight.configs[0].color, alone(once, translucent(0.5)));
 }
 
+// A client mirrors the document by applying each ack's effect (the studio does): through a
+// gradient drag, whose later steps are drawn over the layer as it was before the drag, the
+// mirror must stay the document, also when a step changes fewer tiles than the step before (an
+// opacity of 0 leaves the layer as it was before the drag: every tile the drag had changed
+// goes back, though the step itself changes none).
+TEST_F(SessionTest, AGradientDragsEffectsKeepAMirrorEqualToTheDocument) {
+  ASSERT_TRUE(session->apply(1, "ann", 1, Role::Edit, brushAt(0.3, 0.4)).ok);
+  Document mirror = *session->snapshot();
+  const Document under = mirror;
+  std::int64_t seq = 2;
+  for (double opacity : {1.0, 0.4, 0.0, 0.7, 0.0}) {
+    SCOPED_TRACE(opacity);
+    GradientOp op = gradientTo(0.9 - 0.2 * opacity);
+    op.opacity = opacity;
+    const OpOutcome out = session->apply(1, "ann", seq++, Role::Edit, op, std::string("t"));
+    ASSERT_TRUE(out.ok) << out.code;
+    ASSERT_TRUE(out.effect.has_value());
+    ASSERT_TRUE(applyOp(mirror, *out.effect).ok());
+    EXPECT_EQ(mirror.highlight.configs[0].color, session->snapshot()->highlight.configs[0].color);
+    if (opacity == 0.0) {
+      EXPECT_EQ(session->snapshot()->highlight.configs[0].color, under.highlight.configs[0].color);
+    }
+  }
+  // The whole drag is one undo step back to the layer under it.
+  ASSERT_TRUE(session->undo(1, "ann", seq++, Role::Edit, false).ok);
+  EXPECT_EQ(session->snapshot()->highlight.configs[0].color, under.highlight.configs[0].color);
+}
+
 // A key dragged over the light widget's hemisphere: its set-key-direction ops are one undo
 // step, redone as one; a step of the drag after someone else moved the key is a step of its own.
 TEST_F(SessionTest, AKeysDirectionDraggedIsOneUndoStep) {
