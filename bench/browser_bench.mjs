@@ -60,7 +60,8 @@ const PERFORMANCE_HEAD =
   'exact command that produced it. Rerun that command to refresh it.\n';
 
 const SIZES = [[512, 512], [1280, 1024]];
-const TARGET_MS = { '512x512': 50, '1280x1024': 100 };  // p95 of stroke to frame
+// p95 of stroke to frame: issue 18's (issue 12 had set 50 and 100 ms).
+const TARGET_MS = { '512x512': 30, '1280x1024': 60 };
 const VIEWPORT = { width: 1400, height: 1250 };
 const EXAMPLE = 'default';
 
@@ -578,8 +579,8 @@ function report(info, cells) {
     for (const kind of ['brush', 'sketch']) {
       const t = stats(c[kind], 'total');
       const free = percentile(c.free[kind], 95);
-      const ok = free < TARGET_MS[key];
-      L.push(`| stroke to frame p95 < ${TARGET_MS[key]} ms at ${c.w}x${c.h}, ${kind === 'brush' ? 'brush stroke (colour area)' : 'sketch (shape area)'} | ${fmt(free)} ms | ${ok ? 'met' : 'NOT met'} | ${fmt(t.p95)} ms |`);
+      const ok = free <= TARGET_MS[key];
+      L.push(`| stroke to frame p95 <= ${TARGET_MS[key]} ms at ${c.w}x${c.h}, ${kind === 'brush' ? 'brush stroke (colour area)' : 'sketch (shape area)'} | ${fmt(free)} ms | ${ok ? 'met' : 'NOT met'} | ${fmt(t.p95)} ms |`);
     }
   }
   L.push('');
@@ -649,8 +650,8 @@ function report(info, cells) {
     const b = stats(c.brush, 'total'), sk = stats(c.sketch, 'total');
     L.push(`- **${key}**: with no driver attached, a brush stroke shows in the 3D view ${fmt(fb.p50)} ms after the pointer is lifted at the ` +
       `median (p95 ${fmt(fb.p95)} ms), a sketch ${fmt(fs_.p50)} ms (p95 ${fmt(fs_.p95)} ms, the fit included); the target of ${TARGET_MS[key]} ms at p95 is ` +
-      `${fb.p95 < TARGET_MS[key] && fs_.p95 < TARGET_MS[key] ? 'met for both' : fb.p95 < TARGET_MS[key] ? 'met for brush strokes only' :
-        fs_.p95 < TARGET_MS[key] ? 'met for sketches only' : 'NOT met'}. Driven by Playwright the same strokes take ${fmt(b.p50)} and ` +
+      `${fb.p95 <= TARGET_MS[key] && fs_.p95 <= TARGET_MS[key] ? 'met for both' : fb.p95 <= TARGET_MS[key] ? 'met for brush strokes only' :
+        fs_.p95 <= TARGET_MS[key] ? 'met for sketches only' : 'NOT met'}. Driven by Playwright the same strokes take ${fmt(b.p50)} and ` +
       `${fmt(sk.p50)} ms (p95 ${fmt(b.p95)} and ${fmt(sk.p95)} ms). Dragging the light gives ${fmt(c.drag.fps)} frames/s.`);
   }
   for (const c of cells) {

@@ -1153,6 +1153,29 @@ std::string markdownSection(const Results& r) {
       << format("%.1f", static_cast<double>(m.memory.totalBytes()) / 1024.0) << " KiB) | "
       << textured << " |\n";
   }
+  // Issue 18's target: each of the paper's examples (and the default) <= 40 KB on the GPU.
+  constexpr std::size_t kGpuTargetBytes = 40000;
+  std::string over;
+  int met = 0;
+  for (const MemoryRow& m : r.memory) {
+    if (m.memory.totalBytes() <= kGpuTargetBytes) {
+      ++met;
+      continue;
+    }
+    const std::string painted = m.memory.colorTextured && m.memory.intensityTextured
+                                    ? "colour and intensity layers are"
+                                : m.memory.colorTextured ? "colour layer is"
+                                                         : "intensity layer is";
+    over += (over.empty() ? "" : "; ") + m.example + ", " + std::to_string(m.memory.totalBytes()) +
+            " bytes: its " + painted +
+            " painted, not only gradients, so it stays texels, at the smallest size and format "
+            "within one 8-bit step (the layer-storage section prices the others)";
+  }
+  o << "\nTarget (issue 18): each example <= " << kGpuTargetBytes << " bytes on the GPU: "
+    << (over.empty() ? std::string("met for all ") + std::to_string(met)
+                     : "met for " + std::to_string(met) + " of " + std::to_string(r.memory.size()) +
+                           ", NOT met for " + over)
+    << ".\n";
   return o.str();
 }
 
