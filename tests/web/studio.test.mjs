@@ -730,8 +730,9 @@ runner.test('Figure 8 from a blank document at 1280x800, with the mouse alone, i
 });
 
 // The server draws and sends first the view a page lists first (docs/protocol.md, "view"): the
-// studio lists the one the artist works in.
-runner.test('the view the artist works in is listed first: the plane view while sketching, the 3D view while orbiting', async (t) => {
+// studio lists the one the artist waits on: the 3D view after a sketch in the shape area (which
+// draws the fitted curve itself), the plane view while painting on it.
+runner.test('the view the artist waits on is listed first: 3D after a sketch or an orbit, plane while painting on it', async (t) => {
   const { s } = await openEditor(t, 'default');
   const lastViews = () => s.sentOfType('view').at(-1)?.views;
   await waitUntil(() => lastViews(), { timeout: 10000, what: 'a view message' });
@@ -744,14 +745,18 @@ runner.test('the view the artist works in is listed first: the plane view while 
   const from = s.sent.length;
   await s.stroke('#shape-canvas', stroke, { steps: 1 });
   await nextAck(s, from, { kind: 'sketch-fit' });
-  await waitUntil(() => lastViews()[0] === 'plane', { timeout: 5000, what: `the plane view listed first after a sketch (${JSON.stringify(lastViews())})` });
+  assert(lastViews()[0] === 'model', `after a sketch the page lists ${JSON.stringify(lastViews())}`);
+  // A dab on the plane view: the result on the plane is what that waits on.
+  const p = await s.box('#plane-view');
+  await s.page.mouse.click(p.x + p.width * 0.5, p.y + p.height * 0.5);
+  await waitUntil(() => lastViews()[0] === 'plane', { timeout: 5000, what: `the plane view listed first while painting on it (${JSON.stringify(lastViews())})` });
   const m = await s.box('#model-view');
   await s.page.mouse.move(m.x + m.width * 0.3, m.y + m.height * 0.5);
   await s.page.mouse.down();
   await s.page.mouse.move(m.x + m.width * 0.4, m.y + m.height * 0.5, { steps: 3 });
   await s.page.mouse.up();
   await waitUntil(() => lastViews()[0] === 'model', { timeout: 5000, what: `the 3D view listed first after an orbit (${JSON.stringify(lastViews())})` });
-  t.log(`after a sketch: plane first; after an orbit: ${JSON.stringify(lastViews())}`);
+  t.log(`after a sketch: model first; painting on the plane view: plane first; after an orbit: ${JSON.stringify(lastViews())}`);
 });
 
 // ---- light -------------------------------------------------------------------------------------

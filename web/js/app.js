@@ -258,13 +258,15 @@ class Studio {
     this.conn.connect();
     new ResizeObserver(() => this.sendView()).observe($('model-stack').parentElement);
     new ResizeObserver(() => this.fitPresence()).observe($('topbar'));
-    // Where the artist works is the view they look at: its frames are drawn and sent first
-    // (the view message lists it first; docs/protocol.md, "view"). The 3D view and the light
-    // widget: the 3D view; sketching and painting: the plane view (the result on the plane).
+    // The server's picture the artist waits for goes first (the view message lists it first;
+    // docs/protocol.md, "view"). The shape and colour areas draw the artist's own work from the
+    // mirror the moment the ack comes (the sketch's fitted curve, the painted texels), so what a
+    // sketch or a stroke there waits on is the 3D view, as for the 3D view and the light widget;
+    // painting on the plane view (the result on the plane) waits on the plane view.
     this.focusView = 'model';
     document.addEventListener('pointerdown', (e) => {
-      const area = e.target.closest?.('#model-panel, #light-widget') ? 'model'
-        : e.target.closest?.('#shape-panel, #colour-panel, #plane-view') ? 'plane' : null;
+      const area = e.target.closest?.('#plane-view') ? 'plane'
+        : e.target.closest?.('#model-panel, #light-widget, #shape-panel, #colour-panel') ? 'model' : null;
       if (area && area !== this.focusView) { this.focusView = area; this.sendView(); }
     }, true);
   }
