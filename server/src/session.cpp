@@ -1129,24 +1129,34 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
   // so that a translucent gradient does not pile up on itself. Whether it folds into the drag's
   // undo entry is known before it is drawn: a gradient's footprint is its layer (which of its
   // tiles it changes decides nothing), so it is drawn once, over that layer.
-  if (const auto* gradient = drag ? std::get_if<GradientOp>(&op) : nullptr) {
-    const RestoreTilesOp itsLayer{gradient->config, gradient->layer, {}};
-    if (std::optional<std::uint64_t> amends = foldsInto(author.id, *drag, op, itsLayer))
-      return stageGradientDragStep(clientId, seq, author, *gradient, done, std::move(*drag),
-                                   *amends, refuse);
-  }
-  Result<AppliedOp> applied = applyToDocument(op);
-  if (!applied) return refuse(failure("invalid-op", prefixed(applied.problems(), "/op")));
   std::optional<std::uint64_t> amends;
-  if (drag) amends = foldsInto(author.id, *drag, op, applied->inverse);
+  std::optional<RestoreTilesOp> changed;  // a folded gradient step: what differs from the last
+  AppliedOp applied;
+  const auto* gradient = drag ? std::get_if<GradientOp>(&op) : nullptr;
+  if (gradient)
+    amends = foldsInto(author.id, *drag, op, RestoreTilesOp{gradient->config, gradient->layer, {}});
+  if (amends) {
+    GradientDragStep step;
+    if (std::optional<OpOutcome> refusal = drawGradientDragStep(author, *gradient, step))
+      return refuse(std::move(*refusal));
+    applied = std::move(step.applied);
+    changed = std::move(step.changed);
+  } else {
+    Result<AppliedOp> result = applyToDocument(op);
+    if (!result) return refuse(failure("invalid-op", prefixed(result.problems(), "/op")));
+    applied = std::move(result.value());
+    if (drag) amends = foldsInto(author.id, *drag, op, applied.inverse);
+  }
   Staged s;
   s.clientId = clientId;
   s.seq = seq;
   s.author = author;
   s.op = op;
-  s.effect = storedEffect(doc_, op, applied->inverse);
-  s.inverse = std::move(applied->inverse);
-  s.fit = std::move(applied->fit);
+  s.effect = storedEffect(doc_, op, changed ? Op{*changed} : applied.inverse);
+  // A folded gradient step's own inverse saved its tiles as they were before the drag: what the
+  // entry's inverse takes in when the step draws a tile no earlier step did.
+  s.inverse = std::move(applied.inverse);
+  s.fit = std::move(applied.fit);
   s.version = doc_.version;
   s.done = std::move(done);
   s.amends = amends;
@@ -1155,53 +1165,38 @@ void Session::stageOp(std::int64_t clientId, std::int64_t seq, const Author& aut
   if (staged_.size() >= kMaxGroupedOps) flush();
 }
 
-void Session::stageGradientDragStep(std::int64_t clientId, std::int64_t seq, const Author& author,
-                                    const GradientOp& op,
-                                    std::function<void(const OpOutcome&)>& done, std::string drag,
-                                    std::uint64_t amends,
-                                    const std::function<void(OpOutcome)>& refuse) {
+std::optional<OpOutcome> Session::drawGradientDragStep(const Author& author, const GradientOp& op,
+                                                       GradientDragStep& step) {
   // The drag's undo entry holds the layer as it was before the drag: its inverse puts back every
   // tile the drag changed (foldTiles).
   Result<const Op*> base = entryInverse(done_[author.id].back());
-  if (!base) return refuse(failure("storage", base.problems()));
+  if (!base) return failure("storage", base.problems());
   const auto* restore = std::get_if<RestoreTilesOp>(base.value());
   if (!restore)
-    return refuse(failure("conflict", {{"", "the drag's undo step no longer holds its layer"}}));
+    return failure("conflict", {{"", "the drag's undo step no longer holds its layer"}});
   // A copy shares the layers (O(configurations)); the document changes only if both apply.
   Document over = doc_;
   const std::uint64_t version = over.version;
   if (Result<AppliedOp> restored = applyOp(over, *restore); !restored)
-    return refuse(failure("conflict", prefixed(restored.problems(), "/op")));
+    return failure("conflict", prefixed(restored.problems(), "/op"));
   over.version = version;  // the restore is part of this step, not a version of its own
   Result<AppliedOp> applied = applyOp(over, Op{op});
-  if (!applied) return refuse(failure("invalid-op", prefixed(applied.problems(), "/op")));
+  if (!applied) return failure("invalid-op", prefixed(applied.problems(), "/op"));
   doc_ = std::move(over);
+  step.applied = std::move(applied.value());
   // What changed since the previous step: the tiles put back and the tiles drawn, read from the
   // document now (an op that draws no tile still puts back what the drag had drawn).
-  RestoreTilesOp changed{op.config, op.layer, {}};
+  step.changed = RestoreTilesOp{op.config, op.layer, {}};
   auto add = [&](const LayerTile& t) {
-    const bool held = std::any_of(changed.tiles.begin(), changed.tiles.end(),
-                                  [&](const LayerTile& u) { return u.x == t.x && u.y == t.y; });
-    if (!held) changed.tiles.push_back(LayerTile{t.x, t.y, {}});
+    std::vector<LayerTile>& tiles = step.changed.tiles;
+    if (std::none_of(tiles.begin(), tiles.end(),
+                     [&](const LayerTile& u) { return u.x == t.x && u.y == t.y; }))
+      tiles.push_back(LayerTile{t.x, t.y, {}});
   };
   for (const LayerTile& t : restore->tiles) add(t);
-  if (const auto* drawn = std::get_if<RestoreTilesOp>(&applied->inverse))
+  if (const auto* drawn = std::get_if<RestoreTilesOp>(&step.applied.inverse))
     for (const LayerTile& t : drawn->tiles) add(t);
-  Staged s;
-  s.clientId = clientId;
-  s.seq = seq;
-  s.author = author;
-  s.op = op;
-  s.effect = storedEffect(doc_, op, changed);
-  // Its own inverse saved the tiles as they were before the drag: what the entry's inverse takes
-  // in when this step draws a tile no earlier step did.
-  s.inverse = std::move(applied->inverse);
-  s.version = doc_.version;
-  s.done = std::move(done);
-  s.amends = amends;
-  s.drag = std::move(drag);
-  staged_.push_back(std::move(s));
-  if (staged_.size() >= kMaxGroupedOps) flush();
+  return std::nullopt;
 }
 
 namespace {

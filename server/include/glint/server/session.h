@@ -544,15 +544,19 @@ class Session : public std::enable_shared_from_this<Session> {
   void stageOp(std::int64_t clientId, std::int64_t seq, const Author& author, Role role,
                const Op& op, std::function<void(const OpOutcome&)> done,
                std::optional<std::string> drag = std::nullopt);
-  /// stageOp for a later step of `author`'s gradient drag that folds into the drag's undo entry
-  /// (whose inverse is the row of version `amends`): the gradient drawn once, over its layer as
-  /// the entry's inverse holds it from before the drag. Its effect names every tile that differs
-  /// from the previous step (those put back and those drawn). `refuse` stages a refusal with
-  /// `done`, which a staged step takes.
-  void stageGradientDragStep(std::int64_t clientId, std::int64_t seq, const Author& author,
-                             const GradientOp& op, std::function<void(const OpOutcome&)>& done,
-                             std::string drag, std::uint64_t amends,
-                             const std::function<void(OpOutcome)>& refuse);
+  /// A later step of `author`'s gradient drag that folds into the drag's undo entry, drawn once,
+  /// over its layer as the entry's inverse holds it from before the drag: `applied` is the
+  /// gradient's application there, `changed` the tiles that differ from the previous step (those
+  /// put back and those drawn: the step's effect names them all).
+  struct GradientDragStep {
+    AppliedOp applied;
+    RestoreTilesOp changed;
+  };
+  /// Draws such a step into the document (stageOp's part for it); the refusal when it cannot be
+  /// (`storage`: the entry unreadable; `conflict`: it no longer applies; `invalid-op`), and then
+  /// nothing of the step stays.
+  std::optional<OpOutcome> drawGradientDragStep(const Author& author, const GradientOp& op,
+                                                GradientDragStep& step);
   /// The version of the log row whose inverse undoes `author`'s last undo entry together with
   /// `op` (just applied with `inverse`), when `op` is the next step of that entry's drag and
   /// nobody else changed its part since; unset otherwise.
