@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <optional>
 
 #include <ceres/ceres.h>
 #include <Eigen/Sparse>
@@ -704,10 +705,16 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
     }
   }
 
-  // The data losses are this function's (declared before the problem, so they outlive it).
+  // The cost and loss functions are this function's (declared before the problem, so they
+  // outlive it), each sample's in one allocation for all: a fit of 1,000 samples made 2,000 heap
+  // allocations of a few dozen bytes here, about a tenth of its time.
   const auto cauchy = std::make_unique<ceres::CauchyLoss>(options.lossScale);
-  std::vector<std::unique_ptr<ceres::LossFunction>> scaledLosses;
+  std::vector<std::optional<SampleResidual>> sampleCosts(samples.size());
+  std::vector<std::optional<ceres::ScaledLoss>> scaledLosses(samples.size());
+  std::vector<std::unique_ptr<ceres::CostFunction>> regularisers;
+  regularisers.reserve(2 * static_cast<std::size_t>(n));
   ceres::Problem::Options problemOptions;
+  problemOptions.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problemOptions.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problemOptions);
   const bool uniform = anglesAreUniform(angles);
@@ -715,16 +722,14 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
   terms.reserve(samples.size() + 2 * static_cast<std::size_t>(n));
   // Cauchy's loss: stray points pull little, and a linear model keeps it well conditioned.
   // Weighted samples get it scaled by their weight.
-  for (const PolarSample& s : samples) {
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const PolarSample& s = samples[k];
     const CurveSegment seg = locateSegment(angles, s.theta, uniform);
-    auto* cost = new SampleResidual(seg.t, seg.length, s.radius);
+    SampleResidual* cost = &sampleCosts[k].emplace(seg.t, seg.length, s.radius);
     terms.push_back({cost, {seg.index, (seg.index + 1) % n, 0}, 2, s.weight});
     ceres::LossFunction* loss = cauchy.get();
-    if (s.weight != 1) {
-      scaledLosses.push_back(std::make_unique<ceres::ScaledLoss>(cauchy.get(), s.weight,
-                                                                 ceres::DO_NOT_TAKE_OWNERSHIP));
-      loss = scaledLosses.back().get();
-    }
+    if (s.weight != 1)
+      loss = &scaledLosses[k].emplace(cauchy.get(), s.weight, ceres::DO_NOT_TAKE_OWNERSHIP);
     problem.AddResidualBlock(cost, loss, params[seg.index].data(),
                              params[(seg.index + 1) % n].data());
   }
@@ -739,10 +744,12 @@ Result<FitResult> fitCurve(std::span<const Vec2> stroke, std::span<const double>
     if (!free[i] && !free[prev] && !free[next]) continue;
     auto* continuity = new ceres::AutoDiffCostFunction<ContinuityResidual, 1, 3>(
         new ContinuityResidual{options.continuityWeight * density});
+    regularisers.emplace_back(continuity);
     problem.AddResidualBlock(continuity, nullptr, params[i].data());
     terms.push_back({continuity, {i, 0, 0}, 1, 1.0});
     auto* smoothness = new ceres::AutoDiffCostFunction<SmoothnessResidual, 3, 3, 3, 3>(
         new SmoothnessResidual{options.smoothnessWeight * density, interval(prev), interval(i)});
+    regularisers.emplace_back(smoothness);
     problem.AddResidualBlock(smoothness, nullptr, params[prev].data(), params[i].data(),
                              params[next].data());
     terms.push_back({smoothness, {prev, i, next}, 3, 1.0});
