@@ -54,8 +54,8 @@ Result<ImageRgba8> renderContactSheet(Renderer& renderer, const Document& doc,
   const int width = spec.views * spec.cellWidth, height = spec.lights * rowHeight;
   const std::size_t rowBytes = static_cast<std::size_t>(width) * 4;
   ImageRgba8 out{width, height, std::vector<std::uint8_t>(rowBytes * height)};
-  // The label strips' dark grey; the cells cover the rest. Rows are copied whole: the sheet is
-  // plain memory that OpenImageIO only wraps to draw the labels' text into.
+  // The label strips' dark grey; the cells cover the rest, a row of texels at a time. The sheet
+  // is plain memory that OpenImageIO only wraps to draw the labels' text into.
   const std::uint8_t strip[4] = {20, 20, 23, 255};
   for (int row = 0; row < spec.lights; ++row)
     for (int y = row * rowHeight + spec.cellHeight; y < (row + 1) * rowHeight; ++y)
